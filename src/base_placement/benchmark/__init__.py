@@ -1,0 +1,1 @@
+"""The planner benchmark and the straightforward reference implementation it is checked against."""

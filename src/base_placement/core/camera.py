@@ -1,0 +1,96 @@
+"""Pinhole camera intrinsics and depth back-projection into the ``map`` frame.
+
+Frames: the camera's optical frame is x right, y down, z forward (REP 103 ``*_optical_frame``).
+``T_map_camera`` is the 4x4 homogeneous transform that maps optical-frame points into ``map``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from base_placement.core.errors import InvalidInputError
+
+
+@dataclass(frozen=True)
+class CameraIntrinsics:
+    """Pinhole intrinsics in pixels for an image of ``width`` x ``height``."""
+
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+    @classmethod
+    def from_fovy(cls, width: int, height: int, fovy_rad: float) -> "CameraIntrinsics":
+        """Square-pixel intrinsics for a vertical field of view (radians), centred principal point."""
+        f = 0.5 * height / math.tan(0.5 * fovy_rad)
+        return cls(width, height, f, f, (width - 1) / 2.0, (height - 1) / 2.0)
+
+    def as_dict(self) -> dict[str, float]:
+        return {"width": self.width, "height": self.height, "fx": self.fx, "fy": self.fy,
+                "cx": self.cx, "cy": self.cy}
+
+
+def depth_to_points(
+    depth: np.ndarray, intrinsics: CameraIntrinsics, T_map_camera: np.ndarray
+) -> tuple[np.ndarray, int]:
+    """Back-project a depth image (metres, shape (height, width)) into ``map``.
+
+    Pixels with depth 0, NaN or inf are invalid and dropped. Returns ``(points, dropped)`` where
+    ``points`` has shape (N, 3) in the ``map`` frame and ``dropped`` counts the invalid pixels.
+    """
+    depth = np.asarray(depth, dtype=np.float64)
+    if depth.shape != (intrinsics.height, intrinsics.width):
+        raise InvalidInputError(
+            f"depth image is {depth.shape[::-1]} (w x h) but intrinsics say "
+            f"{intrinsics.width} x {intrinsics.height}"
+        )
+    T = np.asarray(T_map_camera, dtype=np.float64)
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise InvalidInputError("T_map_camera must be a finite 4x4 matrix")
+    valid = np.isfinite(depth) & (depth > 0.0)
+    v, u = np.nonzero(valid)
+    z = depth[v, u]
+    x = (u - intrinsics.cx) * z / intrinsics.fx
+    y = (v - intrinsics.cy) * z / intrinsics.fy
+    points_cam = np.stack([x, y, z], axis=1)
+    points_map = points_cam @ T[:3, :3].T + T[:3, 3]
+    return points_map, int(depth.size - valid.sum())
+
+
+def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray = (0.0, 0.0, 1.0)) -> np.ndarray:
+    """``T_map_camera`` (4x4) for an optical frame at ``eye`` whose z axis points at ``target``.
+
+    x points right in the image and y down, so the image's "up" is as close to ``up`` as possible.
+    """
+    eye, target, up = (np.asarray(v, dtype=np.float64) for v in (eye, target, up))
+    z = target - eye
+    if np.linalg.norm(z) < 1e-12:
+        raise InvalidInputError("look_at: eye and target coincide")
+    z /= np.linalg.norm(z)
+    x = np.cross(z, up)
+    if np.linalg.norm(x) < 1e-9:
+        raise InvalidInputError("look_at: viewing direction is parallel to up")
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    T = np.eye(4)
+    T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = x, y, z, eye
+    return T
+
+
+def pixel_rays(intrinsics: CameraIntrinsics, T_map_camera: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit ray directions (H*W, 3) in ``map`` through every pixel (row-major), and their
+    optical-axis components (H*W,) (so that depth = range * axis component)."""
+    v, u = np.mgrid[0:intrinsics.height, 0:intrinsics.width]
+    d = np.stack([(u.ravel() - intrinsics.cx) / intrinsics.fx,
+                  (v.ravel() - intrinsics.cy) / intrinsics.fy,
+                  np.ones(u.size)], axis=1)
+    norm = np.linalg.norm(d, axis=1)
+    d /= norm[:, None]
+    R = np.asarray(T_map_camera, dtype=np.float64)[:3, :3]
+    return d @ R.T, 1.0 / norm

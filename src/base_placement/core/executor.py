@@ -1,0 +1,85 @@
+"""Algorithm 2 of the paper: navigate to the best stand point, fall back on failure, pick up."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable, Protocol, Sequence
+
+import numpy as np
+
+from base_placement.core.pose import Pose2D
+from base_placement.core.ranking import CostFunction, candidate_costs, travel_and_reach_cost
+
+
+class Robot(Protocol):
+    """What the executor needs from a robot backend (simulation, ROS, or a test fake)."""
+
+    def current_pose(self) -> Pose2D:
+        """The base's pose in ``map``."""
+
+    def navigate(self, goal: Pose2D) -> bool:
+        """Drive to ``goal`` (map frame); True if the base got there."""
+
+    def pickup(self, object_position: np.ndarray) -> Any:
+        """Pick the object at ``object_position`` (map frame, metres); truthy on success."""
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One navigation attempt: the goal, where the robot started, the goal's cost then, and
+    whether navigation succeeded."""
+
+    goal: Pose2D
+    navigated: bool
+    start: Pose2D
+    cost: float
+
+
+@dataclass(frozen=True)
+class PickOutcome:
+    """Result of :func:`pick_with_fallback`.
+
+    ``failure_reason`` is None on success, ``"no_candidates"``, ``"navigation_failed"`` (every
+    candidate's navigation failed), or the pickup's own ``reason`` (``"pickup_failed"`` if the
+    robot gives none). ``pickup_result`` is whatever the robot's ``pickup`` returned.
+    """
+
+    success: bool
+    attempts: tuple[Attempt, ...]
+    failure_reason: str | None = None
+    pickup_result: Any = None
+
+
+def pick_with_fallback(
+    candidates: Sequence[Pose2D],
+    object_position: np.ndarray,
+    robot: Robot,
+    *,
+    cost: CostFunction = travel_and_reach_cost,
+    on_attempt: Callable[[Attempt], None] | None = None,
+) -> PickOutcome:
+    """Algorithm 2: while candidates remain, read the robot's pose, take the cheapest candidate
+    from there, remove it and navigate; on failure re-rank the rest from the new pose; on success
+    run the pickup once and return its result. No candidate is tried twice.
+
+    ``on_attempt`` is called after every navigation attempt (for progress display).
+    """
+    remaining = list(candidates)
+    attempts: list[Attempt] = []
+    position = np.asarray(object_position, dtype=float)
+    while remaining:
+        pose = robot.current_pose()
+        costs = candidate_costs(remaining, position, pose, cost)
+        best = min(range(len(remaining)), key=costs.__getitem__)
+        goal = remaining.pop(best)
+        navigated = bool(robot.navigate(goal))
+        attempts.append(Attempt(goal, navigated, pose, costs[best]))
+        if on_attempt is not None:
+            on_attempt(attempts[-1])
+        if not navigated:
+            continue
+        result = robot.pickup(position)
+        success = bool(result)
+        reason = None if success else (getattr(result, "reason", None) or "pickup_failed")
+        return PickOutcome(success, tuple(attempts), reason, result)
+    return PickOutcome(False, tuple(attempts), "navigation_failed" if attempts else "no_candidates")

@@ -1,0 +1,173 @@
+"""Occupancy grids with nav_msgs/OccupancyGrid semantics.
+
+``data`` is an int8 array of shape (height, width), row-major from cell (0, 0) whose lower-left
+corner sits at ``origin`` (metres, ``map`` frame, yaw 0). Row index grows with y, column index
+with x. Values: -1 unknown, 0 (free) .. 100 (occupied). A cell is *blocked* when its value is at
+least ``occupied_threshold`` (default 50), or when it is unknown and ``unknown_is_free`` is False.
+
+A disc of radius r centred at (x, y) is *free* when it lies wholly inside the map and no blocked
+cell's centre lies within r of (x, y). The same rule answers single queries, many queries at once
+(:meth:`OccupancyGrid.discs_free`) and a whole-grid inflation (:meth:`OccupancyGrid.free_cells`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+from scipy import ndimage
+from scipy.spatial import cKDTree
+
+from base_placement.core.errors import MapError
+
+UNKNOWN = -1
+FREE = 0
+OCCUPIED = 100
+
+
+@dataclass(frozen=True, eq=False)
+class OccupancyGrid:
+    """A 2D occupancy grid in the ``map`` frame.
+
+    Attributes:
+        data: int8 array (height, width), values -1 or 0..100, row 0 at the bottom (lowest y).
+        resolution: cell edge length in metres.
+        origin: (x, y) of the lower-left corner of cell (0, 0), metres.
+        occupied_threshold: values >= this count as obstacles.
+    """
+
+    data: np.ndarray
+    resolution: float
+    origin: tuple[float, float] = (0.0, 0.0)
+    occupied_threshold: int = 50
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        data = np.asarray(self.data)
+        if data.ndim != 2 or data.size == 0:
+            raise MapError(f"occupancy data must be a non-empty 2D array, got shape {data.shape}")
+        if not np.issubdtype(data.dtype, np.integer):
+            raise MapError(f"occupancy data must be integers (-1, 0..100), got dtype {data.dtype}")
+        if data.min() < -1 or data.max() > 100:
+            raise MapError("occupancy values must be -1 (unknown) or 0..100")
+        if not (np.isfinite(self.resolution) and self.resolution > 0):
+            raise MapError(f"resolution must be a positive number of metres, got {self.resolution!r}")
+        if len(self.origin) != 2 or not np.all(np.isfinite(self.origin)):
+            raise MapError(f"origin must be a finite (x, y), got {self.origin!r}")
+        data = data.astype(np.int8, copy=True)
+        data.setflags(write=False)
+        object.__setattr__(self, "data", data)
+        object.__setattr__(self, "resolution", float(self.resolution))
+        object.__setattr__(self, "origin", (float(self.origin[0]), float(self.origin[1])))
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> "OccupancyGrid":
+        """Load a map_server map (YAML + PGM/PNG). Parsing lives in :mod:`base_placement.io.mapfile`."""
+        from base_placement.io.mapfile import load_map
+
+        return load_map(path)
+
+    # -- geometry ---------------------------------------------------------------------------
+    @property
+    def height(self) -> int:
+        """Number of rows (cells along y)."""
+        return int(self.data.shape[0])
+
+    @property
+    def width(self) -> int:
+        """Number of columns (cells along x)."""
+        return int(self.data.shape[1])
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """``(x_min, x_max, y_min, y_max)`` of the mapped area, metres."""
+        x0, y0 = self.origin
+        return (x0, x0 + self.width * self.resolution, y0, y0 + self.height * self.resolution)
+
+    def contains(self, xy: np.ndarray) -> np.ndarray:
+        """True for each point (..., 2) that lies inside the map's extent."""
+        xy = np.asarray(xy, dtype=float)
+        x_min, x_max, y_min, y_max = self.extent
+        x, y = xy[..., 0], xy[..., 1]
+        return (x >= x_min) & (x < x_max) & (y >= y_min) & (y < y_max)
+
+    def world_to_cell(self, xy: np.ndarray) -> np.ndarray:
+        """Map-frame points (..., 2) to integer cells (..., 2) as ``(row, col)``; may fall outside."""
+        xy = np.asarray(xy, dtype=float)
+        col = np.floor((xy[..., 0] - self.origin[0]) / self.resolution).astype(np.int64)
+        row = np.floor((xy[..., 1] - self.origin[1]) / self.resolution).astype(np.int64)
+        return np.stack([row, col], axis=-1)
+
+    def cell_to_world(self, cells: np.ndarray) -> np.ndarray:
+        """Cells (..., 2) as ``(row, col)`` to the map-frame coordinates (..., 2) of their centres."""
+        cells = np.asarray(cells)
+        x = self.origin[0] + (cells[..., 1] + 0.5) * self.resolution
+        y = self.origin[1] + (cells[..., 0] + 0.5) * self.resolution
+        return np.stack([x, y], axis=-1)
+
+    # -- occupancy --------------------------------------------------------------------------
+    def blocked(self, unknown_is_free: bool = False) -> np.ndarray:
+        """Boolean (height, width): True where a cell is an obstacle (or unknown, unless free)."""
+        key = ("blocked", bool(unknown_is_free))
+        if key not in self._cache:
+            mask = self.data >= self.occupied_threshold
+            if not unknown_is_free:
+                mask = mask | (self.data == UNKNOWN)
+            mask.setflags(write=False)
+            self._cache[key] = mask
+        return self._cache[key]
+
+    def _blocked_tree(self, unknown_is_free: bool) -> cKDTree | None:
+        key = ("tree", bool(unknown_is_free))
+        if key not in self._cache:
+            rows, cols = np.nonzero(self.blocked(unknown_is_free))
+            centres = self.cell_to_world(np.stack([rows, cols], axis=1))
+            self._cache[key] = cKDTree(centres) if len(centres) else None
+        return self._cache[key]
+
+    def clearance(self, xy: np.ndarray, unknown_is_free: bool = False) -> np.ndarray:
+        """Distance (metres) from each point (N, 2) to the nearest blocked cell centre (inf if none)."""
+        xy = np.atleast_2d(np.asarray(xy, dtype=float))
+        tree = self._blocked_tree(unknown_is_free)
+        if tree is None:
+            return np.full(len(xy), np.inf)
+        dist, _ = tree.query(xy)
+        return dist
+
+    def discs_free(
+        self, xy: np.ndarray, radius: float, unknown_is_free: bool = False
+    ) -> np.ndarray:
+        """For each centre (N, 2), is the disc of ``radius`` metres there free? Shape (N,), bool.
+
+        A disc is free when it lies wholly inside the map and no blocked cell's centre is within
+        ``radius`` of its centre. Computed with one KD-tree over blocked cells, built once per grid.
+        """
+        xy = np.atleast_2d(np.asarray(xy, dtype=float))
+        x_min, x_max, y_min, y_max = self.extent
+        inside = (
+            (xy[:, 0] - radius >= x_min) & (xy[:, 0] + radius <= x_max)
+            & (xy[:, 1] - radius >= y_min) & (xy[:, 1] + radius <= y_max)
+        )
+        return inside & (self.clearance(xy, unknown_is_free) > radius)
+
+    def free_cells(self, radius: float, unknown_is_free: bool = False) -> np.ndarray:
+        """Boolean (height, width): True where a disc of ``radius`` at the cell centre is free.
+
+        This is the grid inflated by ``radius`` (what a navigation planner searches), computed with
+        one Euclidean distance transform; it agrees with :meth:`discs_free` at cell centres.
+        """
+        blocked = self.blocked(unknown_is_free)
+        if blocked.any():
+            dist = ndimage.distance_transform_edt(~blocked) * self.resolution
+        else:
+            dist = np.full(blocked.shape, np.inf)
+        rows, cols = np.indices(blocked.shape)
+        centres = self.cell_to_world(np.stack([rows, cols], axis=-1))
+        x_min, x_max, y_min, y_max = self.extent
+        inside = (
+            (centres[..., 0] - radius >= x_min) & (centres[..., 0] + radius <= x_max)
+            & (centres[..., 1] - radius >= y_min) & (centres[..., 1] + radius <= y_max)
+        )
+        return inside & (dist > radius)

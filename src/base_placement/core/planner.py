@@ -1,0 +1,215 @@
+"""Algorithm 1 of the paper: collision-free stand points around an object.
+
+Directions are evenly spaced by ``angle_step`` around the object's floor projection; along each,
+tries at ``d_min + k r_r`` (while below ``d_max``) are checked against the occupancy grid (a disc
+of radius r_r must be free), the robot-body box and the arm corridor (each may hold at most
+``k_obs`` cloud points; see :mod:`base_placement.core.regions`). The first try that passes all
+three checks becomes a candidate facing the object. The plan keeps every try for figures and
+debugging; each try lists *all* checks it failed, not just the first.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from base_placement.core.cloud import as_cloud, count_non_finite_rows
+from base_placement.core.errors import InvalidInputError, MapError
+from base_placement.core.grid import OccupancyGrid
+from base_placement.core.params import PlannerParams
+from base_placement.core.pose import Pose2D
+from base_placement.core.regions import arm_z_band, own_radius
+
+REASONS = ("map", "body", "arm")
+
+
+@dataclass(frozen=True)
+class PlacementTry:
+    """One stand point tried along a direction (map frame, metres).
+
+    ``reasons`` lists the failed checks (``"map"``, ``"body"``, ``"arm"``); empty if accepted.
+    ``body_points``/``arm_points`` count the cloud points found in the body box / arm corridor.
+    """
+
+    x: float
+    y: float
+    distance: float
+    reasons: tuple[str, ...]
+    body_points: int
+    arm_points: int
+
+    @property
+    def accepted(self) -> bool:
+        return not self.reasons
+
+
+@dataclass(frozen=True)
+class DirectionResult:
+    """The tries made along one radial direction (``angle`` in radians, map frame)."""
+
+    angle: float
+    tries: tuple[PlacementTry, ...]
+
+    @property
+    def accepted(self) -> PlacementTry | None:
+        """The try that became a candidate, if any (always the last one tried)."""
+        return self.tries[-1] if self.tries and self.tries[-1].accepted else None
+
+
+@dataclass(frozen=True)
+class PlacementPlan:
+    """Result of :func:`plan_placements`.
+
+    Attributes:
+        object_position: (x, y, z) of the object's centre, map frame.
+        object_size: (width, height) of the object, metres.
+        params: the planner parameters used (with the derived ``angle_step``).
+        directions: every direction with every try, in angle order.
+        cloud_points: finite cloud points used; ``dropped_points``: NaN/inf rows removed.
+    """
+
+    object_position: tuple[float, float, float]
+    object_size: tuple[float, float]
+    params: PlannerParams
+    directions: tuple[DirectionResult, ...]
+    cloud_points: int
+    dropped_points: int
+
+    @property
+    def candidates(self) -> list[Pose2D]:
+        """Accepted stand points, one per direction that has one, each facing the object."""
+        ox, oy = self.object_position[:2]
+        return [
+            Pose2D(t.x, t.y, math.atan2(oy - t.y, ox - t.x))
+            for t in (d.accepted for d in self.directions)
+            if t is not None
+        ]
+
+    @property
+    def candidate_directions(self) -> list[tuple[DirectionResult, PlacementTry]]:
+        """``(direction, accepted try)`` pairs, in the same order as :attr:`candidates`."""
+        return [(d, d.accepted) for d in self.directions if d.accepted is not None]
+
+
+def validate_object(object_position, object_size) -> tuple[np.ndarray, tuple[float, float]]:
+    """Check the object's centre (3,) and (width, height); return them as floats."""
+    pos = np.asarray(object_position, dtype=float).reshape(-1)
+    if pos.shape != (3,) or not np.all(np.isfinite(pos)):
+        raise InvalidInputError(f"object_position must be a finite (x, y, z), got {object_position!r}")
+    size = np.asarray(object_size, dtype=float).reshape(-1)
+    if size.shape != (2,) or not np.all(np.isfinite(size)) or np.any(size <= 0):
+        raise InvalidInputError(
+            f"object_size must be a positive (width, height) in metres, got {object_size!r}"
+        )
+    return pos, (float(size[0]), float(size[1]))
+
+
+def plan_placements(
+    *,
+    object_position: np.ndarray,
+    object_size: tuple[float, float],
+    cloud: np.ndarray,
+    grid: OccupancyGrid,
+    params: PlannerParams | None = None,
+) -> PlacementPlan:
+    """Run Algorithm 1 and return every direction's tries and the accepted candidates.
+
+    Args:
+        object_position: centre (x, y, z) of the target object in ``map``, metres.
+        object_size: (width, height) of the object, metres.
+        cloud: (N, 3) points in ``map`` (NaN/inf rows are dropped and counted).
+        grid: the occupancy grid in ``map``; the object must lie inside it.
+        params: planner parameters (HSR-like defaults if omitted).
+    """
+    params = params or PlannerParams()
+    pos, (width, height) = validate_object(object_position, object_size)
+    points = as_cloud(cloud)
+    dropped = count_non_finite_rows(points)
+    if len(points) == dropped:
+        raise InvalidInputError(
+            f"cloud is empty ({dropped} non-finite rows dropped); the planner needs the scene's points"
+        )
+    if not grid.contains(pos[:2]):
+        x_min, x_max, y_min, y_max = grid.extent
+        raise MapError(
+            f"object at ({pos[0]:.3f}, {pos[1]:.3f}) is outside the map "
+            f"(x {x_min:.2f}..{x_max:.2f}, y {y_min:.2f}..{y_max:.2f})"
+        )
+
+    angles = np.array(params.direction_angles())
+    dists = np.array(params.try_distances())
+    cos_a, sin_a = np.cos(angles), np.sin(angles)
+    xs = pos[0] + dists[None, :] * cos_a[:, None]
+    ys = pos[1] + dists[None, :] * sin_a[:, None]
+    map_ok = grid.discs_free(
+        np.stack([xs.ravel(), ys.ravel()], axis=1), params.robot_radius, params.unknown_is_free
+    ).reshape(xs.shape)
+    body_counts, arm_counts = _count_region_points(points, pos, width, height, cos_a, sin_a, dists, params)
+
+    directions = []
+    for i, angle in enumerate(angles):
+        tries = []
+        for k, d in enumerate(dists):
+            reasons = tuple(
+                name for name, failed in zip(
+                    REASONS,
+                    (not map_ok[i, k], body_counts[i, k] > params.k_obs, arm_counts[i, k] > params.k_obs),
+                ) if failed
+            )
+            tries.append(PlacementTry(float(xs[i, k]), float(ys[i, k]), float(d), reasons,
+                                      int(body_counts[i, k]), int(arm_counts[i, k])))
+            if not reasons:
+                break
+        directions.append(DirectionResult(float(angle), tuple(tries)))
+    return PlacementPlan((float(pos[0]), float(pos[1]), float(pos[2])), (width, height), params,
+                         tuple(directions), int(len(points) - dropped), dropped)
+
+
+def _count_region_points(
+    points: np.ndarray, pos: np.ndarray, width: float, height: float,
+    cos_a: np.ndarray, sin_a: np.ndarray, dists: np.ndarray, params: PlannerParams,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Points in each try's body box and arm corridor, shape (directions, tries) each.
+
+    One pass over the cloud keeps only points that can fall in some region (height bands and an
+    annulus around the object; NaN/inf rows fail every comparison and drop out here). Then, per
+    direction, the lateral coordinate picks the points in that direction's lane and only those
+    get an along-ray coordinate, compared against every try's interval.
+    Comparisons use exactly the expressions of :mod:`base_placement.core.regions`.
+    """
+    r = params.robot_radius
+    n_dir, n_try = len(cos_a), len(dists)
+    x, y, z = points[:, 0], points[:, 1], points[:, 2]
+    dx = x - pos[0]
+    dy = y - pos[1]
+    rho2 = dx * dx + dy * dy
+    slack = 1.0 + 1e-9  # radius bounds only prune; the exact tests come later
+    d_far = dists[-1]
+    body_outer2 = ((d_far + r) ** 2 + r * r) * slack + 1e-12
+    body_inner2 = max(dists[0] - r, 0.0) ** 2 / slack
+    body_keep = (z > params.floor_clearance) & (z <= params.robot_height) & (rho2 <= body_outer2)
+    if body_inner2 > 0.0:
+        body_keep &= rho2 >= body_inner2
+    z_low, z_high = arm_z_band(pos[2], height, params)
+    arm_keep = (z >= z_low) & (z <= z_high) & (rho2 > own_radius(width) ** 2) & (
+        rho2 <= (d_far * d_far + width * width / 4.0) * slack + 1e-12)
+
+    body = np.zeros((n_dir, n_try), dtype=np.int64)
+    arm = np.zeros((n_dir, n_try), dtype=np.int64)
+    b_idx, a_idx = np.flatnonzero(body_keep), np.flatnonzero(arm_keep)
+    bx, by, ax, ay = dx[b_idx], dy[b_idx], dx[a_idx], dy[a_idx]
+    for i in range(n_dir):
+        c, sn = cos_a[i], sin_a[i]
+        # t = -dx sin + dy cos, written as dy cos - dx sin: the same IEEE result.
+        lane = np.flatnonzero(np.abs(by * c - bx * sn) <= r)
+        s = bx[lane] * c + by[lane] * sn
+        for k, d in enumerate(dists):
+            body[i, k] = np.count_nonzero(np.abs(s - d) <= r)
+        lane = np.flatnonzero(np.abs(ay * c - ax * sn) <= width / 2.0)
+        s = ax[lane] * c + ay[lane] * sn
+        s = s[s >= 0.0]
+        for k, d in enumerate(dists):
+            arm[i, k] = np.count_nonzero(s <= d)
+    return body, arm

@@ -1,0 +1,136 @@
+"""map_server map files: a YAML description plus a PGM/PNG image.
+
+YAML keys (ROS map_server): ``image`` (path, relative to the YAML file), ``resolution``
+(m/cell), ``origin`` ([x, y, yaw], the lower-left pixel of the image; yaw must be 0),
+``occupied_thresh``, ``free_thresh``, ``negate`` (0/1) and optional ``mode``
+(``trinary`` (default), ``scale`` or ``raw``). Image row 0 is the *top* of the map, so rows are
+flipped into nav_msgs order (row 0 = lowest y).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import yaml
+from PIL import Image, UnidentifiedImageError
+
+from base_placement.core.errors import FileFormatError, MapError
+from base_placement.core.grid import OccupancyGrid
+
+REQUIRED_KEYS = ("image", "resolution", "origin", "occupied_thresh", "free_thresh")
+
+
+def _read_yaml(path: Path) -> dict:
+    if not path.is_file():
+        raise FileFormatError(f"map file not found: {path}")
+    try:
+        meta = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise FileFormatError(f"map file {path} is not valid YAML: {exc}".splitlines()[0]) from exc
+    if not isinstance(meta, dict):
+        raise FileFormatError(f"map file {path} must hold a YAML mapping")
+    missing = [k for k in REQUIRED_KEYS if k not in meta]
+    if missing:
+        raise FileFormatError(f"map file {path} is missing key(s): {', '.join(missing)}")
+    return meta
+
+
+def _number(meta: dict, key: str, path: Path) -> float:
+    try:
+        value = float(meta[key])
+    except (TypeError, ValueError):
+        raise FileFormatError(f"map file {path}: {key} must be a number, got {meta[key]!r}") from None
+    if not math.isfinite(value):
+        raise FileFormatError(f"map file {path}: {key} must be finite, got {value}")
+    return value
+
+
+def pixels_to_occupancy(
+    pixels: np.ndarray, *, occupied_thresh: float, free_thresh: float, negate: bool,
+    mode: str = "trinary",
+) -> np.ndarray:
+    """Convert image grey values (uint8, image row order kept) to occupancy values (int8)."""
+    v = pixels.astype(np.float64)
+    if mode == "raw":
+        return np.where(v > 100, -1, v).astype(np.int8)
+    p = v / 255.0 if negate else (255.0 - v) / 255.0
+    out = np.full(p.shape, -1, dtype=np.int8)
+    out[p > occupied_thresh] = 100
+    out[p < free_thresh] = 0
+    if mode == "scale":
+        between = (p >= free_thresh) & (p <= occupied_thresh)
+        scaled = 99.0 * (p - free_thresh) / max(occupied_thresh - free_thresh, 1e-12)
+        out[between] = np.clip(np.rint(scaled[between]), 0, 99).astype(np.int8)
+    return out
+
+
+def load_map(yaml_path: str | Path) -> OccupancyGrid:
+    """Load a map_server YAML + image into an :class:`OccupancyGrid` (nav_msgs row order)."""
+    path = Path(yaml_path)
+    meta = _read_yaml(path)
+    resolution = _number(meta, "resolution", path)
+    occ = _number(meta, "occupied_thresh", path)
+    free = _number(meta, "free_thresh", path)
+    if not 0.0 <= free <= occ <= 1.0:
+        raise FileFormatError(
+            f"map file {path}: need 0 <= free_thresh <= occupied_thresh <= 1, got {free}, {occ}"
+        )
+    origin = meta["origin"]
+    if not (isinstance(origin, (list, tuple)) and len(origin) == 3):
+        raise FileFormatError(f"map file {path}: origin must be [x, y, yaw], got {origin!r}")
+    try:
+        ox, oy, oyaw = (float(v) for v in origin)
+    except (TypeError, ValueError):
+        raise FileFormatError(f"map file {path}: origin must hold numbers, got {origin!r}") from None
+    if abs(oyaw) > 1e-9:
+        raise MapError(f"map file {path}: rotated maps (origin yaw {oyaw}) are not supported")
+    mode = str(meta.get("mode", "trinary"))
+    if mode not in ("trinary", "scale", "raw"):
+        raise FileFormatError(f"map file {path}: unknown mode {mode!r} (trinary, scale or raw)")
+    image_path = Path(str(meta["image"]))
+    if not image_path.is_absolute():
+        image_path = path.parent / image_path
+    if not image_path.is_file():
+        raise FileFormatError(f"map image not found: {image_path} (named in {path})")
+    try:
+        with Image.open(image_path) as img:
+            pixels = np.asarray(img.convert("L"))
+    except (UnidentifiedImageError, OSError) as exc:
+        raise FileFormatError(f"map image {image_path} cannot be read: {exc}") from None
+    values = pixels_to_occupancy(
+        pixels, occupied_thresh=occ, free_thresh=free, negate=bool(int(meta.get("negate", 0))),
+        mode=mode,
+    )
+    try:
+        return OccupancyGrid(values[::-1], resolution, (ox, oy))
+    except MapError as exc:
+        raise MapError(f"map file {path}: {exc}") from None
+
+
+def save_map(grid: OccupancyGrid, yaml_path: str | Path, image_name: str | None = None) -> Path:
+    """Write ``grid`` as map_server YAML + PGM (trinary: free 254, occupied 0, unknown 205).
+
+    Returns the path of the image written. Values strictly between 0 and 100 are written as free
+    below 50 and occupied from 50 on, so a trinary load returns the same blocked cells.
+    """
+    path = Path(yaml_path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    image_path = path.with_name(image_name or path.with_suffix(".pgm").name)
+    data = grid.data[::-1]
+    pixels = np.full(data.shape, 205, dtype=np.uint8)
+    pixels[(data >= 0) & (data < grid.occupied_threshold)] = 254
+    pixels[data >= grid.occupied_threshold] = 0
+    Image.fromarray(pixels).save(image_path)
+    meta = {
+        "image": image_path.name,
+        "resolution": grid.resolution,
+        "origin": [grid.origin[0], grid.origin[1], 0.0],
+        "negate": 0,
+        "occupied_thresh": 0.65,
+        "free_thresh": 0.196,
+        "mode": "trinary",
+    }
+    path.write_text(yaml.safe_dump(meta, sort_keys=False))
+    return image_path
