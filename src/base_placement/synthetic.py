@@ -89,16 +89,16 @@ def raycast_depth(scene: SyntheticScene) -> np.ndarray:
     """Depth image (height, width), metres along the optical axis; 0 where no box is hit."""
     dirs, axis = pixel_rays(scene.intrinsics, scene.T_map_camera)
     eye = scene.T_map_camera[:3, 3]
-    lo = np.array([b.lo for b in scene.boxes])  # (B, 3)
-    hi = np.array([b.hi for b in scene.boxes])
+    t = np.full(len(dirs), np.inf)
     with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / dirs  # (R, 3)
-        t0 = (lo[None, :, :] - eye) * inv[:, None, :]
-        t1 = (hi[None, :, :] - eye) * inv[:, None, :]
-    t_near = np.nanmax(np.minimum(t0, t1), axis=2)
-    t_far = np.nanmin(np.maximum(t0, t1), axis=2)
-    hit = (t_far >= np.maximum(t_near, 0.0)) & (t_near > 1e-6)
-    t = np.where(hit, t_near, np.inf).min(axis=1)
+        inv = 1.0 / dirs
+        for box in scene.boxes:  # a loop over boxes (a few dozen), vectorised over rays
+            t0 = (np.asarray(box.lo) - eye) * inv
+            t1 = (np.asarray(box.hi) - eye) * inv
+            t_near = np.nanmax(np.minimum(t0, t1), axis=1)
+            t_far = np.nanmin(np.maximum(t0, t1), axis=1)
+            hit = (t_far >= t_near) & (t_near > 1e-6) & (t_near < t)
+            t[hit] = t_near[hit]
     depth = np.where(np.isfinite(t), t * axis, 0.0)
     return depth.reshape(scene.intrinsics.height, scene.intrinsics.width)
 

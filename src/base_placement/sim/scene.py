@@ -531,3 +531,71 @@ def scene_mjcf(scene: Scene) -> SceneMJCF:
     objects = "".join(o.mjcf() for o in scene.all_objects)
     clutter = "".join(c.mjcf(i) for i, c in enumerate(scene.clutter))
     return SceneMJCF(assets, visual, lights + floor + camera + walls + table + chairs + objects + clutter)
+
+
+# -- start pose ---------------------------------------------------------------------------------
+def _table_in_view(eye: np.ndarray, table: Table, fovy_deg: float, width: int, height: int,
+                   margin: float) -> np.ndarray:
+    """For cameras at ``eye`` (N, 3) aimed at the table-top centre: do the four top corners and
+    points 0.15 m above them project inside the image, ``margin`` (fraction) from its border?"""
+    x0, x1, y0, y1 = table.bounds
+    z = table.height
+    pts = np.array([[x, y, zz] for x in (x0, x1) for y in (y0, y1) for zz in (z, z + 0.15)])
+    centre = np.array([*table.centre, z])
+    fwd = centre - eye
+    fwd /= np.linalg.norm(fwd, axis=1, keepdims=True)
+    right = np.cross(fwd, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right, axis=1, keepdims=True)
+    down = np.cross(fwd, right)
+    rel = pts[None, :, :] - eye[:, None, :]  # (N, 8, 3)
+    depth = np.einsum("nkj,nj->nk", rel, fwd)
+    f = 0.5 * height / math.tan(math.radians(fovy_deg) / 2.0)
+    u = np.einsum("nkj,nj->nk", rel, right) / depth * f
+    v = np.einsum("nkj,nj->nk", rel, down) / depth * f
+    ok = (depth > 0.3) & (np.abs(u) <= (0.5 - margin) * width) & (np.abs(v) <= (0.5 - margin) * height)
+    return ok.all(axis=1)
+
+
+def start_pose(seed: int = 0, scene: Scene | None = None, *, distance: tuple[float, float] = (1.8, 2.4),
+               camera_height: float = 1.05, fovy_deg: float = 45.0, width: int = 640,
+               height: int = 480, clearance: float = 0.4) -> Pose2D:
+    """A seeded start pose ``distance`` metres from the table centre, off the short edge y = y_min
+    (bearing -90 deg +- 30 deg) or a long side (0 or 180 deg +- 30 deg), facing the table centre
+    (+- 0.1 rad seeded), at least ``clearance`` m from walls and chairs, with no chair back below a line
+    of sight to the table's corners, and chosen so that a head
+    camera at ``camera_height`` aimed at the table-top centre sees the whole table top (all
+    corners, and 0.15 m above them, at least 4 % inside the image). Same seed -> same pose.
+    """
+    scene = scene or Scene()
+    rng = np.random.default_rng(seed)
+    n = 512
+    side = rng.choice(np.array([-math.pi / 2, 0.0, math.pi]), size=n, p=[0.5, 0.25, 0.25])
+    theta = side + rng.uniform(-math.pi / 6, math.pi / 6, size=n)
+    r = rng.uniform(distance[0], distance[1], size=n)
+    noise = rng.uniform(-0.1, 0.1, size=n)
+    cx, cy = scene.table.centre
+    xy = np.stack([cx + r * np.cos(theta), cy + r * np.sin(theta)], axis=1)
+    room = scene.room
+    ok = (np.abs(xy[:, 0]) <= room.half_x - clearance) & (np.abs(xy[:, 1]) <= room.half_y - clearance)
+    x0, x1, y0, y1 = scene.table.bounds
+    sight = np.array([[x0, y0], [x0, y1], [x1, y0], [x1, y1], [cx, cy]])  # (5, 2) lines of sight
+    for chair in scene.chairs:
+        ok &= np.linalg.norm(xy - np.asarray(chair.position), axis=1) >= clearance + 0.3
+        # Only a chair's back rises into the view; it occludes when a line of sight (from the
+        # camera down to the table top) passes over it lower than its top edge.
+        back = np.asarray(chair.parts(0)[1].centre[:2])
+        back_top = chair.seat_height + chair.back_height
+        seg = sight[None, :, :] - xy[:, None, :]  # (n, 5, 2)
+        t = np.clip(np.einsum("nkj,nkj->nk", back - xy[:, None, :], seg) / np.einsum("nkj,nkj->nk", seg, seg), 0, 1)
+        closest = xy[:, None, :] + t[..., None] * seg
+        ray_z = camera_height + t * (scene.table.height - camera_height)
+        hidden = (np.linalg.norm(closest - back, axis=2) < chair.seat_size / 2 + 0.05) & (ray_z < back_top + 0.02)
+        ok &= ~hidden.any(axis=1)
+    eye = np.column_stack([xy, np.full(n, camera_height)])
+    ok &= _table_in_view(eye, scene.table, fovy_deg, width, height, margin=0.04)
+    idx = np.nonzero(ok)[0]
+    if len(idx) == 0:
+        raise InvalidParameterError("no start pose sees the whole table from the given distance range")
+    i = int(idx[0])
+    yaw = math.atan2(cy - xy[i, 1], cx - xy[i, 0]) + noise[i]
+    return Pose2D(float(xy[i, 0]), float(xy[i, 1]), math.atan2(math.sin(yaw), math.cos(yaw)))

@@ -1,0 +1,41 @@
+"""``base-placement bench``: planner speed against the reference and one pass over the cloud."""
+
+from __future__ import annotations
+
+import typer
+from rich.table import Table
+
+from base_placement.benchmark.run import (GOAL_MAX_RATIO_VS_ONE_PASS, GOAL_SPEEDUP_VS_REFERENCE,
+                                          run_benchmark)
+from base_placement.cli.output import EXIT_FAILED, err, fail, out, print_json
+
+
+def bench_command(
+    repeats: int = typer.Option(21, min=1, help="Timed runs of the planner and the one-pass step."),
+    reference_repeats: int = typer.Option(5, min=1, help="Timed runs of the reference."),
+    seed: int = typer.Option(0, help="Seed of the synthetic scene's clutter."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
+) -> None:
+    """Time plan_placements on a 307,200-point scene against the per-try reference."""
+    with err.status("benchmarking") as status:
+        result = run_benchmark(repeats=repeats, reference_repeats=reference_repeats, seed=seed,
+                               progress=lambda msg: status.update(msg))
+    if as_json:
+        print_json(result.as_dict())
+    else:
+        table = Table(title=f"plan_placements on {result.points:,} points "
+                            f"({result.directions} directions, {result.tries} tries)")
+        table.add_column("what")
+        table.add_column("median", justify="right")
+        table.add_column("ratio", justify="right")
+        table.add_row("one pass (rigid transform of all points)", f"{result.one_pass_s * 1e3:.2f} ms", "1.0x")
+        table.add_row("plan_placements", f"{result.planner_s * 1e3:.2f} ms",
+                      f"{result.ratio_vs_one_pass:.1f}x one pass (goal <= {GOAL_MAX_RATIO_VS_ONE_PASS:g}x)")
+        table.add_row("reference (per try, full-cloud masks)", f"{result.reference_s * 1e3:.1f} ms",
+                      f"planner {result.speedup_vs_reference:.1f}x faster (goal >= {GOAL_SPEEDUP_VS_REFERENCE:g}x)")
+        out.print(table)
+        out.print(f"results equal to the reference: {'yes' if result.equal else 'NO'}; "
+                  f"goals met: {'yes' if result.goals_met else 'no'}")
+    if not result.equal:
+        fail("the planner's result differs from the reference implementation")
+        raise typer.Exit(EXIT_FAILED)

@@ -1,0 +1,141 @@
+"""``base-placement plan``: Algorithm 1 on a map file and a cloud file."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import typer
+from rich.table import Table
+
+from base_placement.cli.output import EXIT_USAGE, fail, out, print_json, warn
+from base_placement.core.planner import PlacementPlan, plan_placements
+from base_placement.core.pose import Pose2D
+from base_placement.core.ranking import candidate_costs
+from base_placement.io.cloudfile import load_cloud
+from base_placement.io.config import params_with_overrides
+from base_placement.io.mapfile import load_map
+
+
+def plan_to_dict(plan: PlacementPlan, robot_pose: Pose2D | None) -> dict:
+    """The plan as the CLI's JSON document (candidates sorted by cost if a robot pose is given)."""
+    pairs = plan.candidate_directions
+    cands = plan.candidates
+    costs = (candidate_costs(cands, np.array(plan.object_position), robot_pose)
+             if robot_pose is not None else [None] * len(cands))
+    rows = [
+        {"x": c.x, "y": c.y, "yaw": c.yaw, "distance": t.distance, "direction": d.angle,
+         "cost": cost}
+        for c, (d, t), cost in zip(cands, pairs, costs)
+    ]
+    if robot_pose is not None:
+        rows.sort(key=lambda r: r["cost"])
+    x, y, z = plan.object_position
+    return {
+        "object": {"x": x, "y": y, "z": z, "width": plan.object_size[0],
+                   "height": plan.object_size[1]},
+        "params": plan.params.as_dict(),
+        "robot_pose": robot_pose.as_dict() if robot_pose is not None else None,
+        "cloud": {"points": plan.cloud_points, "dropped_non_finite": plan.dropped_points},
+        "candidates": rows,
+        "directions": [
+            {"angle": d.angle, "tries": [
+                {"x": t.x, "y": t.y, "distance": t.distance, "accepted": t.accepted,
+                 "reasons": list(t.reasons), "body_points": t.body_points,
+                 "arm_points": t.arm_points} for t in d.tries]}
+            for d in plan.directions
+        ],
+    }
+
+
+def candidates_table(rows: list[dict], ranked: bool) -> Table:
+    """A Rich table of the candidate rows of :func:`plan_to_dict`."""
+    table = Table(title="Stand-point candidates" + (" (ranked by cost)" if ranked else ""))
+    for col in ("#", "x (m)", "y (m)", "yaw (deg)", "reach (m)", "direction (deg)", "cost (m)"):
+        table.add_column(col, justify="right")
+    for i, r in enumerate(rows, 1):
+        table.add_row(str(i), f"{r['x']:.3f}", f"{r['y']:.3f}", f"{math.degrees(r['yaw']):.1f}",
+                      f"{r['distance']:.2f}", f"{math.degrees(r['direction']):.1f}",
+                      "-" if r["cost"] is None else f"{r['cost']:.3f}")
+    return table
+
+
+def plan_command(
+    map_path: Path = typer.Option(..., "--map", help="map_server YAML (with its PGM/PNG image)."),
+    cloud_path: Path = typer.Option(..., "--cloud", help="Point cloud in map frame: .ply, .pcd or .npy (N x 3)."),
+    object_xyz: tuple[float, float, float] = typer.Option(..., "--object", help="Object centre X Y Z (m, map)."),
+    object_size: tuple[float, float] = typer.Option(..., "--object-size", help="Object width and height W H (m)."),
+    robot_pose: Optional[tuple[float, float, float]] = typer.Option(None, "--robot-pose", help="Robot pose X Y YAW (m, m, rad) to rank by cost."),
+    robot_radius: Optional[float] = typer.Option(None, help="r_r (m)."),
+    robot_height: Optional[float] = typer.Option(None, help="h_r (m)."),
+    d_min: Optional[float] = typer.Option(None, help="Minimum reach (m)."),
+    d_max: Optional[float] = typer.Option(None, help="Maximum reach (m)."),
+    k_obs: Optional[int] = typer.Option(None, help="Points tolerated in a checked region."),
+    angle_step: Optional[float] = typer.Option(None, help="Direction spacing (rad); default 2 asin(r_r / 2 d_min)."),
+    floor_clearance: Optional[float] = typer.Option(None, help="Points at or below this z are floor (m)."),
+    surface_clearance: Optional[float] = typer.Option(None, help="Arm corridor starts this far above the object's bottom (m)."),
+    unknown_is_free: Optional[bool] = typer.Option(None, "--unknown-is-free/--unknown-is-occupied", help="How unknown map cells count (default occupied)."),
+    config: Optional[Path] = typer.Option(None, "--config", help="YAML file of planner parameters (flags override it)."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
+    figure: Optional[Path] = typer.Option(None, "--figure", help="Write a top-down planning figure (PNG)."),
+) -> None:
+    """Generate collision-free stand points around an object (Algorithm 1) and rank them."""
+    params = params_with_overrides(config, {
+        "robot_radius": robot_radius, "robot_height": robot_height, "d_min": d_min,
+        "d_max": d_max, "k_obs": k_obs, "angle_step": angle_step,
+        "floor_clearance": floor_clearance, "surface_clearance": surface_clearance,
+        "unknown_is_free": unknown_is_free,
+    })
+    pose = Pose2D(*robot_pose) if robot_pose is not None else None
+    grid = load_map(map_path)
+    cloud = load_cloud(cloud_path)
+    t0 = time.perf_counter()
+    plan = plan_placements(object_position=np.array(object_xyz), object_size=object_size,
+                           cloud=cloud, grid=grid, params=params)
+    planning_s = time.perf_counter() - t0
+    if plan.dropped_points:
+        warn(f"dropped {plan.dropped_points} non-finite (NaN/inf) cloud point(s) of {len(cloud)}")
+    doc = plan_to_dict(plan, pose)
+    doc["timing_s"] = {"plan": planning_s}
+
+    figure_error = None
+    if figure is not None:
+        from base_placement.viz.planning_figure import plot_plan
+
+        best = doc["candidates"][0] if doc["candidates"] else None
+        try:
+            plot_plan(plan, grid, cloud, figure, robot_pose=pose,
+                      best=Pose2D(best["x"], best["y"], best["yaw"]) if best else None)
+            doc["figure"] = str(figure)
+        except (OSError, ValueError) as exc:
+            figure_error = f"could not write figure {figure}: {exc}"
+            doc["figure"] = None
+
+    if as_json:
+        print_json(doc)
+    else:
+        _print_human(doc, plan)
+    if figure_error:
+        fail(figure_error)
+        raise typer.Exit(EXIT_USAGE)
+
+
+def _print_human(doc: dict, plan: PlacementPlan) -> None:
+    o = doc["object"]
+    out.print(f"object at ({o['x']:.3f}, {o['y']:.3f}, {o['z']:.3f}) m, "
+              f"size {o['width']:.3f} x {o['height']:.3f} m; cloud {doc['cloud']['points']} points")
+    rows = doc["candidates"]
+    if rows:
+        out.print(candidates_table(rows, doc["robot_pose"] is not None))
+    else:
+        out.print("[bold red]no collision-free stand point found[/bold red]")
+    tries = [t for d in plan.directions for t in d.tries]
+    by_reason = {r: sum(r in t.reasons for t in tries) for r in ("map", "body", "arm")}
+    out.print(f"{len(plan.directions)} directions, {len(tries)} tries, {len(rows)} accepted; "
+              f"rejections by check: map {by_reason['map']}, body {by_reason['body']}, "
+              f"arm {by_reason['arm']}; planned in {doc['timing_s']['plan'] * 1e3:.1f} ms")
+    if doc.get("figure"):
+        out.print(f"figure: {doc['figure']}")

@@ -1,0 +1,100 @@
+"""Top-down planning figure in the spirit of the paper's Fig. 3 (Matplotlib, no display needed).
+
+Map in grey levels, the cloud coloured by height, the object, every try: accepted stand points in
+green with their heading, body box and arm corridor, rejected tries in red, the best candidate
+ringed, and the robot's pose if known. All coordinates are ``map`` frame metres.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Polygon  # noqa: E402
+
+from base_placement.core.grid import OccupancyGrid  # noqa: E402
+from base_placement.core.planner import PlacementPlan  # noqa: E402
+from base_placement.core.pose import Pose2D  # noqa: E402
+from base_placement.core.regions import arm_rectangle, body_rectangle  # noqa: E402
+
+MAX_CLOUD_POINTS = 40_000
+
+
+def plot_plan(
+    plan: PlacementPlan, grid: OccupancyGrid, cloud: np.ndarray, path: str | Path, *,
+    robot_pose: Pose2D | None = None, best: Pose2D | None = None, title: str | None = None,
+    margin: float = 0.6, seed: int = 0,
+) -> Path:
+    """Write the planning figure to ``path`` (PNG) and return the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    o = np.array(plan.object_position[:2])
+    reach = plan.params.d_max + plan.params.robot_radius + margin
+    lo, hi = o - reach, o + reach
+    if robot_pose is not None:
+        lo = np.minimum(lo, robot_pose.xy - 0.4)
+        hi = np.maximum(hi, robot_pose.xy + 0.4)
+
+    fig, ax = plt.subplots(figsize=(8, 8 * (hi[1] - lo[1]) / (hi[0] - lo[0])), dpi=110)
+    shade = np.where(grid.data < 0, 0.75, 1.0 - grid.data / 100.0 * 0.85)
+    ax.imshow(shade, cmap="gray", vmin=0, vmax=1, origin="lower", extent=grid.extent,
+              interpolation="nearest", zorder=0)
+
+    pts = np.asarray(cloud, dtype=float)
+    pts = pts[np.isfinite(pts).all(axis=1)]
+    view = (pts[:, 0] >= lo[0]) & (pts[:, 0] <= hi[0]) & (pts[:, 1] >= lo[1]) & (pts[:, 1] <= hi[1])
+    view &= pts[:, 2] > plan.params.floor_clearance
+    pts = pts[view]
+    if len(pts) > MAX_CLOUD_POINTS:
+        pts = pts[np.random.default_rng(seed).choice(len(pts), MAX_CLOUD_POINTS, replace=False)]
+    order = np.argsort(pts[:, 2])
+    sc = ax.scatter(pts[order, 0], pts[order, 1], c=pts[order, 2], s=1.0, cmap="viridis",
+                    linewidths=0, zorder=1)
+    fig.colorbar(sc, ax=ax, fraction=0.035, pad=0.02, label="point height z (m)")
+
+    width = plan.object_size[0]
+    for direction in plan.directions:
+        for t in direction.tries:
+            colour = "tab:green" if t.accepted else "tab:red"
+            body = body_rectangle(o, direction.angle, t.distance, plan.params)
+            ax.add_patch(Polygon(body, closed=True, fill=False, ec=colour,
+                                 lw=1.2 if t.accepted else 0.5, alpha=0.9 if t.accepted else 0.35,
+                                 zorder=2))
+            if t.accepted:
+                arm = arm_rectangle(o, direction.angle, t.distance, width)
+                ax.add_patch(Polygon(arm, closed=True, fc="tab:green", ec="darkgreen", alpha=0.35,
+                                     lw=0.8, zorder=2))
+                ax.plot(t.x, t.y, "o", color="tab:green", ms=6, zorder=4)
+            else:
+                ax.plot(t.x, t.y, "x", color="tab:red", ms=6, mew=1.5, zorder=4)
+    cands = plan.candidates
+    if cands:
+        xy = np.array([[c.x, c.y] for c in cands])
+        yaw = np.array([c.yaw for c in cands])
+        ax.quiver(xy[:, 0], xy[:, 1], np.cos(yaw), np.sin(yaw), color="darkgreen", scale=18,
+                  width=0.005, zorder=5)
+    if best is not None:
+        ax.plot(best.x, best.y, "o", ms=16, mfc="none", mec="gold", mew=2.5, zorder=6,
+                label="best stand point")
+    ax.plot(*o, "*", color="magenta", ms=16, mec="k", zorder=7, label="object")
+    if robot_pose is not None:
+        ax.quiver([robot_pose.x], [robot_pose.y], [np.cos(robot_pose.yaw)], [np.sin(robot_pose.yaw)],
+                  color="tab:blue", scale=12, width=0.008, zorder=7)
+        ax.plot(robot_pose.x, robot_pose.y, "o", color="tab:blue", ms=8, zorder=7, label="robot")
+    ax.plot([], [], "o", color="tab:green", label=f"accepted ({len(cands)})")
+    ax.plot([], [], "x", color="tab:red", label="rejected try")
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m, map)")
+    ax.set_ylabel("y (m, map)")
+    ax.set_title(title or "Stand-point candidates (Algorithm 1)")
+    ax.legend(loc="upper right", fontsize=8, framealpha=0.85)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path

@@ -1,0 +1,136 @@
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from base_placement.cli.main import main
+
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "dining_room"
+BASE = ["plan", "--map", str(EXAMPLE / "map.yaml"), "--cloud", str(EXAMPLE / "cloud.ply"),
+        "--object", "0.2", "-0.2", "0.79", "--object-size", "0.05", "0.1"]
+
+
+def run(argv, capsys):
+    code = main(argv)
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def test_json_document_shape_and_ranking(capsys, tmp_path):
+    code, out, err = run(BASE + ["--robot-pose", "1.5", "-2", "2", "--json",
+                                 "--figure", str(tmp_path / "f.png")], capsys)
+    assert code == 0, err
+    doc = json.loads(out)
+    assert set(doc) >= {"object", "params", "robot_pose", "candidates", "directions"}
+    assert doc["robot_pose"] == {"x": 1.5, "y": -2.0, "yaw": 2.0}
+    assert doc["object"]["width"] == 0.05
+    costs = [c["cost"] for c in doc["candidates"]]
+    assert costs == sorted(costs) and len(costs) >= 1
+    for c in doc["candidates"]:
+        assert set(c) == {"x", "y", "yaw", "distance", "direction", "cost"}
+        assert c["yaw"] == pytest.approx(math.atan2(-0.2 - c["y"], 0.2 - c["x"]))
+        expected = math.hypot(c["x"] - 1.5, c["y"] + 2) + math.hypot(c["x"] - 0.2, c["y"] + 0.2)
+        assert c["cost"] == pytest.approx(expected)
+    tries = [t for d in doc["directions"] for t in d["tries"]]
+    assert all(set(t["reasons"]) <= {"map", "body", "arm"} for t in tries)
+    assert all(t["accepted"] == (not t["reasons"]) for t in tries)
+    assert (tmp_path / "f.png").stat().st_size > 10_000
+    assert doc["figure"] == str(tmp_path / "f.png")
+
+
+def test_without_robot_pose_costs_are_null(capsys):
+    code, out, _ = run(BASE + ["--json"], capsys)
+    doc = json.loads(out)
+    assert code == 0 and doc["robot_pose"] is None
+    assert all(c["cost"] is None for c in doc["candidates"])
+
+
+def test_human_output_has_a_table(capsys):
+    code, out, _ = run(BASE + ["--robot-pose", "1.5", "-2", "2"], capsys)
+    assert code == 0 and "Stand-point candidates" in out and "rejections by check" in out
+
+
+def test_config_file_and_flags(capsys, tmp_path):
+    (tmp_path / "p.yaml").write_text("k_obs: 100000\nd_min: 0.45\n")
+    code, out, _ = run(BASE + ["--config", str(tmp_path / "p.yaml"), "--d-max", "0.7", "--json"], capsys)
+    doc = json.loads(out)
+    assert code == 0
+    assert doc["params"]["k_obs"] == 100000 and doc["params"]["d_min"] == 0.45
+    assert doc["params"]["d_max"] == 0.7
+
+
+def test_nan_rows_are_dropped_and_reported(capsys, tmp_path):
+    from base_placement.io.cloudfile import load_cloud
+
+    cloud = load_cloud(EXAMPLE / "cloud.ply")
+    cloud[:5] = np.nan
+    np.save(tmp_path / "c.npy", cloud)
+    argv = BASE.copy()
+    argv[argv.index("--cloud") + 1] = str(tmp_path / "c.npy")
+    code, out, err = run(argv + ["--json"], capsys)
+    assert code == 0 and json.loads(out)["cloud"]["dropped_non_finite"] == 5
+    assert "dropped 5 non-finite" in err
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"--object": ["9", "9", "0.8"]}, "outside the map"),
+    ({"--map": ["missing.yaml"]}, "map file not found"),
+    ({"--cloud": ["cloud.xyz"]}, "unknown extension"),
+    ({"--cloud": ["missing.ply"]}, "cloud file not found"),
+    ({"--object-size": ["0", "0.1"]}, "object_size"),
+])
+def test_bad_input_exits_2_with_one_line(capsys, change, message):
+    argv = BASE.copy()
+    for flag, values in change.items():
+        i = argv.index(flag)
+        argv[i + 1:i + 1 + len(values)] = values
+    code, out, err = run(argv, capsys)
+    assert code == 2
+    assert message in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--d-min", "0.9", "--d-max", "0.8"], "d_min"),
+    (["--robot-radius", "-1"], "robot_radius must be positive"),
+    (["--robot-height", "0"], "robot_height must be positive"),
+    (["--k-obs", "-3"], "k_obs"),
+])
+def test_impossible_parameters_exit_2(capsys, extra, message):
+    code, _, err = run(BASE + extra, capsys)
+    assert code == 2 and message in err
+
+
+def test_malformed_inputs(capsys, tmp_path):
+    (tmp_path / "m.yaml").write_text("image: m.pgm\nresolution: 0.05\n")
+    argv = BASE.copy()
+    argv[argv.index("--map") + 1] = str(tmp_path / "m.yaml")
+    code, _, err = run(argv, capsys)
+    assert code == 2 and "missing key" in err
+    np.save(tmp_path / "c.npy", np.zeros((10, 4)))
+    argv = BASE.copy()
+    argv[argv.index("--cloud") + 1] = str(tmp_path / "c.npy")
+    code, _, err = run(argv, capsys)
+    assert code == 2 and "N x 3" in err
+
+
+def test_figure_failure_keeps_the_results(capsys, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    code, out, err = run(BASE + ["--json", "--figure", str(blocker / "f.png")], capsys)
+    assert code == 2 and "could not write figure" in err
+    assert json.loads(out)["candidates"]  # the plan was still printed
+
+
+def test_console_script_exit_code_and_no_traceback():
+    exe = Path(sys.executable).with_name("base-placement")
+    proc = subprocess.run([str(exe), *BASE[:-7], "--object", "50", "0", "0.8", "--object-size", "0.05", "0.1"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "outside the map" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    proc = subprocess.run([str(exe), "plan"], capture_output=True, text=True)
+    assert proc.returncode == 2 and "Missing option" in proc.stderr

@@ -1,0 +1,99 @@
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from base_placement import PickOutcome, Pose2D, pick_with_fallback
+
+OBJ = np.array([0.0, 0.0, 0.8])
+
+
+@dataclass
+class Result:
+    ok: bool
+    reason: str | None = None
+
+    def __bool__(self):
+        return self.ok
+
+
+@dataclass
+class FakeRobot:
+    """Navigation fails for goals in ``blocked``; a failed drive leaves the robot at ``stuck_at``."""
+
+    pose: Pose2D
+    blocked: set = field(default_factory=set)
+    stuck_at: dict = field(default_factory=dict)
+    pickup_result: object = True
+    log: list = field(default_factory=list)
+
+    def current_pose(self):
+        self.log.append(("pose", self.pose))
+        return self.pose
+
+    def navigate(self, goal):
+        self.log.append(("navigate", goal))
+        if goal in self.blocked:
+            self.pose = self.stuck_at.get(goal, self.pose)
+            return False
+        self.pose = goal
+        return True
+
+    def pickup(self, position):
+        self.log.append(("pickup", tuple(position)))
+        return self.pickup_result
+
+
+E, W, N, S = Pose2D(0.6, 0, np.pi), Pose2D(-0.6, 0, 0), Pose2D(0, 0.6, -np.pi / 2), Pose2D(0, -0.6, np.pi / 2)
+
+
+def test_success_on_first_candidate_runs_pickup_once():
+    robot = FakeRobot(Pose2D(2.0, 0.0, 0.0))
+    out = pick_with_fallback([W, N, E, S], OBJ, robot)
+    assert isinstance(out, PickOutcome) and out.success and out.failure_reason is None
+    assert [a.goal for a in out.attempts] == [E]
+    assert [e[0] for e in robot.log] == ["pose", "navigate", "pickup"]
+
+
+def test_fallback_re_ranks_from_where_the_robot_got_stuck():
+    # Robot starts east; E fails and leaves it south of the table. From there S is best,
+    # not N (which would be next-best from the start).
+    robot = FakeRobot(Pose2D(2.0, 0.0, 0.0), blocked={E}, stuck_at={E: Pose2D(0.3, -2.0, 0.0)})
+    out = pick_with_fallback([W, N, E, S], OBJ, robot)
+    assert [a.goal for a in out.attempts] == [E, S]
+    assert [a.navigated for a in out.attempts] == [False, True]
+    assert out.attempts[1].start == Pose2D(0.3, -2.0, 0.0)
+    assert out.success
+    assert sum(1 for e in robot.log if e[0] == "pickup") == 1
+
+
+def test_every_navigation_fails_no_repeats_no_pickup():
+    robot = FakeRobot(Pose2D(2.0, 0.0, 0.0), blocked={E, W, N, S})
+    out = pick_with_fallback([W, N, E, S], OBJ, robot)
+    goals = [a.goal for a in out.attempts]
+    assert sorted(goals, key=lambda p: (p.x, p.y)) == sorted([W, N, E, S], key=lambda p: (p.x, p.y))
+    assert len(set(goals)) == 4
+    assert not out.success and out.failure_reason == "navigation_failed"
+    assert all(e[0] != "pickup" for e in robot.log)
+
+
+def test_failed_pickup_is_returned_not_retried():
+    robot = FakeRobot(Pose2D(2.0, 0.0, 0.0), pickup_result=Result(False, "dropped"))
+    out = pick_with_fallback([W, E], OBJ, robot)
+    assert not out.success and out.failure_reason == "dropped"
+    assert len(out.attempts) == 1 and out.pickup_result.reason == "dropped"
+    robot = FakeRobot(Pose2D(2.0, 0.0, 0.0), pickup_result=False)
+    assert pick_with_fallback([W, E], OBJ, robot).failure_reason == "pickup_failed"
+
+
+def test_empty_candidate_set():
+    robot = FakeRobot(Pose2D(0, 0, 0))
+    out = pick_with_fallback([], OBJ, robot)
+    assert not out.success and out.attempts == () and out.failure_reason == "no_candidates"
+    assert robot.log == []
+
+
+def test_on_attempt_callback_sees_each_attempt():
+    seen = []
+    robot = FakeRobot(Pose2D(2.0, 0.0, 0.0), blocked={E})
+    pick_with_fallback([E, W], OBJ, robot, on_attempt=seen.append)
+    assert [a.navigated for a in seen] == [False, True]
