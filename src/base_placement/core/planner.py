@@ -181,9 +181,9 @@ def _count_region_points(
     """
     r = params.robot_radius
     n_dir, n_try = len(cos_a), len(dists)
-    x, y, z = points[:, 0], points[:, 1], points[:, 2]
-    dx = x - pos[0]
-    dy = y - pos[1]
+    z = points[:, 2].copy()  # contiguous: the four comparisons below run ~3x faster
+    dx = points[:, 0] - pos[0]
+    dy = points[:, 1] - pos[1]
     rho2 = dx * dx + dy * dy
     slack = 1.0 + 1e-9  # radius bounds only prune; the exact tests come later
     d_far = dists[-1]
@@ -199,9 +199,11 @@ def _count_region_points(
     body = np.zeros((n_dir, n_try), dtype=np.int64)
     arm = np.zeros((n_dir, n_try), dtype=np.int64)
     b_idx, a_idx = np.flatnonzero(body_keep), np.flatnonzero(arm_keep)
-    bx, by, ax, ay = dx[b_idx], dy[b_idx], dx[a_idx], dy[a_idx]
+    sectors = _BearingSectors(dx[b_idx], dy[b_idx], r, dists[0] - r)
+    ax, ay = dx[a_idx], dy[a_idx]
     for i in range(n_dir):
         c, sn = cos_a[i], sin_a[i]
+        bx, by = sectors.around(float(np.arctan2(sn, c)))
         # t = -dx sin + dy cos, written as dy cos - dx sin: the same IEEE result.
         lane = np.flatnonzero(np.abs(by * c - bx * sn) <= r)
         s = bx[lane] * c + by[lane] * sn
@@ -213,3 +215,43 @@ def _count_region_points(
         for k, d in enumerate(dists):
             arm[i, k] = np.count_nonzero(s <= d)
     return body, arm
+
+
+class _BearingSectors:
+    """Points bucketed by bearing around the object, to hand each direction only the points
+    that can lie in its body lane.
+
+    A point in a body box of direction phi has ``|t| <= r`` and ``s >= s_min > 0``, so its bearing
+    is within ``asin(r / s_min)`` of phi. Points are sorted into bearing buckets once (an integer
+    counting sort); :meth:`around` returns the buckets covering that window plus one bucket of
+    slack on each side, a superset that the exact lane test then filters. With ``s_min <= r`` the
+    window is the whole circle.
+    """
+
+    BUCKETS = 64
+
+    def __init__(self, dx: np.ndarray, dy: np.ndarray, r: float, s_min: float) -> None:
+        self.half = math.asin(r / s_min) if s_min > r else math.pi
+        self.scale = self.BUCKETS / (2.0 * math.pi)
+        key = np.minimum(((np.arctan2(dy, dx) + math.pi) * self.scale).astype(np.int16),
+                         self.BUCKETS - 1)
+        order = np.argsort(key, kind="stable")
+        self.dx, self.dy = dx[order], dy[order]
+        self.bounds = np.searchsorted(key[order], np.arange(self.BUCKETS + 1))
+
+    def around(self, bearing: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(dx, dy)`` of the points whose bearing may lie within the window around ``bearing``."""
+        if self.half >= math.pi / 2:
+            return self.dx, self.dy
+        lo = math.floor((bearing - self.half + math.pi) * self.scale) - 1
+        hi = math.floor((bearing + self.half + math.pi) * self.scale) + 1
+        n = self.BUCKETS
+        if lo >= 0 and hi < n:
+            a, b = self.bounds[lo], self.bounds[hi + 1]
+            return self.dx[a:b], self.dy[a:b]
+        # the window wraps around +-pi: two slices
+        lo, hi = lo % n, hi % n
+        first = slice(self.bounds[lo], self.bounds[n])
+        second = slice(self.bounds[0], self.bounds[hi + 1])
+        return (np.concatenate([self.dx[first], self.dx[second]]),
+                np.concatenate([self.dy[first], self.dy[second]]))

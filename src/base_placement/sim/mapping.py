@@ -56,15 +56,24 @@ def _geoms_to_map(model: mujoco.MjModel, data: mujoco.MjData, exclude: np.ndarra
     return ids[keep]
 
 
-def _cut_at_height(model: mujoco.MjModel, data: mujoco.MjData, geom_ids: np.ndarray,
-                   xs: np.ndarray, ys: np.ndarray, z: float) -> np.ndarray:
-    """Boolean (len(ys), len(xs)) mask of sample points on the plane z that lie inside any geom."""
+def _cross_section(model: mujoco.MjModel, data: mujoco.MjData, geom_ids: np.ndarray,
+                   xs: np.ndarray, ys: np.ndarray, z_range: tuple[float, float]) -> np.ndarray:
+    """Boolean (len(ys), len(xs)) mask of sample points (x, y) covered by a geom somewhere in the
+    height band ``z_range``.
+
+    Each geom reaching into the band is cut by the horizontal plane at its own centre height
+    clamped to the band; for upright boxes and cylinders (all the furniture here) that cut is
+    the geom's exact footprint within the band. With ``z_range = (z, z)`` this is the exact
+    cross-section at height z.
+    """
+    z_lo, z_hi = z_range
     hit = np.zeros((len(ys), len(xs)), dtype=bool)
     for g in geom_ids:  # a loop over geoms; each test is vectorised over the sample points
         centre = data.geom_xpos[g]
         rbound = float(model.geom_rbound[g])
-        if abs(centre[2] - z) > rbound:
+        if centre[2] + rbound < z_lo or centre[2] - rbound > z_hi:
             continue
+        z = float(np.clip(centre[2], z_lo, z_hi))
         ix = np.nonzero(np.abs(xs - centre[0]) <= rbound)[0]
         iy = np.nonzero(np.abs(ys - centre[1]) <= rbound)[0]
         if len(ix) == 0 or len(iy) == 0:
@@ -81,12 +90,15 @@ def _cut_at_height(model: mujoco.MjModel, data: mujoco.MjData, geom_ids: np.ndar
 def occupancy_from_model(
     model: mujoco.MjModel, data: mujoco.MjData, room_half: tuple[float, float], *,
     exclude_geoms: np.ndarray | None = None, resolution: float = 0.05,
-    laser_height: float = 0.25, margin: float = 0.1, samples_per_metre: float = 100.0,
+    z_range: tuple[float, float] = (0.25, 0.25), margin: float = 0.1,
+    samples_per_metre: float = 100.0,
 ) -> OccupancyGrid:
     """Occupancy grid of a compiled model at its current state (see the module docstring).
 
-    ``room_half`` is the room's half extent (x, y) including the walls; the grid covers it plus
-    ``margin`` metres on every side, cells outside it are unknown. ``data`` must be forwarded.
+    Cells are occupied where geometry crosses the height band ``z_range`` (a single laser
+    height when both ends are equal; see :func:`_cross_section`). ``room_half`` is the room's
+    half extent (x, y) including the walls; the grid covers it plus ``margin`` metres on every
+    side, cells outside it are unknown. ``data`` must hold current kinematics.
     """
     nx = int(math.ceil(2.0 * (room_half[0] + margin) / resolution - 1e-9))
     ny = int(math.ceil(2.0 * (room_half[1] + margin) / resolution - 1e-9))
@@ -97,7 +109,7 @@ def occupancy_from_model(
     xs = (origin[0] + np.arange(nx)[:, None] * resolution + sub[None, :]).ravel()
     ys = (origin[1] + np.arange(ny)[:, None] * resolution + sub[None, :]).ravel()
     exclude = np.asarray([] if exclude_geoms is None else exclude_geoms, dtype=int)
-    hit = _cut_at_height(model, data, _geoms_to_map(model, data, exclude), xs, ys, laser_height)
+    hit = _cross_section(model, data, _geoms_to_map(model, data, exclude), xs, ys, z_range)
     occupied = hit.reshape(ny, k, nx, k).any(axis=(1, 3))
     cx = origin[0] + (np.arange(nx) + 0.5) * resolution
     cy = origin[1] + (np.arange(ny) + 0.5) * resolution
@@ -106,30 +118,54 @@ def occupancy_from_model(
     return OccupancyGrid(grid, resolution, origin)
 
 
-def occupancy_grid(world_or_scene, resolution: float = 0.05, laser_height: float = 0.25) -> OccupancyGrid:
-    """A 2D laser-style occupancy grid of a :class:`~base_placement.sim.world.World` or a :class:`Scene`.
-
-    For a World the current physics state is mapped (objects where they are now; robot geoms
-    excluded). For a Scene the scene alone is compiled (no robot) and mapped as described.
-    Occupied 100, free 0, unknown (outside the room) -1; ``resolution`` metres per cell; the grid
-    is centred on the room (origin = its lower-left corner, map frame).
-    """
-    if not (math.isfinite(resolution) and 0.005 <= resolution <= 0.5):
-        raise InvalidParameterError(f"resolution must be in 0.005..0.5 m, got {resolution!r}")
-    if not (math.isfinite(laser_height) and laser_height > 0.0):
-        raise InvalidParameterError(f"laser_height must be a positive height in metres, got {laser_height!r}")
+def _model_of(world_or_scene):
+    """(model, data, scene, robot geoms to exclude) for a World (current state) or a Scene."""
     from base_placement.sim.world import World, compile_scene
 
     if isinstance(world_or_scene, World):
-        model, data, scene = world_or_scene.model, world_or_scene.data, world_or_scene.scene
-        mujoco.mj_kinematics(model, data)
-        exclude = world_or_scene.robot_geom_ids
-    elif isinstance(world_or_scene, Scene):
-        scene = world_or_scene
-        model, data = compile_scene(scene)
-        exclude = None
-    else:
-        raise InvalidParameterError(
-            f"occupancy_grid needs a World or a Scene, got {type(world_or_scene).__name__}")
+        mujoco.mj_kinematics(world_or_scene.model, world_or_scene.data)
+        return world_or_scene.model, world_or_scene.data, world_or_scene.scene, world_or_scene.robot_geom_ids
+    if isinstance(world_or_scene, Scene):
+        model, data = compile_scene(world_or_scene)
+        return model, data, world_or_scene, None
+    raise InvalidParameterError(f"expected a World or a Scene, got {type(world_or_scene).__name__}")
+
+
+def _check_resolution(resolution: float) -> None:
+    if not (math.isfinite(resolution) and 0.005 <= resolution <= 0.5):
+        raise InvalidParameterError(f"resolution must be in 0.005..0.5 m, got {resolution!r}")
+
+
+def occupancy_grid(world_or_scene, resolution: float = 0.05, laser_height: float = 0.25) -> OccupancyGrid:
+    """A 2D laser-style occupancy grid of a :class:`~base_placement.sim.world.World` or a :class:`Scene`.
+
+    Geometry crossing the plane ``laser_height`` metres above the floor is occupied (walls,
+    table and chair legs; not the table top or what stands on it). For a World the current
+    physics state is mapped (objects where they are now; robot geoms excluded); for a Scene the
+    scene alone is compiled (no robot). Occupied 100, free 0, unknown (beyond the walls) -1;
+    ``resolution`` metres per cell; the grid is centred on the room, map frame.
+    """
+    _check_resolution(resolution)
+    if not (math.isfinite(laser_height) and laser_height > 0.0):
+        raise InvalidParameterError(f"laser_height must be a positive height in metres, got {laser_height!r}")
+    model, data, scene, exclude = _model_of(world_or_scene)
     return occupancy_from_model(model, data, scene.room.outer_half, exclude_geoms=exclude,
-                                resolution=resolution, laser_height=laser_height)
+                                resolution=resolution, z_range=(laser_height, laser_height))
+
+
+def overhead_grid(world_or_scene, resolution: float = 0.05,
+                  z_range: tuple[float, float] = (0.30, 1.50)) -> OccupancyGrid:
+    """Obstacles *above* the laser plane, as a robot's 3D (RGB-D) obstacle layer would see them:
+    cells covered by geometry anywhere in the height band ``z_range`` (metres), e.g. the table
+    top, chair seats and backs. Same grid geometry and values as :func:`occupancy_grid`.
+
+    Navigation uses it as a cost (the base, 0.25 m tall, may reach under a table top at the
+    goal, but should not drive under it on the way), not as a hard obstacle.
+    """
+    _check_resolution(resolution)
+    lo, hi = float(z_range[0]), float(z_range[1])
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo <= hi):
+        raise InvalidParameterError(f"z_range must be (low, high) heights in metres, got {z_range!r}")
+    model, data, scene, exclude = _model_of(world_or_scene)
+    return occupancy_from_model(model, data, scene.room.outer_half, exclude_geoms=exclude,
+                                resolution=resolution, z_range=(lo, hi))

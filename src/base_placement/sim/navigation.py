@@ -3,9 +3,10 @@
 Planning (:func:`plan_path`): the occupancy grid is inflated by the robot radius
 (:meth:`OccupancyGrid.free_cells`), a minimum-cost 8-connected route is found with
 scikit-image's :func:`skimage.graph.route_through_array` (geometric costs) over a cost map that
-adds a clearance penalty near obstacles (so paths keep off walls and legs), and the route is
-shortcut to a few waypoints wherever the straight segment stays inside the inflated free space
-and keeps at least the clearance the route had there.
+adds a clearance penalty near obstacles (so paths keep off walls and legs) and, optionally, a
+penalty under overhead obstacles (a table top the 2D laser map does not show), and the route is
+shortcut to a few waypoints wherever the straight segment crosses no dearer cell than the part
+of the route it replaces.
 
 Driving (:func:`drive`): a pure-pursuit controller in the world frame (the base is
 omnidirectional) commands the velocity actuators ``base_x_vel``, ``base_y_vel``,
@@ -84,14 +85,24 @@ def goal_free(grid: OccupancyGrid, goal: Pose2D, robot_radius: float, unknown_is
 
 
 def _cost_map(grid: OccupancyGrid, free: np.ndarray, robot_radius: float, margin: float,
-              weight: float, unknown_is_free: bool) -> tuple[np.ndarray, np.ndarray]:
-    """(cost, clearance): per-cell traversal cost (inf where not free) and clearance in metres."""
+              weight: float, unknown_is_free: bool, overhead: OccupancyGrid | None,
+              overhead_weight: float) -> np.ndarray:
+    """Per-cell traversal cost per metre: 1, plus up to ``weight`` within ``margin`` of the
+    inflated obstacles, plus ``overhead_weight`` where an overhead obstacle is within
+    ``robot_radius``; inf where the disc is not free."""
     blocked = grid.blocked(unknown_is_free)
     clearance = (ndimage.distance_transform_edt(~blocked) * grid.resolution if blocked.any()
                  else np.full(blocked.shape, np.inf))
     near = np.clip((robot_radius + margin - clearance) / max(margin, 1e-9), 0.0, 1.0)
-    cost = np.where(free, 1.0 + weight * near ** 2, np.inf)
-    return cost, clearance
+    cost = 1.0 + weight * near ** 2
+    if overhead is not None:
+        if overhead.data.shape != grid.data.shape or not np.allclose(overhead.origin, grid.origin) \
+                or not math.isclose(overhead.resolution, grid.resolution):
+            raise InvalidParameterError("the overhead grid must have the same shape, origin and "
+                                        "resolution as the occupancy grid")
+        under = ~overhead.free_cells(robot_radius, unknown_is_free=True)
+        cost = cost + overhead_weight * under
+    return np.where(free, cost, np.inf)
 
 
 def _nearest_free(free: np.ndarray, cell: np.ndarray, max_cells: float) -> np.ndarray | None:
@@ -103,29 +114,27 @@ def _nearest_free(free: np.ndarray, cell: np.ndarray, max_cells: float) -> np.nd
     return np.array([rows[r, c], cols[r, c]])
 
 
-def _segments_ok(grid: OccupancyGrid, free: np.ndarray, clearance: np.ndarray,
-                 a: np.ndarray, b: np.ndarray, min_clearance: float) -> bool:
-    """Does the straight segment a -> b stay in free cells with clearance >= ``min_clearance``?"""
+def _segment_cost_ok(grid: OccupancyGrid, cost: np.ndarray, a: np.ndarray, b: np.ndarray,
+                     max_cost: float) -> bool:
+    """Does the straight segment a -> b stay inside the map on cells costing at most ``max_cost``?"""
     n = max(2, int(math.ceil(np.linalg.norm(b - a) / (0.25 * grid.resolution))) + 1)
     pts = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
     cells = grid.world_to_cell(pts)
     inside = ((cells[:, 0] >= 0) & (cells[:, 0] < grid.height) & (cells[:, 1] >= 0)
               & (cells[:, 1] < grid.width))
-    if not inside.all():
-        return False
-    r, c = cells[:, 0], cells[:, 1]
-    return bool(free[r, c].all() and (clearance[r, c] >= min_clearance - 1e-9).all())
+    return bool(inside.all() and (cost[cells[:, 0], cells[:, 1]] <= max_cost + 1e-9).all())
 
 
-def _shortcut(grid: OccupancyGrid, free: np.ndarray, clearance: np.ndarray, pts: np.ndarray,
-              route_clear: np.ndarray) -> np.ndarray:
-    """Greedy line-of-sight shortcutting of a dense route (M, 2) to waypoints (N, 2)."""
+def _shortcut(grid: OccupancyGrid, cost: np.ndarray, pts: np.ndarray, route_cost: np.ndarray) -> np.ndarray:
+    """Greedy line-of-sight shortcutting of a dense route (M, 2) to waypoints (N, 2): a segment
+    may replace part of the route when it crosses no cell dearer than the worst cell it replaces
+    (so it stays free, and no closer to obstacles or further under overhead ones)."""
     keep = [0]
     i = 0
     while i < len(pts) - 1:
         j = i + 1
-        while j + 1 < len(pts) and _segments_ok(grid, free, clearance, pts[i], pts[j + 1],
-                                               float(route_clear[i:j + 2].min())):
+        while j + 1 < len(pts) and _segment_cost_ok(grid, cost, pts[i], pts[j + 1],
+                                                   float(route_cost[i:j + 2].max())):
             j += 1
         keep.append(j)
         i = j
@@ -133,46 +142,46 @@ def _shortcut(grid: OccupancyGrid, free: np.ndarray, clearance: np.ndarray, pts:
 
 
 def plan_path(grid: OccupancyGrid, start: Pose2D, goal: Pose2D, robot_radius: float, *,
-              clearance_margin: float = 0.15, clearance_weight: float = 4.0,
+              overhead: OccupancyGrid | None = None, clearance_margin: float = 0.15,
+              clearance_weight: float = 4.0, overhead_weight: float = 30.0,
               unknown_is_free: bool = False) -> Path | None:
     """A collision-free path for a disc of ``robot_radius`` (m) from ``start`` to ``goal``, or None.
 
     None when the goal is not free (see :func:`goal_free`) or no route exists. A start that is
     not free (the robot already touching the inflated zone) is moved to the nearest free cell
     within one robot radius. Cells closer than ``robot_radius + clearance_margin`` to an obstacle
-    cost up to ``1 + clearance_weight`` per metre, so routes keep some distance when they can.
+    cost up to ``1 + clearance_weight`` per metre, so routes keep some distance when they can;
+    cells within ``robot_radius`` of an ``overhead`` obstacle (see
+    :func:`base_placement.sim.mapping.overhead_grid`) cost ``overhead_weight`` more, so the base
+    only goes under a table top where the goal itself is.
     """
     if not (math.isfinite(robot_radius) and robot_radius > 0):
         raise InvalidParameterError(f"robot_radius must be a positive distance in metres, got {robot_radius!r}")
-    if not goal_free(grid, goal, robot_radius, unknown_is_free):
+    if not goal_free(grid, goal, robot_radius, unknown_is_free) or not grid.contains(start.xy):
         return None
     free = grid.free_cells(robot_radius, unknown_is_free)
-    cost, clearance = _cost_map(grid, free, robot_radius, clearance_margin, clearance_weight, unknown_is_free)
-    goal_cell = grid.world_to_cell(goal.xy)
-    if not free[goal_cell[0], goal_cell[1]]:  # disc free at the goal but its cell centre is not
-        goal_cell = _nearest_free(free, goal_cell, 1.5)
-        if goal_cell is None:
-            return None
-    start_cell = grid.world_to_cell(start.xy)
-    if not grid.contains(start.xy):
-        return None
-    if not free[start_cell[0], start_cell[1]]:
-        start_cell = _nearest_free(free, start_cell, robot_radius / grid.resolution)
-        if start_cell is None:
-            return None
+    cost = _cost_map(grid, free, robot_radius, clearance_margin, clearance_weight, unknown_is_free,
+                     overhead, overhead_weight)
+    cells_at = []
+    for xy, slack in ((start.xy, robot_radius / grid.resolution), (goal.xy, 1.5)):
+        cell = grid.world_to_cell(xy)
+        if not free[cell[0], cell[1]]:  # e.g. the robot already inside the inflated zone
+            cell = _nearest_free(free, cell, slack)
+            if cell is None:
+                return None
+        cells_at.append(tuple(int(v) for v in cell))
     try:
-        route, _ = route_through_array(cost, tuple(int(v) for v in start_cell),
-                                       tuple(int(v) for v in goal_cell),
-                                       fully_connected=True, geometric=True)
+        route, _ = route_through_array(cost, cells_at[0], cells_at[1], fully_connected=True, geometric=True)
     except ValueError:
         return None
     cells = np.asarray(route)
     pts = grid.cell_to_world(cells)
-    pts = np.vstack([start.xy, pts[1:-1], goal.xy]) if len(pts) > 2 else np.vstack([start.xy, goal.xy])
-    route_clear = np.concatenate([[clearance[tuple(start_cell)]], clearance[cells[1:-1, 0], cells[1:-1, 1]],
-                                  [clearance[tuple(goal_cell)]]]) if len(cells) > 2 else \
-        np.array([clearance[tuple(start_cell)], clearance[tuple(goal_cell)]])
-    return Path.through(_shortcut(grid, free, clearance, pts, route_clear), goal)
+    pts[0], pts[-1] = start.xy, goal.xy
+    if len(pts) == 1:
+        pts = np.vstack([start.xy, goal.xy])
+        cells = np.vstack([cells, cells])
+    route_cost = cost[cells[:, 0], cells[:, 1]]
+    return Path.through(_shortcut(grid, cost, pts, route_cost), goal)
 
 
 # -- driving ------------------------------------------------------------------------------------
@@ -288,8 +297,8 @@ def drive(world, path: Path, goal: Pose2D | None = None, *, limits: DriveLimits 
 
 
 def navigate(world, grid: OccupancyGrid, goal: Pose2D, robot_radius: float, *,
-             limits: DriveLimits | None = None, timeout_s: float | None = None,
-             **plan_kwargs) -> NavResult:
+             overhead: OccupancyGrid | None = None, limits: DriveLimits | None = None,
+             timeout_s: float | None = None, **plan_kwargs) -> NavResult:
     """Plan on ``grid`` from the base's current pose to ``goal`` and drive there (see :func:`drive`).
 
     Fails with ``goal_not_free`` when the goal disc is not free in the (inflated) map and
@@ -300,7 +309,7 @@ def navigate(world, grid: OccupancyGrid, goal: Pose2D, robot_radius: float, *,
         return NavResult(False, "goal_not_free", start, 0.0, 0.0,
                          detail=f"goal ({goal.x:.2f}, {goal.y:.2f}) is within {robot_radius:.2f} m of an obstacle")
     wall0 = time.perf_counter()
-    path = plan_path(grid, start, goal, robot_radius, **plan_kwargs)
+    path = plan_path(grid, start, goal, robot_radius, overhead=overhead, **plan_kwargs)
     if path is None:
         return NavResult(False, "no_path", start, 0.0, 0.0, wall_s=time.perf_counter() - wall0,
                          detail=f"no route from ({start.x:.2f}, {start.y:.2f}) to ({goal.x:.2f}, {goal.y:.2f})")
