@@ -6,7 +6,7 @@ import sys
 
 import typer
 
-from base_placement.cli import bench, plan
+from base_placement.cli import bench, plan, sim
 from base_placement.cli.output import EXIT_USAGE, fail
 from base_placement.core.errors import BasePlacementError
 
@@ -19,6 +19,8 @@ app = typer.Typer(
 )
 app.command("plan")(plan.plan_command)
 app.command("bench")(bench.bench_command)
+app.command("demo")(sim.demo_command)
+app.add_typer(sim.sim_app, name="sim")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -138,7 +138,14 @@ class StaticChecker:
         finger_q: float,
         ignore: np.ndarray,
         expected_site: np.ndarray | None = None,
+        keepout: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> StaticCheck:
+        """Check one robot configuration (base yaw rad, arm joints (5,), finger opening m).
+
+        ``keepout`` = (centre (3,), half sizes (3,)), an axis-aligned map-frame box (the perceived
+        object) that every robot geom's bounding sphere must stay ``clearance`` away from; it
+        stands for an object the model's geoms are not allowed to reveal.
+        """
         m, d, idx = self.model, self.scratch, self.index
         d.qpos[:] = self.live.qpos
         d.qpos[idx.base_qpos[2]] = base_yaw
@@ -153,6 +160,13 @@ class StaticChecker:
             m.geom_margin[:] = saved
         site_error = 0.0 if expected_site is None else float(np.linalg.norm(d.site_xpos[idx.grasp_site] - expected_site))
         pair = robot_world_pairs(d, idx.robot_geoms, ignore)
+        if keepout is not None:
+            gap = box_sphere_distance(keepout[0], keepout[1], d.geom_xpos[idx.robot_geoms], m.geom_rbound[idx.robot_geoms])
+            worst = int(np.argmin(gap))
+            if gap[worst] < self.clearance:
+                geom = int(np.nonzero(idx.robot_geoms)[0][worst])
+                name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, geom)
+                return StaticCheck(False, float(gap[worst]), name, "perceived object", site_error)
         if pair.size == 0:
             return StaticCheck(True, math.inf, None, None, site_error)
         dist = pair[:, 2]
@@ -179,3 +193,9 @@ def robot_world_pairs(data: mujoco.MjData, robot_geoms: np.ndarray, ignore: np.n
     other = np.where(r[:, 0], geom[:, 1], geom[:, 0])
     keep = one_robot & ~ignore[other]
     return np.column_stack([robot[keep], other[keep], dist[keep]]).astype(float)
+
+
+def box_sphere_distance(centre: np.ndarray, half: np.ndarray, points: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """Signed gaps (N,) between spheres (points (N, 3), radii (N,)) and an axis-aligned box (m)."""
+    outside = np.maximum(np.abs(points - centre) - half, 0.0)
+    return np.linalg.norm(outside, axis=1) - radii

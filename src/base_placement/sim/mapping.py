@@ -8,7 +8,9 @@ capsules, ellipsoids, at their poses in the MuJoCo model): a cell is occupied (1
 sample falls inside a geom, free (0) when none does and its centre is inside the room, and
 unknown (-1) beyond the walls' outer faces (where a laser inside the room cannot see).
 
-The robot's own geoms are never mapped. Frames: ``map`` (== MuJoCo world), metres.
+The robot's own geoms are never mapped. :func:`overhead_grid` maps a height band instead of a
+plane (what a 3D obstacle layer would add: the table top, chair seats), which navigation uses as
+a cost. Frames: ``map`` (== MuJoCo world), metres.
 """
 
 from __future__ import annotations
@@ -87,22 +89,32 @@ def _cross_section(model: mujoco.MjModel, data: mujoco.MjData, geom_ids: np.ndar
     return hit
 
 
+def room_grid_geometry(room_half: tuple[float, float], resolution: float, margin: float = 0.1
+                       ) -> tuple[tuple[float, float], int, int]:
+    """``(origin, width, height)`` of a grid centred on the room covering it plus ``margin`` m."""
+    nx = int(math.ceil(2.0 * (room_half[0] + margin) / resolution - 1e-9))
+    ny = int(math.ceil(2.0 * (room_half[1] + margin) / resolution - 1e-9))
+    return (-0.5 * nx * resolution, -0.5 * ny * resolution), nx, ny
+
+
 def occupancy_from_model(
     model: mujoco.MjModel, data: mujoco.MjData, room_half: tuple[float, float], *,
     exclude_geoms: np.ndarray | None = None, resolution: float = 0.05,
     z_range: tuple[float, float] = (0.25, 0.25), margin: float = 0.1,
-    samples_per_metre: float = 100.0,
+    samples_per_metre: float = 100.0, like: OccupancyGrid | None = None,
 ) -> OccupancyGrid:
     """Occupancy grid of a compiled model at its current state (see the module docstring).
 
     Cells are occupied where geometry crosses the height band ``z_range`` (a single laser
     height when both ends are equal; see :func:`_cross_section`). ``room_half`` is the room's
     half extent (x, y) including the walls; the grid covers it plus ``margin`` metres on every
-    side, cells outside it are unknown. ``data`` must hold current kinematics.
+    side (or has exactly the geometry of ``like``), cells outside the room are unknown.
+    ``data`` must hold current kinematics.
     """
-    nx = int(math.ceil(2.0 * (room_half[0] + margin) / resolution - 1e-9))
-    ny = int(math.ceil(2.0 * (room_half[1] + margin) / resolution - 1e-9))
-    origin = (-0.5 * nx * resolution, -0.5 * ny * resolution)
+    if like is not None:
+        origin, nx, ny, resolution = like.origin, like.width, like.height, like.resolution
+    else:
+        origin, nx, ny = room_grid_geometry(room_half, resolution, margin)
     k = max(2, int(math.ceil(resolution * samples_per_metre)))
     # Sample points at the centres of a k x k sub-grid of every cell.
     sub = (np.arange(k) + 0.5) / k * resolution
@@ -154,10 +166,12 @@ def occupancy_grid(world_or_scene, resolution: float = 0.05, laser_height: float
 
 
 def overhead_grid(world_or_scene, resolution: float = 0.05,
-                  z_range: tuple[float, float] = (0.30, 1.50)) -> OccupancyGrid:
+                  z_range: tuple[float, float] = (0.30, 1.50), like: OccupancyGrid | None = None
+                  ) -> OccupancyGrid:
     """Obstacles *above* the laser plane, as a robot's 3D (RGB-D) obstacle layer would see them:
     cells covered by geometry anywhere in the height band ``z_range`` (metres), e.g. the table
-    top, chair seats and backs. Same grid geometry and values as :func:`occupancy_grid`.
+    top, chair seats and backs. Same grid geometry and values as :func:`occupancy_grid`, or
+    exactly the geometry (origin, size, resolution) of ``like``.
 
     Navigation uses it as a cost (the base, 0.25 m tall, may reach under a table top at the
     goal, but should not drive under it on the way), not as a hard obstacle.
@@ -168,4 +182,4 @@ def overhead_grid(world_or_scene, resolution: float = 0.05,
         raise InvalidParameterError(f"z_range must be (low, high) heights in metres, got {z_range!r}")
     model, data, scene, exclude = _model_of(world_or_scene)
     return occupancy_from_model(model, data, scene.room.outer_half, exclude_geoms=exclude,
-                                resolution=resolution, z_range=(lo, hi))
+                                resolution=resolution, z_range=(lo, hi), like=like)

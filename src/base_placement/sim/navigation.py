@@ -187,7 +187,13 @@ def plan_path(grid: OccupancyGrid, start: Pose2D, goal: Pose2D, robot_radius: fl
 # -- driving ------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class DriveLimits:
-    """Controller limits and tolerances (m, rad, s)."""
+    """Controller limits and tolerances (m, rad, s).
+
+    Arrival: within ``position_tolerance`` and ``yaw_tolerance`` of the goal while moving slower
+    than ``settle_speed`` (the final approach is proportional, 2.5 / s, so the base usually stops
+    about ``settle_speed / 2.5`` from the goal). Stall: less than ``stall_distance`` of motion
+    within ``stall_window_s`` while commanded to move.
+    """
 
     max_speed: float = 0.5
     max_yaw_rate: float = 1.0
@@ -199,11 +205,12 @@ class DriveLimits:
     control_dt: float = 0.02
     stall_window_s: float = 1.0
     stall_distance: float = 0.02
+    settle_speed: float = 0.02
 
     def __post_init__(self) -> None:
         for name in ("max_speed", "max_yaw_rate", "max_accel", "max_yaw_accel", "lookahead",
                      "position_tolerance", "yaw_tolerance", "control_dt", "stall_window_s",
-                     "stall_distance"):
+                     "stall_distance", "settle_speed"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise InvalidParameterError(f"DriveLimits.{name} must be positive, got {value!r}")
@@ -258,7 +265,7 @@ def drive(world, path: Path, goal: Pose2D | None = None, *, limits: DriveLimits 
         dist = float(np.linalg.norm(goal.xy - p))
         yaw_err = wrap_angle(goal.yaw - pose.yaw)
         speed = float(np.linalg.norm(world.base_velocity()[:2]))
-        if dist <= lim.position_tolerance and abs(yaw_err) <= lim.yaw_tolerance and speed < 0.05:
+        if dist <= lim.position_tolerance and abs(yaw_err) <= lim.yaw_tolerance and speed < lim.settle_speed:
             reason, detail = None, ""
             break
         s_prog = _project(wp, cum, p, s_prog)
@@ -266,7 +273,7 @@ def drive(world, path: Path, goal: Pose2D | None = None, *, limits: DriveLimits 
         target = goal.xy if cum[-1] - s_prog <= lim.lookahead else _point_at(wp, cum, s_prog + lim.lookahead)
         to_target = target - p
         n = float(np.linalg.norm(to_target))
-        v_mag = min(lim.max_speed, math.sqrt(2.0 * 0.8 * lim.max_accel * remaining), 2.0 * dist)
+        v_mag = min(lim.max_speed, math.sqrt(2.0 * 0.8 * lim.max_accel * remaining), 2.5 * dist)
         v_des = to_target / n * v_mag if n > 1e-9 else np.zeros(2)
         w_des = float(np.clip(min(lim.max_yaw_rate, math.sqrt(2.0 * 0.8 * lim.max_yaw_accel * abs(yaw_err)),
                                   3.0 * abs(yaw_err)) * np.sign(yaw_err), -lim.max_yaw_rate, lim.max_yaw_rate))

@@ -274,11 +274,12 @@ def plan_grasp(ctx: _Context, pose: Pose2D, target: np.ndarray, size: np.ndarray
     if width > spec.max_opening - 0.02:
         raise _Abort("unreachable", f"object {width:.3f} m wide does not fit the {spec.max_opening:.3f} m gripper")
     closed = max(0.0, width / 2 - spec.pad_gap_closed - 0.004)
+    keepout = (target, np.array([max(size[0], size[1]) / 2, max(size[0], size[1]) / 2, size[2] / 2]))
     checker = StaticChecker(ctx.model, ctx.data, ctx.index, params.clearance_m)
     reasons: list[str] = []
     for kind in kinds:
         for goal in grasp_targets(kind, float(local[0]), target, size, params, spec):
-            plan = _plan_candidate(ctx, checker, pose, kind, goal, closed, check_collisions, reasons)
+            plan = _plan_candidate(ctx, checker, pose, kind, goal, closed, keepout, check_collisions, reasons)
             if plan is not None:
                 return plan
     why = "; ".join(dict.fromkeys(reasons)) or "no inverse kinematics solution"
@@ -286,16 +287,21 @@ def plan_grasp(ctx: _Context, pose: Pose2D, target: np.ndarray, size: np.ndarray
 
 
 def _plan_candidate(ctx: _Context, checker: StaticChecker, pose: Pose2D, kind: GraspKind, goal: PlaneTarget,
-                    closed: float, check_collisions: bool, reasons: list[str]) -> GraspPlan | None:
+                    closed: float, keepout: tuple[np.ndarray, np.ndarray], check_collisions: bool,
+                    reasons: list[str]) -> GraspPlan | None:
     spec, params = ctx.spec, ctx.params
     pre = goal.backed_off(params.pregrasp_distance)
-    up = goal.shifted(dz=params.lift_distance)
     for q_grasp in plane_ik(spec, goal):
         branch = q_grasp[1]
-        q_pre, q_up = _same_branch(spec, pre, branch), _same_branch(spec, up, branch)
-        if q_pre is None or q_up is None:
+        q_pre = _same_branch(spec, pre, branch)
+        # Lift the full distance if the lift stroke allows, else as much as it does (>= 6 cm).
+        lifts = [dz for dz in (params.lift_distance, 0.8 * params.lift_distance, 0.6 * params.lift_distance)
+                 if _same_branch(spec, goal.shifted(dz=dz), branch) is not None]
+        if q_pre is None or not lifts:
             reasons.append(f"{kind}: pre-grasp or lift out of reach")
             continue
+        up = goal.shifted(dz=lifts[0])
+        q_up = _same_branch(spec, up, branch)
         approach = _cartesian(spec, pre, goal, branch, params)
         lift = _cartesian(spec, goal, up, branch, params)
         if approach is None or lift is None:
@@ -303,12 +309,12 @@ def _plan_candidate(ctx: _Context, checker: StaticChecker, pose: Pose2D, kind: G
             continue
         open_ = spec.finger_stroke
         start = np.append(ctx.data.qpos[ctx.index.arm_qpos], ctx.data.qpos[ctx.index.finger_qpos[0]])
-        for raised in (False, True):
-            to_pre = _to_pregrasp(spec, params, start, np.append(q_pre, open_), raised)
+        for mode in ("direct", "staged", "raised"):
+            to_pre = _to_pregrasp(spec, params, start, np.append(q_pre, open_), mode)
             retract = _interpolate(np.append(q_up, closed), np.append(_carry(spec, q_up, goal.beta), closed), params)
             plan = GraspPlan(kind, goal.beta, pose.yaw, to_pre, _with_finger(approach, open_),
                              _with_finger(lift, closed), retract, closed)
-            problem = _verify(ctx, checker, pose, plan, goal, check_collisions)
+            problem = _verify(ctx, checker, pose, plan, goal, check_collisions, keepout)
             if problem is None:
                 return plan
             reasons.append(f"{kind}: {problem}")
@@ -348,14 +354,18 @@ def _carry(spec: hsr.HSRSpec, q_up: np.ndarray, beta: float) -> np.ndarray:
     return np.array([q_up[0], -theta, 0.0, theta - math.pi / 2 - beta, 0.0])
 
 
-def _to_pregrasp(spec: hsr.HSRSpec, params: PickupParams, start: np.ndarray, goal: np.ndarray, raised: bool) -> np.ndarray:
-    """Stow -> pre-grasp in stages: lift first, then swing the arm, then settle the lift.
+def _to_pregrasp(spec: hsr.HSRSpec, params: PickupParams, start: np.ndarray, goal: np.ndarray,
+                 mode: Literal["direct", "staged", "raised"]) -> np.ndarray:
+    """Joint path from the current arm pose to pre-grasp; rows are (5 arm joints, finger).
 
-    With ``raised`` the swing happens at the top of the lift stroke (for when the direct one
-    would sweep the hand through the table). Rows are (5 arm joints, finger).
+    ``direct``: one joint-space line (fastest). ``staged``: lift first, then swing the arm.
+    ``raised``: lift to the top of the stroke, swing there, then come down (for when the others
+    would sweep the hand through the table). The static check picks the first that is clear.
     """
+    if mode == "direct":
+        return _interpolate(start, goal, params)
     top = spec.arm_lift_range[1] - 0.005
-    high = top if raised else max(start[0], goal[0])
+    high = top if mode == "raised" else max(start[0], goal[0])
     a = start.copy()
     a[0] = high
     b = goal.copy()
@@ -376,8 +386,12 @@ def _interpolate(a: np.ndarray, b: np.ndarray, params: PickupParams, min_duratio
 
 
 def _verify(ctx: _Context, checker: StaticChecker, pose: Pose2D, plan: GraspPlan, goal: PlaneTarget,
-            check_collisions: bool) -> str | None:
-    """None if the plan is clear, else what is wrong with it."""
+            check_collisions: bool, keepout: tuple[np.ndarray, np.ndarray]) -> str | None:
+    """None if the plan is clear, else what is wrong with it.
+
+    Every other row of every path is checked against the non-object world geoms; the reach path
+    (stow to pre-grasp) must also keep the robot's bounding spheres off the perceived object box.
+    """
     expected = _site_in_map(ctx.spec, pose, goal)
     q_grasp = plan.approach[-1]
     site = checker.check(pose.yaw, q_grasp[:5], q_grasp[5], ctx.ignore, expected)
@@ -387,14 +401,11 @@ def _verify(ctx: _Context, checker: StaticChecker, pose: Pose2D, plan: GraspPlan
         return None
     for name, path in (("reach", plan.to_pregrasp), ("approach", plan.approach), ("lift", plan.lift),
                        ("retract", plan.retract)):
-        for row in path[:: 2] if len(path) > 2 else path:
-            result = checker.check(pose.yaw, row[:5], row[5], ctx.ignore)
+        box = keepout if name == "reach" else None
+        for row in np.vstack([path[::2], path[-1:]]):
+            result = checker.check(pose.yaw, row[:5], row[5], ctx.ignore, keepout=box)
             if not result.clear:
                 return f"{name} brings {result.robot_geom} within {result.min_dist:+.3f} m of {result.world_geom}"
-        last = path[-1]
-        result = checker.check(pose.yaw, last[:5], last[5], ctx.ignore)
-        if not result.clear:
-            return f"{name} brings {result.robot_geom} within {result.min_dist:+.3f} m of {result.world_geom}"
     return None
 
 

@@ -1,0 +1,107 @@
+"""``base-placement demo`` and ``base-placement sim export``: the MuJoCo backend from the CLI."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.table import Table
+
+from base_placement.cli.output import EXIT_FAILED, err, out, print_json
+
+sim_app = typer.Typer(help="The MuJoCo simulation backend.", no_args_is_help=True)
+
+
+def _check_cell(cell: tuple[int, int]) -> tuple[int, int]:
+    from base_placement.sim.scene import cell_position
+
+    cell_position(*cell)  # raises a named error for a cell off the paper's 3 x 4 grid
+    return (int(cell[0]), int(cell[1]))
+
+
+def demo_command(
+    cell: tuple[int, int] = typer.Option((1, 0), "--cell", help="Paper grid cell X Y (x 0..2 across, y 0..3 along the table)."),
+    approach: str = typer.Option("proposed", "--approach", help="proposed (Algorithms 1+2) or baseline (fixed goal by the short edge)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the start pose and everything random."),
+    out_dir: Optional[Path] = typer.Option(Path("out/demo"), "--out", help="Directory for figures."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
+) -> None:
+    """Run the whole workflow in simulation: sense, plan stand points, drive, pick up."""
+    from base_placement.sim.workflow import DemoConfig, run_demo
+
+    config = DemoConfig(cell=_check_cell(cell), approach=approach, seed=seed, out=out_dir)
+    attempts_seen = []
+    with err.status("starting") as status:
+        report = run_demo(
+            config, on_stage=lambda name: status.update(f"stage: {name}"),
+            on_attempt=lambda a: (attempts_seen.append(a), status.update(
+                f"navigation to ({a.goal.x:.2f}, {a.goal.y:.2f}) {'ok' if a.navigated else 'failed'}")))
+    doc = report.as_dict()
+    if as_json:
+        print_json(doc)
+    else:
+        _print_report(doc)
+    if not report.success:
+        raise typer.Exit(EXIT_FAILED)
+
+
+def _print_report(doc: dict) -> None:
+    o = doc["object"]
+    out.print(f"[bold]demo[/bold]: cell {tuple(doc['cell'])}, approach {doc['approach']}, seed {doc['seed']}")
+    out.print(f"object at ({o['position'][0]:.3f}, {o['position'][1]:.3f}, {o['position'][2]:.3f}) m, "
+              f"size {o['size'][0]:.3f} x {o['size'][1]:.3f} m "
+              f"[yellow](position and size from the {o['source']}, not perception)[/yellow]")
+    cloud = doc["cloud"]
+    out.print(f"head camera cloud: {cloud['points']} points ({cloud['dropped_invalid']} invalid pixels dropped)"
+              + (", [yellow]ray-cast fallback (no GL)[/yellow]" if cloud["raycast_fallback"] else ""))
+    if doc["candidates"] is not None and doc["approach"] == "proposed":
+        out.print(f"stand-point candidates: {doc['candidates']}")
+    stages = Table(title="stages")
+    stages.add_column("stage")
+    stages.add_column("wall time", justify="right")
+    for name, seconds in doc["timings_s"].items():
+        stages.add_row(name, f"{seconds:.2f} s")
+    out.print(stages)
+    attempts = Table(title="navigation attempts (Algorithm 2)")
+    for col in ("#", "goal x", "goal y", "goal yaw (deg)", "navigated"):
+        attempts.add_column(col, justify="right")
+    for i, a in enumerate(doc["attempts"], 1):
+        g = a["goal"]
+        attempts.add_row(str(i), f"{g['x']:.3f}", f"{g['y']:.3f}", f"{math.degrees(g['yaw']):.1f}",
+                         "yes" if a["navigated"] else "[red]no[/red]")
+    out.print(attempts)
+    p = doc["pickup"]
+    if doc["success"]:
+        out.print(f"[bold green]success[/bold green]: {p['grasp']} grasp, lifted {p['lift_height_m'] * 100:.1f} cm")
+    else:
+        detail = f" ({p['detail']})" if p and p.get("detail") else ""
+        out.print(f"[bold red]failed[/bold red]: {doc['failure_reason']}{detail}")
+    for f in doc["figures"]:
+        out.print(f"figure: {f}")
+
+
+@sim_app.command("export")
+def export_command(
+    out_dir: Path = typer.Option(..., "--out", help="Directory to write the files to."),
+    cell: tuple[int, int] = typer.Option((1, 0), "--cell", help="Paper grid cell X Y."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the start pose."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
+) -> None:
+    """Write map, RGB-D frame, camera, cloud and ground truth for `base-placement plan`."""
+    from base_placement.sim.export import export_scene
+
+    with err.status("exporting the simulated scene"):
+        doc = export_scene(out_dir, cell=_check_cell(cell), seed=seed)
+    if as_json:
+        print_json(doc)
+        return
+    for f in doc["files"]:
+        out.print(f"wrote {f}")
+    p, s = doc["object"]["position"], doc["object"]["size"]
+    out.print("plan on it with:\n  base-placement plan "
+              f"--map {out_dir}/map.yaml --cloud {out_dir}/cloud.ply "
+              f"--object {p[0]:.4f} {p[1]:.4f} {p[2]:.4f} --object-size {s['width']:.3f} {s['height']:.3f} "
+              f"--robot-pose {doc['robot_start']['x']:.3f} {doc['robot_start']['y']:.3f} {doc['robot_start']['yaw']:.3f}",
+              soft_wrap=True)

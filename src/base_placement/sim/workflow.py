@@ -1,0 +1,178 @@
+"""The simulated pick workflow behind ``base-placement demo``: scene -> sensing -> Algorithm 1 ->
+Algorithm 2 on the MuJoCo robot -> report.
+
+Stages (each timed): build the world with the object in a cell and the robot at a seeded start,
+map it (laser-height occupancy grid), point the head at the table and capture RGB-D, back-project
+the depth into a map-frame cloud, plan stand points (proposed) or take the paper's fixed goal by
+the short edge (baseline), then execute Algorithm 2 with :class:`~base_placement.sim.robot.SimRobot`.
+The object's position and size come from the simulator until the perception stage exists
+(``object_source = "simulator"``): the pipeline is honest about that in its report.
+"""
+
+from __future__ import annotations
+
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterator, Literal
+
+import numpy as np
+
+from base_placement.core.errors import InvalidParameterError
+from base_placement.core.executor import Attempt, PickOutcome, pick_with_fallback
+from base_placement.core.params import PlannerParams
+from base_placement.core.planner import PlacementPlan, plan_placements
+from base_placement.core.pose import Pose2D
+from base_placement.core.ranking import rank_candidates
+
+Approach = Literal["proposed", "baseline"]
+APPROACHES = ("proposed", "baseline")
+
+
+@dataclass(frozen=True)
+class DemoConfig:
+    """What to run: the object's cell, the approach, the seed and where to write figures."""
+
+    cell: tuple[int, int] = (1, 0)
+    approach: Approach = "proposed"
+    seed: int = 0
+    out: Path | None = None
+    params: PlannerParams = field(default_factory=PlannerParams)
+    localization_noise: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if self.approach not in APPROACHES:
+            raise InvalidParameterError(
+                f"approach must be one of {', '.join(APPROACHES)}, got {self.approach!r}")
+
+
+@dataclass(frozen=True)
+class DemoReport:
+    """Everything the demo found and did (map frame, metres, seconds of wall time)."""
+
+    config: DemoConfig
+    start_pose: Pose2D
+    object_position: np.ndarray
+    object_size: tuple[float, float]
+    object_source: str
+    cloud_points: int
+    dropped_points: int
+    plan: PlacementPlan | None
+    outcome: PickOutcome
+    timings_s: dict[str, float]
+    figures: tuple[str, ...]
+    raycast: bool
+
+    @property
+    def success(self) -> bool:
+        return self.outcome.success
+
+    def as_dict(self) -> dict:
+        """The ``--json`` document of ``base-placement demo``."""
+        pickup = self.outcome.pickup_result
+        return {
+            "success": self.success,
+            "approach": self.config.approach,
+            "cell": list(self.config.cell),
+            "seed": self.config.seed,
+            "attempts": [{"goal": a.goal.as_dict(), "navigated": a.navigated,
+                          "start": a.start.as_dict(), "cost": a.cost}
+                         for a in self.outcome.attempts],
+            "failure_reason": self.outcome.failure_reason,
+            "pickup": None if pickup is None else {
+                "success": bool(pickup), "reason": getattr(pickup, "reason", None),
+                "grasp": getattr(pickup, "grasp", None),
+                "lift_height_m": getattr(pickup, "lift_height_m", None),
+                "detail": getattr(pickup, "detail", None)},
+            "object": {"position": [float(v) for v in self.object_position],
+                       "size": list(self.object_size), "source": self.object_source},
+            "start_pose": self.start_pose.as_dict(),
+            "candidates": None if self.plan is None else len(self.plan.candidates),
+            "cloud": {"points": self.cloud_points, "dropped_invalid": self.dropped_points,
+                      "raycast_fallback": self.raycast},
+            "timings_s": self.timings_s,
+            "figures": list(self.figures),
+        }
+
+
+class _Stages:
+    """Times named stages and reports them to an optional callback."""
+
+    def __init__(self, on_stage: Callable[[str], None] | None) -> None:
+        self.timings: dict[str, float] = {}
+        self.on_stage = on_stage
+
+    @contextmanager
+    def __call__(self, name: str) -> Iterator[None]:
+        if self.on_stage:
+            self.on_stage(name)
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.timings[name] = time.perf_counter() - t0
+
+
+def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = None,
+             on_attempt: Callable[[Attempt], None] | None = None) -> DemoReport:
+    """Run the whole simulated workflow once and return its report (figures in ``config.out``)."""
+    from base_placement.sim import camera as sim_camera
+    from base_placement.sim.mapping import occupancy_grid
+    from base_placement.sim.robot import SimRobot
+    from base_placement.sim.scene import BASELINE_GOAL, default_scene, start_pose
+    from base_placement.sim.world import build_world
+
+    stage = _Stages(on_stage)
+    with stage("scene"):
+        scene = default_scene(cell=config.cell, seed=config.seed)
+        start = start_pose(config.seed, scene)
+        world = build_world(scene, robot_start=start, seed=config.seed)
+    with stage("map"):
+        grid = occupancy_grid(world)
+    robot = SimRobot(world, grid, seed=config.seed, localization_noise=config.localization_noise)
+    with stage("capture"):
+        sim_camera.look_at(world, _table_centre(scene))
+        frame = robot.capture()
+        cloud, dropped = frame.point_cloud()
+    # Until perception lands the object's pose and size come from the simulator.
+    obj = world.object_position(scene.target.name)
+    size = (float(scene.target.size[0]), float(scene.target.size[2]))
+
+    plan = None
+    with stage("plan"):
+        plan = plan_placements(object_position=obj, object_size=size, cloud=cloud, grid=grid,
+                               params=config.params)
+    candidates = plan.candidates if config.approach == "proposed" else [BASELINE_GOAL]
+    with stage("execute"):
+        outcome = pick_with_fallback(candidates, obj, robot, on_attempt=on_attempt)
+
+    figures: list[str] = []
+    if config.out is not None:
+        with stage("figures"):
+            figures = _write_figures(config.out, plan, grid, cloud, frame, world, start, obj,
+                                     sim_camera.render_overview(world), config)
+    return DemoReport(config, start, obj, size, "simulator", int(len(cloud)), int(dropped), plan,
+                      outcome, stage.timings, tuple(figures), bool(frame.raycast))
+
+
+def _table_centre(scene) -> np.ndarray:
+    cx, cy = scene.table.centre
+    return np.array([cx, cy, scene.table.height])
+
+
+def _write_figures(out: Path, plan, grid, cloud, frame, world, start, obj, overview, config) -> list[str]:
+    from base_placement.io.images import save_depth_preview, save_rgb
+    from base_placement.viz.planning_figure import plot_plan
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    best = rank_candidates(plan.candidates, obj, start)[0] if plan.candidates else None
+    title = f"cell {tuple(config.cell)}, {config.approach}, seed {config.seed}"
+    paths = [
+        plot_plan(plan, grid, cloud, out / "plan.png", robot_pose=start, best=best, title=title),
+        save_rgb(frame.rgb, out / "head_rgb.png"),
+        save_depth_preview(frame.depth, out / "head_depth.png"),
+        save_rgb(overview, out / "end_state.png"),
+    ]
+    return [str(p) for p in paths]
