@@ -79,9 +79,24 @@ class NavResult:
 
 
 # -- planning -----------------------------------------------------------------------------------
-def goal_free(grid: OccupancyGrid, goal: Pose2D, robot_radius: float, unknown_is_free: bool = False) -> bool:
-    """Is a disc of ``robot_radius`` at the goal position free in ``grid``?"""
-    return bool(grid.discs_free(goal.xy[None, :], robot_radius, unknown_is_free)[0])
+def goal_free(grid: OccupancyGrid, goal: Pose2D, robot_radius: float, unknown_is_free: bool = False,
+              overhead: OccupancyGrid | None = None,
+              overhead_footprint: tuple[float, float, float] | None = None) -> bool:
+    """Is the robot's footprint at ``goal`` free?
+
+    The base disc of ``robot_radius`` at the goal position must be free in ``grid`` (the laser
+    map). With ``overhead`` and ``overhead_footprint = (x, y, r)`` (a disc in the base frame, e.g.
+    the torso), that disc at the goal pose must also be clear of overhead obstacles (so a goal
+    under the table top is rejected while one with only the low base reaching under it is not).
+    """
+    if not bool(grid.discs_free(goal.xy[None, :], robot_radius, unknown_is_free)[0]):
+        return False
+    if overhead is None or overhead_footprint is None:
+        return True
+    fx, fy, fr = overhead_footprint
+    c, s = math.cos(goal.yaw), math.sin(goal.yaw)
+    centre = np.array([[goal.x + c * fx - s * fy, goal.y + s * fx + c * fy]])
+    return bool(overhead.discs_free(centre, fr, unknown_is_free=True)[0])
 
 
 def _cost_map(grid: OccupancyGrid, free: np.ndarray, robot_radius: float, margin: float,
@@ -304,15 +319,19 @@ def drive(world, path: Path, goal: Pose2D | None = None, *, limits: DriveLimits 
 
 
 def navigate(world, grid: OccupancyGrid, goal: Pose2D, robot_radius: float, *,
-             overhead: OccupancyGrid | None = None, limits: DriveLimits | None = None,
-             timeout_s: float | None = None, **plan_kwargs) -> NavResult:
+             overhead: OccupancyGrid | None = None,
+             overhead_footprint: tuple[float, float, float] | None = None,
+             limits: DriveLimits | None = None, timeout_s: float | None = None,
+             **plan_kwargs) -> NavResult:
     """Plan on ``grid`` from the base's current pose to ``goal`` and drive there (see :func:`drive`).
 
-    Fails with ``goal_not_free`` when the goal disc is not free in the (inflated) map and
-    ``no_path`` when no route exists, without moving the robot.
+    Fails with ``goal_not_free`` when the goal footprint is not free (see :func:`goal_free`)
+    and ``no_path`` when no route exists, without moving the robot. ``overhead`` (optional) is
+    both a path cost and, with ``overhead_footprint``, part of the goal check.
     """
     start = world.base_pose()
-    if not goal_free(grid, goal, robot_radius, plan_kwargs.get("unknown_is_free", False)):
+    if not goal_free(grid, goal, robot_radius, plan_kwargs.get("unknown_is_free", False),
+                     overhead, overhead_footprint):
         return NavResult(False, "goal_not_free", start, 0.0, 0.0,
                          detail=f"goal ({goal.x:.2f}, {goal.y:.2f}) is within {robot_radius:.2f} m of an obstacle")
     wall0 = time.perf_counter()

@@ -405,7 +405,7 @@ def _verify(ctx: _Context, checker: StaticChecker, pose: Pose2D, plan: GraspPlan
         for row in np.vstack([path[::2], path[-1:]]):
             result = checker.check(pose.yaw, row[:5], row[5], ctx.ignore, keepout=box)
             if not result.clear:
-                return f"{name} brings {result.robot_geom} within {result.min_dist:+.3f} m of {result.world_geom}"
+                return f"{name} brings {result.robot_geom} too close to {result.world_geom}"
     return None
 
 

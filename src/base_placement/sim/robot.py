@@ -65,8 +65,12 @@ class SimRobot:
             navigation (see the module docstring). Default: no error.
         robot_radius: disc radius used for planning and goal checks (default: base radius +
             0.03 m).
-        overhead: grid of obstacles above the laser plane used as a navigation cost (default:
-            :func:`~base_placement.sim.mapping.overhead_grid` of the world; ``False`` for none).
+        overhead: grid of obstacles above the laser plane (default:
+            :func:`~base_placement.sim.mapping.overhead_grid` of the world as built, as the
+            robot's 3D obstacle layer would see it; ``False`` for none), used as a path cost and
+            to reject goals that put the torso under an overhead obstacle (a table top).
+        overhead_footprint: (x, y, r) disc in the base frame checked against ``overhead`` at the
+            goal (default: the torso from the robot spec, radius + 0.02 m).
         limits: navigation controller limits and tolerances.
         nav_timeout_s: simulated time budget per navigation (default: from the path length).
         pickup_kwargs: extra keyword arguments for :func:`base_placement.sim.pickup.pickup`.
@@ -78,6 +82,7 @@ class SimRobot:
     localization_noise: tuple[float, float] = (0.0, 0.0)
     robot_radius: float | None = None
     overhead: OccupancyGrid | bool | None = None
+    overhead_footprint: tuple[float, float, float] | None = None
     limits: DriveLimits | None = None
     nav_timeout_s: float | None = None
     pickup_kwargs: dict = field(default_factory=dict)
@@ -100,6 +105,10 @@ class SimRobot:
             self.overhead = overhead_grid(self.world, like=self.grid)
         elif self.overhead is False:
             self.overhead = None
+        if self.overhead_footprint is None:
+            spec = self.world.spec
+            self.overhead_footprint = (float(getattr(spec, "torso_x", -0.05)), 0.0,
+                                       float(getattr(spec, "torso_radius", 0.075)) + 0.02)
         self._rng = np.random.default_rng(self.seed)
         self._error = Pose2D(0.0, 0.0, 0.0)  # true pose - believed pose (map frame)
         self._pickups = 0
@@ -135,7 +144,7 @@ class SimRobot:
         it does not arrive within tolerance and time (see :attr:`last_nav` for the reason).
         """
         t0, wall0 = self.world.time, time.perf_counter()
-        if not goal_free(self.grid, goal, self.robot_radius):
+        if not goal_free(self.grid, goal, self.robot_radius, False, self.overhead, self.overhead_footprint):
             result = NavResult(False, "goal_not_free", self.current_pose(), 0.0, 0.0,
                                detail=f"goal ({goal.x:.2f}, {goal.y:.2f}) is not free in the map")
         else:
@@ -144,8 +153,8 @@ class SimRobot:
             belief_error = Pose2D(*noise) if (sx > 0 or syaw > 0) else Pose2D(0.0, 0.0, 0.0)
             true_goal = Pose2D(goal.x + belief_error.x, goal.y + belief_error.y,
                                wrap_angle(goal.yaw + belief_error.yaw))
-            result = navigate(self.world, self.grid, true_goal, self.robot_radius,
-                              overhead=self.overhead, limits=self.limits, timeout_s=self.nav_timeout_s)
+            result = navigate(self.world, self.grid, true_goal, self.robot_radius, overhead=self.overhead,
+                              limits=self.limits, timeout_s=self.nav_timeout_s)
             if result.success:
                 self._error = belief_error
         self.last_nav = result

@@ -1,0 +1,52 @@
+"""The simulated demo end to end, through the CLI's JSON, for a near cell with both approaches."""
+
+import json
+
+import pytest
+
+from base_placement.cli.main import main
+
+
+def run_demo(capsys, tmp_path, *args):
+    code = main(["demo", "--json", "--out", str(tmp_path), *args])
+    return code, json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.parametrize("approach", ["proposed", "baseline"])
+def test_demo_near_cell_succeeds_with_both_approaches(capsys, tmp_path, approach):
+    code, doc = run_demo(capsys, tmp_path, "--cell", "1", "0", "--approach", approach, "--seed", "0")
+    assert code == 0 and doc["success"] is True and doc["failure_reason"] is None
+    assert doc["approach"] == approach and doc["cell"] == [1, 0]
+    assert doc["object"]["source"] == "simulator"
+    assert doc["attempts"] and doc["attempts"][-1]["navigated"] is True
+    assert doc["pickup"]["lift_height_m"] >= 0.05
+    assert set(doc["timings_s"]) >= {"scene", "map", "capture", "plan", "execute", "figures"}
+    assert sorted(p.split("/")[-1] for p in doc["figures"]) == [
+        "end_state.png", "head_depth.png", "head_rgb.png", "plan.png"]
+    if approach == "baseline":
+        goal = doc["attempts"][0]["goal"]
+        assert len(doc["attempts"]) == 1 and goal["y"] < -0.9  # the fixed goal by the short edge
+    else:
+        assert doc["candidates"] >= 1
+
+
+def test_far_cell_baseline_fails_and_exits_1(capsys, tmp_path):
+    code, doc = run_demo(capsys, tmp_path, "--cell", "1", "3", "--approach", "baseline")
+    assert code == 1 and doc["success"] is False
+    assert doc["failure_reason"] in {"unreachable", "collision", "dropped", "timeout"}
+
+
+def test_demo_is_reproducible(capsys, tmp_path):
+    _, a = run_demo(capsys, tmp_path, "--cell", "2", "1", "--seed", "4")
+    _, b = run_demo(capsys, tmp_path, "--cell", "2", "1", "--seed", "4")
+    assert a["attempts"] == b["attempts"] and a["pickup"] == b["pickup"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--cell", "3", "0"], "cx"),
+    (["--approach", "teleport"], "approach"),
+])
+def test_demo_bad_input_exits_2(capsys, args, message):
+    code = main(["demo", *args])
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and "Traceback" not in err
