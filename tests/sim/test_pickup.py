@@ -62,6 +62,11 @@ def test_top_grasp_from_a_good_stand_point() -> None:
     assert pose.yaw == pytest.approx(arm_plane_yaw(pose.xy, OBJECT[:2], SPEC), abs=0.01)
     assert 0 < result.duration_s < PickupParams().time_budget_s
     assert wall < 3.0
+    # The head camera's optical axis points at where the object stood.
+    idx = hsr.robot_index(world.model)
+    axis = (world.data.cam_xmat[idx.camera].reshape(3, 3) @ hsr.MUJOCO_CAMERA_TO_OPTICAL)[:, 2]
+    to_object = OBJECT - world.data.cam_xpos[idx.camera]
+    assert math.degrees(math.acos(axis @ to_object / np.linalg.norm(to_object))) < 3.0
 
 
 def test_side_grasp_beyond_top_reach() -> None:

@@ -123,6 +123,10 @@ def _renderer(world: World, width: int, height: int):
         _gl_state["failed"] = True
         _warn_fallback("MUJOCO_GL=disable")
         return None
+    vis = world.model.vis.global_
+    if width > vis.offwidth or height > vis.offheight:
+        raise InvalidParameterError(
+            f"image {width} x {height} exceeds the offscreen buffer {vis.offwidth} x {vis.offheight}")
     cache = _renderers.setdefault(world, {})
     key = (width, height)
     if key not in cache:

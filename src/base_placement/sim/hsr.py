@@ -22,7 +22,10 @@ matching top-level elements of the world's MJCF::
 start pose, the arm in the stowed pose and every position actuator's ``ctrl`` on its joint (the
 start pose *is* the initial qpos of ``base_x``, ``base_y``, ``base_yaw``).
 :func:`robot_index` gives the qpos/qvel/actuator indices; :func:`robot_geom_mask` tells robot
-geoms from world geoms.
+geoms from world geoms. :func:`standalone_robot_xml` is the robot on a bare floor and
+:func:`bench_world_xml` the robot plus a stand-in table and box (robot tests only; the real room
+is ``world.py``'s). :func:`base_placement.sim.pickup.pickup` needs a world with ``.model`` and
+``.data`` (and uses ``.spec`` if it is an :class:`HSRSpec`).
 
 Facts the world must respect
 ----------------------------

@@ -8,7 +8,8 @@ capsules, ellipsoids, at their poses in the MuJoCo model): a cell is occupied (1
 sample falls inside a geom, free (0) when none does and its centre is inside the room, and
 unknown (-1) beyond the walls' outer faces (where a laser inside the room cannot see).
 
-The robot's own geoms are never mapped. :func:`overhead_grid` maps a height band instead of a
+Planes, meshes and height fields are not mapped (the scene has none above the floor); the
+robot's own geoms never are. :func:`overhead_grid` maps a height band instead of a
 plane (what a 3D obstacle layer would add: the table top, chair seats), which navigation uses as
 a cost. Frames: ``map`` (== MuJoCo world), metres.
 """

@@ -336,9 +336,10 @@ def _cartesian(spec: hsr.HSRSpec, a: PlaneTarget, b: PlaneTarget, flex: float, p
     qs = []
     for t in np.linspace(0.0, 1.0, n):
         q = _same_branch(spec, PlaneTarget(a.s + t * (b.s - a.s), a.z + t * (b.z - a.z), a.beta), flex)
-        if q is None:
+        if q is None or (qs and abs(q[1] - flex) > 0.35):  # out of reach, or a jump to the other branch
             return None
         qs.append(q)
+        flex = q[1]
     step = 0.01 / params.cartesian_speed  # seconds per centimetre
     return np.concatenate([_interpolate(p, q, params, min_duration=step) for p, q in zip(qs[:-1], qs[1:])])
 
@@ -496,7 +497,7 @@ def _turn_base(ctx: _Context, yaw: float) -> None:
     raise _Abort("timeout", "base did not reach the grasp heading")
 
 
-def _close_gripper(ctx: _Context, plan: GraspPlan) -> None:
+def _close_gripper(ctx: _Context) -> None:
     idx = ctx.index
     ctx.data.ctrl[idx.gripper_ctrl] = 0.0
     for tick in range(int(1.0 / ctx.params.control_dt)):
@@ -510,7 +511,7 @@ def _close_gripper(ctx: _Context, plan: GraspPlan) -> None:
 def _execute(ctx: _Context, plan: GraspPlan) -> None:
     _track(ctx, plan.to_pregrasp, "reach")
     _track(ctx, plan.approach, "approach")
-    _close_gripper(ctx, plan)
+    _close_gripper(ctx)
     closing = np.column_stack([plan.lift[:, :5], np.zeros(len(plan.lift))])  # keep squeezing
     _track(ctx, closing, "lift")
     retract = np.column_stack([plan.retract[:, :5], np.zeros(len(plan.retract))])

@@ -42,12 +42,14 @@ class PhysicsOptions:
                 f'cone="{self.cone}" impratio="{self.impratio:.6g}"/>')
 
 
-def world_xml(scene: Scene, robot=None, options: PhysicsOptions | None = None) -> str:
+def world_xml(scene: Scene, robot=None, options: PhysicsOptions | None = None,
+              extra_worldbody: str = "") -> str:
     """The complete MJCF document for ``scene`` plus an optional robot fragment.
 
     ``robot`` is any object with string attributes ``assets``, ``defaults``, ``worldbody``,
     ``actuators``, ``equality``, ``contact`` and ``sensors`` (children of the MJCF sections of
-    those names), e.g. :func:`base_placement.sim.hsr.robot_mjcf`. World geoms keep MuJoCo's
+    those names), e.g. :func:`base_placement.sim.hsr.robot_mjcf`. ``extra_worldbody`` is
+    appended to the world body (markers, probes). World geoms keep MuJoCo's
     default ``contype=1 conaffinity=1`` so the robot's geoms (``contype=2 conaffinity=1``) hit them.
     """
     options = options or PhysicsOptions()
@@ -60,7 +62,7 @@ def world_xml(scene: Scene, robot=None, options: PhysicsOptions | None = None) -
         f'<visual>{frag.visual}</visual>'
         f'<asset>{frag.assets}{part("assets")}</asset>'
         f'<default>{part("defaults")}</default>'
-        f'<worldbody>{frag.worldbody}{part("worldbody")}</worldbody>'
+        f'<worldbody>{frag.worldbody}{part("worldbody")}{extra_worldbody}</worldbody>'
         f'<actuator>{part("actuators")}</actuator>'
         f'<equality>{part("equality")}</equality>'
         f'<contact>{part("contact")}</contact>'
@@ -204,14 +206,15 @@ class World:
 
 
 def build_world(scene: Scene | None = None, spec=None, robot_start: Pose2D | None = None,
-                seed: int = 0, settle_s: float = 0.3) -> World:
+                seed: int = 0, settle_s: float = 0.3, extra_worldbody: str = "") -> World:
     """Compile ``scene`` (default :func:`~base_placement.sim.scene.default_scene`) with the HSR-like
     robot of ``spec`` (default ``HSRSpec()``) into a :class:`World`.
 
     The robot starts at ``robot_start`` (default :func:`~base_placement.sim.scene.start_pose` of
     ``seed``) with the arm stowed (:func:`base_placement.sim.hsr.reset_robot`); the physics then
     settles ``settle_s`` seconds so the objects rest on the table. Physics options are the robot
-    owner's (:data:`base_placement.sim.hsr.PHYSICS_VALUES`). Same arguments -> same world.
+    owner's (:data:`base_placement.sim.hsr.PHYSICS_VALUES`). ``extra_worldbody`` is raw MJCF
+    appended to the world body (e.g. a marker geom). Same arguments -> same world.
     """
     from base_placement.sim import hsr
     from base_placement.sim.scene import default_scene, start_pose
@@ -221,7 +224,7 @@ def build_world(scene: Scene | None = None, spec=None, robot_start: Pose2D | Non
     robot_start = robot_start if robot_start is not None else start_pose(seed, scene)
     v = hsr.PHYSICS_VALUES
     options = PhysicsOptions(float(v["timestep"]), str(v["integrator"]), str(v["cone"]), float(v["impratio"]))
-    model = mujoco.MjModel.from_xml_string(world_xml(scene, hsr.robot_mjcf(spec), options))
+    model = mujoco.MjModel.from_xml_string(world_xml(scene, hsr.robot_mjcf(spec), options, extra_worldbody))
     data = mujoco.MjData(model)
     world = World(model, data, scene, seed=seed, spec=spec)
     hsr.reset_robot(model, data, robot_start)
