@@ -28,9 +28,10 @@ from base_placement.core.errors import InvalidParameterError
 from base_placement.core.pose import Pose2D
 
 #: The paper's fixed baseline goal: by the short edge y = -0.9 (row cy = 0 side), facing the table
-#: (+y), base centre 0.45 m from that edge. The arm's plane sits 0.078 m to the side of the base
-#: centre; the baseline keeps x = 0 (as a fixed goal would) and leaves the offset to the pickup.
-BASELINE_GOAL = Pose2D(0.0, -1.35, math.pi / 2.0)
+#: (+y), base centre 0.45 m from that edge. The arm's plane sits 0.078 m to the robot's left
+#: (-x when facing +y), so x = +0.078 puts the arm's plane through the grid's middle column: the
+#: goal an engineer would fix for this table, not one tuned to any result.
+BASELINE_GOAL = Pose2D(0.078, -1.35, math.pi / 2.0)
 
 OBJECT_KINDS = ("box", "cylinder", "can")
 CLUTTER_KINDS = ("box", "cylinder")
