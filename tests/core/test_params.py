@@ -17,6 +17,8 @@ def test_tries_and_directions():
     p = PlannerParams(robot_radius=0.2, d_min=0.5, d_max=1.0, angle_step=math.pi / 2)
     assert p.try_distances() == pytest.approx([0.5, 0.7, 0.9])
     assert p.direction_angles() == pytest.approx([0, math.pi / 2, math.pi, 3 * math.pi / 2])
+    assert PlannerParams(robot_radius=0.2, d_min=0.5, d_max=0.7, distance_step=0.05).try_distances() == \
+        pytest.approx([0.5, 0.55, 0.6, 0.65])
     # d_max itself is never tried (strictly below)
     assert PlannerParams(robot_radius=0.25, d_min=0.5, d_max=1.0).try_distances() == pytest.approx([0.5, 0.75])
 
@@ -32,6 +34,7 @@ def test_tries_and_directions():
     ({"floor_clearance": -0.1}, "floor_clearance must be >= 0"),
     ({"robot_radius": "big"}, "robot_radius must be a number"),
     ({"robot_radius": 1.2, "d_min": 0.5, "d_max": 2.0}, "cannot derive angle_step"),
+    ({"distance_step": 0.0}, "distance_step must be positive"),
 ])
 def test_bad_values_name_the_parameter(kwargs, message):
     with pytest.raises(InvalidParameterError, match=message):

@@ -146,12 +146,14 @@ def test_synthetic_scene_matches_reference(small_scene):
 @given(seed=st.integers(0, 2**31 - 1), n_points=st.integers(1, 3000),
        radius=st.floats(0.1, 0.35), d_min=st.floats(0.3, 0.8), span=st.floats(0.05, 0.8),
        k_obs=st.integers(0, 20), unknown_is_free=st.booleans(),
-       angle_step=st.one_of(st.none(), st.floats(0.2, 3.0)))
+       angle_step=st.one_of(st.none(), st.floats(0.2, 3.0)),
+       distance_step=st.one_of(st.none(), st.floats(0.03, 0.4)))
 def test_random_scenes_equal_the_reference(seed, n_points, radius, d_min, span, k_obs,
-                                           unknown_is_free, angle_step):
+                                           unknown_is_free, angle_step, distance_step):
     rng = np.random.default_rng(seed)
     params = PlannerParams(robot_radius=radius, d_min=d_min, d_max=d_min + span, k_obs=k_obs,
-                           angle_step=angle_step, unknown_is_free=unknown_is_free)
+                           angle_step=angle_step, unknown_is_free=unknown_is_free,
+                           distance_step=distance_step)
     obj = np.array([rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(0.3, 1.2)])
     # clusters of points around the object (dense enough to trip k_obs), some NaN rows
     centres = obj + rng.uniform([-1.2, -1.2, -obj[2]], [1.2, 1.2, 0.6], size=(6, 3))

@@ -77,6 +77,7 @@ def plan_command(
     angle_step: Optional[float] = typer.Option(None, help="Direction spacing (rad); default 2 asin(r_r / 2 d_min)."),
     floor_clearance: Optional[float] = typer.Option(None, help="Points at or below this z are floor (m)."),
     surface_clearance: Optional[float] = typer.Option(None, help="Arm corridor starts this far above the object's bottom (m)."),
+    distance_step: Optional[float] = typer.Option(None, help="Spacing of tries along a direction (m); default r_r as in the paper."),
     unknown_is_free: Optional[bool] = typer.Option(None, "--unknown-is-free/--unknown-is-occupied", help="How unknown map cells count (default occupied)."),
     config: Optional[Path] = typer.Option(None, "--config", help="YAML file of planner parameters (flags override it)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
@@ -87,7 +88,7 @@ def plan_command(
         "robot_radius": robot_radius, "robot_height": robot_height, "d_min": d_min,
         "d_max": d_max, "k_obs": k_obs, "angle_step": angle_step,
         "floor_clearance": floor_clearance, "surface_clearance": surface_clearance,
-        "unknown_is_free": unknown_is_free,
+        "unknown_is_free": unknown_is_free, "distance_step": distance_step,
     })
     pose = Pose2D(*robot_pose) if robot_pose is not None else None
     grid = load_map(map_path)

@@ -26,12 +26,15 @@ def demo_command(
     approach: str = typer.Option("proposed", "--approach", help="proposed (Algorithms 1+2) or baseline (fixed goal by the short edge)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the start pose and everything random."),
     out_dir: Optional[Path] = typer.Option(Path("out/demo"), "--out", help="Directory for figures."),
+    config_path: Optional[Path] = typer.Option(None, "--config", help="YAML file of planner parameters."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
 ) -> None:
     """Run the whole workflow in simulation: sense, plan stand points, drive, pick up."""
+    from base_placement.io.config import params_with_overrides
     from base_placement.sim.workflow import DemoConfig, run_demo
 
-    config = DemoConfig(cell=_check_cell(cell), approach=approach, seed=seed, out=out_dir)
+    config = DemoConfig(cell=_check_cell(cell), approach=approach, seed=seed, out=out_dir,
+                        params=params_with_overrides(config_path, {}))
     attempts_seen = []
     with err.status("starting") as status:
         report = run_demo(
@@ -105,3 +108,76 @@ def export_command(
               f"--object {p[0]:.4f} {p[1]:.4f} {p[2]:.4f} --object-size {s['width']:.3f} {s['height']:.3f} "
               f"--robot-pose {doc['robot_start']['x']:.3f} {doc['robot_start']['y']:.3f} {doc['robot_start']['yaw']:.3f}",
               soft_wrap=True)
+
+
+@sim_app.command("experiment")
+def experiment_command(
+    trials: int = typer.Option(5, "--trials", min=1, help="Trials per cell and approach (the paper: 5)."),
+    approach: str = typer.Option("both", "--approach", help="both, proposed or baseline."),
+    cell: Optional[tuple[int, int]] = typer.Option(None, "--cell", help="Only this cell X Y (default: all 12)."),
+    seed: int = typer.Option(0, "--seed", help="First seed; trial i uses seed + i for both approaches."),
+    localization_noise: tuple[float, float] = typer.Option((0.02, 0.02), "--localization-noise", help="Std of the final-pose error after navigation: metres, radians."),
+    jitter: float = typer.Option(0.03, "--jitter", help="Half-width (m) of the object's seeded offset within its cell."),
+    out_dir: Optional[Path] = typer.Option(Path("out/experiment"), "--out", help="Directory for heatmap.png and trials.json."),
+    config_path: Optional[Path] = typer.Option(None, "--config", help="YAML file of planner parameters."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
+) -> None:
+    """The paper's grasping experiment in simulation: every cell, both approaches, paired seeds."""
+    import json
+
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from base_placement.core.errors import InvalidParameterError
+    from base_placement.io.config import params_with_overrides
+    from base_placement.sim.experiment import CELLS, PAPER_SUCCESSES, PAPER_TRIALS, run_experiment
+    from base_placement.sim.workflow import APPROACHES
+    from base_placement.viz.heatmap import plot_success_heatmaps
+
+    if approach not in ("both", *APPROACHES):
+        raise InvalidParameterError(f"approach must be both, proposed or baseline, got {approach!r}")
+    approaches = APPROACHES if approach == "both" else (approach,)
+    params = params_with_overrides(config_path, {})
+    cells = (_check_cell(cell),) if cell is not None else CELLS
+    total = len(cells) * len(approaches) * trials
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TimeRemainingColumn(), console=err, transient=True) as progress:
+        task = progress.add_task("trials", total=total)
+        result = run_experiment(
+            cells=cells, approaches=approaches, trials=trials, first_seed=seed,
+            localization_noise=localization_noise, object_jitter=jitter, params=params,
+            on_trial=lambda t: progress.update(
+                task, advance=1, description=f"cell {t.cell} {t.approach} seed {t.seed}: "
+                                             f"{'ok' if t.success else t.failure_reason}"))
+    doc = result.as_dict()
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / "trials.json").write_text(json.dumps(doc, indent=2))
+        panels = {f"simulated {a}": {c: result.successes(a, c) for c in cells} for a in approaches}
+        for i, a in enumerate(approaches):
+            panels[f"paper (real HSR) {a}"] = {c: (PAPER_SUCCESSES[c][APPROACHES.index(a)], PAPER_TRIALS)
+                                               for c in cells}
+        heatmap = plot_success_heatmaps(
+            panels, out_dir / "heatmap.png",
+            title=f"{trials} trials per cell; localisation noise {localization_noise[0]:g} m / "
+                  f"{localization_noise[1]:g} rad, object jitter {jitter:g} m")
+        doc["figures"] = [str(heatmap), str(out_dir / "trials.json")]
+    if as_json:
+        print_json(doc)
+        return
+    table = Table(title=f"successes per cell ({trials} trials each; paper: {PAPER_TRIALS} on a real HSR)")
+    table.add_column("cell")
+    for a in approaches:
+        table.add_column(f"sim {a}", justify="right")
+    for a in approaches:
+        table.add_column(f"paper {a}", justify="right")
+    for c in cells:
+        table.add_row(f"({c[0]}, {c[1]})",
+                      *[f"{result.successes(a, c)[0]}/{trials}" for a in approaches],
+                      *[f"{PAPER_SUCCESSES[c][APPROACHES.index(a)]}/{PAPER_TRIALS}" for a in approaches])
+    out.print(table)
+    for a in approaches:
+        ok, n = result.successes(a)
+        reasons = ", ".join(f"{k} {v}" for k, v in result.failure_reasons(a).items()) or "none"
+        out.print(f"{a}: {ok}/{n} ({100 * ok / n:.1f} %); failures: {reasons}")
+    for f in doc.get("figures", []):
+        out.print(f"wrote {f}")

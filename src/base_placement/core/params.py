@@ -23,7 +23,7 @@ class PlannerParams:
     Attributes:
         robot_radius: r_r, radius of the robot's footprint (the map disc and half the body box).
         robot_height: h_r, height of the body box above the floor.
-        d_min, d_max: reach range; tries lie at d_min + k r_r while below d_max.
+        d_min, d_max: reach range; tries lie at d_min + k * distance_step while below d_max.
         k_obs: a body box or arm corridor holding more than this many points is an obstacle.
         angle_step: spacing of the radial directions; ``None`` means ``2 asin(r_r / (2 d_min))``
             (neighbouring footprints at d_min just touch, as in the paper).
@@ -31,6 +31,9 @@ class PlannerParams:
         surface_clearance: the arm corridor starts this far above the object's bottom, so the
             supporting surface is not an obstacle.
         unknown_is_free: treat unknown grid cells as free (default: as occupied).
+        distance_step: spacing of the tries along a direction; ``None`` means ``r_r`` (the
+            paper's Algorithm 1). A finer step finds stand points nearer the object when the
+            first try is blocked, at the cost of more tries.
     """
 
     robot_radius: float = HSR_ROBOT_RADIUS
@@ -42,6 +45,7 @@ class PlannerParams:
     floor_clearance: float = 0.05
     surface_clearance: float = 0.02
     unknown_is_free: bool = False
+    distance_step: float | None = None
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -82,6 +86,10 @@ class PlannerParams:
         elif not 0 < self.angle_step <= 2 * math.pi:
             raise InvalidParameterError(f"angle_step must be in (0, 2*pi], got {self.angle_step}")
         object.__setattr__(self, "unknown_is_free", bool(self.unknown_is_free))
+        if self.distance_step is None:
+            object.__setattr__(self, "distance_step", float(self.robot_radius))
+        elif self.distance_step <= 0:
+            raise InvalidParameterError(f"distance_step must be positive, got {self.distance_step}")
 
     @classmethod
     def from_dict(cls, values: dict) -> "PlannerParams":
@@ -99,9 +107,9 @@ class PlannerParams:
         return asdict(self)
 
     def try_distances(self) -> list[float]:
-        """Distances tried along each direction: ``d_min + k r_r`` while below ``d_max``."""
+        """Distances tried along each direction: ``d_min + k distance_step`` while below ``d_max``."""
         out, k = [], 0
-        while (d := self.d_min + k * self.robot_radius) < self.d_max:
+        while (d := self.d_min + k * self.distance_step) < self.d_max:
             out.append(d)
             k += 1
         return out

@@ -24,7 +24,6 @@ from base_placement.core.executor import Attempt, PickOutcome, pick_with_fallbac
 from base_placement.core.params import PlannerParams
 from base_placement.core.planner import PlacementPlan, plan_placements
 from base_placement.core.pose import Pose2D
-from base_placement.core.ranking import rank_candidates
 
 Approach = Literal["proposed", "baseline"]
 APPROACHES = ("proposed", "baseline")
@@ -32,7 +31,11 @@ APPROACHES = ("proposed", "baseline")
 
 @dataclass(frozen=True)
 class DemoConfig:
-    """What to run: the object's cell, the approach, the seed and where to write figures."""
+    """What to run: the object's cell, the approach, the seed and where to write figures.
+
+    ``localization_noise`` = (std in m, std in rad) of the seeded error on each navigation's final
+    pose; ``object_jitter`` = half-width (m) of a seeded offset of the object within its cell.
+    """
 
     cell: tuple[int, int] = (1, 0)
     approach: Approach = "proposed"
@@ -40,6 +43,7 @@ class DemoConfig:
     out: Path | None = None
     params: PlannerParams = field(default_factory=PlannerParams)
     localization_noise: tuple[float, float] = (0.0, 0.0)
+    object_jitter: float = 0.0
 
     def __post_init__(self) -> None:
         if self.approach not in APPROACHES:
@@ -125,7 +129,7 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
 
     stage = _Stages(on_stage)
     with stage("scene"):
-        scene = default_scene(cell=config.cell, seed=config.seed)
+        scene = default_scene(cell=config.cell, seed=config.seed, jitter=config.object_jitter)
         start = start_pose(config.seed, scene)
         world = build_world(scene, robot_start=start, seed=config.seed)
     with stage("map"):
@@ -150,8 +154,8 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
     figures: list[str] = []
     if config.out is not None:
         with stage("figures"):
-            figures = _write_figures(config.out, plan, grid, cloud, frame, world, start, obj,
-                                     sim_camera.render_overview(world), config)
+            figures = _write_figures(config.out, plan, grid, cloud, frame, start, outcome,
+                                     robot, sim_camera.render_overview(world), config)
     return DemoReport(config, start, obj, size, "simulator", int(len(cloud)), int(dropped), plan,
                       outcome, stage.timings, tuple(figures), bool(frame.raycast))
 
@@ -161,16 +165,23 @@ def _table_centre(scene) -> np.ndarray:
     return np.array([cx, cy, scene.table.height])
 
 
-def _write_figures(out: Path, plan, grid, cloud, frame, world, start, obj, overview, config) -> list[str]:
+def _write_figures(out: Path, plan, grid, cloud, frame, start, outcome, robot, overview,
+                   config) -> list[str]:
     from base_placement.io.images import save_depth_preview, save_rgb
     from base_placement.viz.planning_figure import plot_plan
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    best = rank_candidates(plan.candidates, obj, start)[0] if plan.candidates else None
-    title = f"cell {tuple(config.cell)}, {config.approach}, seed {config.seed}"
+    best = outcome.attempts[0].goal if outcome.attempts else None
+    verdict = "picked" if outcome.success else f"failed: {outcome.failure_reason}"
+    title = f"cell {tuple(config.cell)}, {config.approach}, seed {config.seed}: {verdict}"
+    routes = [e.result.path.waypoints for e in robot.trace
+              if e.kind == "navigate" and getattr(e.result, "path", None) is not None]
     paths = [
-        plot_plan(plan, grid, cloud, out / "plan.png", robot_pose=start, best=best, title=title),
+        plot_plan(plan, grid, cloud, out / "plan.png", robot_pose=start, best=best, title=title,
+                  attempts=outcome.attempts, routes=routes,
+                  best_label="best stand point" if config.approach == "proposed"
+                  else "fixed goal (baseline)"),
         save_rgb(frame.rgb, out / "head_rgb.png"),
         save_depth_preview(frame.depth, out / "head_depth.png"),
         save_rgb(overview, out / "end_state.png"),

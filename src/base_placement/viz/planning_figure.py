@@ -8,6 +8,7 @@ ringed, and the robot's pose if known. All coordinates are ``map`` frame metres.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Sequence
 
 import matplotlib
 
@@ -16,6 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
+from base_placement.core.executor import Attempt  # noqa: E402
 from base_placement.core.grid import OccupancyGrid  # noqa: E402
 from base_placement.core.planner import PlacementPlan  # noqa: E402
 from base_placement.core.pose import Pose2D  # noqa: E402
@@ -27,17 +29,22 @@ MAX_CLOUD_POINTS = 40_000
 def plot_plan(
     plan: PlacementPlan, grid: OccupancyGrid, cloud: np.ndarray, path: str | Path, *,
     robot_pose: Pose2D | None = None, best: Pose2D | None = None, title: str | None = None,
-    margin: float = 0.6, seed: int = 0,
+    attempts: Sequence[Attempt] = (), routes: Sequence[np.ndarray] = (),
+    best_label: str = "best stand point", margin: float = 0.6, seed: int = 0,
 ) -> Path:
-    """Write the planning figure to ``path`` (PNG) and return the path."""
+    """Write the planning figure to ``path`` (PNG) and return the path.
+
+    ``attempts`` (Algorithm 2's navigation attempts) are numbered in order, failed ones in orange;
+    ``routes`` are the planned paths ((K, 2) waypoints each) of those attempts, drawn dashed.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     o = np.array(plan.object_position[:2])
     reach = plan.params.d_max + plan.params.robot_radius + margin
     lo, hi = o - reach, o + reach
-    if robot_pose is not None:
-        lo = np.minimum(lo, robot_pose.xy - 0.4)
-        hi = np.maximum(hi, robot_pose.xy + 0.4)
+    for extra in ([robot_pose.xy] if robot_pose is not None else []) + [a.goal.xy for a in attempts]:
+        lo = np.minimum(lo, extra - 0.4)
+        hi = np.maximum(hi, extra + 0.4)
 
     fig, ax = plt.subplots(figsize=(8, 8 * (hi[1] - lo[1]) / (hi[0] - lo[0])), dpi=110)
     shade = np.where(grid.data < 0, 0.75, 1.0 - grid.data / 100.0 * 0.85)
@@ -79,7 +86,18 @@ def plot_plan(
                   width=0.005, zorder=5)
     if best is not None:
         ax.plot(best.x, best.y, "o", ms=16, mfc="none", mec="gold", mew=2.5, zorder=6,
-                label="best stand point")
+                label=best_label)
+    for i, route in enumerate(routes):
+        route = np.asarray(route, dtype=float)
+        ax.plot(route[:, 0], route[:, 1], "--", color="tab:blue", lw=1.5, zorder=6,
+                label="planned route" if i == 0 else None)
+    for i, a in enumerate(attempts, 1):
+        colour = "tab:blue" if a.navigated else "tab:orange"
+        ax.plot(a.goal.x, a.goal.y, "s", ms=9, mfc="none", mec=colour, mew=2, zorder=6)
+        ax.annotate(str(i), (a.goal.x, a.goal.y), xytext=(6, 6), textcoords="offset points",
+                    color=colour, fontsize=9, fontweight="bold", zorder=8)
+    if any(not a.navigated for a in attempts):
+        ax.plot([], [], "s", mfc="none", mec="tab:orange", mew=2, label="navigation failed")
     ax.plot(*o, "*", color="magenta", ms=16, mec="k", zorder=7, label="object")
     if robot_pose is not None:
         ax.quiver([robot_pose.x], [robot_pose.y], [np.cos(robot_pose.yaw)], [np.sin(robot_pose.yaw)],
