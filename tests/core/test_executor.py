@@ -97,3 +97,40 @@ def test_on_attempt_callback_sees_each_attempt():
     robot = FakeRobot(Pose2D(2.0, 0.0, 0.0), blocked={E})
     pick_with_fallback([E, W], OBJ, robot, on_attempt=seen.append)
     assert [a.navigated for a in seen] == [False, True]
+
+
+@dataclass
+class PickyRobot(FakeRobot):
+    """Pickups succeed only from goals in ``reachable``; elsewhere they report 'unreachable'."""
+
+    reachable: set = field(default_factory=set)
+
+    def pickup(self, position):
+        self.log.append(("pickup", tuple(position)))
+        return Result(self.pose in self.reachable, None if self.pose in self.reachable else "unreachable")
+
+
+def test_paper_algorithm_stops_after_a_failed_pickup():
+    robot = PickyRobot(Pose2D(2.0, 0.0, 0.0), reachable={W})
+    out = pick_with_fallback([E, W], OBJ, robot)
+    assert not out.success and out.failure_reason == "unreachable"
+    assert [a.goal for a in out.attempts] == [E]
+    assert out.attempts[0].pickup_result.reason == "unreachable"
+
+
+def test_retry_on_unreachable_moves_on_to_the_next_candidate():
+    robot = PickyRobot(Pose2D(2.0, 0.0, 0.0), reachable={W})
+    out = pick_with_fallback([E, N, W], OBJ, robot, retry_pickup_reasons=frozenset({"unreachable"}))
+    assert out.success and [a.goal for a in out.attempts] == [E, N, W]
+    assert [bool(a.pickup_result) for a in out.attempts] == [False, False, True]
+    # a reason not in the set still ends the run
+    robot = PickyRobot(Pose2D(2.0, 0.0, 0.0), pickup_result=Result(False, "dropped"))
+    robot.pickup = lambda position: Result(False, "dropped")
+    out = pick_with_fallback([E, W], OBJ, robot, retry_pickup_reasons=frozenset({"unreachable"}))
+    assert out.failure_reason == "dropped" and len(out.attempts) == 1
+
+
+def test_retry_exhausts_candidates_and_reports_the_last_pickup():
+    robot = PickyRobot(Pose2D(2.0, 0.0, 0.0), reachable=set())
+    out = pick_with_fallback([E, W], OBJ, robot, retry_pickup_reasons=frozenset({"unreachable"}))
+    assert not out.success and out.failure_reason == "unreachable" and len(out.attempts) == 2

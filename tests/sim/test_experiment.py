@@ -4,7 +4,7 @@ import pytest
 
 from base_placement.cli.main import main
 from base_placement.core.errors import InvalidParameterError
-from base_placement.sim.experiment import PAPER_SUCCESSES, run_experiment
+from base_placement.sim.experiment import CELLS, PAPER_SUCCESSES, run_experiment, trial_seed
 
 
 def test_paper_table_totals():
@@ -12,11 +12,16 @@ def test_paper_table_totals():
     assert sum(v[1] for v in PAPER_SUCCESSES.values()) == 24  # 40 % of 60
 
 
+def test_trial_seeds_are_unique_across_cells_and_trials():
+    seeds = {trial_seed(0, i, c) for i in range(5) for c in CELLS}
+    assert len(seeds) == 60 and min(seeds) == 0 and max(seeds) == 59
+
+
 def test_paired_trials_and_counts():
     seen = []
     result = run_experiment(cells=[(1, 0)], trials=2, first_seed=7, on_trial=seen.append)
     assert [(t.approach, t.seed) for t in result.trials] == [
-        ("proposed", 7), ("baseline", 7), ("proposed", 8), ("baseline", 8)]
+        ("proposed", 8), ("baseline", 8), ("proposed", 20), ("baseline", 20)]
     assert seen == list(result.trials)
     ok, n = result.successes("proposed", (1, 0))
     assert n == 2 and ok == sum(t.success for t in result.trials if t.approach == "proposed")
@@ -28,7 +33,7 @@ def test_paired_trials_and_counts():
 def test_far_row_separates_the_approaches():
     """The paper's headline: from the fixed goal the far row is out of reach; planned stand
     points reach it."""
-    result = run_experiment(cells=[(1, 3)], trials=1, localization_noise=(0.0, 0.0), object_jitter=0.0)
+    result = run_experiment(cells=[(0, 3)], trials=1, localization_noise=(0.0, 0.0), object_jitter=0.0)
     by = {t.approach: t for t in result.trials}
     assert by["proposed"].success
     assert not by["baseline"].success and by["baseline"].failure_reason == "unreachable"

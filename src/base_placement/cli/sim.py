@@ -27,6 +27,9 @@ def demo_command(
     seed: int = typer.Option(0, "--seed", help="Seed of the start pose and everything random."),
     out_dir: Optional[Path] = typer.Option(Path("out/demo"), "--out", help="Directory for figures."),
     config_path: Optional[Path] = typer.Option(None, "--config", help="YAML file of planner parameters."),
+    retry_unreachable: bool = typer.Option(False, "--retry-unreachable", help="Go on to the next stand point when no grasp is reachable (extends the paper)."),
+    localization_noise: tuple[float, float] = typer.Option((0.0, 0.0), "--localization-noise", help="Std of the final-pose error after navigation: metres, radians."),
+    jitter: float = typer.Option(0.0, "--jitter", help="Half-width (m) of the object's seeded offset within its cell."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
 ) -> None:
     """Run the whole workflow in simulation: sense, plan stand points, drive, pick up."""
@@ -34,13 +37,14 @@ def demo_command(
     from base_placement.sim.workflow import DemoConfig, run_demo
 
     config = DemoConfig(cell=_check_cell(cell), approach=approach, seed=seed, out=out_dir,
-                        params=params_with_overrides(config_path, {}))
-    attempts_seen = []
+                        params=params_with_overrides(config_path, {}),
+                        retry_unreachable=retry_unreachable,
+                        localization_noise=localization_noise, object_jitter=jitter)
     with err.status("starting") as status:
         report = run_demo(
             config, on_stage=lambda name: status.update(f"stage: {name}"),
-            on_attempt=lambda a: (attempts_seen.append(a), status.update(
-                f"navigation to ({a.goal.x:.2f}, {a.goal.y:.2f}) {'ok' if a.navigated else 'failed'}")))
+            on_attempt=lambda a: status.update(
+                f"navigation to ({a.goal.x:.2f}, {a.goal.y:.2f}) {'ok' if a.navigated else 'failed'}"))
     doc = report.as_dict()
     if as_json:
         print_json(doc)
@@ -59,8 +63,8 @@ def _print_report(doc: dict) -> None:
     cloud = doc["cloud"]
     out.print(f"head camera cloud: {cloud['points']} points ({cloud['dropped_invalid']} invalid pixels dropped)"
               + (", [yellow]ray-cast fallback (no GL)[/yellow]" if cloud["raycast_fallback"] else ""))
-    if doc["candidates"] is not None and doc["approach"] == "proposed":
-        out.print(f"stand-point candidates: {doc['candidates']}")
+    out.print(f"stand-point candidates (Algorithm 1): {doc['candidates']}"
+              + ("" if doc["approach"] == "proposed" else " [dim](not used by the baseline)[/dim]"))
     stages = Table(title="stages")
     stages.add_column("stage")
     stages.add_column("wall time", justify="right")
@@ -68,12 +72,12 @@ def _print_report(doc: dict) -> None:
         stages.add_row(name, f"{seconds:.2f} s")
     out.print(stages)
     attempts = Table(title="navigation attempts (Algorithm 2)")
-    for col in ("#", "goal x", "goal y", "goal yaw (deg)", "navigated"):
+    for col in ("#", "goal x", "goal y", "goal yaw (deg)", "navigated", "pickup"):
         attempts.add_column(col, justify="right")
     for i, a in enumerate(doc["attempts"], 1):
         g = a["goal"]
         attempts.add_row(str(i), f"{g['x']:.3f}", f"{g['y']:.3f}", f"{math.degrees(g['yaw']):.1f}",
-                         "yes" if a["navigated"] else "[red]no[/red]")
+                         "yes" if a["navigated"] else "[red]no[/red]", a["pickup"] or "-")
     out.print(attempts)
     p = doc["pickup"]
     if doc["success"]:
@@ -115,11 +119,12 @@ def experiment_command(
     trials: int = typer.Option(5, "--trials", min=1, help="Trials per cell and approach (the paper: 5)."),
     approach: str = typer.Option("both", "--approach", help="both, proposed or baseline."),
     cell: Optional[tuple[int, int]] = typer.Option(None, "--cell", help="Only this cell X Y (default: all 12)."),
-    seed: int = typer.Option(0, "--seed", help="First seed; trial i uses seed + i for both approaches."),
+    seed: int = typer.Option(0, "--seed", help="First seed; trial i in cell k uses seed + 12 i + k, for both approaches."),
     localization_noise: tuple[float, float] = typer.Option((0.02, 0.02), "--localization-noise", help="Std of the final-pose error after navigation: metres, radians."),
     jitter: float = typer.Option(0.03, "--jitter", help="Half-width (m) of the object's seeded offset within its cell."),
     out_dir: Optional[Path] = typer.Option(Path("out/experiment"), "--out", help="Directory for heatmap.png and trials.json."),
     config_path: Optional[Path] = typer.Option(None, "--config", help="YAML file of planner parameters."),
+    retry_unreachable: bool = typer.Option(False, "--retry-unreachable", help="Go on to the next stand point when no grasp is reachable (extends the paper)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
 ) -> None:
     """The paper's grasping experiment in simulation: every cell, both approaches, paired seeds."""
@@ -145,7 +150,7 @@ def experiment_command(
         result = run_experiment(
             cells=cells, approaches=approaches, trials=trials, first_seed=seed,
             localization_noise=localization_noise, object_jitter=jitter, params=params,
-            on_trial=lambda t: progress.update(
+            retry_unreachable=retry_unreachable, on_trial=lambda t: progress.update(
                 task, advance=1, description=f"cell {t.cell} {t.approach} seed {t.seed}: "
                                              f"{'ok' if t.success else t.failure_reason}"))
     doc = result.as_dict()

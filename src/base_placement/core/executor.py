@@ -26,13 +26,14 @@ class Robot(Protocol):
 
 @dataclass(frozen=True)
 class Attempt:
-    """One navigation attempt: the goal, where the robot started, the goal's cost then, and
-    whether navigation succeeded."""
+    """One navigation attempt: the goal, where the robot started, the goal's cost then, whether
+    navigation succeeded, and what the pickup from there returned (None if none was run)."""
 
     goal: Pose2D
     navigated: bool
     start: Pose2D
     cost: float
+    pickup_result: Any = None
 
 
 @dataclass(frozen=True)
@@ -56,30 +57,39 @@ def pick_with_fallback(
     robot: Robot,
     *,
     cost: CostFunction = travel_and_reach_cost,
+    retry_pickup_reasons: frozenset[str] = frozenset(),
     on_attempt: Callable[[Attempt], None] | None = None,
 ) -> PickOutcome:
     """Algorithm 2: while candidates remain, read the robot's pose, take the cheapest candidate
     from there, remove it and navigate; on failure re-rank the rest from the new pose; on success
     run the pickup once and return its result. No candidate is tried twice.
 
-    ``on_attempt`` is called after every navigation attempt (for progress display).
+    ``retry_pickup_reasons`` extends the paper: a pickup that fails with one of these reasons
+    (e.g. ``{"unreachable"}``, where the arm never moved) sends the robot on to the next
+    candidate instead of ending the run. The default, empty, is the paper's algorithm.
+    ``on_attempt`` is called after every attempt (for progress display).
     """
     remaining = list(candidates)
     attempts: list[Attempt] = []
     position = np.asarray(object_position, dtype=float)
+    outcome = None
     while remaining:
         pose = robot.current_pose()
         costs = candidate_costs(remaining, position, pose, cost)
         best = min(range(len(remaining)), key=costs.__getitem__)
         goal = remaining.pop(best)
         navigated = bool(robot.navigate(goal))
-        attempts.append(Attempt(goal, navigated, pose, costs[best]))
+        result = robot.pickup(position) if navigated else None
+        attempts.append(Attempt(goal, navigated, pose, costs[best], result))
         if on_attempt is not None:
             on_attempt(attempts[-1])
         if not navigated:
             continue
-        result = robot.pickup(position)
         success = bool(result)
         reason = None if success else (getattr(result, "reason", None) or "pickup_failed")
-        return PickOutcome(success, tuple(attempts), reason, result)
+        outcome = PickOutcome(success, tuple(attempts), reason, result)
+        if success or reason not in retry_pickup_reasons:
+            return outcome
+    if outcome is not None:  # every pickup failed with a retryable reason: report the last one
+        return PickOutcome(False, tuple(attempts), outcome.failure_reason, outcome.pickup_result)
     return PickOutcome(False, tuple(attempts), "navigation_failed" if attempts else "no_candidates")

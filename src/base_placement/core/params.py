@@ -7,9 +7,9 @@ from dataclasses import asdict, dataclass, fields
 
 from base_placement.core.errors import InvalidParameterError
 
-#: HSR-like defaults. ``d_min``/``d_max`` match the simulated robot's reach: top grasps of a small
-#: object on a 0.74 m table work with the base centre about 0.50-0.62 m away, side grasps up to
-#: about 0.75 m (measured in ``tests/sim``); the tries are then d_min and d_min + r_r.
+#: HSR-like defaults. ``d_min``/``d_max`` match the simulated robot's reach for a 5 x 5 x 10 cm box
+#: on a 0.74 m table: top grasps work with the base centre 0.49-0.66 m from the object, side grasps
+#: 0.46-0.73 m (``tests/sim/measure_reach.py``); the tries are then 0.50 m and 0.72 m.
 HSR_ROBOT_RADIUS = 0.22
 HSR_ROBOT_HEIGHT = 1.35
 HSR_D_MIN = 0.50

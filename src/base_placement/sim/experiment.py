@@ -3,7 +3,10 @@ several trials each, with the same seeds for both approaches so that the compari
 
 A trial's seed chooses the robot's start pose, the object's offset within its cell
 (``object_jitter``) and the localisation error after each navigation (``localization_noise``);
-the physics itself is deterministic. The paper's real-robot results (Table 1) are kept beside the
+the physics itself is deterministic. Seeds differ between cells and trials (see
+:func:`trial_seed`) and are shared by the two approaches, so trials are independent across cells
+and paired across approaches; ``base-placement demo --cell X Y --seed S`` with the same noise and
+jitter replays any trial. The paper's real-robot results (Table 1) are kept beside the
 simulated ones for reference; they are not a target the simulation is tuned to.
 """
 
@@ -24,6 +27,12 @@ PAPER_SUCCESSES = {
     (0, 2): (3, 3), (1, 2): (3, 3), (2, 2): (4, 1), (0, 3): (5, 0), (1, 3): (4, 0), (2, 3): (4, 0),
 }
 PAPER_TRIALS = 5
+
+
+def trial_seed(first_seed: int, trial: int, cell: tuple[int, int]) -> int:
+    """The seed of trial ``trial`` (0-based) in ``cell``: ``first_seed + 12 trial + cell index``,
+    the cell index counting the paper's cells row by row (0 for (0, 0) .. 11 for (2, 3))."""
+    return first_seed + len(CELLS) * trial + CELLS.index(tuple(cell))
 
 
 @dataclass(frozen=True)
@@ -53,6 +62,7 @@ class ExperimentResult:
     localization_noise: tuple[float, float]
     object_jitter: float
     params: PlannerParams
+    retry_unreachable: bool = False
 
     def approaches(self) -> list[str]:
         return [a for a in APPROACHES if any(t.approach == a for t in self.trials)]
@@ -80,7 +90,8 @@ class ExperimentResult:
                           "failure_reasons": self.failure_reasons(a),
                           "per_cell": {f"{cx},{cy}": self.successes(a, (cx, cy))[0]
                                        for cx, cy in self.cells()}}
-        return {"params": self.params.as_dict(), "localization_noise": list(self.localization_noise),
+        return {"params": self.params.as_dict(), "retry_unreachable": self.retry_unreachable,
+                "localization_noise": list(self.localization_noise),
                 "object_jitter": self.object_jitter, "summary": summary,
                 "paper": {"trials_per_cell": PAPER_TRIALS,
                           "proposed": {f"{c[0]},{c[1]}": v[0] for c, v in PAPER_SUCCESSES.items()},
@@ -92,9 +103,10 @@ def run_experiment(
     *, cells: Sequence[tuple[int, int]] = CELLS, approaches: Sequence[str] = APPROACHES,
     trials: int = 5, first_seed: int = 0, localization_noise: tuple[float, float] = (0.02, 0.02),
     object_jitter: float = 0.03, params: PlannerParams | None = None,
-    on_trial: Callable[[Trial], None] | None = None,
+    retry_unreachable: bool = False, on_trial: Callable[[Trial], None] | None = None,
 ) -> ExperimentResult:
-    """Run ``trials`` picks per cell and approach (seeds ``first_seed ..``, shared by approaches)."""
+    """Run ``trials`` picks per cell and approach (seeds from :func:`trial_seed`, shared by the
+    approaches)."""
     if trials < 1:
         raise InvalidParameterError(f"trials must be at least 1, got {trials}")
     for a in approaches:
@@ -103,11 +115,13 @@ def run_experiment(
     params = params or PlannerParams()
     done = []
     for cell in cells:
-        for seed in range(first_seed, first_seed + trials):
+        for i in range(trials):
+            seed = trial_seed(first_seed, i, cell)
             for approach in approaches:
                 report = run_demo(DemoConfig(cell=cell, approach=approach, seed=seed, params=params,
                                              localization_noise=localization_noise,
-                                             object_jitter=object_jitter))
+                                             object_jitter=object_jitter,
+                                             retry_unreachable=retry_unreachable))
                 pickup = report.outcome.pickup_result
                 trial = Trial(tuple(cell), approach, seed, report.success,
                               report.outcome.failure_reason, len(report.outcome.attempts),
@@ -115,4 +129,5 @@ def run_experiment(
                 done.append(trial)
                 if on_trial:
                     on_trial(trial)
-    return ExperimentResult(tuple(done), tuple(localization_noise), object_jitter, params)
+    return ExperimentResult(tuple(done), tuple(localization_noise), object_jitter, params,
+                            retry_unreachable)

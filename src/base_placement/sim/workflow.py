@@ -34,7 +34,9 @@ class DemoConfig:
     """What to run: the object's cell, the approach, the seed and where to write figures.
 
     ``localization_noise`` = (std in m, std in rad) of the seeded error on each navigation's final
-    pose; ``object_jitter`` = half-width (m) of a seeded offset of the object within its cell.
+    pose; ``object_jitter`` = half-width (m) of a seeded offset of the object within its cell;
+    ``retry_unreachable`` lets Algorithm 2 go on to the next stand point when the pickup finds no
+    reachable grasp (an extension of the paper; off by default).
     """
 
     cell: tuple[int, int] = (1, 0)
@@ -44,6 +46,7 @@ class DemoConfig:
     params: PlannerParams = field(default_factory=PlannerParams)
     localization_noise: tuple[float, float] = (0.0, 0.0)
     object_jitter: float = 0.0
+    retry_unreachable: bool = False
 
     def __post_init__(self) -> None:
         if self.approach not in APPROACHES:
@@ -62,7 +65,7 @@ class DemoReport:
     object_source: str
     cloud_points: int
     dropped_points: int
-    plan: PlacementPlan | None
+    plan: PlacementPlan
     outcome: PickOutcome
     timings_s: dict[str, float]
     figures: tuple[str, ...]
@@ -81,7 +84,9 @@ class DemoReport:
             "cell": list(self.config.cell),
             "seed": self.config.seed,
             "attempts": [{"goal": a.goal.as_dict(), "navigated": a.navigated,
-                          "start": a.start.as_dict(), "cost": a.cost}
+                          "start": a.start.as_dict(), "cost": a.cost,
+                          "pickup": None if a.pickup_result is None
+                          else getattr(a.pickup_result, "reason", None) or "success"}
                          for a in self.outcome.attempts],
             "failure_reason": self.outcome.failure_reason,
             "pickup": None if pickup is None else {
@@ -92,7 +97,7 @@ class DemoReport:
             "object": {"position": [float(v) for v in self.object_position],
                        "size": list(self.object_size), "source": self.object_source},
             "start_pose": self.start_pose.as_dict(),
-            "candidates": None if self.plan is None else len(self.plan.candidates),
+            "candidates": len(self.plan.candidates),
             "cloud": {"points": self.cloud_points, "dropped_invalid": self.dropped_points,
                       "raycast_fallback": self.raycast},
             "timings_s": self.timings_s,
@@ -132,24 +137,26 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
         scene = default_scene(cell=config.cell, seed=config.seed, jitter=config.object_jitter)
         start = start_pose(config.seed, scene)
         world = build_world(scene, robot_start=start, seed=config.seed)
-    with stage("map"):
-        grid = occupancy_grid(world)
-    robot = SimRobot(world, grid, seed=config.seed, localization_noise=config.localization_noise)
-    with stage("capture"):
-        sim_camera.look_at(world, _table_centre(scene))
-        frame = robot.capture()
-        cloud, dropped = frame.point_cloud()
-    # Until perception lands the object's pose and size come from the simulator.
+    # Until perception lands the object's pose and size come from the simulator; the pickup is
+    # told the same size the planner is.
     obj = world.object_position(scene.target.name)
     size = (float(scene.target.size[0]), float(scene.target.size[2]))
-
-    plan = None
+    with stage("map"):
+        grid = occupancy_grid(world)
+        robot = SimRobot(world, grid, seed=config.seed, localization_noise=config.localization_noise,
+                         pickup_kwargs={"object_size": tuple(float(v) for v in scene.target.size)})
+    with stage("capture"):
+        robot.look_at(_table_centre(scene))
+        frame = robot.capture()
+        cloud, dropped = frame.point_cloud()
     with stage("plan"):
         plan = plan_placements(object_position=obj, object_size=size, cloud=cloud, grid=grid,
                                params=config.params)
     candidates = plan.candidates if config.approach == "proposed" else [BASELINE_GOAL]
     with stage("execute"):
-        outcome = pick_with_fallback(candidates, obj, robot, on_attempt=on_attempt)
+        retry = frozenset({"unreachable"}) if config.retry_unreachable else frozenset()
+        outcome = pick_with_fallback(candidates, obj, robot, retry_pickup_reasons=retry,
+                                     on_attempt=on_attempt)
 
     figures: list[str] = []
     if config.out is not None:
