@@ -140,7 +140,9 @@ def plan_placements(
 
     angles = np.array(params.direction_angles())
     dists = np.array(params.try_distances())
-    cos_a, sin_a = np.cos(angles), np.sin(angles)
+    # math.cos/sin (libm), not NumPy's SIMD versions, so results match the reference to the bit
+    cos_a = np.array([math.cos(a) for a in angles])
+    sin_a = np.array([math.sin(a) for a in angles])
     xs = pos[0] + dists[None, :] * cos_a[:, None]
     ys = pos[1] + dists[None, :] * sin_a[:, None]
     map_ok = grid.discs_free(
