@@ -50,3 +50,26 @@ def test_demo_bad_input_exits_2(capsys, args, message):
     code = main(["demo", *args])
     err = capsys.readouterr().err
     assert code == 2 and message in err and "Traceback" not in err
+
+
+def test_unwritable_out_fails_before_any_work(capsys, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    for argv in (["demo", "--out", str(blocker / "d")], ["sim", "export", "--out", str(blocker / "e")]):
+        code = main(argv)
+        err = capsys.readouterr().err
+        assert code == 2 and "cannot create output directory" in err
+
+
+def test_figure_failure_keeps_the_report(capsys, tmp_path, monkeypatch):
+    import base_placement.viz.planning_figure as figure
+
+    def broken(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(figure, "plot_plan", broken)
+    code = main(["demo", "--json", "--out", str(tmp_path)])
+    captured = capsys.readouterr()
+    doc = json.loads(captured.out)
+    assert code == 2 and doc["success"] is True and doc["figures"] == []
+    assert "No space left" in doc["figure_error"] and "could not write figures" in captured.err

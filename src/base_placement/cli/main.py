@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import warnings
 
 import typer
 
@@ -23,12 +24,20 @@ app.command("demo")(sim.demo_command)
 app.add_typer(sim.sim_app, name="sim")
 
 
+def _one_line_warning(message, category, filename, lineno, line=None) -> str:
+    return f"warning: {message}\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Console-script entry point."""
+    warnings.formatwarning = _one_line_warning
     try:
         app(args=argv, standalone_mode=True)
     except BasePlacementError as exc:
         fail(str(exc))
+        return EXIT_USAGE
+    except OSError as exc:  # a path the user gave cannot be read or written
+        fail(f"{exc.strerror or exc}: {exc.filename}" if exc.filename else str(exc))
         return EXIT_USAGE
     except SystemExit as exc:
         return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_USAGE

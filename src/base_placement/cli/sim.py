@@ -9,7 +9,7 @@ from typing import Optional
 import typer
 from rich.table import Table
 
-from base_placement.cli.output import EXIT_FAILED, err, out, print_json
+from base_placement.cli.output import EXIT_FAILED, EXIT_USAGE, err, fail, out, print_json
 
 sim_app = typer.Typer(help="The MuJoCo simulation backend.", no_args_is_help=True)
 
@@ -36,7 +36,10 @@ def demo_command(
     from base_placement.io.config import params_with_overrides
     from base_placement.sim.workflow import DemoConfig, run_demo
 
-    config = DemoConfig(cell=_check_cell(cell), approach=approach, seed=seed, out=out_dir,
+    from base_placement.io.outdir import ensure_output_dir
+
+    config = DemoConfig(cell=_check_cell(cell), approach=approach, seed=seed,
+                        out=ensure_output_dir(out_dir) if out_dir is not None else None,
                         params=params_with_overrides(config_path, {}),
                         retry_unreachable=retry_unreachable,
                         localization_noise=localization_noise, object_jitter=jitter)
@@ -50,6 +53,9 @@ def demo_command(
         print_json(doc)
     else:
         _print_report(doc)
+    if report.figure_error:
+        fail(report.figure_error)
+        raise typer.Exit(EXIT_USAGE)
     if not report.success:
         raise typer.Exit(EXIT_FAILED)
 
@@ -97,8 +103,10 @@ def export_command(
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
 ) -> None:
     """Write map, RGB-D frame, camera, cloud and ground truth for `base-placement plan`."""
+    from base_placement.io.outdir import ensure_output_dir
     from base_placement.sim.export import export_scene
 
+    ensure_output_dir(out_dir)
     with err.status("exporting the simulated scene"):
         doc = export_scene(out_dir, cell=_check_cell(cell), seed=seed)
     if as_json:
@@ -142,6 +150,10 @@ def experiment_command(
         raise InvalidParameterError(f"approach must be both, proposed or baseline, got {approach!r}")
     approaches = APPROACHES if approach == "both" else (approach,)
     params = params_with_overrides(config_path, {})
+    if out_dir is not None:
+        from base_placement.io.outdir import ensure_output_dir
+
+        ensure_output_dir(out_dir)
     cells = (_check_cell(cell),) if cell is not None else CELLS
     total = len(cells) * len(approaches) * trials
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
@@ -155,7 +167,6 @@ def experiment_command(
                                              f"{'ok' if t.success else t.failure_reason}"))
     doc = result.as_dict()
     if out_dir is not None:
-        out_dir.mkdir(parents=True, exist_ok=True)
         (out_dir / "trials.json").write_text(json.dumps(doc, indent=2))
         panels = {f"simulated {a}": {c: result.successes(a, c) for c in cells} for a in approaches}
         for i, a in enumerate(approaches):

@@ -31,8 +31,11 @@ def count_non_finite_rows(points: np.ndarray) -> int:
     Fast path: one sum over the whole array; only if that is not finite (a NaN/inf, or an
     overflow of huge finite values) are the rows checked one by one.
     """
-    if points.size == 0 or np.isfinite(points.sum()):
+    if points.size == 0:
         return 0
+    with np.errstate(over="ignore", invalid="ignore"):
+        if np.isfinite(points.sum()):
+            return 0
     return int(points.shape[0] - np.isfinite(points).all(axis=1).sum())
 
 

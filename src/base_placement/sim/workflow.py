@@ -70,6 +70,7 @@ class DemoReport:
     timings_s: dict[str, float]
     figures: tuple[str, ...]
     raycast: bool
+    figure_error: str | None = None
 
     @property
     def success(self) -> bool:
@@ -102,6 +103,7 @@ class DemoReport:
                       "raycast_fallback": self.raycast},
             "timings_s": self.timings_s,
             "figures": list(self.figures),
+            "figure_error": self.figure_error,
         }
 
 
@@ -159,12 +161,16 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
                                      on_attempt=on_attempt)
 
     figures: list[str] = []
+    figure_error = None
     if config.out is not None:
         with stage("figures"):
-            figures = _write_figures(config.out, plan, grid, cloud, frame, start, outcome,
-                                     robot, sim_camera.render_overview(world), config)
+            try:
+                figures = _write_figures(config.out, plan, grid, cloud, frame, start, outcome,
+                                         robot, sim_camera.render_overview(world), config)
+            except OSError as exc:  # keep the run's results; the caller reports the error
+                figure_error = f"could not write figures to {config.out}: {exc}"
     return DemoReport(config, start, obj, size, "simulator", int(len(cloud)), int(dropped), plan,
-                      outcome, stage.timings, tuple(figures), bool(frame.raycast))
+                      outcome, stage.timings, tuple(figures), bool(frame.raycast), figure_error)
 
 
 def _table_centre(scene) -> np.ndarray:
