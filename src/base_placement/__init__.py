@@ -10,9 +10,18 @@ from base_placement.core.errors import BasePlacementError
 from base_placement.core.executor import Attempt, PickOutcome, Robot, pick_with_fallback
 from base_placement.core.grid import OccupancyGrid
 from base_placement.core.params import PlannerParams
-from base_placement.core.planner import DirectionResult, PlacementPlan, PlacementTry, plan_placements
+from base_placement.core.planner import (
+    DirectionResult,
+    PlacementPlan,
+    PlacementTry,
+    plan_placements,
+)
 from base_placement.core.pose import Pose2D
-from base_placement.core.ranking import CostFunction, rank_candidates, travel_and_reach_cost
+from base_placement.core.ranking import (
+    CostFunction,
+    rank_candidates,
+    travel_and_reach_cost,
+)
 
 __version__ = "0.1.0"
 

@@ -11,7 +11,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from base_placement.core.camera import CameraIntrinsics, depth_to_points, look_at, pixel_rays
+from base_placement.core.camera import (
+    CameraIntrinsics,
+    depth_to_points,
+    look_at,
+    pixel_rays,
+)
 from base_placement.core.grid import OccupancyGrid
 
 TABLE_HEIGHT = 0.74

@@ -1,7 +1,12 @@
 import numpy as np
 import pytest
 
-from base_placement.core.cloud import as_cloud, count_non_finite_rows, drop_non_finite, transform_points
+from base_placement.core.cloud import (
+    as_cloud,
+    count_non_finite_rows,
+    drop_non_finite,
+    transform_points,
+)
 from base_placement.core.errors import InvalidInputError
 
 

@@ -4,7 +4,12 @@ import numpy as np
 import pytest
 
 from base_placement import PlannerParams
-from base_placement.core.regions import arm_rectangle, arm_z_band, body_rectangle, own_radius
+from base_placement.core.regions import (
+    arm_rectangle,
+    arm_z_band,
+    body_rectangle,
+    own_radius,
+)
 
 
 def test_rectangles_along_a_direction():

@@ -3,7 +3,12 @@ import pytest
 from PIL import Image
 
 from base_placement.core.errors import FileFormatError
-from base_placement.io.images import load_depth_mm, save_depth_mm, save_depth_preview, save_rgb
+from base_placement.io.images import (
+    load_depth_mm,
+    save_depth_mm,
+    save_depth_preview,
+    save_rgb,
+)
 
 
 def test_depth_mm_round_trip(tmp_path):

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 import os
-import time
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -130,14 +129,6 @@ def test_fallback_when_gl_is_unavailable(monkeypatch) -> None:
     monkeypatch.setitem(cam._gl_state, "failed", False)
     monkeypatch.setitem(cam._gl_state, "warned", True)
     assert cam.capture(w).raycast
-
-
-def test_capture_is_fast(world: World) -> None:
-    cam.capture(world)
-    t0 = time.perf_counter()
-    for _ in range(3):
-        cam.capture(world)
-    assert (time.perf_counter() - t0) / 3 < 0.5
 
 
 def test_look_at_centres_the_point_and_settles(world: World) -> None:

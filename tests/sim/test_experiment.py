@@ -4,7 +4,12 @@ import pytest
 
 from base_placement.cli.main import main
 from base_placement.core.errors import InvalidParameterError
-from base_placement.sim.experiment import CELLS, PAPER_SUCCESSES, run_experiment, trial_seed
+from base_placement.sim.experiment import (
+    CELLS,
+    PAPER_SUCCESSES,
+    run_experiment,
+    trial_seed,
+)
 
 
 def test_paper_table_totals():

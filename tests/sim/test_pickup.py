@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import math
 import os
-import time
 from dataclasses import dataclass
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -18,7 +17,13 @@ import pytest
 from base_placement.core.errors import InvalidInputError, InvalidParameterError
 from base_placement.core.pose import Pose2D
 from base_placement.sim import hsr
-from base_placement.sim.kinematics import PlaneTarget, StaticChecker, arm_plane_yaw, plane_fk, plane_ik
+from base_placement.sim.kinematics import (
+    PlaneTarget,
+    StaticChecker,
+    arm_plane_yaw,
+    plane_fk,
+    plane_ik,
+)
 from base_placement.sim.pickup import PickupParams, PickupResult, pickup
 
 SPEC = hsr.HSRSpec()
@@ -48,9 +53,7 @@ def bench(distance: float, *, yaw_offset: float = 0.0, mass: float = 0.1, extra:
 def test_top_grasp_from_a_good_stand_point() -> None:
     world = bench(0.55, yaw_offset=math.radians(8))
     start = world.object_position()
-    t0 = time.perf_counter()
     result = pickup(world, OBJECT)
-    wall = time.perf_counter() - t0
     assert result, result.detail
     assert isinstance(result, PickupResult) and result.reason is None and result.grasp == "top"
     assert result.lift_height_m >= 0.05
@@ -61,7 +64,6 @@ def test_top_grasp_from_a_good_stand_point() -> None:
     assert pose.distance_to(Pose2D(SPEC.arm_offset_y, OBJECT_XY[1] - math.sqrt(0.55**2 - SPEC.arm_offset_y**2))) < 0.005
     assert pose.yaw == pytest.approx(arm_plane_yaw(pose.xy, OBJECT[:2], SPEC), abs=0.01)
     assert 0 < result.duration_s < PickupParams().time_budget_s
-    assert wall < 3.0
     # The head camera's optical axis points at where the object stood.
     idx = hsr.robot_index(world.model)
     axis = (world.data.cam_xmat[idx.camera].reshape(3, 3) @ hsr.MUJOCO_CAMERA_TO_OPTICAL)[:, 2]

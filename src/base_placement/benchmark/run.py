@@ -8,8 +8,8 @@ planner's result must equal the reference's.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -84,7 +84,7 @@ def run_benchmark(*, repeats: int = 21, reference_repeats: int = 5, seed: int = 
         lambda: reference_plan(scene.object_position, scene.object_size, cloud, grid, params),
         reference_repeats)
     return BenchResult(
-        points=int(len(cloud)), directions=len(plan.directions),
+        points=len(cloud), directions=len(plan.directions),
         tries=sum(len(d.tries) for d in plan.directions), planner_s=planner,
         reference_s=reference, one_pass_s=one_pass, speedup_vs_reference=reference / planner,
         ratio_vs_one_pass=planner / one_pass, equal=equal,

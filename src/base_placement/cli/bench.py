@@ -5,8 +5,11 @@ from __future__ import annotations
 import typer
 from rich.table import Table
 
-from base_placement.benchmark.run import (GOAL_MAX_RATIO_VS_ONE_PASS, GOAL_SPEEDUP_VS_REFERENCE,
-                                          run_benchmark)
+from base_placement.benchmark.run import (
+    GOAL_MAX_RATIO_VS_ONE_PASS,
+    GOAL_SPEEDUP_VS_REFERENCE,
+    run_benchmark,
+)
 from base_placement.cli.output import EXIT_FAILED, err, fail, out, print_json
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
-from typing import Optional
 
 import numpy as np
 import typer
@@ -68,20 +67,20 @@ def plan_command(
     cloud_path: Path = typer.Option(..., "--cloud", help="Point cloud in map frame: .ply, .pcd or .npy (N x 3)."),
     object_xyz: tuple[float, float, float] = typer.Option(..., "--object", help="Object centre X Y Z (m, map)."),
     object_size: tuple[float, float] = typer.Option(..., "--object-size", help="Object width and height W H (m)."),
-    robot_pose: Optional[tuple[float, float, float]] = typer.Option(None, "--robot-pose", help="Robot pose X Y YAW (m, m, rad) to rank by cost."),
-    robot_radius: Optional[float] = typer.Option(None, help="r_r (m)."),
-    robot_height: Optional[float] = typer.Option(None, help="h_r (m)."),
-    d_min: Optional[float] = typer.Option(None, help="Minimum reach (m)."),
-    d_max: Optional[float] = typer.Option(None, help="Maximum reach (m)."),
-    k_obs: Optional[int] = typer.Option(None, help="Points tolerated in a checked region."),
-    angle_step: Optional[float] = typer.Option(None, help="Direction spacing (rad); default 2 asin(r_r / 2 d_min)."),
-    floor_clearance: Optional[float] = typer.Option(None, help="Points at or below this z are floor (m)."),
-    surface_clearance: Optional[float] = typer.Option(None, help="Arm corridor starts this far above the object's bottom (m)."),
-    distance_step: Optional[float] = typer.Option(None, help="Spacing of tries along a direction (m); default r_r as in the paper."),
-    unknown_is_free: Optional[bool] = typer.Option(None, "--unknown-is-free/--unknown-is-occupied", help="How unknown map cells count (default occupied)."),
-    config: Optional[Path] = typer.Option(None, "--config", help="YAML file of planner parameters (flags override it)."),
+    robot_pose: tuple[float, float, float] | None = typer.Option(None, "--robot-pose", help="Robot pose X Y YAW (m, m, rad) to rank by cost."),
+    robot_radius: float | None = typer.Option(None, help="r_r (m)."),
+    robot_height: float | None = typer.Option(None, help="h_r (m)."),
+    d_min: float | None = typer.Option(None, help="Minimum reach (m)."),
+    d_max: float | None = typer.Option(None, help="Maximum reach (m)."),
+    k_obs: int | None = typer.Option(None, help="Points tolerated in a checked region."),
+    angle_step: float | None = typer.Option(None, help="Direction spacing (rad); default 2 asin(r_r / 2 d_min)."),
+    floor_clearance: float | None = typer.Option(None, help="Points at or below this z are floor (m)."),
+    surface_clearance: float | None = typer.Option(None, help="Arm corridor starts this far above the object's bottom (m)."),
+    distance_step: float | None = typer.Option(None, help="Spacing of tries along a direction (m); default r_r as in the paper."),
+    unknown_is_free: bool | None = typer.Option(None, "--unknown-is-free/--unknown-is-occupied", help="How unknown map cells count (default occupied)."),
+    config: Path | None = typer.Option(None, "--config", help="YAML file of planner parameters (flags override it)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
-    figure: Optional[Path] = typer.Option(None, "--figure", help="Write a top-down planning figure (PNG)."),
+    figure: Path | None = typer.Option(None, "--figure", help="Write a top-down planning figure (PNG)."),
 ) -> None:
     """Generate collision-free stand points around an object (Algorithm 1) and rank them."""
     params = params_with_overrides(config, {

@@ -4,12 +4,18 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Optional
 
 import typer
 from rich.table import Table
 
-from base_placement.cli.output import EXIT_FAILED, EXIT_USAGE, err, fail, out, print_json
+from base_placement.cli.output import (
+    EXIT_FAILED,
+    EXIT_USAGE,
+    err,
+    fail,
+    out,
+    print_json,
+)
 
 sim_app = typer.Typer(help="The MuJoCo simulation backend.", no_args_is_help=True)
 
@@ -25,8 +31,8 @@ def demo_command(
     cell: tuple[int, int] = typer.Option((1, 0), "--cell", help="Paper grid cell X Y (x 0..2 across, y 0..3 along the table)."),
     approach: str = typer.Option("proposed", "--approach", help="proposed (Algorithms 1+2) or baseline (fixed goal by the short edge)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the start pose and everything random."),
-    out_dir: Optional[Path] = typer.Option(Path("out/demo"), "--out", help="Directory for figures."),
-    config_path: Optional[Path] = typer.Option(None, "--config", help="YAML file of planner parameters."),
+    out_dir: Path | None = typer.Option(Path("out/demo"), "--out", help="Directory for figures."),
+    config_path: Path | None = typer.Option(None, "--config", help="YAML file of planner parameters."),
     retry_unreachable: bool = typer.Option(False, "--retry-unreachable", help="Go on to the next stand point when no grasp is reachable (extends the paper)."),
     localization_noise: tuple[float, float] = typer.Option((0.0, 0.0), "--localization-noise", help="Std of the final-pose error after navigation: metres, radians."),
     jitter: float = typer.Option(0.0, "--jitter", help="Half-width (m) of the object's seeded offset within its cell."),
@@ -34,9 +40,8 @@ def demo_command(
 ) -> None:
     """Run the whole workflow in simulation: sense, plan stand points, drive, pick up."""
     from base_placement.io.config import params_with_overrides
-    from base_placement.sim.workflow import DemoConfig, run_demo
-
     from base_placement.io.outdir import ensure_output_dir
+    from base_placement.sim.workflow import DemoConfig, run_demo
 
     config = DemoConfig(cell=_check_cell(cell), approach=approach, seed=seed,
                         out=ensure_output_dir(out_dir) if out_dir is not None else None,
@@ -126,23 +131,34 @@ def export_command(
 def experiment_command(
     trials: int = typer.Option(5, "--trials", min=1, help="Trials per cell and approach (the paper: 5)."),
     approach: str = typer.Option("both", "--approach", help="both, proposed or baseline."),
-    cell: Optional[tuple[int, int]] = typer.Option(None, "--cell", help="Only this cell X Y (default: all 12)."),
+    cell: tuple[int, int] | None = typer.Option(None, "--cell", help="Only this cell X Y (default: all 12)."),
     seed: int = typer.Option(0, "--seed", help="First seed; trial i in cell k uses seed + 12 i + k, for both approaches."),
     localization_noise: tuple[float, float] = typer.Option((0.02, 0.02), "--localization-noise", help="Std of the final-pose error after navigation: metres, radians."),
     jitter: float = typer.Option(0.03, "--jitter", help="Half-width (m) of the object's seeded offset within its cell."),
-    out_dir: Optional[Path] = typer.Option(Path("out/experiment"), "--out", help="Directory for heatmap.png and trials.json."),
-    config_path: Optional[Path] = typer.Option(None, "--config", help="YAML file of planner parameters."),
+    out_dir: Path | None = typer.Option(Path("out/experiment"), "--out", help="Directory for heatmap.png and trials.json."),
+    config_path: Path | None = typer.Option(None, "--config", help="YAML file of planner parameters."),
     retry_unreachable: bool = typer.Option(False, "--retry-unreachable", help="Go on to the next stand point when no grasp is reachable (extends the paper)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
 ) -> None:
     """The paper's grasping experiment in simulation: every cell, both approaches, paired seeds."""
     import json
 
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeRemainingColumn,
+    )
 
     from base_placement.core.errors import InvalidParameterError
     from base_placement.io.config import params_with_overrides
-    from base_placement.sim.experiment import CELLS, PAPER_SUCCESSES, PAPER_TRIALS, run_experiment
+    from base_placement.sim.experiment import (
+        CELLS,
+        PAPER_SUCCESSES,
+        PAPER_TRIALS,
+        run_experiment,
+    )
     from base_placement.sim.workflow import APPROACHES
     from base_placement.viz.heatmap import plot_success_heatmaps
 

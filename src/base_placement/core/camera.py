@@ -26,7 +26,7 @@ class CameraIntrinsics:
     cy: float
 
     @classmethod
-    def from_fovy(cls, width: int, height: int, fovy_rad: float) -> "CameraIntrinsics":
+    def from_fovy(cls, width: int, height: int, fovy_rad: float) -> CameraIntrinsics:
         """Square-pixel intrinsics for a vertical field of view (radians), centred principal point."""
         f = 0.5 * height / math.tan(0.5 * fovy_rad)
         return cls(width, height, f, f, (width - 1) / 2.0, (height - 1) / 2.0)

@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Protocol, Sequence
+from typing import Any, Protocol
 
 import numpy as np
 
 from base_placement.core.pose import Pose2D
-from base_placement.core.ranking import CostFunction, candidate_costs, travel_and_reach_cost
+from base_placement.core.ranking import (
+    CostFunction,
+    candidate_costs,
+    travel_and_reach_cost,
+)
 
 
 class Robot(Protocol):

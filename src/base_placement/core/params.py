@@ -92,7 +92,7 @@ class PlannerParams:
             raise InvalidParameterError(f"distance_step must be positive, got {self.distance_step}")
 
     @classmethod
-    def from_dict(cls, values: dict) -> "PlannerParams":
+    def from_dict(cls, values: dict) -> PlannerParams:
         """Build from a mapping (e.g. a YAML config); unknown keys are an error."""
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(values) - known)

@@ -35,12 +35,12 @@ class Pose2D:
         """Position as a float array of shape (2,), metres."""
         return np.array([self.x, self.y])
 
-    def distance_to(self, other: "Pose2D | np.ndarray | tuple[float, ...]") -> float:
+    def distance_to(self, other: Pose2D | np.ndarray | tuple[float, ...]) -> float:
         """Horizontal Euclidean distance (metres) to another pose or a point (only x, y are used)."""
         ox, oy = (other.x, other.y) if isinstance(other, Pose2D) else (other[0], other[1])
         return math.hypot(self.x - ox, self.y - oy)
 
-    def bearing_to(self, point: "np.ndarray | tuple[float, ...]") -> float:
+    def bearing_to(self, point: np.ndarray | tuple[float, ...]) -> float:
         """Yaw (radians, map frame) of the direction from this pose's position to ``point``."""
         return math.atan2(point[1] - self.y, point[0] - self.x)
 

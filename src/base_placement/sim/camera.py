@@ -24,17 +24,17 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import math  # noqa: E402
-import warnings  # noqa: E402
-import weakref  # noqa: E402
-from dataclasses import dataclass  # noqa: E402
+import math
+import warnings
+import weakref
+from dataclasses import dataclass
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
+import mujoco
+import numpy as np
 
-from base_placement.core.camera import CameraIntrinsics, depth_to_points  # noqa: E402
-from base_placement.core.errors import InvalidParameterError  # noqa: E402
-from base_placement.sim.world import World  # noqa: E402
+from base_placement.core.camera import CameraIntrinsics, depth_to_points
+from base_placement.core.errors import InvalidParameterError
+from base_placement.sim.world import World
 
 HEAD_CAMERA = "head_rgbd"
 OVERVIEW_CAMERA = "overview"
@@ -42,7 +42,7 @@ MUJOCO_TO_OPTICAL = np.diag([1.0, -1.0, -1.0])
 #: The renderer's default visible geom groups (mjvOption: groups 0, 1, 2), used by ray casting too.
 VISIBLE_GROUPS = np.array([1, 1, 1, 0, 0, 0], dtype=np.uint8)
 
-_renderers: "weakref.WeakKeyDictionary[World, dict]" = weakref.WeakKeyDictionary()
+_renderers: weakref.WeakKeyDictionary[World, dict] = weakref.WeakKeyDictionary()
 _gl_state = {"failed": False, "warned": False}
 
 

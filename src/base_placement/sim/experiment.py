@@ -12,8 +12,8 @@ simulated ones for reference; they are not a target the simulation is tuned to.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Sequence
 
 from base_placement.core.errors import InvalidParameterError
 from base_placement.core.params import PlannerParams

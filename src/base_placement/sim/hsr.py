@@ -67,8 +67,8 @@ camera pose does not depend on the arm (the head camera sits at 1.05 m at zero t
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Mapping
 
 import mujoco
 import numpy as np

@@ -36,10 +36,10 @@ class PlaneTarget:
     z: float
     beta: float
 
-    def shifted(self, ds: float = 0.0, dz: float = 0.0) -> "PlaneTarget":
+    def shifted(self, ds: float = 0.0, dz: float = 0.0) -> PlaneTarget:
         return PlaneTarget(self.s + ds, self.z + dz, self.beta)
 
-    def backed_off(self, distance: float) -> "PlaneTarget":
+    def backed_off(self, distance: float) -> PlaneTarget:
         """The same pitch, ``distance`` metres back along the approach direction."""
         return PlaneTarget(self.s - distance * math.cos(self.beta), self.z + distance * math.sin(self.beta), self.beta)
 
@@ -172,7 +172,7 @@ class StaticChecker:
         dist = pair[:, 2]
         worst = int(np.argmin(dist))
         clear = bool(dist[worst] >= self.clearance)
-        name = lambda g: mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(g))  # noqa: E731
+        name = lambda g: mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(g))
         return StaticCheck(clear, float(dist[worst]), name(pair[worst, 0]), name(pair[worst, 1]), site_error)
 
 

@@ -21,12 +21,12 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
+import mujoco
+import numpy as np
 
-from base_placement.core.errors import InvalidParameterError  # noqa: E402
-from base_placement.core.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid  # noqa: E402
-from base_placement.sim.scene import Scene  # noqa: E402
+from base_placement.core.errors import InvalidParameterError
+from base_placement.core.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
+from base_placement.sim.scene import Scene
 
 _SOLID = {
     int(mujoco.mjtGeom.mjGEOM_BOX), int(mujoco.mjtGeom.mjGEOM_CYLINDER),

@@ -46,7 +46,7 @@ class Path:
     length_m: float
 
     @classmethod
-    def through(cls, waypoints: np.ndarray, goal: Pose2D) -> "Path":
+    def through(cls, waypoints: np.ndarray, goal: Pose2D) -> Path:
         """A path along ``waypoints`` (N, 2) ending at ``goal`` (its last waypoint is replaced by the goal)."""
         pts = np.array(waypoints, dtype=float).reshape(-1, 2)
         if len(pts) == 1:

@@ -37,8 +37,9 @@ Frames: map == MuJoCo world frame, SI units, z up.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable, Literal, Protocol
+from typing import Any, Literal, Protocol
 
 import mujoco
 import numpy as np

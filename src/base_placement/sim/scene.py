@@ -19,8 +19,8 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import Sequence
 
 import numpy as np
 
@@ -298,7 +298,7 @@ class GraspObject:
 
     @classmethod
     def of_kind(cls, kind: str, position: Sequence[float], name: str = "target",
-                yaw: float = 0.0) -> "GraspObject":
+                yaw: float = 0.0) -> GraspObject:
         """An object with the default size/mass/colour of ``kind``, its *bottom* centre at ``position``."""
         if kind not in OBJECT_DEFAULTS:
             raise InvalidParameterError(f"object kind must be one of {', '.join(OBJECT_KINDS)}, got {kind!r}")
@@ -371,7 +371,7 @@ class Scene:
             parts.extend(chair.parts(i))
         return tuple(parts)
 
-    def without_chairs(self) -> "Scene":
+    def without_chairs(self) -> Scene:
         """The same scene with no chairs (e.g. the map a robot was given before chairs moved in)."""
         return replace(self, chairs=())
 

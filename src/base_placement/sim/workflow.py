@@ -12,10 +12,11 @@ The object's position and size come from the simulator until the perception stag
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterator, Literal
+from typing import Literal
 
 import numpy as np
 
@@ -169,7 +170,7 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
                                          robot, sim_camera.render_overview(world), config)
             except OSError as exc:  # keep the run's results; the caller reports the error
                 figure_error = f"could not write figures to {config.out}: {exc}"
-    return DemoReport(config, start, obj, size, "simulator", int(len(cloud)), int(dropped), plan,
+    return DemoReport(config, start, obj, size, "simulator", len(cloud), int(dropped), plan,
                       outcome, stage.timings, tuple(figures), bool(frame.raycast), figure_error)
 
 

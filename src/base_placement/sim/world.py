@@ -15,14 +15,14 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from dataclasses import dataclass, field  # noqa: E402
+from dataclasses import dataclass, field
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
+import mujoco
+import numpy as np
 
-from base_placement.core.errors import InvalidParameterError  # noqa: E402
-from base_placement.core.pose import Pose2D, wrap_angle  # noqa: E402
-from base_placement.sim.scene import Scene, scene_mjcf  # noqa: E402
+from base_placement.core.errors import InvalidParameterError
+from base_placement.core.pose import Pose2D, wrap_angle
+from base_placement.sim.scene import Scene, scene_mjcf
 
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")
 BASE_ACTUATORS = ("base_x_vel", "base_y_vel", "base_yaw_vel")

@@ -7,21 +7,21 @@ ringed, and the robot's pose if known. All coordinates are ``map`` frame metres.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Polygon  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Polygon
 
-from base_placement.core.executor import Attempt  # noqa: E402
-from base_placement.core.grid import OccupancyGrid  # noqa: E402
-from base_placement.core.planner import PlacementPlan  # noqa: E402
-from base_placement.core.pose import Pose2D  # noqa: E402
-from base_placement.core.regions import arm_rectangle, body_rectangle  # noqa: E402
+from base_placement.core.executor import Attempt
+from base_placement.core.grid import OccupancyGrid
+from base_placement.core.planner import PlacementPlan
+from base_placement.core.pose import Pose2D
+from base_placement.core.regions import arm_rectangle, body_rectangle
 
 MAX_CLOUD_POINTS = 40_000
 
