@@ -73,3 +73,11 @@ def test_figure_failure_keeps_the_report(capsys, tmp_path, monkeypatch):
     doc = json.loads(captured.out)
     assert code == 2 and doc["success"] is True and doc["figures"] == []
     assert "No space left" in doc["figure_error"] and "could not write figures" in captured.err
+
+
+def test_scene_options_reach_the_simulation(capsys, tmp_path):
+    code, doc = run_demo(capsys, tmp_path, "--cell", "2", "0", "--object", "cylinder",
+                         "--chairs", "2", "--clutter", "4", "--seed", "5")
+    assert doc["object"]["kind"] == "cylinder" and doc["scene"] == {"chairs": 2, "clutter": 4}
+    assert doc["object"]["size"][0] == pytest.approx(0.06, abs=0.03)  # a cylinder's diameter
+    assert code in (0, 1) and (doc["success"] or doc["failure_reason"])

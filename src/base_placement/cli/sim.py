@@ -36,6 +36,9 @@ def demo_command(
     retry_unreachable: bool = typer.Option(False, "--retry-unreachable", help="Go on to the next stand point when no grasp is reachable (extends the paper)."),
     localization_noise: tuple[float, float] = typer.Option((0.0, 0.0), "--localization-noise", help="Std of the final-pose error after navigation: metres, radians."),
     jitter: float = typer.Option(0.0, "--jitter", help="Half-width (m) of the object's seeded offset within its cell."),
+    object_kind: str = typer.Option("box", "--object", help="Target object: box, cylinder or can."),
+    chairs: int = typer.Option(0, "--chairs", help="Seeded chairs around the table (0..5; they are in the map)."),
+    clutter: int = typer.Option(0, "--clutter", help="Seeded clutter items on the table (0..8; only the camera sees them)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
 ) -> None:
     """Run the whole workflow in simulation: sense, plan stand points, drive, pick up."""
@@ -47,7 +50,8 @@ def demo_command(
                         out=ensure_output_dir(out_dir) if out_dir is not None else None,
                         params=params_with_overrides(config_path, {}),
                         retry_unreachable=retry_unreachable,
-                        localization_noise=localization_noise, object_jitter=jitter)
+                        localization_noise=localization_noise, object_jitter=jitter,
+                        object_kind=object_kind, chairs=chairs, clutter=clutter)
     with err.status("starting") as status:
         report = run_demo(
             config, on_stage=lambda name: status.update(f"stage: {name}"),
@@ -138,6 +142,9 @@ def experiment_command(
     out_dir: Path | None = typer.Option(Path("out/experiment"), "--out", help="Directory for heatmap.png and trials.json."),
     config_path: Path | None = typer.Option(None, "--config", help="YAML file of planner parameters."),
     retry_unreachable: bool = typer.Option(False, "--retry-unreachable", help="Go on to the next stand point when no grasp is reachable (extends the paper)."),
+    object_kind: str = typer.Option("box", "--object", help="Target object: box, cylinder or can."),
+    chairs: int = typer.Option(0, "--chairs", help="Seeded chairs around the table (0..5; they are in the map)."),
+    clutter: int = typer.Option(0, "--clutter", help="Seeded clutter items on the table (0..8; only the camera sees them)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
 ) -> None:
     """The paper's grasping experiment in simulation: every cell, both approaches, paired seeds."""
@@ -178,7 +185,8 @@ def experiment_command(
         result = run_experiment(
             cells=cells, approaches=approaches, trials=trials, first_seed=seed,
             localization_noise=localization_noise, object_jitter=jitter, params=params,
-            retry_unreachable=retry_unreachable, on_trial=lambda t: progress.update(
+            retry_unreachable=retry_unreachable,
+            scene={"object_kind": object_kind, "chairs": chairs, "clutter": clutter}, on_trial=lambda t: progress.update(
                 task, advance=1, description=f"cell {t.cell} {t.approach} seed {t.seed}: "
                                              f"{'ok' if t.success else t.failure_reason}"))
     doc = result.as_dict()

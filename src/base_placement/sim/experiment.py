@@ -63,6 +63,7 @@ class ExperimentResult:
     object_jitter: float
     params: PlannerParams
     retry_unreachable: bool = False
+    scene: dict | None = None
 
     def approaches(self) -> list[str]:
         return [a for a in APPROACHES if any(t.approach == a for t in self.trials)]
@@ -91,6 +92,7 @@ class ExperimentResult:
                           "per_cell": {f"{cx},{cy}": self.successes(a, (cx, cy))[0]
                                        for cx, cy in self.cells()}}
         return {"params": self.params.as_dict(), "retry_unreachable": self.retry_unreachable,
+                "scene": self.scene or {},
                 "localization_noise": list(self.localization_noise),
                 "object_jitter": self.object_jitter, "summary": summary,
                 "paper": {"trials_per_cell": PAPER_TRIALS,
@@ -103,10 +105,11 @@ def run_experiment(
     *, cells: Sequence[tuple[int, int]] = CELLS, approaches: Sequence[str] = APPROACHES,
     trials: int = 5, first_seed: int = 0, localization_noise: tuple[float, float] = (0.02, 0.02),
     object_jitter: float = 0.03, params: PlannerParams | None = None,
-    retry_unreachable: bool = False, on_trial: Callable[[Trial], None] | None = None,
+    retry_unreachable: bool = False, scene: dict | None = None, on_trial: Callable[[Trial], None] | None = None,
 ) -> ExperimentResult:
     """Run ``trials`` picks per cell and approach (seeds from :func:`trial_seed`, shared by the
-    approaches)."""
+    approaches). ``scene`` holds extra :class:`DemoConfig` scene fields (``object_kind``,
+    ``chairs``, ``clutter``)."""
     if trials < 1:
         raise InvalidParameterError(f"trials must be at least 1, got {trials}")
     for a in approaches:
@@ -121,7 +124,8 @@ def run_experiment(
                 report = run_demo(DemoConfig(cell=cell, approach=approach, seed=seed, params=params,
                                              localization_noise=localization_noise,
                                              object_jitter=object_jitter,
-                                             retry_unreachable=retry_unreachable))
+                                             retry_unreachable=retry_unreachable,
+                                             **(scene or {})))
                 pickup = report.outcome.pickup_result
                 trial = Trial(tuple(cell), approach, seed, report.success,
                               report.outcome.failure_reason, len(report.outcome.attempts),
@@ -130,4 +134,4 @@ def run_experiment(
                 if on_trial:
                     on_trial(trial)
     return ExperimentResult(tuple(done), tuple(localization_noise), object_jitter, params,
-                            retry_unreachable)
+                            retry_unreachable, dict(scene or {}))

@@ -37,7 +37,9 @@ class DemoConfig:
     ``localization_noise`` = (std in m, std in rad) of the seeded error on each navigation's final
     pose; ``object_jitter`` = half-width (m) of a seeded offset of the object within its cell;
     ``retry_unreachable`` lets Algorithm 2 go on to the next stand point when the pickup finds no
-    reachable grasp (an extension of the paper; off by default).
+    reachable grasp (an extension of the paper; off by default); ``object_kind`` (box, cylinder,
+    can), ``chairs`` (seeded chairs around the table, in the map) and ``clutter`` (seeded items on
+    the table, seen only by the camera) vary the scene.
     """
 
     cell: tuple[int, int] = (1, 0)
@@ -48,6 +50,9 @@ class DemoConfig:
     localization_noise: tuple[float, float] = (0.0, 0.0)
     object_jitter: float = 0.0
     retry_unreachable: bool = False
+    object_kind: str = "box"
+    chairs: int = 0
+    clutter: int = 0
 
     def __post_init__(self) -> None:
         if self.approach not in APPROACHES:
@@ -96,8 +101,10 @@ class DemoReport:
                 "grasp": getattr(pickup, "grasp", None),
                 "lift_height_m": getattr(pickup, "lift_height_m", None),
                 "detail": getattr(pickup, "detail", None)},
-            "object": {"position": [float(v) for v in self.object_position],
+            "object": {"kind": self.config.object_kind,
+                       "position": [float(v) for v in self.object_position],
                        "size": list(self.object_size), "source": self.object_source},
+            "scene": {"chairs": self.config.chairs, "clutter": self.config.clutter},
             "start_pose": self.start_pose.as_dict(),
             "candidates": len(self.plan.candidates),
             "cloud": {"points": self.cloud_points, "dropped_invalid": self.dropped_points,
@@ -137,7 +144,8 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
 
     stage = _Stages(on_stage)
     with stage("scene"):
-        scene = default_scene(cell=config.cell, seed=config.seed, jitter=config.object_jitter)
+        scene = default_scene(cell=config.cell, object_kind=config.object_kind, chairs=config.chairs,
+                              clutter=config.clutter, seed=config.seed, jitter=config.object_jitter)
         start = start_pose(config.seed, scene)
         world = build_world(scene, robot_start=start, seed=config.seed)
     # Until perception lands the object's pose and size come from the simulator; the pickup is
