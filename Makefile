@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 APT_PACKAGES := libegl1 libopengl0 libgl1-mesa-dri libglx-mesa0 libusb-1.0-0 libgomp1
 OUT ?= out
 
-.PHONY: setup demo test bench plan-example clean
+.PHONY: setup demo test bench experiment plan-example clean
 
 setup: $(STAMP)
 
@@ -32,6 +32,10 @@ test: setup
 
 bench: setup
 	$(BIN)/base-placement bench
+
+## The paper's 12-cell grasping experiment in simulation, both approaches (about 2 minutes).
+experiment: setup
+	$(BIN)/base-placement sim experiment --trials 5 --out $(OUT)/experiment
 
 ## Algorithm 1 alone, on the bundled example scene.
 plan-example: setup
