@@ -10,6 +10,7 @@ from base_placement.benchmark.run import (
     GOAL_SPEEDUP_VS_REFERENCE,
     run_benchmark,
 )
+from base_placement.cli.options import JSON_OPTION
 from base_placement.cli.output import EXIT_FAILED, err, fail, out, print_json
 
 
@@ -17,7 +18,7 @@ def bench_command(
     repeats: int = typer.Option(21, min=1, help="Timed runs of the planner and the one-pass step."),
     reference_repeats: int = typer.Option(5, min=1, help="Timed runs of the reference."),
     seed: int = typer.Option(0, help="Seed of the synthetic scene's clutter."),
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
+    as_json: bool = JSON_OPTION,
 ) -> None:
     """Time plan_placements on a 307,200-point scene against the per-try reference."""
     with err.status("benchmarking") as status:

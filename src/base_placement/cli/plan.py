@@ -10,6 +10,7 @@ import numpy as np
 import typer
 from rich.table import Table
 
+from base_placement.cli.options import JSON_OPTION
 from base_placement.cli.output import EXIT_USAGE, fail, out, print_json, warn
 from base_placement.core.planner import PlacementPlan, plan_placements
 from base_placement.core.pose import Pose2D
@@ -79,7 +80,7 @@ def plan_command(
     distance_step: float | None = typer.Option(None, help="Spacing of tries along a direction (m); default r_r as in the paper."),
     unknown_is_free: bool | None = typer.Option(None, "--unknown-is-free/--unknown-is-occupied", help="How unknown map cells count (default occupied)."),
     config: Path | None = typer.Option(None, "--config", help="YAML file of planner parameters (flags override it)."),
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
+    as_json: bool = JSON_OPTION,
     figure: Path | None = typer.Option(None, "--figure", help="Write a top-down planning figure (PNG)."),
 ) -> None:
     """Generate collision-free stand points around an object (Algorithm 1) and rank them."""

@@ -1,4 +1,4 @@
-"""``base-placement demo`` and ``base-placement sim export``: the MuJoCo backend from the CLI."""
+"""``base-placement demo``, ``sim export`` and ``sim experiment``: the MuJoCo backend from the CLI."""
 
 from __future__ import annotations
 
@@ -8,6 +8,14 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
+from base_placement.cli.options import (
+    CHAIRS_OPTION,
+    CLUTTER_OPTION,
+    CONFIG_OPTION,
+    JSON_OPTION,
+    OBJECT_OPTION,
+    RETRY_OPTION,
+)
 from base_placement.cli.output import (
     EXIT_FAILED,
     EXIT_USAGE,
@@ -18,6 +26,7 @@ from base_placement.cli.output import (
 )
 
 sim_app = typer.Typer(help="The MuJoCo simulation backend.", no_args_is_help=True)
+
 
 
 def _check_cell(cell: tuple[int, int]) -> tuple[int, int]:
@@ -32,14 +41,14 @@ def demo_command(
     approach: str = typer.Option("proposed", "--approach", help="proposed (Algorithms 1+2) or baseline (fixed goal by the short edge)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the start pose and everything random."),
     out_dir: Path | None = typer.Option(Path("out/demo"), "--out", help="Directory for figures."),
-    config_path: Path | None = typer.Option(None, "--config", help="YAML file of planner parameters."),
-    retry_unreachable: bool = typer.Option(False, "--retry-unreachable", help="Go on to the next stand point when no grasp is reachable (extends the paper)."),
+    config_path: Path | None = CONFIG_OPTION,
+    retry_unreachable: bool = RETRY_OPTION,
     localization_noise: tuple[float, float] = typer.Option((0.0, 0.0), "--localization-noise", help="Std of the final-pose error after navigation: metres, radians."),
     jitter: float = typer.Option(0.0, "--jitter", help="Half-width (m) of the object's seeded offset within its cell."),
-    object_kind: str = typer.Option("box", "--object", help="Target object: box, cylinder or can."),
-    chairs: int = typer.Option(0, "--chairs", help="Seeded chairs around the table (0..5; they are in the map)."),
-    clutter: int = typer.Option(0, "--clutter", help="Seeded clutter items on the table (0..8; only the camera sees them)."),
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
+    object_kind: str = OBJECT_OPTION,
+    chairs: int = CHAIRS_OPTION,
+    clutter: int = CLUTTER_OPTION,
+    as_json: bool = JSON_OPTION,
 ) -> None:
     """Run the whole workflow in simulation: sense, plan stand points, drive, pick up."""
     from base_placement.io.config import params_with_overrides
@@ -109,7 +118,7 @@ def export_command(
     out_dir: Path = typer.Option(..., "--out", help="Directory to write the files to."),
     cell: tuple[int, int] = typer.Option((1, 0), "--cell", help="Paper grid cell X Y."),
     seed: int = typer.Option(0, "--seed", help="Seed of the start pose."),
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
+    as_json: bool = JSON_OPTION,
 ) -> None:
     """Write map, RGB-D frame, camera, cloud and ground truth for `base-placement plan`."""
     from base_placement.io.outdir import ensure_output_dir
@@ -140,12 +149,12 @@ def experiment_command(
     localization_noise: tuple[float, float] = typer.Option((0.02, 0.02), "--localization-noise", help="Std of the final-pose error after navigation: metres, radians."),
     jitter: float = typer.Option(0.03, "--jitter", help="Half-width (m) of the object's seeded offset within its cell."),
     out_dir: Path | None = typer.Option(Path("out/experiment"), "--out", help="Directory for heatmap.png and trials.json."),
-    config_path: Path | None = typer.Option(None, "--config", help="YAML file of planner parameters."),
-    retry_unreachable: bool = typer.Option(False, "--retry-unreachable", help="Go on to the next stand point when no grasp is reachable (extends the paper)."),
-    object_kind: str = typer.Option("box", "--object", help="Target object: box, cylinder or can."),
-    chairs: int = typer.Option(0, "--chairs", help="Seeded chairs around the table (0..5; they are in the map)."),
-    clutter: int = typer.Option(0, "--clutter", help="Seeded clutter items on the table (0..8; only the camera sees them)."),
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON object on stdout."),
+    config_path: Path | None = CONFIG_OPTION,
+    retry_unreachable: bool = RETRY_OPTION,
+    object_kind: str = OBJECT_OPTION,
+    chairs: int = CHAIRS_OPTION,
+    clutter: int = CLUTTER_OPTION,
+    as_json: bool = JSON_OPTION,
 ) -> None:
     """The paper's grasping experiment in simulation: every cell, both approaches, paired seeds."""
     import json
@@ -193,7 +202,7 @@ def experiment_command(
     if out_dir is not None:
         (out_dir / "trials.json").write_text(json.dumps(doc, indent=2))
         panels = {f"simulated {a}": {c: result.successes(a, c) for c in cells} for a in approaches}
-        for i, a in enumerate(approaches):
+        for a in approaches:
             panels[f"paper (real HSR) {a}"] = {c: (PAPER_SUCCESSES[c][APPROACHES.index(a)], PAPER_TRIALS)
                                                for c in cells}
         heatmap = plot_success_heatmaps(

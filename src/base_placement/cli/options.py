@@ -1,0 +1,12 @@
+"""Typer options shared by several commands."""
+
+import typer
+
+CONFIG_OPTION = typer.Option(None, "--config", help="YAML file of planner parameters.")
+RETRY_OPTION = typer.Option(False, "--retry-unreachable",
+                            help="Go on to the next stand point when no grasp is reachable (extends the paper).")
+OBJECT_OPTION = typer.Option("box", "--object", help="Target object: box, cylinder or can.")
+CHAIRS_OPTION = typer.Option(0, "--chairs", help="Seeded chairs around the table (0..5; they are in the map).")
+CLUTTER_OPTION = typer.Option(0, "--clutter",
+                              help="Seeded clutter items on the table (0..8; only the camera sees them).")
+JSON_OPTION = typer.Option(False, "--json", help="Print one JSON object on stdout.")
