@@ -8,14 +8,15 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from base_placement import OccupancyGrid, PlannerParams, Pose2D, plan_placements, rank_candidates
+from base_placement import PlannerParams, Pose2D, plan_placements, rank_candidates
 from base_placement.io.cloudfile import load_cloud
+from base_placement.io.mapfile import load_map
 
 HERE = Path(__file__).resolve().parent / "dining_room"
 
 if __name__ == "__main__":
     meta = yaml.safe_load((HERE / "object.yaml").read_text())
-    grid = OccupancyGrid.from_yaml(HERE / "map.yaml")
+    grid = load_map(HERE / "map.yaml")
     cloud = load_cloud(HERE / "cloud.ply")
     obj = np.array(meta["position"])
     plan = plan_placements(object_position=obj, object_size=meta["size"], cloud=cloud, grid=grid,

@@ -24,7 +24,6 @@ def test_trinary_values_and_row_flip(tmp_path):
     g = load_map(write_map(tmp_path, pixels))
     assert g.data.tolist() == [[0, 0, 0], [100, 0, -1]]
     assert g.origin == (-1.0, 2.0) and g.resolution == 0.1
-    assert OccupancyGrid.from_yaml(tmp_path / "m.yaml").data.tolist() == g.data.tolist()
 
 
 def test_negate_and_thresholds(tmp_path):

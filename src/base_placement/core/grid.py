@@ -13,7 +13,6 @@ cell's centre lies within r of (x, y). The same rule answers single queries, man
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 from scipy import ndimage
@@ -60,13 +59,6 @@ class OccupancyGrid:
         object.__setattr__(self, "data", data)
         object.__setattr__(self, "resolution", float(self.resolution))
         object.__setattr__(self, "origin", (float(self.origin[0]), float(self.origin[1])))
-
-    @classmethod
-    def from_yaml(cls, path: str | Path) -> OccupancyGrid:
-        """Load a map_server map (YAML + PGM/PNG). Parsing lives in :mod:`base_placement.io.mapfile`."""
-        from base_placement.io.mapfile import load_map
-
-        return load_map(path)
 
     # -- geometry ---------------------------------------------------------------------------
     @property
