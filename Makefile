@@ -1,23 +1,35 @@
 # base-placement: every target sets up .venv first (system packages, then Python packages).
 SHELL := /bin/bash
 .SHELLFLAGS := -o pipefail -c
-PYTHON ?= python3.11
+# The system Python: Debian's ROS 1 packages (rospy, actionlib, tf2_ros, ...) import only from it,
+# so .venv is made from it with --system-site-packages (the venv's own NumPy etc. come first).
+PYTHON ?= /usr/bin/python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 # Debian packages: EGL/OpenGL for MuJoCo's headless renderer, libusb and libgomp for Open3D.
-APT_PACKAGES := libegl1 libopengl0 libgl1-mesa-dri libglx-mesa0 libusb-1.0-0 libgomp1
+# ROS 1 (Debian's Noetic-era packages) for `base-placement ros1 node` and its tests: rospy, a real
+# rosmaster, actionlib, tf2, the message modules, genpy/genmsg and the .msg definitions they build on.
+ROS_APT_PACKAGES := python3-venv python3-rospy python3-rosmaster python3-actionlib python3-tf2-ros \
+	python3-std-msgs python3-geometry-msgs python3-nav-msgs python3-sensor-msgs python3-actionlib-msgs \
+	python3-move-base-msgs python3-visualization-msgs python3-genpy python3-genmsg \
+	ros-std-msgs ros-geometry-msgs ros-actionlib-msgs
+APT_PACKAGES := libegl1 libopengl0 libgl1-mesa-dri libglx-mesa0 libusb-1.0-0 libgomp1 $(ROS_APT_PACKAGES)
 OUT ?= out
 
-.PHONY: setup demo test bench experiment plan-example clean
+.PHONY: setup demo test test-ros bench experiment plan-example clean
 
 setup: $(STAMP)
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml Makefile
 	@if command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ]; then \
 		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $(APT_PACKAGES) >/dev/null; \
 	else echo "note: not root or no apt-get; install $(APT_PACKAGES) yourself"; fi
-	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	@if [ -f $(VENV)/pyvenv.cfg ] && ! { grep -qx 'include-system-site-packages = true' $(VENV)/pyvenv.cfg \
+		&& grep -qx "home = $$(dirname $(PYTHON))" $(VENV)/pyvenv.cfg; }; then \
+		echo "recreating $(VENV): it was not made by $(PYTHON) -m venv --system-site-packages (ROS needs that)"; \
+		rm -rf $(VENV); fi
+	test -x $(BIN)/python || $(PYTHON) -m venv --system-site-packages $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip 2>&1 | { grep -v '^WARNING: Location' || true; }
 	$(BIN)/python -m pip install -q -e ".[test]" 2>&1 | { grep -v '^WARNING: Location' || true; }
 	touch $(STAMP)
@@ -29,6 +41,10 @@ demo: setup
 ## The test suite (what .ci/run runs).
 test: setup
 	MUJOCO_GL=egl $(BIN)/python -m pytest -q
+
+## Just the ROS tests (bags, conversions, the ROS 1 node against a real rosmaster).
+test-ros: setup
+	MUJOCO_GL=egl $(BIN)/python -m pytest -q tests/ros
 
 bench: setup
 	$(BIN)/base-placement bench

@@ -1,4 +1,4 @@
-"""``base-placement plan``: Algorithm 1 on a map file and a cloud file."""
+"""``base-placement plan``: Algorithm 1 on a map file and a cloud file, or on a ROS bag."""
 
 from __future__ import annotations
 
@@ -12,6 +12,8 @@ from rich.table import Table
 
 from base_placement.cli.options import JSON_OPTION
 from base_placement.cli.output import EXIT_USAGE, fail, out, print_json, warn
+from base_placement.core.errors import InvalidInputError
+from base_placement.core.grid import OccupancyGrid
 from base_placement.core.planner import PlacementPlan, plan_placements
 from base_placement.core.pose import Pose2D
 from base_placement.core.ranking import candidate_costs
@@ -63,9 +65,32 @@ def candidates_table(rows: list[dict], ranked: bool) -> Table:
     return table
 
 
+def load_inputs(map_path: Path | None, cloud_path: Path | None, bag: Path | None, *,
+                map_topic: str, cloud_topic: str, at: float | None,
+                tf_tolerance: float) -> tuple[OccupancyGrid, np.ndarray, dict | None]:
+    """The grid and the map-frame cloud from ``--map``/``--cloud`` files or from ``--bag``;
+    the third item describes where in the bag they came from (None for files)."""
+    if bag is None:
+        if map_path is None or cloud_path is None:
+            raise InvalidInputError("give --map and --cloud, or --bag")
+        return load_map(map_path), load_cloud(cloud_path), None
+    if map_path is not None or cloud_path is not None:
+        raise InvalidInputError("--bag replaces --map and --cloud; give one or the other")
+    if at is not None and not math.isfinite(at):
+        raise InvalidInputError(f"--at must be a finite time in seconds, got {at}")
+    if not (math.isfinite(tf_tolerance) and tf_tolerance >= 0):
+        raise InvalidInputError(f"--tf-tolerance must be >= 0 seconds, got {tf_tolerance}")
+    from base_placement.ros.bag import read_bag_scene
+
+    scene = read_bag_scene(bag, map_topic=map_topic, cloud_topic=cloud_topic,
+                           at_ns=None if at is None else int(round(at * 1e9)),
+                           tf_tolerance_s=tf_tolerance)
+    return scene.grid, scene.cloud, {"path": str(bag), **scene.as_dict()}
+
+
 def plan_command(
-    map_path: Path = typer.Option(..., "--map", help="map_server YAML (with its PGM/PNG image)."),
-    cloud_path: Path = typer.Option(..., "--cloud", help="Point cloud in map frame: .ply, .pcd or .npy (N x 3)."),
+    map_path: Path | None = typer.Option(None, "--map", help="map_server YAML (with its PGM/PNG image)."),
+    cloud_path: Path | None = typer.Option(None, "--cloud", help="Point cloud in map frame: .ply, .pcd or .npy (N x 3)."),
     object_xyz: tuple[float, float, float] = typer.Option(..., "--object", help="Object centre X Y Z (m, map)."),
     object_size: tuple[float, float] = typer.Option(..., "--object-size", help="Object width and height W H (m)."),
     robot_pose: tuple[float, float, float] | None = typer.Option(None, "--robot-pose", help="Robot pose X Y YAW (m, m, rad) to rank by cost."),
@@ -82,6 +107,11 @@ def plan_command(
     config: Path | None = typer.Option(None, "--config", help="YAML file of planner parameters (flags override it)."),
     as_json: bool = JSON_OPTION,
     figure: Path | None = typer.Option(None, "--figure", help="Write a top-down planning figure (PNG)."),
+    bag: Path | None = typer.Option(None, "--bag", help="ROS 1 .bag or ROS 2 bag (directory, .db3 or .mcap) instead of --map/--cloud."),
+    map_topic: str = typer.Option("/map", "--map-topic", help="With --bag: nav_msgs/OccupancyGrid topic."),
+    cloud_topic: str = typer.Option("/points", "--cloud-topic", help="With --bag: sensor_msgs/PointCloud2 topic."),
+    at: float | None = typer.Option(None, "--at", help="With --bag: use the cloud recorded nearest this time (s, ROS time); default the last."),
+    tf_tolerance: float = typer.Option(0.5, "--tf-tolerance", help="With --bag: how far (s) a transform may be from the cloud's stamp."),
 ) -> None:
     """Generate collision-free stand points around an object (Algorithm 1) and rank them."""
     params = params_with_overrides(config, {
@@ -91,8 +121,8 @@ def plan_command(
         "unknown_is_free": unknown_is_free, "distance_step": distance_step,
     })
     pose = Pose2D(*robot_pose) if robot_pose is not None else None
-    grid = load_map(map_path)
-    cloud = load_cloud(cloud_path)
+    grid, cloud, source = load_inputs(map_path, cloud_path, bag, map_topic=map_topic,
+                                      cloud_topic=cloud_topic, at=at, tf_tolerance=tf_tolerance)
     t0 = time.perf_counter()
     plan = plan_placements(object_position=np.array(object_xyz), object_size=object_size,
                            cloud=cloud, grid=grid, params=params)
@@ -101,6 +131,8 @@ def plan_command(
         warn(f"dropped {plan.dropped_points} non-finite (NaN/inf) cloud point(s) of {len(cloud)}")
     doc = plan_to_dict(plan, pose)
     doc["timing_s"] = {"plan": planning_s}
+    if source is not None:
+        doc["bag"] = source
 
     figure_error = None
     if figure is not None:
@@ -128,6 +160,10 @@ def _print_human(doc: dict, plan: PlacementPlan) -> None:
     o = doc["object"]
     out.print(f"object at ({o['x']:.3f}, {o['y']:.3f}, {o['z']:.3f}) m, "
               f"size {o['width']:.3f} x {o['height']:.3f} m; cloud {doc['cloud']['points']} points")
+    if doc.get("bag"):
+        b = doc["bag"]
+        out.print(f"from bag {b['path']}: cloud stamped {b['cloud_stamp']:.3f} s in "
+                  f"{b['cloud_frame']!r}" + (f" (tf to {b['map_frame']!r})" if b["transformed"] else ""))
     rows = doc["candidates"]
     if rows:
         out.print(candidates_table(rows, doc["robot_pose"] is not None))

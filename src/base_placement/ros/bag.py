@@ -1,0 +1,249 @@
+"""Planner inputs from ROS 1 and ROS 2 bags, without a ROS installation (PyPI ``rosbags``).
+
+:func:`read_bag_scene` opens a ROS 1 ``.bag`` file or a ROS 2 bag (a directory with
+``metadata.yaml``, or a bare ``.db3`` / ``.mcap`` storage file) and picks:
+
+* the cloud: the last message on the cloud topic, or with ``at_ns`` the one whose recording
+  time is nearest ``at_ns``;
+* the map: the last message on the map topic recorded at or before the chosen cloud (maps are
+  latched, so a bag usually holds one near its start); if every map came later, the first one.
+  The map's ``header.frame_id`` is the planning frame (``map`` if empty);
+* when the cloud's frame is not the map's: the transform from ``/tf`` and ``/tf_static`` at the
+  cloud's ``header.stamp`` (see :mod:`base_placement.ros.tf` for interpolation and tolerance).
+
+Only the chosen messages are deserialised. Every problem with the bag (missing, truncated or
+corrupt, a topic that is not there or has another type, no transform to the map) raises
+:class:`BagError` or another :class:`~base_placement.core.errors.BasePlacementError` with one
+line naming the bag and topic.
+
+:class:`RosbagsFactory` builds ``rosbags`` messages for :mod:`base_placement.ros.convert`, so the
+same conversions write bags (the tests record scenes with it).
+"""
+
+from __future__ import annotations
+
+import sqlite3
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from base_placement.core.cloud import transform_points
+from base_placement.core.errors import BasePlacementError, FileFormatError
+from base_placement.core.grid import OccupancyGrid
+from base_placement.ros.convert import (
+    cloud_from_msg,
+    frame_id,
+    grid_from_msg,
+    header_stamp_ns,
+)
+from base_placement.ros.tf import TransformBuffer
+
+MAP_TYPE = "nav_msgs/msg/OccupancyGrid"
+CLOUD_TYPE = "sensor_msgs/msg/PointCloud2"
+TF_TYPE = "tf2_msgs/msg/TFMessage"
+TF_TOPICS = {"/tf": False, "/tf_static": True}
+#: ``tf2_msgs/TFMessage`` for typestores that lack it (rosbags' ROS 1 Noetic store).
+TF_MESSAGE_DEF = "geometry_msgs/TransformStamped[] transforms\n"
+
+
+class BagError(FileFormatError):
+    """A bag cannot be read, or lacks what the planner needs."""
+
+
+@dataclass(frozen=True)
+class BagScene:
+    """What :func:`read_bag_scene` found: the grid and the cloud in the map frame, and where from.
+
+    Stamps are nanoseconds of ROS time; ``transformed`` says whether tf was applied.
+    """
+
+    grid: OccupancyGrid
+    cloud: np.ndarray
+    map_frame: str
+    cloud_frame: str
+    cloud_stamp_ns: int
+    cloud_recorded_ns: int
+    map_recorded_ns: int
+    transformed: bool
+
+    def as_dict(self) -> dict:
+        """Provenance for JSON output (seconds)."""
+        return {"map_frame": self.map_frame, "cloud_frame": self.cloud_frame,
+                "cloud_stamp": self.cloud_stamp_ns / 1e9,
+                "cloud_recorded": self.cloud_recorded_ns / 1e9,
+                "map_recorded": self.map_recorded_ns / 1e9, "transformed": self.transformed}
+
+
+def _reader_errors() -> tuple[type[BaseException], ...]:
+    """Exceptions ``rosbags`` and its storage back-ends raise on unreadable or corrupt bags."""
+    from rosbags.highlevel import AnyReaderError
+    from rosbags.rosbag1 import ReaderError as Reader1Error
+    from rosbags.rosbag2 import ReaderError as Reader2Error
+    from rosbags.serde import SerdeError
+    from rosbags.typesys import TypesysError
+
+    return (AnyReaderError, Reader1Error, Reader2Error, SerdeError, TypesysError, sqlite3.Error,
+            struct.error, EOFError, KeyError, IndexError, ValueError, TypeError, AssertionError,
+            UnicodeDecodeError, OSError)
+
+
+def _topic(reader: Any, topic: str, msgtype: str, path: Path, role: str) -> list[Any]:
+    conns = [c for c in reader.connections if c.topic == topic]
+    if not conns:
+        have = ", ".join(f"{c.topic} ({c.msgtype})" for c in reader.connections) or "none"
+        raise BagError(f"bag {path} has no {role} topic {topic!r} (topics: {have})")
+    wrong = [c.msgtype for c in conns if c.msgtype != msgtype]
+    if wrong:
+        raise BagError(f"bag {path}: topic {topic!r} carries {wrong[0]}, expected {msgtype}")
+    return conns
+
+
+def _one(reader: Any, conns: list[Any], stamp: int) -> bytes:
+    """Raw data of the message on ``conns`` recorded at ``stamp`` (the first such)."""
+    for _, t, raw in reader.messages(connections=conns, start=stamp, stop=stamp + 1):
+        return raw
+    raise BagError("message vanished while reading")  # only if the bag changes under us
+
+
+def read_bag_scene(
+    path: str | Path, *, map_topic: str = "/map", cloud_topic: str = "/points",
+    at_ns: int | None = None, tf_tolerance_s: float = 0.5,
+) -> BagScene:
+    """Read the map and one cloud from a bag and bring the cloud into the map's frame."""
+    path = Path(path)
+    if not path.exists():
+        raise BagError(f"bag not found: {path}")
+    try:
+        from rosbags.highlevel import AnyReader
+        from rosbags.typesys import Stores, get_typestore
+    except ImportError:  # pragma: no cover - rosbags is a dependency
+        raise BagError("reading bags needs the 'rosbags' package (pip install rosbags)") from None
+    errors = _reader_errors()
+    try:
+        fallback = get_typestore(Stores.ROS1_NOETIC if path.suffix == ".bag" else Stores.ROS2_HUMBLE)
+        with AnyReader([path], default_typestore=fallback) as reader:
+            return _read(reader, path, map_topic, cloud_topic, at_ns, tf_tolerance_s)
+    except BasePlacementError:
+        raise
+    except errors as exc:
+        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise BagError(f"bag {path} cannot be read ({type(exc).__name__}: {detail})") from None
+
+
+def _read(reader: Any, path: Path, map_topic: str, cloud_topic: str, at_ns: int | None,
+          tf_tolerance_s: float) -> BagScene:
+    map_conns = _topic(reader, map_topic, MAP_TYPE, path, "map")
+    cloud_conns = _topic(reader, cloud_topic, CLOUD_TYPE, path, "cloud")
+
+    cloud_times = np.array([t for _, t, _ in reader.messages(connections=cloud_conns)], dtype=np.int64)
+    if cloud_times.size == 0:
+        raise BagError(f"bag {path}: cloud topic {cloud_topic!r} has no messages")
+    chosen = int(cloud_times[-1] if at_ns is None else cloud_times[np.argmin(np.abs(cloud_times - at_ns))])
+
+    map_times = np.array([t for _, t, _ in reader.messages(connections=map_conns)], dtype=np.int64)
+    if map_times.size == 0:
+        raise BagError(f"bag {path}: map topic {map_topic!r} has no messages")
+    before = map_times[map_times <= chosen]
+    map_time = int(before.max() if before.size else map_times.min())
+
+    where = f"bag {path}"
+    try:
+        grid_msg = reader.deserialize(_one(reader, map_conns, map_time), map_conns[0].msgtype)
+        grid = grid_from_msg(grid_msg)
+        map_frame = frame_id(grid_msg, "OccupancyGrid") or "map"
+        cloud_msg = reader.deserialize(_one(reader, cloud_conns, chosen), cloud_conns[0].msgtype)
+        points = cloud_from_msg(cloud_msg)
+        cloud_frame = frame_id(cloud_msg, "PointCloud2") or map_frame
+        stamp = header_stamp_ns(cloud_msg, "PointCloud2")
+    except BasePlacementError as exc:
+        raise type(exc)(f"{where}: {exc}") from None
+
+    transformed = cloud_frame != map_frame
+    if transformed:
+        buffer = TransformBuffer(tf_tolerance_s)
+        tf_conns = [c for c in reader.connections if c.topic in TF_TOPICS and c.msgtype == TF_TYPE]
+        for conn, _, raw in reader.messages(connections=tf_conns) if tf_conns else ():
+            try:
+                buffer.add_message(reader.deserialize(raw, conn.msgtype), static=TF_TOPICS[conn.topic])
+            except BasePlacementError as exc:
+                raise type(exc)(f"{where}, topic {conn.topic}: {exc}") from None
+        try:
+            T = buffer.lookup(map_frame, cloud_frame, stamp)
+        except BasePlacementError as exc:
+            raise type(exc)(f"{where}: cloud at {stamp / 1e9:.3f} s in frame {cloud_frame!r}: {exc}") from None
+        points = transform_points(points, T)
+    return BagScene(grid, points, map_frame, cloud_frame, stamp, chosen, map_time, transformed)
+
+
+class RosbagsFactory:
+    """Builds ``rosbags`` message objects of a typestore (ROS 1 or ROS 2 flavour) for
+    :mod:`base_placement.ros.convert`; ``"pkg/Name"`` maps to ``"pkg/msg/Name"``."""
+
+    def __init__(self, typestore: Any) -> None:
+        self.store = typestore
+        self.ros1 = any(name == "seq" for name, _ in typestore.fielddefs["std_msgs/msg/Header"][1])
+
+    def _type(self, msgtype: str) -> Any:
+        pkg, name = msgtype.split("/")[0], msgtype.split("/")[-1]
+        return self.store.types[f"{pkg}/msg/{name}"]
+
+    def new(self, msgtype: str, **fields: Any) -> Any:
+        return self._type(msgtype)(**fields)
+
+    def time(self, stamp_ns: int) -> Any:
+        sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
+        return self._type("builtin_interfaces/Time")(sec=sec, nanosec=nsec)
+
+    def header(self, frame_id: str, stamp_ns: int) -> Any:
+        extra = {"seq": 0} if self.ros1 else {}
+        return self._type("std_msgs/Header")(**extra, stamp=self.time(stamp_ns), frame_id=frame_id)
+
+    def uint8s(self, data: np.ndarray) -> Any:
+        return np.ascontiguousarray(data, dtype=np.uint8)
+
+    def int8s(self, data: np.ndarray) -> Any:
+        return np.ascontiguousarray(data, dtype=np.int8)
+
+    def tf_message(self, transforms: list[Any]) -> Any:
+        """A ``tf2_msgs/TFMessage`` (registering the type in the store when it lacks it)."""
+        if TF_TYPE not in self.store.types:
+            from rosbags.typesys import get_types_from_msg
+
+            self.store.register(get_types_from_msg(TF_MESSAGE_DEF, TF_TYPE))
+        return self.store.types[TF_TYPE](transforms=transforms)
+
+
+def write_bag(path: str | Path, records: list[tuple[str, int, Any]], *, storage: str,
+              factory: RosbagsFactory) -> Path:
+    """Write ``(topic, recorded_ns, message)`` records to a new bag; ``storage`` is ``"bag"``
+    (ROS 1 file at ``path``), ``"db3"`` or ``"mcap"`` (a ROS 2 bag directory at ``path``).
+
+    Message types are taken from the message objects (``__msgtype__``); the bag embeds their
+    definitions, so readers need no type store. Returns ``path``.
+    """
+    path = Path(path)
+    if storage == "bag":
+        from rosbags.rosbag1 import Writer
+
+        writer, serialize = Writer(path), factory.store.serialize_ros1
+        add = lambda topic, typ: writer.add_connection(  # noqa: E731
+            topic, typ, typestore=factory.store, latching=1 if topic in ("/map", "/tf_static") else None)
+    elif storage in ("db3", "mcap"):
+        from rosbags.rosbag2 import StoragePlugin, Writer
+
+        plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+        writer, serialize = Writer(path, version=9, storage_plugin=plugin), factory.store.serialize_cdr
+        add = lambda topic, typ: writer.add_connection(topic, typ, typestore=factory.store)  # noqa: E731
+    else:
+        raise BagError(f"unknown bag storage {storage!r} (bag, db3 or mcap)")
+    conns: dict[str, Any] = {}
+    with writer:
+        for topic, stamp, msg in sorted(records, key=lambda r: r[1]):
+            typ = msg.__msgtype__
+            if topic not in conns:
+                conns[topic] = add(topic, typ)
+            writer.write(conns[topic], int(stamp), serialize(msg, typ))
+    return path
