@@ -4,6 +4,10 @@ same plan as the exported files; broken bags give one line and exit code 2."""
 import json
 import math
 
+from tests.ros import requires
+
+requires("rosbags")
+
 import numpy as np
 import pytest
 from rosbags.typesys import Stores, get_typestore

@@ -3,6 +3,10 @@
 import math
 from types import SimpleNamespace as NS
 
+from tests.ros import requires
+
+requires("rosbags")
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
