@@ -147,13 +147,15 @@ def test_synthetic_scene_matches_reference(small_scene):
        radius=st.floats(0.1, 0.35), d_min=st.floats(0.3, 0.8), span=st.floats(0.05, 0.8),
        k_obs=st.integers(0, 20), unknown_is_free=st.booleans(),
        angle_step=st.one_of(st.none(), st.floats(0.2, 3.0)),
-       distance_step=st.one_of(st.none(), st.floats(0.03, 0.4)))
+       distance_step=st.one_of(st.none(), st.floats(0.03, 0.4)),
+       own_margin=st.floats(0.0, 0.1), n_own=st.integers(0, 200))
 def test_random_scenes_equal_the_reference(seed, n_points, radius, d_min, span, k_obs,
-                                           unknown_is_free, angle_step, distance_step):
+                                           unknown_is_free, angle_step, distance_step,
+                                           own_margin, n_own):
     rng = np.random.default_rng(seed)
     params = PlannerParams(robot_radius=radius, d_min=d_min, d_max=d_min + span, k_obs=k_obs,
                            angle_step=angle_step, unknown_is_free=unknown_is_free,
-                           distance_step=distance_step)
+                           distance_step=distance_step, own_margin=own_margin)
     obj = np.array([rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(0.3, 1.2)])
     # clusters of points around the object (dense enough to trip k_obs), some NaN rows
     centres = obj + rng.uniform([-1.2, -1.2, -obj[2]], [1.2, 1.2, 0.6], size=(6, 3))
@@ -164,5 +166,7 @@ def test_random_scenes_equal_the_reference(seed, n_points, radius, d_min, span, 
     size = (rng.uniform(0.02, 0.2), rng.uniform(0.03, 0.3))
     if np.isfinite(cloud).all(axis=1).sum() == 0:
         cloud = np.vstack([cloud, obj + 5])
-    p = plan_placements(object_position=obj, object_size=size, cloud=cloud, grid=grid, params=params)
-    assert plan_as_records(p) == reference_plan(obj, size, cloud, grid, params)
+    own = obj + rng.normal(0, 0.06, (n_own, 3)) if n_own else None  # points "perception" assigned
+    p = plan_placements(object_position=obj, object_size=size, cloud=cloud, grid=grid, params=params,
+                        object_points=own)
+    assert plan_as_records(p) == reference_plan(obj, size, cloud, grid, params, object_points=own)

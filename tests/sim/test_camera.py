@@ -166,3 +166,19 @@ def test_overview_and_bad_camera(world: World) -> None:
         cam.capture(world, "tail_cam")
     with pytest.raises(InvalidParameterError, match="offscreen buffer"):
         cam.render_overview(world, 4000, 3000)
+
+
+def test_capture_with_the_sensor_model_is_seeded_and_keeps_the_exact_depth(world):
+    from base_placement.depth_noise import DepthNoise
+
+    a = cam.capture(world, noise=DepthNoise(), rng=np.random.default_rng(5))
+    b = cam.capture(world, noise=DepthNoise(), rng=np.random.default_rng(5))
+    exact = cam.capture(world)
+    assert np.array_equal(a.depth, b.depth)
+    assert np.array_equal(a.depth_clean, exact.depth) and exact.depth_clean is None
+    both = (a.depth > 0) & (exact.depth > 0)
+    err = np.abs(a.depth - exact.depth)[both]
+    assert 0.001 < np.median(err) < 0.02                # millimetres, not centimetres of noise
+    assert (a.depth > 0).sum() < (exact.depth > 0).sum()  # holes, dropouts
+    with pytest.raises(InvalidParameterError, match="rng"):
+        cam.capture(world, noise=DepthNoise())

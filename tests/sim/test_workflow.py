@@ -22,7 +22,8 @@ def test_demo_near_cell_succeeds_with_both_approaches(capsys, tmp_path, approach
     assert doc["pickup"]["lift_height_m"] >= 0.05
     assert set(doc["timings_s"]) >= {"scene", "map", "capture", "plan", "execute", "figures"}
     assert sorted(p.split("/")[-1] for p in doc["figures"]) == [
-        "end_state.png", "head_depth.png", "head_rgb.png", "plan.png"]
+        "depth_row.png", "end_state.png", "head_depth.png", "head_rgb.png", "plan.png"]
+    assert doc["cloud"]["depth_noise"] == "structured-light"  # a realistic sensor by default
     if approach == "baseline":
         goal = doc["attempts"][0]["goal"]
         assert len(doc["attempts"]) == 1 and goal["y"] < -0.9  # the fixed goal by the short edge
@@ -45,11 +46,26 @@ def test_demo_is_reproducible(capsys, tmp_path):
 @pytest.mark.parametrize("args, message", [
     (["--cell", "3", "0"], "cx"),
     (["--approach", "teleport"], "approach"),
+    (["--depth-noise", "perfect"], "--depth-noise"),
 ])
 def test_demo_bad_input_exits_2(capsys, args, message):
     code = main(["demo", *args])
     err = capsys.readouterr().err
     assert code == 2 and message in err and "Traceback" not in err
+
+
+def test_unknown_depth_model_is_refused_before_anything_is_written(capsys, tmp_path):
+    for argv in (["demo"], ["sim", "export"], ["sim", "experiment", "--trials", "1"]):
+        out = tmp_path / argv[-1]
+        code = main([*argv, "--depth-noise", "lidar", "--out", str(out)])
+        err = capsys.readouterr().err
+        assert code == 2 and "--depth-noise" in err and not out.exists()
+
+
+def test_perfect_depth_is_still_available(capsys, tmp_path):
+    code, doc = run_demo(capsys, tmp_path, "--cell", "1", "0", "--depth-noise", "none")
+    assert code == 0 and doc["cloud"]["depth_noise"] == "none"
+    assert "depth_row.png" not in " ".join(doc["figures"])
 
 
 def test_unwritable_out_fails_before_any_work(capsys, tmp_path):

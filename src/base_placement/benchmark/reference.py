@@ -14,6 +14,7 @@ import numpy as np
 
 from base_placement.core.grid import OccupancyGrid
 from base_placement.core.params import PlannerParams
+from base_placement.core.regions import own_radius, points_reach
 
 
 def reference_disc_free(grid: OccupancyGrid, x: float, y: float, radius: float,
@@ -38,7 +39,7 @@ def reference_disc_free(grid: OccupancyGrid, x: float, y: float, radius: float,
 
 
 def reference_plan(object_position, object_size, cloud, grid: OccupancyGrid,
-                   params: PlannerParams) -> list[dict]:
+                   params: PlannerParams, object_points=None) -> list[dict]:
     """Algorithm 1 per try. Returns ``[{"angle", "tries": [{"x","y","distance","reasons",
     "body_points","arm_points"}]}]`` with NaN/inf cloud rows dropped first."""
     ox, oy, oz = (float(v) for v in object_position)
@@ -46,6 +47,7 @@ def reference_plan(object_position, object_size, cloud, grid: OccupancyGrid,
     pts = np.asarray(cloud, dtype=np.float64)
     pts = pts[np.isfinite(pts).all(axis=1)]
     r = params.robot_radius
+    own_r = own_radius(width, params.own_margin, points_reach(object_points, np.array([ox, oy])))
     z = pts[:, 2]
     dx = pts[:, 0] - ox
     dy = pts[:, 1] - oy
@@ -61,7 +63,7 @@ def reference_plan(object_position, object_size, cloud, grid: OccupancyGrid,
                 z <= params.robot_height)
             z_low = oz - height / 2.0 + params.surface_clearance
             z_high = oz + height / 2.0
-            own = dx * dx + dy * dy <= (width / math.sqrt(2.0)) ** 2
+            own = dx * dx + dy * dy <= own_r ** 2
             arm = (s >= 0.0) & (s <= d) & (np.abs(t) <= width / 2.0) & (z >= z_low) & (
                 z <= z_high) & ~own
             n_body, n_arm = int(body.sum()), int(arm.sum())

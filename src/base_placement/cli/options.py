@@ -10,3 +10,7 @@ CHAIRS_OPTION = typer.Option(0, "--chairs", help="Seeded chairs around the table
 CLUTTER_OPTION = typer.Option(0, "--clutter",
                               help="Seeded clutter items on the table (0..8; only the camera sees them).")
 JSON_OPTION = typer.Option(False, "--json", help="Print one JSON object on stdout.")
+DEPTH_NOISE_OPTION = typer.Option(
+    "structured-light", "--depth-noise",
+    help="Head camera depth model: structured-light (an Xtion-class sensor: range-dependent noise, "
+         "jitter, holes, 1 mm steps) or none (perfect depth).")

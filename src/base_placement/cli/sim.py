@@ -12,6 +12,7 @@ from base_placement.cli.options import (
     CHAIRS_OPTION,
     CLUTTER_OPTION,
     CONFIG_OPTION,
+    DEPTH_NOISE_OPTION,
     JSON_OPTION,
     OBJECT_OPTION,
     RETRY_OPTION,
@@ -48,19 +49,23 @@ def demo_command(
     object_kind: str = OBJECT_OPTION,
     chairs: int = CHAIRS_OPTION,
     clutter: int = CLUTTER_OPTION,
+    depth_noise: str = DEPTH_NOISE_OPTION,
     as_json: bool = JSON_OPTION,
 ) -> None:
     """Run the whole workflow in simulation: sense, plan stand points, drive, pick up."""
+    from base_placement.depth_noise import DepthNoise
     from base_placement.io.config import params_with_overrides
     from base_placement.io.outdir import ensure_output_dir
     from base_placement.sim.workflow import DemoConfig, run_demo
 
+    DepthNoise.profile(depth_noise)  # refuse an unknown model before creating anything
     config = DemoConfig(cell=_check_cell(cell), approach=approach, seed=seed,
                         out=ensure_output_dir(out_dir) if out_dir is not None else None,
                         params=params_with_overrides(config_path, {}),
                         retry_unreachable=retry_unreachable,
                         localization_noise=localization_noise, object_jitter=jitter,
-                        object_kind=object_kind, chairs=chairs, clutter=clutter)
+                        object_kind=object_kind, chairs=chairs, clutter=clutter,
+                        depth_noise=depth_noise)
     with err.status("starting") as status:
         report = run_demo(
             config, on_stage=lambda name: status.update(f"stage: {name}"),
@@ -85,7 +90,8 @@ def _print_report(doc: dict) -> None:
               f"size {o['size'][0]:.3f} x {o['size'][1]:.3f} m "
               f"[yellow](position and size from the {o['source']}, not perception)[/yellow]")
     cloud = doc["cloud"]
-    out.print(f"head camera cloud: {cloud['points']} points ({cloud['dropped_invalid']} invalid pixels dropped)"
+    out.print(f"head camera cloud: {cloud['points']} points ({cloud['dropped_invalid']} invalid pixels dropped; "
+              f"depth model: {cloud['depth_noise']})"
               + (", [yellow]ray-cast fallback (no GL)[/yellow]" if cloud["raycast_fallback"] else ""))
     out.print(f"stand-point candidates (Algorithm 1): {doc['candidates']}"
               + ("" if doc["approach"] == "proposed" else " [dim](not used by the baseline)[/dim]"))
@@ -117,16 +123,20 @@ def _print_report(doc: dict) -> None:
 def export_command(
     out_dir: Path = typer.Option(..., "--out", help="Directory to write the files to."),
     cell: tuple[int, int] = typer.Option((1, 0), "--cell", help="Paper grid cell X Y."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the start pose."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the start pose and of the sensor noise."),
+    depth_noise: str = DEPTH_NOISE_OPTION,
     as_json: bool = JSON_OPTION,
 ) -> None:
     """Write map, RGB-D frame, camera, cloud and ground truth for `base-placement plan`."""
+    from base_placement.depth_noise import DepthNoise
     from base_placement.io.outdir import ensure_output_dir
     from base_placement.sim.export import export_scene
 
+    DepthNoise.profile(depth_noise)
+    checked_cell = _check_cell(cell)
     ensure_output_dir(out_dir)
     with err.status("exporting the simulated scene"):
-        doc = export_scene(out_dir, cell=_check_cell(cell), seed=seed)
+        doc = export_scene(out_dir, cell=checked_cell, seed=seed, depth_noise=depth_noise)
     if as_json:
         print_json(doc)
         return
@@ -154,6 +164,7 @@ def experiment_command(
     object_kind: str = OBJECT_OPTION,
     chairs: int = CHAIRS_OPTION,
     clutter: int = CLUTTER_OPTION,
+    depth_noise: str = DEPTH_NOISE_OPTION,
     as_json: bool = JSON_OPTION,
 ) -> None:
     """The paper's grasping experiment in simulation: every cell, both approaches, paired seeds."""
@@ -168,6 +179,7 @@ def experiment_command(
     )
 
     from base_placement.core.errors import InvalidParameterError
+    from base_placement.depth_noise import DepthNoise
     from base_placement.io.config import params_with_overrides
     from base_placement.sim.experiment import (
         CELLS,
@@ -182,11 +194,12 @@ def experiment_command(
         raise InvalidParameterError(f"approach must be both, proposed or baseline, got {approach!r}")
     approaches = APPROACHES if approach == "both" else (approach,)
     params = params_with_overrides(config_path, {})
+    DepthNoise.profile(depth_noise)
+    cells = (_check_cell(cell),) if cell is not None else CELLS
     if out_dir is not None:
         from base_placement.io.outdir import ensure_output_dir
 
         ensure_output_dir(out_dir)
-    cells = (_check_cell(cell),) if cell is not None else CELLS
     total = len(cells) * len(approaches) * trials
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                   TimeRemainingColumn(), console=err, transient=True) as progress:
@@ -194,7 +207,7 @@ def experiment_command(
         result = run_experiment(
             cells=cells, approaches=approaches, trials=trials, first_seed=seed,
             localization_noise=localization_noise, object_jitter=jitter, params=params,
-            retry_unreachable=retry_unreachable,
+            retry_unreachable=retry_unreachable, depth_noise=depth_noise,
             scene={"object_kind": object_kind, "chairs": chairs, "clutter": clutter}, on_trial=lambda t: progress.update(
                 task, advance=1, description=f"cell {t.cell} {t.approach} seed {t.seed}: "
                                              f"{'ok' if t.success else t.failure_reason}"))
@@ -208,7 +221,7 @@ def experiment_command(
         heatmap = plot_success_heatmaps(
             panels, out_dir / "heatmap.png",
             title=f"{trials} trials per cell; localisation noise {localization_noise[0]:g} m / "
-                  f"{localization_noise[1]:g} rad, object jitter {jitter:g} m")
+                  f"{localization_noise[1]:g} rad, object jitter {jitter:g} m, depth {depth_noise}")
         doc["figures"] = [str(heatmap), str(out_dir / "trials.json")]
     if as_json:
         print_json(doc)

@@ -34,6 +34,12 @@ class PlannerParams:
         distance_step: spacing of the tries along a direction; ``None`` means ``r_r`` (the
             paper's Algorithm 1). A finer step finds stand points nearer the object when the
             first try is blocked, at the cost of more tries.
+        own_margin: cloud points within this distance (m) beyond the target's own extent are
+            its own, not obstacles in the arm corridor: sensor noise smears an object's surface
+            by a few millimetres (2-10 mm for a structured-light camera at 1-2.5 m, more for
+            flying pixels at its edges), so the bare footprint would count its own points. The
+            own extent is the circumcircle ``w / sqrt(2)`` of the footprint, or the farthest
+            point perception assigned to the target when those points are given.
     """
 
     robot_radius: float = HSR_ROBOT_RADIUS
@@ -46,6 +52,7 @@ class PlannerParams:
     surface_clearance: float = 0.02
     unknown_is_free: bool = False
     distance_step: float | None = None
+    own_margin: float = 0.03
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -70,6 +77,8 @@ class PlannerParams:
             raise InvalidParameterError(
                 f"surface_clearance must be >= 0, got {self.surface_clearance}"
             )
+        if self.own_margin < 0:
+            raise InvalidParameterError(f"own_margin must be >= 0, got {self.own_margin}")
         if self.floor_clearance >= self.robot_height:
             raise InvalidParameterError(
                 f"floor_clearance ({self.floor_clearance}) must be below robot_height "

@@ -20,7 +20,7 @@ from base_placement.core.errors import InvalidInputError, MapError
 from base_placement.core.grid import OccupancyGrid
 from base_placement.core.params import PlannerParams
 from base_placement.core.pose import Pose2D
-from base_placement.core.regions import arm_z_band, own_radius
+from base_placement.core.regions import arm_z_band, own_radius, points_reach
 
 REASONS = ("map", "body", "arm")
 
@@ -68,6 +68,8 @@ class PlacementPlan:
         params: the planner parameters used (with the derived ``angle_step``).
         directions: every direction with every try, in angle order.
         cloud_points: finite cloud points used; ``dropped_points``: NaN/inf rows removed.
+        own_radius: horizontal radius (m) around the object within which cloud points were taken
+            as its own and left out of the arm corridors (:func:`~base_placement.core.regions.own_radius`).
     """
 
     object_position: tuple[float, float, float]
@@ -76,6 +78,7 @@ class PlacementPlan:
     directions: tuple[DirectionResult, ...]
     cloud_points: int
     dropped_points: int
+    own_radius: float = 0.0
 
     @property
     def candidates(self) -> list[Pose2D]:
@@ -113,6 +116,7 @@ def plan_placements(
     cloud: np.ndarray,
     grid: OccupancyGrid,
     params: PlannerParams | None = None,
+    object_points: np.ndarray | None = None,
 ) -> PlacementPlan:
     """Run Algorithm 1 and return every direction's tries and the accepted candidates.
 
@@ -122,6 +126,9 @@ def plan_placements(
         cloud: (N, 3) points in ``map`` (NaN/inf rows are dropped and counted).
         grid: the occupancy grid in ``map``; the object must lie inside it.
         params: planner parameters (HSR-like defaults if omitted).
+        object_points: (M, 3) points, map frame, that perception assigned to the target (they
+            are usually also in ``cloud``). Their horizontal reach widens the region whose points
+            count as the object's own; without them the footprint's circumcircle is used.
     """
     params = params or PlannerParams()
     pos, (width, height) = validate_object(object_position, object_size)
@@ -138,6 +145,10 @@ def plan_placements(
             f"(x {x_min:.2f}..{x_max:.2f}, y {y_min:.2f}..{y_max:.2f})"
         )
 
+    if object_points is not None:
+        object_points = as_cloud(object_points, name="object_points")
+    own_r = own_radius(width, params.own_margin, points_reach(object_points, pos))
+
     angles = np.array(params.direction_angles())
     dists = np.array(params.try_distances())
     # math.cos/sin (libm), not NumPy's SIMD versions, so results match the reference to the bit
@@ -148,7 +159,8 @@ def plan_placements(
     map_ok = grid.discs_free(
         np.stack([xs.ravel(), ys.ravel()], axis=1), params.robot_radius, params.unknown_is_free
     ).reshape(xs.shape)
-    body_counts, arm_counts = _count_region_points(points, pos, width, height, cos_a, sin_a, dists, params)
+    body_counts, arm_counts = _count_region_points(points, pos, width, height, own_r, cos_a, sin_a,
+                                                   dists, params)
 
     directions = []
     for i, angle in enumerate(angles):
@@ -166,11 +178,11 @@ def plan_placements(
                 break
         directions.append(DirectionResult(float(angle), tuple(tries)))
     return PlacementPlan((float(pos[0]), float(pos[1]), float(pos[2])), (width, height), params,
-                         tuple(directions), int(len(points) - dropped), dropped)
+                         tuple(directions), int(len(points) - dropped), dropped, own_r)
 
 
 def _count_region_points(
-    points: np.ndarray, pos: np.ndarray, width: float, height: float,
+    points: np.ndarray, pos: np.ndarray, width: float, height: float, own_r: float,
     cos_a: np.ndarray, sin_a: np.ndarray, dists: np.ndarray, params: PlannerParams,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Points in each try's body box and arm corridor, shape (directions, tries) each.
@@ -195,7 +207,7 @@ def _count_region_points(
     if body_inner2 > 0.0:
         body_keep &= rho2 >= body_inner2
     z_low, z_high = arm_z_band(pos[2], height, params)
-    arm_keep = (z >= z_low) & (z <= z_high) & (rho2 > own_radius(width) ** 2) & (
+    arm_keep = (z >= z_low) & (z <= z_high) & (rho2 > own_r ** 2) & (
         rho2 <= (d_far * d_far + width * width / 4.0) * slack + 1e-12)
 
     body = np.zeros((n_dir, n_try), dtype=np.int64)

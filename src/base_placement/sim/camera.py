@@ -24,6 +24,7 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import dataclasses
 import math
 import warnings
 import weakref
@@ -34,6 +35,7 @@ import numpy as np
 
 from base_placement.core.camera import CameraIntrinsics, depth_to_points
 from base_placement.core.errors import InvalidParameterError
+from base_placement.depth_noise import DepthNoise
 from base_placement.sim.world import World
 
 HEAD_CAMERA = "head_rgbd"
@@ -50,7 +52,9 @@ _gl_state = {"failed": False, "warned": False}
 class Capture:
     """One RGB-D frame: ``rgb`` (H, W, 3) uint8, ``depth`` (H, W) float32 metres (0 = no return),
     ``segmentation`` (H, W) int32 geom ids (-1 = nothing), the intrinsics, ``T_map_camera``
-    (optical frame -> map), the camera name, the simulated time and whether it was ray-cast."""
+    (optical frame -> map), the camera name, the simulated time, whether it was ray-cast, and,
+    when a sensor model was applied, the exact depth it started from (``depth_clean``) and the
+    model (``noise``)."""
 
     rgb: np.ndarray
     depth: np.ndarray
@@ -60,6 +64,12 @@ class Capture:
     camera: str = HEAD_CAMERA
     time: float = 0.0
     raycast: bool = False
+    depth_clean: np.ndarray | None = None
+    noise: DepthNoise | None = None
+
+    def replace(self, **changes) -> Capture:
+        """A copy with some fields changed (e.g. ``T_map_camera`` in another frame)."""
+        return dataclasses.replace(self, **changes)
 
     def point_cloud(self) -> tuple[np.ndarray, int]:
         """``(points (N, 3) in map, dropped)``: the depth image back-projected, invalid pixels dropped."""
@@ -188,12 +198,17 @@ def _raycast(world: World, camera: str, intr: CameraIntrinsics, cutoff: float
 
 
 def capture(world: World, camera: str = HEAD_CAMERA, *, max_depth: float = 10.0,
-            width: int | None = None, height: int | None = None, raycast: bool = False) -> Capture:
+            width: int | None = None, height: int | None = None, raycast: bool = False,
+            noise: DepthNoise | None = None, rng: np.random.Generator | None = None) -> Capture:
     """Render an RGB-D frame from ``camera`` at the current physics state.
 
     Depth beyond ``max_depth`` metres (or where nothing is hit) is 0. ``raycast=True`` forces the
-    GL-free ray-cast path (also used automatically when GL is unavailable).
+    GL-free ray-cast path (also used automatically when GL is unavailable). With ``noise`` the
+    exact depth goes through that sensor model (seeded by ``rng``, required then) and is kept as
+    ``depth_clean``.
     """
+    if noise is not None and rng is None:
+        raise InvalidParameterError("capture: a depth noise model needs a seeded rng")
     if not (math.isfinite(max_depth) and max_depth > 0):
         raise InvalidParameterError(f"max_depth must be a positive distance in metres, got {max_depth!r}")
     intr = camera_intrinsics(world, camera, width, height)
@@ -205,8 +220,11 @@ def capture(world: World, camera: str = HEAD_CAMERA, *, max_depth: float = 10.0,
         rgb, depth, seg = _render(renderer, world, camera)
     invalid = (seg < 0) | ~np.isfinite(depth) | (depth > max_depth) | (depth <= 0)
     depth = np.where(invalid, 0.0, depth).astype(np.float32)
+    clean = None
+    if noise is not None:
+        clean, depth = depth, noise.apply(depth, intr, rng, rgb=rgb)
     return Capture(rgb, depth, seg, intr, camera_pose(world, camera), camera, world.time,
-                   raycast=renderer is None)
+                   raycast=renderer is None, depth_clean=clean, noise=noise)
 
 
 def render_overview(world: World, width: int = 960, height: int = 720,

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 from base_placement.core.errors import InvalidParameterError
 from base_placement.core.params import PlannerParams
+from base_placement.depth_noise import DepthNoise
 from base_placement.sim.workflow import APPROACHES, DemoConfig, run_demo
 
 CELLS = tuple((cx, cy) for cy in range(4) for cx in range(3))
@@ -64,6 +65,7 @@ class ExperimentResult:
     params: PlannerParams
     retry_unreachable: bool = False
     scene: dict | None = None
+    depth_noise: str = "structured-light"
 
     def approaches(self) -> list[str]:
         return [a for a in APPROACHES if any(t.approach == a for t in self.trials)]
@@ -92,6 +94,7 @@ class ExperimentResult:
                           "per_cell": {f"{cx},{cy}": self.successes(a, (cx, cy))[0]
                                        for cx, cy in self.cells()}}
         return {"params": self.params.as_dict(), "retry_unreachable": self.retry_unreachable,
+                "depth_noise": self.depth_noise,
                 "scene": self.scene or {},
                 "localization_noise": list(self.localization_noise),
                 "object_jitter": self.object_jitter, "summary": summary,
@@ -105,11 +108,13 @@ def run_experiment(
     *, cells: Sequence[tuple[int, int]] = CELLS, approaches: Sequence[str] = APPROACHES,
     trials: int = 5, first_seed: int = 0, localization_noise: tuple[float, float] = (0.02, 0.02),
     object_jitter: float = 0.03, params: PlannerParams | None = None,
-    retry_unreachable: bool = False, scene: dict | None = None, on_trial: Callable[[Trial], None] | None = None,
+    retry_unreachable: bool = False, scene: dict | None = None,
+    depth_noise: str = "structured-light", on_trial: Callable[[Trial], None] | None = None,
 ) -> ExperimentResult:
     """Run ``trials`` picks per cell and approach (seeds from :func:`trial_seed`, shared by the
     approaches). ``scene`` holds extra :class:`DemoConfig` scene fields (``object_kind``,
-    ``chairs``, ``clutter``)."""
+    ``chairs``, ``clutter``); ``depth_noise`` names the head camera's depth model."""
+    DepthNoise.profile(depth_noise)
     if trials < 1:
         raise InvalidParameterError(f"trials must be at least 1, got {trials}")
     for a in approaches:
@@ -125,7 +130,7 @@ def run_experiment(
                                              localization_noise=localization_noise,
                                              object_jitter=object_jitter,
                                              retry_unreachable=retry_unreachable,
-                                             **(scene or {})))
+                                             depth_noise=depth_noise, **(scene or {})))
                 pickup = report.outcome.pickup_result
                 trial = Trial(tuple(cell), approach, seed, report.success,
                               report.outcome.failure_reason, len(report.outcome.attempts),
@@ -134,4 +139,4 @@ def run_experiment(
                 if on_trial:
                     on_trial(trial)
     return ExperimentResult(tuple(done), tuple(localization_noise), object_jitter, params,
-                            retry_unreachable, dict(scene or {}))
+                            retry_unreachable, dict(scene or {}), depth_noise)

@@ -16,8 +16,12 @@ import numpy as np
 EXPORT_FILES = ("map.yaml", "map.pgm", "rgb.png", "depth.png", "camera.json", "cloud.ply", "truth.json")
 
 
-def export_scene(out: str | Path, *, cell: tuple[int, int] = (1, 0), seed: int = 0) -> dict:
+def export_scene(out: str | Path, *, cell: tuple[int, int] = (1, 0), seed: int = 0,
+                 depth_noise: str = "structured-light") -> dict:
     """Build the scene, map it, capture from the head camera and write :data:`EXPORT_FILES`.
+
+    The frame goes through the ``depth_noise`` sensor model (seeded as the demo's first capture
+    with the same seed), so ``depth.png`` and ``cloud.ply`` are what a real head camera would give.
 
     Returns the ``truth.json`` document plus ``files`` (paths written) and ``dropped`` (invalid
     depth pixels left out of the cloud).
@@ -25,9 +29,11 @@ def export_scene(out: str | Path, *, cell: tuple[int, int] = (1, 0), seed: int =
     from base_placement.io.cloudfile import save_cloud
     from base_placement.io.images import save_depth_mm, save_rgb
     from base_placement.io.mapfile import save_map
+    from base_placement.depth_noise import DepthNoise
     from base_placement.sim import camera as sim_camera
     from base_placement.sim.mapping import occupancy_grid
     from base_placement.sim.scene import default_scene, start_pose
+    from base_placement.sim.robot import CAPTURE_STREAM
     from base_placement.sim.world import build_world
 
     out = Path(out)
@@ -38,7 +44,8 @@ def export_scene(out: str | Path, *, cell: tuple[int, int] = (1, 0), seed: int =
     grid = occupancy_grid(world)
     cx, cy = scene.table.centre
     sim_camera.look_at(world, np.array([cx, cy, scene.table.height]))
-    frame = sim_camera.capture(world)
+    frame = sim_camera.capture(world, noise=DepthNoise.profile(depth_noise),
+                               rng=np.random.default_rng([seed, CAPTURE_STREAM, 0]))
     cloud, dropped = frame.point_cloud()
 
     save_map(grid, out / "map.yaml")
@@ -55,6 +62,7 @@ def export_scene(out: str | Path, *, cell: tuple[int, int] = (1, 0), seed: int =
                    "position": [float(v) for v in position],
                    "size": {"width": float(size[0]), "depth": float(size[1]), "height": float(size[2])}},
         "cell": list(cell), "seed": seed, "robot_start": start.as_dict(),
+        "depth_noise": depth_noise,
         "frame": "map", "units": "metres",
     }
     (out / "truth.json").write_text(json.dumps(truth, indent=2))

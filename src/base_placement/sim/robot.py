@@ -29,9 +29,15 @@ from base_placement.core.errors import InvalidParameterError
 from base_placement.core.grid import OccupancyGrid
 from base_placement.core.pose import Pose2D, wrap_angle
 from base_placement.sim import camera as sim_camera
+from base_placement.depth_noise import DepthNoise
 from base_placement.sim.mapping import occupancy_grid, overhead_grid
 from base_placement.sim.navigation import DriveLimits, NavResult, goal_free, navigate
 from base_placement.sim.world import World
+
+
+#: Captures draw their sensor noise from their own stream of the robot's seed, so that turning
+#: the noise on or off leaves the localisation errors of a trial unchanged.
+CAPTURE_STREAM = 7
 
 
 def _se2(pose: Pose2D) -> np.ndarray:
@@ -74,6 +80,8 @@ class SimRobot:
         limits: navigation controller limits and tolerances.
         nav_timeout_s: simulated time budget per navigation (default: from the path length).
         pickup_kwargs: extra keyword arguments for :func:`base_placement.sim.pickup.pickup`.
+        depth_noise: sensor model applied to every capture's depth (default: perfect depth),
+            seeded from ``seed`` and the capture's index.
     """
 
     world: World
@@ -86,6 +94,7 @@ class SimRobot:
     limits: DriveLimits | None = None
     nav_timeout_s: float | None = None
     pickup_kwargs: dict = field(default_factory=dict)
+    depth_noise: DepthNoise | None = None
     last_nav: NavResult | None = field(default=None, init=False)
     last_pickup: Any = field(default=None, init=False)
     trace: list[TraceEvent] = field(default_factory=list, init=False)
@@ -112,6 +121,7 @@ class SimRobot:
         self._rng = np.random.default_rng(self.seed)
         self._error = Pose2D(0.0, 0.0, 0.0)  # true pose - believed pose (map frame)
         self._pickups = 0
+        self._captures = 0
 
     # -- belief ----------------------------------------------------------------------------
     def _believed(self, true_pose: Pose2D) -> Pose2D:
@@ -186,11 +196,11 @@ class SimRobot:
 
     def capture(self, camera: str = sim_camera.HEAD_CAMERA) -> sim_camera.Capture:
         """An RGB-D frame from the head camera; ``T_map_camera`` in the believed map frame."""
-        cap = sim_camera.capture(self.world, camera)
+        rng = np.random.default_rng([self.seed, CAPTURE_STREAM, self._captures])
+        self._captures += 1
+        cap = sim_camera.capture(self.world, camera, noise=self.depth_noise, rng=rng)
         if self._error != Pose2D(0.0, 0.0, 0.0):
-            T = np.linalg.inv(self.believed_to_true()) @ cap.T_map_camera
-            cap = sim_camera.Capture(cap.rgb, cap.depth, cap.segmentation, cap.intrinsics, T,
-                                     cap.camera, cap.time, cap.raycast)
+            cap = cap.replace(T_map_camera=np.linalg.inv(self.believed_to_true()) @ cap.T_map_camera)
         return cap
 
     def look_at(self, point) -> np.ndarray:

@@ -25,6 +25,12 @@ from base_placement.core.executor import Attempt, PickOutcome, pick_with_fallbac
 from base_placement.core.params import PlannerParams
 from base_placement.core.planner import PlacementPlan, plan_placements
 from base_placement.core.pose import Pose2D
+from base_placement.core.regions import influence_radius
+from base_placement.depth_noise import DepthNoise
+from base_placement.perception.cloud_filter import remove_sparse_points
+
+#: Neighbourhood (m) of the sparse-point filter applied to the capture before planning.
+SPARSE_RADIUS = 0.03
 
 Approach = Literal["proposed", "baseline"]
 APPROACHES = ("proposed", "baseline")
@@ -39,7 +45,9 @@ class DemoConfig:
     ``retry_unreachable`` lets Algorithm 2 go on to the next stand point when the pickup finds no
     reachable grasp (an extension of the paper; off by default); ``object_kind`` (box, cylinder,
     can), ``chairs`` (seeded chairs around the table, in the map) and ``clutter`` (seeded items on
-    the table, seen only by the camera) vary the scene.
+    the table, seen only by the camera) vary the scene; ``depth_noise`` names the head camera's
+    depth model (:data:`~base_placement.depth_noise.DEPTH_NOISE_PROFILES`: ``structured-light``,
+    the default, or ``none`` for perfect depth).
     """
 
     cell: tuple[int, int] = (1, 0)
@@ -53,8 +61,10 @@ class DemoConfig:
     object_kind: str = "box"
     chairs: int = 0
     clutter: int = 0
+    depth_noise: str = "structured-light"
 
     def __post_init__(self) -> None:
+        DepthNoise.profile(self.depth_noise)  # raises a named error for an unknown model
         if self.approach not in APPROACHES:
             raise InvalidParameterError(
                 f"approach must be one of {', '.join(APPROACHES)}, got {self.approach!r}")
@@ -77,6 +87,7 @@ class DemoReport:
     figures: tuple[str, ...]
     raycast: bool
     figure_error: str | None = None
+    sparse_removed: int = 0
 
     @property
     def success(self) -> bool:
@@ -108,7 +119,8 @@ class DemoReport:
             "start_pose": self.start_pose.as_dict(),
             "candidates": len(self.plan.candidates),
             "cloud": {"points": self.cloud_points, "dropped_invalid": self.dropped_points,
-                      "raycast_fallback": self.raycast},
+                      "raycast_fallback": self.raycast, "depth_noise": self.config.depth_noise,
+                      "sparse_removed": self.sparse_removed},
             "timings_s": self.timings_s,
             "figures": list(self.figures),
             "figure_error": self.figure_error,
@@ -155,11 +167,15 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
     with stage("map"):
         grid = occupancy_grid(world)
         robot = SimRobot(world, grid, seed=config.seed, localization_noise=config.localization_noise,
-                         pickup_kwargs={"object_size": tuple(float(v) for v in scene.target.size)})
+                         pickup_kwargs={"object_size": tuple(float(v) for v in scene.target.size)},
+                         depth_noise=DepthNoise.profile(config.depth_noise))
     with stage("capture"):
         robot.look_at(_table_centre(scene))
         frame = robot.capture()
-        cloud, dropped = frame.point_cloud()
+        raw_cloud, dropped = frame.point_cloud()
+        # flying pixels and stray returns out; only the planner's neighbourhood of the object
+        cloud, sparse = remove_sparse_points(
+            raw_cloud, centre=obj, keep_within=influence_radius(config.params) + SPARSE_RADIUS)
     with stage("plan"):
         plan = plan_placements(object_position=obj, object_size=size, cloud=cloud, grid=grid,
                                params=config.params)
@@ -179,7 +195,8 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
             except OSError as exc:  # keep the run's results; the caller reports the error
                 figure_error = f"could not write figures to {config.out}: {exc}"
     return DemoReport(config, start, obj, size, "simulator", len(cloud), int(dropped), plan,
-                      outcome, stage.timings, tuple(figures), bool(frame.raycast), figure_error)
+                      outcome, stage.timings, tuple(figures), bool(frame.raycast), figure_error,
+                      sparse)
 
 
 def _table_centre(scene) -> np.ndarray:
@@ -208,4 +225,13 @@ def _write_figures(out: Path, plan, grid, cloud, frame, start, outcome, robot, o
         save_depth_preview(frame.depth, out / "head_depth.png"),
         save_rgb(overview, out / "end_state.png"),
     ]
+    if frame.depth_clean is not None:
+        from base_placement.viz.depth_row import plot_depth_row
+
+        q = np.linalg.inv(frame.T_map_camera) @ np.append(plan.object_position, 1.0)
+        row = int(np.clip(round(frame.intrinsics.fy * q[1] / q[2] + frame.intrinsics.cy), 0,
+                          frame.intrinsics.height - 1)) if q[2] > 0 else None
+        paths.append(plot_depth_row(frame.depth_clean, frame.depth, out / "depth_row.png", row=row,
+                                    title=f"head camera, {config.depth_noise} sensor model; "
+                                          "the row through the target"))
     return [str(p) for p in paths]
