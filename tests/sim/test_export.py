@@ -25,8 +25,10 @@ def test_files_and_camera(exported):
     T = np.array(cam["T_map_camera"])
     assert T.shape == (4, 4) and np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6)
     depth = load_depth_mm(exported / "depth.png")
-    assert depth.shape == (480, 640) and (depth > 0).mean() > 0.5
+    # the sensor model's frame: holes, a 4.5 m range, millimetre steps
+    assert depth.shape == (480, 640) and 0.3 < (depth > 0).mean() < 0.6
     truth = json.loads((exported / "truth.json").read_text())
+    assert truth["depth_noise"] == "structured-light"
     assert truth["cell"] == [2, 3]
     assert truth["object"]["position"][:2] == pytest.approx([0.2, -0.2], abs=0.01)
 
