@@ -81,7 +81,7 @@ def test_nan_rows_are_dropped_and_reported(capsys, tmp_path):
     ({"--map": ["missing.yaml"]}, "map file not found"),
     ({"--cloud": ["cloud.xyz"]}, "unknown extension"),
     ({"--cloud": ["missing.ply"]}, "cloud file not found"),
-    ({"--object-size": ["0", "0.1"]}, "object_size"),
+    ({"--object-size": ["0", "0.1"]}, "--object-size width must be positive"),
 ])
 def test_bad_input_exits_2_with_one_line(capsys, change, message):
     argv = BASE.copy()
@@ -118,10 +118,21 @@ def test_malformed_inputs(capsys, tmp_path):
     assert code == 2 and "N x 3" in err
 
 
-def test_figure_failure_keeps_the_results(capsys, tmp_path):
+def test_unwritable_figure_is_refused_before_planning(capsys, tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
     code, out, err = run(BASE + ["--json", "--figure", str(blocker / "f.png")], capsys)
+    assert code == 2 and "--figure" in err and out == ""
+
+
+def test_figure_failure_keeps_the_results(capsys, tmp_path, monkeypatch):
+    import base_placement.viz.planning_figure as figure
+
+    def disk_full(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(figure, "plot_plan", disk_full)
+    code, out, err = run(BASE + ["--json", "--figure", str(tmp_path / "f.png")], capsys)
     assert code == 2 and "could not write figure" in err
     assert json.loads(out)["candidates"]  # the plan was still printed
 

@@ -74,7 +74,7 @@ def test_unwritable_out_fails_before_any_work(capsys, tmp_path):
     for argv in (["demo", "--out", str(blocker / "d")], ["sim", "export", "--out", str(blocker / "e")]):
         code = main(argv)
         err = capsys.readouterr().err
-        assert code == 2 and "cannot create output directory" in err
+        assert code == 2 and "--out" in err and "is not a directory" in err
 
 
 def test_figure_failure_keeps_the_report(capsys, tmp_path, monkeypatch):

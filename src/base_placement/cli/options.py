@@ -2,13 +2,16 @@
 
 import typer
 
+from base_placement.sim.scene import CHAIR_SLOTS, MAX_CLUTTER
+
 CONFIG_OPTION = typer.Option(None, "--config", help="YAML file of planner parameters.")
 RETRY_OPTION = typer.Option(False, "--retry-unreachable",
                             help="Go on to the next stand point when no grasp is reachable (extends the paper).")
 OBJECT_OPTION = typer.Option("box", "--object", help="Target object: box, cylinder or can.")
-CHAIRS_OPTION = typer.Option(0, "--chairs", help="Seeded chairs around the table (0..5; they are in the map).")
-CLUTTER_OPTION = typer.Option(0, "--clutter",
-                              help="Seeded clutter items on the table (0..8; only the camera sees them).")
+CHAIRS_OPTION = typer.Option(0, "--chairs", min=0, max=len(CHAIR_SLOTS),
+                             help=f"Seeded chairs around the table (0..{len(CHAIR_SLOTS)}; they are in the map).")
+CLUTTER_OPTION = typer.Option(0, "--clutter", min=0, max=MAX_CLUTTER,
+                              help=f"Seeded clutter items on the table (0..{MAX_CLUTTER}; only the camera sees them).")
 JSON_OPTION = typer.Option(False, "--json", help="Print one JSON object on stdout.")
 DEPTH_NOISE_OPTION = typer.Option(
     "structured-light", "--depth-noise",

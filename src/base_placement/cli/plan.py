@@ -11,15 +11,19 @@ import typer
 from rich.table import Table
 
 from base_placement.cli.options import JSON_OPTION
-from base_placement.cli.output import EXIT_USAGE, fail, out, print_json, warn
+from base_placement.cli.output import EXIT_USAGE, fail, out, print_json, styled, warn
+from base_placement.core import validate
 from base_placement.core.errors import InvalidInputError
 from base_placement.core.grid import OccupancyGrid
+from base_placement.core.params import MAX_LENGTH
 from base_placement.core.planner import PlacementPlan, plan_placements
 from base_placement.core.pose import Pose2D
 from base_placement.core.ranking import candidate_costs
 from base_placement.io.cloudfile import load_cloud
 from base_placement.io.config import params_with_overrides
+from base_placement.io import validate as files
 from base_placement.io.mapfile import load_map
+from base_placement.io.validate import FIGURE_SUFFIXES
 
 
 def plan_to_dict(plan: PlacementPlan, robot_pose: Pose2D | None) -> dict:
@@ -121,10 +125,14 @@ def plan_command(
         "unknown_is_free": unknown_is_free, "distance_step": distance_step,
     })
     pose = Pose2D(*robot_pose) if robot_pose is not None else None
+    size = tuple(validate.positive(v, f"--object-size {name}", maximum=MAX_LENGTH)
+                 for v, name in zip(object_size, ("width", "height")))
+    if figure is not None:
+        files.output_file(figure, "--figure", FIGURE_SUFFIXES)
     grid, cloud, source = load_inputs(map_path, cloud_path, bag, map_topic=map_topic,
                                       cloud_topic=cloud_topic, at=at, tf_tolerance=tf_tolerance)
     t0 = time.perf_counter()
-    plan = plan_placements(object_position=np.array(object_xyz), object_size=object_size,
+    plan = plan_placements(object_position=np.array(object_xyz), object_size=size,
                            cloud=cloud, grid=grid, params=params)
     planning_s = time.perf_counter() - t0
     if plan.dropped_points:
@@ -168,7 +176,7 @@ def _print_human(doc: dict, plan: PlacementPlan) -> None:
     if rows:
         out.print(candidates_table(rows, doc["robot_pose"] is not None))
     else:
-        out.print("[bold red]no collision-free stand point found[/bold red]")
+        out.print(styled(("no collision-free stand point found", "bold red")))
     tries = [t for d in plan.directions for t in d.tries]
     by_reason = {r: sum(r in t.reasons for t in tries) for r in ("map", "body", "arm")}
     out.print(f"{len(plan.directions)} directions, {len(tries)} tries, {len(rows)} accepted; "

@@ -24,7 +24,17 @@ from base_placement.cli.output import (
     fail,
     out,
     print_json,
+    styled,
 )
+from base_placement.cli.usage import flag_names
+from base_placement.sim.experiment import MAX_TRIALS  # data only: no MuJoCo import
+from base_placement.sim.scene import MAX_JITTER
+
+#: Words the simulation's messages use for the options of demo and sim experiment.
+SIM_FLAGS = {"cell": "--cell", "cx": "--cell", "cy": "--cell", "approach": "--approach",
+             "localization_noise": "--localization-noise", "jitter": "--jitter", "kind": "--object",
+             "chairs": "--chairs", "clutter": "--clutter", "seed": "--seed", "trials": "--trials",
+             "depth_noise": "--depth-noise"}
 
 sim_app = typer.Typer(help="The MuJoCo simulation backend.", no_args_is_help=True)
 
@@ -45,7 +55,7 @@ def demo_command(
     config_path: Path | None = CONFIG_OPTION,
     retry_unreachable: bool = RETRY_OPTION,
     localization_noise: tuple[float, float] = typer.Option((0.0, 0.0), "--localization-noise", help="Std of the final-pose error after navigation: metres, radians."),
-    jitter: float = typer.Option(0.0, "--jitter", help="Half-width (m) of the object's seeded offset within its cell."),
+    jitter: float = typer.Option(0.0, "--jitter", min=0.0, max=MAX_JITTER, help="Half-width (m) of the object's seeded offset within its cell."),
     object_kind: str = OBJECT_OPTION,
     chairs: int = CHAIRS_OPTION,
     clutter: int = CLUTTER_OPTION,
@@ -54,18 +64,20 @@ def demo_command(
 ) -> None:
     """Run the whole workflow in simulation: sense, plan stand points, drive, pick up."""
     from base_placement.depth_noise import DepthNoise
+    from base_placement.io import validate as files
     from base_placement.io.config import params_with_overrides
-    from base_placement.io.outdir import ensure_output_dir
     from base_placement.sim.workflow import DemoConfig, run_demo
 
-    DepthNoise.profile(depth_noise)  # refuse an unknown model before creating anything
-    config = DemoConfig(cell=_check_cell(cell), approach=approach, seed=seed,
-                        out=ensure_output_dir(out_dir) if out_dir is not None else None,
-                        params=params_with_overrides(config_path, {}),
-                        retry_unreachable=retry_unreachable,
-                        localization_noise=localization_noise, object_jitter=jitter,
-                        object_kind=object_kind, chairs=chairs, clutter=clutter,
-                        depth_noise=depth_noise)
+    # Everything is checked before anything is created; the figures' folder is made when written.
+    with flag_names(SIM_FLAGS):
+        DepthNoise.profile(depth_noise)
+        config = DemoConfig(cell=_check_cell(cell), approach=approach, seed=seed,
+                            out=files.output_dir(out_dir, "--out") if out_dir is not None else None,
+                            params=params_with_overrides(config_path, {}),
+                            retry_unreachable=retry_unreachable,
+                            localization_noise=localization_noise, object_jitter=jitter,
+                            object_kind=object_kind, chairs=chairs, clutter=clutter,
+                            depth_noise=depth_noise)
     with err.status("starting") as status:
         report = run_demo(
             config, on_stage=lambda name: status.update(f"stage: {name}"),
@@ -85,16 +97,16 @@ def demo_command(
 
 def _print_report(doc: dict) -> None:
     o = doc["object"]
-    out.print(f"[bold]demo[/bold]: cell {tuple(doc['cell'])}, approach {doc['approach']}, seed {doc['seed']}")
-    out.print(f"object at ({o['position'][0]:.3f}, {o['position'][1]:.3f}, {o['position'][2]:.3f}) m, "
-              f"size {o['size'][0]:.3f} x {o['size'][1]:.3f} m "
-              f"[yellow](position and size from the {o['source']}, not perception)[/yellow]")
+    out.print(styled(("demo", "bold"), f": cell {tuple(doc['cell'])}, approach {doc['approach']}, seed {doc['seed']}"))
+    out.print(styled(f"object at ({o['position'][0]:.3f}, {o['position'][1]:.3f}, {o['position'][2]:.3f}) m, "
+                     f"size {o['size'][0]:.3f} x {o['size'][1]:.3f} m ",
+                     (f"(position and size from the {o['source']}, not perception)", "yellow")))
     cloud = doc["cloud"]
-    out.print(f"head camera cloud: {cloud['points']} points ({cloud['dropped_invalid']} invalid pixels dropped; "
-              f"depth model: {cloud['depth_noise']})"
-              + (", [yellow]ray-cast fallback (no GL)[/yellow]" if cloud["raycast_fallback"] else ""))
+    out.print(styled(f"head camera cloud: {cloud['points']} points ({cloud['dropped_invalid']} invalid pixels dropped; "
+                     f"depth model: {cloud['depth_noise']})",
+                     (", ray-cast fallback (no GL)" if cloud["raycast_fallback"] else "", "yellow")))
     out.print(f"stand-point candidates (Algorithm 1): {doc['candidates']}"
-              + ("" if doc["approach"] == "proposed" else " [dim](not used by the baseline)[/dim]"))
+              + ("" if doc["approach"] == "proposed" else " (not used by the baseline)"))
     stages = Table(title="stages")
     stages.add_column("stage")
     stages.add_column("wall time", justify="right")
@@ -107,14 +119,14 @@ def _print_report(doc: dict) -> None:
     for i, a in enumerate(doc["attempts"], 1):
         g = a["goal"]
         attempts.add_row(str(i), f"{g['x']:.3f}", f"{g['y']:.3f}", f"{math.degrees(g['yaw']):.1f}",
-                         "yes" if a["navigated"] else "[red]no[/red]", a["pickup"] or "-")
+                         "yes" if a["navigated"] else styled(("no", "red")), a["pickup"] or "-")
     out.print(attempts)
     p = doc["pickup"]
     if doc["success"]:
-        out.print(f"[bold green]success[/bold green]: {p['grasp']} grasp, lifted {p['lift_height_m'] * 100:.1f} cm")
+        out.print(styled(("success", "bold green"), f": {p['grasp']} grasp, lifted {p['lift_height_m'] * 100:.1f} cm"))
     else:
         detail = f" ({p['detail']})" if p and p.get("detail") else ""
-        out.print(f"[bold red]failed[/bold red]: {doc['failure_reason']}{detail}")
+        out.print(styled(("failed", "bold red"), f": {doc['failure_reason']}{detail}"))
     for f in doc["figures"]:
         out.print(f"figure: {f}")
 
@@ -129,12 +141,14 @@ def export_command(
 ) -> None:
     """Write map, RGB-D frame, camera, cloud and ground truth for `base-placement plan`."""
     from base_placement.depth_noise import DepthNoise
+    from base_placement.io import validate as files
     from base_placement.io.outdir import ensure_output_dir
     from base_placement.sim.export import export_scene
 
-    DepthNoise.profile(depth_noise)
-    checked_cell = _check_cell(cell)
-    ensure_output_dir(out_dir)
+    with flag_names(SIM_FLAGS):
+        DepthNoise.profile(depth_noise)
+        checked_cell = _check_cell(cell)
+    ensure_output_dir(files.output_dir(out_dir, "--out"))
     with err.status("exporting the simulated scene"):
         doc = export_scene(out_dir, cell=checked_cell, seed=seed, depth_noise=depth_noise)
     if as_json:
@@ -152,12 +166,13 @@ def export_command(
 
 @sim_app.command("experiment")
 def experiment_command(
-    trials: int = typer.Option(5, "--trials", min=1, help="Trials per cell and approach (the paper: 5)."),
+    trials: int = typer.Option(5, "--trials", min=1, max=MAX_TRIALS,
+                               help=f"Trials per cell and approach (the paper: 5; at most {MAX_TRIALS})."),
     approach: str = typer.Option("both", "--approach", help="both, proposed or baseline."),
     cell: tuple[int, int] | None = typer.Option(None, "--cell", help="Only this cell X Y (default: all 12)."),
     seed: int = typer.Option(0, "--seed", help="First seed; trial i in cell k uses seed + 12 i + k, for both approaches."),
     localization_noise: tuple[float, float] = typer.Option((0.02, 0.02), "--localization-noise", help="Std of the final-pose error after navigation: metres, radians."),
-    jitter: float = typer.Option(0.03, "--jitter", help="Half-width (m) of the object's seeded offset within its cell."),
+    jitter: float = typer.Option(0.03, "--jitter", min=0.0, max=MAX_JITTER, help="Half-width (m) of the object's seeded offset within its cell."),
     out_dir: Path | None = typer.Option(Path("out/experiment"), "--out", help="Directory for heatmap.png and trials.json."),
     config_path: Path | None = CONFIG_OPTION,
     retry_unreachable: bool = RETRY_OPTION,
@@ -187,19 +202,24 @@ def experiment_command(
         PAPER_TRIALS,
         run_experiment,
     )
-    from base_placement.sim.workflow import APPROACHES
+    from base_placement.sim.workflow import APPROACHES, DemoConfig
     from base_placement.viz.heatmap import plot_success_heatmaps
 
     if approach not in ("both", *APPROACHES):
-        raise InvalidParameterError(f"approach must be both, proposed or baseline, got {approach!r}")
+        raise InvalidParameterError(f"--approach must be both, proposed or baseline, got {approach!r}")
     approaches = APPROACHES if approach == "both" else (approach,)
     params = params_with_overrides(config_path, {})
-    DepthNoise.profile(depth_noise)
-    cells = (_check_cell(cell),) if cell is not None else CELLS
-    if out_dir is not None:
-        from base_placement.io.outdir import ensure_output_dir
+    with flag_names(SIM_FLAGS):
+        DepthNoise.profile(depth_noise)
+        cells = (_check_cell(cell),) if cell is not None else CELLS
+        if out_dir is not None:  # checked now, created only when the results are written
+            from base_placement.io import validate as files
 
-        ensure_output_dir(out_dir)
+            files.output_dir(out_dir, "--out")
+        DemoConfig(cell=cells[0], seed=seed, params=params, localization_noise=localization_noise,
+                   object_jitter=jitter, retry_unreachable=retry_unreachable,
+                   object_kind=object_kind, chairs=chairs, clutter=clutter,
+                   depth_noise=depth_noise)  # every trial's checks, before the first trial
     total = len(cells) * len(approaches) * trials
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                   TimeRemainingColumn(), console=err, transient=True) as progress:
@@ -213,6 +233,9 @@ def experiment_command(
                                              f"{'ok' if t.success else t.failure_reason}"))
     doc = result.as_dict()
     if out_dir is not None:
+        from base_placement.io.outdir import ensure_output_dir
+
+        ensure_output_dir(out_dir)
         (out_dir / "trials.json").write_text(json.dumps(doc, indent=2))
         panels = {f"simulated {a}": {c: result.successes(a, c) for c in cells} for a in approaches}
         for a in approaches:

@@ -5,6 +5,9 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, fields
 
+import numpy as np
+
+from base_placement.core import validate
 from base_placement.core.errors import InvalidParameterError
 
 #: HSR-like defaults. ``d_min``/``d_max`` match the simulated robot's reach for a 5 x 5 x 10 cm box
@@ -14,6 +17,17 @@ HSR_ROBOT_RADIUS = 0.22
 HSR_ROBOT_HEIGHT = 1.35
 HSR_D_MIN = 0.50
 HSR_D_MAX = 0.75
+
+#: Bounds on the planner's work, checked when the parameters are made, so that no parameter set
+#: can make :func:`~base_placement.core.planner.plan_placements` run for minutes or exhaust memory:
+#: at most MAX_DIRECTIONS directions (0.1 degree apart), MAX_TRIES_PER_DIRECTION tries along one
+#: direction and MAX_TRIES tries in all (each try is a body box and an arm corridor checked against
+#: the cloud, and each is kept in the plan); lengths at most MAX_LENGTH metres (beyond any room, and
+#: far enough from overflow that squares of lengths stay finite).
+MAX_DIRECTIONS = 3600
+MAX_TRIES_PER_DIRECTION = 1000
+MAX_TRIES = 50_000
+MAX_LENGTH = 1000.0
 
 
 @dataclass(frozen=True)
@@ -55,30 +69,23 @@ class PlannerParams:
     own_margin: float = 0.03
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if f.name in ("unknown_is_free",) or value is None:
+        for name in _LENGTHS:
+            if name in ("angle_step", "distance_step") and getattr(self, name) is None:
                 continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise InvalidParameterError(f"{f.name} must be a number, got {value!r}")
-            if not math.isfinite(value):
-                raise InvalidParameterError(f"{f.name} must be finite, got {value!r}")
-        _positive(self, "robot_radius", "robot_height", "d_min", "d_max")
+            object.__setattr__(self, name, validate.real(getattr(self, name), name))
+        object.__setattr__(self, "k_obs", _k_obs(self.k_obs))
+        object.__setattr__(self, "unknown_is_free",
+                           validate.boolean(self.unknown_is_free, "unknown_is_free"))
+        for name in ("robot_radius", "robot_height", "d_min", "d_max"):
+            validate.positive(getattr(self, name), name, maximum=MAX_LENGTH)
+        for name in ("floor_clearance", "surface_clearance", "own_margin"):
+            if getattr(self, name) < 0:
+                raise InvalidParameterError(f"{name} must be >= 0, got {getattr(self, name)}")
+            validate.real(getattr(self, name), name, maximum=MAX_LENGTH)
         if self.d_min >= self.d_max:
             raise InvalidParameterError(
                 f"d_min ({self.d_min}) must be smaller than d_max ({self.d_max})"
             )
-        if self.k_obs < 0 or int(self.k_obs) != self.k_obs:
-            raise InvalidParameterError(f"k_obs must be a non-negative integer, got {self.k_obs!r}")
-        object.__setattr__(self, "k_obs", int(self.k_obs))
-        if self.floor_clearance < 0:
-            raise InvalidParameterError(f"floor_clearance must be >= 0, got {self.floor_clearance}")
-        if self.surface_clearance < 0:
-            raise InvalidParameterError(
-                f"surface_clearance must be >= 0, got {self.surface_clearance}"
-            )
-        if self.own_margin < 0:
-            raise InvalidParameterError(f"own_margin must be >= 0, got {self.own_margin}")
         if self.floor_clearance >= self.robot_height:
             raise InvalidParameterError(
                 f"floor_clearance ({self.floor_clearance}) must be below robot_height "
@@ -94,11 +101,40 @@ class PlannerParams:
             object.__setattr__(self, "angle_step", step)
         elif not 0 < self.angle_step <= 2 * math.pi:
             raise InvalidParameterError(f"angle_step must be in (0, 2*pi], got {self.angle_step}")
-        object.__setattr__(self, "unknown_is_free", bool(self.unknown_is_free))
         if self.distance_step is None:
             object.__setattr__(self, "distance_step", float(self.robot_radius))
         elif self.distance_step <= 0:
             raise InvalidParameterError(f"distance_step must be positive, got {self.distance_step}")
+        self._check_work()
+
+    def _check_work(self) -> None:
+        """Refuse parameter sets whose directions or tries exceed the documented maxima."""
+        n_dir = _direction_count(self.angle_step)
+        if n_dir > MAX_DIRECTIONS:
+            raise InvalidParameterError(
+                f"angle_step {self.angle_step:g} rad gives {n_dir} directions; at most "
+                f"{MAX_DIRECTIONS} are planned (0.1 degree apart, finer than a base can be "
+                "placed): raise angle_step"
+            )
+        span = (self.d_max - self.d_min) / self.distance_step
+        if not span <= MAX_TRIES_PER_DIRECTION:
+            raise InvalidParameterError(
+                f"d_min {self.d_min:g} to d_max {self.d_max:g} m every distance_step "
+                f"{self.distance_step:g} m gives {math.ceil(span):,} tries per direction; at most "
+                f"{MAX_TRIES_PER_DIRECTION} are planned: raise distance_step or narrow d_min..d_max"
+            )
+        dists = self.try_distances()
+        if len(dists) > 1 and not np.all(np.diff(dists) > 0):
+            raise InvalidParameterError(
+                f"distance_step {self.distance_step:g} m is below the floating-point resolution "
+                f"at d_min {self.d_min:g} m (tries would not advance): raise distance_step"
+            )
+        if n_dir * len(dists) > MAX_TRIES:
+            raise InvalidParameterError(
+                f"{n_dir} directions x {len(dists)} tries = {n_dir * len(dists):,} tries; at most "
+                f"{MAX_TRIES:,} are planned (each is checked against the whole cloud): raise "
+                "angle_step or distance_step"
+            )
 
     @classmethod
     def from_dict(cls, values: dict) -> PlannerParams:
@@ -115,22 +151,29 @@ class PlannerParams:
         """All parameters, with the derived ``angle_step``, for JSON/YAML output."""
         return asdict(self)
 
-    def try_distances(self) -> list[float]:
-        """Distances tried along each direction: ``d_min + k distance_step`` while below ``d_max``."""
-        out, k = [], 0
-        while (d := self.d_min + k * self.distance_step) < self.d_max:
-            out.append(d)
-            k += 1
-        return out
+    def try_distances(self) -> np.ndarray:
+        """Distances tried along each direction: ``d_min + k distance_step`` while below ``d_max``.
 
-    def direction_angles(self) -> list[float]:
+        Closed form (float64, the same IEEE operations as the loop ``d = d_min + k * step``), so
+        the count is bounded by construction and a step too small to advance is caught.
+        """
+        count = math.floor((self.d_max - self.d_min) / self.distance_step) + 2
+        k = np.arange(min(count, MAX_TRIES_PER_DIRECTION + 2), dtype=np.float64)
+        d = self.d_min + k * self.distance_step
+        return d[d < self.d_max]
+
+    def direction_angles(self) -> np.ndarray:
         """Direction angles (radians, map frame): ``i * angle_step`` for ``i < floor(2 pi / step)``."""
-        n = max(1, int(math.floor(2.0 * math.pi / self.angle_step + 1e-9)))
-        return [i * self.angle_step for i in range(n)]
+        return np.arange(_direction_count(self.angle_step), dtype=np.float64) * self.angle_step
 
 
-def _positive(params: PlannerParams, *names: str) -> None:
-    for name in names:
-        value = getattr(params, name)
-        if value <= 0:
-            raise InvalidParameterError(f"{name} must be positive, got {value}")
+def _direction_count(angle_step: float) -> int:
+    return max(1, int(math.floor(2.0 * math.pi / angle_step + 1e-9)))
+
+
+def _k_obs(value: object) -> int:
+    return validate.integer(value, "k_obs", minimum=0)
+
+
+_LENGTHS = ("robot_radius", "robot_height", "d_min", "d_max", "angle_step", "floor_clearance",
+            "surface_clearance", "distance_step", "own_margin")

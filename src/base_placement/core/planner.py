@@ -18,7 +18,7 @@ import numpy as np
 from base_placement.core.cloud import as_cloud, count_non_finite_rows
 from base_placement.core.errors import InvalidInputError, MapError
 from base_placement.core.grid import OccupancyGrid
-from base_placement.core.params import PlannerParams
+from base_placement.core.params import MAX_LENGTH, PlannerParams
 from base_placement.core.pose import Pose2D
 from base_placement.core.regions import arm_z_band, own_radius, points_reach
 
@@ -102,9 +102,11 @@ def validate_object(object_position, object_size) -> tuple[np.ndarray, tuple[flo
     if pos.shape != (3,) or not np.all(np.isfinite(pos)):
         raise InvalidInputError(f"object_position must be a finite (x, y, z), got {object_position!r}")
     size = np.asarray(object_size, dtype=float).reshape(-1)
-    if size.shape != (2,) or not np.all(np.isfinite(size)) or np.any(size <= 0):
+    if size.shape != (2,) or not np.all(np.isfinite(size)) or np.any(size <= 0) or np.any(
+            size > MAX_LENGTH):
         raise InvalidInputError(
-            f"object_size must be a positive (width, height) in metres, got {object_size!r}"
+            f"object_size must be a positive (width, height) in metres (at most {MAX_LENGTH:g}), "
+            f"got {object_size!r}"
         )
     return pos, (float(size[0]), float(size[1]))
 

@@ -2,33 +2,40 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
-import yaml
-
-from base_placement.core.errors import FileFormatError, InvalidParameterError
+from base_placement.core.errors import InvalidParameterError
 from base_placement.core.params import PlannerParams
+from base_placement.io import validate as files
 
 
 def load_params_dict(path: str | Path) -> dict:
     """Read a YAML mapping of planner parameters (not yet validated)."""
-    path = Path(path)
-    if not path.is_file():
-        raise FileFormatError(f"config file not found: {path}")
-    try:
-        values = yaml.safe_load(path.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise FileFormatError(f"config file {path} is not valid YAML: {exc}".splitlines()[0]) from None
-    if not isinstance(values, dict):
-        raise FileFormatError(f"config file {path} must hold a mapping of parameter names to values")
-    return values
+    return files.load_yaml_mapping(path, "config file", empty_ok=True)
 
 
-def params_with_overrides(config: str | Path | None, overrides: dict) -> PlannerParams:
-    """Parameters from ``config`` (if any), then ``overrides`` (entries that are None are skipped)."""
-    values = load_params_dict(config) if config else {}
-    values.update({k: v for k, v in overrides.items() if v is not None})
+def params_with_overrides(config: str | Path | None, overrides: dict,
+                          flags: dict[str, str] | None = None) -> PlannerParams:
+    """Parameters from ``config`` (if any), then ``overrides`` (entries that are None are skipped).
+
+    An invalid parameter is reported with where it came from: the flag that set it (``flags`` maps
+    parameter names to flag names; by default ``d_min`` -> ``--d-min``) or the config file.
+    """
+    from_file = load_params_dict(config) if config else {}
+    given = {k: v for k, v in overrides.items() if v is not None}
+    values = {**from_file, **given}
     try:
         return PlannerParams.from_dict(values)
-    except TypeError as exc:  # e.g. a YAML list where a number belongs
-        raise InvalidParameterError(str(exc)) from None
+    except InvalidParameterError as exc:
+        sources = [(flags or {}).get(k, "--" + k.replace("_", "-")) if k in given
+                   else f"{k} in config file {config}"
+                   for k in _mentioned(str(exc), values)]
+        prefix = (", ".join(sources) + ": ") if sources else ""
+        raise InvalidParameterError(prefix + str(exc)) from None
+
+
+def _mentioned(message: str, values: dict) -> list[str]:
+    """The parameter names that ``message`` mentions, in the order they appear in it."""
+    words = re.findall(r"[A-Za-z_]+", message)
+    return list(dict.fromkeys(w for w in words if w in values))

@@ -9,28 +9,31 @@ flipped into nav_msgs order (row 0 = lowest y).
 
 from __future__ import annotations
 
-import math
+import warnings
 from pathlib import Path
 
 import numpy as np
 import yaml
 from PIL import Image, UnidentifiedImageError
 
-from base_placement.core.errors import FileFormatError, MapError
+from base_placement.core import validate
+from base_placement.core.errors import FileFormatError, InvalidParameterError, MapError
 from base_placement.core.grid import OccupancyGrid
+from base_placement.io import validate as files
 
 REQUIRED_KEYS = ("image", "resolution", "origin", "occupied_thresh", "free_thresh")
+#: Bounds on the map's geometry (metres): a cell at most 100 m, an origin within 10,000 km.
+MAX_RESOLUTION = 100.0
+MAX_ORIGIN = 1e7
+
+
+#: The largest map image read (pixels): 5000 x 5000, a 250 m square at 5 cm. Larger headers are
+#: refused before any pixel is decoded.
+MAX_MAP_PIXELS = 25_000_000
 
 
 def _read_yaml(path: Path) -> dict:
-    if not path.is_file():
-        raise FileFormatError(f"map file not found: {path}")
-    try:
-        meta = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise FileFormatError(f"map file {path} is not valid YAML: {exc}".splitlines()[0]) from exc
-    if not isinstance(meta, dict):
-        raise FileFormatError(f"map file {path} must hold a YAML mapping")
+    meta = files.load_yaml_mapping(path, "map file")
     missing = [k for k in REQUIRED_KEYS if k not in meta]
     if missing:
         raise FileFormatError(f"map file {path} is missing key(s): {', '.join(missing)}")
@@ -39,12 +42,36 @@ def _read_yaml(path: Path) -> dict:
 
 def _number(meta: dict, key: str, path: Path) -> float:
     try:
-        value = float(meta[key])
-    except (TypeError, ValueError):
-        raise FileFormatError(f"map file {path}: {key} must be a number, got {meta[key]!r}") from None
-    if not math.isfinite(value):
-        raise FileFormatError(f"map file {path}: {key} must be finite, got {value}")
-    return value
+        return validate.real(meta[key], key)
+    except InvalidParameterError as exc:
+        raise FileFormatError(f"map file {path}: {exc}") from None
+
+
+def _read_image(image_path: Path, yaml_path: Path) -> np.ndarray:
+    """Grey values (uint8, image row order) of a map image, with every Pillow failure named."""
+    try:
+        files.input_file(image_path, "map image")
+    except FileFormatError as exc:
+        raise FileFormatError(f"{exc} (named in {yaml_path})") from None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            with Image.open(image_path) as img:
+                width, height = img.size
+                if width * height > MAX_MAP_PIXELS:
+                    raise FileFormatError(
+                        f"map image {image_path} is {width} x {height} pixels; at most "
+                        f"{MAX_MAP_PIXELS:,} pixels are read (a 250 m square at 5 cm)")
+                pixels = np.asarray(img.convert("L"))
+    except FileFormatError:
+        raise
+    except (UnidentifiedImageError, Image.DecompressionBombError, Image.DecompressionBombWarning,
+            OSError, ValueError, SyntaxError, EOFError, MemoryError) as exc:
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise FileFormatError(f"map image {image_path} cannot be read: {reason}") from None
+    if pixels.ndim != 2 or pixels.size == 0:
+        raise FileFormatError(f"map image {image_path} has no pixels")
+    return pixels
 
 
 def pixels_to_occupancy(
@@ -71,6 +98,9 @@ def load_map(yaml_path: str | Path) -> OccupancyGrid:
     path = Path(yaml_path)
     meta = _read_yaml(path)
     resolution = _number(meta, "resolution", path)
+    if not 0 < resolution <= MAX_RESOLUTION:
+        raise FileFormatError(
+            f"map file {path}: resolution must be in (0, {MAX_RESOLUTION:g}] m per cell, got {resolution:g}")
     occ = _number(meta, "occupied_thresh", path)
     free = _number(meta, "free_thresh", path)
     if not 0.0 <= free <= occ <= 1.0:
@@ -79,29 +109,28 @@ def load_map(yaml_path: str | Path) -> OccupancyGrid:
         )
     origin = meta["origin"]
     if not (isinstance(origin, (list, tuple)) and len(origin) == 3):
-        raise FileFormatError(f"map file {path}: origin must be [x, y, yaw], got {origin!r}")
+        raise FileFormatError(f"map file {path}: origin must be [x, y, yaw], got {validate.describe(origin)}")
     try:
-        ox, oy, oyaw = (float(v) for v in origin)
-    except (TypeError, ValueError):
-        raise FileFormatError(f"map file {path}: origin must hold numbers, got {origin!r}") from None
+        ox, oy, oyaw = (validate.real(v, f"origin[{i}]", minimum=-MAX_ORIGIN, maximum=MAX_ORIGIN)
+                        for i, v in enumerate(origin))
+        negate = validate.boolean(meta.get("negate", 0), "negate", allow_01=True)
+    except InvalidParameterError as exc:
+        raise FileFormatError(f"map file {path}: {exc}") from None
     if abs(oyaw) > 1e-9:
         raise MapError(f"map file {path}: rotated maps (origin yaw {oyaw}) are not supported")
-    mode = str(meta.get("mode", "trinary"))
+    mode = meta.get("mode", "trinary")
     if mode not in ("trinary", "scale", "raw"):
-        raise FileFormatError(f"map file {path}: unknown mode {mode!r} (trinary, scale or raw)")
-    image_path = Path(str(meta["image"]))
+        raise FileFormatError(f"map file {path}: unknown mode (trinary, scale or raw), "
+                              f"got {validate.describe(mode)}")
+    image = meta["image"]
+    if not isinstance(image, str) or not image.strip():
+        raise FileFormatError(f"map file {path}: image must be a file name, got {validate.describe(image)}")
+    image_path = Path(image)
     if not image_path.is_absolute():
         image_path = path.parent / image_path
-    if not image_path.is_file():
-        raise FileFormatError(f"map image not found: {image_path} (named in {path})")
-    try:
-        with Image.open(image_path) as img:
-            pixels = np.asarray(img.convert("L"))
-    except (UnidentifiedImageError, OSError) as exc:
-        raise FileFormatError(f"map image {image_path} cannot be read: {exc}") from None
+    pixels = _read_image(image_path, path)
     values = pixels_to_occupancy(
-        pixels, occupied_thresh=occ, free_thresh=free, negate=bool(int(meta.get("negate", 0))),
-        mode=mode,
+        pixels, occupied_thresh=occ, free_thresh=free, negate=negate, mode=mode,
     )
     try:
         return OccupancyGrid(values[::-1], resolution, (ox, oy))

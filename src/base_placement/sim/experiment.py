@@ -28,6 +28,9 @@ PAPER_SUCCESSES = {
     (0, 2): (3, 3), (1, 2): (3, 3), (2, 2): (4, 1), (0, 3): (5, 0), (1, 3): (4, 0), (2, 3): (4, 0),
 }
 PAPER_TRIALS = 5
+#: The most trials per cell and approach one run makes: 12 cells x 2 approaches x 100 trials is
+#: 2,400 simulated picks, hours of work; more is a typo, not an experiment.
+MAX_TRIALS = 100
 
 
 def trial_seed(first_seed: int, trial: int, cell: tuple[int, int]) -> int:
@@ -115,8 +118,8 @@ def run_experiment(
     approaches). ``scene`` holds extra :class:`DemoConfig` scene fields (``object_kind``,
     ``chairs``, ``clutter``); ``depth_noise`` names the head camera's depth model."""
     DepthNoise.profile(depth_noise)
-    if trials < 1:
-        raise InvalidParameterError(f"trials must be at least 1, got {trials}")
+    if not 1 <= trials <= MAX_TRIALS:
+        raise InvalidParameterError(f"trials must be in 1..{MAX_TRIALS}, got {trials}")
     for a in approaches:
         if a not in APPROACHES:
             raise InvalidParameterError(f"approach must be one of {', '.join(APPROACHES)}, got {a!r}")

@@ -34,6 +34,10 @@ from base_placement.core.pose import Pose2D
 BASELINE_GOAL = Pose2D(0.078, -1.35, math.pi / 2.0)
 
 OBJECT_KINDS = ("box", "cylinder", "can")
+#: The largest seeded offset (m) of the target within its 20 cm cell: it stays inside the cell.
+MAX_JITTER = 0.075
+#: The most seeded clutter items :func:`default_scene` places on the table.
+MAX_CLUTTER = 8
 CLUTTER_KINDS = ("box", "cylinder")
 
 #: Default (size (x, y, z) full extents in metres, mass in kg, rgba) per object kind. For round
@@ -418,8 +422,8 @@ def _clutter_from(spec: int | Sequence[Clutter], table: Table, keep_away: np.nda
         if not all(isinstance(c, Clutter) for c in items):
             raise InvalidParameterError("clutter must be a count or a sequence of Clutter")
         return items
-    if not 0 <= spec <= 8:
-        raise InvalidParameterError(f"clutter count must be 0..8, got {spec}")
+    if not 0 <= spec <= MAX_CLUTTER:
+        raise InvalidParameterError(f"clutter count must be 0..{MAX_CLUTTER}, got {spec}")
     x_min, x_max, y_min, y_max = table.bounds
     margin = 0.08
     candidates = rng.uniform([x_min + margin, y_min + margin], [x_max - margin, y_max - margin],
@@ -461,8 +465,8 @@ def default_scene(
     """
     if len(cell) != 2:
         raise InvalidParameterError(f"cell must be (cx, cy), got {cell!r}")
-    if not (math.isfinite(jitter) and 0.0 <= jitter <= 0.075):
-        raise InvalidParameterError(f"jitter must be in 0..0.075 m, got {jitter!r}")
+    if not (math.isfinite(jitter) and 0.0 <= jitter <= MAX_JITTER):
+        raise InvalidParameterError(f"jitter must be in 0..{MAX_JITTER} m, got {jitter!r}")
     table = Table()
     rng = np.random.default_rng(seed)
     centre = cell_position(cell[0], cell[1], table)

@@ -20,6 +20,7 @@ from typing import Literal
 
 import numpy as np
 
+from base_placement.core import validate
 from base_placement.core.errors import InvalidParameterError
 from base_placement.core.executor import Attempt, PickOutcome, pick_with_fallback
 from base_placement.core.params import PlannerParams
@@ -34,6 +35,9 @@ SPARSE_RADIUS = 0.03
 
 Approach = Literal["proposed", "baseline"]
 APPROACHES = ("proposed", "baseline")
+#: The largest localisation-noise standard deviations accepted (1 m, pi rad): beyond, a pose
+#: error is not noise but a different place.
+MAX_NOISE_M, MAX_NOISE_RAD = 1.0, 3.141592653589793
 
 
 @dataclass(frozen=True)
@@ -68,6 +72,22 @@ class DemoConfig:
         if self.approach not in APPROACHES:
             raise InvalidParameterError(
                 f"approach must be one of {', '.join(APPROACHES)}, got {self.approach!r}")
+        self.validate_inputs()
+
+    def validate_inputs(self) -> None:
+        """Check every input before a run starts (nothing is simulated or written before)."""
+        from base_placement.sim.scene import default_scene
+
+        validate.integer(self.seed, "seed", minimum=0, maximum=2**32 - 1)
+        noise = tuple(self.localization_noise)
+        if len(noise) != 2:
+            raise InvalidParameterError(
+                f"localization_noise must be (metres, radians), got {self.localization_noise!r}")
+        validate.real(noise[0], "localization_noise (m)", minimum=0.0, maximum=MAX_NOISE_M)
+        validate.real(noise[1], "localization_noise (rad)", minimum=0.0, maximum=MAX_NOISE_RAD)
+        # The scene description is pure data: building it checks cell, kind, chairs, clutter, jitter.
+        default_scene(cell=self.cell, object_kind=self.object_kind, chairs=self.chairs,
+                      clutter=self.clutter, seed=self.seed, jitter=self.object_jitter)
 
 
 @dataclass(frozen=True)
