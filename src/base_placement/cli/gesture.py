@@ -1,0 +1,273 @@
+"""``base-placement gesture``: hand gestures in an image or a video, and training the classifier.
+
+    base-placement gesture --image F [--box U0,V0,U1,V1 ...] [--json] [--figure OUT.png] [--model M]
+    base-placement gesture --video F [--box ...] [--json] [--model M]
+    base-placement gesture train [--csv FILE --labels a,b,c] [--out MODEL.npz] [--seed S] [--json]
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import typer
+from rich.table import Table
+
+from base_placement.cli.options import JSON_OPTION
+from base_placement.cli.output import err, out, print_json
+from base_placement.core.errors import FileFormatError, InvalidParameterError
+
+gesture_app = typer.Typer(help="Hand gestures: Scan (open palm), Point, Stop (fist).",
+                          invoke_without_command=True)
+
+MODEL_OPTION = typer.Option(None, "--model", help="Gesture model .npz (default: the shipped one).")
+BOX_OPTION = typer.Option(None, "--box", help="A candidate object's box U0,V0,U1,V1 in pixels (repeatable).")
+
+
+def _classifier(model: Path | None):
+    from base_placement.gesture.mlp import GestureClassifier
+
+    return GestureClassifier.default() if model is None else GestureClassifier.load(model)
+
+
+def _load_image(path: Path) -> np.ndarray:
+    from PIL import Image, UnidentifiedImageError
+
+    if not path.is_file():
+        raise FileFormatError(f"--image {path}: no such file")
+    try:
+        with Image.open(path) as img:
+            return np.asarray(img.convert("RGB"))
+    except (UnidentifiedImageError, OSError) as exc:
+        raise FileFormatError(f"--image {path}: not a readable image ({exc})") from None
+
+
+def _boxes(box: list[str] | None) -> np.ndarray:
+    rows = []
+    for text in box or []:
+        try:
+            vals = [float(x) for x in text.split(",")]
+        except ValueError:
+            vals = []
+        if len(vals) != 4 or not np.all(np.isfinite(vals)) or vals[2] < vals[0] or vals[3] < vals[1]:
+            raise InvalidParameterError(f"--box {text!r}: give U0,V0,U1,V1 with U0 <= U1 and V0 <= V1")
+        rows.append(vals)
+    return np.array(rows, float).reshape(-1, 4)
+
+
+def _hand_doc(hand, classifier, boxes: np.ndarray, size: tuple[int, int]) -> dict:
+    from base_placement.gesture.pointing import pointing_ray, select_target
+
+    label, conf = classifier.classify(hand.points)
+    ray = pointing_ray(hand.points)
+    doc = {"landmarks": hand.points.round(2).tolist(), "handedness": hand.handedness,
+           "score": round(hand.score, 4), "label": label, "confidence": round(conf, 4),
+           "ray": ray.as_dict()}
+    if len(boxes):
+        doc["target"] = select_target(ray, boxes, size) if label == "point" else None
+    return doc
+
+
+@gesture_app.callback()
+def gesture_command(
+    ctx: typer.Context,
+    image: Path | None = typer.Option(None, "--image", help="An RGB photograph (PNG, JPEG)."),
+    video: Path | None = typer.Option(None, "--video", help="A video file: run the selection loop on it."),
+    box: list[str] | None = BOX_OPTION,
+    figure: Path | None = typer.Option(None, "--figure", help="Write a PNG with landmarks, rays and boxes (--image)."),
+    model: Path | None = MODEL_OPTION,
+    mirrored: bool = typer.Option(False, "--mirrored", help="The frames are mirrored (a selfie camera)."),
+    stable: int = typer.Option(5, "--stable", min=1, help="Frames out of --window that make a gesture stable (--video)."),
+    window: int = typer.Option(6, "--window", min=1, help="Sliding window of frames for debouncing (--video)."),
+    timeout: float = typer.Option(30.0, "--timeout", help="Seconds of video before the loop gives up (--video)."),
+    as_json: bool = JSON_OPTION,
+) -> None:
+    """Classify the hands in --image (label, confidence, pointing ray), or run the Scan -> Point
+    selection loop over --video."""
+    if ctx.invoked_subcommand is not None:
+        return
+    if (image is None) == (video is None):
+        raise InvalidParameterError("give exactly one of --image F or --video F (or use `gesture train`)")
+    boxes = _boxes(box)
+    if figure is not None and image is None:
+        raise InvalidParameterError("--figure needs --image")
+    if figure is not None and not figure.parent.is_dir():
+        raise FileFormatError(f"--figure {figure}: directory {figure.parent} does not exist")
+    classifier = _classifier(model)
+    if image is not None:
+        _run_image(image, boxes, figure, classifier, mirrored, as_json)
+    else:
+        _run_video(video, boxes, classifier, mirrored, stable, window, timeout, as_json)
+
+
+def _run_image(path: Path, boxes, figure, classifier, mirrored: bool, as_json: bool) -> None:
+    from base_placement.gesture.landmarks import HandDetector
+
+    rgb = _load_image(path)
+    size = (rgb.shape[1], rgb.shape[0])
+    with HandDetector("image", mirrored=mirrored) as detector:
+        hands = detector.detect(rgb)
+    docs = [_hand_doc(h, classifier, boxes, size) for h in hands]
+    doc = {"image": str(path), "width": size[0], "height": size[1], "hands": docs}
+    if figure is not None:
+        from base_placement.viz.gesture_figure import plot_gesture_figure
+
+        targets = [d.get("target") for d in docs if d.get("target") is not None]
+        plot_gesture_figure(figure, rgb, docs, boxes, targets[0] if targets else None, title=str(path))
+        doc["figure"] = str(figure)
+    if as_json:
+        print_json(doc)
+        return
+    table = Table(title=f"{path.name}: {len(docs)} hand(s)")
+    for col in ("#", "hand", "label", "confidence", "ray origin", "ray direction", "target"):
+        table.add_column(col)
+    for i, d in enumerate(docs):
+        r = d["ray"]
+        table.add_row(str(i), d["handedness"], d["label"], f"{d['confidence']:.2f}",
+                      f"({r['origin'][0]:.0f}, {r['origin'][1]:.0f})",
+                      f"({r['direction'][0]:+.2f}, {r['direction'][1]:+.2f})",
+                      "-" if d.get("target") is None else str(d["target"]))
+    out.print(table)
+    if figure is not None:
+        out.print(f"figure: {figure}")
+
+
+def _video_frames(path: Path, detector, classifier):
+    """Classified frames of a video file (OpenCV decodes it; times from the container)."""
+    import cv2
+
+    from base_placement.gesture.selection import ClassifiedHand, GestureFrame
+
+    cap = cv2.VideoCapture(str(path))
+    if not cap.isOpened():
+        raise FileFormatError(f"--video {path}: cannot be opened as a video")
+    fps = cap.get(cv2.CAP_PROP_FPS) or 30.0
+    try:
+        index = 0
+        while True:
+            ok, bgr = cap.read()
+            if not ok:
+                break
+            t = index / fps
+            hands = detector.detect_video(bgr[..., ::-1], int(round(t * 1000)))
+            cls = []
+            for h in hands:
+                label, conf = classifier.classify(h.points)
+                cls.append(ClassifiedHand(label, conf, h.points))
+            index += 1
+            yield GestureFrame(t, tuple(cls)), (bgr.shape[1], bgr.shape[0])
+    finally:
+        cap.release()
+    if index == 0:
+        raise FileFormatError(f"--video {path}: no frames could be decoded")
+
+
+def _run_video(path: Path, boxes, classifier, mirrored, stable, window, timeout, as_json) -> None:
+    from base_placement.gesture.landmarks import HandDetector
+    from base_placement.gesture.selection import SelectionLoop
+
+    if not path.is_file():
+        raise FileFormatError(f"--video {path}: no such file")
+    if stable > window:
+        raise InvalidParameterError(f"--stable {stable} must not exceed --window {window}")
+    size = [0, 0]
+    loop = None
+    shown = 0
+    with HandDetector("video", mirrored=mirrored) as detector:
+        result = None
+        for frame, wh in _video_frames(path, detector, classifier):
+            if loop is None:
+                size[:] = wh
+                loop = SelectionLoop(detect=lambda: [tuple(b) for b in boxes], image_size=tuple(size),
+                                     window=window, min_count=stable, timeout_s=timeout)
+            result = loop.step(frame)
+            if not as_json:
+                for e in loop.events[shown:]:
+                    err.print(f"{e.time_s:7.2f} s  {e.state:<11} {e.message}")
+                shown = len(loop.events)
+            if result is not None:
+                break
+        if result is None:
+            result = loop.run(()) if loop is not None else None
+    doc = {"video": str(path), "status": result.status, "reason": result.reason, "index": result.index,
+           "ray": result.ray.as_dict() if result.ray is not None else None,
+           "events": [{"time_s": round(e.time_s, 3), "state": e.state, "message": e.message}
+                      for e in result.events]}
+    if as_json:
+        print_json(doc)
+        return
+    for e in result.events[shown:]:
+        err.print(f"{e.time_s:7.2f} s  {e.state:<11} {e.message}")
+    out.print(f"[bold]{result.status}[/bold]: {result.reason}")
+
+
+@gesture_app.command("train")
+def train_command(
+    csv: Path | None = typer.Option(None, "--csv", help="Your keypoint CSV (class id, 21 wrist-relative x, y)."),
+    labels: str | None = typer.Option(None, "--labels", help="Comma-separated class names for the CSV's ids, e.g. scan,stop,point."),
+    out_path: Path | None = typer.Option(None, "--out", help="Where to write the model (.npz). Default: print only."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the data and the training."),
+    as_json: bool = JSON_OPTION,
+) -> None:
+    """Train the gesture MLP: on generated hands (reproduces the shipped model) or on --csv."""
+    from base_placement.gesture import train as tr
+
+    if (csv is None) != (labels is None):
+        raise InvalidParameterError("--csv and --labels go together")
+    if out_path is not None:
+        if out_path.suffix != ".npz":
+            raise InvalidParameterError(f"--out {out_path}: the model is an .npz file")
+        if not out_path.parent.is_dir():
+            raise FileFormatError(f"--out {out_path}: directory {out_path.parent} does not exist")
+    with err.status("generating hands and training" if csv is None else f"training on {csv}"):
+        if csv is None:
+            result = tr.train_default(seed=seed)
+            source = "synthetic hands (base_placement.gesture.dataset)"
+        else:
+            from base_placement.gesture.keypoint_csv import load_keypoint_csv
+
+            names = tuple(s.strip() for s in labels.split(","))
+            if not all(names) or len(set(names)) != len(names):
+                raise InvalidParameterError(f"--labels {labels!r}: give distinct, non-empty names")
+            pts, ids = load_keypoint_csv(csv, len(names))
+            result = tr.train_split(pts, ids, names, seed=seed)
+            source = str(csv)
+    if out_path is not None:
+        result.model.save(out_path)
+    same = _same_as_shipped(result.model) if csv is None else None
+    ev = result.evaluation
+    doc = {"source": source, "seed": seed, "labels": list(ev.labels), "train": result.n_train,
+           "held_out": result.n_test, "accuracy": round(ev.accuracy, 4),
+           "per_class": {k: round(v, 4) for k, v in ev.per_class().items()},
+           "confusion": {"rows": list(ev.labels), "columns": list(ev.predicted_labels),
+                         "counts": ev.confusion.tolist()},
+           "seconds": round(result.seconds, 2), "model": str(out_path) if out_path else None,
+           "same_as_shipped": same}
+    if as_json:
+        print_json(doc)
+        return
+    out.print(f"trained on {result.n_train} hands from {source} in {result.seconds:.1f} s")
+    table = Table(title=f"held-out confusion ({result.n_test} hands): rows true, columns predicted")
+    table.add_column("true \\ predicted")
+    for c in ev.predicted_labels:
+        table.add_column(c, justify="right")
+    table.add_column("recall", justify="right")
+    for i, lab in enumerate(ev.labels):
+        table.add_row(lab, *[str(v) for v in ev.confusion[i]], f"{100 * ev.per_class()[lab]:.1f} %")
+    out.print(table)
+    out.print(f"held-out accuracy: [bold]{100 * ev.accuracy:.2f} %[/bold]")
+    if out_path is not None:
+        out.print(f"model: {out_path}")
+    if same is not None:
+        out.print("identical to the shipped model" if same else
+                  "[yellow]differs from the shipped model[/yellow] (another seed, or the shipped one is stale)")
+
+
+def _same_as_shipped(model) -> bool:
+    """Whether ``model`` has the shipped model's weights (to float32 storage precision)."""
+    from base_placement.gesture.mlp import GestureClassifier
+
+    shipped = GestureClassifier.default()
+    return len(shipped.weights) == len(model.weights) and all(
+        a.shape == b.shape and np.allclose(a, b.astype(np.float32), atol=1e-6)
+        for a, b in zip(shipped.weights + shipped.biases, model.weights + model.biases))
