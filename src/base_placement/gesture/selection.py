@@ -6,7 +6,8 @@ landmarks). A gesture counts once it is *stable*: at least ``min_count`` of the 
 frames show it, so one misclassified frame neither triggers nor resets anything.
 
 States: ``wait_scan`` -> (stable scan: ``detect()`` is called back) -> ``wait_point`` -> (stable
-point whose rays hit a box: majority vote over the window's pointing frames) -> ``selected``.
+point whose ray hits a box: the ray of the pointing hand's landmarks averaged over the window's
+pointing frames) -> ``selected``.
 A stable stop cancels in any state; no selection within ``timeout_s`` of the first frame ends it
 (``timeout``); a stream that runs out ends it too (``ended``). If ``detect()`` finds nothing, or
 the pointing rays hit no box, the loop says so in its events and keeps waiting.
@@ -69,8 +70,8 @@ class SelectionEvent:
 @dataclass(frozen=True, eq=False)
 class SelectionResult:
     """How the loop ended. ``detection``/``index`` are the selected detection and its index in
-    the detections (None unless ``status == "selected"``); ``ray`` the pointing ray used (the last
-    voting frame's); ``detections`` what ``detect()`` returned; ``events`` the whole history."""
+    the detections (None unless ``status == "selected"``); ``ray`` the pointing ray used and
+    ``landmarks`` the (window-averaged) pointing hand it came from; ``detections`` what ``detect()`` returned; ``events`` the whole history."""
 
     status: Status
     reason: str
@@ -131,21 +132,16 @@ class SelectionLoop:
         self._event(t, status, reason)
         return SelectionResult(status, reason, detections=self._detections, events=tuple(self.events), **kw)
 
-    def _vote(self) -> tuple[int | None, GestureFrame | None]:
-        """Majority box over the window's pointing frames (needs ``min_count`` agreeing votes)."""
-        votes, last = [], {}
-        for f in self._recent:
-            hand = f.pointing_hand()
-            if hand is None or f.label != "point":
-                continue
-            k = select_target(pointing_ray(hand.landmarks), self._boxes, self.image_size)
-            if k is not None:
-                votes.append(k)
-                last[k] = f
-        if not votes:
-            return None, None
-        k, count = Counter(votes).most_common(1)[0]
-        return (k, last[k]) if count >= self.min_count else (None, None)
+    def _aim(self) -> tuple[int | None, Ray2D | None, np.ndarray | None]:
+        """The box hit by the ray of the pointing hand's landmarks averaged over the window's
+        pointing frames (averaging beats voting on a small, noisy hand)."""
+        hands = [f.pointing_hand() for f in self._recent if f.label == "point"]
+        hands = [h for h in hands if h is not None]
+        if not hands:
+            return None, None, None
+        mean = np.mean([h.landmarks for h in hands], axis=0)
+        ray = pointing_ray(mean)
+        return select_target(ray, self._boxes, self.image_size), ray, mean
 
     def step(self, frame: GestureFrame) -> SelectionResult | None:
         """Advance by one frame; the result once the loop has ended, else None."""
@@ -166,11 +162,10 @@ class SelectionLoop:
                 self._event(t, "wait_point", f"scan: {len(self._detections)} objects detected; waiting for a point")
             self._recent.clear()
         elif self.state == "wait_point" and stable == "point":
-            k, f = self._vote()
+            k, ray, mean = self._aim()
             if k is not None:
-                hand = f.pointing_hand()
                 return self._end("selected", f"pointed at detection {k}", t, detection=self._detections[k],
-                                 index=k, ray=pointing_ray(hand.landmarks), landmarks=hand.landmarks)
+                                 index=k, ray=ray, landmarks=mean)
             if not self.events or "hit no object" not in self.events[-1].message:
                 self._event(t, "wait_point", "pointing, but the ray hit no object")
         if t - self._start > self.timeout_s:

@@ -1,0 +1,360 @@
+"""A virtual operator at the table who selects an object by gesture for the head camera.
+
+The operator is the synthetic hand of :mod:`base_placement.gesture.hand_model` posed in 3D
+(``map`` frame, metres): a person stands at a seeded spot beside the table, shows an open palm
+(Scan) towards the robot's head camera, lowers it, then points the straight index finger at the
+chosen object from the shoulder (Point). Each frame's 21 landmarks are projected through the
+capture's intrinsics and ``T_map_camera`` (optical frame: x right, y down, z forward) into pixels
+and get the training data's landmark noise (plus a little aiming and joint jitter), so the
+classifier, the pointing ray and :func:`~base_placement.gesture.pointing.select_target` work on
+what a camera would give them. The person's body is not rendered into the RGB-D image.
+
+Where the operator stands matters: the finger's line in the image must enter the intended
+object's box before any other box. :func:`place_operator` tries seeded spots around the table
+(not between the camera and the table) and keeps those whose image ray hits the target first
+even when turned by +-``min_margin_deg``; when none does, it raises
+:class:`NoPointingViewError` instead of pretending.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from base_placement.core.camera import CameraIntrinsics
+from base_placement.core.errors import BasePlacementError, InvalidInputError
+from base_placement.gesture import poses
+from base_placement.gesture.dataset import add_angle_noise, add_pixel_noise
+from base_placement.gesture.hand_model import HandPose, HandShape, hand_points
+from base_placement.gesture.pointing import INDEX_FINGER, Ray2D, pointing_ray, select_target
+from base_placement.gesture.selection import ClassifiedHand, GestureFrame, SelectionLoop, SelectionResult
+
+SHOULDER_HEIGHT = (1.30, 1.45)  # m above the floor, seeded per operator
+ARM_REACH = 0.55                # m from the shoulder to the middle of the index finger
+STAND_OFF = (0.30, 0.45)        # m from the table's edge
+FPS = 10.0
+
+
+class NoPointingViewError(BasePlacementError):
+    """No standing spot gives an image ray that reaches the target's box before any other."""
+
+
+@dataclass(frozen=True)
+class CameraView:
+    """What the operator is seen through: intrinsics and ``T_map_camera`` (optical -> map)."""
+
+    intrinsics: CameraIntrinsics
+    T_map_camera: np.ndarray
+
+    def project(self, points_map: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Map points (..., 3) -> pixels (..., 2) and optical-frame depth (...,)."""
+        T = np.linalg.inv(self.T_map_camera)
+        q = points_map @ T[:3, :3].T + T[:3, 3]
+        z = q[..., 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            uv = np.stack([self.intrinsics.fx * q[..., 0] / z + self.intrinsics.cx,
+                           self.intrinsics.fy * q[..., 1] / z + self.intrinsics.cy], axis=-1)
+        return uv, z
+
+    @property
+    def position(self) -> np.ndarray:
+        return np.asarray(self.T_map_camera, float)[:3, 3]
+
+    @property
+    def size(self) -> tuple[int, int]:
+        return (self.intrinsics.width, self.intrinsics.height)
+
+
+@dataclass(frozen=True, eq=False)
+class Operator:
+    """A placed operator: where they stand (x, y), their shoulder (3,), whether they use the left
+    hand, their hand's anatomy, and the angular margin (degrees) of their pointing in the image."""
+
+    stand: np.ndarray
+    shoulder: np.ndarray
+    left_handed: bool
+    shape: HandShape
+    margin_deg: float
+
+
+def _frame_from(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Orthonormal frame (3, 3) with columns a, (b orthogonalised against a), a x b'."""
+    a = a / np.linalg.norm(a)
+    b = b - np.dot(a, b) * a
+    b = b / np.linalg.norm(b)
+    return np.stack([a, b, np.cross(a, b)], axis=1)
+
+
+def _one(pose: HandPose, i: int = 0) -> HandPose:
+    return HandPose(*(getattr(pose, f)[i:i + 1] for f in
+                      ("spread", "flex", "thumb_yaw", "thumb_lift", "thumb_flex")))
+
+
+def _local_points(shape: HandShape, pose: HandPose, left: bool) -> np.ndarray:
+    pts = hand_points(shape, pose)[0]
+    if left:
+        pts = pts * np.array([-1.0, 1.0, 1.0])
+    return pts
+
+
+def point_pose(rng: np.random.Generator) -> HandPose:
+    """A pointing hand with a straight index finger (MCP, PIP, DIP within +-4 degrees)."""
+    p = poses.point(1, rng)
+    flex = p.flex.copy()
+    flex[0, 0] = np.radians(rng.uniform(-4, 4, 3))
+    return HandPose(p.spread, flex, p.thumb_yaw, p.thumb_lift, p.thumb_flex)
+
+
+def pointing_hand(shape: HandShape, pose: HandPose, left: bool, finger_centre: np.ndarray,
+                  direction: np.ndarray, palm_roll: float) -> np.ndarray:
+    """Map-frame landmarks (21, 3) of a hand whose index finger (PCA line of 5-8) passes through
+    ``finger_centre`` along ``direction``; the palm faces down, turned by ``palm_roll`` (rad)
+    about the finger."""
+    local = _local_points(shape, pose, left)
+    finger = local[list(INDEX_FINGER)]
+    c = finger.mean(axis=0)
+    d = np.linalg.svd(finger - c)[2][0]
+    d = d if np.dot(finger[-1] - finger[0], d) > 0 else -d
+    u = direction / np.linalg.norm(direction)
+    down = np.array([0.0, 0.0, -1.0])
+    side = np.cross(u, down)
+    if np.linalg.norm(side) < 1e-6:
+        side = np.array([1.0, 0.0, 0.0])
+    normal = math.cos(palm_roll) * _frame_from(u, down)[:, 1] + math.sin(palm_roll) * side / np.linalg.norm(side)
+    R = _frame_from(u, normal) @ _frame_from(d, np.array([0.0, 0.0, 1.0])).T
+    return (local - c) @ R.T + finger_centre
+
+
+def open_palm(shape: HandShape, pose: HandPose, left: bool, palm_centre: np.ndarray,
+              towards: np.ndarray, tilt: float, turn: float) -> np.ndarray:
+    """Map-frame landmarks (21, 3) of a hand held up (fingers along +z, tipped by ``tilt`` rad),
+    its palm facing ``towards`` (turned by ``turn`` rad about the vertical), centred at ``palm_centre``."""
+    local = _local_points(shape, pose, left)
+    centre = local[[0, 5, 9, 13, 17]].mean(axis=0)
+    look = towards - palm_centre
+    look[2] = 0.0
+    look = look / (np.linalg.norm(look) + 1e-12)
+    c, s = math.cos(turn), math.sin(turn)
+    look = np.array([c * look[0] - s * look[1], s * look[0] + c * look[1], 0.0])
+    up = np.array([0.0, 0.0, 1.0]) * math.cos(tilt) - look * math.sin(tilt)
+    # hand frame (x, y, z) -> map: y up, z (palm normal) towards the camera
+    R = np.stack([np.cross(up, look), up, look], axis=1)
+    return (local - centre) @ R.T + palm_centre
+
+
+def _stand_candidates(table_bounds: tuple[float, float, float, float], rng: np.random.Generator,
+                      n: int = 48) -> np.ndarray:
+    """Seeded standing spots (n, 2) on a ring around the table, STAND_OFF from its edges."""
+    x0, x1, y0, y1 = table_bounds
+    off = rng.uniform(*STAND_OFF, n)
+    w, h = x1 - x0, y1 - y0
+    s = rng.uniform(0.0, 2 * (w + h), n)  # arc length along the perimeter
+    pts = np.empty((n, 2))
+    for i, (si, o) in enumerate(zip(s, off)):  # a loop over candidate spots, not points
+        if si < w:
+            pts[i] = (x0 + si, y0 - o)
+        elif si < w + h:
+            pts[i] = (x1 + o, y0 + si - w)
+        elif si < 2 * w + h:
+            pts[i] = (x1 - (si - w - h), y1 + o)
+        else:
+            pts[i] = (x0 - o, y1 - (si - 2 * w - h))
+    return pts
+
+
+def _margin(view: CameraView, tip_uv: np.ndarray, direction_uv: np.ndarray, boxes: np.ndarray,
+            target_index: int, max_deg: float = 10.0) -> float:
+    """The largest angle (degrees, in 1-degree steps) by which the image ray may turn either way
+    and still enter the target's box first (0 when even the exact ray does not)."""
+    ok = 0.0
+    for deg in np.arange(0.0, max_deg + 0.5, 1.0):
+        for sign in (1.0, -1.0):
+            a = math.radians(sign * deg)
+            c, s = math.cos(a), math.sin(a)
+            d = np.array([c * direction_uv[0] - s * direction_uv[1], s * direction_uv[0] + c * direction_uv[1]])
+            if select_target(Ray2D(tip_uv, d), boxes, view.size) != target_index:
+                return ok
+        ok = float(deg)
+    return ok
+
+
+def _in_view(view: CameraView, pts: np.ndarray, border: float = 4.0) -> bool:
+    uv, z = view.project(pts)
+    w, h = view.size
+    return bool(np.all(z > 0.2) and np.all((uv >= border) & (uv <= np.array([w, h]) - border)))
+
+
+def place_operator(view: CameraView, target: np.ndarray, boxes, target_index: int,
+                   table_bounds: tuple[float, float, float, float], rng: np.random.Generator, *,
+                   min_margin_deg: float = 3.0) -> Operator:
+    """A seeded operator beside the table who can point at ``target`` (3,) so that the image ray
+    enters ``boxes[target_index]`` before any other box, with ``min_margin_deg`` to spare.
+    Raises :class:`NoPointingViewError` when no spot around the table allows it."""
+    boxes = np.asarray(boxes, float).reshape(-1, 4)
+    if not 0 <= target_index < len(boxes):
+        raise InvalidInputError(f"target_index {target_index} is not one of the {len(boxes)} boxes")
+    target = np.asarray(target, float)
+    left = bool(rng.random() < 0.15)
+    shape = HandShape.sample(1, rng)
+    height = rng.uniform(*SHOULDER_HEIGHT)
+    pose = point_pose(rng)
+    scan_pose = _one(poses.scan(1, rng))
+    x0, x1, y0, y1 = table_bounds
+    centre = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
+    cam_dir = view.position[:2] - centre
+    cam_dir = cam_dir / (np.linalg.norm(cam_dir) + 1e-12)
+    best: list[tuple[float, float, Operator]] = []
+    for stand in _stand_candidates(table_bounds, rng):
+        away = stand - centre
+        if np.dot(away / np.linalg.norm(away), cam_dir) > 0.5:  # would stand between robot and table
+            continue
+        shoulder = np.array([stand[0], stand[1], height])
+        u = target - shoulder
+        u /= np.linalg.norm(u)
+        hand = pointing_hand(shape, pose, left, shoulder + ARM_REACH * u, u, 0.0)
+        palm = open_palm(shape, scan_pose, left, shoulder + np.array([0, 0, 0.05]) + 0.4 * _horizontal(target - shoulder),
+                         view.position, 0.0, 0.0)
+        if not (_in_view(view, hand) and _in_view(view, palm)):
+            continue
+        uv, _ = view.project(hand)
+        ray = pointing_ray(uv)
+        # the exact image ray goes through the target's projection; use it as the reference
+        t_uv, _ = view.project(target)
+        d = t_uv - ray.origin
+        if np.dot(d, ray.direction) <= 0 or np.linalg.norm(d) < 1.0:
+            continue
+        m = _margin(view, ray.origin, d / np.linalg.norm(d), boxes, target_index)
+        if m >= min_margin_deg:
+            size_px = float(np.linalg.norm(uv[8] - uv[5]))  # the index finger's length in the image
+            best.append((m, size_px, Operator(stand, shoulder, left, shape, m)))
+    if not best:
+        raise NoPointingViewError(
+            "no spot around the table lets the operator's finger line reach the target's box "
+            "before the other objects' boxes in the head camera's image")
+    # the seed chooses among the spots where the hand looks largest (nearest the camera): a
+    # hand of a few pixels is where landmark noise hurts most
+    sizes = np.array([b[1] for b in best])
+    top = [b[2] for b in best if b[1] >= np.quantile(sizes, 0.5)]
+    return top[int(rng.integers(len(top)))]
+
+
+def _horizontal(v: np.ndarray) -> np.ndarray:
+    h = np.array([v[0], v[1], 0.0])
+    return h / (np.linalg.norm(h) + 1e-12)
+
+
+@dataclass(frozen=True, eq=False)
+class OperatorFrame:
+    """One frame of the operator: ``time_s``, what they are doing (``phase``: idle, scan,
+    lowering, point) and the hand's landmarks in pixels (None when no hand is up)."""
+
+    time_s: float
+    phase: str
+    landmarks: np.ndarray | None
+
+
+def operator_frames(op: Operator, view: CameraView, target: np.ndarray, rng: np.random.Generator, *,
+                    idle_s: float = 0.5, scan_s: float = 1.2, lower_s: float = 0.4, point_s: float = 3.0,
+                    aim_sigma_deg: float = 1.0, noise: bool = True) -> list[OperatorFrame]:
+    """The operator's gesture sequence at :data:`FPS`: no hand, Scan, a half-open hand, Point.
+    With ``noise`` each frame gets joint-angle jitter (3 degrees), aiming jitter and the training
+    data's landmark noise."""
+    target = np.asarray(target, float)
+    frames: list[OperatorFrame] = []
+    t = 0.0
+    phases = (("idle", idle_s), ("scan", scan_s), ("lowering", lower_s), ("point", point_s))
+    base = {"scan": _one(poses.scan(1, rng)), "lowering": _one(poses.half_open(1, rng)),
+            "point": point_pose(rng)}
+    horiz = _horizontal(target - op.shoulder)
+    tilt, turn = rng.uniform(-0.25, 0.25), rng.uniform(-0.35, 0.35)
+    roll = rng.uniform(-1.0, 1.0)
+    for phase, duration in phases:
+        for _ in range(int(round(duration * FPS))):
+            if phase == "idle":
+                frames.append(OperatorFrame(t, phase, None))
+                t += 1.0 / FPS
+                continue
+            pose = base[phase]
+            if noise:
+                pose = add_angle_noise(pose, rng, sigma_deg=3.0)
+            if phase == "point":
+                pose = HandPose(pose.spread, np.concatenate([base["point"].flex[:, :1], pose.flex[:, 1:]], 1),
+                                pose.thumb_yaw, pose.thumb_lift, pose.thumb_flex)
+                u = target - op.shoulder
+                u /= np.linalg.norm(u)
+                if noise:
+                    u = _jitter_direction(u, math.radians(aim_sigma_deg), rng)
+                pts = pointing_hand(op.shape, pose, op.left_handed, op.shoulder + ARM_REACH * u, u, roll)
+            else:
+                centre = op.shoulder + np.array([0.0, 0.0, 0.05 if phase == "scan" else -0.15]) + 0.4 * horiz
+                pts = open_palm(op.shape, pose, op.left_handed, centre, view.position, tilt, turn)
+            uv, _ = view.project(pts)
+            if noise:
+                uv = add_pixel_noise(uv[None], rng)[0]
+            frames.append(OperatorFrame(t, phase, uv))
+            t += 1.0 / FPS
+    return frames
+
+
+def _jitter_direction(u: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
+    a = _frame_from(u, np.array([0.0, 0.0, 1.0]) if abs(u[2]) < 0.9 else np.array([1.0, 0.0, 0.0]))
+    e = rng.normal(0.0, sigma, 2)
+    v = u + e[0] * a[:, 1] + e[1] * a[:, 2]
+    return v / np.linalg.norm(v)
+
+
+def classify_frames(frames: Sequence[OperatorFrame], classifier) -> list[GestureFrame]:
+    """The operator's frames as the selection loop sees them (label, confidence per hand)."""
+    out = []
+    for f in frames:
+        if f.landmarks is None:
+            out.append(GestureFrame(f.time_s, ()))
+            continue
+        label, conf = classifier.classify(f.landmarks)
+        out.append(GestureFrame(f.time_s, (ClassifiedHand(label, conf, f.landmarks),)))
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class GestureSelection:
+    """The loop's result plus the operator and their frames (for figures and reports)."""
+
+    result: SelectionResult
+    operator: Operator | None
+    frames: tuple[OperatorFrame, ...]
+    labels: tuple[str, ...]
+
+
+def select_by_gesture(view: CameraView, target: np.ndarray, truth_boxes, target_index: int,
+                      table_bounds: tuple[float, float, float, float], detect: Callable[[], Sequence],
+                      rng: np.random.Generator, *, classifier=None, noise: bool = True) -> GestureSelection:
+    """Place an operator who points at ``target``, play their gestures through the classifier and
+    the selection loop, and return what the loop selected among ``detect()``'s detections.
+
+    ``truth_boxes``/``target_index`` (the simulator's own boxes of the objects) only choose where
+    the operator stands; the selection itself sees nothing but ``detect()``'s bboxes.
+    """
+    from base_placement.gesture.mlp import GestureClassifier
+
+    classifier = classifier or GestureClassifier.default()
+    op = place_operator(view, target, truth_boxes, target_index, table_bounds, rng)
+    frames = operator_frames(op, view, target, rng, noise=noise)
+    gframes = classify_frames(frames, classifier)
+    loop = SelectionLoop(detect=detect, image_size=view.size, timeout_s=10.0)
+    result = loop.run(gframes)
+    return GestureSelection(result, op, tuple(frames), tuple(f.label for f in gframes))
+
+
+def object_boxes(segmentation: np.ndarray, geom_ids: Sequence[int]) -> np.ndarray:
+    """Tight pixel boxes (K, 4) (u0, v0, u1, v1) of geoms in a segmentation image (NaN rows for
+    geoms not in view). Pixel edges: a box spans its pixels' full squares."""
+    seg = np.asarray(segmentation)
+    out = np.full((len(geom_ids), 4), np.nan)
+    for k, g in enumerate(geom_ids):  # one vectorised mask per object
+        v, u = np.nonzero(seg == g)
+        if u.size:
+            out[k] = (u.min(), v.min(), u.max() + 1, v.max() + 1)
+    return out

@@ -1,0 +1,81 @@
+"""The virtual operator selects the intended object among three by gesture, with noise on."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from dataclasses import replace
+
+import mujoco
+import numpy as np
+import pytest
+
+from base_placement.gesture.mlp import GestureClassifier
+from base_placement.gesture.pointing import pointing_ray, select_target
+from base_placement.sim import camera as cam
+from base_placement.sim.operator import (
+    CameraView,
+    NoPointingViewError,
+    object_boxes,
+    operator_frames,
+    place_operator,
+    select_by_gesture,
+)
+from base_placement.sim.scene import GraspObject, cell_position, default_scene
+from base_placement.sim.world import build_world
+
+
+@pytest.fixture(scope="module")
+def table_scene():
+    scene = default_scene(cell=(1, 1), seed=0)
+    scene = replace(scene, objects=(GraspObject.of_kind("cylinder", cell_position(0, 2), name="cyl"),
+                                    GraspObject.of_kind("can", cell_position(2, 1), name="can")))
+    world = build_world(scene, seed=0)
+    cam.look_at(world, [0.0, 0.0, 0.74])
+    frame = cam.capture(world)
+    ids = [mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_GEOM, o.body_name) for o in scene.all_objects]
+    boxes = object_boxes(frame.segmentation, ids)
+    assert np.all(np.isfinite(boxes))
+    positions = [world.object_position(o.name) for o in scene.all_objects]
+    return scene, CameraView(frame.intrinsics, frame.T_map_camera), boxes, positions
+
+
+@pytest.mark.parametrize("target", [0, 1, 2])
+def test_operator_selects_the_intended_object_among_three(table_scene, target):
+    scene, view, boxes, positions = table_scene
+    classifier = GestureClassifier.default()
+    for trial in range(2):
+        rng = np.random.default_rng([7, target, trial])
+        sel = select_by_gesture(view, positions[target], boxes, target, scene.table.bounds,
+                                detect=lambda: [tuple(b) for b in boxes], rng=rng, classifier=classifier)
+        r = sel.result
+        assert r.status == "selected", (r.reason, sel.labels)
+        assert r.index == target
+        assert [e.state for e in r.events][:2] == ["wait_scan", "wait_point"]
+        assert "scan" in sel.labels and "point" in sel.labels
+
+
+def test_exact_image_ray_goes_through_the_target_first(table_scene):
+    scene, view, boxes, positions = table_scene
+    for target in range(3):
+        rng = np.random.default_rng(target)
+        op = place_operator(view, positions[target], boxes, target, scene.table.bounds, rng)
+        assert op.margin_deg >= 3.0
+        frames = operator_frames(op, view, positions[target], rng, noise=False)
+        point = [f for f in frames if f.phase == "point"]
+        assert point and all(f.landmarks is not None for f in point)
+        for f in point:
+            assert select_target(pointing_ray(f.landmarks), boxes, view.size) == target
+        # the operator stands beside the table, not on it
+        x0, x1, y0, y1 = scene.table.bounds
+        assert not (x0 < op.stand[0] < x1 and y0 < op.stand[1] < y1)
+
+
+def test_impossible_geometry_is_reported(table_scene):
+    scene, view, boxes, positions = table_scene
+    # a box covering the whole image in front of every other one: no ray reaches the target first
+    blocker = np.vstack([boxes, [0, 0, view.size[0], view.size[1]]])
+    with pytest.raises(NoPointingViewError):
+        place_operator(view, positions[0], blocker, 0, scene.table.bounds, np.random.default_rng(0))
