@@ -12,7 +12,7 @@ STAMP := $(VENV)/.installed
 # rosmaster, actionlib, tf2, the message modules, genpy/genmsg and the .msg definitions they build on.
 ROS_APT_PACKAGES := python3-venv python3-rospy python3-rosmaster python3-actionlib python3-tf2-ros \
 	python3-std-msgs python3-geometry-msgs python3-nav-msgs python3-sensor-msgs python3-actionlib-msgs \
-	python3-move-base-msgs python3-visualization-msgs python3-genpy python3-genmsg \
+	python3-move-base-msgs python3-visualization-msgs python3-genpy python3-genmsg python3-netifaces \
 	ros-std-msgs ros-geometry-msgs ros-actionlib-msgs
 APT_PACKAGES := libegl1 libopengl0 libgl1-mesa-dri libglx-mesa0 libusb-1.0-0 libgomp1 $(ROS_APT_PACKAGES)
 OUT ?= out

@@ -15,7 +15,7 @@ import warnings
 import typer
 from typer._click import exceptions as click_errors  # Typer >= 0.25 vendors its own Click
 
-from base_placement.cli import bench, gesture, plan, sim
+from base_placement.cli import bench, gesture, plan, ros, sim
 from base_placement.cli.output import (
     EXIT_FAILED,
     EXIT_INTERNAL,
@@ -40,6 +40,7 @@ app.command("bench")(bench.bench_command)
 app.command("demo")(sim.demo_command)
 app.add_typer(sim.sim_app, name="sim")
 app.add_typer(gesture.gesture_app, name="gesture")
+app.add_typer(ros.ros1_app, name="ros1")
 
 
 def _one_line_warning(message, category, filename, lineno, line=None) -> str:
