@@ -203,6 +203,8 @@ def test_poses_and_planar_poses_round_trip():
     # unnormalised quaternions are normalised; a zero one is refused
     q = NS(x=0.0, y=0.0, z=2 * math.sin(0.5), w=2 * math.cos(0.5))
     assert matrix_to_pose2d(pose_to_matrix(NS(position=NS(x=0, y=0, z=0), orientation=q))).yaw == pytest.approx(1.0)
+    huge = NS(x=0.0, y=0.0, z=0.0, w=1.3407807929942597e+154)  # its squared norm overflows
+    assert np.allclose(pose_to_matrix(NS(position=NS(x=0, y=0, z=0), orientation=huge)), np.eye(4))
     with pytest.raises(MessageError, match="zero quaternion"):
         pose_to_matrix(NS(position=NS(x=0, y=0, z=0), orientation=NS(x=0, y=0, z=0, w=0)))
 

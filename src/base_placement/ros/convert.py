@@ -122,10 +122,11 @@ def header_stamp_ns(msg: Any, what: str = "message") -> int:
 def quaternion_to_matrix(q: Any, what: str = "orientation") -> np.ndarray:
     """3x3 rotation of a ``geometry_msgs/Quaternion`` (x, y, z, w); normalised, must be non-zero."""
     xyzw = np.array([_number(q, k, what) for k in ("x", "y", "z", "w")])
-    norm = np.linalg.norm(xyzw)
-    if not norm > 1e-9:
+    scale = np.abs(xyzw).max()  # scaled first, so huge components do not overflow the norm
+    if not scale > 1e-9:
         raise MessageError(f"{what} is not a rotation (zero quaternion)")
-    return Rotation.from_quat(xyzw / norm).as_matrix()
+    xyzw = xyzw / scale
+    return Rotation.from_quat(xyzw / np.linalg.norm(xyzw)).as_matrix()
 
 
 def _vector(v: Any, what: str) -> np.ndarray:
