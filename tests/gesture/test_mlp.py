@@ -18,7 +18,7 @@ def model():
 @pytest.fixture(scope="module")
 def held_out():
     # A seed the shipped model never saw (train_default uses 0 and 1_000_003).
-    return generate(300, seed=424242)
+    return generate(1000, seed=424242)
 
 
 def test_default_model_is_small_and_labelled(model):
@@ -39,7 +39,7 @@ def test_other_shapes_are_none(model, held_out):
     for family in set(held_out.families[held_out.labels == 3]):
         sel = held_out.families == family
         rate = np.mean(got[sel] == "none")
-        assert rate >= 0.75, (family, rate, Counter(got[sel]))
+        assert rate >= 0.8, (family, rate, Counter(got[sel]))
 
 
 def test_classify_returns_label_and_confidence(model, held_out):

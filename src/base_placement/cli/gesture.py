@@ -14,7 +14,7 @@ import typer
 from rich.table import Table
 
 from base_placement.cli.options import JSON_OPTION
-from base_placement.cli.output import err, out, print_json
+from base_placement.cli.output import err, out, print_json, styled
 from base_placement.core.errors import FileFormatError, InvalidParameterError
 
 gesture_app = typer.Typer(help="Hand gestures: Scan (open palm), Point, Stop (fist).",
@@ -198,7 +198,7 @@ def _run_video(path: Path, boxes, classifier, mirrored, stable, window, timeout,
         return
     for e in result.events[shown:]:
         err.print(f"{e.time_s:7.2f} s  {e.state:<11} {e.message}")
-    out.print(f"[bold]{result.status}[/bold]: {result.reason}")
+    out.print(styled((result.status, "bold"), f": {result.reason}"))
 
 
 @gesture_app.command("train")
@@ -255,12 +255,12 @@ def train_command(
     for i, lab in enumerate(ev.labels):
         table.add_row(lab, *[str(v) for v in ev.confusion[i]], f"{100 * ev.per_class()[lab]:.1f} %")
     out.print(table)
-    out.print(f"held-out accuracy: [bold]{100 * ev.accuracy:.2f} %[/bold]")
+    out.print(styled("held-out accuracy: ", (f"{100 * ev.accuracy:.2f} %", "bold")))
     if out_path is not None:
         out.print(f"model: {out_path}")
     if same is not None:
         out.print("identical to the shipped model" if same else
-                  "[yellow]differs from the shipped model[/yellow] (another seed, or the shipped one is stale)")
+                  styled(("differs from the shipped model", "yellow"), " (another seed, or the shipped one is stale)"))
 
 
 def _same_as_shipped(model) -> bool:

@@ -20,10 +20,10 @@ from base_placement.gesture.hand_model import HandPose
 LABELS = ("scan", "point", "stop", "none")
 
 Range = tuple[float, float]
-EXTENDED: tuple[Range, Range] = ((-20.0, 20.0), (0.0, 20.0))   # MCP, PIP
-CURLED: tuple[Range, Range] = ((65.0, 95.0), (85.0, 110.0))
+EXTENDED: tuple[Range, Range] = ((-20.0, 25.0), (0.0, 25.0))   # MCP, PIP
+CURLED: tuple[Range, Range] = ((60.0, 95.0), (80.0, 110.0))
 LOOSE_CURL: tuple[Range, Range] = ((50.0, 95.0), (70.0, 110.0))  # the other fingers while pointing
-HALF: tuple[Range, Range] = ((30.0, 55.0), (30.0, 65.0))
+HALF: tuple[Range, Range] = ((35.0, 55.0), (35.0, 65.0))
 BENT: tuple[Range, Range] = ((0.0, 45.0), (50.0, 100.0))  # hook: PIP bent, MCP straight-ish
 
 

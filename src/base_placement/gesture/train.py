@@ -20,7 +20,7 @@ from base_placement.gesture.mlp import DEFAULT_THRESHOLD, GestureClassifier
 from base_placement.gesture.poses import LABELS
 
 HIDDEN = (64, 32)
-TRAIN_PER_LABEL = 6000
+TRAIN_PER_LABEL = 12000
 TEST_PER_LABEL = 1500
 SEED = 0
 
