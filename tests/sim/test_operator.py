@@ -79,3 +79,26 @@ def test_impossible_geometry_is_reported(table_scene):
     blocker = np.vstack([boxes, [0, 0, view.size[0], view.size[1]]])
     with pytest.raises(NoPointingViewError):
         place_operator(view, positions[0], blocker, 0, scene.table.bounds, np.random.default_rng(0))
+
+
+def test_operator_selects_in_a_captured_scene_and_flags_wrong_objects(table_scene):
+    from base_placement.sim.operator import box_iou, operator_selects
+
+    scene = table_scene[0]
+    world = build_world(scene, seed=0)
+    cam.look_at(world, [0.0, 0.0, 0.74])
+    frame = cam.capture(world)
+    truth = table_scene[2]
+
+    class Det:
+        def __init__(self, bbox):
+            self.bbox = tuple(bbox)
+
+    dets = [Det(b + np.array([-1, -1, 1, 1])) for b in truth[::-1]]  # detector order differs
+    got = operator_selects(world, scene, frame, dets, np.random.default_rng(3))
+    assert got.failure is None and got.intended
+    assert box_iou(got.detection.bbox, truth[0]) > 0.8
+    # if the detector missed the target, whatever is selected is the wrong object (or nothing)
+    missed = operator_selects(world, scene, frame, dets[:2], np.random.default_rng(3))
+    assert not missed.intended and missed.failure in ("wrong_object", "no_selection")
+    assert box_iou((0, 0, 10, 10), (5, 0, 15, 10)) == pytest.approx(1 / 3)

@@ -358,3 +358,67 @@ def object_boxes(segmentation: np.ndarray, geom_ids: Sequence[int]) -> np.ndarra
         if u.size:
             out[k] = (u.min(), v.min(), u.max() + 1, v.max() + 1)
     return out
+
+
+def box_iou(a, b) -> float:
+    """Intersection over union of two boxes (u0, v0, u1, v1)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    w = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
+    h = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
+    inter = w * h
+    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
+    return float(inter / union) if union > 0 else 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class SceneGesture:
+    """The operator's selection in a simulated scene: the loop's outcome, whether the selected
+    detection is the intended object (its box overlaps the target's true box best, IoU >= 0.3),
+    and the true boxes (K, 4) of the movable things on the table (the target's first)."""
+
+    selection: GestureSelection | None
+    truth_boxes: np.ndarray
+    intended: bool
+    failure: str | None
+
+    @property
+    def detection(self):
+        return None if self.selection is None else self.selection.result.detection
+
+
+def movable_geoms(world, scene) -> list[int]:
+    """MuJoCo geom ids of the target, the other objects and the clutter (target first)."""
+    import mujoco
+
+    names = [o.body_name for o in scene.all_objects] + [f"clutter_{i}" for i in range(len(scene.clutter))]
+    return [int(mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_GEOM, n)) for n in names]
+
+
+def operator_selects(world, scene, capture, detections: Sequence, rng: np.random.Generator, *,
+                     classifier=None, noise: bool = True) -> SceneGesture:
+    """The virtual operator points the robot at ``scene.target`` in ``capture`` (the head camera
+    frame, believed ``T_map_camera``), choosing among ``detections`` (anything with a ``bbox``).
+
+    Failure reasons: ``target_not_visible`` (the target has no pixels), ``no_pointing_view``
+    (no spot around the table lets the finger line reach the target first), ``no_selection``
+    (the loop was cancelled, timed out or ran out of frames), ``wrong_object`` (it selected a
+    detection that is not the target).
+    """
+    truth = object_boxes(capture.segmentation, movable_geoms(world, scene))
+    visible = np.all(np.isfinite(truth), axis=1)
+    if not visible[0]:
+        return SceneGesture(None, truth, False, "target_not_visible")
+    view = CameraView(capture.intrinsics, capture.T_map_camera)
+    target = world.object_position(scene.target.name)
+    # the operator (a person) sees the true scene: they stand where their pointing is unambiguous
+    keep = np.flatnonzero(visible)
+    try:
+        sel = select_by_gesture(view, target, truth[keep], 0, scene.table.bounds,
+                                detect=lambda: list(detections), rng=rng, classifier=classifier, noise=noise)
+    except NoPointingViewError:
+        return SceneGesture(None, truth, False, "no_pointing_view")
+    if not sel.result.selected:
+        return SceneGesture(sel, truth, False, "no_selection")
+    ok = box_iou(sel.result.detection.bbox if hasattr(sel.result.detection, "bbox") else sel.result.detection,
+                 truth[0]) >= 0.3
+    return SceneGesture(sel, truth, ok, None if ok else "wrong_object")

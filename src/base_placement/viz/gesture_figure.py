@@ -22,9 +22,11 @@ def _ray_end(origin: np.ndarray, direction: np.ndarray, width: int, height: int)
 
 
 def draw_gesture(ax, image: np.ndarray | None, hands: Sequence[dict], boxes=(), selected: int | None = None,
-                 box_labels: Sequence[str] | None = None, image_size: tuple[int, int] | None = None) -> None:
+                 box_labels: Sequence[str] | None = None, image_size: tuple[int, int] | None = None,
+                 zoom: bool = False) -> None:
     """Draw onto a Matplotlib axes. ``hands``: dicts with ``landmarks`` (21, 2), optional
-    ``label``, ``confidence`` and ``ray`` (a Ray2D or {"origin", "direction"})."""
+    ``label``, ``confidence`` and ``ray`` (a Ray2D or {"origin", "direction"}). ``zoom`` adds an
+    inset magnifying the hands when they are small in the image."""
     if image is not None:
         ax.imshow(image)
         h, w = image.shape[:2]
@@ -55,11 +57,41 @@ def draw_gesture(ax, image: np.ndarray | None, hands: Sequence[dict], boxes=(), 
             ax.text(p[:, 0].min(), p[:, 1].max() + 12, f"{hand['label']} {hand.get('confidence', 0):.2f}",
                     color="yellow", fontsize=8, va="top")
     ax.set_axis_off()
+    if zoom and hands:
+        _zoom_inset(ax, image, hands, w, h)
+
+
+def _zoom_inset(ax, image, hands, w: int, h: int) -> None:
+    """An inset in the lower right corner showing the hands' neighbourhood magnified."""
+    pts = np.concatenate([np.asarray(hd["landmarks"], float) for hd in hands])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    half = max(12.0, 0.6 * float(np.max(hi - lo)))
+    c = (lo + hi) / 2
+    if 2 * half > 0.4 * min(w, h):
+        return  # the hands are large enough already
+    inset = ax.inset_axes([0.66, 0.02, 0.32, 0.32])
+    if image is not None:
+        inset.imshow(image)
+    for hand in hands:
+        p = np.asarray(hand["landmarks"], float)
+        for chain in ((0,) + FINGERS[0], *[(f[0],) + f[1:] for f in FINGERS[1:]], _PALM):
+            inset.plot(p[list(chain), 0], p[list(chain), 1], "-", color="white", lw=1.2)
+        inset.plot(p[:, 0], p[:, 1], "o", color="red", ms=2)
+        ray = hand.get("ray")
+        if ray is not None:
+            o = np.asarray(ray["origin"] if isinstance(ray, dict) else ray.origin, float)
+            d = np.asarray(ray["direction"] if isinstance(ray, dict) else ray.direction, float)
+            inset.plot([o[0], o[0] + 3 * half * d[0]], [o[1], o[1] + 3 * half * d[1]], "--", color="cyan", lw=1.2)
+    inset.set_xlim(c[0] - half, c[0] + half)
+    inset.set_ylim(c[1] + half, c[1] - half)
+    inset.set_xticks([])
+    inset.set_yticks([])
+    inset.set_title("hands, magnified", fontsize=7, color="white", pad=2)
 
 
 def plot_gesture_figure(path: str | Path, image: np.ndarray | None, hands: Sequence[dict], boxes=(),
                         selected: int | None = None, title: str | None = None,
-                        box_labels: Sequence[str] | None = None) -> Path:
+                        box_labels: Sequence[str] | None = None, zoom: bool = False) -> Path:
     """Write the figure to ``path`` (PNG) and return it."""
     import matplotlib
 
@@ -68,7 +100,7 @@ def plot_gesture_figure(path: str | Path, image: np.ndarray | None, hands: Seque
 
     fig, ax = plt.subplots(figsize=(8, 6))
     try:
-        draw_gesture(ax, image, hands, boxes, selected, box_labels)
+        draw_gesture(ax, image, hands, boxes, selected, box_labels, zoom=zoom)
         if title:
             ax.set_title(title, fontsize=9)
         fig.tight_layout()
