@@ -17,7 +17,7 @@ ROS_APT_PACKAGES := python3-venv python3-rospy python3-rosmaster python3-actionl
 APT_PACKAGES := libegl1 libopengl0 libgl1-mesa-dri libglx-mesa0 libusb-1.0-0 libgomp1 $(ROS_APT_PACKAGES)
 OUT ?= out
 
-.PHONY: setup demo test test-ros bench experiment plan-example clean
+.PHONY: setup demo test test-ros bench experiment plan-example fuzz clean
 
 setup: $(STAMP)
 
@@ -60,3 +60,8 @@ plan-example: setup
 
 clean:
 	rm -rf $(OUT) .pytest_cache
+
+## Many more fuzz examples than the normal suite (BASE_PLACEMENT_FUZZ times as many per test).
+FUZZ_SCALE ?= 50
+fuzz: setup
+	BASE_PLACEMENT_FUZZ=$(FUZZ_SCALE) MUJOCO_GL=egl $(BIN)/python -m pytest -q tests/fuzz

@@ -12,6 +12,7 @@ from rich.table import Table
 
 from base_placement.cli.options import JSON_OPTION
 from base_placement.cli.output import EXIT_USAGE, fail, out, print_json, styled, warn
+from base_placement.cli.usage import flag_names
 from base_placement.core import validate
 from base_placement.core.errors import InvalidInputError
 from base_placement.core.grid import OccupancyGrid
@@ -19,9 +20,9 @@ from base_placement.core.params import MAX_LENGTH
 from base_placement.core.planner import PlacementPlan, plan_placements
 from base_placement.core.pose import Pose2D
 from base_placement.core.ranking import candidate_costs
+from base_placement.io import validate as files
 from base_placement.io.cloudfile import load_cloud
 from base_placement.io.config import params_with_overrides
-from base_placement.io import validate as files
 from base_placement.io.mapfile import load_map
 from base_placement.io.validate import FIGURE_SUFFIXES
 
@@ -132,8 +133,11 @@ def plan_command(
     grid, cloud, source = load_inputs(map_path, cloud_path, bag, map_topic=map_topic,
                                       cloud_topic=cloud_topic, at=at, tf_tolerance=tf_tolerance)
     t0 = time.perf_counter()
-    plan = plan_placements(object_position=np.array(object_xyz), object_size=size,
-                           cloud=cloud, grid=grid, params=params)
+    cloud_source = f"--cloud {cloud_path}" if bag is None else f"--bag {bag} ({cloud_topic})"
+    map_source = f"--map {map_path}" if bag is None else f"--bag {bag} ({map_topic})"
+    with flag_names({"cloud": cloud_source, "object": "--object", "map": map_source}):
+        plan = plan_placements(object_position=np.array(object_xyz), object_size=size,
+                               cloud=cloud, grid=grid, params=params)
     planning_s = time.perf_counter() - t0
     if plan.dropped_points:
         warn(f"dropped {plan.dropped_points} non-finite (NaN/inf) cloud point(s) of {len(cloud)}")

@@ -91,6 +91,7 @@ class PlannerParams:
                 f"floor_clearance ({self.floor_clearance}) must be below robot_height "
                 f"({self.robot_height})"
             )
+        derived_angle, derived_step = self.angle_step is None, self.distance_step is None
         if self.angle_step is None:
             if self.robot_radius > 2 * self.d_min:
                 raise InvalidParameterError(
@@ -105,33 +106,38 @@ class PlannerParams:
             object.__setattr__(self, "distance_step", float(self.robot_radius))
         elif self.distance_step <= 0:
             raise InvalidParameterError(f"distance_step must be positive, got {self.distance_step}")
-        self._check_work()
+        self._check_work(derived_angle, derived_step)
 
-    def _check_work(self) -> None:
+    def _check_work(self, derived_angle: bool, derived_step: bool) -> None:
         """Refuse parameter sets whose directions or tries exceed the documented maxima."""
-        n_dir = _direction_count(self.angle_step)
+        angle = f"angle_step {self.angle_step:g} rad" + (
+            " (derived: 2 asin(robot_radius / 2 d_min))" if derived_angle else "")
+        step = f"distance_step {self.distance_step:g} m" + (" (derived: robot_radius)" if derived_step else "")
+        ratio = 2.0 * math.pi / self.angle_step
+        n_dir = _direction_count(self.angle_step) if ratio <= MAX_DIRECTIONS + 1 else math.inf
         if n_dir > MAX_DIRECTIONS:
             raise InvalidParameterError(
-                f"angle_step {self.angle_step:g} rad gives {n_dir} directions; at most "
+                f"{angle} gives {ratio:,.0f} directions; at most "
                 f"{MAX_DIRECTIONS} are planned (0.1 degree apart, finer than a base can be "
                 "placed): raise angle_step"
             )
         span = (self.d_max - self.d_min) / self.distance_step
         if not span <= MAX_TRIES_PER_DIRECTION:
             raise InvalidParameterError(
-                f"d_min {self.d_min:g} to d_max {self.d_max:g} m every distance_step "
-                f"{self.distance_step:g} m gives {math.ceil(span):,} tries per direction; at most "
+                f"d_min {self.d_min:g} to d_max {self.d_max:g} m every {step} gives "
+                f"{span:,.0f} tries per direction; at most "
                 f"{MAX_TRIES_PER_DIRECTION} are planned: raise distance_step or narrow d_min..d_max"
             )
         dists = self.try_distances()
         if len(dists) > 1 and not np.all(np.diff(dists) > 0):
             raise InvalidParameterError(
-                f"distance_step {self.distance_step:g} m is below the floating-point resolution "
+                f"{step} is below the floating-point resolution "
                 f"at d_min {self.d_min:g} m (tries would not advance): raise distance_step"
             )
         if n_dir * len(dists) > MAX_TRIES:
             raise InvalidParameterError(
-                f"{n_dir} directions x {len(dists)} tries = {n_dir * len(dists):,} tries; at most "
+                f"{n_dir} directions ({angle}) x {len(dists)} tries ({step}) = "
+                f"{n_dir * len(dists):,} tries; at most "
                 f"{MAX_TRIES:,} are planned (each is checked against the whole cloud): raise "
                 "angle_step or distance_step"
             )

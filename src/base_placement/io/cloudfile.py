@@ -64,13 +64,14 @@ def _load_ply_pcd(path: Path) -> np.ndarray:
         return arr
     import open3d as o3d
 
-    with open3d_quiet():
+    with open3d_quiet() as messages:
         pcd = o3d.io.read_point_cloud(str(path), remove_nan_points=False,
                                       remove_infinite_points=False)
     arr = np.asarray(pcd.points).reshape(-1, 3)
     if len(arr) != header.points:
+        said = f" (Open3D: {messages[0].strip()})" if messages else ""
         raise FileFormatError(f"cloud file {path} is corrupt or truncated: its header declares "
-                              f"{header.points:,} points, {len(arr):,} could be read")
+                              f"{header.points:,} points, {len(arr):,} could be read{said}")
     return arr
 
 

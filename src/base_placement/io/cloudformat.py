@@ -12,6 +12,7 @@ compares the count with :attr:`CloudHeader.points`.
 from __future__ import annotations
 
 import io
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -45,6 +46,8 @@ class CloudHeader:
     data_offset: int
     skip_records: int = 0
     skip_bytes: int = 0
+    min_data_bytes: int = 0
+    min_lines: int = 0
 
 
 def parse_header(path: Path, data: bytes) -> CloudHeader:
@@ -54,8 +57,24 @@ def parse_header(path: Path, data: bytes) -> CloudHeader:
     return _parse_pcd(path, data)
 
 
+def check_size(path: Path, data: bytes, header: CloudHeader) -> None:
+    """Refuse a file shorter than its header's smallest possible data (any layout)."""
+    have = len(data) - header.data_offset
+    if have < header.min_data_bytes:
+        raise FileFormatError(
+            f"cloud file {path} is truncated: its header needs at least {header.min_data_bytes:,} "
+            f"bytes of data, {max(have, 0):,} follow")
+    if header.min_lines:
+        lines = len(data[header.data_offset:].split())
+        if lines < header.min_lines:
+            raise FileFormatError(
+                f"cloud file {path} is truncated: its header declares {header.min_lines:,} "
+                f"records, it holds at most {lines:,}")
+
+
 def read_fixed_records(path: Path, data: bytes, header: CloudHeader) -> np.ndarray | None:
     """The (N, 3) float64 x, y, z of the records, or None if the layout needs another reader."""
+    check_size(path, data, header)
     if header.encoding == "other" or header.dtype is None:
         return None
     n = header.points
@@ -75,8 +94,10 @@ def read_fixed_records(path: Path, data: bytes, header: CloudHeader) -> np.ndarr
             if not lines.readline():
                 break
         try:
-            rows = np.loadtxt(lines, dtype=np.float64, max_rows=n, ndmin=2) if n else \
-                np.zeros((0, len(header.dtype.names)))
+            with warnings.catch_warnings():  # "input contained no data": reported below
+                warnings.simplefilter("ignore")
+                rows = np.loadtxt(lines, dtype=np.float64, max_rows=n, ndmin=2) if n else \
+                    np.zeros((0, len(header.dtype.names)))
         except ValueError as exc:
             reason = str(exc).strip().splitlines()[0] if str(exc).strip() else "not numbers"
             raise FileFormatError(f"cloud file {path}: its ASCII data cannot be read: {reason}") from None
@@ -129,7 +150,7 @@ def _parse_ply(path: Path, data: bytes) -> CloudHeader:
         raise FileFormatError(f"cloud file {path} could not be parsed as PLY: it does not start with 'ply'")
     lines, offset = _header_lines(path, data, b"end_header")
     fmt = None
-    elements: list[tuple[str, int, list[tuple[str, str | None]]]] = []
+    elements: list[tuple[str, int, list[tuple]]] = []  # (name, count, [(prop, type[, list count type])])
     for line in lines[1:-1]:
         words = line.split()
         if not words or words[0] in ("comment", "obj_info"):
@@ -139,8 +160,8 @@ def _parse_ply(path: Path, data: bytes) -> CloudHeader:
         elif words[0] == "element" and len(words) == 3:
             elements.append((words[1], _count(path, words[2], f"element {words[1]} count"), []))
         elif words[0] == "property" and elements:
-            if len(words) == 5 and words[1] == "list":
-                elements[-1][2].append((words[4], None))
+            if len(words) == 5 and words[1] == "list" and words[2] in _PLY_TYPES and words[3] in _PLY_TYPES:
+                elements[-1][2].append((words[4], None, _PLY_TYPES[words[2]]))
             elif len(words) == 3 and words[1] in _PLY_TYPES:
                 elements[-1][2].append((words[2], _PLY_TYPES[words[1]]))
             else:
@@ -162,17 +183,23 @@ def _parse_ply(path: Path, data: bytes) -> CloudHeader:
                               f"property (they have {', '.join(names) or 'none'})")
     if len(set(names)) != len(names):
         raise FileFormatError(f"cloud file {path}: PLY vertex properties repeat a name")
-    if any(p[1] is None for p in props):  # list properties: variable-size records
-        return CloudHeader(count, None, "other", offset)
     order = orders[fmt]
+    if fmt == "ascii":
+        floor = {"min_lines": sum(e[1] for e in elements)}
+    else:  # each list holds at least its length field
+        floor = {"min_data_bytes": sum(e[1] * sum(np.dtype(p[1] or p[2]).itemsize for p in e[2])
+                                       for e in elements)}
+    if any(p[1] is None for p in props):  # list properties: variable-size records
+        return CloudHeader(count, None, "other", offset, **floor)
     dtype = np.dtype([(n, order + t) for n, t in props])
     if fmt == "ascii":
-        return CloudHeader(count, dtype, "ascii", offset, skip_records=sum(e[1] for e in elements[:index]))
+        return CloudHeader(count, dtype, "ascii", offset, skip_records=sum(e[1] for e in elements[:index]),
+                           **floor)
     before = elements[:index]
     if any(p[1] is None for e in before for p in e[2]):
-        return CloudHeader(count, None, "other", offset)
+        return CloudHeader(count, None, "other", offset, **floor)
     skip = sum(e[1] * np.dtype([(n, order + t) for n, t in e[2]]).itemsize for e in before if e[2])
-    return CloudHeader(count, dtype, "binary", offset, skip_bytes=skip)
+    return CloudHeader(count, dtype, "binary", offset, skip_bytes=skip, **floor)
 
 
 def _parse_pcd(path: Path, data: bytes) -> CloudHeader:

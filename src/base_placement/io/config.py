@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from dataclasses import fields
 from pathlib import Path
 
 from base_placement.core.errors import InvalidParameterError
@@ -25,6 +26,11 @@ def params_with_overrides(config: str | Path | None, overrides: dict,
     from_file = load_params_dict(config) if config else {}
     given = {k: v for k, v in overrides.items() if v is not None}
     values = {**from_file, **given}
+    known = {f.name for f in fields(PlannerParams)}
+    unknown = [repr(k) if not k.isidentifier() else k for k in from_file if k not in known]
+    if unknown:
+        raise InvalidParameterError(f"config file {config}: unknown parameter(s) {', '.join(unknown)} "
+                                    f"(known: {', '.join(sorted(known))})")
     try:
         return PlannerParams.from_dict(values)
     except InvalidParameterError as exc:

@@ -5,41 +5,51 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
+import tempfile
 from collections.abc import Iterator
 
 
 @contextlib.contextmanager
-def stdout_to_stderr() -> Iterator[None]:
-    """Send everything written to file descriptor 1 (C and Python alike) to stderr meanwhile.
+def captured_c_output() -> Iterator[list[str]]:
+    """Capture everything written to file descriptors 1 and 2 (C and Python alike) meanwhile.
 
-    Libraries such as Open3D print warnings from C++ straight to fd 1, past ``sys.stdout``; this
-    points fd 1 at fd 2 for the duration and restores it after.
+    Libraries such as Open3D print from C++ straight to fd 1, past ``sys.stdout``. The yielded
+    list receives the captured text when the block ends, for the caller to report or drop; the
+    caller's own error message says what went wrong, in one line.
     """
     sys.stdout.flush()
+    sys.stderr.flush()
+    lines: list[str] = []
     try:
-        saved = os.dup(1)
-    except OSError:  # no fd 1 (e.g. a closed stdout): nothing to protect
-        yield
+        saved = (os.dup(1), os.dup(2))
+    except OSError:  # no fd 1/2 (closed streams): nothing to protect
+        yield lines
         return
-    try:
-        os.dup2(2, 1)
-        yield
-    finally:
-        with contextlib.suppress(OSError, ValueError):
-            sys.stdout.flush()
-        os.dup2(saved, 1)
-        os.close(saved)
+    with tempfile.TemporaryFile() as sink:
+        try:
+            os.dup2(sink.fileno(), 1)
+            os.dup2(sink.fileno(), 2)
+            yield lines
+        finally:
+            with contextlib.suppress(OSError, ValueError):
+                sys.stdout.flush()
+                sys.stderr.flush()
+            for fd, copy in zip((1, 2), saved):
+                os.dup2(copy, fd)
+                os.close(copy)
+            sink.seek(0)
+            lines.extend(sink.read().decode("utf-8", errors="replace").splitlines())
 
 
 @contextlib.contextmanager
-def open3d_quiet() -> Iterator[None]:
-    """Open3D at verbosity Error, with anything it still prints sent to stderr."""
+def open3d_quiet() -> Iterator[list[str]]:
+    """Open3D at verbosity Error, with anything it still prints captured (see above)."""
     import open3d as o3d
 
     level = o3d.utility.get_verbosity_level()
     o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
     try:
-        with stdout_to_stderr():
-            yield
+        with captured_c_output() as lines:
+            yield lines
     finally:
         o3d.utility.set_verbosity_level(level)

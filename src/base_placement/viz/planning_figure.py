@@ -15,7 +15,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.patches import Polygon
+from matplotlib.collections import PolyCollection
 
 from base_placement.core.executor import Attempt
 from base_placement.core.grid import OccupancyGrid
@@ -46,7 +46,8 @@ def plot_plan(
         lo = np.minimum(lo, extra - 0.4)
         hi = np.maximum(hi, extra + 0.4)
 
-    fig, ax = plt.subplots(figsize=(8, 8 * (hi[1] - lo[1]) / (hi[0] - lo[0])), dpi=110)
+    aspect = float(np.clip((hi[1] - lo[1]) / (hi[0] - lo[0]), 0.25, 4.0))  # a far robot pose stays drawable
+    fig, ax = plt.subplots(figsize=(8, 8 * aspect), dpi=110)
     shade = np.where(grid.data < 0, 0.75, 1.0 - grid.data / 100.0 * 0.85)
     ax.imshow(shade, cmap="gray", vmin=0, vmax=1, origin="lower", extent=grid.extent,
               interpolation="nearest", zorder=0)
@@ -64,20 +65,7 @@ def plot_plan(
     fig.colorbar(sc, ax=ax, fraction=0.035, pad=0.02, label="point height z (m)")
 
     width = plan.object_size[0]
-    for direction in plan.directions:
-        for t in direction.tries:
-            colour = "tab:green" if t.accepted else "tab:red"
-            body = body_rectangle(o, direction.angle, t.distance, plan.params)
-            ax.add_patch(Polygon(body, closed=True, fill=False, ec=colour,
-                                 lw=1.2 if t.accepted else 0.5, alpha=0.9 if t.accepted else 0.35,
-                                 zorder=2))
-            if t.accepted:
-                arm = arm_rectangle(o, direction.angle, t.distance, width)
-                ax.add_patch(Polygon(arm, closed=True, fc="tab:green", ec="darkgreen", alpha=0.35,
-                                     lw=0.8, zorder=2))
-                ax.plot(t.x, t.y, "o", color="tab:green", ms=6, zorder=4)
-            else:
-                ax.plot(t.x, t.y, "x", color="tab:red", ms=6, mew=1.5, zorder=4)
+    _draw_tries(ax, plan, o, width)
     cands = plan.candidates
     if cands:
         xy = np.array([[c.x, c.y] for c in cands])
@@ -116,3 +104,26 @@ def plot_plan(
     fig.savefig(path)
     plt.close(fig)
     return path
+
+
+def _draw_tries(ax, plan: PlacementPlan, o: np.ndarray, width: float) -> None:
+    """Every try: body box outlines (accepted green, rejected faint red), accepted arm corridors,
+    and a marker per try; one collection per kind, so thousands of tries draw quickly."""
+    tries = [(d.angle, t) for d in plan.directions for t in d.tries]
+    ok = [(a, t) for a, t in tries if t.accepted]
+    bad = [(a, t) for a, t in tries if not t.accepted]
+    if bad:
+        ax.add_collection(PolyCollection(
+            [body_rectangle(o, a, t.distance, plan.params) for a, t in bad], closed=True,
+            facecolors="none", edgecolors="tab:red", linewidths=0.5, alpha=0.35, zorder=2))
+        ax.plot([t.x for _, t in bad], [t.y for _, t in bad], "x", color="tab:red", ms=6, mew=1.5,
+                ls="none", zorder=4)
+    if ok:
+        ax.add_collection(PolyCollection(
+            [body_rectangle(o, a, t.distance, plan.params) for a, t in ok], closed=True,
+            facecolors="none", edgecolors="tab:green", linewidths=1.2, alpha=0.9, zorder=2))
+        ax.add_collection(PolyCollection(
+            [arm_rectangle(o, a, t.distance, width) for a, t in ok], closed=True,
+            facecolors="tab:green", edgecolors="darkgreen", linewidths=0.8, alpha=0.35, zorder=2))
+        ax.plot([t.x for _, t in ok], [t.y for _, t in ok], "o", color="tab:green", ms=6,
+                ls="none", zorder=4)

@@ -1,0 +1,151 @@
+"""Fuzz the CLI entry point ``main(argv)``: exit 0 with a result, or exit 2 with one error line.
+
+Commands that would start a simulation or the benchmark are stubbed: an input that gets that far
+has passed every check (the stub's refusal counts as "valid"), so the fuzz loop never runs MuJoCo.
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from pathlib import Path
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from base_placement.cli.main import main
+from base_placement.core.errors import BasePlacementError
+from tests.fuzz.checks import fuzz
+from tests.fuzz.strategies import (
+    config_bytes,
+    flag_number,
+    image_bytes,
+    map_yaml,
+    npy_bytes,
+    pcd_bytes,
+    ply_bytes,
+)
+
+STUB = "stub reached: all checks passed"
+
+
+class _Stub(BasePlacementError):
+    pass
+
+
+def _stub(*args, **kwargs):
+    raise _Stub(STUB)
+
+
+@pytest.fixture()
+def no_simulation(monkeypatch):
+    import base_placement.cli.bench as bench
+    import base_placement.sim.experiment as experiment
+    import base_placement.sim.export as export
+    import base_placement.sim.workflow as workflow
+
+    monkeypatch.setattr(workflow, "run_demo", _stub)
+    monkeypatch.setattr(export, "export_scene", _stub)
+    monkeypatch.setattr(experiment, "run_experiment", _stub)
+    monkeypatch.setattr(bench, "run_benchmark", _stub)
+
+
+def check_run(argv: list[str], capsys, allowed=(0, 2), expect_json: bool = False) -> tuple[int, str, str]:
+    """Run ``main(argv)``; exit 0 or a single ``error:`` line with exit 2, never a traceback."""
+    code = main(argv)
+    out, err = capsys.readouterr()
+    assert "Traceback" not in err and "Traceback" not in out
+    assert code in allowed, (code, err)
+    if code == 2:
+        errors = [line for line in err.splitlines() if line.startswith("error:")]
+        assert len(errors) == 1 and err.strip().splitlines()[-1] == errors[0], err
+    if code == 0 and expect_json:
+        json.loads(out)  # exactly one JSON document on stdout
+    return code, out, err
+
+
+PLAN_FLAGS = {"--object": 3, "--object-size": 2, "--robot-pose": 3, "--robot-radius": 1,
+              "--robot-height": 1, "--d-min": 1, "--d-max": 1, "--k-obs": 1, "--angle-step": 1,
+              "--floor-clearance": 1, "--surface-clearance": 1, "--distance-step": 1,
+              "--own-margin": 1}
+
+
+def _plan_argv(scene: Path) -> list[str]:
+    return ["plan", "--map", str(scene / "map.yaml"), "--cloud", str(scene / "cloud.ply"),
+            "--object", "0.0", "0.0", "0.79", "--object-size", "0.05", "0.1"]
+
+
+@fuzz(60)
+@given(changes=st.lists(st.tuples(st.sampled_from(sorted(PLAN_FLAGS)), st.lists(flag_number, min_size=3, max_size=3)),
+                        min_size=1, max_size=3),
+       as_json=st.booleans())
+def test_plan_flag_values(tiny_scene, capsys, changes, as_json):
+    argv = _plan_argv(tiny_scene)
+    for flag, values in changes:
+        argv += [flag, *values[: PLAN_FLAGS[flag]]]
+    check_run(argv + (["--json"] if as_json else []), capsys, expect_json=as_json)
+
+
+@fuzz(40)
+@given(image=image_bytes(), data=st.data(),
+       cloud=st.one_of(ply_bytes(), pcd_bytes(), npy_bytes()), config=st.one_of(st.none(), config_bytes()))
+def test_plan_files(capsys, image, data, cloud, config):
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp) / "[data]"  # brackets in every path: plain-text printing
+        root.mkdir()
+        (root / "map.pgm").write_bytes(image)
+        (root / "map.yaml").write_bytes(data.draw(map_yaml("map.pgm")))
+        suffix = ".ply" if cloud.startswith(b"ply") else ".pcd" if b"FIELDS" in cloud[:200] else ".npy"
+        (root / f"cloud{suffix}").write_bytes(cloud)
+        argv = ["plan", "--map", str(root / "map.yaml"), "--cloud", str(root / f"cloud{suffix}"),
+                "--object", "0.05", "0.05", "0.1", "--object-size", "0.05", "0.1", "--json"]
+        if config is not None:
+            (root / "p.yaml").write_bytes(config)
+            argv += ["--config", str(root / "p.yaml")]
+        code, _, err = check_run(argv, capsys, expect_json=True)
+        if code == 2:
+            assert "[data]" in err or "--" in err or "object" in err, err
+
+
+SIM_COMMANDS = {
+    "demo": ["--cell", "--approach", "--seed", "--localization-noise", "--jitter", "--object",
+             "--chairs", "--clutter", "--depth-noise", "--config", "--out"],
+    "sim export": ["--cell", "--seed", "--depth-noise", "--out"],
+    "sim experiment": ["--trials", "--approach", "--cell", "--seed", "--localization-noise", "--jitter",
+                       "--object", "--chairs", "--clutter", "--depth-noise", "--config", "--out"],
+    "bench": ["--repeats", "--reference-repeats", "--seed"],
+}
+WORDS = st.one_of(flag_number, st.sampled_from(["box", "spoon", "both", "proposed", "baseline", "none",
+                                                 "structured-light", "--json", "--help-me", "x"]))
+
+
+@fuzz(60)
+@given(command=st.sampled_from(sorted(SIM_COMMANDS)), data=st.data())
+def test_simulation_commands_refuse_before_simulating(no_simulation, capsys, command, data):
+    with tempfile.TemporaryDirectory() as tmp:
+        out_dir = Path(tmp) / "new" / "out"
+        argv = command.split()
+        for flag in data.draw(st.lists(st.sampled_from(SIM_COMMANDS[command]), min_size=1, max_size=3)):
+            if flag == "--out":
+                argv += [flag, data.draw(st.sampled_from([str(out_dir), "/proc/version/x", tmp + "/[x]"]))]
+            elif flag == "--config":
+                argv += [flag, data.draw(st.sampled_from(["/etc/hostname", tmp, tmp + "/none.yaml"]))]
+            else:
+                argv += [flag, *data.draw(st.lists(WORDS, min_size=1, max_size=2))]
+        if command == "sim export" and "--out" not in argv:
+            argv += ["--out", str(out_dir)]
+        code, _, err = check_run(argv, capsys)
+        if code == 2 and STUB not in err:
+            assert not (Path(tmp) / "new").exists(), f"{argv} created its output folder before refusing"
+
+
+@fuzz(40)
+@given(tokens=st.lists(st.one_of(st.sampled_from(["plan", "demo", "sim", "export", "experiment", "bench",
+                                                   "--map", "--cloud", "--object", "--json", "--seed",
+                                                   "--cell", "--figure", "--config", "--", "-x"]), WORDS),
+                       min_size=1, max_size=6))
+def test_arbitrary_argument_lists(no_simulation, capsys, tokens):
+    if tokens[0] == "sim" and len(tokens) == 1:
+        tokens = tokens + ["export"]  # a bare group prints its help
+    check_run(tokens, capsys)
