@@ -183,7 +183,7 @@ def _run_video(path: Path, boxes, classifier, mirrored, stable, window, timeout,
             result = loop.step(frame)
             if not as_json:
                 for e in loop.events[shown:]:
-                    err.print(f"{e.time_s:7.2f} s  {e.state:<11} {e.message}")
+                    out.print(f"{e.time_s:7.2f} s  {e.state:<11} {e.message}")
                 shown = len(loop.events)
             if result is not None:
                 break
@@ -197,7 +197,7 @@ def _run_video(path: Path, boxes, classifier, mirrored, stable, window, timeout,
         print_json(doc)
         return
     for e in result.events[shown:]:
-        err.print(f"{e.time_s:7.2f} s  {e.state:<11} {e.message}")
+        out.print(f"{e.time_s:7.2f} s  {e.state:<11} {e.message}")
     out.print(styled((result.status, "bold"), f": {result.reason}"))
 
 

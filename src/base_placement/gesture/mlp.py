@@ -9,6 +9,7 @@ standardisation ``mean`` and ``std``, ``labels``, ``feature_version`` and ``thre
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
@@ -116,7 +117,13 @@ class GestureClassifier:
 
     @classmethod
     def default(cls) -> GestureClassifier:
-        """The shipped model, trained on synthetic hands only (``base-placement gesture train``)."""
-        ref = resources.files("base_placement.gesture") / "models" / DEFAULT_MODEL
-        with resources.as_file(ref) as p:
-            return cls.load(p)
+        """The shipped model, trained on synthetic hands only (``base-placement gesture train``);
+        loaded once per process (the classifier is immutable)."""
+        return _default_model()
+
+
+@lru_cache(maxsize=1)
+def _default_model() -> GestureClassifier:
+    ref = resources.files("base_placement.gesture") / "models" / DEFAULT_MODEL
+    with resources.as_file(ref) as p:
+        return GestureClassifier.load(p)

@@ -51,8 +51,8 @@ class CameraView:
 
     def project(self, points_map: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Map points (..., 3) -> pixels (..., 2) and optical-frame depth (...,)."""
-        T = np.linalg.inv(self.T_map_camera)
-        q = points_map @ T[:3, :3].T + T[:3, 3]
+        T = np.asarray(self.T_map_camera, float)
+        q = (points_map - T[:3, 3]) @ T[:3, :3]  # rigid inverse: R^T (p - t)
         z = q[..., 2]
         with np.errstate(divide="ignore", invalid="ignore"):
             uv = np.stack([self.intrinsics.fx * q[..., 0] / z + self.intrinsics.cx,
@@ -308,13 +308,16 @@ def _jitter_direction(u: np.ndarray, sigma: float, rng: np.random.Generator) -> 
 
 def classify_frames(frames: Sequence[OperatorFrame], classifier) -> list[GestureFrame]:
     """The operator's frames as the selection loop sees them (label, confidence per hand)."""
+    seen = [f for f in frames if f.landmarks is not None]
+    labels, conf = classifier.classify_batch(np.stack([f.landmarks for f in seen])) if seen else ([], [])
+    result = dict(zip(map(id, seen), zip(labels, conf)))
     out = []
     for f in frames:
         if f.landmarks is None:
             out.append(GestureFrame(f.time_s, ()))
-            continue
-        label, conf = classifier.classify(f.landmarks)
-        out.append(GestureFrame(f.time_s, (ClassifiedHand(label, conf, f.landmarks),)))
+        else:
+            label, c = result[id(f)]
+            out.append(GestureFrame(f.time_s, (ClassifiedHand(label, float(c), f.landmarks),)))
     return out
 
 
