@@ -352,14 +352,14 @@ def select_by_gesture(view: CameraView, target: np.ndarray, truth_boxes, target_
 
 
 def object_boxes(segmentation: np.ndarray, geom_ids: Sequence[int]) -> np.ndarray:
-    """Tight pixel boxes (K, 4) (u0, v0, u1, v1) of geoms in a segmentation image (NaN rows for
-    geoms not in view). Pixel edges: a box spans its pixels' full squares."""
+    """Tight pixel boxes (K, 4) (u0, v0, u1, v1) of geoms in a segmentation image, inclusive pixel
+    indices as perception's ``DetectedObject.bbox`` (NaN rows for geoms not in view)."""
     seg = np.asarray(segmentation)
     out = np.full((len(geom_ids), 4), np.nan)
     for k, g in enumerate(geom_ids):  # one vectorised mask per object
         v, u = np.nonzero(seg == g)
         if u.size:
-            out[k] = (u.min(), v.min(), u.max() + 1, v.max() + 1)
+            out[k] = (u.min(), v.min(), u.max(), v.max())
     return out
 
 
