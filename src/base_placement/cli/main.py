@@ -15,7 +15,7 @@ import warnings
 import typer
 from typer._click import exceptions as click_errors  # Typer >= 0.25 vendors its own Click
 
-from base_placement.cli import bench, gesture, plan, ros, sim
+from base_placement.cli import bench, detect, gesture, plan, ros, sim
 from base_placement.cli.output import (
     EXIT_FAILED,
     EXIT_INTERNAL,
@@ -37,6 +37,7 @@ app = typer.Typer(
 )
 app.command("plan")(plan.plan_command)
 app.command("bench")(bench.bench_command)
+app.command("detect")(detect.detect_command)
 app.command("demo")(sim.demo_command)
 app.add_typer(sim.sim_app, name="sim")
 app.add_typer(gesture.gesture_app, name="gesture")

@@ -36,6 +36,47 @@ class CameraIntrinsics:
                 "cx": self.cx, "cy": self.cy}
 
 
+@dataclass(frozen=True, eq=False)
+class PinholeCamera:
+    """A camera for one frame: pinhole ``intrinsics`` and its pose ``T_map_camera`` (4x4,
+    optical frame -> ``map``)."""
+
+    intrinsics: CameraIntrinsics
+    T_map_camera: np.ndarray
+
+    def __post_init__(self) -> None:
+        T = np.array(self.T_map_camera, dtype=np.float64)
+        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+            raise InvalidInputError("T_map_camera must be a finite 4x4 matrix")
+        R = T[:3, :3]
+        if not np.allclose(R @ R.T, np.eye(3), atol=1e-4) or np.linalg.det(R) < 0:
+            raise InvalidInputError("T_map_camera's rotation is not a proper rotation matrix")
+        if not np.allclose(T[3], [0.0, 0.0, 0.0, 1.0]):
+            raise InvalidInputError("T_map_camera's last row must be (0, 0, 0, 1)")
+        T.setflags(write=False)
+        object.__setattr__(self, "T_map_camera", T)
+
+    @property
+    def position(self) -> np.ndarray:
+        """The optical centre (3,) in ``map``, metres."""
+        return self.T_map_camera[:3, 3].copy()
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """Image shape (height, width) in pixels."""
+        return (self.intrinsics.height, self.intrinsics.width)
+
+    def project(self, points: np.ndarray) -> np.ndarray:
+        """Pixel coordinates (N, 2) as (u, v) of map-frame ``points`` (N, 3); NaN behind the camera."""
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        T = self.T_map_camera
+        cam = (p - T[:3, 3]) @ T[:3, :3]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            z = np.where(cam[:, 2] > 0, cam[:, 2], np.nan)
+            k = self.intrinsics
+            return np.stack([k.fx * cam[:, 0] / z + k.cx, k.fy * cam[:, 1] / z + k.cy], axis=1)
+
+
 def depth_to_points(
     depth: np.ndarray, intrinsics: CameraIntrinsics, T_map_camera: np.ndarray
 ) -> tuple[np.ndarray, int]:

@@ -27,3 +27,7 @@ class MapError(BasePlacementError):
 
 class FileFormatError(BasePlacementError):
     """A file is missing, has an unknown extension, or cannot be parsed."""
+
+
+class PerceptionError(BasePlacementError):
+    """An RGB-D frame cannot be interpreted: no valid depth, no supporting plane, no object."""

@@ -1,0 +1,166 @@
+"""The supporting plane: the largest horizontal surface above the floor in a camera's view.
+
+Candidate surfaces are the peaks of the histogram of point heights in ``map`` (a horizontal
+surface piles its points up at one height; the floor is below ``min_plane_height``, walls spread
+over all heights); Open3D's RANSAC (``segment_plane``) fits a plane in the slab around each
+peak, then removes its inliers and searches the slab again, so neither the floor, the walls nor
+a far, noisy background hides a table. Each horizontal plane above the floor is then re-fitted on the
+full-resolution pixels (least squares on its inlier band), its inlier pixels are split into
+connected regions of the image, and the plane whose largest region has the most pixels wins: the
+largest surface in view, not merely the largest set of coplanar points. Its footprint is the
+convex hull of that region's inliers, so a table at any yaw is handled. Map frame, metres.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import open3d as o3d
+from scipy import ndimage
+from scipy.spatial import ConvexHull
+
+from base_placement.core.errors import PerceptionError
+from base_placement.perception.params import DetectionParams
+from base_placement.perception.types import SupportPlane
+
+_MAX_HULL_POINTS = 20000
+_MAX_RANSAC_POINTS = 30000
+_MAX_CANDIDATES = 3  # planes re-fitted on all pixels
+_BIN = 0.01  # height histogram bin (m)
+_SLAB = 0.08  # half-height of the slab searched around a histogram peak (m)
+
+
+def _ransac_planes(points: np.ndarray, params: DetectionParams) -> list[np.ndarray]:
+    """Plane models (a, b, c, d), unit upward normal, of the horizontal surfaces above
+    ``min_plane_height``: every peak of the histogram of point heights (a horizontal surface is
+    a peak; walls and the floor's far, noisy range are not) seeds a RANSAC search
+    (``segment_plane``) in the slab of points around it; after each plane its inliers are removed
+    and the slab searched again, so a surface at the height of another is not hidden by it.
+    Works on a subsample of the pixels (every k-th, at most ``_MAX_RANSAC_POINTS``: a plane's
+    share of the sample is its share of the view)."""
+    o3d.utility.random.seed(params.seed)
+    step = max(1, int(np.ceil(len(points) / _MAX_RANSAC_POINTS)))
+    sample = points[::step]
+    min_points = max(3, len(sample) // 200)
+    cos_tilt = math.cos(math.radians(params.max_tilt_deg))
+    z = sample[:, 2]
+    keep = z >= params.min_plane_height - _SLAB
+    if keep.sum() < min_points:
+        return []
+    bins = np.arange(params.min_plane_height - _SLAB, z[keep].max() + 2 * _BIN, _BIN)
+    counts, edges = np.histogram(z[keep], bins=bins)
+    smooth = np.convolve(counts, np.ones(3), mode="same")
+    peaks = np.flatnonzero((smooth >= np.roll(smooth, 1)) & (smooth > np.roll(smooth, -1))
+                           & (smooth >= min_points))
+    peaks = peaks[np.argsort(smooth[peaks])[::-1]][:params.max_planes]
+    found = []
+    for peak in peaks:
+        centre = 0.5 * (edges[peak] + edges[peak + 1])
+        slab = sample[np.abs(z - centre) <= _SLAB]
+        for _ in range(2):  # the surface at this height, then one more at the same height
+            if len(slab) < min_points:
+                break
+            cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(slab))
+            model, inliers = cloud.segment_plane(params.plane_distance, 3, 200)
+            if len(inliers) < min_points:
+                break
+            model = np.asarray(model, dtype=np.float64)
+            model /= np.linalg.norm(model[:3])
+            if model[2] < 0:
+                model = -model
+            pts = slab[inliers]
+            height = -(model[3] + pts[:, :2].mean(axis=0) @ model[:2]) / max(model[2], 1e-9)
+            if model[2] >= cos_tilt and height >= params.min_plane_height:
+                found.append(model)
+            slab = np.delete(slab, inliers, axis=0)
+    return _distinct(found, sample, params)
+
+
+def _distinct(models: list[np.ndarray], sample: np.ndarray, params: DetectionParams) -> list[np.ndarray]:
+    """The models with the most inliers in ``sample`` first, without near-duplicates (the same
+    surface found from two histogram peaks), at most ``_MAX_CANDIDATES``."""
+    if not models:
+        return []
+    counts = [int(np.count_nonzero(np.abs(sample @ m[:3] + m[3]) < params.plane_distance)) for m in models]
+    kept: list[np.ndarray] = []
+    for i in np.argsort(counts)[::-1]:
+        m = models[int(i)]
+        if all(abs(m[3] - k[3]) > params.plane_distance or m[:3] @ k[:3] < math.cos(math.radians(3.0))
+               for k in kept):
+            kept.append(m)
+    return kept[:_MAX_CANDIDATES]
+
+
+def _refit(points: np.ndarray, model: np.ndarray, band: float) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares re-fit of ``model`` on the points within ``band`` of it (twice); returns the
+    model and the inlier mask."""
+    for _ in range(2):
+        inlier = np.abs(points @ model[:3] + model[3]) < band
+        if inlier.sum() < 3:
+            break
+        sel = points[inlier]
+        centre = sel.mean(axis=0)
+        _, _, vt = np.linalg.svd(sel - centre, full_matrices=False)
+        n = vt[2] if vt[2][2] >= 0 else -vt[2]
+        model = np.array([*n, -n @ centre])
+    return model, np.abs(points @ model[:3] + model[3]) < band
+
+
+def _largest_region(inlier: np.ndarray, pixels: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Mask over ``inlier`` points of the largest 8-connected image region of inlier pixels
+    (small gaps from missing depth closed first)."""
+    image = np.zeros(shape, dtype=bool)
+    image.flat[pixels[inlier]] = True
+    closed = ndimage.binary_closing(image, structure=np.ones((3, 3), bool)) | image
+    labels, n = ndimage.label(closed, structure=np.ones((3, 3), bool))
+    if n == 0:
+        return np.zeros_like(inlier)
+    point_labels = labels.flat[pixels] * inlier
+    counts = np.bincount(point_labels, minlength=n + 1)
+    counts[0] = 0
+    return point_labels == int(np.argmax(counts))
+
+
+def find_support_plane(points: np.ndarray, pixels: np.ndarray, shape: tuple[int, int],
+                       params: DetectionParams | None = None) -> tuple[SupportPlane, np.ndarray]:
+    """The supporting plane of a frame's map-frame ``points`` (N, 3) seen at flat pixel indices
+    ``pixels`` (N,) of an image of ``shape``; returns the plane and the mask (N,) of its inliers.
+
+    Raises :class:`PerceptionError` when no horizontal plane above the floor covers
+    ``min_plane_area``.
+    """
+    params = params or DetectionParams()
+    best = None
+    for model in _ransac_planes(points, params):
+        model, inlier = _refit(points, model, params.plane_distance)
+        if model[2] < math.cos(math.radians(params.max_tilt_deg)):
+            continue
+        region = _largest_region(inlier, pixels, shape)
+        if best is None or region.sum() > best[1].sum():
+            best = (model, region)
+    if best is None:
+        raise PerceptionError(
+            "no supporting plane: no horizontal surface at least "
+            f"{params.min_plane_height:g} m above the floor and {params.min_plane_area:g} m^2 in view")
+    model, region = best
+    model, _ = _refit(points[region], model, params.plane_distance)
+    residual = points[region] @ model[:3] + model[3]
+    sigma = 1.4826 * float(np.median(np.abs(residual - np.median(residual))))
+    xy = points[region, :2]
+    area_check = xy[:: max(1, len(xy) // _MAX_HULL_POINTS)]
+    if len(area_check) < 3:
+        raise PerceptionError("no supporting plane: the horizontal surface found has fewer than 3 pixels")
+    try:
+        hull = ConvexHull(area_check)
+    except Exception:  # noqa: BLE001 - qhull fails only on degenerate (collinear) input
+        raise PerceptionError("no supporting plane: the horizontal surface found is degenerate") from None
+    if hull.volume < params.min_plane_area:  # in 2D, ConvexHull.volume is the area
+        raise PerceptionError(
+            f"no supporting plane: the largest horizontal surface in view covers {hull.volume:.3f} m^2 "
+            f"(< min_plane_area {params.min_plane_area:g} m^2)")
+    corners = area_check[hull.vertices]  # counter-clockwise for 2D input
+    centre = xy.mean(axis=0)
+    height = float(-(model[3] + centre @ model[:2]) / model[2])
+    plane = SupportPlane(model[:3].copy(), float(model[3]), height, int(region.sum()), sigma, corners)
+    return plane, region

@@ -1,0 +1,93 @@
+"""What perception returns: the supporting plane and the objects standing on it (map frame)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True, eq=False)
+class SupportPlane:
+    """A horizontal supporting surface: ``normal`` (3,) unit, pointing up, and ``offset`` so that
+    a map point p is on the plane when ``normal @ p + offset == 0``. ``height`` is the plane's z
+    at the middle of its inliers; ``inliers`` counts its pixels; ``sigma`` is the robust spread
+    (m) of those pixels about it; ``hull`` (K, 2) the map-frame xy corners of its footprint
+    (convex hull of the inliers, counter-clockwise)."""
+
+    normal: np.ndarray
+    offset: float
+    height: float
+    inliers: int
+    sigma: float
+    hull: np.ndarray
+
+    def heights(self, points: np.ndarray) -> np.ndarray:
+        """Signed distance (N,) of map-frame points above the plane, metres."""
+        return np.asarray(points, dtype=np.float64) @ self.normal + self.offset
+
+    def contains_xy(self, xy: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """Whether map-frame xy points (N, 2) lie within the footprint grown by ``margin`` m."""
+        xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        inside = np.ones(len(xy), dtype=bool)
+        corners, following = self.hull, np.roll(self.hull, -1, axis=0)
+        for a, b in zip(corners, following):  # a loop over the hull's few edges, not over points
+            edge = b - a
+            outward = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)
+            inside &= (xy - a) @ outward <= margin
+        return inside
+
+    def as_dict(self) -> dict:
+        return {"normal": [float(v) for v in self.normal], "height": float(self.height)}
+
+
+@dataclass(frozen=True, eq=False)
+class DetectedObject:
+    """An object standing on the supporting plane, measured from one RGB-D frame.
+
+    ``position`` (3,) map frame: the centre of its footprint on the plane, at mid-height.
+    ``width``: its horizontal extent across the camera's line of sight; ``height``: its top above
+    the plane (metres). ``bbox`` = (u0, v0, u1, v1) pixels, inclusive; ``mask`` (H, W) bool its
+    pixels; ``points`` (N, 3) its map-frame points.
+    """
+
+    id: int
+    position: np.ndarray
+    width: float
+    height: float
+    bbox: tuple[int, int, int, int]
+    mask: np.ndarray
+    points: np.ndarray
+
+    @property
+    def size(self) -> tuple[float, float]:
+        """(width, height) in metres, as the planner takes it."""
+        return (self.width, self.height)
+
+    def as_dict(self) -> dict:
+        """The ``detect --json`` entry (``points`` is the count)."""
+        return {"id": self.id, "position": [float(v) for v in self.position],
+                "width": float(self.width), "height": float(self.height),
+                "bbox": [int(v) for v in self.bbox], "points": int(len(self.points))}
+
+
+@dataclass(frozen=True, eq=False)
+class Detections:
+    """The objects found in a frame, the plane they stand on and the invalid pixels dropped."""
+
+    objects: tuple[DetectedObject, ...]
+    plane: SupportPlane
+    dropped_pixels: int
+
+    def as_dict(self) -> dict:
+        """The ``detect --json`` document."""
+        return {"objects": [o.as_dict() for o in self.objects], "plane": self.plane.as_dict(),
+                "dropped_pixels": int(self.dropped_pixels)}
+
+    def nearest(self, point: np.ndarray) -> DetectedObject | None:
+        """The object whose position is horizontally nearest ``point`` (map frame), if any."""
+        if not self.objects:
+            return None
+        p = np.asarray(point, dtype=np.float64).reshape(-1)[:2]
+        d = [float(np.hypot(*(o.position[:2] - p))) for o in self.objects]
+        return self.objects[int(np.argmin(d))]
