@@ -15,7 +15,7 @@ import warnings
 import typer
 from typer._click import exceptions as click_errors  # Typer >= 0.25 vendors its own Click
 
-from base_placement.cli import bench, detect, gesture, plan, ros, sim
+from base_placement.cli import bench, detect, evaluate, gesture, plan, ros, sim
 from base_placement.cli.output import (
     EXIT_FAILED,
     EXIT_INTERNAL,
@@ -42,6 +42,7 @@ app.command("demo")(sim.demo_command)
 app.add_typer(sim.sim_app, name="sim")
 app.add_typer(gesture.gesture_app, name="gesture")
 app.add_typer(ros.ros1_app, name="ros1")
+app.add_typer(evaluate.eval_app, name="eval")
 
 
 def _one_line_warning(message, category, filename, lineno, line=None) -> str:

@@ -68,7 +68,7 @@ def _candidates(frame: _Frame, plane: SupportPlane, params: DetectionParams) -> 
     clearance = max(params.min_clearance, params.clearance_sigmas * plane.sigma)
     above = (h > clearance) & (h <= params.max_object_height)
     idx = np.flatnonzero(above)
-    idx = idx[plane.contains_xy(frame.points[idx, :2])]
+    idx = idx[plane.contains_xy(frame.points[idx, :2], margin=params.footprint_margin)]
     return idx, h
 
 
@@ -205,7 +205,7 @@ def _to_object(oid: int, frame: _Frame, sel: np.ndarray, plane: SupportPlane) ->
     flat = frame.pixels[sel]
     rows, cols = np.divmod(flat, shape[1])
     points = frame.points[sel]
-    position, width, height = measure_object(points, rows, cols, frame.camera, plane)
+    position, width, height = measure_object(points, rows, cols, frame.camera, plane, frame.depth > 0)
     mask = np.zeros(shape, dtype=bool)
     mask.flat[flat] = True
     mask.setflags(write=False)
@@ -232,7 +232,9 @@ def _objects(frame: _Frame, idx: np.ndarray, h: np.ndarray, plane: SupportPlane,
     labels = np.unique(labels, return_inverse=True)[1]
     counts = np.bincount(labels)
     tops = ndimage.maximum(h[idx], labels, np.arange(len(counts)))
-    keep = np.flatnonzero((counts >= params.min_pixels) & (tops >= params.min_object_height))
+    # a part cut off by the height window (a wall, a person) is not an object on the surface
+    keep = np.flatnonzero((counts >= params.min_pixels) & (tops >= params.min_object_height)
+                          & (tops < params.max_object_height - 0.01))
     order = np.argsort(labels, kind="stable")
     groups = np.split(idx[order], np.cumsum(counts)[:-1])
     return sorted((groups[k] for k in keep), key=len, reverse=True)

@@ -18,7 +18,9 @@ class DetectionParams:
 
     Objects: a pixel belongs to an object when it stands more than ``max(min_clearance,
     clearance_sigmas x the plane's noise)`` and at most ``max_object_height`` above the plane,
-    inside its footprint. Neighbouring pixels join when their depths differ by less than
+    inside its footprint grown by ``footprint_margin`` (the part of a surface hidden behind the
+    objects on it is not in the footprint of what is seen); a part that reaches the top of that
+    height window (a wall, a person) is not an object. Neighbouring pixels join when their depths differ by less than
     ``join_abs + join_rel x depth^2`` (m, depth in m); parts that come within ``merge_gap`` (m)
     of each other in 3D are one object. An object has at least ``min_pixels`` pixels and reaches
     ``min_object_height`` above the plane.
@@ -32,6 +34,7 @@ class DetectionParams:
     min_clearance: float = 0.006
     clearance_sigmas: float = 3.0
     max_object_height: float = 0.6
+    footprint_margin: float = 0.08
     join_abs: float = 0.01
     join_rel: float = 0.005
     merge_gap: float = 0.01
@@ -41,7 +44,7 @@ class DetectionParams:
 
     def __post_init__(self) -> None:
         positive = ("plane_distance", "max_tilt_deg", "min_plane_area", "min_clearance",
-                    "clearance_sigmas", "max_object_height", "join_abs", "merge_gap", "min_object_height")
+                    "clearance_sigmas", "max_object_height", "footprint_margin", "join_abs", "merge_gap", "min_object_height")
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):

@@ -1,0 +1,71 @@
+"""``base-placement eval perception``: detection accuracy on the simulator's frames."""
+
+from __future__ import annotations
+
+import typer
+from rich.table import Table
+
+from base_placement.cli.options import DEPTH_NOISE_OPTION, JSON_OPTION
+from base_placement.cli.output import EXIT_FAILED, err, out, print_json
+
+eval_app = typer.Typer(help="Evaluate a stage against the simulator's ground truth.", no_args_is_help=True)
+
+
+@eval_app.command("perception")
+def perception_command(
+    clutter: list[int] = typer.Option([0, 4], "--clutter", min=0, max=8,
+                                      help="Clutter counts to evaluate (repeat the flag; default 0 and 4)."),
+    seed: int = typer.Option(0, "--seed", help="First seed; scene i uses seed + i."),
+    depth_noise: str = DEPTH_NOISE_OPTION,
+    as_json: bool = JSON_OPTION,
+) -> None:
+    """Detect objects in head-camera frames over all 12 cells, every target kind and clutter
+    count; compare with the simulator's ground truth; print the error table. Exits 1 when the
+    limits of issue 7 are not met."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from base_placement.depth_noise import DepthNoise
+    from base_placement.sim.experiment import CELLS
+    from base_placement.sim.perception_eval import KINDS, run_perception_eval
+
+    DepthNoise.profile(depth_noise)
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TimeRemainingColumn(), console=err, transient=True) as progress:
+        task = progress.add_task("frames", total=len(CELLS) * len(KINDS) * len(clutter))
+        result = run_perception_eval(
+            clutter=tuple(clutter), first_seed=seed, depth_noise=depth_noise,
+            on_frame=lambda f: progress.update(task, advance=1, description=f"cell {f.cell} {f.kind} clutter {f.clutter}"))
+    doc = result.as_dict()
+    if as_json:
+        print_json(doc)
+    else:
+        _print_table(doc)
+    if not doc["meets_limits"]:
+        raise typer.Exit(EXIT_FAILED)
+
+
+def _cm(stat: dict | None, key: str) -> str:
+    return "-" if stat is None else f"{stat[key] * 100:.1f}"
+
+
+def _print_table(doc: dict) -> None:
+    lim = doc["limits"]
+    table = Table(title=f"perception on {doc['frames']} simulated head-camera frames "
+                        f"(depth model: {doc['depth_noise']}); errors in cm, median / max")
+    for col in ("kind", "objects", "found", "missed", "measured", "horizontal", "height", "width"):
+        table.add_column(col, justify="right")
+    for kind, r in doc["kinds"].items():
+        table.add_row(kind, str(r["objects"]), str(r["found"]), str(r["missed"]), str(r["measured"]),
+                      *[f"{_cm(r[e], 'median')} / {_cm(r[e], 'max')}" for e in ("horizontal", "height", "width")])
+    out.print(table)
+    out.print(f"phantoms {doc['phantoms']}, split objects {doc['splits']}; limits: horizontal "
+              f"{lim['horizontal'] * 100:g} cm, height {lim['height'] * 100:g} cm, width {lim['width'] * 100:g} cm; "
+              f"detection {doc['detect_s']['median'] * 1e3:.0f} ms median per frame")
+    for f in doc["failures"]:
+        out.print(f"  cell {tuple(f['cell'])} {f['kind']} clutter {f['clutter']} seed {f['seed']}: "
+                  + ", ".join(x for x in (f["error"], f"missed {f['missed']}" if f["missed"] else "",
+                                          f"over limit {f['over_limit']}" if f["over_limit"] else "",
+                                          f"{f['phantoms']} phantom(s)" if f["phantoms"] else "",
+                                          f"{f['splits']} split(s)" if f["splits"] else "") if x))
+    out.print("[bold green]meets the limits[/bold green]" if doc["meets_limits"]
+              else "[bold red]does not meet the limits[/bold red]")

@@ -1,0 +1,248 @@
+"""``base-placement eval perception``: how well :func:`~base_placement.perception.detect_objects`
+measures the simulator's objects, on the head camera's (noisy) frames.
+
+For every grid cell, target kind and clutter count, a seeded scene is built (the target jittered
+in its cell, the robot at a seeded start pose), the head is pointed at the table and one frame is
+captured through the depth sensor model. Detection sees only the RGB-D frame and the camera; the
+ground truth comes from the simulator: each movable object's geom pose and size, and its pixels
+in the segmentation image (which detection never sees), counted where the sensor returned depth.
+
+Matching is by pixels, not by distance: a detection belongs to the object that owns most of its
+pixels (in the segmentation), a detection made mostly of other pixels (table, walls) is a
+*phantom*, and a second detection of the same object a *split*. An object with at least
+``MIN_VISIBLE_PX`` visible pixels must be found. Errors are measured on the objects seen whole
+(not touching the image border, not hidden in part behind another object): horizontal distance
+of the footprint centre, height of the top above the table, and width against the true extent
+across the camera's line of sight (for a box ``w |cos a| + d |sin a|`` at relative yaw ``a``, for
+a cylinder its diameter). Map frame, metres.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+MIN_VISIBLE_PX = 30
+#: A detection owns an object when more than this share of its pixels are the object's.
+OWN_SHARE = 0.5
+#: Requirements of issue 7 (metres).
+LIMITS = {"horizontal": 0.02, "height": 0.015, "width": 0.015}
+KINDS = ("box", "cylinder", "can")
+
+
+@dataclass(frozen=True)
+class TruthObject:
+    """A movable object as the simulator knows it: ``role`` target | clutter, ``kind`` (the
+    target's kind, or ``clutter``), geom centre (3,), ``extent`` across the line of sight,
+    ``height`` of its top above the table, visible pixels, and whether it is seen whole."""
+
+    name: str
+    role: str
+    kind: str
+    centre: np.ndarray
+    extent: float
+    height: float
+    pixels: int
+    whole: bool
+
+
+@dataclass(frozen=True)
+class Match:
+    """A true object, whether it was found and, when seen whole, the errors (m): horizontal
+    distance, and detected minus true height and width."""
+
+    truth: TruthObject
+    found: bool
+    horizontal: float | None = None
+    height: float | None = None
+    width: float | None = None
+
+
+@dataclass(frozen=True)
+class FrameResult:
+    """One evaluated frame: its scene, matches, phantom and split counts, detection seconds."""
+
+    cell: tuple[int, int]
+    kind: str
+    clutter: int
+    seed: int
+    matches: tuple[Match, ...]
+    phantoms: int
+    splits: int
+    detect_s: float
+    error: str | None = None
+
+
+def _yaw(R: np.ndarray) -> float:
+    return math.atan2(R[1, 0], R[0, 0])
+
+
+def truth_objects(world, frame, target_kind: str) -> list[TruthObject]:
+    """The target and clutter items of ``world`` as :class:`TruthObject`s for ``frame``."""
+    import mujoco
+    from scipy import ndimage
+
+    m, d = world.model, world.data
+    table_z = world.scene.table.height
+    eye = frame.T_map_camera[:3, 3]
+    names = [world.scene.target.body_name] + [f"clutter_{i}" for i in range(len(world.scene.clutter))]
+    ids = {n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n) for n in names}
+    movable = np.isin(frame.segmentation, list(ids.values()))
+    depth = frame.depth_clean if getattr(frame, "depth_clean", None) is not None else frame.depth
+    out = []
+    for name, gid in ids.items():
+        R = d.geom_xmat[gid].reshape(3, 3)
+        centre = d.geom_xpos[gid].copy()
+        size = m.geom_size[gid]
+        los = centre[:2] - eye[:2]
+        los /= max(np.linalg.norm(los), 1e-9)
+        lateral = np.array([-los[1], los[0]])
+        if m.geom_type[gid] == mujoco.mjtGeom.mjGEOM_BOX:
+            u, v = R[:2, 0], R[:2, 1]
+            extent = 2.0 * (size[0] * abs(u @ lateral) + size[1] * abs(v @ lateral))
+            half_h = size[2]
+        else:
+            extent, half_h = 2.0 * size[0], size[1]
+        mask = frame.segmentation == gid
+        pixels = int(np.count_nonzero(mask & (frame.depth > 0)))  # seen, and the sensor returned depth
+        whole = pixels >= MIN_VISIBLE_PX and not (mask[0].any() or mask[-1].any() or mask[:, 0].any()
+                                                   or mask[:, -1].any())
+        if whole:
+            ring = ndimage.binary_dilation(mask, iterations=3) & ~mask & movable
+            if ring.any() and np.median(depth[ring]) < np.median(depth[mask]):
+                whole = False  # another object in front of part of it
+        role = "target" if name == world.scene.target.body_name else "clutter"
+        out.append(TruthObject(name, role, target_kind if role == "target" else "clutter", centre,
+                               float(extent), float(centre[2] + half_h - table_z), pixels, whole))
+    return out
+
+
+def match_frame(detections, truths: Sequence[TruthObject], segmentation: np.ndarray, world
+                ) -> tuple[list[Match], int, int]:
+    """Match detections to true objects by pixel ownership; returns (matches, phantoms, splits)."""
+    import mujoco
+
+    gids = [mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_GEOM, t.name) for t in truths]
+    owner: dict[int, list] = {}
+    phantoms = 0
+    for o in detections.objects:
+        seg = segmentation[o.mask]
+        counts = [int(np.count_nonzero(seg == g)) for g in gids]
+        best = int(np.argmax(counts)) if counts else -1
+        if best < 0 or counts[best] <= OWN_SHARE * len(seg):
+            phantoms += 1
+        else:
+            owner.setdefault(best, []).append(o)
+    splits = sum(len(v) - 1 for v in owner.values())
+    matches = []
+    for i, t in enumerate(truths):
+        if t.pixels < MIN_VISIBLE_PX and i not in owner:
+            continue  # hidden: not required
+        if i not in owner:
+            matches.append(Match(t, False))
+            continue
+        o = max(owner[i], key=lambda det: len(det.points))
+        if not t.whole:
+            matches.append(Match(t, True))
+            continue
+        matches.append(Match(t, True, float(np.hypot(*(o.position[:2] - t.centre[:2]))),
+                             o.height - t.height, o.width - t.extent))
+    return matches, phantoms, splits
+
+
+def evaluate_scene(cell: tuple[int, int], kind: str, clutter: int, seed: int, *,
+                   depth_noise: str = "structured-light", jitter: float = 0.03) -> FrameResult:
+    """Build one seeded scene, capture a frame from the start pose and evaluate detection on it."""
+    import time
+
+    from base_placement.core.camera import PinholeCamera
+    from base_placement.core.errors import PerceptionError
+    from base_placement.depth_noise import DepthNoise
+    from base_placement.perception import detect_objects
+    from base_placement.sim import camera as sim_camera
+    from base_placement.sim.scene import default_scene, start_pose
+    from base_placement.sim.world import build_world
+
+    scene = default_scene(cell=cell, object_kind=kind, clutter=clutter, seed=seed, jitter=jitter)
+    world = build_world(scene, robot_start=start_pose(seed, scene), seed=seed)
+    cx, cy = scene.table.centre
+    sim_camera.look_at(world, np.array([cx, cy, scene.table.height]))
+    frame = sim_camera.capture(world, noise=DepthNoise.profile(depth_noise),
+                               rng=np.random.default_rng([seed, 7]))
+    truths = truth_objects(world, frame, kind)
+    t0 = time.perf_counter()
+    try:
+        det = detect_objects(frame.rgb, frame.depth, PinholeCamera(frame.intrinsics, frame.T_map_camera))
+    except PerceptionError as exc:
+        return FrameResult(tuple(cell), kind, clutter, seed,
+                           tuple(Match(t, False) for t in truths if t.pixels >= MIN_VISIBLE_PX),
+                           0, 0, time.perf_counter() - t0, str(exc))
+    detect_s = time.perf_counter() - t0
+    matches, phantoms, splits = match_frame(det, truths, frame.segmentation, world)
+    return FrameResult(tuple(cell), kind, clutter, seed, tuple(matches), phantoms, splits, detect_s)
+
+
+@dataclass(frozen=True)
+class PerceptionEval:
+    """All evaluated frames and the summary table (per kind: counts, median and max errors)."""
+
+    frames: tuple[FrameResult, ...]
+    depth_noise: str
+
+    def rows(self) -> dict[str, dict]:
+        """Per kind (the targets' kinds, then ``clutter``): objects, found, missed, errors."""
+        rows = {}
+        for kind in (*KINDS, "clutter"):
+            ms = [m for f in self.frames for m in f.matches if m.truth.kind == kind]
+            if not ms:
+                continue
+            row = {"objects": len(ms), "found": sum(m.found for m in ms),
+                   "missed": sum(not m.found for m in ms),
+                   "measured": sum(m.horizontal is not None for m in ms)}
+            for err in ("horizontal", "height", "width"):
+                vals = np.array([getattr(m, err) for m in ms if getattr(m, err) is not None])
+                row[err] = ({"median": float(np.median(np.abs(vals))), "max": float(np.abs(vals).max()),
+                             "bias": float(np.median(vals))} if len(vals) else None)
+            rows[kind] = row
+        return rows
+
+    def as_dict(self) -> dict:
+        rows = self.rows()
+        phantoms = sum(f.phantoms for f in self.frames)
+        splits = sum(f.splits for f in self.frames)
+        ok = (phantoms == 0 and splits == 0 and all(r["missed"] == 0 for r in rows.values())
+              and all(r[e] is None or r[e]["max"] <= lim for r in rows.values() for e, lim in LIMITS.items()))
+        return {"depth_noise": self.depth_noise, "frames": len(self.frames), "kinds": rows,
+                "phantoms": phantoms, "splits": splits, "limits": LIMITS, "meets_limits": bool(ok),
+                "detect_s": {"median": float(np.median([f.detect_s for f in self.frames])),
+                             "max": float(max(f.detect_s for f in self.frames))},
+                "failures": [{"cell": list(f.cell), "kind": f.kind, "clutter": f.clutter, "seed": f.seed,
+                              "error": f.error, "phantoms": f.phantoms, "splits": f.splits,
+                              "missed": [m.truth.name for m in f.matches if not m.found],
+                              "over_limit": [m.truth.name for m in f.matches if any(
+                                  getattr(m, e) is not None and abs(getattr(m, e)) > lim for e, lim in LIMITS.items())]}
+                             for f in self.frames if f.error or f.phantoms or f.splits or any(
+                                 not m.found or any(getattr(m, e) is not None and abs(getattr(m, e)) > lim
+                                                    for e, lim in LIMITS.items()) for m in f.matches)]}
+
+
+def run_perception_eval(*, cells: Sequence[tuple[int, int]] | None = None, kinds: Sequence[str] = KINDS,
+                        clutter: Sequence[int] = (0, 4), first_seed: int = 0,
+                        depth_noise: str = "structured-light",
+                        on_frame: Callable[[FrameResult], None] | None = None) -> PerceptionEval:
+    """Evaluate every (cell, kind, clutter) combination once; scene ``i`` uses seed ``first_seed + i``."""
+    from base_placement.depth_noise import DepthNoise
+    from base_placement.sim.experiment import CELLS
+
+    DepthNoise.profile(depth_noise)
+    frames = []
+    combos = [(c, k, n) for c in (cells or CELLS) for k in kinds for n in clutter]
+    for i, (cell, kind, n) in enumerate(combos):
+        result = evaluate_scene(cell, kind, n, first_seed + i, depth_noise=depth_noise)
+        frames.append(result)
+        if on_frame:
+            on_frame(result)
+    return PerceptionEval(tuple(frames), depth_noise)
