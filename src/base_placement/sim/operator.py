@@ -146,7 +146,7 @@ def open_palm(shape: HandShape, pose: HandPose, left: bool, palm_centre: np.ndar
 
 
 def _stand_candidates(table_bounds: tuple[float, float, float, float], rng: np.random.Generator,
-                      n: int = 48) -> np.ndarray:
+                      n: int = 96) -> np.ndarray:
     """Seeded standing spots (n, 2) on a ring around the table, STAND_OFF from its edges."""
     x0, x1, y0, y1 = table_bounds
     off = rng.uniform(*STAND_OFF, n)

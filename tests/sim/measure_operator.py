@@ -1,0 +1,61 @@
+"""How often the virtual operator's gesture selects the intended object (not a test).
+
+For every cell of the paper's grid and several seeds: the target in the cell, seeded clutter on
+the table (2-5 items, so 3-6 objects), the robot at its seeded start pose looking at the table,
+one head-camera capture; the detections are the simulator's true boxes of every object in view
+(so this measures the gesture chain alone: operator placement, landmarks with noise, classifier,
+selection loop, pointing ray). Prints the success rate and the failure reasons. Run:
+    PYTHONPATH=src MUJOCO_GL=egl python tests/sim/measure_operator.py [seeds per cell]
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections import Counter
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np
+
+from base_placement.gesture.mlp import GestureClassifier
+from base_placement.sim import camera as cam
+from base_placement.sim.operator import movable_geoms, object_boxes, operator_selects
+from base_placement.sim.scene import default_scene, start_pose
+from base_placement.sim.world import build_world
+
+
+class _Box:
+    def __init__(self, bbox):
+        self.bbox = tuple(float(v) for v in bbox)
+
+
+def main(seeds: int = 3) -> None:
+    classifier = GestureClassifier.default()
+    reasons: Counter[str] = Counter()
+    objects = []
+    n = 0
+    for cx in range(3):
+        for cy in range(4):
+            for s in range(seeds):
+                seed = 100 * s + 4 * cx + cy
+                rng = np.random.default_rng(seed)
+                scene = default_scene(cell=(cx, cy), clutter=int(rng.integers(2, 6)), seed=seed, jitter=0.03)
+                world = build_world(scene, robot_start=start_pose(seed, scene), seed=seed)
+                cam.look_at(world, [*scene.table.centre, scene.table.height])
+                frame = cam.capture(world)
+                truth = object_boxes(frame.segmentation, movable_geoms(world, scene))
+                dets = [_Box(b) for b in truth if np.all(np.isfinite(b))]
+                objects.append(len(dets))
+                got = operator_selects(world, scene, frame, dets, np.random.default_rng([seed, 1]),
+                                       classifier=classifier)
+                reasons["ok" if got.intended else got.failure] += 1
+                n += 1
+    ok = reasons.pop("ok", 0)
+    print(f"{ok}/{n} selections picked the intended object ({100 * ok / n:.1f} %), "
+          f"{np.mean(objects):.1f} objects in view on average")
+    print("failures:", dict(reasons) or "none")
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 3)
