@@ -45,6 +45,7 @@ CAMERA = "head_rgbd_sensor_rgb_frame"
 NODE_ARGS = ["_distance_step:=0.11", "_k_obs:=10", "_tf_timeout:=0.3", "_server_timeout:=5.0"]
 PARAMS = PlannerParams(distance_step=0.11, k_obs=10)
 START = Pose2D(1.6, -1.9, 2.0)
+STUCK = Pose2D(-1.5, -1.6, 0.0)  # where the stand-in move_base leaves the robot after the failure
 
 
 def free_port() -> int:
@@ -101,6 +102,7 @@ class World:
         self.nav_goals: list[Pose2D] = []
         self.fail_next_goal = True
         self.nav_delay = 0.0
+        self.stuck_at: Pose2D | None = None
         self.pickups: list[np.ndarray] = []
         self.move_base = actionlib.SimpleActionServer("move_base", MoveBaseAction, self._navigate, False)
         self.move_base.start()
@@ -130,6 +132,9 @@ class World:
             time.sleep(0.02)
         if self.fail_next_goal:
             self.fail_next_goal = False
+            if self.stuck_at is not None:  # the robot gave up somewhere else
+                self.set_static("map", "base_link", pose2d_to_matrix(self.stuck_at))
+                time.sleep(0.3)  # let the node's tf listener see it before the result
             self.move_base.set_aborted(text="stand-in: first goal fails")
             return
         self.set_static("map", "base_link", pose2d_to_matrix(pose))  # the robot is there now
@@ -265,6 +270,7 @@ def test_action_falls_back_after_a_navigation_failure_and_picks(ros):
 
     world, msg, _ = ros
     world.fail_next_goal, world.nav_goals[:], world.pickups[:] = True, [], []
+    world.stuck_at = STUCK
     world.set_static("map", "base_link", pose2d_to_matrix(START))
     client = actionlib.SimpleActionClient("/base_placement/pick_object", msg.PickObjectAction)
     assert client.wait_for_server(world.rospy.Duration(10))
@@ -278,15 +284,20 @@ def test_action_falls_back_after_a_navigation_failure_and_picks(ros):
     result = client.get_result()
     assert client.get_state() == GoalStatus.SUCCEEDED and result.success, result.failure_reason
     assert result.attempts == 2 and len(world.nav_goals) == 2 and len(world.pickups) == 1
-    _, ranked, _ = library_plan(world.exported)
+    world.stuck_at = None
+    plan, ranked, _ = library_plan(world.exported)
     first, second = world.nav_goals
     assert (first.x, first.y) == pytest.approx((ranked[0].x, ranked[0].y), abs=1e-6)  # cheapest from START
-    assert (second.x, second.y) != pytest.approx((first.x, first.y), abs=1e-6)
+    # the rest are re-ranked from where the robot got stuck (tf map -> base_link), not from START
+    rest = ranked[1:]
+    from_stuck = rest[int(np.argmin(candidate_costs(rest, np.array(plan.object_position), STUCK)))]
+    assert (from_stuck.x, from_stuck.y) != pytest.approx((ranked[1].x, ranked[1].y))  # premise
+    assert (second.x, second.y) == pytest.approx((from_stuck.x, from_stuck.y), abs=1e-6)
     assert np.allclose(world.pickups[0], world.exported.object_position)
     assert (result.stand_point.pose.position.x, result.stand_point.pose.position.y) == pytest.approx(
         (second.x, second.y), abs=1e-6)
     states = [(fb.attempt, fb.state) for fb in feedback]
-    assert states == [(1, "navigating"), (1, "navigation_failed"), (2, "navigating"), (2, "picked")]
+    assert states == [(1, "navigating"), (1, "navigation_failed"), (2, "navigating"), (2, "picking")]
 
 
 def test_action_preemption_cancels_navigation(ros):

@@ -319,6 +319,7 @@ class Ros1Robot:
         self.total, self.attempts = total, 0
         self._last_pose: Pose2D | None = None
         self._object = np.asarray(object_position, dtype=float)
+        self._goal, self._cost = Pose2D(0.0, 0.0), float("nan")  # the current navigation goal
 
     def pose_stamped(self, pose: Pose2D):
         f = self.node.factory
@@ -357,6 +358,7 @@ class Ros1Robot:
         self.attempts += 1
         cost = (travel_and_reach_cost(goal, self._object, self._last_pose)
                 if self._last_pose is not None else float("nan"))
+        self._goal, self._cost = goal, cost
         self._feedback(goal, cost, "navigating")
         self.node.move_base.send_goal(MoveBaseGoal(target_pose=self.pose_stamped(goal)))
         return self._wait(self.node.move_base, self.node.settings.navigation_timeout) == GoalStatus.SUCCEEDED
@@ -370,6 +372,7 @@ class Ros1Robot:
             object=f.new("geometry_msgs/PointStamped", header=f.header(self.frame, 0),
                          point=f.new("geometry_msgs/Point", x=x, y=y, z=z)),
             width=self.width, height=self.height)
+        self._feedback(self._goal, self._cost, "picking")
         self.node.pickup.send_goal(goal)
         state = self._wait(self.node.pickup, self.node.settings.pickup_timeout)
         result = self.node.pickup.get_result()
@@ -380,12 +383,12 @@ class Ros1Robot:
         return PickupOutcome(bool(result.success), None if result.success else (result.reason or "pickup_failed"))
 
     def report(self, attempt: Attempt) -> None:
-        """Feedback after each attempt (the executor's ``on_attempt``)."""
+        """Feedback after a failed attempt (the executor's ``on_attempt``). A successful pickup is
+        reported by the action's result alone: actionlib drops feedback that arrives after it."""
         if not attempt.navigated:
-            state = "navigation_failed"
-        else:
-            state = "picked" if attempt.pickup_result else "pickup_failed"
-        self._feedback(attempt.goal, attempt.cost, state)
+            self._feedback(attempt.goal, attempt.cost, "navigation_failed")
+        elif not attempt.pickup_result:
+            self._feedback(attempt.goal, attempt.cost, "pickup_failed")
 
 
 def run(argv: list[str] | None = None) -> None:

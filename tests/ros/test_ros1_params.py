@@ -1,0 +1,45 @@
+"""The node's private parameters: one per PlannerParams field, ~config, node settings."""
+
+import pytest
+
+from base_placement.core.errors import BasePlacementError
+from base_placement.core.params import PlannerParams
+from base_placement.ros.ros1.node import NodeSettings, read_parameters
+
+
+class FakeRospy:
+    """get_param/has_param over a dict of private parameters (``~name``)."""
+
+    def __init__(self, **private):
+        self.values = {"~" + k: v for k, v in private.items()}
+
+    def has_param(self, name):
+        return name in self.values
+
+    def get_param(self, name, default=None):
+        return self.values.get(name, default)
+
+
+def test_every_planner_field_is_a_private_parameter():
+    values = {"robot_radius": 0.25, "robot_height": 1.2, "d_min": 0.55, "d_max": 0.8, "k_obs": 3,
+              "angle_step": 0.3, "floor_clearance": 0.04, "surface_clearance": 0.03,
+              "unknown_is_free": True, "distance_step": 0.1, "own_margin": 0.02}
+    assert set(values) == set(PlannerParams().as_dict())  # the test covers every field
+    params, settings = read_parameters(FakeRospy(**values))
+    assert params == PlannerParams(**values) and settings == NodeSettings()
+
+
+def test_config_file_then_single_parameters(tmp_path):
+    (tmp_path / "p.yaml").write_text("d_max: 0.9\nk_obs: 4\n")
+    params, _ = read_parameters(FakeRospy(config=str(tmp_path / "p.yaml"), k_obs=7))
+    assert (params.d_max, params.k_obs) == (0.9, 7)
+
+
+def test_node_settings_and_bad_values():
+    _, settings = read_parameters(FakeRospy(base_frame="base_footprint", tf_timeout=1.0,
+                                            retry_pickup_reasons=["unreachable"]))
+    assert settings.base_frame == "base_footprint" and settings.retry_pickup_reasons == ("unreachable",)
+    with pytest.raises(BasePlacementError, match="~tf_timeout"):
+        read_parameters(FakeRospy(tf_timeout=-1))
+    with pytest.raises(BasePlacementError, match="k_obs"):
+        read_parameters(FakeRospy(k_obs=-2))
