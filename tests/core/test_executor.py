@@ -134,3 +134,28 @@ def test_retry_exhausts_candidates_and_reports_the_last_pickup():
     robot = PickyRobot(Pose2D(2.0, 0.0, 0.0), reachable=set())
     out = pick_with_fallback([E, W], OBJ, robot, retry_pickup_reasons=frozenset({"unreachable"}))
     assert not out.success and out.failure_reason == "unreachable" and len(out.attempts) == 2
+
+
+def test_without_fallback_the_first_failed_navigation_ends_the_run():
+    from base_placement.core.executor import pick_with_fallback as pick
+
+    class Flaky:
+        def __init__(self):
+            self.goals = []
+
+        def current_pose(self):
+            return Pose2D(0.0, 0.0, 0.0)
+
+        def navigate(self, goal):
+            self.goals.append(goal)
+            return len(self.goals) > 1
+
+        def pickup(self, position):
+            return True
+
+    cands = [Pose2D(1.0, 0.0, 0.0), Pose2D(2.0, 0.0, 0.0)]
+    robot = Flaky()
+    out = pick(cands, np.zeros(3), robot, fallback=False)
+    assert not out.success and out.failure_reason == "navigation_failed" and len(robot.goals) == 1
+    robot = Flaky()
+    assert pick(cands, np.zeros(3), robot).success and len(robot.goals) == 2

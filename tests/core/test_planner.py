@@ -170,3 +170,22 @@ def test_random_scenes_equal_the_reference(seed, n_points, radius, d_min, span, 
     p = plan_placements(object_position=obj, object_size=size, cloud=cloud, grid=grid, params=params,
                         object_points=own)
     assert plan_as_records(p) == reference_plan(obj, size, cloud, grid, params, object_points=own)
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**31 - 1),
+       checks=st.sampled_from([("map", "body", "arm"), ("map",), ("body", "arm"), ()]))
+def test_with_checks_equals_planning_without_the_other_checks(seed, checks):
+    """The ablation view of a plan equals planning where the dropped checks cannot fail: the
+    cloud checks with no cloud points near, the map check on an empty map."""
+    rng = np.random.default_rng(seed)
+    cloud = np.vstack([far_point_cloud(),
+                       rng.uniform([-1, -1, 0.0], [1, 1, 1.2], size=(int(rng.integers(1, 400)), 3))])
+    grid = OccupancyGrid(rng.choice(np.array([0] * 6 + [100], np.int8), size=(120, 120)), 0.05,
+                         (-3.0, -3.0))
+    view = plan(cloud, grid).with_checks(checks)
+    direct = plan(cloud if "body" in checks else far_point_cloud(),
+                  grid if "map" in checks else empty_grid())
+    assert [[t.reasons for t in d.tries] for d in view.directions] == [
+        [t.reasons for t in d.tries] for d in direct.directions]
+    assert view.candidates == direct.candidates

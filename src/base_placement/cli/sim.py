@@ -27,7 +27,6 @@ from base_placement.cli.output import (
     styled,
 )
 from base_placement.cli.usage import flag_names
-from base_placement.sim.experiment import MAX_TRIALS  # data only: no MuJoCo import
 from base_placement.sim.scene import MAX_JITTER
 
 #: Words the simulation's messages use for the options of demo and sim experiment.
@@ -164,105 +163,7 @@ def export_command(
               soft_wrap=True)
 
 
-@sim_app.command("experiment")
-def experiment_command(
-    trials: int = typer.Option(5, "--trials", min=1, max=MAX_TRIALS,
-                               help=f"Trials per cell and approach (the paper: 5; at most {MAX_TRIALS})."),
-    approach: str = typer.Option("both", "--approach", help="both, proposed or baseline."),
-    cell: tuple[int, int] | None = typer.Option(None, "--cell", help="Only this cell X Y (default: all 12)."),
-    seed: int = typer.Option(0, "--seed", help="First seed; trial i in cell k uses seed + 12 i + k, for both approaches."),
-    localization_noise: tuple[float, float] = typer.Option((0.02, 0.02), "--localization-noise", help="Std of the final-pose error after navigation: metres, radians."),
-    jitter: float = typer.Option(0.03, "--jitter", min=0.0, max=MAX_JITTER, help="Half-width (m) of the object's seeded offset within its cell."),
-    out_dir: Path | None = typer.Option(Path("out/experiment"), "--out", help="Directory for heatmap.png and trials.json."),
-    config_path: Path | None = CONFIG_OPTION,
-    retry_unreachable: bool = RETRY_OPTION,
-    object_kind: str = OBJECT_OPTION,
-    chairs: int = CHAIRS_OPTION,
-    clutter: int = CLUTTER_OPTION,
-    depth_noise: str = DEPTH_NOISE_OPTION,
-    as_json: bool = JSON_OPTION,
-) -> None:
-    """The paper's grasping experiment in simulation: every cell, both approaches, paired seeds."""
-    import json
+# The experiment campaigns live in their own module (base_placement.campaign, cli/experiment.py).
+from base_placement.cli.experiment import experiment_command  # noqa: E402
 
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeRemainingColumn,
-    )
-
-    from base_placement.core.errors import InvalidParameterError
-    from base_placement.depth_noise import DepthNoise
-    from base_placement.io.config import params_with_overrides
-    from base_placement.sim.experiment import (
-        CELLS,
-        PAPER_SUCCESSES,
-        PAPER_TRIALS,
-        run_experiment,
-    )
-    from base_placement.sim.workflow import APPROACHES, DemoConfig
-    from base_placement.viz.heatmap import plot_success_heatmaps
-
-    if approach not in ("both", *APPROACHES):
-        raise InvalidParameterError(f"--approach must be both, proposed or baseline, got {approach!r}")
-    approaches = APPROACHES if approach == "both" else (approach,)
-    params = params_with_overrides(config_path, {})
-    with flag_names(SIM_FLAGS):
-        DepthNoise.profile(depth_noise)
-        cells = (_check_cell(cell),) if cell is not None else CELLS
-        if out_dir is not None:  # checked now, created only when the results are written
-            from base_placement.io import validate as files
-
-            files.output_dir(out_dir, "--out")
-        DemoConfig(cell=cells[0], seed=seed, params=params, localization_noise=localization_noise,
-                   object_jitter=jitter, retry_unreachable=retry_unreachable,
-                   object_kind=object_kind, chairs=chairs, clutter=clutter,
-                   depth_noise=depth_noise)  # every trial's checks, before the first trial
-    total = len(cells) * len(approaches) * trials
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                  TimeRemainingColumn(), console=err, transient=True) as progress:
-        task = progress.add_task("trials", total=total)
-        result = run_experiment(
-            cells=cells, approaches=approaches, trials=trials, first_seed=seed,
-            localization_noise=localization_noise, object_jitter=jitter, params=params,
-            retry_unreachable=retry_unreachable, depth_noise=depth_noise,
-            scene={"object_kind": object_kind, "chairs": chairs, "clutter": clutter}, on_trial=lambda t: progress.update(
-                task, advance=1, description=f"cell {t.cell} {t.approach} seed {t.seed}: "
-                                             f"{'ok' if t.success else t.failure_reason}"))
-    doc = result.as_dict()
-    if out_dir is not None:
-        from base_placement.io.outdir import ensure_output_dir
-
-        ensure_output_dir(out_dir)
-        (out_dir / "trials.json").write_text(json.dumps(doc, indent=2))
-        panels = {f"simulated {a}": {c: result.successes(a, c) for c in cells} for a in approaches}
-        for a in approaches:
-            panels[f"paper (real HSR) {a}"] = {c: (PAPER_SUCCESSES[c][APPROACHES.index(a)], PAPER_TRIALS)
-                                               for c in cells}
-        heatmap = plot_success_heatmaps(
-            panels, out_dir / "heatmap.png",
-            title=f"{trials} trials per cell; localisation noise {localization_noise[0]:g} m / "
-                  f"{localization_noise[1]:g} rad, object jitter {jitter:g} m, depth {depth_noise}")
-        doc["figures"] = [str(heatmap), str(out_dir / "trials.json")]
-    if as_json:
-        print_json(doc)
-        return
-    table = Table(title=f"successes per cell ({trials} trials each; paper: {PAPER_TRIALS} on a real HSR)")
-    table.add_column("cell")
-    for a in approaches:
-        table.add_column(f"sim {a}", justify="right")
-    for a in approaches:
-        table.add_column(f"paper {a}", justify="right")
-    for c in cells:
-        table.add_row(f"({c[0]}, {c[1]})",
-                      *[f"{result.successes(a, c)[0]}/{trials}" for a in approaches],
-                      *[f"{PAPER_SUCCESSES[c][APPROACHES.index(a)]}/{PAPER_TRIALS}" for a in approaches])
-    out.print(table)
-    for a in approaches:
-        ok, n = result.successes(a)
-        reasons = ", ".join(f"{k} {v}" for k, v in result.failure_reasons(a).items()) or "none"
-        out.print(f"{a}: {ok}/{n} ({100 * ok / n:.1f} %); failures: {reasons}")
-    for f in doc.get("figures", []):
-        out.print(f"wrote {f}")
+sim_app.command("experiment")(experiment_command)

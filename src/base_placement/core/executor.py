@@ -63,6 +63,7 @@ def pick_with_fallback(
     *,
     cost: CostFunction = travel_and_reach_cost,
     retry_pickup_reasons: frozenset[str] = frozenset(),
+    fallback: bool = True,
     on_attempt: Callable[[Attempt], None] | None = None,
 ) -> PickOutcome:
     """Algorithm 2: while candidates remain, read the robot's pose, take the cheapest candidate
@@ -72,6 +73,8 @@ def pick_with_fallback(
     ``retry_pickup_reasons`` extends the paper: a pickup that fails with one of these reasons
     (e.g. ``{"unreachable"}``, where the arm never moved) sends the robot on to the next
     candidate instead of ending the run. The default, empty, is the paper's algorithm.
+    ``fallback=False`` is the ablation without Algorithm 2's re-ranking: the run gives up with
+    ``"navigation_failed"`` after the first failed navigation.
     ``on_attempt`` is called after every attempt (for progress display).
     """
     remaining = list(candidates)
@@ -89,6 +92,8 @@ def pick_with_fallback(
         if on_attempt is not None:
             on_attempt(attempts[-1])
         if not navigated:
+            if not fallback:
+                break
             continue
         success = bool(result)
         reason = None if success else (getattr(result, "reason", None) or "pickup_failed")

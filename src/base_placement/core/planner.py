@@ -11,7 +11,7 @@ debugging; each try lists *all* checks it failed, not just the first.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -89,6 +89,31 @@ class PlacementPlan:
             for t in (d.accepted for d in self.directions)
             if t is not None
         ]
+
+    def with_checks(self, checks: frozenset[str] | set[str] | tuple[str, ...]) -> PlacementPlan:
+        """The plan Algorithm 1 would have made with only ``checks`` (a subset of :data:`REASONS`),
+        for ablations such as "no RGB-D checks" (``{"map"}``) or "no map check"
+        (``{"body", "arm"}``).
+
+        Exact, not approximate: every try lists all the checks it failed, and with fewer checks a
+        direction's first acceptable try comes at or before the one taken with all of them, so
+        each direction is cut at its first try that passes ``checks``; reasons outside ``checks``
+        are dropped.
+        """
+        checks = frozenset(checks)
+        unknown = sorted(checks - set(REASONS))
+        if unknown:
+            raise InvalidInputError(f"unknown check(s) {', '.join(unknown)} (known: {', '.join(REASONS)})")
+        directions = []
+        for d in self.directions:
+            tries = []
+            for t in d.tries:
+                kept = tuple(r for r in t.reasons if r in checks)
+                tries.append(PlacementTry(t.x, t.y, t.distance, kept, t.body_points, t.arm_points))
+                if not kept:
+                    break
+            directions.append(DirectionResult(d.angle, tuple(tries)))
+        return replace(self, directions=tuple(directions))
 
     @property
     def candidate_directions(self) -> list[tuple[DirectionResult, PlacementTry]]:

@@ -38,6 +38,8 @@ from base_placement.sim.world import World
 #: Captures draw their sensor noise from their own stream of the robot's seed, so that turning
 #: the noise on or off leaves the localisation errors of a trial unchanged.
 CAPTURE_STREAM = 7
+#: Injected navigation faults draw from their own stream too.
+NAV_FAULT_STREAM = 11
 
 
 def _se2(pose: Pose2D) -> np.ndarray:
@@ -82,6 +84,9 @@ class SimRobot:
         pickup_kwargs: extra keyword arguments for :func:`base_placement.sim.pickup.pickup`.
         depth_noise: sensor model applied to every capture's depth (default: perfect depth),
             seeded from ``seed`` and the capture's index.
+        nav_failure_rate: probability that a navigation goal fails outright (reason
+            ``injected``, the base does not move), drawn from its own stream of ``seed`` per
+            navigation, so that runs with the same seed see the same faults.
     """
 
     world: World
@@ -95,6 +100,7 @@ class SimRobot:
     nav_timeout_s: float | None = None
     pickup_kwargs: dict = field(default_factory=dict)
     depth_noise: DepthNoise | None = None
+    nav_failure_rate: float = 0.0
     last_nav: NavResult | None = field(default=None, init=False)
     last_pickup: Any = field(default=None, init=False)
     trace: list[TraceEvent] = field(default_factory=list, init=False)
@@ -105,6 +111,10 @@ class SimRobot:
             raise InvalidParameterError(
                 f"localization_noise must be (std_xy_m, std_yaw_rad) >= 0, got {self.localization_noise!r}")
         self.localization_noise = std
+        if not (math.isfinite(self.nav_failure_rate) and 0.0 <= self.nav_failure_rate <= 1.0):
+            raise InvalidParameterError(
+                f"nav_failure_rate must be a probability in [0, 1], got {self.nav_failure_rate!r}")
+        self._faults = np.random.default_rng([self.seed, NAV_FAULT_STREAM])
         if self.grid is None:
             self.grid = occupancy_grid(self.world)
         if self.robot_radius is None:
@@ -154,7 +164,10 @@ class SimRobot:
         it does not arrive within tolerance and time (see :attr:`last_nav` for the reason).
         """
         t0, wall0 = self.world.time, time.perf_counter()
-        if not goal_free(self.grid, goal, self.robot_radius, False, self.overhead, self.overhead_footprint):
+        if self._faults.random() < self.nav_failure_rate:
+            result = NavResult(False, "injected", self.current_pose(), 0.0, 0.0,
+                               detail=f"injected navigation failure (rate {self.nav_failure_rate:g})")
+        elif not goal_free(self.grid, goal, self.robot_radius, False, self.overhead, self.overhead_footprint):
             result = NavResult(False, "goal_not_free", self.current_pose(), 0.0, 0.0,
                                detail=f"goal ({goal.x:.2f}, {goal.y:.2f}) is not free in the map")
         else:

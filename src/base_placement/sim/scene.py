@@ -32,6 +32,8 @@ from base_placement.core.pose import Pose2D
 #: (-x when facing +y), so x = +0.078 puts the arm's plane through the grid's middle column: the
 #: goal an engineer would fix for this table, not one tuned to any result.
 BASELINE_GOAL = Pose2D(0.078, -1.35, math.pi / 2.0)
+#: The baseline goal's offsets in the table frame: across (x) and beyond the short edge (y).
+BASELINE_OFFSET = (0.078, 0.45)
 
 OBJECT_KINDS = ("box", "cylinder", "can")
 #: The largest seeded offset (m) of the target within its 20 cm cell: it stays inside the cell.
@@ -144,8 +146,10 @@ class Room:
 class Table:
     """The dining table: top slab plus four square legs, long axis along y.
 
-    ``height`` is the top surface's z, ``width`` the extent along x, ``length`` along y; legs are
-    ``leg_size`` square and inset ``leg_inset`` from the top's edges. Metres.
+    ``height`` is the top surface's z, ``width`` the extent across the table (its local x),
+    ``length`` along it (local y); legs are ``leg_size`` square and inset ``leg_inset`` from the
+    top's edges. ``centre`` (x, y) and ``yaw`` (radians, local x from map x) place it in ``map``;
+    the default is the paper's table at the origin with its long axis along map y. Metres.
     """
 
     height: float = 0.74
@@ -157,6 +161,7 @@ class Table:
     centre: tuple[float, float] = (0.0, 0.0)
     top_rgba: RGBA = (0.62, 0.45, 0.30, 1.0)
     leg_rgba: RGBA = (0.35, 0.25, 0.17, 1.0)
+    yaw: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("height", "width", "length", "top_thickness", "leg_size"):
@@ -166,30 +171,58 @@ class Table:
         if self.top_thickness >= self.height:
             raise InvalidParameterError("Table.top_thickness must be smaller than Table.height")
         object.__setattr__(self, "centre", _vec("Table.centre", self.centre, 2))
+        if not math.isfinite(self.yaw):
+            raise InvalidParameterError(f"Table.yaw must be finite, got {self.yaw!r}")
+        object.__setattr__(self, "yaw", float(self.yaw))
+
+    def to_map(self, local: np.ndarray) -> np.ndarray:
+        """Table-frame points (..., 2) (x across, y along, origin at the centre) in ``map``."""
+        local = np.asarray(local, dtype=float)
+        if self.yaw == 0.0:  # exact for the paper's table
+            return local + np.asarray(self.centre)
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        x, y = local[..., 0], local[..., 1]
+        return np.stack([self.centre[0] + c * x - s * y, self.centre[1] + s * x + c * y], axis=-1)
+
+    def to_local(self, xy: np.ndarray) -> np.ndarray:
+        """Map points (..., 2) in the table frame (inverse of :meth:`to_map`)."""
+        d = np.asarray(xy, dtype=float) - np.asarray(self.centre)
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], axis=-1)
+
+    def corners(self) -> np.ndarray:
+        """The top's corners (4, 2) in ``map``: (-x,-y), (+x,-y), (-x,+y), (+x,+y) in the table frame."""
+        hw, hl = self.width / 2, self.length / 2
+        return self.to_map(np.array([[-hw, -hl], [hw, -hl], [-hw, hl], [hw, hl]]))
 
     @property
     def bounds(self) -> tuple[float, float, float, float]:
-        """``(x_min, x_max, y_min, y_max)`` of the table top, metres."""
-        cx, cy = self.centre
-        return (cx - self.width / 2, cx + self.width / 2, cy - self.length / 2, cy + self.length / 2)
+        """``(x_min, x_max, y_min, y_max)`` of the table top in ``map`` (its axis-aligned bounding
+        box when the table is rotated), metres."""
+        if self.yaw == 0.0:
+            cx, cy = self.centre
+            return (cx - self.width / 2, cx + self.width / 2, cy - self.length / 2, cy + self.length / 2)
+        c = self.corners()
+        return (float(c[:, 0].min()), float(c[:, 0].max()), float(c[:, 1].min()), float(c[:, 1].max()))
 
     def leg_centres(self) -> np.ndarray:
-        """Leg axis positions (4, 2) in ``map``, order (-x,-y), (+x,-y), (-x,+y), (+x,+y)."""
+        """Leg axis positions (4, 2) in ``map``, order (-x,-y), (+x,-y), (-x,+y), (+x,+y) (table frame)."""
         dx = self.width / 2 - self.leg_inset - self.leg_size / 2
         dy = self.length / 2 - self.leg_inset - self.leg_size / 2
         signs = np.array([[-1, -1], [1, -1], [-1, 1], [1, 1]], dtype=float)
-        return np.asarray(self.centre) + signs * [dx, dy]
+        return self.to_map(signs * [dx, dy])
 
     def parts(self) -> tuple[Part, ...]:
         """``table_top`` and ``table_leg_0..3`` as boxes."""
         cx, cy = self.centre
         t = self.top_thickness / 2.0
         top = Part("table_top", "box", (cx, cy, self.height - t),
-                   (self.width / 2, self.length / 2, t), material="table_wood")
+                   (self.width / 2, self.length / 2, t), yaw=self.yaw, material="table_wood")
         leg_h = (self.height - self.top_thickness) / 2.0
         s = self.leg_size / 2.0
         legs = tuple(
-            Part(f"table_leg_{i}", "box", (float(x), float(y), leg_h), (s, s, leg_h), rgba=self.leg_rgba)
+            Part(f"table_leg_{i}", "box", (float(x), float(y), leg_h), (s, s, leg_h), yaw=self.yaw,
+                 rgba=self.leg_rgba)
             for i, (x, y) in enumerate(self.leg_centres())
         )
         return (top, *legs)
@@ -391,22 +424,55 @@ def cell_position(cx: int, cy: int, table: Table | None = None) -> np.ndarray:
     for name, value, hi in (("cx", cx, 2), ("cy", cy, 3)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 0 <= value <= hi:
             raise InvalidParameterError(f"cell {name} must be an integer in 0..{hi}, got {value!r}")
-    x_min, _, y_min, _ = table.bounds
-    return np.array([x_min + 0.2 + 0.2 * int(cx), y_min + 0.1 + 0.2 * int(cy), table.height])
+    if table.yaw == 0.0:
+        x_min, _, y_min, _ = table.bounds
+        return np.array([x_min + 0.2 + 0.2 * int(cx), y_min + 0.1 + 0.2 * int(cy), table.height])
+    local = np.array([-table.width / 2 + 0.2 + 0.2 * int(cx), -table.length / 2 + 0.1 + 0.2 * int(cy)])
+    return np.array([*table.to_map(local), table.height])
 
 
-def _chairs_from(spec: int | Sequence[Chair | str], rng: np.random.Generator) -> tuple[Chair, ...]:
+def baseline_goal(table: Table | None = None) -> Pose2D:
+    """The paper's baseline goal for ``table``: beyond its short edge at local y = -length/2,
+    :data:`BASELINE_OFFSET` away, facing along the table (for the paper's table:
+    :data:`BASELINE_GOAL`)."""
+    table = table or Table()
+    if table.yaw == 0.0 and table.length == Table().length and table.centre == (0.0, 0.0):
+        return BASELINE_GOAL
+    x, y = table.to_map(np.array([BASELINE_OFFSET[0], -table.length / 2 - BASELINE_OFFSET[1]]))
+    yaw = table.yaw + math.pi / 2.0
+    return Pose2D(float(x), float(y), math.atan2(math.sin(yaw), math.cos(yaw)))
+
+
+def chair_slots(table: Table) -> dict[str, tuple[float, float, float]]:
+    """:data:`CHAIR_SLOTS` for any table: the same places relative to its sides, in ``map``
+    (x, y, yaw the seated person faces)."""
+    if table == Table():
+        return dict(CHAIR_SLOTS)
+    hw, hl = table.width / 2 + 0.22, table.length / 2
+    local = {"west_south": (-hw, -hl / 2, 0.0), "west_north": (-hw, hl / 2, 0.0),
+             "east_south": (hw, -hl / 2, math.pi), "east_north": (hw, hl / 2, math.pi),
+             "north": (0.0, hl + 0.22, -math.pi / 2.0)}
+    out = {}
+    for name, (x, y, yaw) in local.items():
+        mx, my = table.to_map(np.array([x, y]))
+        out[name] = (float(mx), float(my), yaw + table.yaw)
+    return out
+
+
+def _chairs_from(spec: int | Sequence[Chair | str], rng: np.random.Generator,
+                 table: Table | None = None) -> tuple[Chair, ...]:
+    slots = chair_slots(table or Table())
     if isinstance(spec, (int, np.integer)) and not isinstance(spec, bool):
-        if not 0 <= spec <= len(CHAIR_SLOTS):
-            raise InvalidParameterError(f"chairs must be 0..{len(CHAIR_SLOTS)}, got {spec}")
-        names = sorted(CHAIR_SLOTS)
+        if not 0 <= spec <= len(slots):
+            raise InvalidParameterError(f"chairs must be 0..{len(slots)}, got {spec}")
+        names = sorted(slots)
         spec = [names[i] for i in sorted(rng.choice(len(names), size=int(spec), replace=False))]
     chairs = []
     for item in spec:
         if isinstance(item, Chair):
             chairs.append(item)
-        elif item in CHAIR_SLOTS:
-            x, y, yaw = CHAIR_SLOTS[item]
+        elif item in slots:
+            x, y, yaw = slots[item]
             chairs.append(Chair((x, y), yaw))
         else:
             raise InvalidParameterError(
@@ -424,10 +490,14 @@ def _clutter_from(spec: int | Sequence[Clutter], table: Table, keep_away: np.nda
         return items
     if not 0 <= spec <= MAX_CLUTTER:
         raise InvalidParameterError(f"clutter count must be 0..{MAX_CLUTTER}, got {spec}")
-    x_min, x_max, y_min, y_max = table.bounds
     margin = 0.08
-    candidates = rng.uniform([x_min + margin, y_min + margin], [x_max - margin, y_max - margin],
-                             size=(400, 2))
+    if table.yaw == 0.0:
+        x_min, x_max, y_min, y_max = table.bounds
+        candidates = rng.uniform([x_min + margin, y_min + margin], [x_max - margin, y_max - margin],
+                                 size=(400, 2))
+    else:
+        hw, hl = table.width / 2 - margin, table.length / 2 - margin
+        candidates = table.to_map(rng.uniform([-hw, -hl], [hw, hl], size=(400, 2)))
     chosen: list[np.ndarray] = [np.asarray(keep_away, dtype=float)]
     for xy in candidates:  # a loop over <= 400 candidate placements, not over points
         if len(chosen) > spec:
@@ -475,9 +545,38 @@ def default_scene(
     return Scene(
         table=table,
         target=target,
-        chairs=_chairs_from(chairs, rng),
+        chairs=_chairs_from(chairs, rng, table),
         clutter=_clutter_from(clutter, table, centre[:2], rng),
     )
+
+
+def random_scene(seed: int, *, max_clutter: int = 4, max_chairs: int = 3) -> Scene:
+    """A seeded scene beyond the paper's one table, for testing generality: the room's size, the
+    table's size, height, yaw and place in the room, the target's kind and place anywhere on the
+    top (6 cm from its edges), 0..``max_clutter`` clutter items and 0..``max_chairs`` chairs are
+    all drawn from ``seed``. The table keeps at least 1.2 m of floor on every side, so a robot
+    can get round it. Same seed -> same scene.
+    """
+    rng = np.random.default_rng([int(seed), 0x5CE7E])
+    room = Room(half_x=float(rng.uniform(2.5, 3.5)), half_y=float(rng.uniform(3.0, 4.0)))
+    width, length = float(rng.uniform(0.6, 1.0)), float(rng.uniform(1.0, 2.0))
+    height = float(rng.uniform(0.70, 0.78))
+    yaw = float(rng.uniform(-math.pi, math.pi))
+    for _ in range(200):  # rejection sampling of the table's place: a loop over tries, not points
+        centre = rng.uniform([-room.half_x, -room.half_y], [room.half_x, room.half_y])
+        table = Table(height=height, width=width, length=length, centre=tuple(centre), yaw=yaw)
+        c = table.corners()
+        if np.all(np.abs(c[:, 0]) <= room.half_x - 1.2) and np.all(np.abs(c[:, 1]) <= room.half_y - 1.2):
+            break
+    else:  # pragma: no cover - the room is always large enough for some place
+        raise InvalidParameterError(f"random_scene({seed}): no place for the table")
+    kind = OBJECT_KINDS[int(rng.integers(len(OBJECT_KINDS)))]
+    local = rng.uniform([-width / 2 + 0.06, -length / 2 + 0.06], [width / 2 - 0.06, length / 2 - 0.06])
+    position = np.array([*table.to_map(local), height])
+    target = GraspObject.of_kind(kind, position)
+    return Scene(room=room, table=table, target=target,
+                 chairs=_chairs_from(int(rng.integers(0, max_chairs + 1)), rng, table),
+                 clutter=_clutter_from(int(rng.integers(0, max_clutter + 1)), table, position[:2], rng))
 
 
 # -- MJCF ---------------------------------------------------------------------------------------
@@ -525,8 +624,10 @@ def scene_mjcf(scene: Scene) -> SceneMJCF:
               '<light name="fill" pos="1.5 -2 2.5" dir="-0.4 0.6 -0.7" castshadow="false" '
               'diffuse="0.25 0.25 0.25" specular="0 0 0"/>')
     floor = f'<geom name="floor" type="plane" size="{_fmt((ox, oy, 0.05))}" material="floor_mat"/>'
-    camera = (f'<camera name="overview" pos="{_fmt(OVERVIEW_EYE)}" '
-              f'xyaxes="{_fmt(look_at_xyaxes(OVERVIEW_EYE, OVERVIEW_TARGET))}" fovy="55"/>')
+    shift = np.array([*scene.table.centre, 0.0])
+    eye, target = np.asarray(OVERVIEW_EYE) + shift, np.asarray(OVERVIEW_TARGET) + shift
+    camera = (f'<camera name="overview" pos="{_fmt(eye)}" '
+              f'xyaxes="{_fmt(look_at_xyaxes(eye, target))}" fovy="55"/>')
     walls = "".join(p.mjcf_geom() for p in scene.room.parts())
     table = '<body name="table">' + "".join(p.mjcf_geom() for p in scene.table.parts()) + "</body>"
     chairs = "".join(
@@ -543,9 +644,8 @@ def _table_in_view(eye: np.ndarray, table: Table, fovy_deg: float, width: int, h
                    margin: float) -> np.ndarray:
     """For cameras at ``eye`` (N, 3) aimed at the table-top centre: do the four top corners and
     points 0.15 m above them project inside the image, ``margin`` (fraction) from its border?"""
-    x0, x1, y0, y1 = table.bounds
     z = table.height
-    pts = np.array([[x, y, zz] for x in (x0, x1) for y in (y0, y1) for zz in (z, z + 0.15)])
+    pts = np.array([[x, y, zz] for x, y in table.corners() for zz in (z, z + 0.15)])
     centre = np.array([*table.centre, z])
     fwd = centre - eye
     fwd /= np.linalg.norm(fwd, axis=1, keepdims=True)
@@ -565,7 +665,7 @@ def start_pose(seed: int = 0, scene: Scene | None = None, *, distance: tuple[flo
                camera_height: float = 1.05, fovy_deg: float = 45.0, width: int = 640,
                height: int = 480, clearance: float = 0.4) -> Pose2D:
     """A seeded start pose ``distance`` metres from the table centre, off the short edge y = y_min
-    (bearing -90 deg +- 30 deg) or a long side (0 or 180 deg +- 30 deg), facing the table centre
+    (bearing -90 deg +- 30 deg in the table's frame) or a long side (0 or 180 deg +- 30 deg), facing the table centre
     (+- 0.1 rad seeded), at least ``clearance`` m from walls and chairs, with no chair back below a line
     of sight to the table's corners, and chosen so that a head
     camera at ``camera_height`` aimed at the table-top centre sees the whole table top (all
@@ -574,7 +674,7 @@ def start_pose(seed: int = 0, scene: Scene | None = None, *, distance: tuple[flo
     scene = scene or Scene()
     rng = np.random.default_rng(seed)
     n = 512
-    side = rng.choice(np.array([-math.pi / 2, 0.0, math.pi]), size=n, p=[0.5, 0.25, 0.25])
+    side = scene.table.yaw + rng.choice(np.array([-math.pi / 2, 0.0, math.pi]), size=n, p=[0.5, 0.25, 0.25])
     theta = side + rng.uniform(-math.pi / 6, math.pi / 6, size=n)
     r = rng.uniform(distance[0], distance[1], size=n)
     noise = rng.uniform(-0.1, 0.1, size=n)
@@ -582,8 +682,7 @@ def start_pose(seed: int = 0, scene: Scene | None = None, *, distance: tuple[flo
     xy = np.stack([cx + r * np.cos(theta), cy + r * np.sin(theta)], axis=1)
     room = scene.room
     ok = (np.abs(xy[:, 0]) <= room.half_x - clearance) & (np.abs(xy[:, 1]) <= room.half_y - clearance)
-    x0, x1, y0, y1 = scene.table.bounds
-    sight = np.array([[x0, y0], [x0, y1], [x1, y0], [x1, y1], [cx, cy]])  # (5, 2) lines of sight
+    sight = np.vstack([scene.table.corners(), [[cx, cy]]])  # (5, 2) lines of sight
     for chair in scene.chairs:
         ok &= np.linalg.norm(xy - np.asarray(chair.position), axis=1) >= clearance + 0.3
         # Only a chair's back rises into the view; it occludes when a line of sight (from the

@@ -16,7 +16,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
@@ -24,11 +24,14 @@ from base_placement.core import validate
 from base_placement.core.errors import InvalidParameterError
 from base_placement.core.executor import Attempt, PickOutcome, pick_with_fallback
 from base_placement.core.params import PlannerParams
-from base_placement.core.planner import PlacementPlan, plan_placements
+from base_placement.core.planner import REASONS, PlacementPlan, plan_placements
 from base_placement.core.pose import Pose2D
 from base_placement.core.regions import influence_radius
 from base_placement.depth_noise import DepthNoise
 from base_placement.perception.cloud_filter import remove_sparse_points
+
+if TYPE_CHECKING:
+    from base_placement.sim.scene import Scene
 
 #: Neighbourhood (m) of the sparse-point filter applied to the capture before planning.
 SPARSE_RADIUS = 0.03
@@ -52,6 +55,13 @@ class DemoConfig:
     the table, seen only by the camera) vary the scene; ``depth_noise`` names the head camera's
     depth model (:data:`~base_placement.depth_noise.DEPTH_NOISE_PROFILES`: ``structured-light``,
     the default, or ``none`` for perfect depth).
+
+    For experiments beyond the paper: ``scene`` replaces the scene the cell fields describe (a
+    :class:`~base_placement.sim.scene.Scene`, e.g. :func:`~base_placement.sim.scene.random_scene`;
+    ``cell`` is then only a label); ``checks`` restricts Algorithm 1's checks (ablations:
+    ``("map",)`` without the RGB-D checks, ``("body", "arm")`` without the map);
+    ``fallback=False`` gives up after the first failed navigation; ``nav_failure_rate`` makes
+    each navigation goal fail with that probability (seeded).
     """
 
     cell: tuple[int, int] = (1, 0)
@@ -66,6 +76,10 @@ class DemoConfig:
     chairs: int = 0
     clutter: int = 0
     depth_noise: str = "structured-light"
+    scene: Scene | None = None
+    checks: tuple[str, ...] = REASONS
+    fallback: bool = True
+    nav_failure_rate: float = 0.0
 
     def __post_init__(self) -> None:
         DepthNoise.profile(self.depth_noise)  # raises a named error for an unknown model
@@ -85,9 +99,23 @@ class DemoConfig:
                 f"localization_noise must be (metres, radians), got {self.localization_noise!r}")
         validate.real(noise[0], "localization_noise (m)", minimum=0.0, maximum=MAX_NOISE_M)
         validate.real(noise[1], "localization_noise (rad)", minimum=0.0, maximum=MAX_NOISE_RAD)
-        # The scene description is pure data: building it checks cell, kind, chairs, clutter, jitter.
-        default_scene(cell=self.cell, object_kind=self.object_kind, chairs=self.chairs,
-                      clutter=self.clutter, seed=self.seed, jitter=self.object_jitter)
+        validate.real(self.nav_failure_rate, "nav_failure_rate", minimum=0.0, maximum=1.0)
+        unknown = sorted(set(self.checks) - set(REASONS))
+        if unknown:
+            raise InvalidParameterError(f"unknown planner check(s): {', '.join(unknown)}")
+        if self.scene is None:
+            # The scene description is pure data: building it checks cell, kind, chairs, clutter, jitter.
+            default_scene(cell=self.cell, object_kind=self.object_kind, chairs=self.chairs,
+                          clutter=self.clutter, seed=self.seed, jitter=self.object_jitter)
+
+    def build_scene(self):
+        """The :class:`~base_placement.sim.scene.Scene` this run uses."""
+        from base_placement.sim.scene import default_scene
+
+        if self.scene is not None:
+            return self.scene
+        return default_scene(cell=self.cell, object_kind=self.object_kind, chairs=self.chairs,
+                             clutter=self.clutter, seed=self.seed, jitter=self.object_jitter)
 
 
 @dataclass(frozen=True)
@@ -171,13 +199,12 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
     from base_placement.sim import camera as sim_camera
     from base_placement.sim.mapping import occupancy_grid
     from base_placement.sim.robot import SimRobot
-    from base_placement.sim.scene import BASELINE_GOAL, default_scene, start_pose
+    from base_placement.sim.scene import baseline_goal, start_pose
     from base_placement.sim.world import build_world
 
     stage = _Stages(on_stage)
     with stage("scene"):
-        scene = default_scene(cell=config.cell, object_kind=config.object_kind, chairs=config.chairs,
-                              clutter=config.clutter, seed=config.seed, jitter=config.object_jitter)
+        scene = config.build_scene()
         start = start_pose(config.seed, scene)
         world = build_world(scene, robot_start=start, seed=config.seed)
     # Until perception lands the object's pose and size come from the simulator; the pickup is
@@ -188,7 +215,8 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
         grid = occupancy_grid(world)
         robot = SimRobot(world, grid, seed=config.seed, localization_noise=config.localization_noise,
                          pickup_kwargs={"object_size": tuple(float(v) for v in scene.target.size)},
-                         depth_noise=DepthNoise.profile(config.depth_noise))
+                         depth_noise=DepthNoise.profile(config.depth_noise),
+                         nav_failure_rate=config.nav_failure_rate)
     with stage("capture"):
         robot.look_at(_table_centre(scene))
         frame = robot.capture()
@@ -199,11 +227,13 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
     with stage("plan"):
         plan = plan_placements(object_position=obj, object_size=size, cloud=cloud, grid=grid,
                                params=config.params)
-    candidates = plan.candidates if config.approach == "proposed" else [BASELINE_GOAL]
+        if tuple(config.checks) != REASONS:
+            plan = plan.with_checks(config.checks)
+    candidates = plan.candidates if config.approach == "proposed" else [baseline_goal(scene.table)]
     with stage("execute"):
         retry = frozenset({"unreachable"}) if config.retry_unreachable else frozenset()
         outcome = pick_with_fallback(candidates, obj, robot, retry_pickup_reasons=retry,
-                                     on_attempt=on_attempt)
+                                     fallback=config.fallback, on_attempt=on_attempt)
 
     figures: list[str] = []
     figure_error = None

@@ -1,0 +1,56 @@
+"""One trial of a campaign: a scene, an approach, a seed, through the one simulated pipeline."""
+
+from __future__ import annotations
+
+import time
+
+from base_placement.campaign.scenarios import build_scene, unit_cell
+from base_placement.campaign.spec import CampaignSpec, TrialKey
+
+#: Fields of a record that measure time; everything else is a function of the spec and the key.
+TIMING_FIELDS = ("timings_s", "wall_s")
+
+
+def run_trial(spec: CampaignSpec, key: TrialKey) -> dict:
+    """Run one trial and return its record (plain JSON data; see :data:`TIMING_FIELDS`)."""
+    from base_placement.core.params import PlannerParams
+    from base_placement.sim.workflow import DemoConfig, run_demo
+
+    t0 = time.perf_counter()
+    approach = spec.approach(key.approach)
+    scene = build_scene(spec.scenario, key.unit, key.seed, object_kind=spec.object_kind,
+                        jitter=spec.object_jitter,
+                        scene_seed=spec.scene_seed(key.unit) if spec.scenario == "random" else None)
+    params = dict(spec.params)
+    if approach.distance_step is not None:
+        params["distance_step"] = approach.distance_step
+    cell = unit_cell(key.unit) or (1, 0)
+    config = DemoConfig(cell=cell, seed=key.seed, params=PlannerParams.from_dict(params),
+                        localization_noise=tuple(spec.localization_noise), object_jitter=spec.object_jitter,
+                        object_kind=scene.target.kind, depth_noise=spec.depth_noise,
+                        nav_failure_rate=spec.nav_failure_rate, scene=scene,
+                        **approach.demo_options(), **dict(spec.demo))
+    report = run_demo(config)
+    outcome = report.outcome
+    used = next((a for a in reversed(outcome.attempts) if a.navigated), None)
+    pickup = outcome.pickup_result
+    return {
+        **key.as_dict(),
+        "scenario": spec.scenario,
+        "success": bool(outcome.success),
+        "failure_reason": outcome.failure_reason,
+        "attempts": len(outcome.attempts),
+        "navigation_failures": sum(not a.navigated for a in outcome.attempts),
+        "candidates": len(report.plan.candidates),
+        "stand_point": used.goal.as_dict() if used is not None else None,
+        "grasp": getattr(pickup, "grasp", None),
+        "object": {"kind": scene.target.kind, "position": [round(float(v), 6) for v in report.object_position],
+                   "source": report.object_source},
+        "selected": getattr(report, "selected_object", None),
+        "scene": {"table": {"width": scene.table.width, "length": scene.table.length,
+                            "height": scene.table.height, "yaw": scene.table.yaw,
+                            "centre": list(scene.table.centre)},
+                  "clutter": len(scene.clutter), "chairs": len(scene.chairs)},
+        "timings_s": {k: round(v, 4) for k, v in report.timings_s.items()},
+        "wall_s": round(time.perf_counter() - t0, 4),
+    }

@@ -1,0 +1,111 @@
+"""``base-placement sim experiment``: experiment campaigns over approaches, scenarios and faults."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import typer
+from rich.table import Table
+
+from base_placement.cli.options import CONFIG_OPTION, DEPTH_NOISE_OPTION, JSON_OPTION, OBJECT_OPTION
+from base_placement.cli.output import err, out, print_json
+from base_placement.cli.usage import flag_names
+from base_placement.sim.scene import MAX_JITTER
+
+#: Words the campaign's messages use for its options.
+EXPERIMENT_FLAGS = {"localization_noise": "--localization-noise", "jitter": "--jitter",
+                    "kind": "--object", "seed": "--seed", "trials": "--trials",
+                    "depth_noise": "--depth-noise", "nav_failure_rate": "--nav-failure-rate"}
+
+
+def experiment_command(
+    scenario: str = typer.Option("paper", "--scenario", help="paper (the paper's empty table), clutter (items around the target, chairs) or random (a new table and room per scene)."),
+    approaches: str = typer.Option("proposed,baseline", "--approaches", help="Comma list: proposed, baseline, proposed-nocloud, proposed-nomap, proposed-nofallback, proposed+retry, proposed+fine."),
+    cells: str = typer.Option("all", "--cells", help="Cells of the paper and clutter scenarios: all or 'x,y;x,y'."),
+    scenes: int = typer.Option(100, "--scenes", min=1, help="Scenes of the random scenario."),
+    trials: int = typer.Option(5, "--trials", min=1, max=10_000, help="Trials per cell (or scene) and approach (the paper: 5)."),
+    seed: int = typer.Option(0, "--seed", help="Campaign seed; each trial's seed derives from it, the scenario, the cell or scene and the trial index (shared by the approaches: paired)."),
+    localization_noise: tuple[float, float] = typer.Option((0.02, 0.02), "--localization-noise", help="Std of the final-pose error after navigation: metres, radians."),
+    jitter: float = typer.Option(0.03, "--jitter", min=0.0, max=MAX_JITTER, help="Half-width (m) of the object's seeded offset within its cell."),
+    object_kind: str = OBJECT_OPTION,
+    depth_noise: str = DEPTH_NOISE_OPTION,
+    nav_failure_rate: float = typer.Option(0.0, "--nav-failure-rate", min=0.0, max=1.0, help="Each navigation goal fails with this probability (seeded)."),
+    config_path: Path | None = CONFIG_OPTION,
+    workers: int = typer.Option(os.cpu_count() or 1, "--workers", min=1, max=256, help="Parallel worker processes (default: the CPU count); results do not depend on it."),
+    engine: str = typer.Option("local", "--engine", help="local (processes on this machine) or ray (Ray tasks; pip install 'base-placement[ray]')."),
+    address: str | None = typer.Option(None, "--address", help="Ray cluster address for --engine ray (default: a local Ray instance)."),
+    resume: bool = typer.Option(False, "--resume", help="Continue an interrupted run in the same --out: finished trials are kept."),
+    out_dir: Path = typer.Option(Path("out/experiment"), "--out", help="Directory for results.jsonl, summary.json, table.md, heatmap.png."),
+    as_json: bool = JSON_OPTION,
+) -> None:
+    """Experiment campaigns in simulation: approaches x scenario x cells/scenes x trials, paired seeds."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    from base_placement.campaign.approaches import parse_approaches
+    from base_placement.campaign.runner import run_campaign
+    from base_placement.campaign.scenarios import parse_cells
+    from base_placement.campaign.spec import CampaignSpec
+    from base_placement.depth_noise import DepthNoise
+    from base_placement.io import validate as files
+    from base_placement.io.config import load_params_dict, params_with_overrides
+
+    with flag_names(EXPERIMENT_FLAGS):
+        chosen = parse_approaches(approaches)
+        params_with_overrides(config_path, {})  # validated now; the spec keeps the plain values
+        params = load_params_dict(config_path) if config_path else {}
+        DepthNoise.profile(depth_noise)
+        from base_placement.sim.scene import GraspObject
+
+        GraspObject.of_kind(object_kind, (0.0, 0.0, 0.74))  # names a bad --object
+        spec = CampaignSpec(approaches=tuple(a.name for a in chosen), scenario=scenario,
+                            cells=parse_cells(cells) if scenario != "random" else (),
+                            scenes=scenes if scenario == "random" else 0, trials=trials, seed=seed,
+                            localization_noise=tuple(localization_noise), object_jitter=jitter,
+                            depth_noise=depth_noise, nav_failure_rate=nav_failure_rate,
+                            object_kind=object_kind, params=params)
+        files.output_dir(out_dir, "--out")
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TimeElapsedColumn(), TimeRemainingColumn(), console=err, transient=True) as progress:
+        task = progress.add_task(f"{spec.scenario} campaign", total=spec.n_trials)
+
+        def advance(rec: dict) -> None:
+            verdict = "ok" if rec["success"] else rec["failure_reason"]
+            progress.update(task, advance=1,
+                            description=f"{rec['unit']} #{rec['trial']} {rec['approach']}: {verdict}")
+
+        result = run_campaign(spec, out_dir, workers=workers, engine=engine, address=address,
+                              resume=resume, on_record=advance)
+        if result.resumed:
+            progress.update(task, completed=spec.n_trials)
+    doc = result.as_dict()
+    if as_json:
+        print_json(doc)
+        return
+    _print_summary(result)
+
+
+def _print_summary(result) -> None:
+    spec, summary = result.spec, result.summary
+    table = Table(title=f"{spec.scenario}: successes per {'scene' if spec.scenario == 'random' else 'cell'} "
+                        f"({spec.trials} trials each)")
+    table.add_column("cell" if spec.scenario != "random" else "scene")
+    for a in spec.approaches:
+        table.add_column(a, justify="right")
+    if len(spec.units) <= 40:
+        for u in spec.units:
+            table.add_row(u, *[f"{summary[a]['per_unit'].get(u, {}).get('successes', 0)}/"
+                               f"{summary[a]['per_unit'].get(u, {}).get('trials', 0)}" for a in spec.approaches])
+    table.add_row("total", *[f"{summary[a]['successes']}/{summary[a]['trials']}" for a in spec.approaches])
+    out.print(table)
+    for a in spec.approaches:
+        s = summary[a]
+        lo, hi = s["ci95"]
+        reasons = ", ".join(f"{k} {v}" for k, v in s["failure_reasons"].items()) or "none"
+        out.print(f"{a}: {s['successes']}/{s['trials']} ({100 * (s['rate'] or 0):.1f} %, 95 % CI "
+                  f"{100 * lo:.0f}-{100 * hi:.0f} %); failures: {reasons}")
+    rate = f", {60 * result.ran / result.wall_s:.1f} trials/min" if result.ran and result.wall_s > 0 else ""
+    out.print(f"{result.ran} trials run in {result.wall_s:.1f} s{rate}"
+              + (f"; {result.resumed} kept from the earlier run" if result.resumed else ""))
+    for f in result.files:
+        out.print(f"wrote {f}")
