@@ -185,9 +185,9 @@ def test_usage_errors_are_one_line(capsys, argv, needle):
     refused(argv, capsys, needle)
 
 
-@pytest.mark.parametrize("argv", [["sim", "experiment", "--cell", "9", "9"], ["demo", "--cell", "0", "7"],
+@pytest.mark.parametrize("argv", [["sim", "experiment", "--cells", "9,9"], ["demo", "--cell", "0", "7"],
                                   ["demo", "--object", "spoon"], ["demo", "--localization-noise", "-1", "0"],
-                                  ["sim", "experiment", "--approach", "neither"],
+                                  ["sim", "experiment", "--approaches", "neither"],
                                   ["sim", "export", "--out", "exported", "--cell", "3", "0"]])
 def test_nothing_is_created_before_inputs_are_valid(tmp_path, monkeypatch, capsys, argv):
     monkeypatch.chdir(tmp_path)

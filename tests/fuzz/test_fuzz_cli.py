@@ -41,13 +41,13 @@ def _stub(*args, **kwargs):
 @pytest.fixture()
 def no_simulation(monkeypatch):
     import base_placement.cli.bench as bench
-    import base_placement.sim.experiment as experiment
+    import base_placement.campaign.runner as campaign
     import base_placement.sim.export as export
     import base_placement.sim.workflow as workflow
 
     monkeypatch.setattr(workflow, "run_demo", _stub)
     monkeypatch.setattr(export, "export_scene", _stub)
-    monkeypatch.setattr(experiment, "run_experiment", _stub)
+    monkeypatch.setattr(campaign, "run_campaign", _stub)
     monkeypatch.setattr(bench, "run_benchmark", _stub)
 
 
@@ -112,12 +112,15 @@ SIM_COMMANDS = {
     "demo": ["--cell", "--approach", "--seed", "--localization-noise", "--jitter", "--object",
              "--chairs", "--clutter", "--depth-noise", "--config", "--out"],
     "sim export": ["--cell", "--seed", "--depth-noise", "--out"],
-    "sim experiment": ["--trials", "--approach", "--cell", "--seed", "--localization-noise", "--jitter",
-                       "--object", "--chairs", "--clutter", "--depth-noise", "--config", "--out"],
+    "sim experiment": ["--trials", "--approaches", "--cells", "--scenario", "--scenes", "--seed",
+                       "--localization-noise", "--jitter", "--object", "--depth-noise",
+                       "--nav-failure-rate", "--workers", "--engine", "--address", "--config", "--out"],
     "bench": ["--repeats", "--reference-repeats", "--seed"],
 }
 WORDS = st.one_of(flag_number, st.sampled_from(["box", "spoon", "both", "proposed", "baseline", "none",
-                                                 "structured-light", "--json", "--help-me", "x"]))
+                                                 "structured-light", "--json", "--help-me", "x",
+                                                 "paper", "clutter", "random", "0,0", "1,2;9,9", "all",
+                                                 "proposed,proposed-nomap", "local", "ray"]))
 
 
 @fuzz(60)
