@@ -36,7 +36,7 @@ def test_bad_rows_name_file_and_line(tmp_path, bad, message):
 
 
 def test_missing_and_empty(tmp_path):
-    with pytest.raises(FileFormatError, match="no such file"):
+    with pytest.raises(FileFormatError, match="not found"):
         load_keypoint_csv(tmp_path / "none.csv", 3)
     (tmp_path / "e.csv").write_text("\n")
     with pytest.raises(FileFormatError, match="no data rows"):

@@ -15,7 +15,11 @@ from rich.table import Table
 
 from base_placement.cli.options import JSON_OPTION
 from base_placement.cli.output import err, out, print_json, styled
+from base_placement.cli.usage import flag_names
 from base_placement.core.errors import FileFormatError, InvalidParameterError
+from base_placement.io import validate as files
+from base_placement.io.quiet import captured_c_output
+from base_placement.io.validate import FIGURE_SUFFIXES
 
 gesture_app = typer.Typer(help="Hand gestures: Scan (open palm), Point, Stop (fist).",
                           invoke_without_command=True)
@@ -33,8 +37,7 @@ def _classifier(model: Path | None):
 def _load_image(path: Path) -> np.ndarray:
     from PIL import Image, UnidentifiedImageError
 
-    if not path.is_file():
-        raise FileFormatError(f"--image {path}: no such file")
+    files.input_file(path, "--image")
     try:
         with Image.open(path) as img:
             return np.asarray(img.convert("RGB"))
@@ -91,13 +94,14 @@ def gesture_command(
     boxes = _boxes(box)
     if figure is not None and image is None:
         raise InvalidParameterError("--figure needs --image")
-    if figure is not None and not figure.parent.is_dir():
-        raise FileFormatError(f"--figure {figure}: directory {figure.parent} does not exist")
-    classifier = _classifier(model)
-    if image is not None:
-        _run_image(image, boxes, figure, classifier, mirrored, as_json)
-    else:
-        _run_video(video, boxes, classifier, mirrored, stable, window, timeout, as_json)
+    if figure is not None:
+        files.output_file(figure, "--figure", FIGURE_SUFFIXES)
+    with flag_names({"timeout_s": "--timeout", "stable": "--stable", "window": "--window"}):
+        classifier = _classifier(model)
+        if image is not None:
+            _run_image(image, boxes, figure, classifier, mirrored, as_json)
+        else:
+            _run_video(video, boxes, classifier, mirrored, stable, window, timeout, as_json)
 
 
 def _run_image(path: Path, boxes, figure, classifier, mirrored: bool, as_json: bool) -> None:
@@ -138,14 +142,16 @@ def _video_frames(path: Path, detector, classifier):
 
     from base_placement.gesture.selection import ClassifiedHand, GestureFrame
 
-    cap = cv2.VideoCapture(str(path))
+    with captured_c_output():  # FFmpeg's complaints about a bad file: the error below says it
+        cap = cv2.VideoCapture(str(path))
     if not cap.isOpened():
         raise FileFormatError(f"--video {path}: cannot be opened as a video")
     fps = cap.get(cv2.CAP_PROP_FPS) or 30.0
     try:
         index = 0
         while True:
-            ok, bgr = cap.read()
+            with captured_c_output():
+                ok, bgr = cap.read()
             if not ok:
                 break
             t = index / fps
@@ -166,8 +172,7 @@ def _run_video(path: Path, boxes, classifier, mirrored, stable, window, timeout,
     from base_placement.gesture.landmarks import HandDetector
     from base_placement.gesture.selection import SelectionLoop
 
-    if not path.is_file():
-        raise FileFormatError(f"--video {path}: no such file")
+    files.input_file(path, "--video")
     if stable > window:
         raise InvalidParameterError(f"--stable {stable} must not exceed --window {window}")
     size = [0, 0]

@@ -87,6 +87,10 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:  # a path the user gave cannot be read or written
         fail(f"{exc.strerror or exc}: {exc.filename}" if exc.filename else str(exc))
         return EXIT_USAGE
+    except UnicodeDecodeError as exc:  # a text reader given a binary file, wherever it reads
+        fail(f"an input is not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at offset {exc.start}); "
+             "is one of the files given binary or in another encoding?")
+        return EXIT_USAGE
     except MemoryError:
         fail("out of memory: an input is too large for this machine")
         return EXIT_USAGE

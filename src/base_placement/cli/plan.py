@@ -70,6 +70,10 @@ def candidates_table(rows: list[dict], ranked: bool) -> Table:
     return table
 
 
+#: The largest ROS time (s): stamps are unsigned 64-bit nanoseconds.
+ROS_TIME_MAX_S = (2**64 - 1) / 1e9
+
+
 def load_inputs(map_path: Path | None, cloud_path: Path | None, bag: Path | None, *,
                 map_topic: str, cloud_topic: str, at: float | None,
                 tf_tolerance: float) -> tuple[OccupancyGrid, np.ndarray, dict | None]:
@@ -81,10 +85,9 @@ def load_inputs(map_path: Path | None, cloud_path: Path | None, bag: Path | None
         return load_map(map_path), load_cloud(cloud_path), None
     if map_path is not None or cloud_path is not None:
         raise InvalidInputError("--bag replaces --map and --cloud; give one or the other")
-    if at is not None and not math.isfinite(at):
-        raise InvalidInputError(f"--at must be a finite time in seconds, got {at}")
-    if not (math.isfinite(tf_tolerance) and tf_tolerance >= 0):
-        raise InvalidInputError(f"--tf-tolerance must be >= 0 seconds, got {tf_tolerance}")
+    if at is not None:  # ROS time: unsigned 64-bit nanoseconds
+        validate.real(at, "--at (seconds, ROS time)", minimum=0.0, maximum=ROS_TIME_MAX_S)
+    validate.real(tf_tolerance, "--tf-tolerance (seconds)", minimum=0.0, maximum=ROS_TIME_MAX_S)
     from base_placement.ros.bag import read_bag_scene
 
     scene = read_bag_scene(bag, map_topic=map_topic, cloud_topic=cloud_topic,

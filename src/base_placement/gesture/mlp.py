@@ -8,6 +8,7 @@ standardisation ``mean`` and ``std``, ``labels``, ``feature_version`` and ``thre
 
 from __future__ import annotations
 
+import zipfile
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
@@ -98,7 +99,7 @@ class GestureClassifier:
         try:
             with np.load(path, allow_pickle=False) as z:
                 d = {k: z[k] for k in z.files}
-        except (OSError, ValueError) as exc:
+        except (OSError, ValueError, EOFError, TypeError, AttributeError, zipfile.BadZipFile) as exc:
             raise FileFormatError(f"gesture model {path}: not a readable .npz ({exc})") from exc
         try:
             version = int(d["feature_version"])
@@ -112,6 +113,8 @@ class GestureClassifier:
                        tuple(str(s) for s in d["labels"]), float(d["threshold"]))
         except KeyError as exc:
             raise FileFormatError(f"gesture model {path}: missing array {exc}") from exc
+        except (TypeError, ValueError) as exc:  # arrays of the wrong kind or shape
+            raise FileFormatError(f"gesture model {path}: malformed arrays ({exc})") from None
         except InvalidInputError as exc:
             raise FileFormatError(f"gesture model {path}: {exc}") from exc
 
