@@ -4,8 +4,10 @@ For every cell of the paper's grid and several seeds: the target in the cell, se
 the table (2-5 items, so 3-6 objects), the robot at its seeded start pose looking at the table,
 one head-camera capture; the detections are the simulator's true boxes of every object in view
 (so this measures the gesture chain alone: operator placement, landmarks with noise, classifier,
-selection loop, pointing ray). Prints the success rate and the failure reasons. Run:
-    PYTHONPATH=src MUJOCO_GL=egl python tests/sim/measure_operator.py [seeds per cell]
+selection loop, pointing ray), or with ``--perception`` the objects that
+:func:`~base_placement.perception.detect_objects` finds in the structured-light depth. Prints the
+success rate and the failure reasons. Run:
+    PYTHONPATH=src MUJOCO_GL=egl python tests/sim/measure_operator.py [seeds per cell] [--perception]
 """
 
 from __future__ import annotations
@@ -30,7 +32,11 @@ class _Box:
         self.bbox = tuple(float(v) for v in bbox)
 
 
-def main(seeds: int = 3) -> None:
+def main(seeds: int = 3, perception: bool = False) -> None:
+    from base_placement.core.camera import PinholeCamera
+    from base_placement.depth_noise import DepthNoise
+    from base_placement.perception import detect_objects
+
     classifier = GestureClassifier.default()
     reasons: Counter[str] = Counter()
     objects = []
@@ -43,19 +49,27 @@ def main(seeds: int = 3) -> None:
                 scene = default_scene(cell=(cx, cy), clutter=int(rng.integers(2, 6)), seed=seed, jitter=0.03)
                 world = build_world(scene, robot_start=start_pose(seed, scene), seed=seed)
                 cam.look_at(world, [*scene.table.centre, scene.table.height])
-                frame = cam.capture(world)
-                truth = object_boxes(frame.segmentation, movable_geoms(world, scene))
-                dets = [_Box(b) for b in truth if np.all(np.isfinite(b))]
+                if perception:
+                    frame = cam.capture(world, noise=DepthNoise.profile("structured-light"),
+                                        rng=np.random.default_rng([seed, 2]))
+                    dets = list(detect_objects(frame.rgb, frame.depth,
+                                               PinholeCamera(frame.intrinsics, frame.T_map_camera)).objects)
+                else:
+                    frame = cam.capture(world)
+                    truth = object_boxes(frame.segmentation, movable_geoms(world, scene))
+                    dets = [_Box(b) for b in truth if np.all(np.isfinite(b))]
                 objects.append(len(dets))
                 got = operator_selects(world, scene, frame, dets, np.random.default_rng([seed, 1]),
                                        classifier=classifier)
                 reasons["ok" if got.intended else got.failure] += 1
                 n += 1
     ok = reasons.pop("ok", 0)
+    print(f"detections: {'perception (detect_objects)' if perception else 'true boxes'}")
     print(f"{ok}/{n} selections picked the intended object ({100 * ok / n:.1f} %), "
           f"{np.mean(objects):.1f} objects in view on average")
     print("failures:", dict(reasons) or "none")
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 3)
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    main(int(args[0]) if args else 3, perception="--perception" in sys.argv)

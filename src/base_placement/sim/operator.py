@@ -376,8 +376,7 @@ def box_iou(a, b) -> float:
 @dataclass(frozen=True, eq=False)
 class SceneGesture:
     """The operator's selection in a simulated scene: the loop's outcome, whether the selected
-    detection is the intended object (its box overlaps the target's true box best, IoU >= 0.3),
-    and the true boxes (K, 4) of the movable things on the table (the target's first)."""
+    detection is the intended object (:func:`is_intended`), and the true boxes (K, 4) of the movable things on the table (the target's first)."""
 
     selection: GestureSelection | None
     truth_boxes: np.ndarray
@@ -422,6 +421,16 @@ def operator_selects(world, scene, capture, detections: Sequence, rng: np.random
         return SceneGesture(None, truth, False, "no_pointing_view")
     if not sel.result.selected:
         return SceneGesture(sel, truth, False, "no_selection")
-    ok = box_iou(sel.result.detection.bbox if hasattr(sel.result.detection, "bbox") else sel.result.detection,
-                 truth[0]) >= 0.3
+    ok = is_intended(sel.result.detection, capture.segmentation, movable_geoms(world, scene)[0], truth[0])
     return SceneGesture(sel, truth, ok, None if ok else "wrong_object")
+
+
+def is_intended(detection, segmentation: np.ndarray, target_geom: int, target_box) -> bool:
+    """Whether a detection is the target: most of its mask's pixels are the target's in the
+    simulator's segmentation (as perception's evaluation matches), or, for a detection with no
+    mask, its box overlaps the target's true box with IoU >= 0.3."""
+    mask = getattr(detection, "mask", None)
+    if mask is not None and np.shape(mask) == np.shape(segmentation) and np.any(mask):
+        return bool(np.mean(np.asarray(segmentation)[np.asarray(mask, bool)] == target_geom) > 0.5)
+    box = detection.bbox if hasattr(detection, "bbox") else detection
+    return box_iou(box, target_box) >= 0.3
