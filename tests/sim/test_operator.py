@@ -48,7 +48,7 @@ def test_operator_selects_the_intended_object_among_three(table_scene, target):
     classifier = GestureClassifier.default()
     for trial in range(2):
         rng = np.random.default_rng([7, target, trial])
-        sel = select_by_gesture(view, positions[target], boxes, target, scene.table.bounds,
+        sel = select_by_gesture(view, positions[target], boxes, target, scene.table,
                                 detect=lambda: [tuple(b) for b in boxes], rng=rng, classifier=classifier)
         r = sel.result
         assert r.status == "selected", (r.reason, sel.labels)
@@ -61,7 +61,7 @@ def test_exact_image_ray_goes_through_the_target_first(table_scene):
     scene, view, boxes, positions = table_scene
     for target in range(3):
         rng = np.random.default_rng(target)
-        op = place_operator(view, positions[target], boxes, target, scene.table.bounds, rng)
+        op = place_operator(view, positions[target], boxes, target, scene.table, rng)
         assert op.margin_deg >= 3.0
         frames = operator_frames(op, view, positions[target], rng, noise=False)
         point = [f for f in frames if f.phase == "point"]
@@ -69,8 +69,8 @@ def test_exact_image_ray_goes_through_the_target_first(table_scene):
         for f in point:
             assert select_target(pointing_ray(f.landmarks), boxes, view.size) == target
         # the operator stands beside the table, not on it
-        x0, x1, y0, y1 = scene.table.bounds
-        assert not (x0 < op.stand[0] < x1 and y0 < op.stand[1] < y1)
+        local = scene.table.to_local(op.stand)
+        assert abs(local[0]) > scene.table.width / 2 + 0.25 or abs(local[1]) > scene.table.length / 2 + 0.25
 
 
 def test_impossible_geometry_is_reported(table_scene):
@@ -78,7 +78,7 @@ def test_impossible_geometry_is_reported(table_scene):
     # a box covering the whole image in front of every other one: no ray reaches the target first
     blocker = np.vstack([boxes, [0, 0, view.size[0], view.size[1]]])
     with pytest.raises(NoPointingViewError):
-        place_operator(view, positions[0], blocker, 0, scene.table.bounds, np.random.default_rng(0))
+        place_operator(view, positions[0], blocker, 0, scene.table, np.random.default_rng(0))
 
 
 def test_operator_selects_in_a_captured_scene_and_flags_wrong_objects(table_scene):
@@ -102,3 +102,14 @@ def test_operator_selects_in_a_captured_scene_and_flags_wrong_objects(table_scen
     missed = operator_selects(world, scene, frame, dets[:2], np.random.default_rng(3))
     assert not missed.intended and missed.failure in ("wrong_object", "no_selection")
     assert box_iou((0, 0, 10, 10), (5, 0, 15, 10)) == pytest.approx(1 / 3)
+
+
+def test_stand_spots_ring_a_rotated_table():
+    from base_placement.sim.operator import _stand_candidates
+    from base_placement.sim.scene import Table
+
+    table = Table(centre=(1.0, -0.5), yaw=0.7)
+    spots = _stand_candidates(table, np.random.default_rng(0), n=200)
+    local = table.to_local(spots)
+    outside = np.maximum(np.abs(local[:, 0]) - table.width / 2, np.abs(local[:, 1]) - table.length / 2)
+    assert np.all((outside >= 0.299) & (outside <= 0.451))

@@ -145,24 +145,17 @@ def open_palm(shape: HandShape, pose: HandPose, left: bool, palm_centre: np.ndar
     return (local - centre) @ R.T + palm_centre
 
 
-def _stand_candidates(table_bounds: tuple[float, float, float, float], rng: np.random.Generator,
-                      n: int = 96) -> np.ndarray:
-    """Seeded standing spots (n, 2) on a ring around the table, STAND_OFF from its edges."""
-    x0, x1, y0, y1 = table_bounds
+def _stand_candidates(table, rng: np.random.Generator, n: int = 96) -> np.ndarray:
+    """Seeded standing spots (n, 2) in ``map`` on a ring around ``table`` (a
+    :class:`~base_placement.sim.scene.Table`, possibly rotated), STAND_OFF from its edges."""
+    w, h = table.width, table.length
     off = rng.uniform(*STAND_OFF, n)
-    w, h = x1 - x0, y1 - y0
-    s = rng.uniform(0.0, 2 * (w + h), n)  # arc length along the perimeter
-    pts = np.empty((n, 2))
-    for i, (si, o) in enumerate(zip(s, off)):  # a loop over candidate spots, not points
-        if si < w:
-            pts[i] = (x0 + si, y0 - o)
-        elif si < w + h:
-            pts[i] = (x1 + o, y0 + si - w)
-        elif si < 2 * w + h:
-            pts[i] = (x1 - (si - w - h), y1 + o)
-        else:
-            pts[i] = (x0 - o, y1 - (si - 2 * w - h))
-    return pts
+    s = rng.uniform(0.0, 2 * (w + h), n)  # arc length along the perimeter, table frame
+    x = np.select([s < w, s < w + h, s < 2 * w + h], [s - w / 2, np.full(n, w / 2) + off,
+                                                     w / 2 - (s - w - h)], -w / 2 - off)
+    y = np.select([s < w, s < w + h, s < 2 * w + h], [-h / 2 - off, s - w - h / 2,
+                                                     np.full(n, h / 2) + off], h / 2 - (s - 2 * w - h))
+    return table.to_map(np.stack([x, y], axis=-1))
 
 
 def _margin(view: CameraView, tip_uv: np.ndarray, direction_uv: np.ndarray, boxes: np.ndarray,
@@ -188,7 +181,7 @@ def _in_view(view: CameraView, pts: np.ndarray, border: float = 4.0) -> bool:
 
 
 def place_operator(view: CameraView, target: np.ndarray, boxes, target_index: int,
-                   table_bounds: tuple[float, float, float, float], rng: np.random.Generator, *,
+                   table, rng: np.random.Generator, *,
                    min_margin_deg: float = 3.0) -> Operator:
     """A seeded operator beside the table who can point at ``target`` (3,) so that the image ray
     enters ``boxes[target_index]`` before any other box, with ``min_margin_deg`` to spare.
@@ -202,12 +195,11 @@ def place_operator(view: CameraView, target: np.ndarray, boxes, target_index: in
     height = rng.uniform(*SHOULDER_HEIGHT)
     pose = point_pose(rng)
     scan_pose = _one(poses.scan(1, rng))
-    x0, x1, y0, y1 = table_bounds
-    centre = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
+    centre = np.asarray(table.centre, float)
     cam_dir = view.position[:2] - centre
     cam_dir = cam_dir / (np.linalg.norm(cam_dir) + 1e-12)
     best: list[tuple[float, float, Operator]] = []
-    for stand in _stand_candidates(table_bounds, rng):
+    for stand in _stand_candidates(table, rng):
         away = stand - centre
         if np.dot(away / np.linalg.norm(away), cam_dir) > 0.5:  # would stand between robot and table
             continue
@@ -332,7 +324,7 @@ class GestureSelection:
 
 
 def select_by_gesture(view: CameraView, target: np.ndarray, truth_boxes, target_index: int,
-                      table_bounds: tuple[float, float, float, float], detect: Callable[[], Sequence],
+                      table, detect: Callable[[], Sequence],
                       rng: np.random.Generator, *, classifier=None, noise: bool = True) -> GestureSelection:
     """Place an operator who points at ``target``, play their gestures through the classifier and
     the selection loop, and return what the loop selected among ``detect()``'s detections.
@@ -343,7 +335,7 @@ def select_by_gesture(view: CameraView, target: np.ndarray, truth_boxes, target_
     from base_placement.gesture.mlp import GestureClassifier
 
     classifier = classifier or GestureClassifier.default()
-    op = place_operator(view, target, truth_boxes, target_index, table_bounds, rng)
+    op = place_operator(view, target, truth_boxes, target_index, table, rng)
     frames = operator_frames(op, view, target, rng, noise=noise)
     gframes = classify_frames(frames, classifier)
     loop = SelectionLoop(detect=detect, image_size=view.size, timeout_s=10.0)
@@ -415,7 +407,7 @@ def operator_selects(world, scene, capture, detections: Sequence, rng: np.random
     # the operator (a person) sees the true scene: they stand where their pointing is unambiguous
     keep = np.flatnonzero(visible)
     try:
-        sel = select_by_gesture(view, target, truth[keep], 0, scene.table.bounds,
+        sel = select_by_gesture(view, target, truth[keep], 0, scene.table,
                                 detect=lambda: list(detections), rng=rng, classifier=classifier, noise=noise)
     except NoPointingViewError:
         return SceneGesture(None, truth, False, "no_pointing_view")
