@@ -190,3 +190,25 @@ def test_reach_ranges_the_planner_relies_on(grasp: str, distance: float, reachab
     result = pickup(bench(distance), OBJECT, grasp=grasp)
     assert bool(result) == reachable, result.detail
     assert reachable or result.reason == "unreachable"
+
+
+def test_base_slack_reaches_what_turning_in_place_cannot() -> None:
+    """0.82 m is beyond the arm from where the base stands; with 10 cm of base slack the pickup
+    shuffles closer, watched for contacts, and lifts the box. Without slack: unreachable."""
+    still = pickup(bench(0.82), OBJECT)
+    assert not still and still.reason == "unreachable" and still.base_shift_m == 0.0
+    world = bench(0.82)
+    before = hsr.base_pose(world.model, world.data)
+    moved = pickup(world, OBJECT, params=PickupParams(base_slack_m=0.10))
+    after = hsr.base_pose(world.model, world.data)
+    assert moved, moved.detail
+    assert 0.0 < moved.base_shift_m <= 0.10 + 1e-9
+    assert math.hypot(after.x - before.x, after.y - before.y) == pytest.approx(moved.base_shift_m, abs=0.01)
+    assert math.hypot(OBJECT[0] - after.x, OBJECT[1] - after.y) < 0.82
+
+
+def test_base_slack_is_bounded_and_validated() -> None:
+    far = pickup(bench(1.10), OBJECT, params=PickupParams(base_slack_m=0.10))
+    assert not far and far.reason == "unreachable" and "base slack" in far.detail
+    with pytest.raises(InvalidParameterError, match="base slack"):
+        PickupParams(base_slack_m=2.0)

@@ -41,7 +41,8 @@ class CampaignSpec:
     ``approaches``: names from :data:`~base_placement.campaign.approaches.APPROACHES`;
     ``scenario``: paper, clutter or random; ``cells`` (paper, clutter) or ``scenes`` (random);
     ``trials`` per cell or scene; ``seed``; the simulation's ``localization_noise`` (m, rad),
-    ``object_jitter`` (m), ``depth_noise`` model, ``nav_failure_rate``, ``object_kind``
+    ``object_jitter`` (m), ``depth_noise`` model, ``nav_failure_rate``, the pickup's
+    ``base_slack`` (m), ``object_kind``
     (paper, clutter); ``params``: planner parameters as a dict (``PlannerParams`` fields);
     ``demo``: further :class:`~base_placement.sim.workflow.DemoConfig` fields, as a sorted tuple
     of (name, value) pairs, passed to every trial.
@@ -57,6 +58,7 @@ class CampaignSpec:
     object_jitter: float = 0.03
     depth_noise: str = "structured-light"
     nav_failure_rate: float = 0.0
+    base_slack: float = 0.0
     object_kind: str = "box"
     params: dict = field(default_factory=dict)
     demo: tuple[tuple[str, object], ...] = ()
@@ -82,6 +84,8 @@ class CampaignSpec:
         if not (math.isfinite(self.nav_failure_rate) and 0.0 <= self.nav_failure_rate <= 1.0):
             raise InvalidParameterError(
                 f"--nav-failure-rate must be a probability in [0, 1], got {self.nav_failure_rate!r}")
+        if not (math.isfinite(self.base_slack) and 0.0 <= self.base_slack <= 0.5):
+            raise InvalidParameterError(f"--base-slack must be in 0..0.5 m, got {self.base_slack!r}")
         n = self.n_trials
         if n > MAX_TRIALS:
             raise InvalidParameterError(

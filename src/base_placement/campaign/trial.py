@@ -28,7 +28,7 @@ def run_trial(spec: CampaignSpec, key: TrialKey) -> dict:
     config = DemoConfig(cell=cell, seed=key.seed, params=PlannerParams.from_dict(params),
                         localization_noise=tuple(spec.localization_noise), object_jitter=spec.object_jitter,
                         object_kind=scene.target.kind, depth_noise=spec.depth_noise,
-                        nav_failure_rate=spec.nav_failure_rate, scene=scene,
+                        nav_failure_rate=spec.nav_failure_rate, base_slack=spec.base_slack, scene=scene,
                         **approach.demo_options(), **dict(spec.demo))
     report = run_demo(config)
     outcome = report.outcome
@@ -44,6 +44,7 @@ def run_trial(spec: CampaignSpec, key: TrialKey) -> dict:
         "candidates": len(report.plan.candidates),
         "stand_point": used.goal.as_dict() if used is not None else None,
         "grasp": getattr(pickup, "grasp", None),
+        "base_shift_m": round(float(getattr(pickup, "base_shift_m", 0.0) or 0.0), 4),
         "object": {"kind": scene.target.kind, "position": [round(float(v), 6) for v in report.object_position],
                    "source": report.object_source},
         "selected": getattr(report, "selected_object", None),

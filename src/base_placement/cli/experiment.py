@@ -8,7 +8,13 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
-from base_placement.cli.options import CONFIG_OPTION, DEPTH_NOISE_OPTION, JSON_OPTION, OBJECT_OPTION
+from base_placement.cli.options import (
+    BASE_SLACK_OPTION,
+    CONFIG_OPTION,
+    DEPTH_NOISE_OPTION,
+    JSON_OPTION,
+    OBJECT_OPTION,
+)
 from base_placement.cli.output import err, out, print_json
 from base_placement.cli.usage import flag_names
 from base_placement.sim.scene import MAX_JITTER
@@ -16,7 +22,8 @@ from base_placement.sim.scene import MAX_JITTER
 #: Words the campaign's messages use for its options.
 EXPERIMENT_FLAGS = {"localization_noise": "--localization-noise", "jitter": "--jitter",
                     "kind": "--object", "seed": "--seed", "trials": "--trials",
-                    "depth_noise": "--depth-noise", "nav_failure_rate": "--nav-failure-rate"}
+                    "depth_noise": "--depth-noise", "nav_failure_rate": "--nav-failure-rate",
+                    "base_slack": "--base-slack"}
 
 
 def experiment_command(
@@ -31,6 +38,7 @@ def experiment_command(
     object_kind: str = OBJECT_OPTION,
     depth_noise: str = DEPTH_NOISE_OPTION,
     nav_failure_rate: float = typer.Option(0.0, "--nav-failure-rate", min=0.0, max=1.0, help="Each navigation goal fails with this probability (seeded)."),
+    base_slack: float = BASE_SLACK_OPTION,
     config_path: Path | None = CONFIG_OPTION,
     workers: int = typer.Option(os.cpu_count() or 1, "--workers", min=1, max=256, help="Parallel worker processes (default: the CPU count); results do not depend on it."),
     engine: str = typer.Option("local", "--engine", help="local (processes on this machine) or ray (Ray tasks; pip install 'base-placement[ray]')."),
@@ -63,6 +71,7 @@ def experiment_command(
                             scenes=scenes if scenario == "random" else 0, trials=trials, seed=seed,
                             localization_noise=tuple(localization_noise), object_jitter=jitter,
                             depth_noise=depth_noise, nav_failure_rate=nav_failure_rate,
+                            base_slack=base_slack,
                             object_kind=object_kind, params=params)
         files.output_dir(out_dir, "--out")
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),

@@ -17,3 +17,7 @@ DEPTH_NOISE_OPTION = typer.Option(
     "structured-light", "--depth-noise",
     help="Head camera depth model: structured-light (an Xtion-class sensor: range-dependent noise, "
          "jitter, holes, 1 mm steps) or none (perfect depth).")
+BASE_SLACK_OPTION = typer.Option(
+    0.0, "--base-slack", min=0.0, max=0.5,
+    help="How far (m) the pickup may move the base towards or away from the object when no grasp "
+         "is clear from where it stands (0: turn in place only, as the paper's pickup is modelled).")

@@ -9,6 +9,7 @@ import typer
 from rich.table import Table
 
 from base_placement.cli.options import (
+    BASE_SLACK_OPTION,
     CHAIRS_OPTION,
     CLUTTER_OPTION,
     CONFIG_OPTION,
@@ -59,6 +60,7 @@ def demo_command(
     chairs: int = CHAIRS_OPTION,
     clutter: int = CLUTTER_OPTION,
     depth_noise: str = DEPTH_NOISE_OPTION,
+    base_slack: float = BASE_SLACK_OPTION,
     as_json: bool = JSON_OPTION,
 ) -> None:
     """Run the whole workflow in simulation: sense, plan stand points, drive, pick up."""
@@ -76,7 +78,7 @@ def demo_command(
                             retry_unreachable=retry_unreachable,
                             localization_noise=localization_noise, object_jitter=jitter,
                             object_kind=object_kind, chairs=chairs, clutter=clutter,
-                            depth_noise=depth_noise)
+                            depth_noise=depth_noise, base_slack=base_slack)
     with err.status("starting") as status:
         report = run_demo(
             config, on_stage=lambda name: status.update(f"stage: {name}"),

@@ -139,15 +139,19 @@ class StaticChecker:
         ignore: np.ndarray,
         expected_site: np.ndarray | None = None,
         keepout: tuple[np.ndarray, np.ndarray] | None = None,
+        base_xy: np.ndarray | None = None,
     ) -> StaticCheck:
         """Check one robot configuration (base yaw rad, arm joints (5,), finger opening m).
 
         ``keepout`` = (centre (3,), half sizes (3,)), an axis-aligned map-frame box (the perceived
         object) that every robot geom's bounding sphere must stay ``clearance`` away from; it
-        stands for an object the model's geoms are not allowed to reveal.
+        stands for an object the model's geoms are not allowed to reveal. ``base_xy`` (map,
+        metres) puts the base somewhere else than where it stands (default: where it is).
         """
         m, d, idx = self.model, self.scratch, self.index
         d.qpos[:] = self.live.qpos
+        if base_xy is not None:
+            d.qpos[idx.base_qpos[:2]] = base_xy
         d.qpos[idx.base_qpos[2]] = base_yaw
         d.qpos[idx.arm_qpos] = arm_q
         d.qpos[idx.finger_qpos] = finger_q

@@ -3,9 +3,15 @@
 One behaviour for every approach (planner stand points and the baseline's fixed goal alike), so
 the comparison is fair:
 
-1. **Turn, never drive.** The base only turns in place to put the arm plane through the object
-   (yaw = bearing - asin(0.078 / D)), by at most ``max_turn_rad`` (20 deg). A larger turn means the
-   stand point was not meant for this object: ``unreachable``. The head is pointed at the object.
+1. **Turn, and at most a bounded shuffle.** The base turns in place to put the arm plane through
+   the object (yaw = bearing - asin(0.078 / D)), by at most ``max_turn_rad`` (20 deg). A larger
+   turn means the stand point was not meant for this object: ``unreachable``. With
+   ``base_slack_m`` > 0 (default 0: the base never drives), when no grasp is clear from where the
+   base stands, the base may also move up to that far towards or away from the object (in 2 cm
+   steps, nearest first), as a whole-body controller such as the real HSR's moves the base along
+   with the arm: the base at the new place and the whole arm motion from there are checked
+   statically, and the drive itself is watched for contacts like every other motion. The head
+   is pointed at the object.
 2. **Plan statically.** Top grasps are tried first (approach pitch 90 deg down to 45 deg: the
    real HSR's preferred grasp for small objects), then side grasps (pitch 0 to 30 deg). Each
    candidate is solved in closed form (:mod:`.kinematics`) for pre-grasp (8 cm back along the
@@ -38,7 +44,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal, Protocol
 
 import mujoco
@@ -75,7 +81,8 @@ class PickupResult:
     ``reason`` is None on success, else "unreachable", "collision", "dropped" or "timeout";
     ``grasp`` the grasp tried ("top"/"side", None if none was planned); ``lift_height_m`` how far
     the object's centre rose (m); ``duration_s`` simulated seconds spent; ``contact`` the
-    (robot geom, world geom) pair of a collision.
+    (robot geom, world geom) pair of a collision; ``base_shift_m`` how far the base moved within
+    its slack (0 without).
     """
 
     success: bool
@@ -86,6 +93,7 @@ class PickupResult:
     detail: str
     turn_rad: float = 0.0
     contact: tuple[str, str] | None = None
+    base_shift_m: float = 0.0
 
     def __bool__(self) -> bool:
         return self.success
@@ -114,6 +122,8 @@ class PickupParams:
     object_match_radius: float = 0.10
     joint_noise_std: float = 0.0  # per-joint calibration offset (rad or m), drawn from the seed
     control_dt: float = 0.01
+    base_slack_m: float = 0.0  # how far the base may move towards/away from the object (0: never)
+    base_slack_step_m: float = 0.02
 
     def __post_init__(self) -> None:
         positive = ("pregrasp_distance", "lift_distance", "hold_s", "site_tolerance_m", "joint_speed",
@@ -125,6 +135,11 @@ class PickupParams:
             raise InvalidParameterError(f"PickupParams.max_turn_rad must be in [0, pi], got {self.max_turn_rad!r}")
         if self.clearance_m < 0 or self.joint_noise_std < 0:
             raise InvalidParameterError("PickupParams.clearance_m and joint_noise_std must be >= 0")
+        if not (math.isfinite(self.base_slack_m) and 0.0 <= self.base_slack_m <= 0.5):
+            raise InvalidParameterError(f"base slack must be in 0..0.5 m, got {self.base_slack_m!r}")
+        if not (math.isfinite(self.base_slack_step_m) and self.base_slack_step_m > 0.001):
+            raise InvalidParameterError(
+                f"PickupParams.base_slack_step_m must be > 1 mm, got {self.base_slack_step_m!r}")
 
 
 @dataclass(frozen=True)
@@ -179,7 +194,8 @@ def pickup(
     ``grasp`` restricts the grasp kinds tried. ``check_collisions=False`` skips the static
     collision check of the plan (for testing the run-time collision detection; contacts are always
     watched during execution). ``on_step`` is called with ``data`` every control tick (10 ms), e.g.
-    to record frames. Steps ``world.data`` forward; never drives the base.
+    to record frames. Steps ``world.data`` forward; drives the base only within
+    ``params.base_slack_m`` (default 0: never).
     """
     params = params or PickupParams()
     target = _validated_position(object_position)
@@ -195,7 +211,7 @@ def pickup(
     ctx = _Context(model, data, spec, hsr.robot_index(model), params, ignore, offsets, on_step, float(data.time), names)
     body, rest_z = _match_object(ctx, target)
     kinds: tuple[GraspKind, ...] = ("top", "side") if grasp == "auto" else (grasp,)
-    turn, plan = 0.0, None
+    turn, plan, shift = 0.0, None, 0.0
     try:
         _check_contacts(ctx)
         start = hsr.base_pose(model, data)
@@ -204,7 +220,15 @@ def pickup(
         if abs(turn) > params.max_turn_rad:
             raise _Abort("unreachable", f"facing the object needs a {math.degrees(turn):.1f} deg turn "
                                         f"(max {math.degrees(params.max_turn_rad):.0f})")
-        plan = plan_grasp(ctx, Pose2D(start.x, start.y, yaw), target, size, kinds, check_collisions)
+        try:
+            plan = plan_grasp(ctx, Pose2D(start.x, start.y, yaw), target, size, kinds, check_collisions)
+        except _Abort as stuck:
+            if stuck.reason != "unreachable" or params.base_slack_m <= 0:
+                raise
+            plan, shifted = _plan_with_slack(ctx, start, target, size, kinds, check_collisions, stuck)
+            yaw, shift = shifted.yaw, math.hypot(shifted.x - start.x, shifted.y - start.y)
+            turn = wrap_angle(yaw - start.yaw)
+            _shift_base(ctx, shifted)
         _point_head(ctx, target, yaw)
         _turn_base(ctx, yaw)
         # Re-plan from the pose actually reached (a fraction of a degree off) so the hand is exact.
@@ -213,8 +237,57 @@ def pickup(
     except _Abort as abort:
         _freeze_arm(ctx)
         return PickupResult(False, abort.reason, plan.kind if plan else None, _lift(ctx, body, rest_z),
-                            _elapsed(ctx), abort.detail, turn, abort.contact)
-    return _judge(ctx, plan, body, rest_z, turn)
+                            _elapsed(ctx), abort.detail, turn, abort.contact, shift)
+    return replace(_judge(ctx, plan, body, rest_z, turn), base_shift_m=shift)
+
+
+def _plan_with_slack(ctx: _Context, start: Pose2D, target: np.ndarray, size: np.ndarray,
+                     kinds: tuple[GraspKind, ...], check_collisions: bool, stuck: _Abort
+                     ) -> tuple[GraspPlan, Pose2D]:
+    """A clear grasp from a base moved at most ``base_slack_m`` along the line to the object
+    (nearest offsets first), and the base pose it needs; re-raises ``stuck`` if there is none."""
+    params, spec = ctx.params, ctx.spec
+    towards = target[:2] - np.asarray(start.xy)
+    dist = float(np.linalg.norm(towards))
+    if dist < 1e-6:
+        raise stuck
+    unit = towards / dist
+    n = int(math.floor(params.base_slack_m / params.base_slack_step_m + 1e-9))
+    offsets = sorted((k * params.base_slack_step_m for k in range(-n, n + 1) if k), key=lambda d: (abs(d), -d))
+    checker = StaticChecker(ctx.model, ctx.data, ctx.index, params.clearance_m)
+    arm_now = ctx.data.qpos[ctx.index.arm_qpos].copy()
+    finger_now = float(ctx.data.qpos[ctx.index.finger_qpos[0]])
+    for offset in offsets:  # a loop over <= 50 base placements, each checked statically
+        xy = np.asarray(start.xy) + offset * unit
+        yaw = arm_plane_yaw(xy, target[:2], spec)
+        if abs(wrap_angle(yaw - start.yaw)) > params.max_turn_rad:
+            continue
+        if not checker.check(start.yaw, arm_now, finger_now, ctx.ignore, base_xy=xy).clear:
+            continue  # the base itself would touch something there
+        pose = Pose2D(float(xy[0]), float(xy[1]), yaw)
+        try:
+            return plan_grasp(ctx, pose, target, size, kinds, check_collisions), pose
+        except _Abort:
+            continue
+    raise _Abort("unreachable", f"{stuck.detail}; no clear grasp within the {params.base_slack_m:.2f} m base slack either")
+
+
+def _shift_base(ctx: _Context, goal: Pose2D) -> None:
+    """Drive the base (x/y velocity actuators, heading held) to ``goal``'s position, contacts watched."""
+    idx = ctx.index
+    limit = 0.2
+    for _ in range(int(6.0 / ctx.params.control_dt)):
+        err = np.array([goal.x, goal.y]) - ctx.data.qpos[idx.base_qpos[:2]]
+        speed = np.linalg.norm(ctx.data.qvel[idx.base_dof[:2]])
+        if np.linalg.norm(err) < 0.003 and speed < 0.01:
+            ctx.data.ctrl[idx.base_ctrl[:2]] = 0.0
+            return
+        cmd = 3.0 * err
+        norm = np.linalg.norm(cmd)
+        ctx.data.ctrl[idx.base_ctrl[:2]] = cmd * (min(norm, limit) / norm if norm > 0 else 0.0)
+        _step(ctx)
+    ctx.data.ctrl[idx.base_ctrl[:2]] = 0.0
+    raise _Abort("timeout", "base did not reach the shifted grasp position")
 
 
 def _validated_position(position: np.ndarray) -> np.ndarray:
@@ -396,7 +469,8 @@ def _verify(ctx: _Context, checker: StaticChecker, pose: Pose2D, plan: GraspPlan
     """
     expected = _site_in_map(ctx.spec, pose, goal)
     q_grasp = plan.approach[-1]
-    site = checker.check(pose.yaw, q_grasp[:5], q_grasp[5], ctx.ignore, expected)
+    base = np.array([pose.x, pose.y])
+    site = checker.check(pose.yaw, q_grasp[:5], q_grasp[5], ctx.ignore, expected, base_xy=base)
     if site.site_error > ctx.params.site_tolerance_m:
         return f"grasp site off by {site.site_error:.3f} m"
     if not check_collisions:
@@ -405,7 +479,7 @@ def _verify(ctx: _Context, checker: StaticChecker, pose: Pose2D, plan: GraspPlan
                        ("retract", plan.retract)):
         box = keepout if name == "reach" else None
         for row in np.vstack([path[::2], path[-1:]]):
-            result = checker.check(pose.yaw, row[:5], row[5], ctx.ignore, keepout=box)
+            result = checker.check(pose.yaw, row[:5], row[5], ctx.ignore, keepout=box, base_xy=base)
             if not result.clear:
                 return f"{name} brings {result.robot_geom} too close to {result.world_geom}"
     return None

@@ -61,7 +61,10 @@ class DemoConfig:
     ``cell`` is then only a label); ``checks`` restricts Algorithm 1's checks (ablations:
     ``("map",)`` without the RGB-D checks, ``("body", "arm")`` without the map);
     ``fallback=False`` gives up after the first failed navigation; ``nav_failure_rate`` makes
-    each navigation goal fail with that probability (seeded).
+    each navigation goal fail with that probability (seeded); ``base_slack`` (m, default 0) lets
+    the pickup move the base that far towards or away from the object when no grasp is clear from
+    where it stands (:class:`~base_placement.sim.pickup.PickupParams`), as the real HSR's
+    whole-body control does; every approach gets the same pickup.
     """
 
     cell: tuple[int, int] = (1, 0)
@@ -80,6 +83,7 @@ class DemoConfig:
     checks: tuple[str, ...] = REASONS
     fallback: bool = True
     nav_failure_rate: float = 0.0
+    base_slack: float = 0.0
 
     def __post_init__(self) -> None:
         DepthNoise.profile(self.depth_noise)  # raises a named error for an unknown model
@@ -100,6 +104,7 @@ class DemoConfig:
         validate.real(noise[0], "localization_noise (m)", minimum=0.0, maximum=MAX_NOISE_M)
         validate.real(noise[1], "localization_noise (rad)", minimum=0.0, maximum=MAX_NOISE_RAD)
         validate.real(self.nav_failure_rate, "nav_failure_rate", minimum=0.0, maximum=1.0)
+        validate.real(self.base_slack, "base_slack", minimum=0.0, maximum=0.5)
         unknown = sorted(set(self.checks) - set(REASONS))
         if unknown:
             raise InvalidParameterError(f"unknown planner check(s): {', '.join(unknown)}")
@@ -198,6 +203,7 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
     """Run the whole simulated workflow once and return its report (figures in ``config.out``)."""
     from base_placement.sim import camera as sim_camera
     from base_placement.sim.mapping import occupancy_grid
+    from base_placement.sim.pickup import PickupParams
     from base_placement.sim.robot import SimRobot
     from base_placement.sim.scene import baseline_goal, start_pose
     from base_placement.sim.world import build_world
@@ -214,7 +220,8 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
     with stage("map"):
         grid = occupancy_grid(world)
         robot = SimRobot(world, grid, seed=config.seed, localization_noise=config.localization_noise,
-                         pickup_kwargs={"object_size": tuple(float(v) for v in scene.target.size)},
+                         pickup_kwargs={"object_size": tuple(float(v) for v in scene.target.size),
+                                        "params": PickupParams(base_slack_m=config.base_slack)},
                          depth_noise=DepthNoise.profile(config.depth_noise),
                          nav_failure_rate=config.nav_failure_rate)
     with stage("capture"):
