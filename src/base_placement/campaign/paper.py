@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-#: The paper's 3 x 4 grid cells (cx across the table 0..2, cy along it 0..3), row by row.
-CELLS = tuple((cx, cy) for cy in range(4) for cx in range(3))
+from base_placement.sim.scene import CELLS  # noqa: F401  (the grid, re-exported beside the table)
 
 #: Table 1 of the paper: successes out of 5 per cell on the real HSR, (proposed, baseline).
 PAPER_SUCCESSES = {

@@ -25,7 +25,7 @@ def perception_command(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     from base_placement.depth_noise import DepthNoise
-    from base_placement.sim.experiment import CELLS
+    from base_placement.sim.scene import CELLS
     from base_placement.sim.perception_eval import KINDS, run_perception_eval
 
     DepthNoise.profile(depth_noise)

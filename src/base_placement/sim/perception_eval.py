@@ -235,7 +235,7 @@ def run_perception_eval(*, cells: Sequence[tuple[int, int]] | None = None, kinds
                         on_frame: Callable[[FrameResult], None] | None = None) -> PerceptionEval:
     """Evaluate every (cell, kind, clutter) combination once; scene ``i`` uses seed ``first_seed + i``."""
     from base_placement.depth_noise import DepthNoise
-    from base_placement.sim.experiment import CELLS
+    from base_placement.sim.scene import CELLS
 
     DepthNoise.profile(depth_noise)
     frames = []

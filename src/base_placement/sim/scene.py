@@ -36,6 +36,8 @@ BASELINE_GOAL = Pose2D(0.078, -1.35, math.pi / 2.0)
 BASELINE_OFFSET = (0.078, 0.45)
 
 OBJECT_KINDS = ("box", "cylinder", "can")
+#: The paper's 3 x 4 grid cells (cx across the table 0..2, cy along it 0..3), row by row.
+CELLS = tuple((cx, cy) for cy in range(4) for cx in range(3))
 #: The largest seeded offset (m) of the target within its 20 cm cell: it stays inside the cell.
 MAX_JITTER = 0.075
 #: The most seeded clutter items :func:`default_scene` places on the table.
