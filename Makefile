@@ -26,7 +26,7 @@ $(STAMP): pyproject.toml Makefile
 		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $(APT_PACKAGES) >/dev/null; \
 	else echo "note: not root or no apt-get; install $(APT_PACKAGES) yourself"; fi
 	@if [ -f $(VENV)/pyvenv.cfg ] && ! { grep -qx 'include-system-site-packages = true' $(VENV)/pyvenv.cfg \
-		&& grep -qx "home = $$(dirname $(PYTHON))" $(VENV)/pyvenv.cfg; }; then \
+		&& grep -qx "home = $$($(PYTHON) -c 'import os, sys; print(os.path.dirname(sys.executable))')" $(VENV)/pyvenv.cfg; }; then \
 		echo "recreating $(VENV): it was not made by $(PYTHON) -m venv --system-site-packages (ROS needs that)"; \
 		rm -rf $(VENV); fi
 	test -x $(BIN)/python || $(PYTHON) -m venv --system-site-packages $(VENV)

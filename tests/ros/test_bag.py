@@ -113,6 +113,15 @@ def test_at_picks_the_nearest_cloud_and_the_map_before_it(exported, tmp_path):
     assert read_bag_scene(bag).cloud_recorded_ns == 5 * S
 
 
+def test_plan_at_reports_which_cloud_it_used(exported, tmp_path, capsys):
+    bag = record(tmp_path / "s.bag", "bag", exported)
+    doc = plan_json(["--bag", str(bag), "--at", "2.4", *exported.plan_args()], capsys)
+    assert doc["bag"]["cloud_recorded"] == 2.0 and doc["bag"]["cloud_frame"] == "map"
+    assert doc["cloud"]["points"] == len(exported.cloud[::50]) and not doc["bag"]["transformed"]
+    code = main(["plan", "--bag", str(bag), "--at", "nan", *exported.plan_args()])
+    assert code == 2 and "--at" in capsys.readouterr().err
+
+
 def test_missing_topic_wrong_type_no_tf_stale_tf(exported, tmp_path):
     bag = record(tmp_path / "s.bag", "bag", exported)
     with pytest.raises(BagError, match=r"no cloud topic '/camera/points' \(topics: .*/points"):

@@ -277,7 +277,7 @@ class PlannerNode:
                                  (self.pickup, self.settings.pickup_action)):
                 if plan.candidates and not client.wait_for_server(
                         self.rospy.Duration.from_sec(self.settings.server_timeout)):
-                    raise RequestFailed(f"action server {name!r} is not available")
+                    raise ServerUnavailable(f"action server {name!r} is not available")
             outcome = pick_with_fallback(
                 plan.candidates, np.array(plan.object_position), robot,
                 retry_pickup_reasons=frozenset(self.settings.retry_pickup_reasons),
@@ -288,7 +288,8 @@ class PlannerNode:
             return
         except BasePlacementError as exc:
             self.rospy.logwarn("pick_object failed: %s", exc)
-            result.failure_reason = "no_robot_pose" if isinstance(exc, RobotPoseUnknown) else "failed"
+            result.failure_reason = ("no_robot_pose" if isinstance(exc, RobotPoseUnknown)
+                                     else "server_unavailable")
             result.attempts = robot.attempts
             self.server.set_aborted(result, str(exc))
             return
@@ -300,6 +301,10 @@ class PlannerNode:
             result.stand_point = robot.pose_stamped(picked[-1].goal)
         (self.server.set_succeeded if outcome.success else self.server.set_aborted)(
             result, result.failure_reason or "picked")
+
+
+class ServerUnavailable(RequestFailed):
+    """The move_base or pickup action server does not answer."""
 
 
 class RobotPoseUnknown(RequestFailed):
