@@ -389,9 +389,13 @@ def movable_geoms(world, scene) -> list[int]:
 
 
 def operator_selects(world, scene, capture, detections: Sequence, rng: np.random.Generator, *,
-                     classifier=None, noise: bool = True) -> SceneGesture:
-    """The virtual operator points the robot at ``scene.target`` in ``capture`` (the head camera
-    frame, believed ``T_map_camera``), choosing among ``detections`` (anything with a ``bbox``).
+                     classifier=None, noise: bool = True, T_map_camera: np.ndarray | None = None) -> SceneGesture:
+    """The virtual operator points the robot at ``scene.target`` in ``capture`` (a head camera
+    frame with its segmentation), choosing among ``detections`` (anything with a ``bbox``).
+
+    The operator's hand is projected with ``T_map_camera`` (default the capture's): pass the
+    camera's *true* pose when the capture carries the robot's believed one, since the person
+    stands in the real world and the image is taken from where the camera really is.
 
     Failure reasons: ``target_not_visible`` (the target has no pixels), ``no_pointing_view``
     (no spot around the table lets the finger line reach the target first), ``no_selection``
@@ -402,7 +406,7 @@ def operator_selects(world, scene, capture, detections: Sequence, rng: np.random
     visible = np.all(np.isfinite(truth), axis=1)
     if not visible[0]:
         return SceneGesture(None, truth, False, "target_not_visible")
-    view = CameraView(capture.intrinsics, capture.T_map_camera)
+    view = CameraView(capture.intrinsics, capture.T_map_camera if T_map_camera is None else T_map_camera)
     target = world.object_position(scene.target.name)
     # the operator (a person) sees the true scene: they stand where their pointing is unambiguous
     keep = np.flatnonzero(visible)
@@ -426,3 +430,28 @@ def is_intended(detection, segmentation: np.ndarray, target_geom: int, target_bo
         return bool(np.mean(np.asarray(segmentation)[np.asarray(mask, bool)] == target_geom) > 0.5)
     box = detection.bbox if hasattr(detection, "bbox") else detection
     return box_iou(box, target_box) >= 0.3
+
+
+class OperatorSelector:
+    """The pipeline's target-selection step by gesture (a
+    :data:`~base_placement.pipeline.Selector`): the virtual operator points at the scene's target
+    and the selection loop picks among perception's detections in the frame.
+
+    Returns the selected detection when it is the intended object, else None; :attr:`last` keeps
+    the whole :class:`SceneGesture` (its ``failure`` says why: ``wrong_object``,
+    ``no_selection``, ``no_pointing_view``, ``target_not_visible``) for the report and figure.
+    """
+
+    def __init__(self, world, scene, rng: np.random.Generator, *, classifier=None, noise: bool = True) -> None:
+        self.world, self.scene, self.rng = world, scene, rng
+        self.classifier, self.noise = classifier, noise
+        self.last: SceneGesture | None = None
+
+    def __call__(self, detections, frame):
+        from base_placement.sim.camera import camera_pose
+
+        objects = list(getattr(detections, "objects", detections))
+        self.last = operator_selects(self.world, self.scene, frame, objects, self.rng,
+                                     classifier=self.classifier, noise=self.noise,
+                                     T_map_camera=camera_pose(self.world))
+        return self.last.detection if self.last.intended else None
