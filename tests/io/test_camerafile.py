@@ -84,5 +84,5 @@ def test_rgb_and_size_check(tmp_path, camera):
     with pytest.raises(FileFormatError, match="64 x 48"):
         check_frame(None, np.zeros((48, 63)), camera)
     (tmp_path / "x.png").write_text("not an image")
-    with pytest.raises(FileFormatError, match="not an image"):
+    with pytest.raises(FileFormatError, match="cannot be read as an image"):
         load_rgb(tmp_path / "x.png")

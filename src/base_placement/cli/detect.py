@@ -9,7 +9,9 @@ import typer
 from rich.table import Table
 
 from base_placement.cli.options import JSON_OPTION
-from base_placement.cli.output import EXIT_USAGE, fail, out, print_json
+from base_placement.cli.output import EXIT_USAGE, fail, out, print_json, styled
+from base_placement.io import validate as files
+from base_placement.io.validate import FIGURE_SUFFIXES
 
 
 def detect_command(
@@ -23,15 +25,13 @@ def detect_command(
     from base_placement.io.camerafile import check_frame, load_camera, load_depth, load_rgb
     from base_placement.perception import detect_objects
 
+    if figure is not None:  # checked before any work; written after
+        files.output_file(figure, "--figure", FIGURE_SUFFIXES)
     camera = load_camera(camera_path)
     depth = load_depth(depth_path)
     rgb = load_rgb(rgb_path)
     check_frame(rgb, None, camera, names=(f"rgb ({rgb_path})", ""))
     check_frame(None, depth, camera, names=("", f"depth ({depth_path})"))
-    if figure is not None:
-        from base_placement.io.outdir import ensure_output_dir
-
-        ensure_output_dir(figure.parent if str(figure.parent) else Path("."))
     t0 = time.perf_counter()
     detections = detect_objects(rgb, depth, camera)
     doc = detections.as_dict()
@@ -60,7 +60,7 @@ def _print_human(doc: dict) -> None:
     out.print(f"supporting plane at z = {p['height']:.3f} m (normal {n[0]:.3f} {n[1]:.3f} {n[2]:.3f}); "
               f"{doc['dropped_pixels']} invalid depth pixels dropped")
     if not doc["objects"]:
-        out.print("[bold yellow]no object stands on the plane[/bold yellow]")
+        out.print(styled(("no object stands on the plane", "bold yellow")))
     else:
         table = Table(title="objects on the plane (map frame)")
         for col in ("id", "x (m)", "y (m)", "z (m)", "width (cm)", "height (cm)", "bbox u0 v0 u1 v1", "points"):

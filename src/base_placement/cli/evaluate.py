@@ -6,7 +6,7 @@ import typer
 from rich.table import Table
 
 from base_placement.cli.options import DEPTH_NOISE_OPTION, JSON_OPTION
-from base_placement.cli.output import EXIT_FAILED, err, out, print_json
+from base_placement.cli.output import EXIT_FAILED, err, out, print_json, styled
 
 eval_app = typer.Typer(help="Evaluate a stage against the simulator's ground truth.", no_args_is_help=True)
 
@@ -67,5 +67,5 @@ def _print_table(doc: dict) -> None:
                                           f"over limit {f['over_limit']}" if f["over_limit"] else "",
                                           f"{f['phantoms']} phantom(s)" if f["phantoms"] else "",
                                           f"{f['splits']} split(s)" if f["splits"] else "") if x))
-    out.print("[bold green]meets the limits[/bold green]" if doc["meets_limits"]
-              else "[bold red]does not meet the limits[/bold red]")
+    out.print(styled(("meets the limits", "bold green")) if doc["meets_limits"]
+              else styled(("does not meet the limits", "bold red")))

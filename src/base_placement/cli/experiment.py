@@ -66,6 +66,10 @@ def experiment_command(
         from base_placement.sim.scene import GraspObject
 
         GraspObject.of_kind(object_kind, (0.0, 0.0, 0.74))  # names a bad --object
+        from base_placement.sim.workflow import DemoConfig
+
+        DemoConfig(localization_noise=tuple(localization_noise), object_jitter=jitter,
+                   object_kind=object_kind, depth_noise=depth_noise)  # every trial's checks, now
         spec = CampaignSpec(approaches=tuple(a.name for a in chosen), scenario=scenario,
                             cells=parse_cells(cells) if scenario != "random" else (),
                             scenes=scenes if scenario == "random" else 0, trials=trials, seed=seed,

@@ -35,14 +35,9 @@ def _classifier(model: Path | None):
 
 
 def _load_image(path: Path) -> np.ndarray:
-    from PIL import Image, UnidentifiedImageError
+    from base_placement.io.images import read_image
 
-    files.input_file(path, "--image")
-    try:
-        with Image.open(path) as img:
-            return np.asarray(img.convert("RGB"))
-    except (UnidentifiedImageError, OSError) as exc:
-        raise FileFormatError(f"--image {path}: not a readable image ({exc})") from None
+    return read_image(path, "--image", "RGB")
 
 
 def _boxes(box: list[str] | None) -> np.ndarray:

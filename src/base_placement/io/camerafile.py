@@ -7,19 +7,20 @@ optical frame (x right, y down, z forward) into ``map``. Other keys (``frame``) 
 
 Depth images are a 16-bit PNG in millimetres (as RGB-D drivers publish 16UC1) or a float32
 ``.npy`` in metres; 0, NaN and inf mark invalid pixels (left as they are: the consumer drops and
-counts them).
+counts them), and so do depths beyond :data:`MAX_DEPTH_M`.
 """
 
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import numpy as np
 
+from base_placement.core import validate
 from base_placement.core.camera import CameraIntrinsics, PinholeCamera
-from base_placement.core.errors import FileFormatError
+from base_placement.core.errors import FileFormatError, InvalidParameterError
+from base_placement.io import validate as files
 
 CAMERA_KEYS = ("width", "height", "fx", "fy", "cx", "cy", "T_map_camera")
 
@@ -38,27 +39,35 @@ def save_camera(camera: PinholeCamera, path: str | Path) -> Path:
     return path
 
 
+#: Bounds on a camera file's values: image sides in pixels, focal lengths and principal point in
+#: pixels (beyond any real camera; they keep the back-projection's arithmetic finite).
+MAX_IMAGE_SIDE = 65_535
+MAX_PIXEL_VALUE = 1e6
+#: Depth (m) beyond which no camera measures; larger values (float sentinels such as FLT_MAX)
+#: count as invalid, like 0, NaN and inf.
+MAX_DEPTH_M = 1000.0
+
+
 def _number(doc: dict, key: str, path: Path, *, integer: bool = False) -> float:
-    value = doc[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise FileFormatError(f"{path}: key {key!r} must be a finite number, got {value!r}")
-    if integer and (value != int(value) or value < 1):
-        raise FileFormatError(f"{path}: key {key!r} must be a positive integer, got {value!r}")
-    if key in ("fx", "fy") and value <= 0:
-        raise FileFormatError(f"{path}: key {key!r} must be positive, got {value!r}")
-    return int(value) if integer else float(value)
+    try:
+        if integer:
+            return validate.integer(doc[key], f"key {key!r}", minimum=1, maximum=MAX_IMAGE_SIDE)
+        if key in ("fx", "fy"):
+            return validate.positive(doc[key], f"key {key!r}", maximum=MAX_PIXEL_VALUE)
+        return validate.real(doc[key], f"key {key!r}", minimum=-MAX_PIXEL_VALUE, maximum=MAX_PIXEL_VALUE)
+    except InvalidParameterError as exc:
+        raise FileFormatError(f"{path}: {exc}") from None
 
 
 def load_camera(path: str | Path) -> PinholeCamera:
     """Read ``camera.json``; a missing file, missing key or malformed value is a
     :class:`FileFormatError` naming the key and the file."""
     path = Path(path)
-    if not path.is_file():
-        raise FileFormatError(f"camera file not found: {path}")
+    text = files.read_text(path, "camera file")
     try:
-        doc = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise FileFormatError(f"{path} is not valid JSON: {exc}") from None
+        doc = json.loads(text)
+    except (json.JSONDecodeError, RecursionError) as exc:
+        raise FileFormatError(f"{path} is not valid JSON: {str(exc) or 'nested too deeply'}") from None
     if not isinstance(doc, dict):
         raise FileFormatError(f"{path} must hold a JSON object with keys {', '.join(CAMERA_KEYS)}")
     missing = [k for k in CAMERA_KEYS if k not in doc]
@@ -69,7 +78,7 @@ def load_camera(path: str | Path) -> PinholeCamera:
     fx, fy, cx, cy = (_number(doc, k, path) for k in ("fx", "fy", "cx", "cy"))
     try:
         T = np.array(doc["T_map_camera"], dtype=np.float64)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         T = np.empty(0)
     if T.shape != (4, 4) or not np.all(np.isfinite(T)):
         raise FileFormatError(f"{path}: key 'T_map_camera' must be a 4x4 row-major list of finite numbers")
@@ -90,29 +99,25 @@ def load_depth(path: str | Path) -> np.ndarray:
         return load_depth_mm(path)
     if suffix != ".npy":
         raise FileFormatError(f"depth image {path} must be a 16-bit .png (millimetres) or a .npy (metres)")
-    if not path.is_file():
-        raise FileFormatError(f"depth image not found: {path}")
+    files.input_file(path, "depth image")
     try:
         arr = np.load(path, allow_pickle=False)
-    except ValueError as exc:
+    except (ValueError, OSError, EOFError) as exc:
         raise FileFormatError(f"{path} is not a NumPy array file: {exc}") from None
-    if arr.ndim != 2 or not np.issubdtype(arr.dtype, np.floating):
-        raise FileFormatError(f"{path} must hold a 2D float array of metres, got {arr.dtype} {arr.shape}")
-    return arr.astype(np.float32)
+    if not isinstance(arr, np.ndarray) or arr.ndim != 2 or not np.issubdtype(arr.dtype, np.floating):
+        raise FileFormatError(f"{path} must hold a 2D float array of metres, got "
+                              f"{getattr(arr, 'dtype', type(arr).__name__)} {getattr(arr, 'shape', '')}")
+    depth = arr.astype(np.float32)
+    with np.errstate(invalid="ignore"):
+        depth[np.abs(depth) > MAX_DEPTH_M] = np.inf  # sentinels: invalid, like inf
+    return depth
 
 
 def load_rgb(path: str | Path) -> np.ndarray:
     """An RGB image (H, W, 3) uint8 (grey or RGBA images are converted)."""
-    from PIL import Image, UnidentifiedImageError
+    from base_placement.io.images import read_image
 
-    path = Path(path)
-    if not path.is_file():
-        raise FileFormatError(f"RGB image not found: {path}")
-    try:
-        with Image.open(path) as img:
-            return np.asarray(img.convert("RGB"), dtype=np.uint8)
-    except UnidentifiedImageError:
-        raise FileFormatError(f"{path} is not an image file") from None
+    return np.asarray(read_image(path, "RGB image", "RGB"), dtype=np.uint8)
 
 
 def check_frame(rgb: np.ndarray | None, depth: np.ndarray, camera: PinholeCamera,

@@ -30,13 +30,41 @@ def save_depth_mm(depth_m: np.ndarray, path: str | Path) -> Path:
     return path
 
 
+#: The largest image read (pixels), checked from the header before decoding: 64 megapixels.
+MAX_IMAGE_PIXELS = 64_000_000
+
+
+def read_image(path: str | Path, what: str, mode: str | None = None) -> np.ndarray:
+    """The pixels of an image file (converted to ``mode`` if given), every failure a
+    :class:`FileFormatError` naming ``what`` and the file: missing, a directory, not an image,
+    truncated, too large (more than :data:`MAX_IMAGE_PIXELS`)."""
+    import warnings
+
+    from PIL import UnidentifiedImageError
+
+    from base_placement.io import validate as files
+
+    path = files.input_file(path, what)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            with Image.open(path) as img:
+                if img.size[0] * img.size[1] > MAX_IMAGE_PIXELS:
+                    raise FileFormatError(f"{what} {path} is {img.size[0]} x {img.size[1]} pixels; "
+                                          f"at most {MAX_IMAGE_PIXELS:,} are read")
+                return np.asarray(img.convert(mode) if mode else img)
+    except FileFormatError:
+        raise
+    except (UnidentifiedImageError, Image.DecompressionBombError, Image.DecompressionBombWarning,
+            OSError, ValueError, SyntaxError, EOFError) as exc:
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise FileFormatError(f"{what} {path} cannot be read as an image: {reason}") from None
+
+
 def load_depth_mm(path: str | Path) -> np.ndarray:
     """Read a 16-bit millimetre depth PNG as float32 metres (0 = invalid)."""
     path = Path(path)
-    if not path.is_file():
-        raise FileFormatError(f"depth image not found: {path}")
-    with Image.open(path) as img:
-        arr = np.asarray(img)
+    arr = read_image(path, "depth image")
     if arr.dtype not in (np.uint16, np.int32, np.uint32) or arr.ndim != 2:
         raise FileFormatError(f"{path} is not a 16-bit single-channel depth PNG (got {arr.dtype}, {arr.shape})")
     return (arr.astype(np.float32) / 1000.0)
