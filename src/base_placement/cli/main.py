@@ -15,7 +15,7 @@ import warnings
 import typer
 from typer._click import exceptions as click_errors  # Typer >= 0.25 vendors its own Click
 
-from base_placement.cli import bench, detect, evaluate, gesture, plan, ros, sim
+from base_placement.cli import bench, detect, evaluate, gesture, plan, reach, ros, sim
 from base_placement.cli.output import (
     EXIT_FAILED,
     EXIT_INTERNAL,
@@ -38,6 +38,7 @@ app = typer.Typer(
 app.command("plan")(plan.plan_command)
 app.command("bench")(bench.bench_command)
 app.command("detect")(detect.detect_command)
+app.command("reach")(reach.reach_command)
 app.command("demo")(sim.demo_command)
 app.add_typer(sim.sim_app, name="sim")
 app.add_typer(gesture.gesture_app, name="gesture")

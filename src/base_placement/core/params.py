@@ -28,6 +28,10 @@ MAX_DIRECTIONS = 3600
 MAX_TRIES_PER_DIRECTION = 1000
 MAX_TRIES = 50_000
 MAX_LENGTH = 1000.0
+#: Placement strategies: the paper's Algorithm 1, and the reachability-aware extension.
+STRATEGIES = ("paper", "reach")
+#: The finest spacing of the ``reach`` strategy's tries (m): finer than a base can be placed.
+MIN_REACH_STEP = 0.005
 
 
 @dataclass(frozen=True)
@@ -54,6 +58,13 @@ class PlannerParams:
             flying pixels at its edges), so the bare footprint would count its own points. The
             own extent is the circumcircle ``w / sqrt(2)`` of the footprint, or the farthest
             point perception assigned to the target when those points are given.
+        strategy: ``"paper"`` (Algorithm 1 as published, the default) or ``"reach"`` (distances
+            from the robot's reachability model, the arm's swept volume instead of the corridor,
+            several candidates per direction scored by reach margin; see
+            :mod:`base_placement.core.reach_planner`). ``d_min``/``d_max``/``distance_step`` are
+            the paper strategy's; ``reach`` takes its distances from the model.
+        reach_step: spacing (m) of the ``reach`` strategy's tries along a direction.
+        reach_keep: at most this many candidates per direction (largest margins) for ``reach``.
     """
 
     robot_radius: float = HSR_ROBOT_RADIUS
@@ -67,6 +78,9 @@ class PlannerParams:
     unknown_is_free: bool = False
     distance_step: float | None = None
     own_margin: float = 0.03
+    strategy: str = "paper"
+    reach_step: float = 0.02
+    reach_keep: int = 3
 
     def __post_init__(self) -> None:
         for name in _LENGTHS:
@@ -74,6 +88,13 @@ class PlannerParams:
                 continue
             object.__setattr__(self, name, validate.real(getattr(self, name), name))
         object.__setattr__(self, "k_obs", _k_obs(self.k_obs))
+        if self.strategy not in STRATEGIES:
+            raise InvalidParameterError(
+                f"strategy must be one of {', '.join(STRATEGIES)}, got {validate.describe(self.strategy)}")
+        object.__setattr__(self, "reach_step", validate.real(self.reach_step, "reach_step",
+                                                             minimum=MIN_REACH_STEP, maximum=1.0))
+        object.__setattr__(self, "reach_keep", validate.integer(self.reach_keep, "reach_keep",
+                                                                minimum=1, maximum=MAX_TRIES_PER_DIRECTION))
         object.__setattr__(self, "unknown_is_free",
                            validate.boolean(self.unknown_is_free, "unknown_is_free"))
         for name in ("robot_radius", "robot_height", "d_min", "d_max"):

@@ -6,6 +6,11 @@ of radius r_r must be free), the robot-body box and the arm corridor (each may h
 ``k_obs`` cloud points; see :mod:`base_placement.core.regions`). The first try that passes all
 three checks becomes a candidate facing the object. The plan keeps every try for figures and
 debugging; each try lists *all* checks it failed, not just the first.
+
+``strategy="reach"`` in :class:`~base_placement.core.params.PlannerParams` selects the second
+code path, beyond the paper (:mod:`base_placement.core.reach_planner`): distances from the
+robot's reachability model, the arm's swept volume instead of the corridor (reasons ``map``,
+``body``, ``reach``, ``arm``), several candidates per direction. The paper's path is unchanged.
 """
 
 from __future__ import annotations
@@ -20,17 +25,25 @@ from base_placement.core.errors import InvalidInputError, MapError
 from base_placement.core.grid import OccupancyGrid
 from base_placement.core.params import MAX_LENGTH, PlannerParams
 from base_placement.core.pose import Pose2D
+from base_placement.core.reach_planner import reach_checks, reach_distances
+from base_placement.core.reachability import ArmGeometry, ReachabilityMap, shipped_map
 from base_placement.core.regions import arm_z_band, own_radius, points_reach
 
 REASONS = ("map", "body", "arm")
+#: The ``reach`` strategy's checks, in the order a try lists them.
+REACH_REASONS = ("map", "body", "reach", "arm")
 
 
 @dataclass(frozen=True)
 class PlacementTry:
     """One stand point tried along a direction (map frame, metres).
 
-    ``reasons`` lists the failed checks (``"map"``, ``"body"``, ``"arm"``); empty if accepted.
-    ``body_points``/``arm_points`` count the cloud points found in the body box / arm corridor.
+    ``reasons`` lists the failed checks (``"map"``, ``"body"``, ``"arm"``, and ``"reach"`` for
+    the ``reach`` strategy); empty if accepted. ``body_points``/``arm_points`` count the cloud
+    points found in the body box / arm corridor (``reach``: the arm's swept volume). The
+    ``reach`` strategy also fills ``yaw`` (the stand point's heading, rad, map), ``margin``
+    (signed reach margin, m), ``grasp`` (``"top"``/``"side"``, None if none is feasible) and
+    the grasp's ``pitch`` (rad) and arm ``branch``.
     """
 
     x: float
@@ -39,6 +52,11 @@ class PlacementTry:
     reasons: tuple[str, ...]
     body_points: int
     arm_points: int
+    yaw: float | None = None
+    margin: float | None = None
+    grasp: str | None = None
+    pitch: float | None = None
+    branch: int | None = None
 
     @property
     def accepted(self) -> bool:
@@ -47,15 +65,31 @@ class PlacementTry:
 
 @dataclass(frozen=True)
 class DirectionResult:
-    """The tries made along one radial direction (``angle`` in radians, map frame)."""
+    """The tries made along one radial direction (``angle`` in radians, map frame).
+
+    ``kept`` (``reach`` strategy) indexes the tries that became candidates, best margin first;
+    None means the paper's rule (the last try, if accepted). ``edge`` (``reach``) is the measured
+    near edge of the supporting surface, metres from the object along the direction.
+    """
 
     angle: float
     tries: tuple[PlacementTry, ...]
+    kept: tuple[int, ...] | None = None
+    edge: float | None = None
 
     @property
     def accepted(self) -> PlacementTry | None:
-        """The try that became a candidate, if any (always the last one tried)."""
+        """The (best) try that became a candidate, if any (paper: always the last one tried)."""
+        if self.kept is not None:
+            return self.tries[self.kept[0]] if self.kept else None
         return self.tries[-1] if self.tries and self.tries[-1].accepted else None
+
+    @property
+    def kept_tries(self) -> list[PlacementTry]:
+        """Every try that became a candidate (paper: at most one)."""
+        if self.kept is not None:
+            return [self.tries[k] for k in self.kept]
+        return [self.tries[-1]] if self.accepted is not None else []
 
 
 @dataclass(frozen=True)
@@ -79,15 +113,16 @@ class PlacementPlan:
     cloud_points: int
     dropped_points: int
     own_radius: float = 0.0
+    arm: ArmGeometry | None = None
 
     @property
     def candidates(self) -> list[Pose2D]:
-        """Accepted stand points, one per direction that has one, each facing the object."""
+        """Accepted stand points: one per direction that has one, facing the object (paper), or
+        up to ``reach_keep`` per direction, arm plane through the object (``reach``)."""
         ox, oy = self.object_position[:2]
         return [
-            Pose2D(t.x, t.y, math.atan2(oy - t.y, ox - t.x))
-            for t in (d.accepted for d in self.directions)
-            if t is not None
+            Pose2D(t.x, t.y, math.atan2(oy - t.y, ox - t.x) if t.yaw is None else t.yaw)
+            for _, t in self.candidate_directions
         ]
 
     def with_checks(self, checks: frozenset[str] | set[str] | tuple[str, ...]) -> PlacementPlan:
@@ -118,7 +153,13 @@ class PlacementPlan:
     @property
     def candidate_directions(self) -> list[tuple[DirectionResult, PlacementTry]]:
         """``(direction, accepted try)`` pairs, in the same order as :attr:`candidates`."""
-        return [(d, d.accepted) for d in self.directions if d.accepted is not None]
+        return [(d, t) for d in self.directions for t in d.kept_tries]
+
+    @property
+    def candidate_margins(self) -> dict[Pose2D, float]:
+        """Reach margin (m) of each candidate (``reach`` strategy; empty for the paper's)."""
+        return {c: t.margin for c, (_, t) in zip(self.candidates, self.candidate_directions)
+                if t.margin is not None}
 
 
 def validate_object(object_position, object_size) -> tuple[np.ndarray, tuple[float, float]]:
@@ -144,6 +185,7 @@ def plan_placements(
     grid: OccupancyGrid,
     params: PlannerParams | None = None,
     object_points: np.ndarray | None = None,
+    reach_map: ReachabilityMap | None = None,
 ) -> PlacementPlan:
     """Run Algorithm 1 and return every direction's tries and the accepted candidates.
 
@@ -156,6 +198,8 @@ def plan_placements(
         object_points: (M, 3) points, map frame, that perception assigned to the target (they
             are usually also in ``cloud``). Their horizontal reach widens the region whose points
             count as the object's own; without them the footprint's circumcircle is used.
+        reach_map: the robot's reachability model for ``strategy="reach"`` (default: the
+            shipped model of the simulated HSR); unused by the paper's strategy.
     """
     params = params or PlannerParams()
     pos, (width, height) = validate_object(object_position, object_size)
@@ -175,6 +219,9 @@ def plan_placements(
     if object_points is not None:
         object_points = as_cloud(object_points, name="object_points")
     own_r = own_radius(width, params.own_margin, points_reach(object_points, pos))
+    if params.strategy == "reach":
+        return _plan_reach(pos, width, height, points, dropped, own_r, grid, params,
+                           reach_map or shipped_map("hsr"))
 
     angles = np.array(params.direction_angles())
     dists = np.array(params.try_distances())
@@ -206,6 +253,43 @@ def plan_placements(
         directions.append(DirectionResult(float(angle), tuple(tries)))
     return PlacementPlan((float(pos[0]), float(pos[1]), float(pos[2])), (width, height), params,
                          tuple(directions), int(len(points) - dropped), dropped, own_r)
+
+
+def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray, dropped: int,
+                own_r: float, grid: OccupancyGrid, params: PlannerParams,
+                model: ReachabilityMap) -> PlacementPlan:
+    """The ``reach`` strategy: every try at the model's distances is checked (map, body, reach,
+    swept arm); the accepted ones with the largest margins become candidates."""
+    angles = np.array(params.direction_angles())
+    dists = reach_distances(model, pos[2] - height / 2.0, height, params.reach_step)
+    cos_a = np.array([math.cos(a) for a in angles])
+    sin_a = np.array([math.sin(a) for a in angles])
+    xs = pos[0] + dists[None, :] * cos_a[:, None]
+    ys = pos[1] + dists[None, :] * sin_a[:, None]
+    map_ok = grid.discs_free(
+        np.stack([xs.ravel(), ys.ravel()], axis=1), params.robot_radius, params.unknown_is_free
+    ).reshape(xs.shape)
+    body_counts, _ = _count_region_points(points, pos, width, height, own_r, cos_a, sin_a, dists, params)
+    checks = reach_checks(points, pos, height, own_r, params, model, cos_a, sin_a, dists)
+    directions = []
+    for i, angle in enumerate(angles):
+        tries = []
+        for k, d in enumerate(dists):
+            m = float(checks.margin[i, k])
+            feasible = m > 0
+            failed = (not map_ok[i, k], body_counts[i, k] > params.k_obs, not feasible,
+                      feasible and checks.arm_points[i, k] > params.k_obs)
+            tries.append(PlacementTry(
+                float(xs[i, k]), float(ys[i, k]), float(d),
+                tuple(name for name, bad in zip(REACH_REASONS, failed) if bad),
+                int(body_counts[i, k]), int(checks.arm_points[i, k]), float(checks.yaw[i, k]),
+                m if math.isfinite(m) else -1.0, ("top" if checks.top[i, k] else "side") if feasible else None,
+                float(checks.pitch[i, k]) if feasible else None, int(checks.branch[i, k]) if feasible else None))
+        ok = [k for k, t in enumerate(tries) if t.accepted]
+        kept = tuple(sorted(ok, key=lambda k: (-tries[k].margin, k))[:params.reach_keep])
+        directions.append(DirectionResult(float(angle), tuple(tries), kept, float(checks.edge[i])))
+    return PlacementPlan((float(pos[0]), float(pos[1]), float(pos[2])), (width, height), params,
+                         tuple(directions), int(len(points) - dropped), dropped, own_r, model.arm)
 
 
 def _count_region_points(

@@ -290,6 +290,49 @@ def _shift_base(ctx: _Context, goal: Pose2D) -> None:
     raise _Abort("timeout", "base did not reach the shifted grasp position")
 
 
+def static_grasp(
+    world: PickupWorld,
+    object_position: np.ndarray,
+    *,
+    object_size: np.ndarray | tuple[float, ...] | None = None,
+    params: PickupParams | None = None,
+    grasp: Literal["auto", "top", "side"] = "auto",
+    spec: hsr.HSRSpec | None = None,
+) -> tuple[GraspPlan | None, str]:
+    """The pickup's static feasibility check alone: from where the base stands now, would
+    :func:`pickup` find a clear grasp? Nothing is simulated; ``world.data`` is not changed.
+
+    The same rules as :func:`pickup` up to its first plan: the turn in place (at most
+    ``max_turn_rad``), then :func:`plan_grasp` from the turned pose with the collision check.
+    Returns ``(plan, "")`` for the grasp the pickup would choose, or ``(None, why)``.
+    """
+    params = params or PickupParams()
+    target = _validated_position(object_position)
+    size = _validated_size(object_size)
+    if grasp not in ("auto", "top", "side"):
+        raise InvalidParameterError(f"grasp must be 'auto', 'top' or 'side', got {grasp!r}")
+    model, data = world.model, world.data
+    spec = spec or (world.spec if isinstance(getattr(world, "spec", None), hsr.HSRSpec) else hsr.HSRSpec())
+    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, i) or "" for i in range(model.ngeom)]
+    ignore = np.array([n.startswith("object_") for n in names], dtype=bool)
+    ctx = _Context(model, data, spec, hsr.robot_index(model), params, ignore, np.zeros(5), None,
+                   float(data.time), names)
+    kinds: tuple[GraspKind, ...] = ("top", "side") if grasp == "auto" else (grasp,)
+    start = hsr.base_pose(model, data)
+    try:
+        yaw = arm_plane_yaw(start.xy, target[:2], spec)
+    except InvalidInputError as exc:
+        return None, str(exc)
+    turn = wrap_angle(yaw - start.yaw)
+    if abs(turn) > params.max_turn_rad:
+        return None, (f"facing the object needs a {math.degrees(turn):.1f} deg turn "
+                      f"(max {math.degrees(params.max_turn_rad):.0f})")
+    try:
+        return plan_grasp(ctx, Pose2D(start.x, start.y, yaw), target, size, kinds, True), ""
+    except _Abort as abort:
+        return None, abort.detail
+
+
 def _validated_position(position: np.ndarray) -> np.ndarray:
     p = np.asarray(position, dtype=float).reshape(-1)
     if p.shape != (3,) or not np.isfinite(p).all():

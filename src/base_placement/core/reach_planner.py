@@ -1,0 +1,152 @@
+"""The ``reach`` placement strategy's own checks: reach margin from the robot's model and the
+arm's swept volume along the approach (:func:`reach_checks`).
+
+:func:`~base_placement.core.planner.plan_placements` with ``strategy="reach"`` tries, along every
+direction of Algorithm 1, the distances :func:`reach_distances` (every ``reach_step`` metres over
+the band the model marks feasible for the object's heights) with the same map and body checks as
+the paper; instead of the paper's arm corridor it asks the model for the grasp the pickup would
+choose there (reason ``reach`` if none) and counts cloud points in that grasp's swept volume
+(reason ``arm``). Every try is evaluated; up to ``reach_keep`` accepted tries per direction with
+the largest margins become candidates, each posed at the yaw that puts the arm plane through the
+object (no turn left for the pickup).
+
+The supporting surface is found in the cloud (the connected region of points within 2 cm of the
+support height under the object, :func:`~base_placement.core.swept.supporting_surface`); per
+direction its near edge is where a lane around the ray leaves it, and a try at distance ``d``
+has ``gap = d - edge`` to the surface, the model's third axis. The margin is that of *any*
+grasp (the pickup falls back from top to side by itself); the swept volume is that of the grasp
+the pickup would choose (top first).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from base_placement.core.params import PlannerParams
+from base_placement.core.reachability import KINDS, ReachabilityMap
+from base_placement.core.swept import (
+    SweptBoxes,
+    approach_boxes,
+    obstacle_mask,
+    points_in_boxes,
+    supporting_surface,
+    voxel_centroids,
+)
+
+#: Half-width (m) of the lane in which the surface edge is measured along each direction.
+EDGE_LANE = 0.10
+#: Obstacle points are binned into cubes of this size (m) for the swept-volume test; a cube
+#: counts with all its points when their centroid lies in the volume.
+VOXEL = 0.01
+
+
+@dataclass(frozen=True)
+class ReachChecks:
+    """The ``reach`` strategy's verdicts, each (directions, tries) unless noted.
+
+    ``margin`` signed reach margin (m) of the chosen grasp (<= 0: the model rules the try out);
+    ``top`` True where that grasp is a top grasp; ``pitch`` (rad) and ``branch`` (0/1) of it;
+    ``arm_points`` cloud points in its swept volume (0 where there is no grasp); ``yaw`` the
+    stand point's heading (rad, map: the arm plane through the object); ``edge`` (directions,)
+    the measured surface edge (m from the object along the direction).
+    """
+
+    margin: np.ndarray
+    top: np.ndarray
+    pitch: np.ndarray
+    branch: np.ndarray
+    arm_points: np.ndarray
+    yaw: np.ndarray
+    edge: np.ndarray
+
+
+def reach_distances(model: ReachabilityMap, support: float, object_height: float,
+                    step: float) -> np.ndarray:
+    """Distances (m) to try: every ``step`` over the model's feasible band for these heights
+    (over all gaps and both kinds), or over its whole distance axis if none is feasible (so that
+    every try is rejected, and says why)."""
+    band = model.distance_range(support, object_height)
+    lo, hi = band if band is not None else (float(model.axes[3][0]), float(model.axes[3][-1]))
+    n = int(math.floor((hi - lo) / step + 1e-9)) + 1
+    return lo + step * np.arange(n, dtype=np.float64)
+
+
+def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height: float,
+                 own_r: float, params: PlannerParams, model: ReachabilityMap,
+                 cos_a: np.ndarray, sin_a: np.ndarray, dists: np.ndarray) -> ReachChecks:
+    """Reach margins, chosen grasps and swept-volume point counts for every try (see the module).
+
+    One pass over the cloud keeps the points within the arm's reach of the object (NaN rows fail
+    the test and drop out); the supporting surface is rasterised once; per direction only the
+    obstacle points in the arm's lane are tested against that direction's swept boxes.
+    """
+    pos = np.asarray(object_position, float)
+    support = pos[2] - object_height / 2.0
+    n_dir, n_try = len(cos_a), len(dists)
+    arm = model.arm
+    reach_r = float(dists[-1]) + arm.hand_half_width + arm.offset_y
+    z_top = arm.lift_base_height + arm.lift_range[1] + arm.arm_length + arm.hand_length
+    dx, dy = points[:, 0] - pos[0], points[:, 1] - pos[1]
+    z = points[:, 2]
+    near = (dx * dx + dy * dy <= reach_r * reach_r) & (z > params.floor_clearance) & (z <= z_top)
+    cand = points[near]
+    surface = supporting_surface(cand, pos, support, reach_r)
+    edge = surface.edges(pos[:2], cos_a, sin_a, float(dists[-1]), EDGE_LANE)
+    obstacles, weight = voxel_centroids(
+        cand[obstacle_mask(cand, pos, own_r, support, surface, params.surface_clearance,
+                           params.floor_clearance)], VOXEL)
+
+    xs = pos[0] + dists[None, :] * cos_a[:, None]
+    ys = pos[1] + dists[None, :] * sin_a[:, None]
+    base = np.stack([xs, ys], axis=-1)
+    yaw = model.arm_plane_yaw(base, pos[:2])
+    gap = dists[None, :] - edge[:, None]
+    margins = {k: model.margins(k, support, object_height, gap, dists[None, :]) for k in KINDS}
+    top = margins["top"] > 0
+    margin = model.margins("any", support, object_height, gap, dists[None, :])
+    pitch, branch = _grasp_shape(model, support, object_height, gap, dists, top)
+
+    arm_points = np.zeros((n_dir, n_try), dtype=np.int64)
+    feasible = margin > 0
+    if len(obstacles) and feasible.any():
+        boxes = approach_boxes(arm, base[feasible], pos, object_height, pitch[feasible],
+                               branch[feasible], top[feasible])
+        counts = np.zeros(int(feasible.sum()), dtype=np.int64)
+        first = np.concatenate([[0], np.cumsum(feasible.sum(axis=1))])
+        ox, oy = obstacles[:, 0] - pos[0], obstacles[:, 1] - pos[1]
+        lane_half = arm.offset_y + arm.hand_half_width + arm.arm_radius
+        for i in np.flatnonzero(feasible.any(axis=1)):
+            s = ox * cos_a[i] + oy * sin_a[i]
+            t = oy * cos_a[i] - ox * sin_a[i]
+            lane = (np.abs(t) <= lane_half) & (s >= -arm.hand_half_width)
+            part = slice(first[i], first[i + 1])
+            counts[part] = points_in_boxes(obstacles[lane], SweptBoxes(
+                boxes.centre[part], boxes.axes[part], boxes.half[part]), weight[lane])
+        arm_points[feasible] = counts
+    return ReachChecks(margin, top, pitch, branch, arm_points, yaw, edge)
+
+
+def _grasp_shape(model: ReachabilityMap, support: float, object_height: float, gap: np.ndarray,
+                 dists: np.ndarray, top: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pitch (rad) and branch of the chosen grasp per try, from the nearest grid row (nearest
+    surface and object height, nearest gap) at the nearest distance where that kind is feasible."""
+    s_axis, h_axis, g_axis, d_axis = model.axes
+    i = int(np.argmin(np.abs(s_axis - support)))
+    j = int(np.argmin(np.abs(h_axis - object_height)))
+    k = np.argmin(np.abs(g_axis[None, None, :] - np.clip(gap, g_axis[0], g_axis[-1])[..., None]), axis=-1)
+    pitch = np.zeros(gap.shape)
+    branch = np.zeros(gap.shape, dtype=np.int64)
+    d = np.broadcast_to(dists[None, :], gap.shape)
+    for kind, mask in (("top", top), ("side", ~top)):
+        rows_b = model.branch[kind][i, j][k]            # (dirs, tries, D)
+        rows_p = model.pitch[kind][i, j][k]
+        far = np.where(rows_b >= 0, np.abs(d_axis[None, None, :] - d[..., None]), np.inf)
+        n = np.argmin(far, axis=-1)
+        p = np.take_along_axis(rows_p, n[..., None], axis=-1)[..., 0]
+        b = np.take_along_axis(rows_b, n[..., None], axis=-1)[..., 0]
+        pitch = np.where(mask, np.nan_to_num(p), pitch)
+        branch = np.where(mask, np.maximum(b, 0), branch)
+    return pitch, branch

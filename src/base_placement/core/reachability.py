@@ -1,0 +1,301 @@
+"""A robot's reachability model as data: from where its base can grasp an object, and how well.
+
+The model is a regular grid over four numbers that decide whether the pickup finds a clear grasp
+(see :mod:`base_placement.sim.reach_model`, which computes it from the simulated robot's
+kinematics and collision model with the pickup's own static check):
+
+* ``surface_height``: the supporting surface's top above the floor (m);
+* ``object_height``: the object's height (m), standing on that surface;
+* ``gap``: horizontal distance (m) from the base centre to the surface's near edge, along the
+  approach (the table top reaches at most this close to the robot);
+* ``distance``: horizontal distance (m) from the base centre to the object's centre.
+
+The bearing needs no axis: the base turns in place to put its arm plane through the object
+(yaw ``bearing - asin(arm_offset / distance)``), after which the arm's geometry no longer depends
+on the bearing; the only bearing rule is the turn limit ``max_turn`` (:meth:`ReachabilityMap.turn_ok`).
+
+Per cell and grasp kind (``top``, ``side``) the model holds a *signed margin* (m): for a feasible
+cell the distance along the ``distance`` axis to the nearest infeasible cell, less half a step (so
+the feasibility boundary lies midway between cells), for an infeasible one minus the distance to
+the nearest feasible one, less half a step. A margin is positive exactly where the grasp is
+feasible; between cells it is interpolated multilinearly, so the boundary moves smoothly with
+the object's height. It also holds the approach pitch and arm branch of the grasp the pickup
+chose there, from which :mod:`base_placement.core.swept` builds the arm's swept volume.
+
+Frames: the arm plane is vertical, ``arm_offset`` to the left of the base centre; plane coordinates
+are ``s`` forward from the base centre and ``z`` up from the floor (metres); pitch ``beta`` is the
+approach direction below horizontal (radians). Everything here is pure NumPy/SciPy.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import RegularGridInterpolator
+
+from base_placement.core.errors import FileFormatError, InvalidParameterError
+
+KINDS = ("top", "side")
+AXES = ("surface_height", "object_height", "gap", "distance")
+#: Robots whose model ships with the package: name -> file under ``base_placement/robots``.
+SHIPPED = {"hsr": "hsr_reach.npz"}
+FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class ArmGeometry:
+    """The planar arm chain and the pickup's grasp rules that the model was computed with.
+
+    Lengths in metres, angles in radians. The chain: a lift carrying the shoulder (``arm_flex``
+    axis) at ``s = flex_x``, ``z = lift_base_height + lift``; a link of ``arm_length`` to the
+    wrist; a hand of ``hand_length`` from the wrist to the grasp site, whose fingertips reach
+    ``tip_beyond_site`` further. The hand is ``2 hand_half_width`` wide across the arm plane
+    (open fingers) and ``2 hand_half_thickness`` thick within it; links are ``arm_radius`` thick.
+    Grasp rules (as in the pickup): top grasps put the site ``top_grasp_depth`` below the object's
+    top but at least ``top_min_height`` above the surface; side grasps at ``side_grasp_height``
+    of the object's height; the approach starts ``pregrasp_distance`` back along the pitch.
+    """
+
+    flex_x: float
+    offset_y: float
+    lift_base_height: float
+    lift_range: tuple[float, float]
+    arm_length: float
+    hand_length: float
+    tip_beyond_site: float
+    hand_half_width: float
+    hand_half_thickness: float
+    arm_radius: float
+    pregrasp_distance: float
+    top_grasp_depth: float
+    top_min_height: float
+    side_grasp_height: float
+    max_turn: float
+
+    def grasp_height(self, kind: str, support: np.ndarray, object_height: np.ndarray) -> np.ndarray:
+        """Height (m above the floor) of the grasp site for objects on ``support`` (arrays broadcast)."""
+        support = np.asarray(support, float)
+        h = np.asarray(object_height, float)
+        if kind == "top":
+            return np.maximum(support + h - self.top_grasp_depth, support + self.top_min_height)
+        return support + self.side_grasp_height * h
+
+
+@dataclass(frozen=True)
+class GraspChoice:
+    """The grasp the model expects at a stand point: kind, pitch (rad) and arm branch
+    (0: shoulder below the wrist, 1: above), and the signed reach margin (m) there."""
+
+    kind: str
+    pitch: float
+    branch: int
+    margin: float
+
+
+@dataclass(frozen=True, eq=False)
+class ReachabilityMap:
+    """Where a robot's base may stand to grasp an object (see the module docstring).
+
+    ``axes`` holds the four grid axes (ascending, metres) in :data:`AXES` order; ``margin``,
+    ``pitch`` and ``branch`` map each kind to an array of shape ``(S, H, G, D)``: signed margin
+    (m), pitch (rad, NaN where infeasible) and branch (int8, -1 where infeasible). ``object_width``
+    is the object width (m) the model assumed (the gripper keep-out), ``source`` how it was made.
+    """
+
+    robot: str
+    axes: tuple[np.ndarray, ...]
+    margin: dict[str, np.ndarray]
+    pitch: dict[str, np.ndarray]
+    branch: dict[str, np.ndarray]
+    arm: ArmGeometry
+    object_width: float
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        if len(self.axes) != len(AXES):
+            raise InvalidParameterError(f"a reachability map needs {len(AXES)} axes ({', '.join(AXES)})")
+        shape = tuple(len(a) for a in self.axes)
+        for name, axis in zip(AXES, self.axes):
+            if axis.ndim != 1 or len(axis) < 2 or not np.all(np.diff(axis) > 0):
+                raise InvalidParameterError(f"reachability axis {name} must be ascending with >= 2 values")
+        for kind in KINDS:
+            for table in (self.margin, self.pitch, self.branch):
+                if table[kind].shape != shape:
+                    raise InvalidParameterError(
+                        f"reachability {kind} table has shape {table[kind].shape}, axes give {shape}")
+        any_ = signed_margin((self.margin["top"] > 0) | (self.margin["side"] > 0), self.distance_step)
+        tables = {**{k: self.margin[k] for k in KINDS}, "any": any_}
+        object.__setattr__(self, "_interp", {
+            k: RegularGridInterpolator(self.axes, v.astype(np.float64), method="linear",
+                                       bounds_error=False, fill_value=None) for k, v in tables.items()})
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(len(a) for a in self.axes)
+
+    @property
+    def distance_step(self) -> float:
+        return float(np.min(np.diff(self.axes[3])))
+
+    def margins(self, kind: str, surface_height, object_height, gap, distance) -> np.ndarray:
+        """Signed reach margin (m) of ``kind`` grasps (``"top"``, ``"side"``, or ``"any"``: one
+        of them), interpolated; arrays broadcast.
+
+        Heights outside the model's range and distances outside its axis give ``-inf`` (not
+        known to be reachable); the gap is clamped to the axis (beyond its largest value the
+        surface is too far away to matter; below its smallest the body check rejects the try).
+        """
+        if kind not in (*KINDS, "any"):
+            raise InvalidParameterError(f"grasp kind must be one of {', '.join(KINDS)} or any, got {kind!r}")
+        s, h, g, d = np.broadcast_arrays(*(np.asarray(v, float) for v in
+                                           (surface_height, object_height, gap, distance)))
+        g = np.clip(g, self.axes[2][0], self.axes[2][-1])
+        inside = np.ones(s.shape, dtype=bool)
+        for value, axis in ((s, self.axes[0]), (h, self.axes[1]), (d, self.axes[3])):
+            inside &= (value >= axis[0]) & (value <= axis[-1])
+        pts = np.stack([s, h, g, d], axis=-1).reshape(-1, 4)
+        out = np.full(len(pts), -np.inf)
+        keep = inside.reshape(-1)
+        if keep.any():
+            out[keep] = self._interp[kind](pts[keep])
+        return out.reshape(s.shape)
+
+    def best_margin(self, surface_height, object_height, gap, distance) -> np.ndarray:
+        """Signed margin (m) of *some* grasp being feasible (top or side: the pickup falls back
+        from one to the other by itself), from the union of the two kinds' feasible cells."""
+        return self.margins("any", surface_height, object_height, gap, distance)
+
+    def choose(self, surface_height: float, object_height: float, gap: float, distance: float) -> GraspChoice | None:
+        """The grasp the pickup would choose here (top first, as it does), or None if neither is
+        feasible. Pitch and branch come from the nearest grid cell that is feasible for that kind
+        on the same row (same heights and gap, nearest distance)."""
+        for kind in KINDS:
+            m = float(self.margins(kind, surface_height, object_height, gap, distance))
+            if m <= 0:
+                continue
+            i, j, k = (int(np.argmin(np.abs(ax - v))) for ax, v in zip(
+                self.axes[:3], (surface_height, object_height, np.clip(gap, self.axes[2][0], self.axes[2][-1]))))
+            row = self.branch[kind][i, j, k]
+            ok = np.flatnonzero(row >= 0)
+            if ok.size == 0:
+                continue
+            n = ok[int(np.argmin(np.abs(self.axes[3][ok] - distance)))]
+            return GraspChoice(kind, float(self.pitch[kind][i, j, k, n]), int(row[n]), m)
+        return None
+
+    def distance_range(self, surface_height: float, object_height: float) -> tuple[float, float] | None:
+        """Smallest and largest distance (m) feasible for some gap and kind at these heights,
+        or None if the object cannot be reached from anywhere."""
+        d = self.axes[3]
+        gaps = self.axes[2]
+        m = self.best_margin(surface_height, object_height, gaps[:, None], d[None, :])
+        ok = np.any(m > 0, axis=0)
+        if not ok.any():
+            return None
+        idx = np.flatnonzero(ok)
+        return float(d[idx[0]]), float(d[idx[-1]])
+
+    def turn_ok(self, heading_error) -> np.ndarray:
+        """Whether the base can turn in place by ``heading_error`` (rad) to face its arm plane."""
+        return np.abs(np.asarray(heading_error, float)) <= self.arm.max_turn
+
+    def arm_plane_yaw(self, base_xy: np.ndarray, object_xy: np.ndarray) -> np.ndarray:
+        """Base yaw (rad, map) that puts the arm plane through the object: bearing - asin(off / D).
+        ``base_xy`` (..., 2) and ``object_xy`` (2,) in ``map``; D must exceed the arm offset."""
+        delta = np.asarray(object_xy, float)[:2] - np.asarray(base_xy, float)
+        dist = np.hypot(delta[..., 0], delta[..., 1])
+        return np.arctan2(delta[..., 1], delta[..., 0]) - np.arcsin(
+            np.minimum(self.arm.offset_y / np.maximum(dist, 1e-9), 1.0))
+
+    # --- files ------------------------------------------------------------------------------
+
+    def save(self, path: Path) -> None:
+        """Write the model as a compressed ``.npz`` (float32 tables; a few hundred kB)."""
+        arrays = {f"axis_{n}": a for n, a in zip(AXES, self.axes)}
+        for kind in KINDS:
+            arrays[f"margin_{kind}"] = self.margin[kind].astype(np.float32)
+            arrays[f"pitch_{kind}"] = self.pitch[kind].astype(np.float32)
+            arrays[f"branch_{kind}"] = self.branch[kind].astype(np.int8)
+        arm = asdict(self.arm)
+        arrays["arm_names"] = np.array(list(arm))
+        arrays["arm_values"] = np.array([v if not isinstance(v, tuple) else np.nan for v in arm.values()])
+        arrays["lift_range"] = np.array(self.arm.lift_range)
+        arrays["meta"] = np.array([self.robot, str(FORMAT_VERSION), repr(self.object_width), self.source])
+        with open(path, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+
+    @classmethod
+    def load(cls, path: Path | str) -> ReachabilityMap:
+        """Read a model written by :meth:`save`; a missing or malformed file is a ``FileFormatError``."""
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                data = {k: z[k] for k in z.files}
+        except (OSError, ValueError, EOFError) as exc:
+            raise FileFormatError(f"cannot read reachability model {path}: {exc}") from None
+        try:
+            robot, version, width, source = (str(v) for v in data["meta"])
+            if int(version) != FORMAT_VERSION:
+                raise FileFormatError(f"reachability model {path} has format {version}, expected {FORMAT_VERSION}")
+            values = dict(zip((str(n) for n in data["arm_names"]), data["arm_values"].tolist()))
+            values["lift_range"] = tuple(float(v) for v in data["lift_range"])
+            arm = ArmGeometry(**{f.name: values[f.name] for f in fields(ArmGeometry)})
+            return cls(robot, tuple(np.asarray(data[f"axis_{n}"], np.float64) for n in AXES),
+                       {k: data[f"margin_{k}"] for k in KINDS}, {k: data[f"pitch_{k}"] for k in KINDS},
+                       {k: data[f"branch_{k}"] for k in KINDS}, arm, float(width), source)
+        except (KeyError, TypeError, ValueError, InvalidParameterError) as exc:
+            if isinstance(exc, FileFormatError):
+                raise
+            raise FileFormatError(f"reachability model {path} is malformed: {exc}") from None
+
+
+def signed_margin(feasible: np.ndarray, step: float) -> np.ndarray:
+    """Signed margin (m) along the last axis of a boolean grid with spacing ``step`` (m).
+
+    Feasible cells: distance to the nearest infeasible cell on the same row, less ``step / 2``;
+    infeasible cells: minus the distance to the nearest feasible one, less ``step / 2``. A row
+    with no cell of the other kind gets the row's length. Vectorised over all rows.
+    """
+    feasible = np.asarray(feasible, bool)
+    n = feasible.shape[-1]
+    idx = np.arange(n, dtype=float)
+
+    def nearest(mask: np.ndarray) -> np.ndarray:
+        """Distance in cells to the nearest True of ``mask`` along the last axis (inf if none)."""
+        left = np.maximum.accumulate(np.where(mask, idx, -np.inf), axis=-1)
+        right = np.flip(np.minimum.accumulate(np.flip(np.where(mask, idx, np.inf), axis=-1), axis=-1), axis=-1)
+        return np.minimum(idx - left, right - idx)
+
+    to_bad = np.minimum(nearest(~feasible), n)
+    to_good = np.minimum(nearest(feasible), n)
+    return np.where(feasible, to_bad, -to_good) * step - np.where(feasible, 0.5, -0.5) * step
+
+
+def robot_names() -> tuple[str, ...]:
+    """Robots whose reachability model ships with the package."""
+    return tuple(SHIPPED)
+
+
+@lru_cache(maxsize=None)
+def shipped_map(robot: str = "hsr") -> ReachabilityMap:
+    """The shipped model of ``robot`` (loaded once per process)."""
+    if robot not in SHIPPED:
+        raise InvalidParameterError(f"no reachability model for robot {robot!r} (known: {', '.join(SHIPPED)})")
+    ref = resources.files("base_placement") / "robots" / SHIPPED[robot]
+    with resources.as_file(ref) as path:
+        return ReachabilityMap.load(path)
+
+
+def plane_distance(distance: float | np.ndarray, offset_y: float) -> np.ndarray:
+    """Forward distance ``s`` (m) of the object in the arm plane for a base ``distance`` away."""
+    d = np.asarray(distance, float)
+    return np.sqrt(np.maximum(d * d - offset_y * offset_y, 0.0))
+
+
+def approach_pitch_vector(pitch: float) -> np.ndarray:
+    """Unit approach direction (ds, dz) in the arm plane for ``pitch`` below horizontal."""
+    return np.array([math.cos(pitch), -math.sin(pitch)])
