@@ -2,14 +2,16 @@
 
 All three run in one process on the same 640 x 480-point synthetic scene (a dining table with
 clutter and a chair, HSR-like defaults); each figure is the median of repeated runs, and the
-planner's result must equal the reference's.
+planner's result must equal the reference's. The ``reach`` strategy (beyond the paper) is timed
+on the same frame, interleaved with the paper's strategy run for run so that the machine's load
+weighs on both alike; its goal is at most :data:`GOAL_MAX_REACH_RATIO` times the paper's time.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -21,6 +23,7 @@ from base_placement.synthetic import dining_scene, scene_cloud, scene_grid
 
 GOAL_SPEEDUP_VS_REFERENCE = 20.0
 GOAL_MAX_RATIO_VS_ONE_PASS = 10.0
+GOAL_MAX_REACH_RATIO = 3.0
 
 
 @dataclass(frozen=True)
@@ -36,15 +39,20 @@ class BenchResult:
     speedup_vs_reference: float
     ratio_vs_one_pass: float
     equal: bool
+    reach_s: float | None = None
+    reach_tries: int | None = None
+    reach_ratio: float | None = None
 
     @property
     def goals_met(self) -> bool:
         return (self.equal and self.speedup_vs_reference >= GOAL_SPEEDUP_VS_REFERENCE
-                and self.ratio_vs_one_pass <= GOAL_MAX_RATIO_VS_ONE_PASS)
+                and self.ratio_vs_one_pass <= GOAL_MAX_RATIO_VS_ONE_PASS
+                and (self.reach_ratio is None or self.reach_ratio <= GOAL_MAX_REACH_RATIO))
 
     def as_dict(self) -> dict:
         return {**asdict(self), "goals": {"speedup_vs_reference_min": GOAL_SPEEDUP_VS_REFERENCE,
                                           "ratio_vs_one_pass_max": GOAL_MAX_RATIO_VS_ONE_PASS,
+                                          "reach_ratio_max": GOAL_MAX_REACH_RATIO,
                                           "met": self.goals_met}}
 
 
@@ -57,9 +65,22 @@ def _median_time(fn: Callable[[], object], repeats: int) -> float:
     return float(np.median(times))
 
 
+def _paired_medians(first: Callable[[], object], second: Callable[[], object],
+                    repeats: int) -> tuple[float, float]:
+    """Median times of two functions run alternately (so both see the same machine load)."""
+    a, b = [], []
+    for _ in range(repeats):
+        for fn, times in ((first, a), (second, b)):
+            t0 = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - t0)
+    return float(np.median(a)), float(np.median(b))
+
+
 def run_benchmark(*, repeats: int = 21, reference_repeats: int = 5, seed: int = 0,
-                  progress: Callable[[str], None] | None = None) -> BenchResult:
-    """Build the scene, check the planner against the reference, then time all three."""
+                  progress: Callable[[str], None] | None = None, reach: bool = True) -> BenchResult:
+    """Build the scene, check the planner against the reference, then time all three (and the
+    ``reach`` strategy against the paper's, if ``reach``)."""
     say = progress or (lambda _msg: None)
     say("building the 640 x 480 scene")
     scene = dining_scene(seed=seed)
@@ -77,8 +98,17 @@ def run_benchmark(*, repeats: int = 21, reference_repeats: int = 5, seed: int = 
     T[:3, 3] = (0.1, -0.2, 0.3)
     say("timing one pass over the cloud")
     one_pass = _median_time(lambda: transform_points(cloud, T), repeats)
-    say("timing the planner")
-    planner = _median_time(lambda: plan_placements(**kwargs), repeats)
+    reach_s = reach_tries = None
+    if reach:
+        say("timing the planner, paper and reach strategies alternately")
+        reach_kwargs = {**kwargs, "params": replace(params, strategy="reach")}
+        reach_plan = plan_placements(**reach_kwargs)
+        reach_tries = sum(len(d.tries) for d in reach_plan.directions)
+        planner, reach_s = _paired_medians(lambda: plan_placements(**kwargs),
+                                           lambda: plan_placements(**reach_kwargs), repeats)
+    else:
+        say("timing the planner")
+        planner = _median_time(lambda: plan_placements(**kwargs), repeats)
     say("timing the reference")
     reference = _median_time(
         lambda: reference_plan(scene.object_position, scene.object_size, cloud, grid, params),
@@ -87,5 +117,6 @@ def run_benchmark(*, repeats: int = 21, reference_repeats: int = 5, seed: int = 
         points=len(cloud), directions=len(plan.directions),
         tries=sum(len(d.tries) for d in plan.directions), planner_s=planner,
         reference_s=reference, one_pass_s=one_pass, speedup_vs_reference=reference / planner,
-        ratio_vs_one_pass=planner / one_pass, equal=equal,
+        ratio_vs_one_pass=planner / one_pass, equal=equal, reach_s=reach_s, reach_tries=reach_tries,
+        reach_ratio=None if reach_s is None else reach_s / planner,
     )

@@ -7,6 +7,7 @@ from rich.table import Table
 
 from base_placement.benchmark.run import (
     GOAL_MAX_RATIO_VS_ONE_PASS,
+    GOAL_MAX_REACH_RATIO,
     GOAL_SPEEDUP_VS_REFERENCE,
     run_benchmark,
 )
@@ -18,12 +19,20 @@ def bench_command(
     repeats: int = typer.Option(21, min=1, help="Timed runs of the planner and the one-pass step."),
     reference_repeats: int = typer.Option(5, min=1, help="Timed runs of the reference."),
     seed: int = typer.Option(0, help="Seed of the synthetic scene's clutter."),
+    strategy: str = typer.Option("reach", "--strategy",
+                                 help="paper: time the paper's strategy only; reach: also time the "
+                                      "reach strategy on the same frame and report its ratio."),
     as_json: bool = JSON_OPTION,
 ) -> None:
     """Time plan_placements on a 307,200-point scene against the per-try reference."""
+    from base_placement.core.errors import InvalidParameterError
+    from base_placement.core.params import STRATEGIES
+
+    if strategy not in STRATEGIES:
+        raise InvalidParameterError(f"--strategy must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
     with err.status("benchmarking") as status:
         result = run_benchmark(repeats=repeats, reference_repeats=reference_repeats, seed=seed,
-                               progress=lambda msg: status.update(msg))
+                               progress=lambda msg: status.update(msg), reach=strategy == "reach")
     if as_json:
         print_json(result.as_dict())
     else:
@@ -37,6 +46,10 @@ def bench_command(
                       f"{result.ratio_vs_one_pass:.1f}x one pass (goal <= {GOAL_MAX_RATIO_VS_ONE_PASS:g}x)")
         table.add_row("reference (per try, full-cloud masks)", f"{result.reference_s * 1e3:.1f} ms",
                       f"planner {result.speedup_vs_reference:.1f}x faster (goal >= {GOAL_SPEEDUP_VS_REFERENCE:g}x)")
+        if result.reach_s is not None:
+            table.add_row(f"plan_placements, reach strategy ({result.reach_tries} tries)",
+                          f"{result.reach_s * 1e3:.2f} ms",
+                          f"{result.reach_ratio:.2f}x the paper's strategy (goal <= {GOAL_MAX_REACH_RATIO:g}x)")
         out.print(table)
         out.print(f"results equal to the reference: {'yes' if result.equal else 'NO'}; "
                   f"goals met: {'yes' if result.goals_met else 'no'}")

@@ -21,3 +21,7 @@ BASE_SLACK_OPTION = typer.Option(
     0.0, "--base-slack", min=0.0, max=0.5,
     help="How far (m) the pickup may move the base towards or away from the object when no grasp "
          "is clear from where it stands (0: turn in place only, as the paper's pickup is modelled).")
+STRATEGY_OPTION = typer.Option(
+    None, "--strategy",
+    help="Placement strategy: paper (Algorithm 1, the default) or reach (the robot's reachability "
+         "model, the arm's swept volume, navigation path cost; beyond the paper).")

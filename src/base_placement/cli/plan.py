@@ -10,7 +10,7 @@ import numpy as np
 import typer
 from rich.table import Table
 
-from base_placement.cli.options import JSON_OPTION
+from base_placement.cli.options import JSON_OPTION, STRATEGY_OPTION
 from base_placement.cli.output import EXIT_USAGE, fail, out, print_json, styled, warn
 from base_placement.cli.usage import flag_names
 from base_placement.core import validate
@@ -19,7 +19,7 @@ from base_placement.core.grid import OccupancyGrid
 from base_placement.core.params import MAX_LENGTH
 from base_placement.core.planner import PlacementPlan, plan_placements
 from base_placement.core.pose import Pose2D
-from base_placement.core.ranking import candidate_costs
+from base_placement.core.ranking import candidate_costs, motion_cost
 from base_placement.io import validate as files
 from base_placement.io.cloudfile import load_cloud
 from base_placement.io.config import params_with_overrides
@@ -27,15 +27,18 @@ from base_placement.io.mapfile import load_map
 from base_placement.io.validate import FIGURE_SUFFIXES
 
 
-def plan_to_dict(plan: PlacementPlan, robot_pose: Pose2D | None) -> dict:
-    """The plan as the CLI's JSON document (candidates sorted by cost if a robot pose is given)."""
+def plan_to_dict(plan: PlacementPlan, robot_pose: Pose2D | None,
+                 grid: OccupancyGrid | None = None) -> dict:
+    """The plan as the CLI's JSON document (candidates sorted by cost if a robot pose is given;
+    the ``reach`` strategy's cost needs the ``grid`` for its path lengths)."""
     pairs = plan.candidate_directions
     cands = plan.candidates
-    costs = (candidate_costs(cands, np.array(plan.object_position), robot_pose)
+    cost = motion_cost(plan, grid) if grid is not None else None
+    costs = (candidate_costs(cands, np.array(plan.object_position), robot_pose, *([cost] if cost else []))
              if robot_pose is not None else [None] * len(cands))
     rows = [
         {"x": c.x, "y": c.y, "yaw": c.yaw, "distance": t.distance, "direction": d.angle,
-         "cost": cost}
+         "cost": cost, **_reach_fields(t)}
         for c, (d, t), cost in zip(cands, pairs, costs)
     ]
     if robot_pose is not None:
@@ -52,10 +55,17 @@ def plan_to_dict(plan: PlacementPlan, robot_pose: Pose2D | None) -> dict:
             {"angle": d.angle, "tries": [
                 {"x": t.x, "y": t.y, "distance": t.distance, "accepted": t.accepted,
                  "reasons": list(t.reasons), "body_points": t.body_points,
-                 "arm_points": t.arm_points} for t in d.tries]}
+                 "arm_points": t.arm_points, **_reach_fields(t)} for t in d.tries]}
             for d in plan.directions
         ],
     }
+
+
+def _reach_fields(t) -> dict:
+    """The ``reach`` strategy's extra fields of a try (none for the paper's)."""
+    if t.margin is None:
+        return {}
+    return {"margin": t.margin, "grasp": t.grasp, "pitch": t.pitch}
 
 
 def candidates_table(rows: list[dict], ranked: bool) -> Table:
@@ -113,6 +123,7 @@ def plan_command(
     distance_step: float | None = typer.Option(None, help="Spacing of tries along a direction (m); default r_r as in the paper."),
     unknown_is_free: bool | None = typer.Option(None, "--unknown-is-free/--unknown-is-occupied", help="How unknown map cells count (default occupied)."),
     config: Path | None = typer.Option(None, "--config", help="YAML file of planner parameters (flags override it)."),
+    strategy: str | None = STRATEGY_OPTION,
     as_json: bool = JSON_OPTION,
     figure: Path | None = typer.Option(None, "--figure", help="Write a top-down planning figure (PNG)."),
     bag: Path | None = typer.Option(None, "--bag", help="ROS 1 .bag or ROS 2 bag (directory, .db3 or .mcap) instead of --map/--cloud."),
@@ -126,7 +137,7 @@ def plan_command(
         "robot_radius": robot_radius, "robot_height": robot_height, "d_min": d_min,
         "d_max": d_max, "k_obs": k_obs, "angle_step": angle_step,
         "floor_clearance": floor_clearance, "surface_clearance": surface_clearance,
-        "unknown_is_free": unknown_is_free, "distance_step": distance_step,
+        "unknown_is_free": unknown_is_free, "distance_step": distance_step, "strategy": strategy,
     })
     pose = Pose2D(*robot_pose) if robot_pose is not None else None
     size = tuple(validate.positive(v, f"--object-size {name}", maximum=MAX_LENGTH)
@@ -144,7 +155,7 @@ def plan_command(
     planning_s = time.perf_counter() - t0
     if plan.dropped_points:
         warn(f"dropped {plan.dropped_points} non-finite (NaN/inf) cloud point(s) of {len(cloud)}")
-    doc = plan_to_dict(plan, pose)
+    doc = plan_to_dict(plan, pose, grid)
     doc["timing_s"] = {"plan": planning_s}
     if source is not None:
         doc["bag"] = source
@@ -185,9 +196,11 @@ def _print_human(doc: dict, plan: PlacementPlan) -> None:
     else:
         out.print(styled(("no collision-free stand point found", "bold red")))
     tries = [t for d in plan.directions for t in d.tries]
-    by_reason = {r: sum(r in t.reasons for t in tries) for r in ("map", "body", "arm")}
-    out.print(f"{len(plan.directions)} directions, {len(tries)} tries, {len(rows)} accepted; "
-              f"rejections by check: map {by_reason['map']}, body {by_reason['body']}, "
-              f"arm {by_reason['arm']}; planned in {doc['timing_s']['plan'] * 1e3:.1f} ms")
+    names = ("map", "body", "reach", "arm") if plan.params.strategy == "reach" else ("map", "body", "arm")
+    by_reason = {r: sum(r in t.reasons for t in tries) for r in names}
+    out.print(f"{len(plan.directions)} directions, {len(tries)} tries, {len(rows)} accepted "
+              f"({plan.params.strategy} strategy); rejections by check: "
+              + ", ".join(f"{r} {n}" for r, n in by_reason.items())
+              + f"; planned in {doc['timing_s']['plan'] * 1e3:.1f} ms")
     if doc.get("figure"):
         out.print(f"figure: {doc['figure']}")

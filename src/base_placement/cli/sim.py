@@ -17,6 +17,7 @@ from base_placement.cli.options import (
     JSON_OPTION,
     OBJECT_OPTION,
     RETRY_OPTION,
+    STRATEGY_OPTION,
 )
 from base_placement.cli.output import (
     EXIT_FAILED,
@@ -61,6 +62,7 @@ def demo_command(
     clutter: int = CLUTTER_OPTION,
     depth_noise: str = DEPTH_NOISE_OPTION,
     base_slack: float = BASE_SLACK_OPTION,
+    strategy: str | None = STRATEGY_OPTION,
     as_json: bool = JSON_OPTION,
 ) -> None:
     """Run the whole workflow in simulation: sense, plan stand points, drive, pick up."""
@@ -74,7 +76,7 @@ def demo_command(
         DepthNoise.profile(depth_noise)
         config = DemoConfig(cell=_check_cell(cell), approach=approach, seed=seed,
                             out=files.output_dir(out_dir, "--out") if out_dir is not None else None,
-                            params=params_with_overrides(config_path, {}),
+                            params=params_with_overrides(config_path, {"strategy": strategy}),
                             retry_unreachable=retry_unreachable,
                             localization_noise=localization_noise, object_jitter=jitter,
                             object_kind=object_kind, chairs=chairs, clutter=clutter,

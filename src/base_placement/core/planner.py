@@ -269,8 +269,10 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
     map_ok = grid.discs_free(
         np.stack([xs.ravel(), ys.ravel()], axis=1), params.robot_radius, params.unknown_is_free
     ).reshape(xs.shape)
-    body_counts, _ = _count_region_points(points, pos, width, height, own_r, cos_a, sin_a, dists, params)
-    checks = reach_checks(points, pos, height, own_r, params, model, cos_a, sin_a, dists)
+    columns = relative_columns(points, pos)
+    body_counts, _ = _count_region_points(points, pos, width, height, own_r, cos_a, sin_a, dists, params,
+                                          corridor=False, columns=columns)
+    checks = reach_checks(points, pos, height, own_r, params, model, cos_a, sin_a, dists, columns)
     directions = []
     for i, angle in enumerate(angles):
         tries = []
@@ -295,8 +297,11 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
 def _count_region_points(
     points: np.ndarray, pos: np.ndarray, width: float, height: float, own_r: float,
     cos_a: np.ndarray, sin_a: np.ndarray, dists: np.ndarray, params: PlannerParams,
+    corridor: bool = True, columns: tuple[np.ndarray, ...] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Points in each try's body box and arm corridor, shape (directions, tries) each.
+    """Points in each try's body box and arm corridor, shape (directions, tries) each
+    (``corridor=False``: body boxes only, counted by bisection, and the corridor counts stay 0;
+    ``columns``: :func:`relative_columns` of the points, if the caller has them already).
 
     One pass over the cloud keeps only points that can fall in some region (height bands and an
     annulus around the object; NaN/inf rows fail every comparison and drop out here). Then, per
@@ -306,10 +311,7 @@ def _count_region_points(
     """
     r = params.robot_radius
     n_dir, n_try = len(cos_a), len(dists)
-    z = points[:, 2].copy()  # contiguous: the four comparisons below run ~3x faster
-    dx = points[:, 0] - pos[0]
-    dy = points[:, 1] - pos[1]
-    rho2 = dx * dx + dy * dy
+    z, dx, dy, rho2 = columns if columns is not None else relative_columns(points, pos)
     slack = 1.0 + 1e-9  # radius bounds only prune; the exact tests come later
     d_far = dists[-1]
     body_outer2 = ((d_far + r) ** 2 + r * r) * slack + 1e-12
@@ -319,7 +321,7 @@ def _count_region_points(
         body_keep &= rho2 >= body_inner2
     z_low, z_high = arm_z_band(pos[2], height, params)
     arm_keep = (z >= z_low) & (z <= z_high) & (rho2 > own_r ** 2) & (
-        rho2 <= (d_far * d_far + width * width / 4.0) * slack + 1e-12)
+        rho2 <= (d_far * d_far + width * width / 4.0) * slack + 1e-12) if corridor else np.zeros(0, bool)
 
     body = np.zeros((n_dir, n_try), dtype=np.int64)
     arm = np.zeros((n_dir, n_try), dtype=np.int64)
@@ -332,6 +334,10 @@ def _count_region_points(
         # t = -dx sin + dy cos, written as dy cos - dx sin: the same IEEE result.
         lane = np.flatnonzero(np.abs(by * c - bx * sn) <= r)
         s = bx[lane] * c + by[lane] * sn
+        if not corridor:  # many tries (reach strategy): count by bisection on the sorted s
+            s.sort()
+            body[i] = np.searchsorted(s, dists + r, "right") - np.searchsorted(s, dists - r, "left")
+            continue
         for k, d in enumerate(dists):
             body[i, k] = np.count_nonzero(np.abs(s - d) <= r)
         lane = np.flatnonzero(np.abs(ay * c - ax * sn) <= width / 2.0)
@@ -340,6 +346,15 @@ def _count_region_points(
         for k, d in enumerate(dists):
             arm[i, k] = np.count_nonzero(s <= d)
     return body, arm
+
+
+def relative_columns(points: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``(z, dx, dy, rho2)`` of the points (N, 3) relative to ``pos``: heights (contiguous, so
+    comparisons on them run ~3x faster), horizontal offsets and their squared length (m, m^2)."""
+    z = points[:, 2].copy()
+    dx = points[:, 0] - pos[0]
+    dy = points[:, 1] - pos[1]
+    return z, dx, dy, dx * dx + dy * dy
 
 
 class _BearingSectors:

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from base_placement.core.params import PlannerParams
-from base_placement.core.reachability import KINDS, ReachabilityMap
+from base_placement.core.reachability import ReachabilityMap
 from base_placement.core.swept import (
     SweptBoxes,
     approach_boxes,
@@ -38,9 +38,12 @@ from base_placement.core.swept import (
 
 #: Half-width (m) of the lane in which the surface edge is measured along each direction.
 EDGE_LANE = 0.10
-#: Obstacle points are binned into cubes of this size (m) for the swept-volume test; a cube
-#: counts with all its points when their centroid lies in the volume.
-VOXEL = 0.01
+#: Cell size (m) of the supporting surface's raster.
+SURFACE_CELL = 0.02
+#: The points near the object are binned into cubes of this size (m) first; the surface, the
+#: obstacles and the swept-volume test then work on the cubes' centroids, and a cube counts with
+#: all its points when its centroid lies in the volume (a dense cloud shrinks ~10x).
+VOXEL = 0.02
 
 
 @dataclass(frozen=True)
@@ -76,12 +79,17 @@ def reach_distances(model: ReachabilityMap, support: float, object_height: float
 
 def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height: float,
                  own_r: float, params: PlannerParams, model: ReachabilityMap,
-                 cos_a: np.ndarray, sin_a: np.ndarray, dists: np.ndarray) -> ReachChecks:
+                 cos_a: np.ndarray, sin_a: np.ndarray, dists: np.ndarray,
+                 columns: tuple[np.ndarray, ...]) -> ReachChecks:
     """Reach margins, chosen grasps and swept-volume point counts for every try (see the module).
 
+    ``columns`` = ``(z, dx, dy, rho2)`` of the points relative to the object
+    (:func:`~base_placement.core.planner.relative_columns`).
+
     One pass over the cloud keeps the points within the arm's reach of the object (NaN rows fail
-    the test and drop out); the supporting surface is rasterised once; per direction only the
-    obstacle points in the arm's lane are tested against that direction's swept boxes.
+    the test and drop out) and bins them into :data:`VOXEL` cubes; the supporting surface is
+    rasterised once; per direction only the obstacle cubes in the arm's lane are tested against
+    that direction's swept boxes.
     """
     pos = np.asarray(object_position, float)
     support = pos[2] - object_height / 2.0
@@ -89,24 +97,22 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
     arm = model.arm
     reach_r = float(dists[-1]) + arm.hand_half_width + arm.offset_y
     z_top = arm.lift_base_height + arm.lift_range[1] + arm.arm_length + arm.hand_length
-    dx, dy = points[:, 0] - pos[0], points[:, 1] - pos[1]
-    z = points[:, 2]
-    near = (dx * dx + dy * dy <= reach_r * reach_r) & (z > params.floor_clearance) & (z <= z_top)
-    cand = points[near]
-    surface = supporting_surface(cand, pos, support, reach_r)
+    z, _, _, rho2 = columns
+    cand = points[np.flatnonzero((z > params.floor_clearance) & (z <= z_top) & (rho2 <= reach_r * reach_r))]
+    cand, weight = voxel_centroids(cand, VOXEL)
+    surface = supporting_surface(cand, pos, support, reach_r, cell=SURFACE_CELL)
     edge = surface.edges(pos[:2], cos_a, sin_a, float(dists[-1]), EDGE_LANE)
-    obstacles, weight = voxel_centroids(
-        cand[obstacle_mask(cand, pos, own_r, support, surface, params.surface_clearance,
-                           params.floor_clearance)], VOXEL)
+    keep = obstacle_mask(cand, pos, own_r, support, surface, params.surface_clearance, params.floor_clearance)
+    obstacles, weight = cand[keep], weight[keep]
 
     xs = pos[0] + dists[None, :] * cos_a[:, None]
     ys = pos[1] + dists[None, :] * sin_a[:, None]
     base = np.stack([xs, ys], axis=-1)
     yaw = model.arm_plane_yaw(base, pos[:2])
     gap = dists[None, :] - edge[:, None]
-    margins = {k: model.margins(k, support, object_height, gap, dists[None, :]) for k in KINDS}
-    top = margins["top"] > 0
-    margin = model.margins("any", support, object_height, gap, dists[None, :])
+    top_side_any = model.all_margins(support, object_height, gap, dists[None, :])
+    top = top_side_any[..., 0] > 0
+    margin = top_side_any[..., 2]
     pitch, branch = _grasp_shape(model, support, object_height, gap, dists, top)
 
     arm_points = np.zeros((n_dir, n_try), dtype=np.int64)

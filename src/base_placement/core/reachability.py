@@ -36,7 +36,6 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import RegularGridInterpolator
 
 from base_placement.core.errors import FileFormatError, InvalidParameterError
 
@@ -129,10 +128,9 @@ class ReachabilityMap:
                     raise InvalidParameterError(
                         f"reachability {kind} table has shape {table[kind].shape}, axes give {shape}")
         any_ = signed_margin((self.margin["top"] > 0) | (self.margin["side"] > 0), self.distance_step)
-        tables = {**{k: self.margin[k] for k in KINDS}, "any": any_}
-        object.__setattr__(self, "_interp", {
-            k: RegularGridInterpolator(self.axes, v.astype(np.float64), method="linear",
-                                       bounds_error=False, fill_value=None) for k, v in tables.items()})
+        # one (S, H, G, D, 3) table: top, side, any; interpolated together
+        object.__setattr__(self, "_table", np.stack(
+            [self.margin["top"], self.margin["side"], any_], axis=-1).astype(np.float64))
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -150,8 +148,12 @@ class ReachabilityMap:
         known to be reachable); the gap is clamped to the axis (beyond its largest value the
         surface is too far away to matter; below its smallest the body check rejects the try).
         """
-        if kind not in (*KINDS, "any"):
+        if kind not in _TABLE_KINDS:
             raise InvalidParameterError(f"grasp kind must be one of {', '.join(KINDS)} or any, got {kind!r}")
+        return self.all_margins(surface_height, object_height, gap, distance)[..., _TABLE_KINDS.index(kind)]
+
+    def all_margins(self, surface_height, object_height, gap, distance) -> np.ndarray:
+        """The top, side and any margins at once: shape (..., 3) (see :meth:`margins`)."""
         s, h, g, d = np.broadcast_arrays(*(np.asarray(v, float) for v in
                                            (surface_height, object_height, gap, distance)))
         g = np.clip(g, self.axes[2][0], self.axes[2][-1])
@@ -159,11 +161,11 @@ class ReachabilityMap:
         for value, axis in ((s, self.axes[0]), (h, self.axes[1]), (d, self.axes[3])):
             inside &= (value >= axis[0]) & (value <= axis[-1])
         pts = np.stack([s, h, g, d], axis=-1).reshape(-1, 4)
-        out = np.full(len(pts), -np.inf)
+        out = np.full((len(pts), 3), -np.inf)
         keep = inside.reshape(-1)
         if keep.any():
-            out[keep] = self._interp[kind](pts[keep])
-        return out.reshape(s.shape)
+            out[keep] = _multilinear(self.axes, self._table, pts[keep])
+        return out.reshape(*s.shape, 3)
 
     def best_margin(self, surface_height, object_height, gap, distance) -> np.ndarray:
         """Signed margin (m) of *some* grasp being feasible (top or side: the pickup falls back
@@ -251,6 +253,28 @@ class ReachabilityMap:
             if isinstance(exc, FileFormatError):
                 raise
             raise FileFormatError(f"reachability model {path} is malformed: {exc}") from None
+
+
+_TABLE_KINDS = (*KINDS, "any")
+
+
+def _multilinear(axes: tuple[np.ndarray, ...], table: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Multilinear interpolation of ``table`` (len(axis) for each axis, then K values) at
+    ``pts`` (N, len(axes)), every point inside the axes' ranges: (N, K)."""
+    n_ax = len(axes)
+    lo_idx, frac = [], []
+    for a, axis in enumerate(axes):
+        i = np.clip(np.searchsorted(axis, pts[:, a], side="right") - 1, 0, len(axis) - 2)
+        lo_idx.append(i)
+        frac.append((pts[:, a] - axis[i]) / (axis[i + 1] - axis[i]))
+    out = np.zeros((len(pts), table.shape[-1]))
+    for corner in range(1 << n_ax):
+        bits = [(corner >> a) & 1 for a in range(n_ax)]
+        weight = np.ones(len(pts))
+        for a, bit in enumerate(bits):
+            weight = weight * (frac[a] if bit else 1.0 - frac[a])
+        out += weight[:, None] * table[tuple(lo_idx[a] + bits[a] for a in range(n_ax))]
+    return out
 
 
 def signed_margin(feasible: np.ndarray, step: float) -> np.ndarray:

@@ -125,10 +125,9 @@ def voxel_centroids(points: np.ndarray, size: float) -> tuple[np.ndarray, np.nda
     pts = np.asarray(points, float).reshape(-1, 3)
     if len(pts) == 0:
         return pts, np.zeros(0, dtype=np.int64)
-    ijk = np.floor(pts / size).astype(np.int64)
-    ijk -= ijk.min(axis=0)
-    dims = ijk.max(axis=0) + 1
-    key = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
+    low = pts.min(axis=0)
+    cols = [((pts[:, c] - low[c]) * (1.0 / size)).astype(np.int64) for c in range(3)]
+    key = (cols[0] * (int(cols[1].max()) + 1) + cols[1]) * (int(cols[2].max()) + 1) + cols[2]
     _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
     centroids = np.stack([np.bincount(inverse, weights=pts[:, c]) for c in range(3)], axis=1)
     return centroids / counts[:, None], counts

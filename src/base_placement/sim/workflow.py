@@ -26,6 +26,7 @@ from base_placement.core.executor import Attempt, PickOutcome, pick_with_fallbac
 from base_placement.core.params import PlannerParams
 from base_placement.core.planner import REASONS, PlacementPlan, plan_placements
 from base_placement.core.pose import Pose2D
+from base_placement.core.ranking import motion_cost
 from base_placement.core.regions import influence_radius
 from base_placement.depth_noise import DepthNoise
 from base_placement.perception.cloud_filter import remove_sparse_points
@@ -240,7 +241,8 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
     with stage("execute"):
         retry = frozenset({"unreachable"}) if config.retry_unreachable else frozenset()
         outcome = pick_with_fallback(candidates, obj, robot, retry_pickup_reasons=retry,
-                                     fallback=config.fallback, on_attempt=on_attempt)
+                                     fallback=config.fallback, on_attempt=on_attempt,
+                                     cost=motion_cost(plan, grid))
 
     figures: list[str] = []
     figure_error = None

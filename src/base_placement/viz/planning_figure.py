@@ -2,7 +2,10 @@
 
 Map in grey levels, the cloud coloured by height, the object, every try: accepted stand points in
 green with their heading, body box and arm corridor, rejected tries in red, the best candidate
-ringed, and the robot's pose if known. All coordinates are ``map`` frame metres.
+ringed, and the robot's pose if known. For ``reach`` plans, the band of distances the
+reachability model marks feasible along each direction, out-of-reach tries in purple, and the
+footprint of the arm's swept volume (pre-grasp to grasp) instead of the corridor. All
+coordinates are ``map`` frame metres.
 """
 
 from __future__ import annotations
@@ -16,12 +19,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.collections import PolyCollection
+from matplotlib.patches import Polygon
 
 from base_placement.core.executor import Attempt
 from base_placement.core.grid import OccupancyGrid
 from base_placement.core.planner import PlacementPlan
 from base_placement.core.pose import Pose2D
 from base_placement.core.regions import arm_rectangle, body_rectangle
+from base_placement.core.swept import approach_boxes
 
 MAX_CLOUD_POINTS = 40_000
 
@@ -65,7 +70,10 @@ def plot_plan(
     fig.colorbar(sc, ax=ax, fraction=0.035, pad=0.02, label="point height z (m)")
 
     width = plan.object_size[0]
-    _draw_tries(ax, plan, o, width)
+    if plan.params.strategy == "reach":
+        _draw_reach_tries(ax, plan)
+    else:
+        _draw_tries(ax, plan, o, width)
     cands = plan.candidates
     if cands:
         xy = np.array([[c.x, c.y] for c in cands])
@@ -93,12 +101,17 @@ def plot_plan(
         ax.plot(robot_pose.x, robot_pose.y, "o", color="tab:blue", ms=8, zorder=7, label="robot")
     ax.plot([], [], "o", color="tab:green", label=f"accepted ({len(cands)})")
     ax.plot([], [], "x", color="tab:red", label="rejected try")
+    if plan.params.strategy == "reach":
+        ax.plot([], [], "-", color="tab:cyan", lw=5, alpha=0.5, label="reachable band (model)")
+        ax.plot([], [], "x", color="tab:purple", label="rejected: out of reach")
+        ax.add_patch(Polygon(np.zeros((3, 2)), fc="tab:green", alpha=0.3, label="swept arm volume"))
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal")
     ax.set_xlabel("x (m, map)")
     ax.set_ylabel("y (m, map)")
-    ax.set_title(title or "Stand-point candidates (Algorithm 1)")
+    ax.set_title(title or ("Stand-point candidates (reach strategy)" if plan.params.strategy == "reach"
+                           else "Stand-point candidates (Algorithm 1)"))
     ax.legend(loc="upper right", fontsize=8, framealpha=0.85)
     fig.tight_layout()
     fig.savefig(path)
@@ -127,3 +140,30 @@ def _draw_tries(ax, plan: PlacementPlan, o: np.ndarray, width: float) -> None:
             facecolors="tab:green", edgecolors="darkgreen", linewidths=0.8, alpha=0.35, zorder=2))
         ax.plot([t.x for _, t in ok], [t.y for _, t in ok], "o", color="tab:green", ms=6,
                 ls="none", zorder=4)
+def _draw_reach_tries(ax, plan: PlacementPlan) -> None:
+    """The ``reach`` strategy's tries: per direction the band of distances the reachability model
+    marks feasible, every rejected try (purple if out of reach, red otherwise), and for each
+    candidate its body box and the footprint of the arm's swept volume along the approach."""
+    o = np.array(plan.object_position[:2])
+    for direction in plan.directions:
+        c, s = np.cos(direction.angle), np.sin(direction.angle)
+        reachable = [t.distance for t in direction.tries if "reach" not in t.reasons]
+        if reachable:
+            ax.plot(o[0] + c * np.array([min(reachable), max(reachable)]),
+                    o[1] + s * np.array([min(reachable), max(reachable)]), "-", color="tab:cyan",
+                    lw=5, alpha=0.55, solid_capstyle="butt", zorder=3.5)
+        for t in direction.tries:
+            if not t.accepted:
+                ax.plot(t.x, t.y, "x", color="tab:purple" if "reach" in t.reasons else "tab:red",
+                        ms=3, mew=0.8, alpha=0.6, zorder=3)
+        for t in direction.kept_tries:
+            body = body_rectangle(o, direction.angle, t.distance, plan.params)
+            ax.add_patch(Polygon(body, closed=True, fill=False, ec="tab:green", lw=1.0, zorder=2))
+            ax.plot(t.x, t.y, "o", color="tab:green", ms=5, zorder=4)
+            if plan.arm is not None and t.pitch is not None:
+                boxes = approach_boxes(plan.arm, np.array([[t.x, t.y]]), np.array(plan.object_position),
+                                       plan.object_size[1], np.array([t.pitch]), np.array([t.branch]),
+                                       np.array([t.grasp == "top"]))
+                for quad in boxes.corners_xy()[0]:
+                    ax.add_patch(Polygon(quad, closed=True, fc="tab:green", ec="darkgreen", alpha=0.25,
+                                         lw=0.6, zorder=2))
