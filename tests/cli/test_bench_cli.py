@@ -15,4 +15,13 @@ def test_bench_json(capsys):
     assert main(["bench", "--repeats", "1", "--reference-repeats", "1", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["equal"] is True and doc["points"] == 307200
-    assert set(doc["goals"]) == {"speedup_vs_reference_min", "ratio_vs_one_pass_max", "met"}
+    assert set(doc["goals"]) == {"speedup_vs_reference_min", "ratio_vs_one_pass_max", "reach_ratio_max", "met"}
+    # the reach strategy is timed on the same frame and reported as a ratio to the paper's
+    assert doc["reach_ratio"] == doc["reach_s"] / doc["planner_s"] and doc["reach_tries"] > doc["tries"]
+
+
+def test_bench_paper_strategy_only(capsys):
+    assert main(["bench", "--repeats", "1", "--reference-repeats", "1", "--strategy", "paper", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["reach_s"] is None and doc["reach_ratio"] is None
+    assert main(["bench", "--strategy", "fast"]) == 2

@@ -145,3 +145,20 @@ def test_console_script_exit_code_and_no_traceback():
     assert "Traceback" not in proc.stderr
     proc = subprocess.run([str(exe), "plan"], capture_output=True, text=True)
     assert proc.returncode == 2 and "Missing option" in proc.stderr
+
+
+def test_reach_strategy_json_has_margins_grasps_and_reach_reasons(capsys, tmp_path):
+    code, out, err = run(BASE + ["--strategy", "reach", "--robot-pose", "1.5", "-2", "2", "--json",
+                                 "--figure", str(tmp_path / "reach.png")], capsys)
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["params"]["strategy"] == "reach"
+    assert doc["candidates"], "the example scene has reachable stand points"
+    for c in doc["candidates"]:
+        assert c["margin"] > 0 and c["grasp"] in ("top", "side") and c["cost"] is not None
+    tries = [t for d in doc["directions"] for t in d["tries"]]
+    assert all(set(t["reasons"]) <= {"map", "body", "reach", "arm"} for t in tries)
+    assert any("reach" in t["reasons"] for t in tries)
+    assert (tmp_path / "reach.png").stat().st_size > 10_000
+    code, _, err = run(BASE + ["--strategy", "nearest"], capsys)
+    assert code == 2 and "strategy" in err

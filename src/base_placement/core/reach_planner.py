@@ -14,8 +14,9 @@ The supporting surface is found in the cloud (the connected region of points wit
 support height under the object, :func:`~base_placement.core.swept.supporting_surface`); per
 direction its near edge is where a lane around the ray leaves it, and a try at distance ``d``
 has ``gap = d - edge`` to the surface, the model's third axis. The margin is that of *any*
-grasp (the pickup falls back from top to side by itself); the swept volume is that of the grasp
-the pickup would choose (top first).
+grasp (the pickup falls back from top to side by itself) under an error along the approach, with
+the surface fixed (distance and gap change together); the swept volume is that of the grasp the
+pickup would choose (top first).
 """
 
 from __future__ import annotations
@@ -50,7 +51,9 @@ VOXEL = 0.02
 class ReachChecks:
     """The ``reach`` strategy's verdicts, each (directions, tries) unless noted.
 
-    ``margin`` signed reach margin (m) of the chosen grasp (<= 0: the model rules the try out);
+    ``margin`` reach margin (m): how far the base may end up off along the approach before no
+    grasp is feasible (:meth:`~base_placement.core.reachability.ReachabilityMap.robust_margin`;
+    <= 0: the model rules the try out);
     ``top`` True where that grasp is a top grasp; ``pitch`` (rad) and ``branch`` (0/1) of it;
     ``arm_points`` cloud points in its swept volume (0 where there is no grasp); ``yaw`` the
     stand point's heading (rad, map: the arm plane through the object); ``edge`` (directions,)
@@ -110,9 +113,8 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
     base = np.stack([xs, ys], axis=-1)
     yaw = model.arm_plane_yaw(base, pos[:2])
     gap = dists[None, :] - edge[:, None]
-    top_side_any = model.all_margins(support, object_height, gap, dists[None, :])
-    top = top_side_any[..., 0] > 0
-    margin = top_side_any[..., 2]
+    top = model.margins("top", support, object_height, gap, dists[None, :]) > 0
+    margin = model.robust_margin(support, object_height, gap, np.broadcast_to(dists[None, :], gap.shape))
     pitch, branch = _grasp_shape(model, support, object_height, gap, dists, top)
 
     arm_points = np.zeros((n_dir, n_try), dtype=np.int64)
@@ -138,11 +140,12 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
 def _grasp_shape(model: ReachabilityMap, support: float, object_height: float, gap: np.ndarray,
                  dists: np.ndarray, top: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Pitch (rad) and branch of the chosen grasp per try, from the nearest grid row (nearest
-    surface and object height, nearest gap) at the nearest distance where that kind is feasible."""
+    surface and object height, the modelled gap at or below the try's, as the margins use) at
+    the nearest distance where that kind is feasible."""
     s_axis, h_axis, g_axis, d_axis = model.axes
     i = int(np.argmin(np.abs(s_axis - support)))
     j = int(np.argmin(np.abs(h_axis - object_height)))
-    k = np.argmin(np.abs(g_axis[None, None, :] - np.clip(gap, g_axis[0], g_axis[-1])[..., None]), axis=-1)
+    k = np.clip(np.searchsorted(g_axis, gap + 1e-9, side="right") - 1, 0, len(g_axis) - 1)
     pitch = np.zeros(gap.shape)
     branch = np.zeros(gap.shape, dtype=np.int64)
     d = np.broadcast_to(dists[None, :], gap.shape)

@@ -18,8 +18,9 @@ Per cell and grasp kind (``top``, ``side``) the model holds a *signed margin* (m
 cell the distance along the ``distance`` axis to the nearest infeasible cell, less half a step (so
 the feasibility boundary lies midway between cells), for an infeasible one minus the distance to
 the nearest feasible one, less half a step. A margin is positive exactly where the grasp is
-feasible; between cells it is interpolated multilinearly, so the boundary moves smoothly with
-the object's height. It also holds the approach pitch and arm branch of the grasp the pickup
+feasible. Between cells it is interpolated linearly along the distance and conservatively
+across the other axes (the smaller of the two bracketing heights' values, the smaller gap), so
+the model never claims a reach that a neighbouring modelled case does not have. It also holds the approach pitch and arm branch of the grasp the pickup
 chose there, from which :mod:`base_placement.core.swept` builds the arm's swept volume.
 
 Frames: the arm plane is vertical, ``arm_offset`` to the left of the base centre; plane coordinates
@@ -144,9 +145,9 @@ class ReachabilityMap:
         """Signed reach margin (m) of ``kind`` grasps (``"top"``, ``"side"``, or ``"any"``: one
         of them), interpolated; arrays broadcast.
 
-        Heights outside the model's range and distances outside its axis give ``-inf`` (not
-        known to be reachable); the gap is clamped to the axis (beyond its largest value the
-        surface is too far away to matter; below its smallest the body check rejects the try).
+        Heights outside the model's range, distances outside its axis and gaps below its
+        smallest (the surface nearer than any modelled case) give ``-inf``: not known to be
+        reachable. Gaps beyond the largest count as the largest (the surface too far to matter).
         """
         if kind not in _TABLE_KINDS:
             raise InvalidParameterError(f"grasp kind must be one of {', '.join(KINDS)} or any, got {kind!r}")
@@ -156,21 +157,36 @@ class ReachabilityMap:
         """The top, side and any margins at once: shape (..., 3) (see :meth:`margins`)."""
         s, h, g, d = np.broadcast_arrays(*(np.asarray(v, float) for v in
                                            (surface_height, object_height, gap, distance)))
+        inside = g >= self.axes[2][0] - 1e-9
         g = np.clip(g, self.axes[2][0], self.axes[2][-1])
-        inside = np.ones(s.shape, dtype=bool)
         for value, axis in ((s, self.axes[0]), (h, self.axes[1]), (d, self.axes[3])):
             inside &= (value >= axis[0]) & (value <= axis[-1])
         pts = np.stack([s, h, g, d], axis=-1).reshape(-1, 4)
         out = np.full((len(pts), 3), -np.inf)
         keep = inside.reshape(-1)
         if keep.any():
-            out[keep] = _multilinear(self.axes, self._table, pts[keep])
+            out[keep] = _conservative(self.axes, self._table, pts[keep])
         return out.reshape(*s.shape, 3)
 
     def best_margin(self, surface_height, object_height, gap, distance) -> np.ndarray:
         """Signed margin (m) of *some* grasp being feasible (top or side: the pickup falls back
         from one to the other by itself), from the union of the two kinds' feasible cells."""
         return self.margins("any", surface_height, object_height, gap, distance)
+
+    def robust_margin(self, surface_height: float, object_height: float, gap, distance,
+                      reach: float = 0.08) -> np.ndarray:
+        """How far (m) the base may end up off along the approach, towards or away from the
+        object, before no grasp is feasible: the object and its surface stay put, so distance
+        and gap change together, ``(distance + e, gap + e)``. Sampled every distance step up
+        to ``reach``; where the stand point itself is infeasible, its (negative) margin."""
+        step = self.distance_step
+        e = np.arange(-reach, reach + step / 2, step)
+        gap, distance = np.broadcast_arrays(np.asarray(gap, float), np.asarray(distance, float))
+        m = self.best_margin(surface_height, object_height, gap[..., None] + e, distance[..., None] + e)
+        bad = np.where(m <= 0, np.abs(e), np.inf)
+        robust = np.minimum(bad.min(axis=-1) - step / 2, reach)
+        here = self.best_margin(surface_height, object_height, gap, distance)
+        return np.where(here > 0, np.maximum(robust, 0.0), here)
 
     def choose(self, surface_height: float, object_height: float, gap: float, distance: float) -> GraspChoice | None:
         """The grasp the pickup would choose here (top first, as it does), or None if neither is
@@ -258,22 +274,27 @@ class ReachabilityMap:
 _TABLE_KINDS = (*KINDS, "any")
 
 
-def _multilinear(axes: tuple[np.ndarray, ...], table: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    """Multilinear interpolation of ``table`` (len(axis) for each axis, then K values) at
-    ``pts`` (N, len(axes)), every point inside the axes' ranges: (N, K)."""
-    n_ax = len(axes)
-    lo_idx, frac = [], []
-    for a, axis in enumerate(axes):
-        i = np.clip(np.searchsorted(axis, pts[:, a], side="right") - 1, 0, len(axis) - 2)
-        lo_idx.append(i)
-        frac.append((pts[:, a] - axis[i]) / (axis[i + 1] - axis[i]))
-    out = np.zeros((len(pts), table.shape[-1]))
-    for corner in range(1 << n_ax):
-        bits = [(corner >> a) & 1 for a in range(n_ax)]
-        weight = np.ones(len(pts))
-        for a, bit in enumerate(bits):
-            weight = weight * (frac[a] if bit else 1.0 - frac[a])
-        out += weight[:, None] * table[tuple(lo_idx[a] + bits[a] for a in range(n_ax))]
+def _conservative(axes: tuple[np.ndarray, ...], table: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Look ``table`` (S, H, G, D, K) up at ``pts`` (N, 4), every point inside the axes' ranges
+    (the gap already clamped), erring on the side of "not reachable": linear along the distance,
+    the smaller gap of the bracketing two (less room to the surface never helps the arm), and the
+    smaller value of the two bracketing surface and object heights. Returns (N, K)."""
+    def bracket(axis: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        i = np.clip(np.searchsorted(axis, v, side="right") - 1, 0, len(axis) - 2)
+        return i, i + 1, (v - axis[i]) / (axis[i + 1] - axis[i])
+
+    s_lo, s_hi, s_f = bracket(axes[0], pts[:, 0])
+    h_lo, h_hi, h_f = bracket(axes[1], pts[:, 1])
+    g_lo, g_hi, g_f = bracket(axes[2], pts[:, 2])
+    g = np.where(g_f >= 1.0 - 1e-9, g_hi, g_lo)  # on a grid value: that one; between: the smaller
+    d_lo, d_hi, d_f = bracket(axes[3], pts[:, 3])
+    out = np.full((len(pts), table.shape[-1]), np.inf)
+    for s_i in (np.where(s_f <= 1e-9, s_lo, s_hi), s_lo):
+        s_i = np.where(s_f >= 1.0 - 1e-9, s_hi, s_i)
+        for h_i in (np.where(h_f <= 1e-9, h_lo, h_hi), h_lo):
+            h_i = np.where(h_f >= 1.0 - 1e-9, h_hi, h_i)
+            along = ((1.0 - d_f)[:, None] * table[s_i, h_i, g, d_lo] + d_f[:, None] * table[s_i, h_i, g, d_hi])
+            out = np.minimum(out, along)
     return out
 
 

@@ -1,0 +1,134 @@
+"""The reach strategy: model distances, the arm's swept volume against the paper's corridor,
+and properties of its plans (reasons named, candidates feasible in the model)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from base_placement.core.grid import OccupancyGrid
+from base_placement.core.params import PlannerParams
+from base_placement.core.planner import REACH_REASONS, plan_placements
+from base_placement.core.reachability import shipped_map
+
+TABLE_Z = 0.74
+BOX = (0.05, 0.10)  # width, height
+
+
+def _lattice(x, y, z, step=0.005):
+    """Points filling the box [x0, x1] x [y0, y1] x [z0, z1] every ``step`` metres."""
+    axes = [np.arange(lo, hi + 1e-9, step) if hi > lo else np.array([lo]) for lo, hi in (x, y, z)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+
+
+def _table(edge_x=0.4, thick_to=TABLE_Z):
+    """A table top ending at x = edge_x (towards +x), 1 m wide in y, sampled every 1 cm."""
+    return _lattice((edge_x - 0.8, edge_x), (-0.5, 0.5), (TABLE_Z, thick_to), 0.01)
+
+
+def _grid():
+    return OccupancyGrid(np.zeros((80, 80), np.int8), 0.05, (-2.0, -2.0))
+
+
+def _plan(cloud, obj, strategy, **extra):
+    # one direction (+x) is enough here; 2 pi / 8 apart keeps the others out of the way
+    params = PlannerParams(strategy=strategy, angle_step=math.pi / 4, **extra)
+    return plan_placements(object_position=np.array(obj), object_size=BOX, cloud=cloud,
+                           grid=_grid(), params=params)
+
+
+def _try(plan, distance):
+    direction = plan.directions[0]  # angle 0: towards +x
+    return min(direction.tries, key=lambda t: abs(t.distance - distance))
+
+
+def test_swept_volume_rejects_a_corridor_blocked_under_the_table_top_that_the_cuboid_accepts():
+    # object 0.36 m in from the table edge, the stand point 0.70 m away: the side grasp there
+    # swings the arm link up from a shoulder about at table height, so its lower side dips
+    # below the table top in front of the table; an item standing there, its top 3 cm below
+    # the table top, is in its way.
+    obj = (0.0, 0.0, TABLE_Z + BOX[1] / 2)
+    table = _table(0.36)
+    item = _lattice((0.40, 0.47), (-0.12, 0.04), (0.45, TABLE_Z - 0.03))
+    paper = _try(_plan(np.vstack([table, item]), obj, "paper", d_min=0.70, d_max=0.75), 0.70)
+    assert paper.distance == pytest.approx(0.70)
+    assert paper.accepted  # its corridor lies in the object's height band, above the item
+    clear = _try(_plan(table, obj, "reach"), 0.70)
+    assert clear.accepted and clear.grasp == "side"
+    blocked = _try(_plan(np.vstack([table, item]), obj, "reach"), 0.70)
+    assert blocked.reasons == ("arm",) and blocked.arm_points > 10
+
+
+def test_swept_volume_accepts_a_corridor_the_cuboid_rejects_only_because_of_the_surface():
+    # object 0.1 m in from the edge, the stand point 0.5 m away: the supporting surface is seen
+    # 3 cm thick (a tablecloth, or depth noise), above the corridor's 2 cm surface clearance.
+    obj = (0.3, 0.0, TABLE_Z + BOX[1] / 2)
+    cloud = _table(0.4, thick_to=TABLE_Z + 0.03)
+    paper = _try(_plan(cloud, obj, "paper"), 0.50)
+    assert paper.reasons == ("arm",)
+    reach = _try(_plan(cloud, obj, "reach"), 0.50)
+    assert reach.accepted and reach.grasp == "top"
+
+
+def test_swept_volume_rejects_a_tall_item_beside_the_path_that_the_cuboid_misses():
+    obj = (0.3, 0.0, TABLE_Z + BOX[1] / 2)
+    beside = (0.37, 0.41), (-0.07, -0.035)  # just outside the corridor's half-width, in the arm's way
+    for height, rejected in ((0.40, True), (0.10, False)):  # the arm passes over a short one
+        item = _lattice(*beside, (TABLE_Z, TABLE_Z + height))
+        cloud = np.vstack([_table(0.45), item])
+        assert _try(_plan(cloud, obj, "paper"), 0.50).accepted
+        reach = _try(_plan(cloud, obj, "reach"), 0.50)
+        assert ("arm" in reach.reasons) is rejected, (height, reach)
+
+
+def test_reach_plans_name_every_rejection_and_keep_only_feasible_candidates():
+    model = shipped_map("hsr")
+    rng = np.random.default_rng(3)
+    obj = np.array([0.2, 0.1, TABLE_Z + BOX[1] / 2])
+    clutter = [_lattice((x, x + 0.05), (y, y + 0.05), (TABLE_Z, TABLE_Z + h)) for x, y, h in
+               zip(rng.uniform(-0.3, 0.3, 5), rng.uniform(-0.4, 0.4, 5), rng.uniform(0.05, 0.3, 5))]
+    cloud = np.vstack([_table(0.4)] + clutter)
+    params = PlannerParams(strategy="reach", reach_keep=2)
+    plan = plan_placements(object_position=obj, object_size=BOX, cloud=cloud, grid=_grid(),
+                           params=params)
+    support = obj[2] - BOX[1] / 2
+    assert plan.candidates
+    for direction in plan.directions:
+        assert len(direction.kept_tries) <= 2
+        steps = np.diff([t.distance for t in direction.tries])
+        np.testing.assert_allclose(steps, params.reach_step)
+        for t in direction.tries:
+            assert set(t.reasons) <= set(REACH_REASONS)
+            assert ("reach" in t.reasons) == (t.margin <= 0)
+            if t.accepted:
+                gap = t.distance - direction.edge
+                assert model.best_margin(support, BOX[1], gap, t.distance) > 0
+        margins = [t.margin for t in direction.tries if t.accepted]
+        assert [t.margin for t in direction.kept_tries] == sorted(margins, reverse=True)[:2]
+    for pose, (_, t) in zip(plan.candidates, plan.candidate_directions):
+        # the arm plane (0.078 m left of the base centre) passes through the object
+        c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+        lateral = -(obj[0] - pose.x) * s + (obj[1] - pose.y) * c
+        assert lateral == pytest.approx(model.arm.offset_y, abs=1e-9)
+        assert plan.candidate_margins[pose] == t.margin
+
+
+def test_an_object_out_of_every_reach_is_rejected_with_reason_reach():
+    obj = np.array([0.0, 0.0, 1.6])  # on a 1.55 m shelf: above the modelled surfaces
+    cloud = _lattice((-0.4, 0.4), (-0.4, 0.4), (1.55, 1.55), 0.01)
+    plan = plan_placements(object_position=obj, object_size=BOX, cloud=cloud, grid=_grid(),
+                           params=PlannerParams(strategy="reach"))
+    assert plan.candidates == []
+    assert all("reach" in t.reasons for d in plan.directions for t in d.tries)
+
+
+def test_strategy_parameters_are_checked():
+    from base_placement.core.errors import InvalidParameterError
+
+    assert PlannerParams().strategy == "paper"  # the paper's Algorithm 1 stays the default
+    with pytest.raises(InvalidParameterError, match="strategy"):
+        PlannerParams(strategy="nearest")
+    with pytest.raises(InvalidParameterError, match="reach_step"):
+        PlannerParams(strategy="reach", reach_step=0.0001)
+    with pytest.raises(InvalidParameterError, match="reach_keep"):
+        PlannerParams(strategy="reach", reach_keep=0)
