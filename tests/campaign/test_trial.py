@@ -33,7 +33,8 @@ def test_far_row_separates_the_approaches_and_workers_do_not_change_results(tmp_
 
 def test_every_approach_runs_on_the_clutter_scenario():
     spec = CampaignSpec(approaches=("proposed", "baseline", "proposed-nocloud", "proposed-nomap",
-                                    "proposed-nofallback", "proposed+retry", "proposed+fine"),
+                                    "proposed-nofallback", "proposed+retry", "proposed+fine",
+                                    "proposed+reach"),
                         scenario="clutter", cells=((2, 1),), trials=1)
     result = run_campaign(spec, None)
     assert [r["approach"] for r in result.records] == list(spec.approaches)

@@ -2,7 +2,7 @@
 localisation is off (not a test).
 
 Run: ``.venv/bin/python tests/sim/measure_grasp_pitch.py [trials]``. The 5 x 5 x 10 cm box stands
-on the 0.74 m bench table 0.3 m in from the short edge, turned 30 degrees about z; the base stands
+on the 0.74 m bench table 0.1 m in from the short edge, turned 30 degrees about z; the base stands
 at distance D from it, arm plane through it, table edge at least 0.4 m ahead. Each trial draws a
 localisation error as ``sim experiment`` does (x, y ~ N(0, 2 cm), yaw ~ N(0, 0.02 rad), seeded)
 and hands the pickup the box where the robot would believe it is; the same draws are used at
@@ -25,7 +25,7 @@ from base_placement.sim import hsr
 from base_placement.sim.pickup import pickup
 
 SPEC = hsr.HSRSpec()
-OBJECT = (0.0, -0.6)
+OBJECT = (0.0, -0.8)  # 0.1 m in from the short edge: the table edge >= 0.4 m ahead
 
 
 def _se2(x: float, y: float, yaw: float) -> np.ndarray:

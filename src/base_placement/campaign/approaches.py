@@ -18,7 +18,8 @@ class Approach:
     ``planned``: stand points from Algorithm 1 (False: the paper's fixed goal by the short edge);
     ``checks``: Algorithm 1's checks in use; ``fallback``: Algorithm 2 re-ranks after a failed
     navigation; ``retry_unreachable``: go on after a pickup that found no reachable grasp;
-    ``distance_step``: spacing of the tries (None: r_r as in the paper).
+    ``distance_step``: spacing of the tries (None: r_r as in the paper); ``strategy``: the
+    placement strategy (``paper``, or ``reach``: :mod:`base_placement.core.reach_planner`).
     """
 
     name: str
@@ -28,6 +29,7 @@ class Approach:
     fallback: bool = True
     retry_unreachable: bool = False
     distance_step: float | None = None
+    strategy: str | None = None
 
     def demo_options(self) -> dict:
         """The :class:`~base_placement.sim.workflow.DemoConfig` fields this approach sets."""
@@ -47,6 +49,8 @@ APPROACHES: dict[str, Approach] = {a.name: a for a in (
     Approach("proposed+retry", "extension: go on to the next stand point when no grasp is reachable",
              retry_unreachable=True),
     Approach("proposed+fine", "extension: tries every 5 cm instead of every r_r", distance_step=0.05),
+    Approach("proposed+reach", "extension: the reach strategy (reachability model, the arm's swept "
+             "volume, navigation path cost)", strategy="reach"),
 )}
 
 

@@ -24,6 +24,8 @@ def run_trial(spec: CampaignSpec, key: TrialKey) -> dict:
     params = dict(spec.params)
     if approach.distance_step is not None:
         params["distance_step"] = approach.distance_step
+    if approach.strategy is not None:
+        params["strategy"] = approach.strategy
     cell = unit_cell(key.unit) or (1, 0)
     config = DemoConfig(cell=cell, seed=key.seed, params=PlannerParams.from_dict(params),
                         localization_noise=tuple(spec.localization_noise), object_jitter=spec.object_jitter,

@@ -14,6 +14,7 @@ from base_placement.cli.options import (
     DEPTH_NOISE_OPTION,
     JSON_OPTION,
     OBJECT_OPTION,
+    STRATEGY_OPTION,
 )
 from base_placement.cli.output import err, out, print_json
 from base_placement.cli.usage import flag_names
@@ -28,7 +29,7 @@ EXPERIMENT_FLAGS = {"localization_noise": "--localization-noise", "jitter": "--j
 
 def experiment_command(
     scenario: str = typer.Option("paper", "--scenario", help="paper (the paper's empty table), clutter (items around the target, chairs) or random (a new table and room per scene)."),
-    approaches: str = typer.Option("proposed,baseline", "--approaches", help="Comma list: proposed, baseline, proposed-nocloud, proposed-nomap, proposed-nofallback, proposed+retry, proposed+fine."),
+    approaches: str = typer.Option("proposed,baseline", "--approaches", help="Comma list: proposed, baseline, proposed-nocloud, proposed-nomap, proposed-nofallback, proposed+retry, proposed+fine, proposed+reach."),
     cells: str = typer.Option("all", "--cells", help="Cells of the paper and clutter scenarios: all or 'x,y;x,y'."),
     scenes: int = typer.Option(100, "--scenes", min=1, help="Scenes of the random scenario."),
     trials: int = typer.Option(5, "--trials", min=1, max=10_000, help="Trials per cell (or scene) and approach (the paper: 5)."),
@@ -40,6 +41,7 @@ def experiment_command(
     nav_failure_rate: float = typer.Option(0.0, "--nav-failure-rate", min=0.0, max=1.0, help="Each navigation goal fails with this probability (seeded)."),
     base_slack: float = BASE_SLACK_OPTION,
     config_path: Path | None = CONFIG_OPTION,
+    strategy: str | None = STRATEGY_OPTION,
     workers: int = typer.Option(os.cpu_count() or 1, "--workers", min=1, max=256, help="Parallel worker processes (default: the CPU count); results do not depend on it."),
     engine: str = typer.Option("local", "--engine", help="local (processes on this machine) or ray (Ray tasks; pip install 'base-placement[ray]')."),
     address: str | None = typer.Option(None, "--address", help="Ray cluster address for --engine ray (default: a local Ray instance)."),
@@ -60,8 +62,10 @@ def experiment_command(
 
     with flag_names(EXPERIMENT_FLAGS):
         chosen = parse_approaches(approaches)
-        params_with_overrides(config_path, {})  # validated now; the spec keeps the plain values
+        params_with_overrides(config_path, {"strategy": strategy})  # validated now; the spec keeps the plain values
         params = load_params_dict(config_path) if config_path else {}
+        if strategy is not None:  # the proposed approach and its ablations (proposed+reach keeps reach)
+            params["strategy"] = strategy
         DepthNoise.profile(depth_noise)
         from base_placement.sim.scene import GraspObject
 

@@ -139,6 +139,8 @@ class PlacementPlan:
         unknown = sorted(checks - set(REASONS))
         if unknown:
             raise InvalidInputError(f"unknown check(s) {', '.join(unknown)} (known: {', '.join(REASONS)})")
+        if self.params.strategy == "reach":
+            return self._reach_with_checks(checks | {"reach"})
         directions = []
         for d in self.directions:
             tries = []
@@ -148,6 +150,17 @@ class PlacementPlan:
                 if not kept:
                     break
             directions.append(DirectionResult(d.angle, tuple(tries)))
+        return replace(self, directions=tuple(directions))
+
+    def _reach_with_checks(self, checks: frozenset[str]) -> PlacementPlan:
+        """:meth:`with_checks` of a ``reach`` plan: every try was evaluated, so each keeps its
+        reasons in ``checks`` and the candidates are chosen again by margin."""
+        directions = []
+        for d in self.directions:
+            tries = tuple(replace(t, reasons=tuple(r for r in t.reasons if r in checks)) for t in d.tries)
+            ok = [k for k, t in enumerate(tries) if t.accepted]
+            kept = tuple(sorted(ok, key=lambda k: (-tries[k].margin, k))[:self.params.reach_keep])
+            directions.append(replace(d, tries=tries, kept=kept))
         return replace(self, directions=tuple(directions))
 
     @property

@@ -140,6 +140,8 @@ def _draw_tries(ax, plan: PlacementPlan, o: np.ndarray, width: float) -> None:
             facecolors="tab:green", edgecolors="darkgreen", linewidths=0.8, alpha=0.35, zorder=2))
         ax.plot([t.x for _, t in ok], [t.y for _, t in ok], "o", color="tab:green", ms=6,
                 ls="none", zorder=4)
+
+
 def _draw_reach_tries(ax, plan: PlacementPlan) -> None:
     """The ``reach`` strategy's tries: per direction the band of distances the reachability model
     marks feasible, every rejected try (purple if out of reach, red otherwise), and for each
