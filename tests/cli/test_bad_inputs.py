@@ -94,12 +94,13 @@ def test_brackets_in_paths_are_printed_as_given(tmp_path, capsys):
 # -- hangs: each run bounds its own time; the assertion is on the outcome, not the speed --------
 @pytest.mark.parametrize("extra", [["--d-min", "1e300", "--d-max", "2e300"], ["--d-max", "1e6"],
                                    ["--distance-step", "1e-7"], ["--angle-step", "1e-6"],
-                                   ["--d-min", "999.9999999999", "--d-max", "1000", "--distance-step", "1e-16"]])
+                                   ["--d-min", "999.9999999999998", "--d-max", "1000", "--distance-step", "1e-15",
+                                    "--angle-step", "1"]])
 def test_work_bounds_refuse_instead_of_hanging(extra):
     proc = subprocess.run([sys.executable, "-m", "base_placement.cli.main", *plan(*extra)],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2, proc.stderr
-    assert proc.stderr.count("\n") == 1 and extra[0] in proc.stderr or extra[-2] in proc.stderr
+    assert proc.stderr.count("\n") == 1 and proc.stderr.startswith("error: --"), proc.stderr
 
 
 # -- bad input accepted ------------------------------------------------------------------------

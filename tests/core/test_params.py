@@ -45,3 +45,35 @@ def test_from_dict_rejects_unknown_keys():
     with pytest.raises(InvalidParameterError, match="unknown parameter.*radius"):
         PlannerParams.from_dict({"radius": 0.3})
     assert PlannerParams.from_dict({"k_obs": 3}).k_obs == 3
+
+
+def _loop_distances(p):
+    out, k = [], 0
+    while (d := p.d_min + k * p.distance_step) < p.d_max:
+        out.append(d)
+        k += 1
+    return out
+
+
+@pytest.mark.parametrize("kwargs", [{}, {"d_min": 0.45, "d_max": 1.3, "distance_step": 0.07},
+                                    {"d_min": 0.2, "d_max": 0.5, "distance_step": 0.1},
+                                    {"d_min": 1 / 3, "d_max": 2 / 3, "distance_step": 1 / 30}])
+def test_closed_form_tries_equal_the_loop_bit_for_bit(kwargs):
+    p = PlannerParams(**kwargs)
+    assert p.try_distances().tolist() == _loop_distances(p)
+    assert p.direction_angles().tolist() == [i * p.angle_step for i in range(len(p.direction_angles()))]
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"angle_step": 1e-6}, r"gives 6,283,185 directions; at most 3600"),
+    ({"angle_step": 2.2250738585072014e-308}, "directions; at most 3600"),
+    ({"robot_radius": 1e-5, "d_min": 0.5}, r"\(derived: 2 asin\(robot_radius / 2 d_min\)\)"),
+    ({"distance_step": 1e-7}, r"2,500,000 tries per direction; at most 1000"),
+    ({"d_min": 999.9999999999998, "d_max": 1000, "distance_step": 1e-15, "angle_step": 1.0},
+     "would not advance"),  # d_min + k step == d_min for the first k
+    ({"angle_step": 0.002, "distance_step": 0.01}, r"tries; at most 50,000"),
+    ({"d_min": 1e300, "d_max": 2e300}, "d_min must be at most 1000"),
+])
+def test_work_is_bounded(kwargs, message):
+    with pytest.raises(InvalidParameterError, match=message):
+        PlannerParams(**kwargs)

@@ -19,6 +19,9 @@ from base_placement.core.errors import BasePlacementError
 from tests.fuzz.checks import fuzz
 from tests.fuzz.strategies import (
     config_bytes,
+    odd_floats,
+    yaml_scalars,
+    yaml_values,
     flag_number,
     image_bytes,
     map_yaml,
@@ -28,6 +31,7 @@ from tests.fuzz.strategies import (
 )
 
 STUB = "stub reached: all checks passed"
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "dining_room"
 
 
 class _Stub(BasePlacementError):
@@ -49,6 +53,13 @@ def no_simulation(monkeypatch):
     monkeypatch.setattr(export, "export_scene", _stub)
     monkeypatch.setattr(campaign, "run_campaign", _stub)
     monkeypatch.setattr(bench, "run_benchmark", _stub)
+    import base_placement.gesture.landmarks as landmarks
+    import base_placement.perception as perception
+    import base_placement.sim.perception_eval as perception_eval
+
+    monkeypatch.setattr(perception_eval, "run_perception_eval", _stub)
+    monkeypatch.setattr(perception, "detect_objects", _stub)
+    monkeypatch.setattr(landmarks, "HandDetector", _stub)
 
 
 def check_run(argv: list[str], capsys, allowed=(0, 2), expect_json: bool = False) -> tuple[int, str, str]:
@@ -116,6 +127,9 @@ SIM_COMMANDS = {
                        "--localization-noise", "--jitter", "--object", "--depth-noise",
                        "--nav-failure-rate", "--workers", "--engine", "--address", "--config", "--out"],
     "bench": ["--repeats", "--reference-repeats", "--seed"],
+    "eval perception": ["--clutter", "--seed", "--depth-noise"],
+    "gesture": ["--image", "--video", "--box", "--figure", "--model", "--stable", "--window", "--timeout"],
+    "gesture train": ["--csv", "--labels", "--out", "--seed"],
 }
 WORDS = st.one_of(flag_number, st.sampled_from(["box", "spoon", "both", "proposed", "baseline", "none",
                                                  "structured-light", "--json", "--help-me", "x",
@@ -132,8 +146,11 @@ def test_simulation_commands_refuse_before_simulating(no_simulation, capsys, com
         for flag in data.draw(st.lists(st.sampled_from(SIM_COMMANDS[command]), min_size=1, max_size=3)):
             if flag == "--out":
                 argv += [flag, data.draw(st.sampled_from([str(out_dir), "/proc/version/x", tmp + "/[x]"]))]
-            elif flag == "--config":
-                argv += [flag, data.draw(st.sampled_from(["/etc/hostname", tmp, tmp + "/none.yaml"]))]
+            elif flag in ("--config", "--image", "--video", "--model", "--csv"):
+                argv += [flag, data.draw(st.sampled_from(["/etc/hostname", tmp, tmp + "/none.yaml",
+                                                          str(EXAMPLE / "map.pgm"), str(EXAMPLE / "map.yaml")]))]
+            elif flag == "--figure":
+                argv += [flag, data.draw(st.sampled_from([tmp, str(out_dir / "f.png"), tmp + "/f.txt"]))]
             else:
                 argv += [flag, *data.draw(st.lists(WORDS, min_size=1, max_size=2))]
         if command == "sim export" and "--out" not in argv:
@@ -152,3 +169,61 @@ def test_arbitrary_argument_lists(no_simulation, capsys, tokens):
     if tokens[0] == "sim" and len(tokens) == 1:
         tokens = tokens + ["export"]  # a bare group prints its help
     check_run(tokens, capsys)
+
+
+CAMERA = {"width": 64, "height": 48, "fx": 50.0, "fy": 50.0, "cx": 32.0, "cy": 24.0,
+          "T_map_camera": [[1, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 1.0], [0, 0, 0, 1]]}
+
+
+@st.composite
+def camera_json(draw) -> bytes:
+    import json
+
+    doc = dict(CAMERA)
+    for key in draw(st.lists(st.sampled_from(sorted(CAMERA)), max_size=2, unique=True)):
+        if draw(st.booleans()):
+            doc.pop(key)
+        else:
+            doc[key] = draw(st.one_of(yaml_values, st.lists(st.lists(yaml_scalars, max_size=4), max_size=4)))
+    try:
+        return json.dumps(doc).encode()
+    except (ValueError, TypeError, OverflowError):
+        return b"{"
+
+
+@st.composite
+def depth_file(draw) -> tuple[str, bytes]:
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    kind = draw(st.sampled_from(["png", "npy", "random"]))
+    shape = draw(st.sampled_from([(48, 64), (10, 10), (48, 64, 3)]))
+    if kind == "png":
+        buf = io.BytesIO()
+        Image.fromarray(np.full(shape[:2], draw(st.integers(0, 65535)), np.uint16)).save(buf, format="PNG")
+        return ".png", buf.getvalue()
+    if kind == "npy":
+        buf = io.BytesIO()
+        with np.errstate(over="ignore"):
+            np.save(buf, np.full(shape, draw(st.one_of(st.floats(-1, 5), odd_floats)), np.float32))
+        return ".npy", buf.getvalue()
+    return draw(st.sampled_from([".png", ".npy", ".exr"])), draw(st.binary(max_size=64))
+
+
+@fuzz(40)
+@given(camera=camera_json(), depth=depth_file(), rgb=image_bytes(),
+       figure=st.sampled_from([None, "f.png", "f.txt", ".", "[x]/f.png"]))
+def test_detect_inputs(no_simulation, capsys, camera, depth, rgb, figure):
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        (root / "camera.json").write_bytes(camera)
+        (root / f"depth{depth[0]}").write_bytes(depth[1])
+        (root / "rgb.png").write_bytes(rgb)
+        argv = ["detect", "--rgb", str(root / "rgb.png"), "--depth", str(root / f"depth{depth[0]}"),
+                "--camera", str(root / "camera.json")]
+        if figure is not None:
+            argv += ["--figure", str(root / figure)]
+        check_run(argv, capsys)
+        assert sorted(p.name for p in root.iterdir()) == sorted(["camera.json", "rgb.png", f"depth{depth[0]}"])
