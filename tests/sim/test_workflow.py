@@ -17,12 +17,13 @@ def test_demo_near_cell_succeeds_with_both_approaches(capsys, tmp_path, approach
     code, doc = run_demo(capsys, tmp_path, "--cell", "1", "0", "--approach", approach, "--seed", "0")
     assert code == 0 and doc["success"] is True and doc["failure_reason"] is None
     assert doc["approach"] == approach and doc["cell"] == [1, 0]
-    assert doc["object"]["source"] == "simulator"
+    assert doc["object"]["source"] == "perception" and doc["perception"]["mode"] == "detect"
+    assert doc["object"]["position_error_m"] < 0.02
     assert doc["attempts"] and doc["attempts"][-1]["navigated"] is True
     assert doc["pickup"]["lift_height_m"] >= 0.05
-    assert set(doc["timings_s"]) >= {"scene", "map", "capture", "plan", "execute", "figures"}
+    assert set(doc["timings_s"]) >= {"scene", "map", "capture", "perception", "plan", "execute", "figures"}
     assert sorted(p.split("/")[-1] for p in doc["figures"]) == [
-        "depth_row.png", "end_state.png", "head_depth.png", "head_rgb.png", "plan.png"]
+        "depth_row.png", "detections.png", "end_state.png", "head_depth.png", "head_rgb.png", "plan.png"]
     assert doc["cloud"]["depth_noise"] == "structured-light"  # a realistic sensor by default
     if approach == "baseline":
         goal = doc["attempts"][0]["goal"]
@@ -47,6 +48,7 @@ def test_demo_is_reproducible(capsys, tmp_path):
     (["--cell", "3", "0"], "cx"),
     (["--approach", "teleport"], "approach"),
     (["--depth-noise", "perfect"], "--depth-noise"),
+    (["--perception", "oracle"], "--perception"),
 ])
 def test_demo_bad_input_exits_2(capsys, args, message):
     code = main(["demo", *args])
@@ -60,6 +62,13 @@ def test_unknown_depth_model_is_refused_before_anything_is_written(capsys, tmp_p
         code = main([*argv, "--depth-noise", "lidar", "--out", str(out)])
         err = capsys.readouterr().err
         assert code == 2 and "--depth-noise" in err and not out.exists()
+
+
+def test_ground_truth_perception_is_still_available(capsys, tmp_path):
+    code, doc = run_demo(capsys, tmp_path, "--cell", "1", "0", "--perception", "truth")
+    assert code == 0 and doc["object"]["source"] == "simulator" and doc["perception"]["mode"] == "truth"
+    assert doc["object"]["size"] == [0.05, 0.10] and doc["object"]["position_error_m"] == 0.0
+    assert "detections.png" not in " ".join(doc["figures"])
 
 
 def test_perfect_depth_is_still_available(capsys, tmp_path):

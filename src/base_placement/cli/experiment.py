@@ -15,6 +15,7 @@ from base_placement.cli.options import (
     JSON_OPTION,
     OBJECT_OPTION,
     STRATEGY_OPTION,
+    PERCEPTION_OPTION,
 )
 from base_placement.cli.output import err, out, print_json
 from base_placement.cli.usage import flag_names
@@ -24,7 +25,7 @@ from base_placement.sim.scene import MAX_JITTER
 EXPERIMENT_FLAGS = {"localization_noise": "--localization-noise", "jitter": "--jitter",
                     "kind": "--object", "seed": "--seed", "trials": "--trials",
                     "depth_noise": "--depth-noise", "nav_failure_rate": "--nav-failure-rate",
-                    "base_slack": "--base-slack"}
+                    "base_slack": "--base-slack", "perception": "--perception"}
 
 
 def experiment_command(
@@ -38,6 +39,7 @@ def experiment_command(
     jitter: float = typer.Option(0.03, "--jitter", min=0.0, max=MAX_JITTER, help="Half-width (m) of the object's seeded offset within its cell."),
     object_kind: str = OBJECT_OPTION,
     depth_noise: str = DEPTH_NOISE_OPTION,
+    perception: str = PERCEPTION_OPTION,
     nav_failure_rate: float = typer.Option(0.0, "--nav-failure-rate", min=0.0, max=1.0, help="Each navigation goal fails with this probability (seeded)."),
     base_slack: float = BASE_SLACK_OPTION,
     config_path: Path | None = CONFIG_OPTION,
@@ -56,6 +58,7 @@ def experiment_command(
     from base_placement.campaign.runner import run_campaign
     from base_placement.campaign.scenarios import parse_cells
     from base_placement.campaign.spec import CampaignSpec
+    from base_placement.core.errors import InvalidParameterError
     from base_placement.depth_noise import DepthNoise
     from base_placement.io import validate as files
     from base_placement.io.config import load_params_dict, params_with_overrides
@@ -67,6 +70,11 @@ def experiment_command(
         if strategy is not None:  # the proposed approach and its ablations (proposed+reach keeps reach)
             params["strategy"] = strategy
         DepthNoise.profile(depth_noise)
+        from base_placement.pipeline import PERCEPTION_MODES
+
+        if perception not in PERCEPTION_MODES:
+            raise InvalidParameterError(
+                f"--perception must be one of {', '.join(PERCEPTION_MODES)}, got {perception!r}")
         from base_placement.sim.scene import GraspObject
 
         GraspObject.of_kind(object_kind, (0.0, 0.0, 0.74))  # names a bad --object
@@ -80,7 +88,8 @@ def experiment_command(
                             localization_noise=tuple(localization_noise), object_jitter=jitter,
                             depth_noise=depth_noise, nav_failure_rate=nav_failure_rate,
                             base_slack=base_slack,
-                            object_kind=object_kind, params=params)
+                            object_kind=object_kind, params=params,
+                            demo={"perception": perception})
         files.output_dir(out_dir, "--out")
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                   TimeElapsedColumn(), TimeRemainingColumn(), console=err, transient=True) as progress:

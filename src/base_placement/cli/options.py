@@ -25,3 +25,7 @@ STRATEGY_OPTION = typer.Option(
     None, "--strategy",
     help="Placement strategy: paper (Algorithm 1, the default) or reach (the robot's reachability "
          "model, the arm's swept volume, navigation path cost; beyond the paper).")
+PERCEPTION_OPTION = typer.Option(
+    "detect", "--perception",
+    help="Where the target's position and size come from: detect (perception on the head camera's "
+         "frame) or truth (the simulator, for comparison).")

@@ -14,6 +14,7 @@ from base_placement.cli.options import (
     CLUTTER_OPTION,
     CONFIG_OPTION,
     DEPTH_NOISE_OPTION,
+    PERCEPTION_OPTION,
     JSON_OPTION,
     OBJECT_OPTION,
     RETRY_OPTION,
@@ -35,7 +36,7 @@ from base_placement.sim.scene import MAX_JITTER
 SIM_FLAGS = {"cell": "--cell", "cx": "--cell", "cy": "--cell", "approach": "--approach",
              "localization_noise": "--localization-noise", "jitter": "--jitter", "kind": "--object",
              "chairs": "--chairs", "clutter": "--clutter", "seed": "--seed", "trials": "--trials",
-             "depth_noise": "--depth-noise"}
+             "depth_noise": "--depth-noise", "perception": "--perception"}
 
 sim_app = typer.Typer(help="The MuJoCo simulation backend.", no_args_is_help=True)
 
@@ -63,6 +64,7 @@ def demo_command(
     depth_noise: str = DEPTH_NOISE_OPTION,
     base_slack: float = BASE_SLACK_OPTION,
     strategy: str | None = STRATEGY_OPTION,
+    perception: str = PERCEPTION_OPTION,
     as_json: bool = JSON_OPTION,
 ) -> None:
     """Run the whole workflow in simulation: sense, plan stand points, drive, pick up."""
@@ -80,7 +82,8 @@ def demo_command(
                             retry_unreachable=retry_unreachable,
                             localization_noise=localization_noise, object_jitter=jitter,
                             object_kind=object_kind, chairs=chairs, clutter=clutter,
-                            depth_noise=depth_noise, base_slack=base_slack)
+                            depth_noise=depth_noise, base_slack=base_slack,
+                            perception=perception)
     with err.status("starting") as status:
         report = run_demo(
             config, on_stage=lambda name: status.update(f"stage: {name}"),
@@ -101,9 +104,17 @@ def demo_command(
 def _print_report(doc: dict) -> None:
     o = doc["object"]
     out.print(styled(("demo", "bold"), f": cell {tuple(doc['cell'])}, approach {doc['approach']}, seed {doc['seed']}"))
-    out.print(styled(f"object at ({o['position'][0]:.3f}, {o['position'][1]:.3f}, {o['position'][2]:.3f}) m, "
-                     f"size {o['size'][0]:.3f} x {o['size'][1]:.3f} m ",
-                     (f"(position and size from the {o['source']}, not perception)", "yellow")))
+    if o["position"] is None:
+        out.print(styled(("object not detected", "bold red"), f": {doc['perception']['error']}"))
+    elif o["source"] == "perception":
+        out.print(f"object at ({o['position'][0]:.3f}, {o['position'][1]:.3f}, {o['position'][2]:.3f}) m, "
+                  f"size {o['size'][0]:.3f} x {o['size'][1]:.3f} m, detected by perception "
+                  f"({doc['perception']['detected_objects']} object(s) on the table; "
+                  f"{o['position_error_m'] * 100:.1f} cm from the simulator's position)")
+    else:
+        out.print(styled(f"object at ({o['position'][0]:.3f}, {o['position'][1]:.3f}, {o['position'][2]:.3f}) m, "
+                         f"size {o['size'][0]:.3f} x {o['size'][1]:.3f} m ",
+                         ("(position and size from the simulator: --perception truth)", "yellow")))
     cloud = doc["cloud"]
     out.print(styled(f"head camera cloud: {cloud['points']} points ({cloud['dropped_invalid']} invalid pixels dropped; "
                      f"depth model: {cloud['depth_noise']})",

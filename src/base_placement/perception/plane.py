@@ -2,9 +2,11 @@
 
 Candidate surfaces are the peaks of the histogram of point heights in ``map`` (a horizontal
 surface piles its points up at one height; the floor is below ``min_plane_height``, walls spread
-over all heights); Open3D's RANSAC (``segment_plane``) fits a plane in the slab around each
-peak, then removes its inliers and searches the slab again, so neither the floor, the walls nor
-a far, noisy background hides a table. Each horizontal plane above the floor is then re-fitted on the
+over all heights); RANSAC fits a plane in the slab around each peak, then removes its inliers
+and searches the slab again, so neither the floor, the walls nor a far, noisy background hides a
+table. The RANSAC is NumPy's, seeded and vectorised over hypotheses: Open3D's ``segment_plane``
+(which this replaced) is multi-threaded and gives slightly different planes run to run, and the
+simulated experiment must replay every trial exactly. Each horizontal plane above the floor is then re-fitted on the
 full-resolution pixels (least squares on its inlier band), its inlier pixels are split into
 connected regions of the image, and the plane whose largest region has the most pixels wins: the
 largest surface in view, not merely the largest set of coplanar points. Its footprint is the
@@ -16,7 +18,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import open3d as o3d
 from scipy import ndimage
 from scipy.spatial import ConvexHull
 
@@ -35,11 +36,11 @@ def _ransac_planes(points: np.ndarray, params: DetectionParams) -> list[np.ndarr
     """Plane models (a, b, c, d), unit upward normal, of the horizontal surfaces above
     ``min_plane_height``: every peak of the histogram of point heights (a horizontal surface is
     a peak; walls and the floor's far, noisy range are not) seeds a RANSAC search
-    (``segment_plane``) in the slab of points around it; after each plane its inliers are removed
+    (:func:`_ransac`) in the slab of points around it; after each plane its inliers are removed
     and the slab searched again, so a surface at the height of another is not hidden by it.
     Works on a subsample of the pixels (every k-th, at most ``_MAX_RANSAC_POINTS``: a plane's
     share of the sample is its share of the view)."""
-    o3d.utility.random.seed(params.seed)
+    rng = np.random.default_rng(params.seed)
     step = max(1, int(np.ceil(len(points) / _MAX_RANSAC_POINTS)))
     sample = points[::step]
     min_points = max(3, len(sample) // 200)
@@ -61,14 +62,9 @@ def _ransac_planes(points: np.ndarray, params: DetectionParams) -> list[np.ndarr
         for _ in range(2):  # the surface at this height, then one more at the same height
             if len(slab) < min_points:
                 break
-            cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(slab))
-            model, inliers = cloud.segment_plane(params.plane_distance, 3, 200)
+            model, inliers = _ransac(slab, params.plane_distance, rng)
             if len(inliers) < min_points:
                 break
-            model = np.asarray(model, dtype=np.float64)
-            model /= np.linalg.norm(model[:3])
-            if model[2] < 0:
-                model = -model
             pts = slab[inliers]
             height = -(model[3] + pts[:, :2].mean(axis=0) @ model[:2]) / max(model[2], 1e-9)
             if model[2] >= cos_tilt and height >= params.min_plane_height:
@@ -92,11 +88,12 @@ def _distinct(models: list[np.ndarray], sample: np.ndarray, params: DetectionPar
     return kept[:_MAX_CANDIDATES]
 
 
-def _refit(points: np.ndarray, model: np.ndarray, band: float) -> tuple[np.ndarray, np.ndarray]:
-    """Least-squares re-fit of ``model`` on the points within ``band`` of it (twice); returns the
-    model and the inlier mask."""
-    for _ in range(2):
-        inlier = np.abs(points @ model[:3] + model[3]) < band
+def _refit(points: np.ndarray, model: np.ndarray, band: float, rounds: int = 3
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares re-fit of ``model`` on the points within ``band`` of it (a few rounds);
+    returns the model and the mask of the points within ``band`` of it."""
+    inlier = np.abs(points @ model[:3] + model[3]) < band
+    for _ in range(rounds):
         if inlier.sum() < 3:
             break
         sel = points[inlier]
@@ -104,7 +101,35 @@ def _refit(points: np.ndarray, model: np.ndarray, band: float) -> tuple[np.ndarr
         _, _, vt = np.linalg.svd(sel - centre, full_matrices=False)
         n = vt[2] if vt[2][2] >= 0 else -vt[2]
         model = np.array([*n, -n @ centre])
-    return model, np.abs(points @ model[:3] + model[3]) < band
+        new = np.abs(points @ model[:3] + model[3]) < band
+        if np.array_equal(new, inlier):
+            break
+        inlier = new
+    return model, inlier
+
+
+def _ransac(points: np.ndarray, band: float, rng: np.random.Generator, iterations: int = 200
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """RANSAC plane (a, b, c, d), unit upward normal, and its inlier indices: ``iterations``
+    random triples, all scored at once (vectorised), the one with most points within ``band``."""
+    n = len(points)
+    triples = points[rng.integers(0, n, size=(iterations, 3))]
+    normals = np.cross(triples[:, 1] - triples[:, 0], triples[:, 2] - triples[:, 0])
+    norm = np.linalg.norm(normals, axis=1)
+    ok = norm > 1e-12
+    normals, triples = normals[ok] / norm[ok, None], triples[ok]
+    if len(normals) == 0:
+        return np.array([0.0, 0.0, 1.0, 0.0]), np.zeros(0, dtype=np.int64)
+    offsets = -np.einsum("kj,kj->k", normals, triples[:, 0])
+    counts = np.zeros(len(normals), dtype=np.int64)
+    for start in range(0, n, 8192):  # chunks of points, all hypotheses at once
+        chunk = points[start:start + 8192]
+        counts += np.count_nonzero(np.abs(chunk @ normals.T + offsets) < band, axis=0)
+    best = int(np.argmax(counts))
+    model = np.array([*normals[best], offsets[best]])
+    if model[2] < 0:
+        model = -model
+    return model, np.flatnonzero(np.abs(points @ model[:3] + model[3]) < band)
 
 
 def _largest_region(inlier: np.ndarray, pixels: np.ndarray, shape: tuple[int, int]) -> np.ndarray:

@@ -1,12 +1,12 @@
-"""The simulated pick workflow behind ``base-placement demo``: scene -> sensing -> Algorithm 1 ->
-Algorithm 2 on the MuJoCo robot -> report.
+"""The simulated pick workflow behind ``base-placement demo``: the MuJoCo backend of the one
+pipeline (:mod:`base_placement.pipeline`), and its report.
 
 Stages (each timed): build the world with the object in a cell and the robot at a seeded start,
-map it (laser-height occupancy grid), point the head at the table and capture RGB-D, back-project
-the depth into a map-frame cloud, plan stand points (proposed) or take the paper's fixed goal by
-the short edge (baseline), then execute Algorithm 2 with :class:`~base_placement.sim.robot.SimRobot`.
-The object's position and size come from the simulator until the perception stage exists
-(``object_source = "simulator"``): the pipeline is honest about that in its report.
+map it (laser-height occupancy grid), point the head at the table; then the pipeline: capture
+RGB-D, detect the objects and take the one nearest the cell's object as the target (or, with
+``perception="truth"``, the simulator's position and size), plan stand points around it
+(proposed) or take the paper's fixed goal by the short edge (baseline), and execute Algorithm 2
+with :class:`~base_placement.sim.robot.SimRobot`. The report says which perception ran.
 """
 
 from __future__ import annotations
@@ -22,20 +22,19 @@ import numpy as np
 
 from base_placement.core import validate
 from base_placement.core.errors import InvalidParameterError
-from base_placement.core.executor import Attempt, PickOutcome, pick_with_fallback
+from base_placement.core.executor import Attempt, PickOutcome
 from base_placement.core.params import PlannerParams
-from base_placement.core.planner import REASONS, PlacementPlan, plan_placements
+from base_placement.core.planner import REASONS, PlacementPlan
 from base_placement.core.pose import Pose2D
-from base_placement.core.ranking import motion_cost
-from base_placement.core.regions import influence_radius
 from base_placement.depth_noise import DepthNoise
-from base_placement.perception.cloud_filter import remove_sparse_points
+from base_placement.pipeline import PERCEPTION_MODES, Target, nearest_to, run_pipeline
 
 if TYPE_CHECKING:
     from base_placement.sim.scene import Scene
 
-#: Neighbourhood (m) of the sparse-point filter applied to the capture before planning.
-SPARSE_RADIUS = 0.03
+#: A detection is the requested cell's object when its centre lies within this distance (m) of
+#: where the scene put that object (half a grid cell).
+SELECT_RADIUS = 0.1
 
 Approach = Literal["proposed", "baseline"]
 APPROACHES = ("proposed", "baseline")
@@ -55,7 +54,9 @@ class DemoConfig:
     can), ``chairs`` (seeded chairs around the table, in the map) and ``clutter`` (seeded items on
     the table, seen only by the camera) vary the scene; ``depth_noise`` names the head camera's
     depth model (:data:`~base_placement.depth_noise.DEPTH_NOISE_PROFILES`: ``structured-light``,
-    the default, or ``none`` for perfect depth).
+    the default, or ``none`` for perfect depth); ``perception`` is ``detect`` (the target is the
+    detection nearest the cell's object, its detected position, size and points go to the
+    planner and the pickup) or ``truth`` (the simulator's position and size).
 
     For experiments beyond the paper: ``scene`` replaces the scene the cell fields describe (a
     :class:`~base_placement.sim.scene.Scene`, e.g. :func:`~base_placement.sim.scene.random_scene`;
@@ -85,9 +86,13 @@ class DemoConfig:
     fallback: bool = True
     nav_failure_rate: float = 0.0
     base_slack: float = 0.0
+    perception: str = "detect"
 
     def __post_init__(self) -> None:
         DepthNoise.profile(self.depth_noise)  # raises a named error for an unknown model
+        if self.perception not in PERCEPTION_MODES:
+            raise InvalidParameterError(
+                f"--perception must be one of {', '.join(PERCEPTION_MODES)}, got {self.perception!r}")
         if self.approach not in APPROACHES:
             raise InvalidParameterError(
                 f"approach must be one of {', '.join(APPROACHES)}, got {self.approach!r}")
@@ -135,17 +140,27 @@ class DemoReport:
     object_source: str
     cloud_points: int
     dropped_points: int
-    plan: PlacementPlan
+    plan: PlacementPlan | None
     outcome: PickOutcome
     timings_s: dict[str, float]
     figures: tuple[str, ...]
     raycast: bool
     figure_error: str | None = None
     sparse_removed: int = 0
+    true_position: np.ndarray | None = None
+    detections: int | None = None
+    perception_error: str | None = None
 
     @property
     def success(self) -> bool:
         return self.outcome.success
+
+    @property
+    def position_error(self) -> float | None:
+        """Horizontal distance (m) of the position used from the simulator's, when both are known."""
+        if self.object_position is None or self.true_position is None:
+            return None
+        return float(np.hypot(*(np.asarray(self.object_position)[:2] - self.true_position[:2])))
 
     def as_dict(self) -> dict:
         """The ``--json`` document of ``base-placement demo``."""
@@ -167,11 +182,18 @@ class DemoReport:
                 "lift_height_m": getattr(pickup, "lift_height_m", None),
                 "detail": getattr(pickup, "detail", None)},
             "object": {"kind": self.config.object_kind,
-                       "position": [float(v) for v in self.object_position],
-                       "size": list(self.object_size), "source": self.object_source},
+                       "position": None if self.object_position is None
+                       else [float(v) for v in self.object_position],
+                       "size": None if self.object_size is None else list(self.object_size),
+                       "source": self.object_source,
+                       "true_position": None if self.true_position is None
+                       else [float(v) for v in self.true_position],
+                       "position_error_m": self.position_error},
+            "perception": {"mode": self.config.perception, "detected_objects": self.detections,
+                           "error": self.perception_error},
             "scene": {"chairs": self.config.chairs, "clutter": self.config.clutter},
             "start_pose": self.start_pose.as_dict(),
-            "candidates": len(self.plan.candidates),
+            "candidates": 0 if self.plan is None else len(self.plan.candidates),
             "cloud": {"points": self.cloud_points, "dropped_invalid": self.dropped_points,
                       "raycast_fallback": self.raycast, "depth_noise": self.config.depth_noise,
                       "sparse_removed": self.sparse_removed},
@@ -214,48 +236,44 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
         scene = config.build_scene()
         start = start_pose(config.seed, scene)
         world = build_world(scene, robot_start=start, seed=config.seed)
-    # Until perception lands the object's pose and size come from the simulator; the pickup is
-    # told the same size the planner is.
-    obj = world.object_position(scene.target.name)
-    size = (float(scene.target.size[0]), float(scene.target.size[2]))
+    truth = Target(world.object_position(scene.target.name),
+                   tuple(float(v) for v in scene.target.size), source="truth")
     with stage("map"):
         grid = occupancy_grid(world)
         robot = SimRobot(world, grid, seed=config.seed, localization_noise=config.localization_noise,
-                         pickup_kwargs={"object_size": tuple(float(v) for v in scene.target.size),
+                         pickup_kwargs={"object_size": truth.size,
                                         "params": PickupParams(base_slack_m=config.base_slack)},
                          depth_noise=DepthNoise.profile(config.depth_noise),
                          nav_failure_rate=config.nav_failure_rate)
-    with stage("capture"):
+    with stage("look"):
         robot.look_at(_table_centre(scene))
-        frame = robot.capture()
-        raw_cloud, dropped = frame.point_cloud()
-        # flying pixels and stray returns out; only the planner's neighbourhood of the object
-        cloud, sparse = remove_sparse_points(
-            raw_cloud, centre=obj, keep_within=influence_radius(config.params) + SPARSE_RADIUS)
-    with stage("plan"):
-        plan = plan_placements(object_position=obj, object_size=size, cloud=cloud, grid=grid,
-                               params=config.params)
-        if tuple(config.checks) != REASONS:
-            plan = plan.with_checks(config.checks)
-    candidates = plan.candidates if config.approach == "proposed" else [baseline_goal(scene.table)]
-    with stage("execute"):
-        retry = frozenset({"unreachable"}) if config.retry_unreachable else frozenset()
-        outcome = pick_with_fallback(candidates, obj, robot, retry_pickup_reasons=retry,
-                                     fallback=config.fallback, on_attempt=on_attempt,
-                                     cost=motion_cost(plan, grid))
-
+    goal = baseline_goal(scene.table)
+    run = run_pipeline(
+        robot, robot, grid, perception=config.perception, truth=truth,
+        select=nearest_to(truth.position, SELECT_RADIUS), params=config.params,
+        goals=None if config.approach == "proposed" else (lambda plan: [goal]),
+        checks=config.checks, fallback=config.fallback,
+        retry_pickup_reasons=frozenset({"unreachable"}) if config.retry_unreachable else frozenset(),
+        stage=stage, on_attempt=on_attempt)
+    frame, plan, outcome, cloud = run.frame, run.plan, run.outcome, run.cloud
     figures: list[str] = []
     figure_error = None
     if config.out is not None:
         with stage("figures"):
             try:
                 figures = _write_figures(config.out, plan, grid, cloud, frame, start, outcome,
-                                         robot, sim_camera.render_overview(world), config)
+                                         robot, sim_camera.render_overview(world), config,
+                                         run.detections)
             except OSError as exc:  # keep the run's results; the caller reports the error
                 figure_error = f"could not write figures to {config.out}: {exc}"
-    return DemoReport(config, start, obj, size, "simulator", len(cloud), int(dropped), plan,
-                      outcome, stage.timings, tuple(figures), bool(frame.raycast), figure_error,
-                      sparse)
+    target = run.target
+    return DemoReport(config, start, None if target is None else target.position,
+                      None if target is None else target.planner_size,
+                      "perception" if config.perception == "detect" else "simulator",
+                      len(cloud), run.dropped_pixels, plan, outcome, stage.timings, tuple(figures),
+                      bool(frame.raycast), figure_error, run.sparse_removed, truth.position,
+                      None if run.detections is None else len(run.detections.objects),
+                      run.perception_error)
 
 
 def _table_centre(scene) -> np.ndarray:
@@ -264,7 +282,7 @@ def _table_centre(scene) -> np.ndarray:
 
 
 def _write_figures(out: Path, plan, grid, cloud, frame, start, outcome, robot, overview,
-                   config) -> list[str]:
+                   config, detections=None) -> list[str]:
     from base_placement.io.images import save_depth_preview, save_rgb
     from base_placement.viz.planning_figure import plot_plan
 
@@ -275,16 +293,24 @@ def _write_figures(out: Path, plan, grid, cloud, frame, start, outcome, robot, o
     title = f"cell {tuple(config.cell)}, {config.approach}, seed {config.seed}: {verdict}"
     routes = [e.result.path.waypoints for e in robot.trace
               if e.kind == "navigate" and getattr(e.result, "path", None) is not None]
-    paths = [
+    paths = [] if plan is None else [
         plot_plan(plan, grid, cloud, out / "plan.png", robot_pose=start, best=best, title=title,
                   attempts=outcome.attempts, routes=routes,
                   best_label="best stand point" if config.approach == "proposed"
-                  else "fixed goal (baseline)"),
+                  else "fixed goal (baseline)")]
+    if detections is not None:
+        from base_placement.core.camera import PinholeCamera
+        from base_placement.viz.detection_figure import plot_detections
+
+        paths.append(plot_detections(frame.rgb, detections,
+                                     PinholeCamera(frame.intrinsics, frame.T_map_camera),
+                                     out / "detections.png", title=f"head camera, cell {tuple(config.cell)}"))
+    paths += [
         save_rgb(frame.rgb, out / "head_rgb.png"),
         save_depth_preview(frame.depth, out / "head_depth.png"),
         save_rgb(overview, out / "end_state.png"),
     ]
-    if frame.depth_clean is not None:
+    if frame.depth_clean is not None and plan is not None:
         from base_placement.viz.depth_row import plot_depth_row
 
         q = np.linalg.inv(frame.T_map_camera) @ np.append(plan.object_position, 1.0)

@@ -1,0 +1,219 @@
+"""One pipeline for every backend: capture -> localise (perception) -> select -> plan (Algorithm 1)
+-> execute (Algorithm 2).
+
+The sequence is written once, here, over small protocols: a camera that captures an RGB-D frame
+with its pose (:class:`RGBDCamera`) and a robot that reports its pose, navigates and picks up
+(:class:`PickRobot`). The simulated demo, the experiment and a ROS node supply those; they do
+not re-implement the sequence. Which detected object is the target is a pluggable step
+(:data:`Selector`): :func:`nearest_to` picks the detection nearest a point (the simulated
+experiment's "the object in cell (x, y)"); a gesture front end plugs in its own selector.
+
+``perception="truth"`` skips detection and takes a :class:`Target` the caller knows (the
+simulator's ground truth), for comparison. A frame in which perception finds no target is a
+failed pick with reason ``object_not_detected``, not an exception. Map frame, metres.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import AbstractContextManager, contextmanager
+from dataclasses import dataclass
+from typing import Any, Literal, Protocol
+
+import numpy as np
+
+from base_placement.core.camera import CameraIntrinsics, PinholeCamera, depth_to_points
+from base_placement.core.errors import InvalidParameterError, PerceptionError
+from base_placement.core.executor import Attempt, PickOutcome, pick_with_fallback
+from base_placement.core.grid import OccupancyGrid
+from base_placement.core.params import PlannerParams
+from base_placement.core.planner import REASONS, PlacementPlan, plan_placements
+from base_placement.core.pose import Pose2D
+from base_placement.core.ranking import motion_cost
+from base_placement.core.regions import influence_radius
+from base_placement.perception import DetectedObject, DetectionParams, Detections, detect_objects
+from base_placement.perception.cloud_filter import remove_sparse_points
+
+PERCEPTION_MODES = ("detect", "truth")
+Perception = Literal["detect", "truth"]
+#: Failure reason of a pick whose target perception did not find.
+NOT_DETECTED = "object_not_detected"
+#: Neighbourhood (m) of the sparse-point filter applied to the capture before planning.
+SPARSE_RADIUS = 0.03
+
+
+class Frame(Protocol):
+    """An RGB-D frame: ``rgb`` (H, W, 3), ``depth`` (H, W) metres (0/NaN/inf invalid), the
+    intrinsics and ``T_map_camera`` (optical frame -> map)."""
+
+    rgb: np.ndarray
+    depth: np.ndarray
+    intrinsics: CameraIntrinsics
+    T_map_camera: np.ndarray
+
+
+class RGBDCamera(Protocol):
+    def capture(self) -> Frame:
+        """One frame from the camera as it points now."""
+
+
+class PickRobot(Protocol):
+    """The executor's robot, whose pickup is told the target's size (w, d, h) in metres."""
+
+    def current_pose(self) -> Pose2D: ...
+
+    def navigate(self, goal: Pose2D) -> bool: ...
+
+    def pickup(self, object_position: np.ndarray, object_size: Sequence[float] | None = None) -> Any: ...
+
+
+@dataclass(frozen=True, eq=False)
+class Target:
+    """The object to pick: centre ``position`` (3,), ``size`` (width, depth, height), the points
+    that belong to it (or None), where it came from (``detect`` | ``truth``) and the detection."""
+
+    position: np.ndarray
+    size: tuple[float, float, float]
+    points: np.ndarray | None = None
+    source: str = "truth"
+    detection: DetectedObject | None = None
+
+    @classmethod
+    def from_detection(cls, obj: DetectedObject) -> Target:
+        """A detected object as a target; its depth along the line of sight is unseen, so the
+        footprint is taken as square (depth = width)."""
+        return cls(np.asarray(obj.position, float), (obj.width, obj.width, obj.height), obj.points,
+                   "detect", obj)
+
+    @property
+    def planner_size(self) -> tuple[float, float]:
+        """(width, height), as Algorithm 1 takes it."""
+        return (float(self.size[0]), float(self.size[2]))
+
+
+Selector = Callable[[Detections, Frame], DetectedObject | None]
+
+
+def nearest_to(point: Sequence[float], max_distance: float = 0.1) -> Selector:
+    """A selector taking the detection horizontally nearest ``point`` (map frame), if it lies
+    within ``max_distance`` metres."""
+    p = np.asarray(point, dtype=float).reshape(-1)[:2]
+
+    def select(detections: Detections, frame: Frame) -> DetectedObject | None:
+        best = detections.nearest(p)
+        if best is None or np.hypot(*(best.position[:2] - p)) > max_distance:
+            return None
+        return best
+
+    return select
+
+
+@dataclass(frozen=True, eq=False)
+class PipelineResult:
+    """What one run of the pipeline saw and did. ``plan`` is None when no target was found
+    (then ``outcome.failure_reason`` is :data:`NOT_DETECTED` and ``perception_error`` says why)."""
+
+    perception: str
+    frame: Frame
+    detections: Detections | None
+    target: Target | None
+    cloud: np.ndarray
+    dropped_pixels: int
+    sparse_removed: int
+    plan: PlacementPlan | None
+    outcome: PickOutcome
+    perception_error: str | None = None
+
+
+class _SizedPickup:
+    """The robot as the executor sees it, its pickup told the target's size."""
+
+    def __init__(self, robot: PickRobot, size: tuple[float, float, float]) -> None:
+        self._robot, self._size = robot, size
+
+    def current_pose(self) -> Pose2D:
+        return self._robot.current_pose()
+
+    def navigate(self, goal: Pose2D) -> bool:
+        return self._robot.navigate(goal)
+
+    def pickup(self, object_position: np.ndarray) -> Any:
+        return self._robot.pickup(object_position, object_size=self._size)
+
+
+@contextmanager
+def _no_stage(name: str) -> Iterator[None]:
+    yield
+
+
+def localise(frame: Frame, select: Selector, params: DetectionParams | None = None
+             ) -> tuple[Detections | None, Target | None, str | None]:
+    """Detect the objects in ``frame`` and select the target: ``(detections, target, why not)``;
+    a frame with no plane or no selectable object gives ``target=None`` and the reason."""
+    camera = PinholeCamera(frame.intrinsics, frame.T_map_camera)
+    try:
+        detections = detect_objects(frame.rgb, frame.depth, camera, params)
+    except PerceptionError as exc:
+        return None, None, str(exc)
+    chosen = select(detections, frame)
+    if chosen is None:
+        why = (f"none of the {len(detections.objects)} detected object(s) was selected"
+               if detections.objects else "no object stands on the supporting plane")
+        return detections, None, why
+    return detections, Target.from_detection(chosen), None
+
+
+def run_pipeline(
+    camera: RGBDCamera, robot: PickRobot, grid: OccupancyGrid, *,
+    perception: Perception = "detect", select: Selector | None = None, truth: Target | None = None,
+    params: PlannerParams | None = None, detection: DetectionParams | None = None,
+    goals: Callable[[PlacementPlan], Sequence[Pose2D]] | None = None,
+    checks: Sequence[str] = REASONS, fallback: bool = True,
+    retry_pickup_reasons: frozenset[str] = frozenset(),
+    stage: Callable[[str], AbstractContextManager] = _no_stage,
+    on_attempt: Callable[[Attempt], None] | None = None,
+) -> PipelineResult:
+    """Capture, localise the target, plan stand points around it and pick it up.
+
+    ``perception="detect"`` finds the objects in the frame and lets ``select`` choose the target;
+    ``"truth"`` uses ``truth``. ``goals`` turns the plan into the goals to try (default: its
+    candidates; the paper's baseline passes its fixed goal). ``checks`` restricts Algorithm 1's
+    checks and ``fallback=False`` stops after the first failed navigation (ablations). Each
+    step runs inside
+    ``stage(name)`` (``capture``, ``perception``, ``plan``, ``execute``) for timing.
+    """
+    if perception not in PERCEPTION_MODES:
+        raise InvalidParameterError(
+            f"perception must be one of {', '.join(PERCEPTION_MODES)}, got {perception!r}")
+    if perception == "detect" and select is None:
+        raise InvalidParameterError("perception='detect' needs a target selector")
+    if perception == "truth" and truth is None:
+        raise InvalidParameterError("perception='truth' needs the true target")
+    params = params or PlannerParams()
+    with stage("capture"):
+        frame = camera.capture()
+        raw_cloud, dropped = depth_to_points(frame.depth, frame.intrinsics, frame.T_map_camera)
+    detections, error = None, None
+    with stage("perception"):
+        if perception == "detect":
+            detections, target, error = localise(frame, select, detection)
+        else:
+            target = truth
+    if target is None:
+        return PipelineResult(perception, frame, detections, None, raw_cloud, int(dropped), 0, None,
+                              PickOutcome(False, (), NOT_DETECTED), error)
+    with stage("plan"):
+        # flying pixels and stray returns out; only the planner's neighbourhood of the object
+        cloud, sparse = remove_sparse_points(raw_cloud, centre=target.position,
+                                             keep_within=influence_radius(params) + SPARSE_RADIUS)
+        plan = plan_placements(object_position=target.position, object_size=target.planner_size,
+                               cloud=cloud, grid=grid, params=params, object_points=target.points)
+        if tuple(checks) != REASONS:
+            plan = plan.with_checks(tuple(checks))
+    chosen = list(goals(plan)) if goals is not None else plan.candidates
+    with stage("execute"):
+        outcome = pick_with_fallback(chosen, target.position, _SizedPickup(robot, target.size),
+                                     retry_pickup_reasons=retry_pickup_reasons, fallback=fallback,
+                                     on_attempt=on_attempt, cost=motion_cost(plan, grid))
+    return PipelineResult(perception, frame, detections, target, cloud, int(dropped), int(sparse),
+                          plan, outcome)

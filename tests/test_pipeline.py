@@ -1,0 +1,97 @@
+"""The backend-independent pipeline over fakes: a camera that returns a ray-cast frame and a robot
+that records what it is asked."""
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from base_placement.core.errors import InvalidParameterError
+from base_placement.core.grid import OccupancyGrid
+from base_placement.core.pose import Pose2D
+from base_placement.pipeline import NOT_DETECTED, Target, nearest_to, run_pipeline
+from tests.perception.scenes import OBox, camera_at, render, room, sensor
+
+TOP = 0.74
+OBJECT = OBox((0.1, -0.2, TOP + 0.05), (0.05, 0.05, 0.10))
+
+
+@dataclass
+class Frame:
+    rgb: np.ndarray
+    depth: np.ndarray
+    intrinsics: object
+    T_map_camera: np.ndarray
+
+
+class FakeCamera:
+    def __init__(self, shapes):
+        cam = camera_at((0.3, -2.0, 1.1), (0.0, 0.0, TOP))
+        depth = sensor(render(shapes, cam), np.random.default_rng(0))
+        self.frame = Frame(np.zeros((*depth.shape, 3), np.uint8), depth, cam.intrinsics, cam.T_map_camera)
+
+    def capture(self):
+        return self.frame
+
+
+class FakeRobot:
+    def __init__(self):
+        self.pose, self.pickups = Pose2D(0.3, -2.0, 1.57), []
+
+    def current_pose(self):
+        return self.pose
+
+    def navigate(self, goal):
+        self.pose = goal
+        return True
+
+    def pickup(self, object_position, object_size=None):
+        self.pickups.append((np.asarray(object_position), object_size))
+        return True
+
+
+def _grid():
+    return OccupancyGrid(np.zeros((120, 100), np.int8), 0.05, (-2.5, -3.0))
+
+
+def test_detected_target_is_planned_and_picked_with_its_size():
+    robot = FakeRobot()
+    result = run_pipeline(FakeCamera(room() + [OBJECT]), robot, _grid(),
+                          select=nearest_to(OBJECT.centre, 0.1))
+    assert result.perception == "detect" and result.target.source == "detect"
+    assert np.hypot(*(result.target.position[:2] - np.array(OBJECT.centre[:2]))) < 0.02
+    assert result.outcome.success and result.plan.candidates
+    position, size = robot.pickups[0]
+    assert np.allclose(position, result.target.position)
+    assert size == pytest.approx(result.target.size) and size[2] == pytest.approx(0.10, abs=0.015)
+
+
+def test_no_object_near_the_cell_is_a_failed_pick_not_a_crash():
+    robot = FakeRobot()
+    result = run_pipeline(FakeCamera(room() + [OBJECT]), robot, _grid(),
+                          select=nearest_to((-0.3, 0.5, TOP), 0.1))
+    assert not result.outcome.success and result.outcome.failure_reason == NOT_DETECTED
+    assert result.plan is None and "selected" in result.perception_error and robot.pickups == []
+
+
+def test_frame_without_plane_is_a_failed_pick():
+    floor_only = [OBox((0.0, 0.0, -0.05), (10.0, 10.0, 0.1))]
+    result = run_pipeline(FakeCamera(floor_only), FakeRobot(), _grid(), select=nearest_to((0, 0, 0)))
+    assert result.outcome.failure_reason == NOT_DETECTED and "no supporting plane" in result.perception_error
+
+
+def test_truth_mode_and_goals_hook():
+    truth = Target(np.array(OBJECT.centre), (0.05, 0.05, 0.10))
+    goal = Pose2D(0.1, -0.9, 1.57)
+    robot = FakeRobot()
+    result = run_pipeline(FakeCamera(room() + [OBJECT]), robot, _grid(), perception="truth", truth=truth,
+                          goals=lambda plan: [goal])
+    assert result.detections is None and result.outcome.attempts[0].goal == goal
+    assert robot.pickups[0][1] == (0.05, 0.05, 0.10)
+
+
+def test_bad_modes():
+    with pytest.raises(InvalidParameterError, match="perception"):
+        run_pipeline(FakeCamera(room()), FakeRobot(), _grid(), perception="oracle")
+    with pytest.raises(InvalidParameterError, match="selector"):
+        run_pipeline(FakeCamera(room()), FakeRobot(), _grid())
