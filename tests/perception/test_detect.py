@@ -144,3 +144,12 @@ def test_empty_table_has_no_objects():
     det = detect_objects(None, depth, camera)
     assert det.objects == ()
     assert math.isclose(det.plane.height, TOP, abs_tol=0.005)
+
+
+def test_detection_is_reproducible():
+    """The same frame gives the same objects, to the bit (experiments replay trials)."""
+    camera = camera_at((1.3, -0.6, 1.6), (0.0, 0.0, TOP))
+    depth = sensor(render(room(table_yaw=0.5) + SCENE, camera), np.random.default_rng(7))
+    a, b = detect_objects(None, depth, camera), detect_objects(None, depth, camera)
+    assert [o.position.tobytes() for o in a.objects] == [o.position.tobytes() for o in b.objects]
+    assert a.plane.offset == b.plane.offset
