@@ -73,3 +73,16 @@ def test_occupied_threshold():
 def test_bad_grids(data, res, msg):
     with pytest.raises(MapError, match=msg):
         OccupancyGrid(data, res)
+
+
+def test_discs_free_on_a_window_agrees_with_the_whole_map(rng):
+    data = np.where(rng.random((300, 300)) < 0.05, 100, 0).astype(np.int8)
+    data[rng.random((300, 300)) < 0.02] = -1
+    grid = OccupancyGrid(data, 0.05, (-7.5, -7.5))
+    xy = rng.uniform(-1.0, 1.0, size=(500, 2))  # a small part of the map: the windowed path
+    for r, unknown in ((0.22, False), (0.05, True), (0.6, False)):
+        x_min, x_max, y_min, y_max = grid.extent
+        inside = ((xy[:, 0] - r >= x_min) & (xy[:, 0] + r <= x_max)
+                  & (xy[:, 1] - r >= y_min) & (xy[:, 1] + r <= y_max))
+        expected = inside & (grid.clearance(xy, unknown) > r)
+        assert np.array_equal(grid.discs_free(xy, r, unknown), expected)

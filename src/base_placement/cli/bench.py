@@ -15,9 +15,13 @@ from base_placement.cli.options import JSON_OPTION
 from base_placement.cli.output import EXIT_FAILED, err, fail, out, print_json
 
 
+#: The most timed runs of each kind (the reference takes about a second a run): a bound on the work.
+MAX_REPEATS = 1000
+
+
 def bench_command(
-    repeats: int = typer.Option(21, min=1, help="Timed runs of the planner and the one-pass step."),
-    reference_repeats: int = typer.Option(5, min=1, help="Timed runs of the reference."),
+    repeats: int = typer.Option(21, min=1, max=MAX_REPEATS, help="Timed runs of the planner and the one-pass step."),
+    reference_repeats: int = typer.Option(5, min=1, max=MAX_REPEATS, help="Timed runs of the reference."),
     seed: int = typer.Option(0, help="Seed of the synthetic scene's clutter."),
     strategy: str = typer.Option("reach", "--strategy",
                                  help="paper: time the paper's strategy only; reach: also time the "

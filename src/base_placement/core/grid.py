@@ -141,7 +141,33 @@ class OccupancyGrid:
             (xy[:, 0] - radius >= x_min) & (xy[:, 0] + radius <= x_max)
             & (xy[:, 1] - radius >= y_min) & (xy[:, 1] + radius <= y_max)
         )
-        return inside & (self.clearance(xy, unknown_is_free) > radius)
+        if not inside.any():
+            return inside
+        window = self._window(xy[inside], radius)
+        if window is None:  # the queries span most of the map: the whole-map tree, built once
+            return inside & (self.clearance(xy, unknown_is_free) > radius)
+        # Only blocked cells within ``radius`` of a query can decide it, so a tree over the
+        # window around the queries gives the same answers; a large map then costs only its
+        # window (a 5000 x 5000 map would otherwise build a 25-million-point tree).
+        (r0, r1), (c0, c1) = window
+        rows, cols = np.nonzero(self.blocked(unknown_is_free)[r0:r1, c0:c1])
+        free = inside.copy()
+        if len(rows):
+            centres = self.cell_to_world(np.stack([rows + r0, cols + c0], axis=1))
+            dist, _ = cKDTree(centres).query(xy[inside])
+            free[inside] = dist > radius
+        return free
+
+    def _window(self, xy: np.ndarray, radius: float) -> tuple[tuple[int, int], tuple[int, int]] | None:
+        """Rows and columns (half-open, with a cell of margin) of the cells whose centres can lie
+        within ``radius`` of the points ``xy`` (N, 2); None when that is most of the map."""
+        lo = self.world_to_cell(xy.min(axis=0) - radius) - 1
+        hi = self.world_to_cell(xy.max(axis=0) + radius) + 2
+        r0, c0 = np.maximum(lo, 0)
+        r1, c1 = np.minimum(hi, (self.height, self.width))
+        if (r1 - r0) * (c1 - c0) > self.data.size // 2:
+            return None
+        return (int(r0), int(r1)), (int(c0), int(c1))
 
     def free_cells(self, radius: float, unknown_is_free: bool = False) -> np.ndarray:
         """Boolean (height, width): True where a disc of ``radius`` at the cell centre is free.
