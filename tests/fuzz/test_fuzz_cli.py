@@ -79,7 +79,7 @@ def check_run(argv: list[str], capsys, allowed=(0, 2), expect_json: bool = False
 PLAN_FLAGS = {"--object": 3, "--object-size": 2, "--robot-pose": 3, "--robot-radius": 1,
               "--robot-height": 1, "--d-min": 1, "--d-max": 1, "--k-obs": 1, "--angle-step": 1,
               "--floor-clearance": 1, "--surface-clearance": 1, "--distance-step": 1,
-              "--own-margin": 1}
+              "--tf-tolerance": 1}
 
 
 def _plan_argv(scene: Path) -> list[str]:
@@ -121,12 +121,14 @@ def test_plan_files(capsys, image, data, cloud, config):
 
 SIM_COMMANDS = {
     "demo": ["--cell", "--approach", "--seed", "--localization-noise", "--jitter", "--object",
-             "--chairs", "--clutter", "--depth-noise", "--config", "--out"],
+             "--chairs", "--clutter", "--depth-noise", "--base-slack", "--strategy", "--perception",
+             "--config", "--out"],
     "sim export": ["--cell", "--seed", "--depth-noise", "--out"],
     "sim experiment": ["--trials", "--approaches", "--cells", "--scenario", "--scenes", "--seed",
-                       "--localization-noise", "--jitter", "--object", "--depth-noise",
-                       "--nav-failure-rate", "--workers", "--engine", "--address", "--config", "--out"],
-    "bench": ["--repeats", "--reference-repeats", "--seed"],
+                       "--localization-noise", "--jitter", "--object", "--depth-noise", "--perception",
+                       "--nav-failure-rate", "--base-slack", "--strategy", "--workers", "--engine",
+                       "--address", "--config", "--out"],
+    "bench": ["--repeats", "--reference-repeats", "--seed", "--strategy"],
     "eval perception": ["--clutter", "--seed", "--depth-noise"],
     "gesture": ["--image", "--video", "--box", "--figure", "--model", "--stable", "--window", "--timeout"],
     "gesture train": ["--csv", "--labels", "--out", "--seed"],
@@ -134,7 +136,8 @@ SIM_COMMANDS = {
 WORDS = st.one_of(flag_number, st.sampled_from(["box", "spoon", "both", "proposed", "baseline", "none",
                                                  "structured-light", "--json", "--help-me", "x",
                                                  "paper", "clutter", "random", "0,0", "1,2;9,9", "all",
-                                                 "proposed,proposed-nomap", "local", "ray"]))
+                                                 "proposed,proposed-nomap", "local", "ray", "reach",
+                                                 "detect", "truth"]))
 
 
 @fuzz(60)
