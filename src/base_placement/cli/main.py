@@ -68,7 +68,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         code = command().main(args=argv, prog_name="base-placement", standalone_mode=False)
     except click_errors.NoArgsIsHelpError as exc:  # `base-placement sim`: the help, exit 2
-        sys.stderr.write(exc.format_message().rstrip() + "\n")
+        if exc.format_message().strip():  # Typer's Rich help has printed itself already
+            sys.stderr.write(exc.format_message().rstrip() + "\n")
         return EXIT_USAGE
     except click_errors.UsageError as exc:
         fail(usage_message(exc))
