@@ -23,7 +23,11 @@ def test_demo_near_cell_succeeds_with_both_approaches(capsys, tmp_path, approach
     assert doc["pickup"]["lift_height_m"] >= 0.05
     assert set(doc["timings_s"]) >= {"scene", "map", "capture", "perception", "plan", "execute", "figures"}
     assert sorted(p.split("/")[-1] for p in doc["figures"]) == [
-        "depth_row.png", "detections.png", "end_state.png", "head_depth.png", "head_rgb.png", "plan.png"]
+        "depth_row.png", "detections.png", "end_state.png", "gesture.png", "head_depth.png", "head_rgb.png",
+        "plan.png"]
+    sel = doc["selection"]  # the target was selected by the virtual operator's gesture
+    assert sel["by"] == "gesture" and sel["intended"] is True and sel["failure"] is None
+    assert [e["state"] for e in sel["events"]] == ["wait_scan", "wait_point", "selected"]
     assert doc["cloud"]["depth_noise"] == "structured-light"  # a realistic sensor by default
     if approach == "baseline":
         goal = doc["attempts"][0]["goal"]
@@ -106,3 +110,29 @@ def test_scene_options_reach_the_simulation(capsys, tmp_path):
     assert doc["object"]["kind"] == "cylinder" and doc["scene"] == {"chairs": 2, "clutter": 4}
     assert doc["object"]["size"][0] == pytest.approx(0.06, abs=0.03)  # a cylinder's diameter
     assert code in (0, 1) and (doc["success"] or doc["failure_reason"])
+
+
+def test_gesture_selects_the_intended_object_among_three(capsys, tmp_path):
+    """Two clutter items beside the target: the operator's pointing must pick the target."""
+    code, doc = run_demo(capsys, tmp_path, "--cell", "1", "1", "--clutter", "2", "--seed", "3")
+    sel = doc["selection"]
+    assert doc["perception"]["detected_objects"] >= 3
+    assert sel["by"] == "gesture" and sel["intended"] is True, sel
+    assert doc["object"]["position_error_m"] < 0.03  # the selected detection is the target
+    assert code in (0, 1) and doc["failure_reason"] != "wrong_object"
+
+
+def test_cell_selection_is_still_available(capsys, tmp_path):
+    code, doc = run_demo(capsys, tmp_path, "--cell", "1", "0", "--select", "cell")
+    assert code == 0 and doc["selection"]["by"] == "cell"
+    assert "gesture.png" not in [p.split("/")[-1] for p in doc["figures"]]
+
+
+def test_a_gesture_that_picks_another_object_fails_as_wrong_object(monkeypatch, capsys, tmp_path):
+    from base_placement.sim import operator
+
+    real = operator.is_intended
+    monkeypatch.setattr(operator, "is_intended", lambda *a, **k: not real(*a, **k))
+    code, doc = run_demo(capsys, tmp_path, "--cell", "1", "0", "--clutter", "2")
+    assert code == 1 and doc["failure_reason"] == "wrong_object"
+    assert doc["attempts"] == []  # the robot did not move for a wrong selection

@@ -16,6 +16,7 @@ from base_placement.cli.options import (
     OBJECT_OPTION,
     STRATEGY_OPTION,
     PERCEPTION_OPTION,
+    SELECT_OPTION,
 )
 from base_placement.cli.output import err, out, print_json
 from base_placement.cli.usage import flag_names
@@ -25,7 +26,7 @@ from base_placement.sim.scene import MAX_JITTER
 EXPERIMENT_FLAGS = {"localization_noise": "--localization-noise", "jitter": "--jitter",
                     "kind": "--object", "seed": "--seed", "trials": "--trials",
                     "depth_noise": "--depth-noise", "nav_failure_rate": "--nav-failure-rate",
-                    "base_slack": "--base-slack", "perception": "--perception"}
+                    "base_slack": "--base-slack", "perception": "--perception", "select": "--select"}
 
 
 def experiment_command(
@@ -40,6 +41,7 @@ def experiment_command(
     object_kind: str = OBJECT_OPTION,
     depth_noise: str = DEPTH_NOISE_OPTION,
     perception: str = PERCEPTION_OPTION,
+    select: str = SELECT_OPTION,
     nav_failure_rate: float = typer.Option(0.0, "--nav-failure-rate", min=0.0, max=1.0, help="Each navigation goal fails with this probability (seeded)."),
     base_slack: float = BASE_SLACK_OPTION,
     config_path: Path | None = CONFIG_OPTION,
@@ -81,7 +83,7 @@ def experiment_command(
         from base_placement.sim.workflow import DemoConfig
 
         DemoConfig(localization_noise=tuple(localization_noise), object_jitter=jitter,
-                   object_kind=object_kind, depth_noise=depth_noise)  # every trial's checks, now
+                   object_kind=object_kind, depth_noise=depth_noise, select=select)  # every trial's checks, now
         spec = CampaignSpec(approaches=tuple(a.name for a in chosen), scenario=scenario,
                             cells=parse_cells(cells) if scenario != "random" else (),
                             scenes=scenes if scenario == "random" else 0, trials=trials, seed=seed,
@@ -89,7 +91,7 @@ def experiment_command(
                             depth_noise=depth_noise, nav_failure_rate=nav_failure_rate,
                             base_slack=base_slack,
                             object_kind=object_kind, params=params,
-                            demo={"perception": perception})
+                            demo={"perception": perception, "select": select})
         files.output_dir(out_dir, "--out")
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                   TimeElapsedColumn(), TimeRemainingColumn(), console=err, transient=True) as progress:

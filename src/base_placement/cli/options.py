@@ -29,3 +29,7 @@ PERCEPTION_OPTION = typer.Option(
     "detect", "--perception",
     help="Where the target's position and size come from: detect (perception on the head camera's "
          "frame) or truth (the simulator, for comparison).")
+SELECT_OPTION = typer.Option(
+    "gesture", "--select",
+    help="How the target is chosen among the detections: gesture (a virtual operator shows Scan, "
+         "then points at it) or cell (the detection nearest the cell's object).")

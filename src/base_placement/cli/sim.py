@@ -15,6 +15,7 @@ from base_placement.cli.options import (
     CONFIG_OPTION,
     DEPTH_NOISE_OPTION,
     PERCEPTION_OPTION,
+    SELECT_OPTION,
     JSON_OPTION,
     OBJECT_OPTION,
     RETRY_OPTION,
@@ -36,7 +37,7 @@ from base_placement.sim.scene import MAX_JITTER
 SIM_FLAGS = {"cell": "--cell", "cx": "--cell", "cy": "--cell", "approach": "--approach",
              "localization_noise": "--localization-noise", "jitter": "--jitter", "kind": "--object",
              "chairs": "--chairs", "clutter": "--clutter", "seed": "--seed", "trials": "--trials",
-             "depth_noise": "--depth-noise", "perception": "--perception"}
+             "depth_noise": "--depth-noise", "perception": "--perception", "select": "--select"}
 
 sim_app = typer.Typer(help="The MuJoCo simulation backend.", no_args_is_help=True)
 
@@ -65,9 +66,10 @@ def demo_command(
     base_slack: float = BASE_SLACK_OPTION,
     strategy: str | None = STRATEGY_OPTION,
     perception: str = PERCEPTION_OPTION,
+    select: str = SELECT_OPTION,
     as_json: bool = JSON_OPTION,
 ) -> None:
-    """Run the whole workflow in simulation: sense, plan stand points, drive, pick up."""
+    """Run the whole workflow in simulation: sense, select the target, plan stand points, drive, pick up."""
     from base_placement.depth_noise import DepthNoise
     from base_placement.io import validate as files
     from base_placement.io.config import params_with_overrides
@@ -83,7 +85,7 @@ def demo_command(
                             localization_noise=localization_noise, object_jitter=jitter,
                             object_kind=object_kind, chairs=chairs, clutter=clutter,
                             depth_noise=depth_noise, base_slack=base_slack,
-                            perception=perception)
+                            perception=perception, select=select)
     with err.status("starting") as status:
         report = run_demo(
             config, on_stage=lambda name: status.update(f"stage: {name}"),
@@ -101,6 +103,20 @@ def demo_command(
         raise typer.Exit(EXIT_FAILED)
 
 
+def _print_selection(sel: dict | None) -> None:
+    if not sel or sel["by"] != "gesture":
+        if sel and sel["by"] == "cell":
+            out.print("target: the detection nearest the cell's object (--select cell)")
+        return
+    for e in sel.get("events", []):
+        out.print(f"  gesture {e['time_s']:5.1f} s  {e['state']:<10} {e['message']}")
+    if sel["intended"]:
+        out.print(styled(("gesture", "bold"), f": the operator pointed at the object, box {tuple(sel['bbox'])}"))
+    else:
+        out.print(styled(("gesture selection failed", "bold red"), f": {sel['failure']}"
+                         + (f" ({sel['reason']})" if sel.get("reason") else "")))
+
+
 def _print_report(doc: dict) -> None:
     o = doc["object"]
     out.print(styled(("demo", "bold"), f": cell {tuple(doc['cell'])}, approach {doc['approach']}, seed {doc['seed']}"))
@@ -115,6 +131,7 @@ def _print_report(doc: dict) -> None:
         out.print(styled(f"object at ({o['position'][0]:.3f}, {o['position'][1]:.3f}, {o['position'][2]:.3f}) m, "
                          f"size {o['size'][0]:.3f} x {o['size'][1]:.3f} m ",
                          ("(position and size from the simulator: --perception truth)", "yellow")))
+    _print_selection(doc.get("selection"))
     cloud = doc["cloud"]
     out.print(styled(f"head camera cloud: {cloud['points']} points ({cloud['dropped_invalid']} invalid pixels dropped; "
                      f"depth model: {cloud['depth_noise']})",

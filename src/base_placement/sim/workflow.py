@@ -3,8 +3,9 @@ pipeline (:mod:`base_placement.pipeline`), and its report.
 
 Stages (each timed): build the world with the object in a cell and the robot at a seeded start,
 map it (laser-height occupancy grid), point the head at the table; then the pipeline: capture
-RGB-D, detect the objects and take the one nearest the cell's object as the target (or, with
-``perception="truth"``, the simulator's position and size), plan stand points around it
+RGB-D, detect the objects and select the target among them (by default the virtual operator
+points at the scene's target, :mod:`base_placement.sim.operator`; ``select="cell"`` takes the
+detection nearest the cell's object; ``perception="truth"`` the simulator's position and size), plan stand points around it
 (proposed) or take the paper's fixed goal by the short edge (baseline), and execute Algorithm 2
 with :class:`~base_placement.sim.robot.SimRobot`. The report says which perception ran.
 """
@@ -14,7 +15,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
@@ -35,6 +36,12 @@ if TYPE_CHECKING:
 #: A detection is the requested cell's object when its centre lies within this distance (m) of
 #: where the scene put that object (half a grid cell).
 SELECT_RADIUS = 0.1
+#: How the target is chosen among the detections: ``gesture`` (the virtual operator points at it,
+#: :class:`~base_placement.sim.operator.OperatorSelector`) or ``cell`` (the detection nearest the
+#: cell's object, :data:`SELECT_RADIUS`).
+SELECT_MODES = ("gesture", "cell")
+#: Seed stream of the virtual operator (spot, hand, noise), apart from the robot's streams.
+GESTURE_STREAM = 7
 
 Approach = Literal["proposed", "baseline"]
 APPROACHES = ("proposed", "baseline")
@@ -87,6 +94,7 @@ class DemoConfig:
     nav_failure_rate: float = 0.0
     base_slack: float = 0.0
     perception: str = "detect"
+    select: str = "gesture"
 
     def __post_init__(self) -> None:
         DepthNoise.profile(self.depth_noise)  # raises a named error for an unknown model
@@ -96,6 +104,9 @@ class DemoConfig:
         if self.approach not in APPROACHES:
             raise InvalidParameterError(
                 f"approach must be one of {', '.join(APPROACHES)}, got {self.approach!r}")
+        if self.select not in SELECT_MODES:
+            raise InvalidParameterError(
+                f"--select must be one of {', '.join(SELECT_MODES)}, got {self.select!r}")
         self.validate_inputs()
 
     def validate_inputs(self) -> None:
@@ -150,6 +161,13 @@ class DemoReport:
     true_position: np.ndarray | None = None
     detections: int | None = None
     perception_error: str | None = None
+    selection: dict | None = None
+
+    @property
+    def selected_object(self) -> dict | None:
+        """How the target was selected (``by``: gesture | cell | truth, and for gestures the
+        selected box, whether it is the intended object and why not)."""
+        return self.selection
 
     @property
     def success(self) -> bool:
@@ -191,6 +209,7 @@ class DemoReport:
                        "position_error_m": self.position_error},
             "perception": {"mode": self.config.perception, "detected_objects": self.detections,
                            "error": self.perception_error},
+            "selection": self.selection,
             "scene": {"chairs": self.config.chairs, "clutter": self.config.clutter},
             "start_pose": self.start_pose.as_dict(),
             "candidates": 0 if self.plan is None else len(self.plan.candidates),
@@ -248,14 +267,24 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
     with stage("look"):
         robot.look_at(_table_centre(scene))
     goal = baseline_goal(scene.table)
+    gesture = None
+    if config.select == "gesture" and config.perception == "detect":
+        from base_placement.sim.operator import OperatorSelector
+
+        gesture = OperatorSelector(world, scene, np.random.default_rng([config.seed, GESTURE_STREAM]))
     run = run_pipeline(
         robot, robot, grid, perception=config.perception, truth=truth,
-        select=nearest_to(truth.position, SELECT_RADIUS), params=config.params,
+        select=gesture or nearest_to(truth.position, SELECT_RADIUS), params=config.params,
         goals=None if config.approach == "proposed" else (lambda plan: [goal]),
         checks=config.checks, fallback=config.fallback,
         retry_pickup_reasons=frozenset({"unreachable"}) if config.retry_unreachable else frozenset(),
         stage=stage, on_attempt=on_attempt)
     frame, plan, outcome, cloud = run.frame, run.plan, run.outcome, run.cloud
+    selection, perception_error = _selection_doc(config, gesture, run), run.perception_error
+    if gesture is not None and gesture.last is not None and gesture.last.failure is not None:
+        # the operator's gesture did not give the intended object: the robot never moves
+        outcome = replace(outcome, failure_reason=gesture.last.failure)
+        perception_error = f"gesture selection: {gesture.last.failure}"
     figures: list[str] = []
     figure_error = None
     if config.out is not None:
@@ -263,7 +292,7 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
             try:
                 figures = _write_figures(config.out, plan, grid, cloud, frame, start, outcome,
                                          robot, sim_camera.render_overview(world), config,
-                                         run.detections)
+                                         run.detections, None if gesture is None else gesture.last)
             except OSError as exc:  # keep the run's results; the caller reports the error
                 figure_error = f"could not write figures to {config.out}: {exc}"
     target = run.target
@@ -273,7 +302,31 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
                       len(cloud), run.dropped_pixels, plan, outcome, stage.timings, tuple(figures),
                       bool(frame.raycast), figure_error, run.sparse_removed, truth.position,
                       None if run.detections is None else len(run.detections.objects),
-                      run.perception_error)
+                      perception_error, selection)
+
+
+def _selection_doc(config: DemoConfig, gesture, run) -> dict:
+    """The report's ``selection`` entry."""
+    if config.perception != "detect":
+        return {"by": "truth"}
+    if gesture is None:
+        det = None if run.target is None else run.target.detection
+        return {"by": "cell", "bbox": None if det is None else [int(v) for v in det.bbox]}
+    g = gesture.last
+    if g is None:  # perception failed before the selection step ran
+        return {"by": "gesture", "status": None, "intended": False, "failure": None}
+    result = None if g.selection is None else g.selection.result
+    op = None if g.selection is None else g.selection.operator
+    det = None if result is None else result.detection
+    return {"by": "gesture", "status": None if result is None else result.status,
+            "reason": None if result is None else result.reason,
+            "bbox": None if det is None else [int(v) for v in det.bbox],
+            "intended": g.intended, "failure": g.failure,
+            "operator": None if op is None else {"stand": [round(float(v), 3) for v in op.stand],
+                                                 "margin_deg": op.margin_deg},
+            "events": [] if result is None else [
+                {"time_s": round(e.time_s, 2), "state": e.state, "message": e.message}
+                for e in result.events]}
 
 
 def _table_centre(scene) -> np.ndarray:
@@ -282,7 +335,7 @@ def _table_centre(scene) -> np.ndarray:
 
 
 def _write_figures(out: Path, plan, grid, cloud, frame, start, outcome, robot, overview,
-                   config, detections=None) -> list[str]:
+                   config, detections=None, gesture=None) -> list[str]:
     from base_placement.io.images import save_depth_preview, save_rgb
     from base_placement.viz.planning_figure import plot_plan
 
@@ -305,6 +358,8 @@ def _write_figures(out: Path, plan, grid, cloud, frame, start, outcome, robot, o
         paths.append(plot_detections(frame.rgb, detections,
                                      PinholeCamera(frame.intrinsics, frame.T_map_camera),
                                      out / "detections.png", title=f"head camera, cell {tuple(config.cell)}"))
+    if gesture is not None and gesture.selection is not None:
+        paths.append(_gesture_figure(out / "gesture.png", frame, detections, gesture, config))
     paths += [
         save_rgb(frame.rgb, out / "head_rgb.png"),
         save_depth_preview(frame.depth, out / "head_depth.png"),
@@ -320,3 +375,28 @@ def _write_figures(out: Path, plan, grid, cloud, frame, start, outcome, robot, o
                                     title=f"head camera, {config.depth_noise} sensor model; "
                                           "the row through the target"))
     return [str(p) for p in paths]
+
+
+def _gesture_figure(path: Path, frame, detections, gesture, config) -> Path:
+    """The head camera with the detections, the operator's open palm, the (window-averaged)
+    pointing hand, its ray and the selected box."""
+    from base_placement.gesture.pointing import pointing_ray
+    from base_placement.viz.gesture_figure import plot_gesture_figure
+
+    sel = gesture.selection
+    boxes = [] if detections is None else [o.bbox for o in detections.objects]
+    scan = [f for f in sel.frames if f.phase == "scan" and f.landmarks is not None]
+    hands = [{"landmarks": scan[-1].landmarks, "label": "scan"}] if scan else []
+    result = sel.result
+    if result.landmarks is not None:
+        hands.append({"landmarks": result.landmarks, "label": "point", "ray": result.ray})
+    else:
+        point = [f for f in sel.frames if f.phase == "point" and f.landmarks is not None]
+        if point:
+            hands.append({"landmarks": point[-1].landmarks, "label": "point",
+                          "ray": pointing_ray(point[-1].landmarks)})
+    verdict = ("selected the intended object" if gesture.intended
+               else f"{gesture.failure}: {result.reason}")
+    return plot_gesture_figure(path, frame.rgb, hands, boxes, result.index,
+                               title=f"gesture selection, cell {tuple(config.cell)}, seed {config.seed}: {verdict}",
+                               zoom=True)

@@ -54,7 +54,8 @@ def draw_gesture(ax, image: np.ndarray | None, hands: Sequence[dict], boxes=(), 
             e = _ray_end(o, d, w, h)
             ax.plot([o[0], e[0]], [o[1], e[1]], "--", color="cyan", lw=1.5)
         if "label" in hand:
-            ax.text(p[:, 0].min(), p[:, 1].max() + 12, f"{hand['label']} {hand.get('confidence', 0):.2f}",
+            conf = f" {hand['confidence']:.2f}" if "confidence" in hand else ""
+            ax.text(p[:, 0].min(), p[:, 1].max() + 12, f"{hand['label']}{conf}",
                     color="yellow", fontsize=8, va="top")
     ax.set_axis_off()
     if zoom and hands:
