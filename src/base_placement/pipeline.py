@@ -32,7 +32,7 @@ from base_placement.core.pose import Pose2D
 from base_placement.core.ranking import motion_cost
 from base_placement.core.regions import influence_radius
 from base_placement.perception import DetectedObject, DetectionParams, Detections, detect_objects
-from base_placement.perception.cloud_filter import remove_sparse_points
+from base_placement.core.cloud import remove_sparse_points
 
 PERCEPTION_MODES = ("detect", "truth")
 Perception = Literal["detect", "truth"]

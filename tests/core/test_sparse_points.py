@@ -1,10 +1,11 @@
-"""The sparse-point filter: flying pixels scattered along rays go, noisy surfaces stay."""
+"""The sparse-point filter: flying pixels scattered along rays go, noisy surfaces stay, and it keeps
+every point that a radius search would keep."""
 
 import numpy as np
 import pytest
 
-from base_placement.core.errors import InvalidParameterError
-from base_placement.perception.cloud_filter import remove_sparse_points
+from base_placement.core.cloud import remove_sparse_points
+from base_placement.core.errors import InvalidInputError
 
 
 def noisy_plane(rng, n=20000, sigma=0.005):
@@ -40,7 +41,18 @@ def test_crop_keeps_only_the_neighbourhood_and_drops_non_finite_rows():
 def test_empty_and_bad_parameters():
     kept, removed = remove_sparse_points(np.zeros((0, 3)))
     assert kept.shape == (0, 3) and removed == 0
-    with pytest.raises(InvalidParameterError, match="radius"):
+    with pytest.raises(InvalidInputError, match="radius"):
         remove_sparse_points(np.zeros((3, 3)), radius=0.0)
-    with pytest.raises(InvalidParameterError, match="min_neighbours"):
+    with pytest.raises(InvalidInputError, match="min_neighbours"):
         remove_sparse_points(np.zeros((3, 3)), min_neighbours=-1)
+
+
+def test_keeps_every_point_a_radius_search_keeps():
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng(3)
+    cloud = np.vstack([noisy_plane(rng, 5000), flying(rng, 400), rng.uniform(-1, 1, (300, 3))])
+    kept, _ = remove_sparse_points(cloud, radius=0.03, min_neighbours=4)
+    others = cKDTree(cloud).query_ball_point(cloud, 0.03, return_length=True) - 1
+    must = {tuple(p) for p in cloud[others >= 4]}
+    assert must <= {tuple(p) for p in kept}
