@@ -143,8 +143,9 @@ def _components(frame: _Frame, idx: np.ndarray, params: DetectionParams) -> tupl
 
 def _merge_stacked(labels: np.ndarray, xy: np.ndarray, h: np.ndarray, cell: float = 0.01) -> np.ndarray:
     """Merge components whose height ranges do not overlap and whose footprints share at least
-    30 % of the upper one's ``cell``-sized grid cells (one lies on top of the other, as an object's top face cut off from its front
-    at a grazing view). Side-by-side objects both reach down to the plane and stay apart."""
+    30 % of the upper one's ``cell``-sized grid cells (one lies on top of the other, as an
+    object's top face cut off from its front at a grazing view). Side-by-side objects both reach
+    down to the plane and stay apart."""
     n = int(labels.max()) + 1 if len(labels) else 0
     if n < 2:
         return labels
@@ -179,15 +180,15 @@ def _merge_touching(labels: np.ndarray, points: np.ndarray, core: np.ndarray, ga
     labels_core = labels[core]
     order = np.argsort(labels_core, kind="stable")
     parts = np.split(points[core][order], np.cumsum(np.bincount(labels_core, minlength=n))[:-1])
-    if any(len(p) == 0 for p in parts):
-        return labels
-    lo = np.array([p.min(axis=0) for p in parts])
-    hi = np.array([p.max(axis=0) for p in parts])
-    trees = [cKDTree(p) for p in parts]
+    empty = np.array([len(p) == 0 for p in parts])
+    far = np.full(3, np.inf)
+    lo = np.array([p.min(axis=0) if len(p) else far for p in parts])
+    hi = np.array([p.max(axis=0) if len(p) else -far for p in parts])
+    trees = [cKDTree(p) if len(p) else None for p in parts]
     a_idx, b_idx = [], []
     for a in range(n):  # a loop over components (a few dozen at most), not over points
         for b in range(a + 1, n):
-            if np.any(lo[a] - hi[b] > gap) or np.any(lo[b] - hi[a] > gap):
+            if empty[a] or empty[b] or np.any(lo[a] - hi[b] > gap) or np.any(lo[b] - hi[a] > gap):
                 continue
             small, big = (a, b) if len(parts[a]) <= len(parts[b]) else (b, a)
             d, _ = trees[big].query(parts[small], distance_upper_bound=gap)

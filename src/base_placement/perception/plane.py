@@ -6,8 +6,8 @@ over all heights); RANSAC fits a plane in the slab around each peak, then remove
 and searches the slab again, so neither the floor, the walls nor a far, noisy background hides a
 table. The RANSAC is NumPy's, seeded and vectorised over hypotheses: Open3D's ``segment_plane``
 (which this replaced) is multi-threaded and gives slightly different planes run to run, and the
-simulated experiment must replay every trial exactly. Each horizontal plane above the floor is then re-fitted on the
-full-resolution pixels (least squares on its inlier band), its inlier pixels are split into
+simulated experiment must replay every trial exactly. Each horizontal plane above the floor is
+then re-fitted on the full-resolution pixels (least squares on its inlier band), its inlier pixels are split into
 connected regions of the image, and the plane whose largest region has the most pixels wins: the
 largest surface in view, not merely the largest set of coplanar points. Its footprint is the
 convex hull of that region's inliers, so a table at any yaw is handled. Map frame, metres.
