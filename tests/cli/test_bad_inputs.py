@@ -194,3 +194,20 @@ def test_nothing_is_created_before_inputs_are_valid(tmp_path, monkeypatch, capsy
     monkeypatch.chdir(tmp_path)
     refused(argv, capsys, "--")
     assert not any(tmp_path.iterdir())
+
+
+def test_a_yaml_alias_bomb_is_refused_without_expanding_it(tmp_path):
+    """Nine levels of nine aliases: 387 million items if anything walked or printed them."""
+    lines = ['a0: &a0 ["x", "x", "x", "x", "x", "x", "x", "x", "x"]']
+    lines += [f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 9)}]" for i in range(1, 9)]
+    lines += [f"origin: [{', '.join(['*a8'] * 9)}]", "image: map.pgm", "resolution: 0.05",
+              "occupied_thresh: 0.65", "free_thresh: 0.196"]
+    (tmp_path / "map.yaml").write_text("\n".join(lines) + "\n")
+    keys = ["distance_step", "surface_clearance", "floor_clearance", "angle_step", "k_obs", "d_max",
+            "d_min", "robot_height", "robot_radius"]  # robot_radius, the largest, is checked first
+    config = [line.replace(f"a{i}: ", f"{keys[i]}: ", 1) for i, line in enumerate(lines[:9])]
+    (tmp_path / "p.yaml").write_text("\n".join(config) + "\n")
+    for argv in (plan(map_path=tmp_path / "map.yaml"), plan("--config", tmp_path / "p.yaml")):
+        proc = subprocess.run([sys.executable, "-m", "base_placement.cli.main", *argv],
+                              capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import reprlib
 
 from base_placement.core.errors import InvalidParameterError
 
@@ -27,21 +28,30 @@ INT64_MAX = 2**63 - 1
 
 
 def describe(value: object, limit: int = 60) -> str:
-    """A short, plain rendering of ``value`` for an error message (``null`` for None)."""
+    """A short, plain rendering of ``value`` for an error message (``null`` for None).
+
+    Bounded whatever the value: a YAML alias bomb (a list of lists of lists ... sharing one
+    object) is shown by its first few items, never expanded.
+    """
     if value is None:
         return "null (no value)"
     if isinstance(value, bool):
         return str(value).lower()
     if isinstance(value, int) and abs(value) > 10**30:
         return f"an integer of {len(str(abs(value)))} digits"
+    text = _SHORT.repr(value)
+    if len(text) > limit:
+        text = text[:limit] + "..."
     if isinstance(value, str):
-        text = repr(value)
-        return ("the text " + text) if len(text) <= limit else f"the text {text[:limit]}...'"
-    text = repr(value)
-    kind = type(value).__name__
+        return "the text " + text
     if isinstance(value, (list, tuple, dict, set)):
-        return f"a {kind} {text if len(text) <= limit else text[:limit] + '...'}"
-    return text if len(text) <= limit else text[:limit] + "..."
+        return f"a {type(value).__name__} {text}"
+    return text
+
+
+_SHORT = reprlib.Repr()
+_SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxtuple, _SHORT.maxdict = 2, 5, 5, 4
+_SHORT.maxstring, _SHORT.maxother, _SHORT.maxlong = 60, 60, 40
 
 
 def real(value: object, name: str, *, minimum: float | None = None, maximum: float | None = None,
