@@ -77,3 +77,4 @@ def test_closed_form_tries_equal_the_loop_bit_for_bit(kwargs):
 def test_work_is_bounded(kwargs, message):
     with pytest.raises(InvalidParameterError, match=message):
         PlannerParams(**kwargs)
+

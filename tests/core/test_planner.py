@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from base_placement import OccupancyGrid, PlannerParams, Pose2D, plan_placements
 from base_placement.benchmark.reference import plan_as_records, reference_plan
-from base_placement.core.errors import InvalidInputError, MapError
+from base_placement.core.errors import InvalidInputError, InvalidParameterError, MapError
 
 OBJ = np.array([0.0, 0.0, 0.80])
 SIZE = (0.05, 0.10)
@@ -189,3 +189,11 @@ def test_with_checks_equals_planning_without_the_other_checks(seed, checks):
     assert [[t.reasons for t in d.tries] for d in view.directions] == [
         [t.reasons for t in d.tries] for d in direct.directions]
     assert view.candidates == direct.candidates
+
+
+def test_reach_strategy_tries_are_bounded_too(small_scene):
+    scene, cloud, grid = small_scene
+    params = PlannerParams(strategy="reach", reach_step=0.005, angle_step=0.00175)
+    with pytest.raises(InvalidParameterError, match="reach tries .* at most 50,000"):
+        plan_placements(object_position=scene.object_position, object_size=scene.object_size,
+                        cloud=cloud, grid=grid, params=params)

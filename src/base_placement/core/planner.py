@@ -21,9 +21,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from base_placement.core.cloud import as_cloud, count_non_finite_rows
-from base_placement.core.errors import InvalidInputError, MapError
+from base_placement.core.errors import InvalidInputError, InvalidParameterError, MapError
 from base_placement.core.grid import OccupancyGrid
-from base_placement.core.params import MAX_LENGTH, PlannerParams
+from base_placement.core.params import MAX_LENGTH, MAX_TRIES, PlannerParams
 from base_placement.core.pose import Pose2D
 from base_placement.core.reach_planner import reach_checks, reach_distances
 from base_placement.core.reachability import ArmGeometry, ReachabilityMap, shipped_map
@@ -275,6 +275,11 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
     swept arm); the accepted ones with the largest margins become candidates."""
     angles = np.array(params.direction_angles())
     dists = reach_distances(model, pos[2] - height / 2.0, height, params.reach_step)
+    if len(angles) * len(dists) > MAX_TRIES:  # the paper's tries are bounded in PlannerParams
+        raise InvalidParameterError(
+            f"{len(angles)} directions (angle_step {params.angle_step:g} rad) x {len(dists)} reach "
+            f"tries (reach_step {params.reach_step:g} m) = {len(angles) * len(dists):,} tries; at most "
+            f"{MAX_TRIES:,} are planned: raise angle_step or reach_step")
     cos_a = np.array([math.cos(a) for a in angles])
     sin_a = np.array([math.sin(a) for a in angles])
     xs = pos[0] + dists[None, :] * cos_a[:, None]
