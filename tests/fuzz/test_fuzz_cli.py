@@ -60,6 +60,9 @@ def no_simulation(monkeypatch):
     monkeypatch.setattr(perception_eval, "run_perception_eval", _stub)
     monkeypatch.setattr(perception, "detect_objects", _stub)
     monkeypatch.setattr(landmarks, "HandDetector", _stub)
+    import base_placement.sim.reach_model as reach_model
+
+    monkeypatch.setattr(reach_model, "compute_map", _stub)
 
 
 def check_run(argv: list[str], capsys, allowed=(0, 2), expect_json: bool = False) -> tuple[int, str, str]:
@@ -132,6 +135,7 @@ SIM_COMMANDS = {
     "eval perception": ["--clutter", "--seed", "--depth-noise"],
     "gesture": ["--image", "--video", "--box", "--figure", "--model", "--stable", "--window", "--timeout"],
     "gesture train": ["--csv", "--labels", "--out", "--seed"],
+    "reach": ["--robot", "--out", "--figure"],
 }
 WORDS = st.one_of(flag_number, st.sampled_from(["box", "spoon", "both", "proposed", "baseline", "none",
                                                  "structured-light", "--json", "--help-me", "x",
@@ -148,7 +152,8 @@ def test_simulation_commands_refuse_before_simulating(no_simulation, capsys, com
         argv = command.split()
         for flag in data.draw(st.lists(st.sampled_from(SIM_COMMANDS[command]), min_size=1, max_size=3)):
             if flag == "--out":
-                argv += [flag, data.draw(st.sampled_from([str(out_dir), "/proc/version/x", tmp + "/[x]"]))]
+                argv += [flag, data.draw(st.sampled_from([str(out_dir), "/proc/version/x", tmp + "/[x]",
+                                                          str(out_dir / "m.npz")]))]
             elif flag in ("--config", "--image", "--video", "--model", "--csv"):
                 argv += [flag, data.draw(st.sampled_from(["/etc/hostname", tmp, tmp + "/none.yaml",
                                                           str(EXAMPLE / "map.pgm"), str(EXAMPLE / "map.yaml")]))]
