@@ -12,7 +12,8 @@ what a camera would give them. The person's body is not rendered into the RGB-D 
 Where the operator stands matters: the finger's line in the image must enter the intended
 object's box before any other box. :func:`place_operator` tries seeded spots around the table
 (not between the camera and the table) and keeps those whose image ray hits the target first
-even when turned by +-``min_margin_deg``; when none does, it raises
+even when turned by +-``min_margin_deg`` (4) and with the other boxes grown by a few pixels (a
+detector's boxes are not the true ones); when none does, it raises
 :class:`NoPointingViewError` instead of pretending.
 """
 
@@ -33,7 +34,10 @@ from base_placement.gesture.pointing import INDEX_FINGER, Ray2D, pointing_ray, s
 from base_placement.gesture.selection import ClassifiedHand, GestureFrame, SelectionLoop, SelectionResult
 
 SHOULDER_HEIGHT = (1.30, 1.45)  # m above the floor, seeded per operator
-ARM_REACH = 0.55                # m from the shoulder to the middle of the index finger
+#: m from the shoulder to the middle of the index finger: the arm held out, then leaning in
+#: over the table when the first does not give a clear line in the image
+ARM_REACHES = (0.55, 0.65, 0.75)
+MIN_HAND_GAP = 0.15             # m the finger stays away from the object it points at
 STAND_OFF = (0.30, 0.45)        # m from the table's edge
 FPS = 10.0
 
@@ -71,13 +75,15 @@ class CameraView:
 @dataclass(frozen=True, eq=False)
 class Operator:
     """A placed operator: where they stand (x, y), their shoulder (3,), whether they use the left
-    hand, their hand's anatomy, and the angular margin (degrees) of their pointing in the image."""
+    hand, their hand's anatomy, the angular margin (degrees) of their pointing in the image and
+    how far (m) from the shoulder they hold the index finger while pointing."""
 
     stand: np.ndarray
     shoulder: np.ndarray
     left_handed: bool
     shape: HandShape
     margin_deg: float
+    reach: float = ARM_REACHES[0]
 
 
 def _frame_from(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -182,13 +188,19 @@ def _in_view(view: CameraView, pts: np.ndarray, border: float = 4.0) -> bool:
 
 def place_operator(view: CameraView, target: np.ndarray, boxes, target_index: int,
                    table, rng: np.random.Generator, *,
-                   min_margin_deg: float = 3.0) -> Operator:
+                   min_margin_deg: float = 4.0, clearance_px: float = 6.0) -> Operator:
     """A seeded operator beside the table who can point at ``target`` (3,) so that the image ray
-    enters ``boxes[target_index]`` before any other box, with ``min_margin_deg`` to spare.
-    Raises :class:`NoPointingViewError` when no spot around the table allows it."""
+    enters ``boxes[target_index]`` before any other box grown by ``clearance_px``, with
+    ``min_margin_deg`` to spare. Raises :class:`NoPointingViewError` when no spot around the
+    table allows it."""
     boxes = np.asarray(boxes, float).reshape(-1, 4)
     if not 0 <= target_index < len(boxes):
         raise InvalidInputError(f"target_index {target_index} is not one of the {len(boxes)} boxes")
+    # A detector's boxes are not the true ones (a box grows over a neighbour's edge, noise widens
+    # it): judge the line against the other boxes grown by clearance_px.
+    others = np.arange(len(boxes)) != target_index
+    boxes = boxes.copy()
+    boxes[others] += np.array([-1.0, -1.0, 1.0, 1.0]) * clearance_px
     target = np.asarray(target, float)
     left = bool(rng.random() < 0.15)
     shape = HandShape.sample(1, rng)
@@ -205,23 +217,31 @@ def place_operator(view: CameraView, target: np.ndarray, boxes, target_index: in
             continue
         shoulder = np.array([stand[0], stand[1], height])
         u = target - shoulder
-        u /= np.linalg.norm(u)
-        hand = pointing_hand(shape, pose, left, shoulder + ARM_REACH * u, u, 0.0)
+        dist = float(np.linalg.norm(u))
+        u /= dist
         palm = open_palm(shape, scan_pose, left, shoulder + np.array([0, 0, 0.05]) + 0.4 * _horizontal(target - shoulder),
                          view.position, 0.0, 0.0)
-        if not (_in_view(view, hand) and _in_view(view, palm)):
+        if not _in_view(view, palm):
             continue
-        uv, _ = view.project(hand)
-        ray = pointing_ray(uv)
-        # the exact image ray goes through the target's projection; use it as the reference
         t_uv, _ = view.project(target)
-        d = t_uv - ray.origin
-        if np.dot(d, ray.direction) <= 0 or np.linalg.norm(d) < 1.0:
-            continue
-        m = _margin(view, ray.origin, d / np.linalg.norm(d), boxes, target_index)
-        if m >= min_margin_deg:
-            size_px = float(np.linalg.norm(uv[8] - uv[5]))  # the index finger's length in the image
-            best.append((m, size_px, Operator(stand, shoulder, left, shape, m)))
+        # the most natural reach that gives a clear line (near the object, the hand stays short of it)
+        for reach in sorted({min(r, dist - MIN_HAND_GAP) for r in ARM_REACHES}):
+            if reach < 0.3:
+                continue
+            hand = pointing_hand(shape, pose, left, shoulder + reach * u, u, 0.0)
+            if not _in_view(view, hand):
+                continue
+            uv, _ = view.project(hand)
+            ray = pointing_ray(uv)
+            # the exact image ray goes through the target's projection; use it as the reference
+            d = t_uv - ray.origin
+            if np.dot(d, ray.direction) <= 0 or np.linalg.norm(d) < 1.0:
+                continue
+            m = _margin(view, ray.origin, d / np.linalg.norm(d), boxes, target_index)
+            if m >= min_margin_deg:
+                size_px = float(np.linalg.norm(uv[8] - uv[5]))  # the index finger's length in the image
+                best.append((m, size_px, Operator(stand, shoulder, left, shape, m, reach)))
+                break
     if not best:
         raise NoPointingViewError(
             "no spot around the table lets the operator's finger line reach the target's box "
@@ -279,7 +299,7 @@ def operator_frames(op: Operator, view: CameraView, target: np.ndarray, rng: np.
                 u /= np.linalg.norm(u)
                 if noise:
                     u = _jitter_direction(u, math.radians(aim_sigma_deg), rng)
-                pts = pointing_hand(op.shape, pose, op.left_handed, op.shoulder + ARM_REACH * u, u, roll)
+                pts = pointing_hand(op.shape, pose, op.left_handed, op.shoulder + op.reach * u, u, roll)
             else:
                 centre = op.shoulder + np.array([0.0, 0.0, 0.05 if phase == "scan" else -0.15]) + 0.4 * horiz
                 pts = open_palm(op.shape, pose, op.left_handed, centre, view.position, tilt, turn)
@@ -388,6 +408,34 @@ def movable_geoms(world, scene) -> list[int]:
     return [int(mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_GEOM, n)) for n in names]
 
 
+def _boxes_above(capture, geom_ids: Sequence[int], height: float, T_map_camera: np.ndarray) -> np.ndarray:
+    """Boxes (K, 4) of the geoms' pixels whose 3D point lies above ``height`` (m, map z): the part
+    of a chair back that rises over the table top, which is what a detector could report."""
+    depth = capture.depth_clean if getattr(capture, "depth_clean", None) is not None else capture.depth
+    K, T = capture.intrinsics, np.asarray(T_map_camera, float)
+    rows = []
+    for g in geom_ids:  # one vectorised mask per geom
+        v, u = np.nonzero((capture.segmentation == g) & (depth > 0))
+        if not u.size:
+            continue
+        z = depth[v, u].astype(float)
+        cam = np.stack([(u - K.cx) * z / K.fx, (v - K.cy) * z / K.fy, z], axis=1)
+        above = (cam @ T[:3, :3].T + T[:3, 3])[:, 2] > height
+        if above.any():
+            rows.append((u[above].min(), v[above].min(), u[above].max(), v[above].max()))
+    return np.array(rows, float).reshape(-1, 4)
+
+
+def chair_back_geoms(world, scene) -> list[int]:
+    """Geom ids of the chairs' backs: they rise above the table top, so a detector may report
+    them, and the operator's line must clear them too."""
+    import mujoco
+
+    ids = [int(mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_GEOM, f"chair_{i}_back"))
+           for i in range(len(scene.chairs))]
+    return [i for i in ids if i >= 0]
+
+
 def operator_selects(world, scene, capture, detections: Sequence, rng: np.random.Generator, *,
                      classifier=None, noise: bool = True, T_map_camera: np.ndarray | None = None) -> SceneGesture:
     """The virtual operator points the robot at ``scene.target`` in ``capture`` (a head camera
@@ -406,12 +454,14 @@ def operator_selects(world, scene, capture, detections: Sequence, rng: np.random
     visible = np.all(np.isfinite(truth), axis=1)
     if not visible[0]:
         return SceneGesture(None, truth, False, "target_not_visible")
+    backs = _boxes_above(capture, chair_back_geoms(world, scene), scene.table.height + 0.01,
+                         capture.T_map_camera if T_map_camera is None else T_map_camera)
     view = CameraView(capture.intrinsics, capture.T_map_camera if T_map_camera is None else T_map_camera)
     target = world.object_position(scene.target.name)
     # the operator (a person) sees the true scene: they stand where their pointing is unambiguous
     keep = np.flatnonzero(visible)
     try:
-        sel = select_by_gesture(view, target, truth[keep], 0, scene.table,
+        sel = select_by_gesture(view, target, np.vstack([truth[keep], backs]), 0, scene.table,
                                 detect=lambda: list(detections), rng=rng, classifier=classifier, noise=noise)
     except NoPointingViewError:
         return SceneGesture(None, truth, False, "no_pointing_view")
