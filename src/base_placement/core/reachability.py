@@ -12,7 +12,8 @@ kinematics and collision model with the pickup's own static check):
 
 The bearing needs no axis: the base turns in place to put its arm plane through the object
 (yaw ``bearing - asin(arm_offset / distance)``), after which the arm's geometry no longer depends
-on the bearing; the only bearing rule is the turn limit ``max_turn`` (:meth:`ReachabilityMap.turn_ok`).
+on the bearing; the only bearing rule is the pickup's turn limit ``max_turn`` (stored with the arm),
+which a stand point posed at :meth:`ReachabilityMap.arm_plane_yaw` never needs.
 
 Per cell and grasp kind (``top``, ``side``) the model holds a *signed margin* (m): for a feasible
 cell the distance along the ``distance`` axis to the nearest infeasible cell, less half a step (so
@@ -20,8 +21,9 @@ the feasibility boundary lies midway between cells), for an infeasible one minus
 the nearest feasible one, less half a step. A margin is positive exactly where the grasp is
 feasible. Between cells it is interpolated linearly along the distance and conservatively
 across the other axes (the smaller of the two bracketing heights' values, the smaller gap), so
-the model never claims a reach that a neighbouring modelled case does not have. It also holds the approach pitch and arm branch of the grasp the pickup
-chose there, from which :mod:`base_placement.core.swept` builds the arm's swept volume.
+the model never claims a reach that a neighbouring modelled case does not have. It also holds
+the approach pitch and arm branch of the grasp the pickup chose there, from which
+:mod:`base_placement.core.swept` builds the arm's swept volume.
 
 Frames: the arm plane is vertical, ``arm_offset`` to the left of the base centre; plane coordinates
 are ``s`` forward from the base centre and ``z`` up from the floor (metres); pitch ``beta`` is the
@@ -30,7 +32,6 @@ approach direction below horizontal (radians). Everything here is pure NumPy/Sci
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, fields
 from functools import lru_cache
 from importlib import resources
@@ -218,10 +219,6 @@ class ReachabilityMap:
         idx = np.flatnonzero(ok)
         return float(d[idx[0]]), float(d[idx[-1]])
 
-    def turn_ok(self, heading_error) -> np.ndarray:
-        """Whether the base can turn in place by ``heading_error`` (rad) to face its arm plane."""
-        return np.abs(np.asarray(heading_error, float)) <= self.arm.max_turn
-
     def arm_plane_yaw(self, base_xy: np.ndarray, object_xy: np.ndarray) -> np.ndarray:
         """Base yaw (rad, map) that puts the arm plane through the object: bearing - asin(off / D).
         ``base_xy`` (..., 2) and ``object_xy`` (2,) in ``map``; D must exceed the arm offset."""
@@ -333,14 +330,3 @@ def shipped_map(robot: str = "hsr") -> ReachabilityMap:
     ref = resources.files("base_placement") / "robots" / SHIPPED[robot]
     with resources.as_file(ref) as path:
         return ReachabilityMap.load(path)
-
-
-def plane_distance(distance: float | np.ndarray, offset_y: float) -> np.ndarray:
-    """Forward distance ``s`` (m) of the object in the arm plane for a base ``distance`` away."""
-    d = np.asarray(distance, float)
-    return np.sqrt(np.maximum(d * d - offset_y * offset_y, 0.0))
-
-
-def approach_pitch_vector(pitch: float) -> np.ndarray:
-    """Unit approach direction (ds, dz) in the arm plane for ``pitch`` below horizontal."""
-    return np.array([math.cos(pitch), -math.sin(pitch)])

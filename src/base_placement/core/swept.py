@@ -14,9 +14,11 @@ across the plane: the open fingers). The arm link runs from the shoulder (on the
 ``half`` (..., B, 3) the half extents along them.
 
 Points belonging to the object (within ``own_r`` of it horizontally) and to its supporting
-surface (at most ``surface_clearance`` above the support, on the surface, i.e. no farther from
-the object along the approach than its measured near edge) are not obstacles: the model already
-keeps the arm clear of the surface, and the fingers close around the object.
+surface (at most ``surface_clearance`` above the support and over the surface's region,
+:func:`supporting_surface`) are not obstacles (:func:`obstacle_mask`): the reachability model
+already keeps the arm clear of the surface, and the fingers close around the object. Anything
+else counts, whatever its height: an item below the table top's height in front of the table is
+an obstacle if the arm link swings through it.
 """
 
 from __future__ import annotations
