@@ -9,7 +9,10 @@ approach moves the hand ``pregrasp_distance`` along its own axis, so the hand sw
 along that axis, from the wrist at pre-grasp to the fingertips at grasp (``2 hand_half_width``
 across the plane: the open fingers). The arm link runs from the shoulder (on the lift, at
 ``s = flex_x``) to the wrist; it is taken at pre-grasp, half-way and at grasp, a box of
-``arm_radius`` half-thickness each. Boxes are returned in ``map`` (metres):
+``arm_radius`` half-thickness each. The pickup reaches the pre-grasp pose in whichever of its
+ways is clear; one is always to raise the lift to the top, swing and come down onto it, so the
+hand's footprint at pre-grasp, swept up to the top of the lift stroke, is the last box (a clear
+column there leaves the pickup a way in). Every box keeps :data:`CLEARANCE` to obstacles. Boxes are returned in ``map`` (metres):
 ``centre`` (..., B, 3), ``axes`` (..., B, 3, 3) whose rows are the box's unit axes and
 ``half`` (..., B, 3) the half extents along them.
 
@@ -32,7 +35,11 @@ from base_placement.core.reachability import ArmGeometry
 
 #: Arm-link samples along the approach (fractions from pre-grasp to grasp).
 LINK_SAMPLES = (0.0, 0.5, 1.0)
-BOXES = 1 + len(LINK_SAMPLES)
+#: The hand's approach, the arm link at each sample, and the descent onto the pre-grasp pose.
+BOXES = 1 + len(LINK_SAMPLES) + 1
+#: Every box is this much (m) larger than the part it stands for: the clearance the pickup's
+#: static check keeps between the robot and the world (``PickupParams.clearance_m``).
+CLEARANCE = 0.005
 
 
 @dataclass(frozen=True)
@@ -108,15 +115,30 @@ def approach_boxes(arm: ArmGeometry, base_xy: np.ndarray, object_position: np.nd
     ws_pre, wz_pre = wrist(p)
     tip_s = s_obj + arm.tip_beyond_site * ds
     tip_z = z_site + arm.tip_beyond_site * dz
-    boxes = [_box(plane(ws_pre, wz_pre), plane(tip_s, tip_z), lateral, arm.hand_half_width,
-                  arm.hand_half_thickness)]
+    boxes = [_box(plane(ws_pre, wz_pre), plane(tip_s, tip_z), lateral, arm.hand_half_width + CLEARANCE,
+                  arm.hand_half_thickness + CLEARANCE)]
+    shoulder_pre = None
     for frac in LINK_SAMPLES:
         ws, wz = wrist((1.0 - frac) * p)
         k = np.clip((ws - arm.flex_x) / arm.arm_length, -1.0, 1.0)
         rise = arm.arm_length * np.sqrt(1.0 - k * k)
         shoulder_z = np.where(up_branch, wz + rise, wz - rise)
+        shoulder_pre = shoulder_z if shoulder_pre is None else shoulder_pre
         shoulder = plane(np.full_like(ws, arm.flex_x), shoulder_z)
-        boxes.append(_box(shoulder, plane(ws, wz), lateral, arm.arm_radius, arm.arm_radius, pad=arm.arm_radius))
+        boxes.append(_box(shoulder, plane(ws, wz), lateral, arm.arm_radius + CLEARANCE,
+                          arm.arm_radius + CLEARANCE, pad=arm.arm_radius + CLEARANCE))
+    # the way into the pre-grasp pose that is always open to the pickup: down from the top of
+    # the lift stroke, the hand keeping its pre-grasp pose (its footprint, swept vertically)
+    site_s, site_z = s_obj - p * ds, z_site - p * dz
+    tip_pre_s, tip_pre_z = site_s + arm.tip_beyond_site * ds, site_z + arm.tip_beyond_site * dz
+    climb = np.maximum(arm.lift_range[1] - (shoulder_pre - arm.lift_base_height), 0.0)
+    pad = arm.hand_half_thickness + CLEARANCE
+    s_lo, s_hi = np.minimum(ws_pre, tip_pre_s) - pad, np.maximum(ws_pre, tip_pre_s) + pad
+    z_lo, z_hi = np.minimum(wz_pre, tip_pre_z) - pad, np.maximum(wz_pre, tip_pre_z) + pad + climb
+    up = np.broadcast_to(np.array([0.0, 0.0, 1.0]), f.shape)
+    boxes.append((plane((s_lo + s_hi) / 2.0, (z_lo + z_hi) / 2.0), np.stack([f, lateral, up], axis=-2),
+                  np.stack([(s_hi - s_lo) / 2.0, np.full_like(s_lo, arm.hand_half_width + CLEARANCE),
+                            (z_hi - z_lo) / 2.0], axis=-1)))
     return SweptBoxes(np.stack([b[0] for b in boxes], axis=1), np.stack([b[1] for b in boxes], axis=1),
                       np.stack([b[2] for b in boxes], axis=1))
 
