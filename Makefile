@@ -55,7 +55,7 @@ experiment: setup
 
 ## The README's experiment campaigns (each resumable; about an hour on 2 cores): the paper's grid
 ## with and without the pickup's base slack, navigation faults with and without fallback, 100
-## random scenes, clutter with every ablation. Results in $(OUT)/campaigns/<name>/.
+## random scenes, clutter with every ablation (target chosen by cell: see the README). Results in $(OUT)/campaigns/<name>/.
 CAMPAIGN := $(BIN)/base-placement sim experiment --workers 2 --resume
 campaigns: setup
 	$(CAMPAIGN) --out $(OUT)/campaigns/paper --approaches proposed,baseline,proposed-nofallback --trials 5
@@ -63,8 +63,8 @@ campaigns: setup
 	$(CAMPAIGN) --out $(OUT)/campaigns/nav-0.3 --approaches proposed,proposed-nofallback --nav-failure-rate 0.3 --trials 5
 	$(CAMPAIGN) --out $(OUT)/campaigns/nav-0.6 --approaches proposed,proposed-nofallback --nav-failure-rate 0.6 --trials 5
 	$(CAMPAIGN) --out $(OUT)/campaigns/random --scenario random --scenes 100 --trials 1 --approaches proposed,baseline
-	$(CAMPAIGN) --out $(OUT)/campaigns/clutter --scenario clutter --trials 3 \
-		--approaches proposed,baseline,proposed-nocloud,proposed-nomap,proposed-nofallback,proposed+retry,proposed+fine
+	$(CAMPAIGN) --out $(OUT)/campaigns/clutter --scenario clutter --select cell --trials 2 \
+		--approaches proposed,baseline,proposed-nocloud,proposed-nomap,proposed-nofallback,proposed+retry,proposed+fine,proposed+reach
 
 ## Algorithm 1 alone, on the bundled example scene.
 plan-example: setup
