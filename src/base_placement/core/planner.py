@@ -238,14 +238,7 @@ def plan_placements(
 
     angles = np.array(params.direction_angles())
     dists = np.array(params.try_distances())
-    # math.cos/sin (libm), not NumPy's SIMD versions, so results match the reference to the bit
-    cos_a = np.array([math.cos(a) for a in angles])
-    sin_a = np.array([math.sin(a) for a in angles])
-    xs = pos[0] + dists[None, :] * cos_a[:, None]
-    ys = pos[1] + dists[None, :] * sin_a[:, None]
-    map_ok = grid.discs_free(
-        np.stack([xs.ravel(), ys.ravel()], axis=1), params.robot_radius, params.unknown_is_free
-    ).reshape(xs.shape)
+    cos_a, sin_a, xs, ys, map_ok = _try_grid(pos, angles, dists, grid, params)
     body_counts, arm_counts = _count_region_points(points, pos, width, height, own_r, cos_a, sin_a,
                                                    dists, params)
 
@@ -268,6 +261,23 @@ def plan_placements(
                          tuple(directions), int(len(points) - dropped), dropped, own_r)
 
 
+def _try_grid(pos: np.ndarray, angles: np.ndarray, dists: np.ndarray, grid: OccupancyGrid,
+              params: PlannerParams) -> tuple[np.ndarray, ...]:
+    """Every try's place and map check, shape (directions, tries): ``(cos, sin, x, y, map_ok)``
+    with ``cos``/``sin`` (directions,) and the rest (directions, tries); map frame, metres.
+
+    ``math.cos``/``sin`` (libm), not NumPy's SIMD versions, so results match the reference to the bit.
+    """
+    cos_a = np.array([math.cos(a) for a in angles])
+    sin_a = np.array([math.sin(a) for a in angles])
+    xs = pos[0] + dists[None, :] * cos_a[:, None]
+    ys = pos[1] + dists[None, :] * sin_a[:, None]
+    map_ok = grid.discs_free(
+        np.stack([xs.ravel(), ys.ravel()], axis=1), params.robot_radius, params.unknown_is_free
+    ).reshape(xs.shape)
+    return cos_a, sin_a, xs, ys, map_ok
+
+
 def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray, dropped: int,
                 own_r: float, grid: OccupancyGrid, params: PlannerParams,
                 model: ReachabilityMap) -> PlacementPlan:
@@ -280,13 +290,7 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
             f"{len(angles)} directions (angle_step {params.angle_step:g} rad) x {len(dists)} reach "
             f"tries (reach_step {params.reach_step:g} m) = {len(angles) * len(dists):,} tries; at most "
             f"{MAX_TRIES:,} are planned: raise angle_step or reach_step")
-    cos_a = np.array([math.cos(a) for a in angles])
-    sin_a = np.array([math.sin(a) for a in angles])
-    xs = pos[0] + dists[None, :] * cos_a[:, None]
-    ys = pos[1] + dists[None, :] * sin_a[:, None]
-    map_ok = grid.discs_free(
-        np.stack([xs.ravel(), ys.ravel()], axis=1), params.robot_radius, params.unknown_is_free
-    ).reshape(xs.shape)
+    cos_a, sin_a, xs, ys, map_ok = _try_grid(pos, angles, dists, grid, params)
     columns = relative_columns(points, pos)
     body_counts, _ = _count_region_points(points, pos, width, height, own_r, cos_a, sin_a, dists, params,
                                           corridor=False, columns=columns)

@@ -198,17 +198,10 @@ def pickup(
     ``params.base_slack_m`` (default 0: never).
     """
     params = params or PickupParams()
-    target = _validated_position(object_position)
-    size = _validated_size(object_size)
-    if grasp not in ("auto", "top", "side"):
-        raise InvalidParameterError(f"grasp must be 'auto', 'top' or 'side', got {grasp!r}")
-    model, data = world.model, world.data
-    spec = spec or (world.spec if isinstance(getattr(world, "spec", None), hsr.HSRSpec) else hsr.HSRSpec())
-    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, i) or "" for i in range(model.ngeom)]
-    ignore = np.array([n.startswith("object_") for n in names], dtype=bool)
     rng = np.random.default_rng(seed)
     offsets = rng.normal(0.0, params.joint_noise_std, 5) if params.joint_noise_std > 0 else np.zeros(5)
-    ctx = _Context(model, data, spec, hsr.robot_index(model), params, ignore, offsets, on_step, float(data.time), names)
+    ctx, target, size = _prepare(world, object_position, object_size, params, grasp, spec, offsets, on_step)
+    model, data, spec = ctx.model, ctx.data, ctx.spec
     body, rest_z = _match_object(ctx, target)
     kinds: tuple[GraspKind, ...] = ("top", "side") if grasp == "auto" else (grasp,)
     turn, plan, shift = 0.0, None, 0.0
@@ -239,6 +232,27 @@ def pickup(
         return PickupResult(False, abort.reason, plan.kind if plan else None, _lift(ctx, body, rest_z),
                             _elapsed(ctx), abort.detail, turn, abort.contact, shift)
     return replace(_judge(ctx, plan, body, rest_z, turn), base_shift_m=shift)
+
+
+def _prepare(world: PickupWorld, object_position, object_size, params: PickupParams, grasp: str,
+             spec: hsr.HSRSpec | None, offsets: np.ndarray,
+             on_step: Callable[[mujoco.MjData], Any] | None) -> tuple[_Context, np.ndarray, np.ndarray]:
+    """Validate a pickup request and build its context: ``(ctx, target (3,), size (3,))``.
+
+    Object geoms (``object_*``) are invisible to the static checks: the robot knows the object
+    only through the given position and size.
+    """
+    target = _validated_position(object_position)
+    size = _validated_size(object_size)
+    if grasp not in ("auto", "top", "side"):
+        raise InvalidParameterError(f"grasp must be 'auto', 'top' or 'side', got {grasp!r}")
+    model, data = world.model, world.data
+    spec = spec or (world.spec if isinstance(getattr(world, "spec", None), hsr.HSRSpec) else hsr.HSRSpec())
+    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, i) or "" for i in range(model.ngeom)]
+    ignore = np.array([n.startswith("object_") for n in names], dtype=bool)
+    ctx = _Context(model, data, spec, hsr.robot_index(model), params, ignore, offsets, on_step,
+                   float(data.time), names)
+    return ctx, target, size
 
 
 def _plan_with_slack(ctx: _Context, start: Pose2D, target: np.ndarray, size: np.ndarray,
@@ -307,16 +321,8 @@ def static_grasp(
     Returns ``(plan, "")`` for the grasp the pickup would choose, or ``(None, why)``.
     """
     params = params or PickupParams()
-    target = _validated_position(object_position)
-    size = _validated_size(object_size)
-    if grasp not in ("auto", "top", "side"):
-        raise InvalidParameterError(f"grasp must be 'auto', 'top' or 'side', got {grasp!r}")
-    model, data = world.model, world.data
-    spec = spec or (world.spec if isinstance(getattr(world, "spec", None), hsr.HSRSpec) else hsr.HSRSpec())
-    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, i) or "" for i in range(model.ngeom)]
-    ignore = np.array([n.startswith("object_") for n in names], dtype=bool)
-    ctx = _Context(model, data, spec, hsr.robot_index(model), params, ignore, np.zeros(5), None,
-                   float(data.time), names)
+    ctx, target, size = _prepare(world, object_position, object_size, params, grasp, spec, np.zeros(5), None)
+    model, data, spec = ctx.model, ctx.data, ctx.spec
     kinds: tuple[GraspKind, ...] = ("top", "side") if grasp == "auto" else (grasp,)
     start = hsr.base_pose(model, data)
     try:
