@@ -143,3 +143,10 @@ def test_nan_and_inf_in_the_input_read_as_no_return():
     noisy = DepthNoise(lateral_px=0.0).apply(depth, CAM, np.random.default_rng(0))
     assert np.isfinite(noisy).all()
     assert not noisy[12:18, 12:18].any() and not noisy[32:38, 32:38].any()
+
+
+def test_parameters_that_are_not_numbers_are_named():
+    with pytest.raises(InvalidParameterError, match="DepthNoise.lateral_px"):
+        DepthNoise(lateral_px="wide")
+    with pytest.raises(InvalidParameterError, match="DepthNoise.dropout"):
+        DepthNoise(dropout=float("nan"))

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from base_placement.core import validate
 from base_placement.core.camera import CameraIntrinsics
 from base_placement.core.errors import InvalidParameterError
 
@@ -80,18 +81,16 @@ class DepthNoise:
     def __post_init__(self) -> None:
         for name in ("sigma_base_m", "sigma_quad_m", "sigma_z0_m", "sigma_angle_m", "lateral_px",
                      "baseline_m", "edge_jump_m", "edge_jump_rel", "quantization_m", "min_range_m"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise InvalidParameterError(f"DepthNoise.{name} must be a finite number >= 0, got {value!r}")
+            validate.real(getattr(self, name), f"DepthNoise.{name}", minimum=0.0)
         for name in ("edge_drop", "dark_drop", "dropout", "dark_threshold"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and 0.0 <= value <= 1.0):
-                raise InvalidParameterError(f"DepthNoise.{name} must be in [0, 1], got {value!r}")
+            validate.real(getattr(self, name), f"DepthNoise.{name}", minimum=0.0, maximum=1.0)
+        validate.real(self.grazing_start, "DepthNoise.grazing_start")
+        validate.real(self.grazing_end, "DepthNoise.grazing_end")
         if not 0.0 < self.grazing_start < self.grazing_end <= math.pi / 2:
             raise InvalidParameterError(
                 "DepthNoise needs 0 < grazing_start < grazing_end <= pi/2, got "
                 f"{self.grazing_start!r}, {self.grazing_end!r}")
-        if not (math.isfinite(self.max_range_m) and self.max_range_m > self.min_range_m):
+        if not validate.real(self.max_range_m, "DepthNoise.max_range_m") > self.min_range_m:
             raise InvalidParameterError(
                 f"DepthNoise.max_range_m must exceed min_range_m, got {self.max_range_m!r}")
 
