@@ -189,6 +189,9 @@ def test_usage_errors_are_one_line(capsys, argv, needle):
 @pytest.mark.parametrize("argv", [["sim", "experiment", "--cells", "9,9"], ["demo", "--cell", "0", "7"],
                                   ["demo", "--object", "spoon"], ["demo", "--localization-noise", "-1", "0"],
                                   ["sim", "experiment", "--approaches", "neither"],
+                                  ["sim", "experiment", "--engine", "ray", "--address", "garbage"],
+                                  ["sim", "experiment", "--engine", "ray", "--address", "host:99999"],
+                                  ["sim", "experiment", "--address", "127.0.0.1:6379"],
                                   ["sim", "export", "--out", "exported", "--cell", "3", "0"]])
 def test_nothing_is_created_before_inputs_are_valid(tmp_path, monkeypatch, capsys, argv):
     monkeypatch.chdir(tmp_path)
@@ -211,3 +214,17 @@ def test_a_yaml_alias_bomb_is_refused_without_expanding_it(tmp_path):
         proc = subprocess.run([sys.executable, "-m", "base_placement.cli.main", *argv],
                               capture_output=True, text=True, timeout=120)
         assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+
+
+def test_a_ray_address_where_no_cluster_answers(tmp_path, monkeypatch, capsys):
+    """Issue 18: a dead address is one line naming it, at once, and --out is not created."""
+    pytest.importorskip("ray")
+    import socket
+
+    with socket.socket() as s:  # a port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    monkeypatch.chdir(tmp_path)
+    refused(["sim", "experiment", "--engine", "ray", "--address", f"127.0.0.1:{port}", "--trials", "1",
+             "--cells", "0,0"], capsys, f"--address 127.0.0.1:{port}", "no Ray cluster")
+    assert not any(tmp_path.iterdir())

@@ -141,7 +141,8 @@ WORDS = st.one_of(flag_number, st.sampled_from(["box", "spoon", "both", "propose
                                                  "structured-light", "--json", "--help-me", "x",
                                                  "paper", "clutter", "random", "0,0", "1,2;9,9", "all",
                                                  "proposed,proposed-nomap", "local", "ray", "reach",
-                                                 "detect", "truth"]))
+                                                 "detect", "truth", "garbage", "127.0.0.1:1",
+                                                 "ray://head:10001", "host:0", "[::1]:6379", "auto"]))
 
 
 @fuzz(60)

@@ -13,7 +13,6 @@ from base_placement.campaign.paper import PAPER_SUCCESSES, PAPER_TRIALS
 from base_placement.campaign.spec import CampaignSpec
 from base_placement.campaign.summary import summarize, table_markdown, write_heatmap
 from base_placement.campaign.trial import run_trial
-from base_placement.core.errors import InvalidParameterError
 
 SUMMARY, TABLE, HEATMAP = "summary.json", "table.md", "heatmap.png"
 
@@ -47,39 +46,32 @@ def run_campaign(spec: CampaignSpec, out: Path | None, *, workers: int = 1, engi
     ``out`` None keeps everything in memory. ``on_record`` is called with each record as its
     trial ends (for progress bars). ``trial_fn`` runs one trial (default: the simulated
     pipeline; a module-level function, so worker processes can import it). Raises before
-    creating anything when ``out`` holds another campaign, or this one without ``resume``.
+    creating anything when ``out`` holds another campaign, or this one without ``resume``, or
+    when the engine cannot be brought up (no Ray cluster at ``address``).
     """
-    if engine not in engines.ENGINES:
-        raise InvalidParameterError(f"--engine must be one of {', '.join(engines.ENGINES)}, got {engine!r}")
-    if not (isinstance(workers, int) and workers >= 1):
-        raise InvalidParameterError(f"--workers must be a positive integer, got {workers!r}")
-    if address and engine != "ray":
-        raise InvalidParameterError("--address is for --engine ray")
+    engines.check_engine(engine, address, workers)
     keys = spec.keys()
     if out is not None:
         store.check_out_dir(Path(out), spec, resume)
-        done = store.open_store(Path(out), spec)
-    else:
-        done = []
-    wanted = {(k.approach, k.unit, k.trial) for k in keys}
-    done = [r for r in done if store.record_key(r) in wanted]
-    have = {store.record_key(r) for r in done}
-    pending = [k for k in keys if (k.approach, k.unit, k.trial) not in have]
-    records = list(done)
-    writer = store.ResultWriter(Path(out) / store.RESULTS) if out is not None else None
-    t0 = time.perf_counter()
-    try:
-        stream = (engines.run_ray(spec, pending, address, workers, trial_fn) if engine == "ray"
-                  else engines.run_local(spec, pending, workers, trial_fn))
-        for rec in stream:
+    with engines.open_engine(engine, address, workers) as run_trials:  # up before --out is created
+        done = store.open_store(Path(out), spec) if out is not None else []
+        wanted = {(k.approach, k.unit, k.trial) for k in keys}
+        done = [r for r in done if store.record_key(r) in wanted]
+        have = {store.record_key(r) for r in done}
+        pending = [k for k in keys if (k.approach, k.unit, k.trial) not in have]
+        records = list(done)
+        writer = store.ResultWriter(Path(out) / store.RESULTS) if out is not None else None
+        t0 = time.perf_counter()
+        try:
+            for rec in run_trials(spec, pending, trial_fn):
+                if writer is not None:
+                    writer.write(rec)
+                records.append(rec)
+                if on_record is not None:
+                    on_record(rec)
+        finally:
             if writer is not None:
-                writer.write(rec)
-            records.append(rec)
-            if on_record is not None:
-                on_record(rec)
-    finally:
-        if writer is not None:
-            writer.close()
+                writer.close()
     wall = time.perf_counter() - t0
     order = {(k.approach, k.unit, k.trial): i for i, k in enumerate(keys)}
     records.sort(key=lambda r: order[store.record_key(r)])

@@ -48,7 +48,7 @@ def experiment_command(
     strategy: str | None = STRATEGY_OPTION,
     workers: int = typer.Option(os.cpu_count() or 1, "--workers", min=1, max=256, help="Parallel worker processes (default: the CPU count); results do not depend on it."),
     engine: str = typer.Option("local", "--engine", help="local (processes on this machine) or ray (Ray tasks; pip install 'base-placement[ray]')."),
-    address: str | None = typer.Option(None, "--address", help="Ray cluster address for --engine ray (default: a local Ray instance)."),
+    address: str | None = typer.Option(None, "--address", help="Ray cluster for --engine ray: host:port, ray://host:port, auto or local (default: a local Ray instance started here)."),
     resume: bool = typer.Option(False, "--resume", help="Continue an interrupted run in the same --out: finished trials are kept."),
     out_dir: Path = typer.Option(Path("out/experiment"), "--out", help="Directory for results.jsonl, summary.json, table.md, heatmap.png."),
     as_json: bool = JSON_OPTION,
@@ -57,6 +57,7 @@ def experiment_command(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
     from base_placement.campaign.approaches import parse_approaches
+    from base_placement.campaign.engines import check_engine
     from base_placement.campaign.runner import run_campaign
     from base_placement.campaign.scenarios import parse_cells
     from base_placement.campaign.spec import CampaignSpec
@@ -92,6 +93,7 @@ def experiment_command(
                             base_slack=base_slack,
                             object_kind=object_kind, params=params,
                             demo={"perception": perception, "select": select})
+        check_engine(engine, address, workers)  # the address's form; the engine is reached later
         files.output_dir(out_dir, "--out")
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                   TimeElapsedColumn(), TimeRemainingColumn(), console=err, transient=True) as progress:
