@@ -32,10 +32,15 @@ def transform(f, parent, child, stamp, T):
                  child_frame_id=child, transform=matrix_to_transform(T, f))
 
 
-def record(path, storage, exported, *, tf=True, tf_at=(4, 6), early_cloud=True):
+def record(path, storage, exported, *, tf=True, tf_at=(4, 6), early_cloud=True,
+           tf_type="tf2_msgs/msg/TFMessage", legacy_map_odom=False, extra=()):
     """A recording like a robot's: latched map at 1 s, the head camera's cloud (optical frame)
     at 5 s, base_link moving in odom (samples at ``tf_at`` seconds, symmetric about the true
-    pose so interpolation at 5 s recovers it), static map->odom and base_link->camera."""
+    pose so interpolation at 5 s recovers it), static map->odom and base_link->camera.
+
+    Every tf message is of ``tf_type``; with ``legacy_map_odom`` map->odom is instead broadcast
+    on ``/tf`` at ``tf_at`` as ROS 1 ``tf/tfMessage`` beside the tf2 messages (two connections on
+    one topic). ``extra`` records are added as they are."""
     f = RosbagsFactory(get_typestore(STORES[storage]))
     T_map_cam = exported.T_map_camera
     base = Pose2D(T_map_cam[0, 3] - 0.3, T_map_cam[1, 3] + 0.2, 0.4)  # any base pose will do
@@ -45,18 +50,23 @@ def record(path, storage, exported, *, tf=True, tf_at=(4, 6), early_cloud=True):
     cloud_cam = exported.cloud @ np.linalg.inv(T_map_cam)[:3, :3].T + np.linalg.inv(T_map_cam)[:3, 3]
     records = [("/map", 1 * S, grid_to_msg(exported.grid, f, frame="map", stamp_ns=1 * S)),
                ("/points", 5 * S, cloud_to_msg(cloud_cam, f, frame="head_rgbd_sensor_rgb_frame",
-                                                stamp_ns=5 * S, float64=True))]
+                                                stamp_ns=5 * S, float64=True)), *extra]
     if early_cloud:  # a few map-frame points at 2 s: --at 2 must pick this one
         records.append(("/points", 2 * S, cloud_to_msg(exported.cloud[::50], f, frame="map",
                                                         stamp_ns=2 * S, float64=True)))
     if tf:
-        records.append(("/tf_static", 1 * S, f.tf_message([
-            transform(f, "map", "odom", 1 * S, T_map_odom),
-            transform(f, "base_link", "head_rgbd_sensor_rgb_frame", 1 * S, T_base_cam)])))
+        static = [transform(f, "base_link", "head_rgbd_sensor_rgb_frame", 1 * S, T_base_cam)]
+        if not legacy_map_odom:
+            static.insert(0, transform(f, "map", "odom", 1 * S, T_map_odom))
+        records.append(("/tf_static", 1 * S, f.tf_message(static, tf_type)))
         for t, sign in zip(tf_at, (-1, 1)):
             shift = pose2d_to_matrix(Pose2D(0.02 * sign, -0.01 * sign, 0.05 * sign))
             T = T_odom_base @ shift if len(tf_at) == 2 else T_odom_base
-            records.append(("/tf", int(t * S), f.tf_message([transform(f, "odom", "base_link", int(t * S), T)])))
+            records.append(("/tf", int(t * S), f.tf_message([transform(f, "odom", "base_link", int(t * S), T)],
+                                                             tf_type)))
+            if legacy_map_odom:
+                records.append(("/tf", int(t * S), f.tf_message(
+                    [transform(f, "map", "odom", int(t * S), T_map_odom)], "tf/msg/tfMessage")))
     return write_bag(path, records, storage=storage, factory=f)
 
 
@@ -74,7 +84,7 @@ def test_symmetric_samples_interpolate_to_the_true_pose():
 
     tf = TransformBuffer()
     for t, sign in ((4, -1), (6, 1)):
-        tf.add("odom", "base_link", t * S, T @ pose2d_to_matrix(Pose2D(0.02 * sign, -0.01 * sign, 0.05 * sign)))
+        tf.add_matrix("odom", "base_link", t * S, T @ pose2d_to_matrix(Pose2D(0.02 * sign, -0.01 * sign, 0.05 * sign)))
     got = tf.lookup("odom", "base_link", 5 * S)
     # translation interpolates linearly, so the shifts cancel only up to second order in the yaw
     assert np.allclose(got[:3, :3], T[:3, :3]) and np.allclose(got[:3, 3], T[:3, 3], atol=1e-3)
@@ -165,3 +175,74 @@ def test_bag_and_file_flags_are_exclusive(exported, tmp_path, capsys):
     assert code == 2 and "give --map and --cloud, or --bag" in capsys.readouterr().err
     code = main(["plan", "--bag", str(tmp_path / "none.bag"), *exported.plan_args()])
     assert code == 2 and "bag not found" in capsys.readouterr().err
+
+
+# -- real robots' recordings: legacy tf, mixed connections, errors that fit a line --------------
+
+def test_legacy_tf_messages_plan_like_tf2(exported, tmp_path, capsys):
+    """A ROS 1 bag whose tf is all `tf/tfMessage` (older broadcasters) plans exactly like the
+    same recording with `tf2_msgs/TFMessage`; today's reader did not see it at all."""
+    from base_placement.benchmark.tf_reference import reference_read_tf
+    from base_placement.ros.bag_tf import tf_connection_verdict
+
+    legacy = record(tmp_path / "legacy.bag", "bag", exported, tf_type="tf/msg/tfMessage")
+    tf2 = record(tmp_path / "tf2.bag", "bag", exported)
+    a = plan_json(["--bag", str(legacy), *exported.plan_args()], capsys)
+    b = plan_json(["--bag", str(tf2), *exported.plan_args()], capsys)
+    assert a["candidates"] == b["candidates"] and a["directions"] == b["directions"]
+    assert a["cloud"] == b["cloud"] and a["bag"]["transformed"]
+    fed = {(c["topic"], c["msgtype"], c["messages"], c["transforms"]) for c in a["bag"]["tf_connections"]}
+    assert fed == {("/tf", "tf/msg/tfMessage", 2, 2), ("/tf_static", "tf/msg/tfMessage", 1, 2)}
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([legacy]) as reader:
+        assert all(tf_connection_verdict(c, False) == "" and c.digest == "94810edda583a504dfda3829e70d7eec"
+                   for c in reader.connections if c.topic.startswith("/tf"))
+        with pytest.raises(TransformLookupError):
+            reference_read_tf(reader).lookup("map", "head_rgbd_sensor_rgb_frame", 5 * S)
+
+
+def test_mixed_connections_on_one_topic(exported, tmp_path, capsys):
+    """/tf carries tf2_msgs (odom -> base_link), tf/tfMessage (map -> odom) and a foreign type:
+    the first two feed the buffer, the third is listed as ignored with the reason."""
+    f = RosbagsFactory(get_typestore(STORES["bag"]))
+    foreign = ("/tf", 3 * S, f.new("std_msgs/String", data="not a transform"))
+    bag = record(tmp_path / "mixed.bag", "bag", exported, tf_at=(5,), legacy_map_odom=True,
+                 extra=[foreign])
+    from_files = plan_json(["--map", str(exported.path / "map.yaml"),
+                            "--cloud", str(exported.path / "cloud.ply"), *exported.plan_args()], capsys)
+    doc = plan_json(["--bag", str(bag), *exported.plan_args()], capsys)
+    for a, b in zip(doc["candidates"], from_files["candidates"], strict=True):
+        assert a == pytest.approx(b, abs=1e-9)
+    conns = {(c["topic"], c["msgtype"]): c for c in doc["bag"]["tf_connections"]}
+    assert conns["/tf", "tf2_msgs/msg/TFMessage"]["used"] and conns["/tf", "tf/msg/tfMessage"]["used"]
+    assert conns["/tf", "tf/msg/tfMessage"]["transforms"] == 1
+    assert conns["/tf_static", "tf2_msgs/msg/TFMessage"]["transforms"] == 1
+    ignored = conns["/tf", "std_msgs/msg/String"]
+    assert not ignored["used"] and ignored["reason"] == "not tf2_msgs/msg/TFMessage or tf/msg/tfMessage"
+    main(["plan", "--bag", str(bag), *exported.plan_args()])
+    assert "/tf (tf/msg/tfMessage, 1 transforms)" in capsys.readouterr().out
+
+
+def test_errors_fit_a_line_and_mark_the_topics(exported, tmp_path):
+    f = RosbagsFactory(get_typestore(STORES["bag"]))
+    extra = [(f"/diagnostics_{i:02d}", 3 * S, f.new("std_msgs/String", data="x")) for i in range(20)]
+    bag = record(tmp_path / "many.bag", "bag", exported, extra=extra)
+    with pytest.raises(BagError) as info:
+        read_bag_scene(bag, map_topic="/mapp")
+    msg = str(info.value)
+    assert "/points (sensor_msgs/msg/PointCloud2) [cloud]" in msg and "/tf (tf2_msgs/msg/TFMessage) [tf]" in msg
+    assert "/diagnostics_00 (std_msgs/msg/String) [ignored]" in msg and "and 16 more" in msg
+    assert msg.endswith("nearest by name: '/map'") and len(msg) < 700
+    no_tf = record(tmp_path / "no_tf.bag", "bag", exported, tf=False, early_cloud=False, extra=extra[:1])
+    with pytest.raises(TransformLookupError) as info:
+        read_bag_scene(no_tf)
+    assert str(info.value).endswith("no transforms were recorded; no tf connection was read")
+    stale = record(tmp_path / "l.bag", "bag", exported, tf_type="tf/msg/tfMessage", tf_at=(30,),
+                   early_cloud=False, extra=[("/tf", 3 * S, f.new("std_msgs/String", data="x"))])
+    with pytest.raises(TransformLookupError) as info:
+        read_bag_scene(stale)
+    msg = str(info.value)
+    assert "25.000 s away from the requested 5.000 s (tolerance 0.500 s); tf from " in msg
+    assert "/tf (tf/msg/tfMessage, 1 messages)" in msg and "/tf_static (tf/msg/tfMessage, 1 messages)" in msg
+    assert msg.endswith("; ignored /tf (std_msgs/msg/String, not tf2_msgs/msg/TFMessage or tf/msg/tfMessage)")

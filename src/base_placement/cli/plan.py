@@ -188,8 +188,10 @@ def _print_human(doc: dict, plan: PlacementPlan) -> None:
               f"size {o['width']:.3f} x {o['height']:.3f} m; cloud {doc['cloud']['points']} points")
     if doc.get("bag"):
         b = doc["bag"]
+        used = [c for c in b.get("tf_connections", []) if c["used"]]
+        fed = ", ".join(f"{c['topic']} ({c['msgtype']}, {c['transforms']} transforms)" for c in used)
         out.print(f"from bag {b['path']}: cloud stamped {b['cloud_stamp']:.3f} s in "
-                  f"{b['cloud_frame']!r}" + (f" (tf to {b['map_frame']!r})" if b["transformed"] else ""))
+                  f"{b['cloud_frame']!r}" + (f" (tf to {b['map_frame']!r} from {fed})" if b["transformed"] else ""))
     rows = doc["candidates"]
     if rows:
         out.print(candidates_table(rows, doc["robot_pose"] is not None))

@@ -9,7 +9,8 @@
   latched, so a bag usually holds one near its start); if every map came later, the first one.
   The map's ``header.frame_id`` is the planning frame (``map`` if empty);
 * when the cloud's frame is not the map's: the transform from ``/tf`` and ``/tf_static`` at the
-  cloud's ``header.stamp`` (see :mod:`base_placement.ros.tf` for interpolation and tolerance).
+  cloud's ``header.stamp`` (``tf2_msgs/TFMessage`` and ROS 1 ``tf/tfMessage`` connections, see
+  :mod:`base_placement.ros.bag_tf`; :mod:`base_placement.ros.tf` for interpolation and tolerance).
 
 Only the chosen messages are deserialised. Every problem with the bag (missing, truncated or
 corrupt, a topic that is not there or has another type, no transform to the map) raises
@@ -39,12 +40,14 @@ from base_placement.ros.convert import (
     grid_from_msg,
     header_stamp_ns,
 )
-from base_placement.ros.tf import TransformBuffer
+from base_placement.ros.bag_tf import TF_TOPICS, TfConnection, read_tf, tf_connection_verdict
+from base_placement.ros.tf import name_list, nearest_names
 
 MAP_TYPE = "nav_msgs/msg/OccupancyGrid"
 CLOUD_TYPE = "sensor_msgs/msg/PointCloud2"
 TF_TYPE = "tf2_msgs/msg/TFMessage"
-TF_TOPICS = {"/tf": False, "/tf_static": True}
+#: Topics an error message lists at most (used ones first, then "and N more").
+MAX_TOPICS = 8
 #: ``tf2_msgs/TFMessage`` for typestores that lack it (rosbags' ROS 1 Noetic store).
 TF_MESSAGE_DEF = "geometry_msgs/TransformStamped[] transforms\n"
 
@@ -68,13 +71,16 @@ class BagScene:
     cloud_recorded_ns: int
     map_recorded_ns: int
     transformed: bool
+    tf_connections: tuple[TfConnection, ...] = ()
 
     def as_dict(self) -> dict:
-        """Provenance for JSON output (seconds)."""
+        """Provenance for JSON output (seconds); ``tf_connections`` says which ``/tf`` and
+        ``/tf_static`` connections fed the tf buffer (``used``) and why the others did not."""
         return {"map_frame": self.map_frame, "cloud_frame": self.cloud_frame,
                 "cloud_stamp": self.cloud_stamp_ns / 1e9,
                 "cloud_recorded": self.cloud_recorded_ns / 1e9,
-                "map_recorded": self.map_recorded_ns / 1e9, "transformed": self.transformed}
+                "map_recorded": self.map_recorded_ns / 1e9, "transformed": self.transformed,
+                "tf_connections": [c.as_dict() for c in self.tf_connections]}
 
 
 def _reader_errors() -> tuple[type[BaseException], ...]:
@@ -90,11 +96,33 @@ def _reader_errors() -> tuple[type[BaseException], ...]:
             UnicodeDecodeError, OSError)
 
 
-def _topic(reader: Any, topic: str, msgtype: str, path: Path, role: str) -> list[Any]:
+def topics_summary(reader: Any, roles: dict[str, str], limit: int = MAX_TOPICS) -> str:
+    """``/points (sensor_msgs/msg/PointCloud2) [cloud], ..., /rosout (...) [ignored] and N more``:
+    the bag's connections, marked with what reads them (``roles``: topic -> role for the map and
+    cloud; usable tf connections are ``tf``), used ones first."""
+    ros2 = bool(getattr(reader, "is2", False))
+    entries: dict[tuple[str, str], str] = {}
+    for c in reader.connections:
+        if c.topic in TF_TOPICS:
+            role = "ignored" if tf_connection_verdict(c, ros2) else "tf"
+        else:
+            wanted = {"map": MAP_TYPE, "cloud": CLOUD_TYPE}.get(roles.get(c.topic, ""))
+            role = roles[c.topic] if wanted == c.msgtype else "ignored"
+        entries.setdefault((c.topic, c.msgtype), role)
+    ordered = sorted(entries.items(), key=lambda e: (e[1] == "ignored", e[0]))
+    shown = ", ".join(f"{t} ({m}) [{r}]" for (t, m), r in ordered[:limit])
+    rest = len(ordered) - limit
+    return (f"{shown} and {rest} more" if rest > 0 else shown) or "none"
+
+
+def _topic(reader: Any, topic: str, msgtype: str, path: Path, role: str,
+           roles: dict[str, str]) -> list[Any]:
     conns = [c for c in reader.connections if c.topic == topic]
     if not conns:
-        have = ", ".join(f"{c.topic} ({c.msgtype})" for c in reader.connections) or "none"
-        raise BagError(f"bag {path} has no {role} topic {topic!r} (topics: {have})")
+        near = nearest_names(topic, sorted({c.topic for c in reader.connections}))
+        hint = f"; nearest by name: {name_list(near)}" if near else ""
+        raise BagError(f"bag {path} has no {role} topic {topic!r} "
+                       f"(topics: {topics_summary(reader, roles)}){hint}")
     wrong = [c.msgtype for c in conns if c.msgtype != msgtype]
     if wrong:
         raise BagError(f"bag {path}: topic {topic!r} carries {wrong[0]}, expected {msgtype}")
@@ -135,8 +163,9 @@ def read_bag_scene(
 
 def _read(reader: Any, path: Path, map_topic: str, cloud_topic: str, at_ns: int | None,
           tf_tolerance_s: float) -> BagScene:
-    map_conns = _topic(reader, map_topic, MAP_TYPE, path, "map")
-    cloud_conns = _topic(reader, cloud_topic, CLOUD_TYPE, path, "cloud")
+    roles = {map_topic: "map", cloud_topic: "cloud"}
+    map_conns = _topic(reader, map_topic, MAP_TYPE, path, "map", roles)
+    cloud_conns = _topic(reader, cloud_topic, CLOUD_TYPE, path, "cloud", roles)
 
     cloud_times = np.array([t for _, t, _ in reader.messages(connections=cloud_conns)], dtype=np.int64)
     if cloud_times.size == 0:
@@ -162,20 +191,33 @@ def _read(reader: Any, path: Path, map_topic: str, cloud_topic: str, at_ns: int 
         raise type(exc)(f"{where}: {exc}") from None
 
     transformed = cloud_frame != map_frame
-    if transformed:
-        buffer = TransformBuffer(tf_tolerance_s)
-        tf_conns = [c for c in reader.connections if c.topic in TF_TOPICS and c.msgtype == TF_TYPE]
-        for conn, _, raw in reader.messages(connections=tf_conns) if tf_conns else ():
-            try:
-                buffer.add_message(reader.deserialize(raw, conn.msgtype), static=TF_TOPICS[conn.topic])
-            except BasePlacementError as exc:
-                raise type(exc)(f"{where}, topic {conn.topic}: {exc}") from None
-        try:
-            T = buffer.lookup(map_frame, cloud_frame, stamp)
-        except BasePlacementError as exc:
-            raise type(exc)(f"{where}: cloud at {stamp / 1e9:.3f} s in frame {cloud_frame!r}: {exc}") from None
-        points = transform_points(points, T)
-    return BagScene(grid, points, map_frame, cloud_frame, stamp, chosen, map_time, transformed)
+    if not transformed:
+        ros2 = bool(getattr(reader, "is2", False))
+        unread = tuple(TfConnection(c.topic, c.msgtype, False,
+                                    reason=tf_connection_verdict(c, ros2) or "not needed: the cloud is in the map frame")
+                       for c in reader.connections if c.topic in TF_TOPICS)
+        return BagScene(grid, points, map_frame, cloud_frame, stamp, chosen, map_time, False, unread)
+    buffer, connections = read_tf(reader, where, tf_tolerance_s)
+    try:
+        T = buffer.lookup(map_frame, cloud_frame, stamp)
+    except BasePlacementError as exc:
+        raise type(exc)(f"{where}: cloud at {stamp / 1e9:.3f} s in frame {cloud_frame!r}: {exc}; "
+                        f"{_tf_sources(connections)}") from None
+    points = transform_points(points, T)
+    return BagScene(grid, points, map_frame, cloud_frame, stamp, chosen, map_time, True,
+                    tuple(connections))
+
+
+def _tf_sources(connections: list[TfConnection]) -> str:
+    """``tf from /tf (tf2_msgs/msg/TFMessage, 120 messages); ignored: ...``, a few of each."""
+    def entries(conns: list[TfConnection], what) -> str:
+        return name_list([f"{c.topic} ({c.msgtype}, {what(c)})" for c in conns], 4, quote=False)
+
+    used = [c for c in connections if c.used]
+    ignored = [c for c in connections if not c.used]
+    text = f"tf from {entries(used, lambda c: f'{c.messages} messages')}" if used else \
+        "no tf connection was read"
+    return text + (f"; ignored {entries(ignored, lambda c: c.reason)}" if ignored else "")
 
 
 class RosbagsFactory:
@@ -207,13 +249,14 @@ class RosbagsFactory:
     def int8s(self, data: np.ndarray) -> Any:
         return np.ascontiguousarray(data, dtype=np.int8)
 
-    def tf_message(self, transforms: list[Any]) -> Any:
-        """A ``tf2_msgs/TFMessage`` (registering the type in the store when it lacks it)."""
-        if TF_TYPE not in self.store.types:
+    def tf_message(self, transforms: list[Any], msgtype: str = TF_TYPE) -> Any:
+        """A ``tf2_msgs/TFMessage``, or with ``msgtype="tf/msg/tfMessage"`` ROS 1's legacy type of
+        the same definition (registering the type in the store when it lacks it)."""
+        if msgtype not in self.store.types:
             from rosbags.typesys import get_types_from_msg
 
-            self.store.register(get_types_from_msg(TF_MESSAGE_DEF, TF_TYPE))
-        return self.store.types[TF_TYPE](transforms=transforms)
+            self.store.register(get_types_from_msg(TF_MESSAGE_DEF, msgtype))
+        return self.store.types[msgtype](transforms=transforms)
 
 
 def write_bag(path: str | Path, records: list[tuple[str, int, Any]], *, storage: str,
@@ -239,11 +282,11 @@ def write_bag(path: str | Path, records: list[tuple[str, int, Any]], *, storage:
         add = lambda topic, typ: writer.add_connection(topic, typ, typestore=factory.store)  # noqa: E731
     else:
         raise BagError(f"unknown bag storage {storage!r} (bag, db3 or mcap)")
-    conns: dict[str, Any] = {}
+    conns: dict[tuple[str, str], Any] = {}  # one connection per topic and type
     with writer:
         for topic, stamp, msg in sorted(records, key=lambda r: r[1]):
             typ = msg.__msgtype__
-            if topic not in conns:
-                conns[topic] = add(topic, typ)
-            writer.write(conns[topic], int(stamp), serialize(msg, typ))
+            if (topic, typ) not in conns:
+                conns[topic, typ] = add(topic, typ)
+            writer.write(conns[topic, typ], int(stamp), serialize(msg, typ))
     return path

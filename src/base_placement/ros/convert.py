@@ -122,11 +122,22 @@ def header_stamp_ns(msg: Any, what: str = "message") -> int:
 def quaternion_to_matrix(q: Any, what: str = "orientation") -> np.ndarray:
     """3x3 rotation of a ``geometry_msgs/Quaternion`` (x, y, z, w); normalised, must be non-zero."""
     xyzw = np.array([_number(q, k, what) for k in ("x", "y", "z", "w")])
-    scale = np.abs(xyzw).max()  # scaled first, so huge components do not overflow the norm
-    if not scale > 1e-9:
+    if not np.abs(xyzw).max() > 1e-9:
         raise MessageError(f"{what} is not a rotation (zero quaternion)")
-    xyzw = xyzw / scale
-    return Rotation.from_quat(xyzw / np.linalg.norm(xyzw)).as_matrix()
+    return quaternions_to_matrices(xyzw[None])[0]
+
+
+def quaternions_to_matrices(xyzw: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) rotations of (N, 4) quaternions ``x, y, z, w`` (finite, non-zero, any norm).
+
+    Each row is scaled by its largest component first (so huge components do not overflow the
+    norm), then normalised; the norm is a dot product per row, as ``np.linalg.norm`` of one row
+    computes it, so a row gives the same bits alone or in a batch.
+    """
+    q = np.asarray(xyzw, dtype=np.float64).reshape(-1, 4)
+    q = q / np.abs(q).max(axis=1, keepdims=True)
+    norms = np.sqrt(np.matmul(q[:, None, :], q[:, :, None])[:, 0])
+    return Rotation.from_quat(q / norms).as_matrix().reshape(-1, 3, 3)
 
 
 def _vector(v: Any, what: str) -> np.ndarray:
