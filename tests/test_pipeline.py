@@ -57,13 +57,39 @@ def _grid():
 def test_detected_target_is_planned_and_picked_with_its_size():
     robot = FakeRobot()
     result = run_pipeline(FakeCamera(room() + [OBJECT]), robot, _grid(),
-                          select=nearest_to(OBJECT.centre, 0.1))
+                          select=nearest_to(OBJECT.centre, 0.1), closed_loop=False)
     assert result.perception == "detect" and result.target.source == "detect"
     assert np.hypot(*(result.target.position[:2] - np.array(OBJECT.centre[:2]))) < 0.02
-    assert result.outcome.success and result.plan.candidates
+    assert result.outcome.success and result.plan.candidates and result.looks == ()
     position, size = robot.pickups[0]
     assert np.allclose(position, result.target.position)
     assert size == pytest.approx(result.target.size) and size[2] == pytest.approx(0.10, abs=0.015)
+
+
+def test_closed_loop_picks_what_the_look_from_the_stand_point_measured():
+    robot = FakeRobot()  # no look_at, no grasp_check: the look checks the planner's reach band
+    result = run_pipeline(FakeCamera(room() + [OBJECT]), robot, _grid(),
+                          select=nearest_to(OBJECT.centre, 0.1))
+    assert result.closed_loop and result.outcome.success and len(result.looks) == 1
+    look = result.looks[0]
+    assert look.verdict == "ok" and look.found_by == "detection"
+    assert look.expected == pytest.approx(tuple(result.target.position))
+    position, size = robot.pickups[0]
+    assert tuple(position) == pytest.approx(look.remeasured) and size == pytest.approx(look.size)
+    assert np.hypot(*(position[:2] - np.array(OBJECT.centre[:2]))) < 0.02
+
+
+def test_closed_loop_refuses_a_stand_point_out_of_the_reach_band():
+    from base_placement.core.params import PlannerParams
+
+    robot = FakeRobot()
+    far = PlannerParams()
+    result = run_pipeline(FakeCamera(room() + [OBJECT]), robot, _grid(),
+                          select=nearest_to(OBJECT.centre, 0.1),
+                          goals=lambda plan: [Pose2D(OBJECT.centre[0] + 1.2, OBJECT.centre[1], np.pi)],
+                          params=far)
+    assert result.outcome.failure_reason == "unreachable" and robot.pickups == []
+    assert "reach band" in result.outcome.attempts[0].sighting.detail
 
 
 def test_no_object_near_the_cell_is_a_failed_pick_not_a_crash():
@@ -85,9 +111,14 @@ def test_truth_mode_and_goals_hook():
     goal = Pose2D(0.1, -0.9, 1.57)
     robot = FakeRobot()
     result = run_pipeline(FakeCamera(room() + [OBJECT]), robot, _grid(), perception="truth", truth=truth,
-                          goals=lambda plan: [goal])
+                          goals=lambda plan: [goal], closed_loop=False)
     assert result.detections is None and result.outcome.attempts[0].goal == goal
     assert robot.pickups[0][1] == (0.05, 0.05, 0.10)
+    # closed loop: the look from the stand point measures through the camera, truth or not
+    robot = FakeRobot()
+    result = run_pipeline(FakeCamera(room() + [OBJECT]), robot, _grid(), perception="truth", truth=truth,
+                          goals=lambda plan: [goal])
+    assert robot.pickups[0][1] == pytest.approx(result.looks[0].size)
 
 
 def test_bad_modes():

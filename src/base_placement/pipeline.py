@@ -10,7 +10,14 @@ experiment's "the object in cell (x, y)"); a gesture front end plugs in its own 
 
 ``perception="truth"`` skips detection and takes a :class:`Target` the caller knows (the
 simulator's ground truth), for comparison. A frame in which perception finds no target is a
-failed pick with reason ``object_not_detected``, not an exception. Map frame, metres.
+failed pick with reason ``object_not_detected``, not an exception.
+
+The loop is closed at the stand point (``closed_loop=True``, the default): after every arrival
+the robot looks at the target again and the pickup gets the re-measured position and size
+(:mod:`base_placement.reobserve`; a target not found again fails the attempt as
+``object_lost``, a stand point no longer good for it as ``unreachable``, and Algorithm 2 moves
+on). ``closed_loop=False`` is the paper's pipeline: the pickup gets what was measured before
+the drive. Map frame, metres.
 """
 
 from __future__ import annotations
@@ -33,6 +40,7 @@ from base_placement.core.ranking import motion_cost
 from base_placement.core.regions import influence_radius
 from base_placement.perception import DetectedObject, DetectionParams, Detections, detect_objects
 from base_placement.core.cloud import remove_sparse_points
+from base_placement.reobserve import LookRecord, StandPointLook
 
 PERCEPTION_MODES = ("detect", "truth")
 Perception = Literal["detect", "truth"]
@@ -58,7 +66,13 @@ class RGBDCamera(Protocol):
 
 
 class PickRobot(Protocol):
-    """The executor's robot, whose pickup is told the target's size (w, d, h) in metres."""
+    """The executor's robot, whose pickup is told the target's size (w, d, h) in metres.
+
+    For the look from the stand point it may also offer ``look_at(point)`` (aim the head at a
+    map point) and ``grasp_check(position, size)`` (why no grasp is clear from where it
+    stands, None if one is); without them the look captures as the head points and checks the
+    planner's reach band (:mod:`base_placement.reobserve`).
+    """
 
     def current_pose(self) -> Pose2D: ...
 
@@ -111,7 +125,8 @@ def nearest_to(point: Sequence[float], max_distance: float = 0.1) -> Selector:
 @dataclass(frozen=True, eq=False)
 class PipelineResult:
     """What one run of the pipeline saw and did. ``plan`` is None when no target was found
-    (then ``outcome.failure_reason`` is :data:`NOT_DETECTED` and ``perception_error`` says why)."""
+    (then ``outcome.failure_reason`` is :data:`NOT_DETECTED` and ``perception_error`` says why).
+    ``looks`` are the looks from the stand points, in order (empty with ``closed_loop=False``)."""
 
     perception: str
     frame: Frame
@@ -123,12 +138,14 @@ class PipelineResult:
     plan: PlacementPlan | None
     outcome: PickOutcome
     perception_error: str | None = None
+    closed_loop: bool = False
+    looks: tuple[LookRecord, ...] = ()
 
 
 class _SizedPickup:
-    """The robot as the executor sees it, its pickup told the target's size."""
+    """The robot as the executor sees it, its pickup told the target's latest size."""
 
-    def __init__(self, robot: PickRobot, size: tuple[float, float, float]) -> None:
+    def __init__(self, robot: PickRobot, size: Callable[[], tuple[float, float, float]]) -> None:
         self._robot, self._size = robot, size
 
     def current_pose(self) -> Pose2D:
@@ -138,7 +155,7 @@ class _SizedPickup:
         return self._robot.navigate(goal)
 
     def pickup(self, object_position: np.ndarray) -> Any:
-        return self._robot.pickup(object_position, object_size=self._size)
+        return self._robot.pickup(object_position, object_size=self._size())
 
 
 @contextmanager
@@ -172,15 +189,18 @@ def run_pipeline(
     retry_pickup_reasons: frozenset[str] = frozenset(),
     stage: Callable[[str], AbstractContextManager] = _no_stage,
     on_attempt: Callable[[Attempt], None] | None = None,
+    closed_loop: bool = True,
 ) -> PipelineResult:
     """Capture, localise the target, plan stand points around it and pick it up.
 
     ``perception="detect"`` finds the objects in the frame and lets ``select`` choose the target;
     ``"truth"`` uses ``truth``. ``goals`` turns the plan into the goals to try (default: its
     candidates; the paper's baseline passes its fixed goal). ``checks`` restricts Algorithm 1's
-    checks and ``fallback=False`` stops after the first failed navigation (ablations). Each
-    step runs inside
-    ``stage(name)`` (``capture``, ``perception``, ``plan``, ``execute``) for timing.
+    checks and ``fallback=False`` stops after the first failed navigation (ablations).
+    ``closed_loop`` looks at the target again from every stand point before the pickup (see the
+    module; False: the paper's open loop). Each step runs inside ``stage(name)`` (``capture``,
+    ``perception``, ``plan``, ``execute``, and ``reobserve`` for each look, within ``execute``)
+    for timing.
     """
     if perception not in PERCEPTION_MODES:
         raise InvalidParameterError(
@@ -211,9 +231,13 @@ def run_pipeline(
         if tuple(checks) != REASONS:
             plan = plan.with_checks(tuple(checks))
     chosen = list(goals(plan)) if goals is not None else plan.candidates
+    look = (StandPointLook(camera, robot, target, Target.from_detection, params=params,
+                           detection=detection, stage=stage) if closed_loop else None)
+    size = (lambda: look.target.size) if look is not None else (lambda: target.size)
     with stage("execute"):
-        outcome = pick_with_fallback(chosen, target.position, _SizedPickup(robot, target.size),
+        outcome = pick_with_fallback(chosen, target.position, _SizedPickup(robot, size),
                                      retry_pickup_reasons=retry_pickup_reasons, fallback=fallback,
-                                     on_attempt=on_attempt, cost=motion_cost(plan, grid))
+                                     on_attempt=on_attempt, cost=motion_cost(plan, grid), look=look)
     return PipelineResult(perception, frame, detections, target, cloud, int(dropped), int(sparse),
-                          plan, outcome)
+                          plan, outcome, closed_loop=closed_loop,
+                          looks=tuple(look.records) if look is not None else ())

@@ -159,3 +159,45 @@ def test_without_fallback_the_first_failed_navigation_ends_the_run():
     assert not out.success and out.failure_reason == "navigation_failed" and len(robot.goals) == 1
     robot = Flaky()
     assert pick(cands, np.zeros(3), robot).success and len(robot.goals) == 2
+
+
+def test_look_hands_the_pickup_the_remeasured_position_and_ranks_the_rest_by_it():
+    from base_placement.core.executor import Sighting
+
+    robot = FakeRobot(Pose2D(2.0, 0.0, 0.0))
+    moved = OBJ + np.array([0.03, -0.02, 0.0])
+    seen = []
+
+    def look(expected):
+        seen.append(tuple(expected))
+        return Sighting(moved, None, "re-measured")
+
+    out = pick_with_fallback([E, W], OBJ, robot, look=look)
+    assert out.success and seen == [tuple(OBJ)]
+    assert ("pickup", tuple(moved)) in robot.log
+    assert out.attempts[0].sighting.position is moved
+
+
+def test_a_look_that_says_no_moves_on_without_a_pickup_whatever_the_retry_set():
+    from base_placement.core.executor import Sighting
+
+    robot = FakeRobot(Pose2D(2.0, 0.0, 0.0))
+    verdicts = iter([Sighting(None, "object_lost"), Sighting(OBJ + 0.01, "unreachable"), Sighting(OBJ, None)])
+    out = pick_with_fallback([E, N, W], OBJ, robot, look=lambda expected: next(verdicts))
+    assert out.success and [a.goal for a in out.attempts] == [E, N, W]
+    assert [a.pickup_result for a in out.attempts] == [None, None, True]
+    assert sum(1 for entry in robot.log if entry[0] == "pickup") == 1
+    # every look says no: the run ends with the last look's reason, after every candidate
+    robot = FakeRobot(Pose2D(2.0, 0.0, 0.0))
+    out = pick_with_fallback([E, W], OBJ, robot, look=lambda expected: Sighting(None, "object_lost"))
+    assert not out.success and out.failure_reason == "object_lost" and len(out.attempts) == 2
+    assert not any(entry[0] == "pickup" for entry in robot.log)
+
+
+def test_no_look_after_a_failed_navigation():
+    from base_placement.core.executor import Sighting
+
+    robot = FakeRobot(Pose2D(2.0, 0.0, 0.0), blocked={E, W})
+    looks = []
+    out = pick_with_fallback([E, W], OBJ, robot, look=lambda p: looks.append(p) or Sighting(p))
+    assert out.failure_reason == "navigation_failed" and looks == []

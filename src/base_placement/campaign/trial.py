@@ -56,6 +56,7 @@ def run_trial(spec: CampaignSpec, key: TrialKey) -> dict:
                             "height": scene.table.height, "yaw": scene.table.yaw,
                             "centre": list(scene.table.centre)},
                   "clutter": len(scene.clutter), "chairs": len(scene.chairs)},
+        "reobservation": report.reobservation,
         "timings_s": {k: round(v, 4) for k, v in report.timings_s.items()},
         "wall_s": round(time.perf_counter() - t0, 4),
     }

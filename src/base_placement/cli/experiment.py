@@ -14,6 +14,7 @@ from base_placement.cli.options import (
     DEPTH_NOISE_OPTION,
     JSON_OPTION,
     OBJECT_OPTION,
+    OPEN_LOOP_OPTION,
     STRATEGY_OPTION,
     PERCEPTION_OPTION,
     SELECT_OPTION,
@@ -42,6 +43,7 @@ def experiment_command(
     depth_noise: str = DEPTH_NOISE_OPTION,
     perception: str = PERCEPTION_OPTION,
     select: str = SELECT_OPTION,
+    open_loop: bool = OPEN_LOOP_OPTION,
     nav_failure_rate: float = typer.Option(0.0, "--nav-failure-rate", min=0.0, max=1.0, help="Each navigation goal fails with this probability (seeded)."),
     base_slack: float = BASE_SLACK_OPTION,
     config_path: Path | None = CONFIG_OPTION,
@@ -92,7 +94,8 @@ def experiment_command(
                             depth_noise=depth_noise, nav_failure_rate=nav_failure_rate,
                             base_slack=base_slack,
                             object_kind=object_kind, params=params,
-                            demo={"perception": perception, "select": select})
+                            demo={"perception": perception, "select": select,
+                                  **({"open_loop": True} if open_loop else {})})
         check_engine(engine, address, workers)  # the address's form; the engine is reached later
         files.output_dir(out_dir, "--out")
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),

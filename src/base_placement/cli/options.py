@@ -33,3 +33,7 @@ SELECT_OPTION = typer.Option(
     "gesture", "--select",
     help="How the target is chosen among the detections: gesture (a virtual operator shows Scan, "
          "then points at it) or cell (the detection nearest the cell's object).")
+OPEN_LOOP_OPTION = typer.Option(
+    False, "--open-loop",
+    help="The paper's open-loop pipeline: grasp the object as measured from the start pose, without "
+         "looking at it again from the stand point (default: look again, closed loop).")

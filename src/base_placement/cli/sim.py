@@ -18,6 +18,7 @@ from base_placement.cli.options import (
     SELECT_OPTION,
     JSON_OPTION,
     OBJECT_OPTION,
+    OPEN_LOOP_OPTION,
     RETRY_OPTION,
     STRATEGY_OPTION,
 )
@@ -67,6 +68,7 @@ def demo_command(
     strategy: str | None = STRATEGY_OPTION,
     perception: str = PERCEPTION_OPTION,
     select: str = SELECT_OPTION,
+    open_loop: bool = OPEN_LOOP_OPTION,
     as_json: bool = JSON_OPTION,
 ) -> None:
     """Run the whole workflow in simulation: sense, select the target, plan stand points, drive, pick up."""
@@ -85,7 +87,7 @@ def demo_command(
                             localization_noise=localization_noise, object_jitter=jitter,
                             object_kind=object_kind, chairs=chairs, clutter=clutter,
                             depth_noise=depth_noise, base_slack=base_slack,
-                            perception=perception, select=select)
+                            perception=perception, select=select, open_loop=open_loop)
     with err.status("starting") as status:
         report = run_demo(
             config, on_stage=lambda name: status.update(f"stage: {name}"),
@@ -145,13 +147,16 @@ def _print_report(doc: dict) -> None:
         stages.add_row(name, f"{seconds:.2f} s")
     out.print(stages)
     attempts = Table(title="navigation attempts (Algorithm 2)")
-    for col in ("#", "goal x", "goal y", "goal yaw (deg)", "navigated", "pickup"):
+    for col in ("#", "goal x", "goal y", "goal yaw (deg)", "navigated", "look again", "pickup"):
         attempts.add_column(col, justify="right")
     for i, a in enumerate(doc["attempts"], 1):
         g = a["goal"]
         attempts.add_row(str(i), f"{g['x']:.3f}", f"{g['y']:.3f}", f"{math.degrees(g['yaw']):.1f}",
-                         "yes" if a["navigated"] else styled(("no", "red")), a["pickup"] or "-")
+                         "yes" if a["navigated"] else styled(("no", "red")), _look_cell(a.get("look")),
+                         a["pickup"] or "-")
     out.print(attempts)
+    if not doc["reobservation"]["closed_loop"]:
+        out.print("open loop (--open-loop): the pickup got the object as measured from the start pose")
     p = doc["pickup"]
     if doc["success"]:
         out.print(styled(("success", "bold green"), f": {p['grasp']} grasp, lifted {p['lift_height_m'] * 100:.1f} cm"))
@@ -160,6 +165,16 @@ def _print_report(doc: dict) -> None:
         out.print(styled(("failed", "bold red"), f": {doc['failure_reason']}{detail}"))
     for f in doc["figures"]:
         out.print(f"figure: {f}")
+
+
+def _look_cell(look: dict | None) -> str:
+    """An attempt's look from the stand point, in a few words."""
+    if look is None:
+        return "-"
+    if look["remeasured"] is None:
+        return styled(("object lost", "red"))
+    text = f"moved {look['correction_m'] * 100:.1f} cm, {math.degrees(look['correction_rad']):+.1f} deg"
+    return text if look["verdict"] == "ok" else styled((f"{text}; stand point no good", "red"))
 
 
 @sim_app.command("export")

@@ -73,7 +73,10 @@ class DemoConfig:
     each navigation goal fail with that probability (seeded); ``base_slack`` (m, default 0) lets
     the pickup move the base that far towards or away from the object when no grasp is clear from
     where it stands (:class:`~base_placement.sim.pickup.PickupParams`), as the real HSR's
-    whole-body control does; every approach gets the same pickup.
+    whole-body control does; every approach gets the same pickup. ``open_loop=True`` is the
+    paper's pipeline: the pickup gets the object as measured from the start pose; by default
+    (closed loop) the robot looks at it again from every stand point
+    (:mod:`base_placement.reobserve`), for every approach.
     """
 
     cell: tuple[int, int] = (1, 0)
@@ -95,6 +98,7 @@ class DemoConfig:
     base_slack: float = 0.0
     perception: str = "detect"
     select: str = "gesture"
+    open_loop: bool = False
 
     def __post_init__(self) -> None:
         DepthNoise.profile(self.depth_noise)  # raises a named error for an unknown model
@@ -162,6 +166,21 @@ class DemoReport:
     detections: int | None = None
     perception_error: str | None = None
     selection: dict | None = None
+    looks: tuple = ()
+
+    @property
+    def reobservation(self) -> dict:
+        """Whether the robot looked again before the pickup that ended the run, and what it
+        found: the correction (m, rad) and the re-measured position and size (believed map
+        frame), from the last look (None fields when it did not look)."""
+        last = self.looks[-1].as_dict() if self.looks else None
+        return {"closed_loop": not self.config.open_loop, "reobserved": bool(self.looks),
+                "looks": len(self.looks),
+                "correction_m": None if last is None else last["correction_m"],
+                "correction_rad": None if last is None else last["correction_rad"],
+                "remeasured": None if last is None else last["remeasured"],
+                "size": None if last is None else last["size"],
+                "verdict": None if last is None else last["verdict"]}
 
     @property
     def selected_object(self) -> dict | None:
@@ -191,8 +210,11 @@ class DemoReport:
             "attempts": [{"goal": a.goal.as_dict(), "navigated": a.navigated,
                           "start": a.start.as_dict(), "cost": a.cost,
                           "pickup": None if a.pickup_result is None
-                          else getattr(a.pickup_result, "reason", None) or "success"}
+                          else getattr(a.pickup_result, "reason", None) or "success",
+                          "look": None if a.sighting is None or a.sighting.record is None
+                          else a.sighting.record.as_dict()}
                          for a in self.outcome.attempts],
+            "reobservation": self.reobservation,
             "failure_reason": self.outcome.failure_reason,
             "pickup": None if pickup is None else {
                 "success": bool(pickup), "reason": getattr(pickup, "reason", None),
@@ -236,8 +258,8 @@ class _Stages:
         t0 = time.perf_counter()
         try:
             yield
-        finally:
-            self.timings[name] = time.perf_counter() - t0
+        finally:  # a stage that runs more than once (a look per stand point) adds up
+            self.timings[name] = self.timings.get(name, 0.0) + time.perf_counter() - t0
 
 
 def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = None,
@@ -278,7 +300,7 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
         goals=None if config.approach == "proposed" else (lambda plan: [goal]),
         checks=config.checks, fallback=config.fallback,
         retry_pickup_reasons=frozenset({"unreachable"}) if config.retry_unreachable else frozenset(),
-        stage=stage, on_attempt=on_attempt)
+        stage=stage, on_attempt=on_attempt, closed_loop=not config.open_loop)
     frame, plan, outcome, cloud = run.frame, run.plan, run.outcome, run.cloud
     selection, perception_error = _selection_doc(config, gesture, run), run.perception_error
     if gesture is not None and gesture.last is not None and gesture.last.failure is not None:
@@ -302,7 +324,7 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
                       len(cloud), run.dropped_pixels, plan, outcome, stage.timings, tuple(figures),
                       bool(frame.raycast), figure_error, run.sparse_removed, truth.position,
                       None if run.detections is None else len(run.detections.objects),
-                      perception_error, selection)
+                      perception_error, selection, run.looks)
 
 
 def _selection_doc(config: DemoConfig, gesture, run) -> dict:

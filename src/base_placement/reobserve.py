@@ -1,0 +1,244 @@
+"""Re-observation at the stand point: the closed-loop step of the one pipeline.
+
+After a drive the robot stands a few centimetres and degrees off from where it believes it is,
+so an object measured once, from the start pose, is off by as much in the robot's own frame.
+:class:`StandPointLook` looks again from the stand point, before the pickup:
+
+1. point the head at the target's expected centre (if the robot can: ``look_at``), capture;
+2. find the target again: the detection whose footprint centre lies horizontally nearest the
+   expected one, within ``match_radius``; failing that (perception finds no plane, or nothing
+   near), :func:`~base_placement.perception.localize_in_bbox` on the expected box projected into
+   the image, accepted within the same bound;
+3. not found: one more capture with the head re-aimed (at a point ``reaim_beyond`` metres
+   beyond the expected centre, away from the robot: more of the supporting surface in view)
+   and a bound ``reaim_factor`` times wider; still not found: ``object_lost``;
+4. found: the re-measured position and size replace the old ones (the pickup gets them), and
+   the stand point is checked for the new position: the robot's own grasp check if it has one
+   (``grasp_check(position, size) -> why not | None``, the pickup's static check), else the
+   planner's reach band (distance from the base to the object). A stand point that is no longer
+   good fails the attempt with ``unreachable`` and Algorithm 2 moves on to the next one.
+
+Everything is measured through the robot's camera in the robot's believed map frame (as the
+frame's ``T_map_camera`` says); nothing the simulator knows is used. Map frame, metres, radians.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from contextlib import AbstractContextManager, contextmanager
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Iterator
+
+import numpy as np
+
+from base_placement.core.camera import PinholeCamera
+from base_placement.core.errors import PerceptionError
+from base_placement.core.executor import Sighting
+from base_placement.core.params import PlannerParams
+from base_placement.core.pose import Pose2D, wrap_angle
+from base_placement.perception import DetectedObject, DetectionParams, detect_objects, localize_in_bbox
+
+if TYPE_CHECKING:
+    from base_placement.pipeline import Frame, Target
+
+#: Failure reason of an attempt whose look did not find the target again.
+OBJECT_LOST = "object_lost"
+#: Failure reason of an attempt whose stand point is no good for the re-measured object.
+STAND_POINT_BAD = "unreachable"
+
+
+@dataclass(frozen=True)
+class LookParams:
+    """How the look searches (metres).
+
+    ``match_radius``: the re-found footprint centre may lie this far (horizontally) from the
+    expected one (2 cm / 0.02 rad localisation error and a few cm of jitter stay well inside);
+    ``reaim_beyond``: the second capture aims this far beyond the expected centre, away from
+    the robot; ``reaim_factor``: the second capture's bound is this many times wider;
+    ``bbox_margin``: the expected box is grown by this much before it is projected;
+    ``window``: perception runs only on the pixels of the expected box grown by this much
+    (enough of the supporting surface for its plane, a fraction of the frame's cost).
+    """
+
+    match_radius: float = 0.08
+    reaim_beyond: float = 0.15
+    reaim_factor: float = 1.5
+    bbox_margin: float = 0.03
+    window: float = 0.25
+
+
+@dataclass(frozen=True)
+class LookRecord:
+    """One look's account (plain data for reports): ``captures`` made (1 or 2), how the target
+    was found (``detection`` | ``bbox`` | None), the expected and re-measured centre (3,) and
+    size (w, d, h), the correction (horizontal distance m and change of bearing from the base,
+    rad) and the stand point's verdict (``ok`` | ``object_lost`` | ``unreachable``). Its wall time
+    goes to the pipeline's ``reobserve`` stage."""
+
+    captures: int
+    found_by: str | None
+    expected: tuple[float, float, float]
+    remeasured: tuple[float, float, float] | None
+    size: tuple[float, float, float] | None
+    correction_m: float | None
+    correction_rad: float | None
+    verdict: str
+
+    def as_dict(self) -> dict:
+        return {"captures": self.captures, "found_by": self.found_by,
+                "expected": [round(v, 5) for v in self.expected],
+                "remeasured": None if self.remeasured is None else [round(v, 5) for v in self.remeasured],
+                "size": None if self.size is None else [round(v, 5) for v in self.size],
+                "correction_m": None if self.correction_m is None else round(self.correction_m, 5),
+                "correction_rad": None if self.correction_rad is None else round(self.correction_rad, 5),
+                "verdict": self.verdict}
+
+
+@contextmanager
+def _no_stage(name: str) -> Iterator[None]:
+    yield
+
+
+def reach_band(params: PlannerParams, target: Target) -> tuple[float, float]:
+    """Distances (m, base centre to object) at which the planner's strategy expects a grasp:
+    ``d_min..d_max`` for the paper's strategy, the reachability model's band for ``reach``."""
+    if params.strategy == "reach":
+        from base_placement.core.reachability import shipped_map
+
+        support = float(target.position[2]) - target.size[2] / 2.0
+        band = shipped_map().distance_range(support, float(target.size[2]))
+        if band is not None:
+            return band
+    return (params.d_min, params.d_max)
+
+
+def bearing_change(base: Pose2D, a: np.ndarray, b: np.ndarray) -> float:
+    """Change (rad) of the bearing from ``base`` to ``b`` against the bearing to ``a``."""
+    ta = math.atan2(a[1] - base.y, a[0] - base.x)
+    tb = math.atan2(b[1] - base.y, b[0] - base.x)
+    return wrap_angle(tb - ta)
+
+
+class StandPointLook:
+    """The look from the stand point (see the module), callable as the executor's ``look``.
+
+    ``camera`` captures frames as the head points now; ``robot`` reports its pose and may offer
+    ``look_at(point)`` (aim the head) and ``grasp_check(position, size)`` (None when a grasp is
+    clear from where it stands, else why not). ``target`` is the object as measured before the
+    drive; :attr:`target` is the latest measurement (what the pickup is told), made from the
+    re-found detection by ``as_target`` (the pipeline's ``Target.from_detection``). Every look
+    runs inside ``stage("reobserve")``.
+    """
+
+    def __init__(self, camera: Any, robot: Any, target: Target,
+                 as_target: Callable[[DetectedObject], Target], *, params: PlannerParams,
+                 detection: DetectionParams | None = None, look: LookParams | None = None,
+                 stage: Callable[[str], AbstractContextManager] = _no_stage) -> None:
+        self.camera, self.robot, self.target, self.as_target = camera, robot, target, as_target
+        self.params, self.detection = params, detection
+        self.look = look or LookParams()
+        self.stage = stage
+        self.records: list[LookRecord] = []
+
+    def __call__(self, expected: np.ndarray) -> Sighting:
+        with self.stage("reobserve"):
+            return self._look(np.asarray(expected, dtype=float).reshape(3))
+
+    # -- the step -----------------------------------------------------------------------------
+    def _look(self, expected: np.ndarray) -> Sighting:
+        base = self.robot.current_pose()
+        aims = ((expected, self.look.match_radius),
+                (self._reaimed(base, expected), self.look.match_radius * self.look.reaim_factor))
+        found, how, captures = None, None, 0
+        for aim, radius in aims:
+            if hasattr(self.robot, "look_at"):
+                self.robot.look_at(aim)
+            frame = self.camera.capture()
+            captures += 1
+            found, how = self._find(frame, expected, radius)
+            if found is not None:
+                break
+        exp = tuple(float(v) for v in expected)
+        if found is None:
+            record = LookRecord(captures, None, exp, None, None, None, None, OBJECT_LOST)
+            self.records.append(record)
+            return Sighting(None, OBJECT_LOST, f"the target was not found again within "
+                            f"{aims[-1][1]:.2f} m of where it was expected", record)
+        new = self.as_target(found)
+        self.target = new
+        why = self._stand_problem(base, new)
+        record = LookRecord(
+            captures, how, exp, tuple(float(v) for v in new.position), tuple(float(v) for v in new.size),
+            float(np.hypot(*(new.position[:2] - expected[:2]))), bearing_change(base, expected, new.position),
+            "ok" if why is None else STAND_POINT_BAD)
+        self.records.append(record)
+        if why is not None:
+            return Sighting(new.position, STAND_POINT_BAD, f"stand point no good for the re-measured object: {why}",
+                            record)
+        return Sighting(new.position, None, "re-measured", record)
+
+    def _reaimed(self, base: Pose2D, expected: np.ndarray) -> np.ndarray:
+        away = expected[:2] - np.array([base.x, base.y])
+        n = float(np.linalg.norm(away))
+        shift = away / n * self.look.reaim_beyond if n > 1e-6 else np.zeros(2)
+        return np.array([expected[0] + shift[0], expected[1] + shift[1], expected[2]])
+
+    def _find(self, frame: Frame, expected: np.ndarray, radius: float
+              ) -> tuple[DetectedObject | None, str | None]:
+        """The target in ``frame``: the detection nearest ``expected`` within ``radius``, else
+        the object measured inside the expected box's projection, if within ``radius``."""
+        camera = PinholeCamera(frame.intrinsics, frame.T_map_camera)
+        h, w = camera.shape
+        u0, v0, u1, v1 = self._projected_box(camera, expected, self.look.window + radius) or (0, 0, w - 1, h - 1)
+        depth = np.full(frame.depth.shape, np.nan)
+        depth[v0:v1 + 1, u0:u1 + 1] = frame.depth[v0:v1 + 1, u0:u1 + 1]
+        try:
+            near = detect_objects(frame.rgb, depth, camera, self.detection).nearest(expected)
+        except PerceptionError:
+            near = None
+        if near is not None and _horizontal(near.position, expected) <= radius:
+            return near, "detection"
+        bbox = self._projected_box(camera, expected, self.look.bbox_margin)
+        if bbox is None:
+            return None, None
+        try:
+            inside = localize_in_bbox(bbox, frame.rgb, depth, camera, self.detection)
+        except PerceptionError:
+            return None, None
+        if _horizontal(inside.position, expected) <= radius:
+            return inside, "bbox"
+        return None, None
+
+    def _projected_box(self, camera: PinholeCamera, expected: np.ndarray, margin: float
+                       ) -> tuple[int, int, int, int] | None:
+        """Pixel box (u0, v0, u1, v1) of the expected object box grown by ``margin`` (m)
+        horizontally and ``bbox_margin`` vertically, or None when part of it lies behind the
+        camera or all of it outside the image."""
+        half = np.array(self.target.size, float) / 2.0 + self.look.bbox_margin
+        half[:2] = max(half[0], half[1]) + margin - self.look.bbox_margin  # heading unknown: square
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+        uv = camera.project(expected + signs * half)
+        if not np.isfinite(uv).all():
+            return None
+        h, w = camera.shape
+        u0, v0 = np.floor(uv.min(axis=0))
+        u1, v1 = np.ceil(uv.max(axis=0))
+        if u1 < 0 or v1 < 0 or u0 > w - 1 or v0 > h - 1:
+            return None
+        return (int(max(u0, 0)), int(max(v0, 0)), int(min(u1, w - 1)), int(min(v1, h - 1)))
+
+    def _stand_problem(self, base: Pose2D, target: Target) -> str | None:
+        """Why the stand point is no good for ``target`` (None if it is)."""
+        check = getattr(self.robot, "grasp_check", None)
+        if check is not None:
+            return check(target.position, target.size)
+        lo, hi = reach_band(self.params, target)
+        d = float(np.hypot(*(target.position[:2] - np.array([base.x, base.y]))))
+        if not lo <= d <= hi:
+            return f"the object is {d:.3f} m from the base, outside the reach band {lo:.2f}-{hi:.2f} m"
+        return None
+
+
+def _horizontal(a: Sequence[float], b: Sequence[float]) -> float:
+    return float(np.hypot(a[0] - b[0], a[1] - b[1]))
