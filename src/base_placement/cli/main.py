@@ -43,6 +43,7 @@ app.command("demo")(sim.demo_command)
 app.add_typer(sim.sim_app, name="sim")
 app.add_typer(gesture.gesture_app, name="gesture")
 app.add_typer(ros.ros1_app, name="ros1")
+app.add_typer(ros.ros2_app, name="ros2")
 app.add_typer(evaluate.eval_app, name="eval")
 
 

@@ -1,0 +1,209 @@
+"""Algorithm 2 as a ROS action, whichever ROS serves it: plan, then the cheapest stand point to the
+navigation server, re-ranked from tf after a failure, then the pickup server; feedback per step.
+
+:func:`pick_object` runs :func:`base_placement.core.executor.pick_with_fallback` over
+:class:`ActionRobot`, the executor's robot protocol over two action clients the adapter supplies
+through :class:`PickClients` (ROS 1: actionlib's ``move_base``; ROS 2: Nav2's
+``navigate_to_pose``). Every wait polls for cancellation of the pick and then cancels the running
+goal. The outcome is a :class:`PickReply` of plain data the adapter copies into its result.
+Poses are in the map frame (x, y in m, yaw in rad).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from base_placement.core.errors import BasePlacementError
+from base_placement.core.executor import Attempt, pick_with_fallback
+from base_placement.core.pose import Pose2D
+from base_placement.core.ranking import travel_and_reach_cost
+from base_placement.ros.node_core.parameters import NodeSettings
+from base_placement.ros.node_core.planning import Planner, RequestFailed
+
+#: How often (s) a wait checks for cancellation.
+POLL_S = 0.05
+
+
+class Preempted(Exception):
+    """The pick was cancelled (or the node is shutting down)."""
+
+
+class ServerUnavailable(RequestFailed):
+    """The navigation or pickup action server does not answer."""
+
+
+class RobotPoseUnknown(RequestFailed):
+    """tf has no ``map -> base_link`` transform, so candidates cannot be ranked."""
+
+
+class GoalHandle(Protocol):
+    """A goal sent to an action server."""
+
+    def wait(self, timeout: float) -> bool:
+        """Block up to ``timeout`` s; True once the goal has finished (in any state)."""
+
+    def succeeded(self) -> bool:
+        """Whether it finished in the succeeded state."""
+
+    def result(self) -> Any:
+        """The action's result message (None if there is none)."""
+
+    def cancel(self) -> None:
+        """Ask the server to cancel the goal."""
+
+
+class PickClients(Protocol):
+    """What one pick needs from its ROS: the two action clients, feedback, cancellation."""
+
+    def wait_for_servers(self, timeout: float) -> str | None:
+        """Wait for both servers; the name of one that did not come, or None."""
+
+    def navigate(self, goal: Pose2D, frame: str) -> GoalHandle:
+        """Send a navigation goal (map frame)."""
+
+    def pickup(self, position: np.ndarray, frame: str, width: float, height: float) -> GoalHandle:
+        """Send the pickup goal for the object at ``position`` (map frame, m)."""
+
+    def feedback(self, feedback: PickFeedback) -> None:
+        """Publish the pick action's feedback."""
+
+    def cancel_requested(self) -> bool:
+        """Whether the pick has been cancelled (or the node is shutting down)."""
+
+
+@dataclass(frozen=True)
+class PickFeedback:
+    """One step of the pick: ``attempt`` (1-based), candidates ``remaining``, the attempt's goal,
+    its cost from where the robot stood (m, NaN if unknown) and the ``state`` (navigating,
+    navigation_failed, picking, pickup_failed)."""
+
+    attempt: int
+    remaining: int
+    goal: Pose2D
+    cost: float
+    state: str
+
+
+@dataclass(frozen=True)
+class PickReply:
+    """The pick's outcome: ``status`` is succeeded, aborted or preempted; ``failure_reason`` is
+    "" on success; ``stand_point`` is where the pickup ran (None if it never did)."""
+
+    status: str
+    success: bool
+    failure_reason: str
+    attempts: int
+    message: str
+    frame: str = "map"
+    stand_point: Pose2D | None = None
+
+
+@dataclass(frozen=True)
+class PickupOutcome:
+    """What the pickup action returned; truthy on success (what the executor expects)."""
+
+    success: bool
+    reason: str | None
+
+    def __bool__(self) -> bool:
+        return self.success
+
+
+class ActionRobot:
+    """The executor's robot protocol over :class:`PickClients`: tf for the pose, the navigation
+    and pickup actions for the rest, feedback after every step."""
+
+    def __init__(self, planner: Planner, clients: PickClients, settings: NodeSettings, frame: str,
+                 object_position: np.ndarray, width: float, height: float, total: int) -> None:
+        self.planner, self.clients, self.settings = planner, clients, settings
+        self.frame, self.width, self.height, self.total = frame, width, height, total
+        self.attempts = 0
+        self._last_pose: Pose2D | None = None
+        self._object = np.asarray(object_position, dtype=float)
+        self._goal, self._cost = Pose2D(0.0, 0.0), float("nan")  # the current navigation goal
+
+    def current_pose(self) -> Pose2D:
+        pose = self.planner.robot_pose()
+        if pose is None:
+            raise RobotPoseUnknown(f"no transform {self.planner.base_frame} -> {self.frame}: "
+                                   "the robot's pose is unknown")
+        self._last_pose = pose
+        return pose
+
+    def _feedback(self, goal: Pose2D, cost: float, state: str) -> None:
+        self.clients.feedback(PickFeedback(self.attempts, self.total - self.attempts, goal, float(cost), state))
+
+    def _wait(self, handle: GoalHandle, timeout: float) -> bool | None:
+        """True/False: the goal finished, succeeded or not; None: it timed out (and was cancelled)."""
+        deadline = time.monotonic() + timeout
+        while not handle.wait(POLL_S):
+            if self.clients.cancel_requested():
+                handle.cancel()
+                raise Preempted()
+            if time.monotonic() > deadline:
+                handle.cancel()
+                return None
+        return handle.succeeded()
+
+    def navigate(self, goal: Pose2D) -> bool:
+        self.attempts += 1
+        cost = (travel_and_reach_cost(goal, self._object, self._last_pose)
+                if self._last_pose is not None else float("nan"))
+        self._goal, self._cost = goal, cost
+        self._feedback(goal, cost, "navigating")
+        handle = self.clients.navigate(goal, self.frame)
+        return bool(self._wait(handle, self.settings.navigation_timeout))
+
+    def pickup(self, object_position: np.ndarray) -> PickupOutcome:
+        self._feedback(self._goal, self._cost, "picking")
+        handle = self.clients.pickup(np.asarray(object_position, dtype=float), self.frame,
+                                     self.width, self.height)
+        state = self._wait(handle, self.settings.pickup_timeout)
+        result = handle.result()
+        if not state or result is None:
+            reason = (getattr(result, "reason", "") if result is not None else "") or (
+                "pickup_timeout" if state is None else "pickup_failed")
+            return PickupOutcome(False, reason)
+        success = bool(result.success)
+        return PickupOutcome(success, None if success else (result.reason or "pickup_failed"))
+
+    def report(self, attempt: Attempt) -> None:
+        """Feedback after a failed attempt (the executor's ``on_attempt``). A successful pickup is
+        reported by the action's result alone (ROS 1's actionlib drops feedback that comes after it)."""
+        if not attempt.navigated:
+            self._feedback(attempt.goal, attempt.cost, "navigation_failed")
+        elif not attempt.pickup_result:
+            self._feedback(attempt.goal, attempt.cost, "pickup_failed")
+
+
+def pick_object(planner: Planner, clients: PickClients, settings: NodeSettings, obj: Any,
+                width: float, height: float) -> PickReply:
+    """The whole ``pick_object`` goal: plan for ``obj`` (a PointStamped), then Algorithm 2."""
+    try:
+        plan, frame = planner.plan(obj, width, height)
+    except BasePlacementError as exc:
+        return PickReply("aborted", False, "planning_failed", 0, str(exc), planner.map_frame)
+    robot = ActionRobot(planner, clients, settings, frame, np.array(plan.object_position), width, height,
+                        len(plan.candidates))
+    try:
+        if plan.candidates:
+            missing = clients.wait_for_servers(settings.server_timeout)
+            if missing is not None:
+                raise ServerUnavailable(f"action server {missing!r} is not available")
+        outcome = pick_with_fallback(plan.candidates, np.array(plan.object_position), robot,
+                                     retry_pickup_reasons=frozenset(settings.retry_pickup_reasons),
+                                     on_attempt=robot.report)
+    except Preempted:
+        return PickReply("preempted", False, "preempted", robot.attempts, "preempted", frame)
+    except BasePlacementError as exc:
+        reason = "no_robot_pose" if isinstance(exc, RobotPoseUnknown) else "server_unavailable"
+        return PickReply("aborted", False, reason, robot.attempts, str(exc), frame)
+    picked = [a for a in outcome.attempts if a.navigated]
+    reason = outcome.failure_reason or ""
+    return PickReply("succeeded" if outcome.success else "aborted", outcome.success, reason,
+                     len(outcome.attempts), reason or "picked", frame,
+                     picked[-1].goal if picked else None)

@@ -1,0 +1,150 @@
+"""A planning request, whichever ROS serves it: the latest map and cloud, tf, Algorithm 1, the reply.
+
+:class:`Planner` keeps the latest ``nav_msgs/OccupancyGrid`` and ``sensor_msgs/PointCloud2``
+(messages of either ROS, read through :mod:`base_placement.ros.convert`), brings the cloud and
+the requested object into the map frame through a ``lookup`` the adapter supplies (tf2 in ROS 1,
+the NumPy tf buffer in ROS 2), plans, and returns a :class:`PlanReply` of plain data that the
+adapter copies into its ``PlanStandPoints`` response. Frames: the map's ``header.frame_id``
+(default ``map``); lengths in metres, angles in radians.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from base_placement.core.cloud import transform_points
+from base_placement.core.errors import BasePlacementError
+from base_placement.core.params import PlannerParams
+from base_placement.core.planner import PlacementPlan, plan_placements
+from base_placement.core.pose import Pose2D
+from base_placement.core.ranking import candidate_costs
+from base_placement.ros.convert import cloud_from_msg, frame_id, grid_from_msg, header_stamp_ns, matrix_to_pose2d
+
+#: ``lookup(target, source, stamp_ns)`` -> ``T_target_source`` (4x4); ``stamp_ns`` None: the latest.
+Lookup = Callable[[str, str, "int | None"], np.ndarray]
+
+
+class RequestFailed(BasePlacementError):
+    """A planning request cannot be served (no map or cloud yet, no transform, ...)."""
+
+
+@dataclass(frozen=True)
+class RejectedTry:
+    """A try Algorithm 1 rejected (map frame): where, along which direction, and why."""
+
+    x: float
+    y: float
+    direction: float
+    distance: float
+    reasons: tuple[str, ...]
+    body_points: int
+    arm_points: int
+
+
+@dataclass(frozen=True)
+class PlanReply:
+    """A ``PlanStandPoints`` response as plain data: stand points cheapest first when the robot's
+    pose is known (``costs`` then holds their costs in m, else it is empty and they keep the
+    planner's order), each one's distance from the object, and every rejected try."""
+
+    success: bool
+    message: str
+    frame: str = "map"
+    candidates: tuple[Pose2D, ...] = ()
+    costs: tuple[float, ...] = ()
+    distances: tuple[float, ...] = ()
+    rejected: tuple[RejectedTry, ...] = ()
+
+
+def plan_reply(plan: PlacementPlan, frame: str, robot_pose: Pose2D | None) -> PlanReply:
+    """The reply for ``plan``, ranked from ``robot_pose`` (map frame) when it is known."""
+    candidates = plan.candidates
+    distances = [t.distance for _, t in plan.candidate_directions]
+    order = list(range(len(candidates)))
+    costs: tuple[float, ...] = ()
+    if robot_pose is not None:
+        all_costs = candidate_costs(candidates, np.array(plan.object_position), robot_pose)
+        order.sort(key=all_costs.__getitem__)
+        costs = tuple(float(all_costs[i]) for i in order)
+    rejected = tuple(RejectedTry(t.x, t.y, d.angle, t.distance, tuple(t.reasons), t.body_points, t.arm_points)
+                     for d in plan.directions for t in d.tries if not t.accepted)
+    message = (f"{len(candidates)} stand point(s), {len(rejected)} rejected tries"
+               + ("" if robot_pose is not None else "; robot pose unknown, not ranked"))
+    return PlanReply(True, message, frame, tuple(candidates[i] for i in order), costs,
+                     tuple(float(distances[i]) for i in order), rejected)
+
+
+class Planner:
+    """The latest map and cloud, and Algorithm 1 on them for one object at a time.
+
+    ``on_plan(plan, frame)`` is called after every successful plan (the adapters publish the
+    markers there). ``params`` may be replaced while the node runs (ROS 2 parameter sets).
+    """
+
+    def __init__(self, params: PlannerParams, lookup: Lookup, *, base_frame: str = "base_link",
+                 map_topic: str = "/map", cloud_topic: str = "/points",
+                 on_plan: Callable[[PlacementPlan, str], None] | None = None) -> None:
+        self.params, self.lookup, self.base_frame = params, lookup, base_frame
+        self.map_topic, self.cloud_topic, self.on_plan = map_topic, cloud_topic, on_plan
+        self._lock = threading.Lock()
+        self._grid = None
+        self._map_frame = "map"
+        self._cloud_msg: Any = None
+
+    @property
+    def map_frame(self) -> str:
+        return self._map_frame
+
+    def set_map(self, msg: Any) -> None:
+        """Keep ``msg`` (an OccupancyGrid) as the map; a bad one raises and the old one stays."""
+        grid = grid_from_msg(msg)
+        frame = frame_id(msg, "OccupancyGrid") or "map"
+        with self._lock:
+            self._grid, self._map_frame = grid, frame
+
+    def set_cloud(self, msg: Any) -> None:
+        """Keep ``msg`` (a PointCloud2); it is converted when a request comes, at its stamp's tf."""
+        with self._lock:
+            self._cloud_msg = msg
+
+    def robot_pose(self) -> Pose2D | None:
+        """The base's pose in the map frame (tf, latest), or None when tf does not know it."""
+        try:
+            return matrix_to_pose2d(self.lookup(self._map_frame, self.base_frame, None))
+        except BasePlacementError:
+            return None
+
+    def plan(self, obj: Any, width: float, height: float) -> tuple[PlacementPlan, str]:
+        """Algorithm 1 for a ``geometry_msgs/PointStamped`` ``obj`` (any frame tf knows) of
+        ``width`` x ``height`` (m); returns the plan and the map frame it is in."""
+        with self._lock:
+            grid, map_frame, cloud_msg, params = self._grid, self._map_frame, self._cloud_msg, self.params
+        if grid is None:
+            raise RequestFailed(f"no map received on {self.map_topic} yet")
+        if cloud_msg is None:
+            raise RequestFailed(f"no point cloud received on {self.cloud_topic} yet")
+        cloud_frame = frame_id(cloud_msg, "PointCloud2") or map_frame
+        T_cloud = self.lookup(map_frame, cloud_frame, header_stamp_ns(cloud_msg, "PointCloud2"))
+        points = transform_points(cloud_from_msg(cloud_msg), T_cloud)
+        obj_frame = frame_id(obj, "object") or map_frame
+        T_obj = self.lookup(map_frame, obj_frame, header_stamp_ns(obj, "object"))
+        p = obj.point
+        position = T_obj @ np.array([p.x, p.y, p.z, 1.0])
+        plan = plan_placements(object_position=position[:3], object_size=(width, height),
+                               cloud=points, grid=grid, params=params)
+        if self.on_plan is not None:
+            self.on_plan(plan, map_frame)
+        return plan, map_frame
+
+    def request(self, obj: Any, width: float, height: float) -> PlanReply:
+        """A whole ``plan_stand_points`` request: a failure is a reply naming the reason."""
+        try:
+            plan, frame = self.plan(obj, width, height)
+        except BasePlacementError as exc:
+            return PlanReply(False, str(exc), self._map_frame)
+        return plan_reply(plan, frame, self.robot_pose())

@@ -1,0 +1,426 @@
+"""``base-placement ros2 node``: the planner as a ROS 2 (Jazzy) node over Nav2 (rclpy).
+
+Node name ``base_placement``; the usual ``--ros-args`` (``-p d_max:=0.8``, ``--params-file
+params.yaml``, ``-r __ns:=/robot``, remappings).
+
+Subscribes
+  ``/map`` (``map_topic``; nav_msgs/OccupancyGrid, transient-local QoS: latched, as map_server
+  publishes it), ``/points`` (``cloud_topic``; sensor_msgs/PointCloud2 with sensor-data QoS, any
+  frame), ``/tf`` and ``/tf_static`` (tf2_msgs/TFMessage) into the NumPy tf buffer of
+  :mod:`base_placement.ros.tf` (interpolation, tolerance and "no transform" errors as there).
+Offers
+  ``~/plan_stand_points`` (base_placement_msgs/srv/PlanStandPoints): Algorithm 1 on the latest map
+  and cloud, the cloud brought into the map frame at its ``header.stamp``;
+  ``~/pick_object`` (base_placement_msgs/action/PickObject): Algorithm 2 — each stand point goes to
+  Nav2's ``navigate_to_pose`` (nav2_msgs/action/NavigateToPose, ``navigation_action``), the rest
+  are re-ranked from tf ``map -> base_link`` (``base_frame``) after a failed or aborted goal, then
+  the ``pickup`` action (base_placement_msgs/action/Pickup, the robot integrator's) runs;
+  feedback per step; cancelling the pick cancels the running Nav2 goal. One pick at a time: a
+  second goal is rejected while one runs.
+Publishes
+  ``~/markers`` (visualization_msgs/MarkerArray, transient-local: latched) for every plan.
+Parameters
+  the table of :mod:`base_placement.ros.node_core.parameters`, each declared with a descriptor
+  (description, range); checked at start-up (a bad value: one line, exit 2) and on every set
+  (a bad set is refused with the reason and the node keeps its old values). Topic and action
+  names are read-only (they are wired at start-up).
+
+The node logic is :mod:`base_placement.ros.node_core`'s (shared with the ROS 1 node); this module
+is the rclpy adapter. It needs the ROS 2 overlay (:mod:`base_placement.ros.ros2.overlay`).
+"""
+
+from __future__ import annotations
+
+import array
+import importlib
+import threading
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from base_placement.core.errors import BasePlacementError, InvalidParameterError
+from base_placement.core.pose import Pose2D
+from base_placement.ros.convert import pose2d_to_pose
+from base_placement.ros.node_core import parameters
+from base_placement.ros.node_core.markers import plan_markers
+from base_placement.ros.node_core.parameters import MAX_SECONDS, ParamSpec, setting
+from base_placement.ros.node_core.pick import PickFeedback, pick_object
+from base_placement.ros.node_core.planning import Planner, PlanReply, RequestFailed
+from base_placement.ros.tf import TransformBuffer, TransformLookupError
+
+NODE_NAME = "base_placement"
+#: Settings wired at start-up: read-only parameters.
+READ_ONLY = frozenset({"map_topic", "cloud_topic", "navigation_action", "pickup_action"})
+#: How often (s) a transform lookup retries while it waits for tf.
+TF_POLL_S = 0.02
+
+
+@dataclass(frozen=True)
+class Ros2Settings(parameters.NodeSettings):
+    """The shared node settings, plus one of the NumPy tf buffer's."""
+
+    tf_tolerance: float = setting("how far (s) beyond its samples a transform is held (tf2 holds none)",
+                                  0.5, minimum=0.0, maximum=MAX_SECONDS)
+
+
+class RclpyFactory:
+    """Builds rclpy messages for :mod:`base_placement.ros.convert` and the markers."""
+
+    def new(self, msgtype: str, **values):
+        pkg, name = msgtype.split("/")[0], msgtype.split("/")[-1]
+        return getattr(importlib.import_module(f"{pkg}.msg"), name)(**values)
+
+    def time(self, stamp_ns: int):
+        sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
+        return self.new("builtin_interfaces/Time", sec=sec, nanosec=nanosec)
+
+    def duration(self, seconds: float):
+        sec, nanosec = divmod(int(round(seconds * 1e9)), 1_000_000_000)
+        return self.new("builtin_interfaces/Duration", sec=sec, nanosec=nanosec)
+
+    def header(self, frame_id: str, stamp_ns: int):
+        return self.new("std_msgs/Header", stamp=self.time(stamp_ns), frame_id=frame_id)
+
+    def uint8s(self, data: np.ndarray):
+        return array.array("B", np.ascontiguousarray(data, dtype=np.uint8).tobytes())
+
+    def int8s(self, data: np.ndarray):
+        return array.array("b", np.ascontiguousarray(data, dtype=np.int8).tobytes())
+
+
+def _descriptor(spec: ParamSpec):
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+
+    ptype = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
+             float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING,
+             list: ParameterType.PARAMETER_STRING_ARRAY}[spec.kind]
+    d = ParameterDescriptor(name=spec.name, type=ptype, description=spec.description,
+                            additional_constraints=spec.constraints, read_only=spec.name in READ_ONLY)
+    if spec.kind is float and spec.minimum is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=float(spec.minimum),
+                                                     to_value=float(spec.maximum), step=0.0)]
+    elif spec.kind is int and spec.minimum is not None:
+        d.integer_range = [IntegerRange(from_value=int(spec.minimum), to_value=int(spec.maximum), step=1)]
+    return d
+
+
+def _initial(spec: ParamSpec):
+    """The value a parameter is declared with (ROS 2 has no "unset" double: 0 means derived)."""
+    from rclpy.parameter import Parameter
+
+    if spec.kind is list:
+        return Parameter.Type.STRING_ARRAY  # an empty list has no type in rclpy: declared unset
+    if spec.optional:
+        return 0.0
+    return spec.default
+
+
+class PlannerNode2:
+    """The rclpy node: parameters, subscriptions, service, pick action, markers."""
+
+    def __init__(self, node) -> None:
+        import rclpy
+        from nav_msgs.msg import OccupancyGrid
+        from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
+        from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+        from sensor_msgs.msg import PointCloud2
+        from tf2_msgs.msg import TFMessage
+        from visualization_msgs.msg import MarkerArray
+
+        from base_placement_msgs.action import PickObject, Pickup
+        from base_placement_msgs.srv import PlanStandPoints
+        from nav2_msgs.action import NavigateToPose
+
+        self.rclpy, self.node = rclpy, node
+        self.PickObject, self.Pickup, self.NavigateToPose = PickObject, Pickup, NavigateToPose
+        self.PlanStandPoints = PlanStandPoints
+        self.factory = RclpyFactory()
+        self.specs = parameters.all_specs(Ros2Settings)
+        self.params, self.settings = self._declare_parameters()
+        self._tf_lock = threading.Lock()
+        self.tf = TransformBuffer(tolerance_s=self.settings.tf_tolerance)
+        self._busy = threading.Lock()
+
+        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                             reliability=ReliabilityPolicy.RELIABLE)
+        tf_static = QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                               reliability=ReliabilityPolicy.RELIABLE)
+        inputs, calls = MutuallyExclusiveCallbackGroup(), ReentrantCallbackGroup()
+        s = self.settings
+        self.markers = node.create_publisher(MarkerArray, "~/markers", latched)
+        self.planner = Planner(self.params, self.lookup, base_frame=s.base_frame, map_topic=s.map_topic,
+                               cloud_topic=s.cloud_topic, on_plan=self._publish_markers)
+        node.create_subscription(OccupancyGrid, s.map_topic, self._on_map, latched, callback_group=inputs)
+        node.create_subscription(PointCloud2, s.cloud_topic, self.planner.set_cloud, qos_profile_sensor_data,
+                                 callback_group=inputs)
+        node.create_subscription(TFMessage, "/tf", self._on_tf, QoSProfile(depth=100), callback_group=inputs)
+        node.create_subscription(TFMessage, "/tf_static", self._on_tf_static, tf_static, callback_group=inputs)
+        self.navigation = ActionClient(node, NavigateToPose, s.navigation_action, callback_group=calls)
+        self.pickup = ActionClient(node, Pickup, s.pickup_action, callback_group=calls)
+        self.service = node.create_service(PlanStandPoints, "~/plan_stand_points", self._on_plan,
+                                           callback_group=calls)
+        self.server = ActionServer(
+            node, PickObject, "~/pick_object", execute_callback=self._on_pick, callback_group=calls,
+            goal_callback=lambda _: GoalResponse.REJECT if self._busy.locked() else GoalResponse.ACCEPT,
+            cancel_callback=lambda _: CancelResponse.ACCEPT)
+        node.add_on_set_parameters_callback(self._on_set_parameters)
+
+    # -- parameters ---------------------------------------------------------------------------
+    def _raw_values(self) -> dict[str, Any]:
+        """The declared parameters' values (an unset string list is left out: its default)."""
+        from rclpy.exceptions import ParameterUninitializedException
+
+        values = {}
+        for spec in self.specs:
+            try:
+                value = self.node.get_parameter(spec.name).value
+            except ParameterUninitializedException:
+                continue
+            if value is not None:
+                values[spec.name] = list(value) if spec.kind is list else value
+        return values
+
+    def _declare_parameters(self):
+        from rclpy.exceptions import ParameterException
+
+        for spec in self.specs:
+            try:
+                self.node.declare_parameter(spec.name, _initial(spec), _descriptor(spec))
+            except ParameterException as exc:
+                raise InvalidParameterError(f"parameter {spec.name}: {str(exc).split(': ' + spec.name)[0]}") from None
+        return parameters.configure(self._raw_values(), Ros2Settings)
+
+    def _on_set_parameters(self, changed):
+        from rcl_interfaces.msg import SetParametersResult
+
+        values = self._raw_values()
+        values.update({p.name: list(p.value) if isinstance(p.value, (list, tuple)) else p.value
+                       for p in changed})
+        try:
+            params, settings = parameters.configure(values, Ros2Settings)
+        except BasePlacementError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.params, self.settings = params, settings
+        self.planner.params, self.planner.base_frame = params, settings.base_frame
+        with self._tf_lock:
+            self.tf.tolerance_ns = int(round(settings.tf_tolerance * 1e9))
+        return SetParametersResult(successful=True)
+
+    # -- inputs -------------------------------------------------------------------------------
+    def now_ns(self) -> int:
+        return self.node.get_clock().now().nanoseconds
+
+    def _on_map(self, msg) -> None:
+        try:
+            self.planner.set_map(msg)
+        except BasePlacementError as exc:
+            self.node.get_logger().warning(f"ignoring the map on {self.settings.map_topic}: {exc}")
+
+    def _add_tf(self, msg, static: bool) -> None:
+        try:
+            with self._tf_lock:
+                self.tf.add_message(msg, static=static)
+        except BasePlacementError as exc:
+            self.node.get_logger().warning(f"ignoring a bad transform: {exc}")
+
+    def _on_tf(self, msg) -> None:
+        self._add_tf(msg, False)
+
+    def _on_tf_static(self, msg) -> None:
+        self._add_tf(msg, True)
+
+    def lookup(self, target: str, source: str, stamp_ns: int | None) -> np.ndarray:
+        """``T_target_source`` (4x4) at ``stamp_ns`` (None or 0: now), waiting up to
+        ``tf_timeout`` for tf to know it."""
+        if target.lstrip("/") == source.lstrip("/"):
+            return np.eye(4)
+        stamp = int(stamp_ns) if stamp_ns else self.now_ns()
+        deadline = time.monotonic() + self.settings.tf_timeout
+        while True:
+            try:
+                with self._tf_lock:
+                    return self.tf.lookup(target, source, stamp)
+            except TransformLookupError as exc:
+                if time.monotonic() >= deadline:
+                    when = "latest" if not stamp_ns else f"{stamp_ns / 1e9:.3f} s"
+                    raise RequestFailed(f"no transform {source} -> {target} at {when}: {exc}") from None
+            time.sleep(TF_POLL_S)
+
+    def _publish_markers(self, plan, frame: str) -> None:
+        self.markers.publish(plan_markers(plan, self.factory, frame=frame, stamp_ns=self.now_ns()))
+
+    def pose_stamped(self, pose: Pose2D, frame: str):
+        f = self.factory
+        return f.new("geometry_msgs/PoseStamped", header=f.header(frame, self.now_ns()),
+                     pose=pose2d_to_pose(pose, f))
+
+    # -- service --------------------------------------------------------------------------------
+    def _on_plan(self, request, response):
+        reply = self.planner.request(request.object, request.width, request.height)
+        if not reply.success:
+            self.node.get_logger().warning(f"plan_stand_points failed: {reply.message}")
+        return self._fill_response(reply, response)
+
+    def _fill_response(self, reply: PlanReply, resp):
+        f = self.factory
+        resp.success, resp.message = reply.success, reply.message
+        if not reply.success:
+            return resp
+        from base_placement_msgs.msg import PlacementTry
+
+        resp.costs = list(reply.costs)
+        resp.candidates.header = f.header(reply.frame, self.now_ns())
+        resp.candidates.poses = [pose2d_to_pose(c, f) for c in reply.candidates]
+        resp.distances = list(reply.distances)
+        resp.rejected = [
+            PlacementTry(position=f.new("geometry_msgs/Point", x=t.x, y=t.y, z=0.0),
+                         direction=float(t.direction), distance=float(t.distance), reasons=list(t.reasons),
+                         body_points=int(t.body_points), arm_points=int(t.arm_points))
+            for t in reply.rejected]
+        return resp
+
+    # -- action ---------------------------------------------------------------------------------
+    def _on_pick(self, goal_handle):
+        with self._busy:
+            goal = goal_handle.request
+            reply = pick_object(self.planner, RclpyClients(self, goal_handle), self.settings, goal.object,
+                                goal.width, goal.height)
+        result = self.PickObject.Result(success=reply.success, failure_reason=reply.failure_reason,
+                                        attempts=reply.attempts)
+        if reply.stand_point is not None:
+            result.stand_point = self.pose_stamped(reply.stand_point, reply.frame)
+        if reply.status == "succeeded":
+            goal_handle.succeed()
+        elif reply.status == "preempted" and goal_handle.is_cancel_requested:
+            goal_handle.canceled()
+        else:
+            self.node.get_logger().warning(f"pick_object failed: {reply.message}")
+            goal_handle.abort()
+        return result
+
+
+class RclpyGoal:
+    """A goal sent with an rclpy ``ActionClient`` (:class:`~base_placement.ros.node_core.pick.GoalHandle`)."""
+
+    def __init__(self, client, goal) -> None:
+        self._lock = threading.Lock()
+        self._done = threading.Event()
+        self._handle = None
+        self._cancel = False
+        self._status: int | None = None
+        self._result = None
+        client.send_goal_async(goal).add_done_callback(self._on_response)
+
+    def _on_response(self, future) -> None:
+        handle = future.result()
+        if handle is None or not handle.accepted:
+            self._done.set()  # rejected: finished, not succeeded
+            return
+        with self._lock:
+            self._handle = handle
+            cancel = self._cancel
+        handle.get_result_async().add_done_callback(self._on_result)
+        if cancel:
+            handle.cancel_goal_async()
+
+    def _on_result(self, future) -> None:
+        response = future.result()
+        if response is not None:
+            self._status, self._result = response.status, response.result
+        self._done.set()
+
+    def wait(self, timeout: float) -> bool:
+        return self._done.wait(timeout)
+
+    def succeeded(self) -> bool:
+        from action_msgs.msg import GoalStatus
+
+        return self._status == GoalStatus.STATUS_SUCCEEDED
+
+    def result(self):
+        return self._result
+
+    def cancel(self) -> None:
+        with self._lock:
+            self._cancel = True
+            handle = self._handle
+        if handle is not None:
+            handle.cancel_goal_async()
+
+
+class RclpyClients:
+    """Nav2's navigate_to_pose, our pickup action and the pick's feedback for one pick
+    (:class:`~base_placement.ros.node_core.pick.PickClients`)."""
+
+    def __init__(self, node: PlannerNode2, goal_handle) -> None:
+        self.node, self.goal_handle = node, goal_handle
+
+    def wait_for_servers(self, timeout: float) -> str | None:
+        n = self.node
+        for client, name in ((n.navigation, n.settings.navigation_action), (n.pickup, n.settings.pickup_action)):
+            if not client.wait_for_server(timeout_sec=timeout):
+                return name
+        return None
+
+    def navigate(self, goal: Pose2D, frame: str) -> RclpyGoal:
+        n = self.node
+        return RclpyGoal(n.navigation, n.NavigateToPose.Goal(pose=n.pose_stamped(goal, frame)))
+
+    def pickup(self, position: np.ndarray, frame: str, width: float, height: float) -> RclpyGoal:
+        n, f = self.node, self.node.factory
+        x, y, z = (float(v) for v in position)
+        obj = f.new("geometry_msgs/PointStamped", header=f.header(frame, 0),
+                    point=f.new("geometry_msgs/Point", x=x, y=y, z=z))
+        return RclpyGoal(n.pickup, n.Pickup.Goal(object=obj, width=float(width), height=float(height)))
+
+    def feedback(self, fb: PickFeedback) -> None:
+        n = self.node
+        self.goal_handle.publish_feedback(n.PickObject.Feedback(
+            attempt=fb.attempt, remaining=fb.remaining, goal=n.pose_stamped(fb.goal, n.planner.map_frame),
+            cost=float(fb.cost), state=fb.state))
+
+    def cancel_requested(self) -> bool:
+        return self.goal_handle.is_cancel_requested or not self.node.rclpy.ok()
+
+
+def run(argv: list[str]) -> None:
+    """Start the node (``argv``: the program name, then ``--ros-args ...``) and spin until shutdown.
+
+    Must run in the ROS 2 overlay (:func:`base_placement.ros.ros2.overlay.exec_in_overlay`)."""
+    try:
+        import rclpy
+        from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+    except ImportError as exc:
+        raise RequestFailed(f"the ROS 2 node needs rclpy ({exc}): run `make setup`") from None
+    rclpy.init(args=argv)
+    try:
+        extra = rclpy.utilities.remove_ros_args(argv)[1:]
+        if extra:
+            raise InvalidParameterError(f"unexpected argument(s) {' '.join(extra)}: ROS arguments go "
+                                        "after --ros-args (-p name:=value, --params-file FILE, -r __ns:=/ns)")
+        node = rclpy.create_node(NODE_NAME)
+        try:
+            planner_node = PlannerNode2(node)
+        except BaseException:
+            node.destroy_node()
+            raise
+        executor = MultiThreadedExecutor(num_threads=4)
+        executor.add_node(node)
+        node.get_logger().info(
+            f"ready: map {planner_node.settings.map_topic}, cloud {planner_node.settings.cloud_topic}, "
+            f"service {node.get_fully_qualified_name()}/plan_stand_points, action "
+            f"{node.get_fully_qualified_name()}/pick_object")
+        try:
+            executor.spin()
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            executor.shutdown(timeout_sec=1.0)
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+
+

@@ -1,0 +1,267 @@
+"""The ROS 2 node against a real DDS graph (Fast DDS on loopback, a domain id of its own per run).
+
+The planner node runs as `base-placement ros2 node` in a subprocess (it restarts itself in the
+ROS 2 overlay), started with a --params-file, a -p and a namespace remapping. The test's side of
+the graph is `ros2_world.py`, a process with its own rclpy node (see there for why it is a
+process): it publishes the map, the cloud in the head camera's optical frame and tf, runs a
+stand-in Nav2 navigate_to_pose server that aborts the first goal and leaves the robot elsewhere,
+and a stand-in pickup server. The checks are those of the ROS 1 node's tests.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import queue
+import random
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from base_placement.core.params import PlannerParams
+from base_placement.core.planner import plan_placements
+from base_placement.core.pose import Pose2D
+from base_placement.core.ranking import candidate_costs
+from base_placement.ros.ros2.overlay import Ros2Unavailable, check_installed, ros2_environment
+
+try:
+    OVERLAY = check_installed()
+except Ros2Unavailable as exc:
+    if os.environ.get("CI"):
+        pytest.fail(str(exc), pytrace=False)
+    pytest.skip(str(exc), allow_module_level=True)
+
+REPO = Path(__file__).resolve().parents[2]
+SRC = REPO / "src"
+WORLD = Path(__file__).with_name("ros2_world.py")
+CAMERA = "head_rgbd_sensor_rgb_frame"
+NAMESPACE = "/robot"
+PARAMS = PlannerParams(distance_step=0.11, k_obs=10)
+START = Pose2D(1.6, -1.9, 2.0)
+STUCK = Pose2D(-1.5, -1.6, 0.0)  # where the stand-in Nav2 leaves the robot after the failure
+
+
+def dds_env(tmp: Path, domain: int) -> dict[str, str]:
+    """The environment without the overlay: loopback discovery in our own domain, our sources."""
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("_ROS_WHEELS_BOOTSTRAP_COMPLETE", "AMENT_PREFIX_PATH", "LD_LIBRARY_PATH")}
+    env.update({"ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+                "ROS_LOG_DIR": str(tmp / "log"), "ROS_HOME": str(tmp),
+                "PYTHONPATH": os.pathsep.join([str(SRC), os.environ.get("PYTHONPATH", "")])})
+    return env
+
+
+def stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            proc.wait(5)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(5)
+
+
+class WorldProcess:
+    """The ros2_world.py process: one JSON command a line, one JSON reply a line."""
+
+    def __init__(self, args: list[str], env: dict[str, str], log: Path) -> None:
+        self.log = log
+        self.proc = subprocess.Popen([sys.executable, str(WORLD), *args], env=env, text=True,
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=log.open("w"), start_new_session=True)
+        self.lines: queue.Queue[str] = queue.Queue()
+        threading.Thread(target=self._read, daemon=True).start()
+        self._reply(60)
+
+    def _read(self) -> None:
+        for line in self.proc.stdout:
+            self.lines.put(line)
+        self.lines.put("")
+
+    def _reply(self, timeout: float):
+        try:
+            line = self.lines.get(timeout=timeout)
+        except queue.Empty:
+            raise AssertionError(f"the test world did not answer in {timeout} s") from None
+        if not line:
+            raise AssertionError(f"the test world exited: {self.log.read_text()[-2000:]}")
+        reply = json.loads(line)
+        if "error" in reply:
+            raise AssertionError(f"test world: {reply['error']}\n{reply.get('trace', '')}")
+        return reply["ok"]
+
+    def __call__(self, cmd: str, timeout: float = 60, **args):
+        self.proc.stdin.write(json.dumps({"cmd": cmd, "args": args}) + "\n")
+        self.proc.stdin.flush()
+        return self._reply(timeout)
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.stdin.close()
+            try:
+                self.proc.wait(5)
+            except subprocess.TimeoutExpired:
+                stop(self.proc)
+
+
+@pytest.fixture(scope="module")
+def ros2(exported, tmp_path_factory):
+    """The planner node (subprocess) and the test world (subprocess) in a fresh DDS domain."""
+    tmp = tmp_path_factory.mktemp("ros2")
+    domain = random.SystemRandom().randint(1, 100)
+    env = dds_env(tmp, domain)
+    params = tmp / "params.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    distance_step: 0.11\n    k_obs: 10\n")
+    node_log = tmp / "node.log"
+    node = subprocess.Popen(
+        [sys.executable, "-m", "base_placement.cli.main", "ros2", "node", "--ros-args",
+         "--params-file", str(params), "-p", "tf_timeout:=0.3", "-r", f"__ns:={NAMESPACE}"],
+        env=env, start_new_session=True, stdout=node_log.open("w"), stderr=subprocess.STDOUT)
+    world = None
+    try:
+        world = WorldProcess([str(exported.path), NAMESPACE], ros2_environment(OVERLAY, env), tmp / "world.log")
+        world("set_object", position=list(exported.object_position), size=list(exported.object_size))
+        world("set_base", x=START.x, y=START.y, yaw=START.yaw)
+        try:
+            world("wait_ready", timeout=90)
+        except AssertionError as exc:
+            raise AssertionError(f"{exc}; node log: {node_log.read_text()[-2000:]}") from None
+        yield world, exported
+    finally:
+        if world is not None:
+            world.close()
+        stop(node)
+
+
+def library_plan(exported, start: Pose2D = START):
+    plan = plan_placements(object_position=np.array(exported.object_position),
+                           object_size=exported.object_size, cloud=exported.cloud,
+                           grid=exported.grid, params=PARAMS)
+    costs = candidate_costs(plan.candidates, np.array(plan.object_position), start)
+    order = np.argsort(costs, kind="stable")
+    return plan, [plan.candidates[i] for i in order], [costs[i] for i in order]
+
+
+def plan_until(world, predicate, timeout: float = 10.0, **args):
+    """Plan until ``predicate(reply)`` holds (tf and clouds take a moment to arrive)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        reply = world("plan", **args)
+        if predicate(reply) or time.monotonic() > deadline:
+            return reply
+        time.sleep(0.1)
+
+
+@pytest.mark.parametrize("frame", ["map", CAMERA])
+def test_service_candidates_equal_the_library(ros2, frame):
+    world, exported = ros2
+    resp = plan_until(world, lambda r: r["success"] and r["costs"], frame=frame)
+    assert resp["success"], resp["message"]
+    plan, ranked, costs = library_plan(exported)
+    assert len(ranked) >= 2 and resp["frame"] == "map"
+    got = np.array(resp["poses"])
+    assert np.allclose(got[:, :2], [(c.x, c.y) for c in ranked], atol=1e-6)
+    yaw_error = np.angle(np.exp(1j * (got[:, 2] - [c.yaw for c in ranked])))
+    assert np.abs(yaw_error).max() < 1e-6
+    assert resp["costs"] == pytest.approx(costs, abs=1e-6)
+    rejected = [t for d in plan.directions for t in d.tries if not t.accepted]
+    assert [(tuple(r[0]), r[1], r[2]) for r in resp["rejected"]] == [
+        (t.reasons, t.body_points, t.arm_points) for t in rejected]
+    assert np.allclose([r[3:5] for r in resp["rejected"]], [(t.x, t.y) for t in rejected], atol=1e-6)
+
+
+def test_markers_show_accepted_and_rejected(ros2):
+    world, _ = ros2
+    resp = world("plan")
+    markers = world("markers")
+    n = len(resp["poses"])
+    assert markers["by_ns"] == {"object": 1, "stand_points": n, "body": n, "arm": n,
+                                "rejected": len(resp["rejected"])}
+    assert markers["first_action"] == 3 and markers["frame"] == "map"  # DELETEALL first
+
+
+def test_bad_request_fails_cleanly(ros2):
+    world, _ = ros2
+    resp = world("plan", width=-0.1)
+    assert not resp["success"] and "object_size" in resp["message"]
+    resp = world("plan", frame="nowhere")
+    assert not resp["success"] and "no transform nowhere -> map" in resp["message"]
+    assert world("plan")["success"]  # the node goes on
+
+
+def test_action_falls_back_after_a_navigation_failure_and_picks(ros2):
+    world, exported = ros2
+    world("set_base", x=START.x, y=START.y, yaw=START.yaw)
+    plan_until(world, lambda r: r["costs"] and r["costs"][0] == pytest.approx(library_plan(exported)[2][0]))
+    world("configure_nav", fail_next_goal=True, stuck_at=[STUCK.x, STUCK.y, STUCK.yaw])
+    result = world("pick")
+    assert result["accepted"] and result["status"] == "succeeded" and result["success"], result
+    assert result["attempts"] == 2 and len(result["nav_goals"]) == 2 and len(result["pickups"]) == 1
+    plan, ranked, _ = library_plan(exported)
+    first, second = result["nav_goals"]
+    assert first[:2] == pytest.approx((ranked[0].x, ranked[0].y), abs=1e-6)  # cheapest from START
+    # the rest are re-ranked from where the robot got stuck (tf map -> base_link), not from START
+    rest = ranked[1:]
+    from_stuck = rest[int(np.argmin(candidate_costs(rest, np.array(plan.object_position), STUCK)))]
+    assert (from_stuck.x, from_stuck.y) != pytest.approx((ranked[1].x, ranked[1].y))  # premise
+    assert second[:2] == pytest.approx((from_stuck.x, from_stuck.y), abs=1e-6)
+    assert np.allclose(result["pickups"][0], exported.object_position)
+    assert result["stand_point"] == pytest.approx(second[:2], abs=1e-6)
+    assert [tuple(f) for f in result["feedback"]] == [
+        (1, "navigating"), (1, "navigation_failed"), (2, "navigating"), (2, "picking")]
+
+
+def test_cancel_cancels_the_running_nav2_goal(ros2):
+    world, _ = ros2
+    world("set_base", x=START.x, y=START.y, yaw=START.yaw)
+    world("configure_nav", nav_delay=10.0)
+    try:
+        result = world("pick", cancel_after_first_goal=True)
+    finally:
+        world("configure_nav")
+    assert result["status"] == "canceled" and result["failure_reason"] == "preempted", result
+    assert len(result["nav_goals"]) == 1 and result["nav_cancelled"] == 1
+
+
+def test_stale_cloud_transform_is_a_failed_request_not_a_crash(ros2):
+    world, _ = ros2
+    world("stale_cloud")
+    resp = plan_until(world, lambda r: not r["success"])
+    assert not resp["success"] and "no transform drifting_camera -> map" in resp["message"], resp["message"]
+    assert "away from the requested" in resp["message"]  # the tf buffer's tolerance, as for bags
+    world("stream_camera_cloud")
+    assert plan_until(world, lambda r: r["success"])["success"]
+
+
+def test_parameter_set_is_checked_and_a_bad_one_refused(ros2):
+    world, _ = ros2
+    refused = world("set_parameter", name="d_min", value=0.9)  # d_max is 0.75
+    assert not refused["successful"] and "d_min (0.9) must be smaller than d_max (0.75)" in refused["reason"]
+    assert world("get_parameter", name="d_min") == 0.5
+    refused = world("set_parameter", name="robot_radius", value=-1.0)  # outside the descriptor's range
+    assert not refused["successful"] and world("get_parameter", name="robot_radius") == pytest.approx(0.22)
+    assert not world("set_parameter", name="map_topic", value="/other")["successful"]  # read-only
+    assert world("get_parameter", name="distance_step") == pytest.approx(0.11)  # from --params-file
+    assert world("set_parameter", name="k_obs", value=12)["successful"]
+    assert world("get_parameter", name="k_obs") == 12
+    assert world("set_parameter", name="k_obs", value=10)["successful"]
+    assert world("plan")["success"]
+
+
+def test_invalid_parameter_exits_2_with_one_line(tmp_path):
+    env = dds_env(tmp_path, random.SystemRandom().randint(1, 100))
+    proc = subprocess.run([sys.executable, "-m", "base_placement.cli.main", "ros2", "node", "--ros-args",
+                           "-p", "d_min:=0.9", "-p", "d_max:=0.8"],
+                          env=env, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2, proc.stderr
+    lines = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
+    assert len(lines) == 1 and "d_min (0.9) must be smaller than d_max (0.8)" in lines[0]
+    proc = subprocess.run([sys.executable, "-m", "base_placement.cli.main", "ros2", "node", "--ros-args",
+                           "-p", "k_obs:=-3"], env=env, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and "k_obs" in proc.stderr and proc.stderr.count("error:") == 1, proc.stderr
