@@ -140,3 +140,14 @@ def test_unknown_frames_give_a_short_line_with_the_nearest_names():
         tf.lookup("map", "ground", 0)
     with pytest.raises(TransformLookupError, match="no transforms were recorded"):
         TransformBuffer().lookup("map", "ground", 0)
+
+
+def test_a_live_buffer_stays_bounded_without_lookups():
+    tf = TransformBuffer(max_age_s=1.0)
+    for k in range(200):  # 20 s of a 10 Hz transform, nobody looking it up
+        tf.add("odom", "base_link", k * S // 10, (k * 0.01, 0, 0), (0, 0, 0, 1))
+        if k % 10 == 0:
+            tf.compact()
+    tf.compact()
+    assert len(tf) == 11  # the newest second (1.0 s back from the newest sample, both ends kept)
+    assert tf.lookup("odom", "base_link", 19 * S)[0, 3] == pytest.approx(1.9)

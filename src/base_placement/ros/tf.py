@@ -192,6 +192,12 @@ class TransformBuffer:
         """The number of samples held."""
         return sum(len(e.stamps) + sum(len(c[0]) for c in e.chunks) for e in self._edges.values())
 
+    def compact(self) -> None:
+        """Merge the samples added since the last lookup, dropping those older than ``max_age_s``
+        (a live node calls this now and then, so that a buffer nobody looks up stays bounded)."""
+        for edge in self._edges.values():
+            edge.merged(self.max_age_ns)
+
     def add(self, parent: str, child: str, stamps_ns: Any, translations: Any, rotations: Any,
             *, static: bool = False) -> None:
         """Record samples of ``T_parent_child``: one (a stamp, a 3-vector, a quaternion x, y, z, w)

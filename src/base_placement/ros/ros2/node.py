@@ -59,10 +59,12 @@ TF_POLL_S = 0.02
 
 @dataclass(frozen=True)
 class Ros2Settings(parameters.NodeSettings):
-    """The shared node settings, plus one of the NumPy tf buffer's."""
+    """The shared node settings, plus the NumPy tf buffer's two."""
 
     tf_tolerance: float = setting("how far (s) beyond its samples a transform is held (tf2 holds none)",
                                   0.5, minimum=0.0, maximum=MAX_SECONDS)
+    tf_cache: float = setting("how much (s) of each moving transform's history is kept, back from "
+                              "its newest sample (tf2's cache: 10 s)", 10.0, minimum=0.0, maximum=MAX_SECONDS)
 
 
 class RclpyFactory:
@@ -141,7 +143,7 @@ class PlannerNode2:
         self.specs = parameters.all_specs(Ros2Settings)
         self.params, self.settings = self._declare_parameters()
         self._tf_lock = threading.Lock()
-        self.tf = TransformBuffer(tolerance_s=self.settings.tf_tolerance)
+        self.tf = TransformBuffer(tolerance_s=self.settings.tf_tolerance, max_age_s=self.settings.tf_cache)
         self._busy = threading.Lock()
 
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
@@ -167,6 +169,7 @@ class PlannerNode2:
             goal_callback=lambda _: GoalResponse.REJECT if self._busy.locked() else GoalResponse.ACCEPT,
             cancel_callback=lambda _: CancelResponse.ACCEPT)
         node.add_on_set_parameters_callback(self._on_set_parameters)
+        node.create_timer(1.0, self._compact_tf, callback_group=inputs)
 
     # -- parameters ---------------------------------------------------------------------------
     def _raw_values(self) -> dict[str, Any]:
@@ -207,6 +210,7 @@ class PlannerNode2:
         self.planner.params, self.planner.base_frame = params, settings.base_frame
         with self._tf_lock:
             self.tf.tolerance_ns = int(round(settings.tf_tolerance * 1e9))
+            self.tf.max_age_ns = int(round(settings.tf_cache * 1e9))
         return SetParametersResult(successful=True)
 
     # -- inputs -------------------------------------------------------------------------------
@@ -225,6 +229,10 @@ class PlannerNode2:
                 self.tf.add_message(msg, static=static)
         except BasePlacementError as exc:
             self.node.get_logger().warning(f"ignoring a bad transform: {exc}")
+
+    def _compact_tf(self) -> None:
+        with self._tf_lock:  # keeps the buffer at tf_cache seconds even when nobody asks
+            self.tf.compact()
 
     def _on_tf(self, msg) -> None:
         self._add_tf(msg, False)
