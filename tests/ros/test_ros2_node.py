@@ -10,6 +10,8 @@ and a stand-in pickup server. The checks are those of the ROS 1 node's tests.
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import json
 import os
 import queue
@@ -45,6 +47,23 @@ NAMESPACE = "/robot"
 PARAMS = PlannerParams(distance_step=0.11, k_obs=10)
 START = Pose2D(1.6, -1.9, 2.0)
 STUCK = Pose2D(-1.5, -1.6, 0.0)  # where the stand-in Nav2 leaves the robot after the failure
+
+
+@contextlib.contextmanager
+def own_domain():
+    """A ROS domain id no other run of these tests on this machine holds (a lock file per id,
+    tried in random order), kept until the block ends."""
+    ids = list(range(1, 101))
+    random.SystemRandom().shuffle(ids)
+    for domain in ids:
+        with open(f"/tmp/base-placement-ros-domain-{domain}.lock", "w") as lock:
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                continue
+            yield domain
+            return
+    raise AssertionError("every ROS domain id 1-100 is held by another test run")
 
 
 def dds_env(tmp: Path, domain: int) -> dict[str, str]:
@@ -112,10 +131,14 @@ class WorldProcess:
 
 @pytest.fixture(scope="module")
 def ros2(exported, tmp_path_factory):
-    """The planner node (subprocess) and the test world (subprocess) in a fresh DDS domain."""
+    """The planner node (subprocess) and the test world (subprocess) in a DDS domain of their own."""
     tmp = tmp_path_factory.mktemp("ros2")
-    domain = random.SystemRandom().randint(1, 100)
-    env = dds_env(tmp, domain)
+    with own_domain() as domain:
+        yield from _graph(exported, tmp, dds_env(tmp, domain))
+
+
+def _graph(exported, tmp: Path, env: dict[str, str]):
+    """Start the node and the world with ``env``, yield ``(world, exported)``, stop both."""
     params = tmp / "params.yaml"
     params.write_text("/**:\n  ros__parameters:\n    distance_step: 0.11\n    k_obs: 10\n")
     node_log = tmp / "node.log"
@@ -255,13 +278,23 @@ def test_parameter_set_is_checked_and_a_bad_one_refused(ros2):
 
 
 def test_invalid_parameter_exits_2_with_one_line(tmp_path):
-    env = dds_env(tmp_path, random.SystemRandom().randint(1, 100))
-    proc = subprocess.run([sys.executable, "-m", "base_placement.cli.main", "ros2", "node", "--ros-args",
-                           "-p", "d_min:=0.9", "-p", "d_max:=0.8"],
-                          env=env, capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 2, proc.stderr
-    lines = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
-    assert len(lines) == 1 and "d_min (0.9) must be smaller than d_max (0.8)" in lines[0]
-    proc = subprocess.run([sys.executable, "-m", "base_placement.cli.main", "ros2", "node", "--ros-args",
-                           "-p", "k_obs:=-3"], env=env, capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 2 and "k_obs" in proc.stderr and proc.stderr.count("error:") == 1, proc.stderr
+    with own_domain() as domain:  # started in the overlay already (the fixture's node restarts itself)
+        _invalid_parameters(ros2_environment(OVERLAY, dds_env(tmp_path, domain)))
+
+
+#: Bad start-up arguments and what the one error line names.
+BAD_ARGUMENTS = [
+    (["--ros-args", "-p", "d_min:=0.9", "-p", "d_max:=0.8"], "d_min (0.9) must be smaller than d_max (0.8)"),
+    (["--ros-args", "-p", "k_obs:=-3"], "parameter k_obs: "),  # outside the descriptor's range
+    (["extra"], "unexpected argument(s) extra: ROS arguments go after --ros-args"),
+]
+
+
+def _invalid_parameters(env: dict[str, str]) -> None:
+    procs = [(subprocess.Popen([sys.executable, "-m", "base_placement.cli.main", "ros2", "node", *args],
+                               env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True), needle)
+             for args, needle in BAD_ARGUMENTS]  # at once: each start-up takes seconds
+    for proc, needle in procs:
+        _, err = proc.communicate(timeout=60)
+        lines = [line for line in err.splitlines() if line.startswith("error:")]
+        assert proc.returncode == 2 and len(lines) == 1 and needle in lines[0], (proc.args, err)
