@@ -44,7 +44,7 @@ def _stub(*args, **kwargs):
 
 @pytest.fixture()
 def no_simulation(monkeypatch):
-    import base_placement.cli.bench as bench
+    import base_placement.benchmark.run as bench
     import base_placement.campaign.runner as campaign
     import base_placement.sim.export as export
     import base_placement.sim.workflow as workflow

@@ -3,14 +3,7 @@
 from __future__ import annotations
 
 import typer
-from rich.table import Table
 
-from base_placement.benchmark.run import (
-    GOAL_MAX_RATIO_VS_ONE_PASS,
-    GOAL_MAX_REACH_RATIO,
-    GOAL_SPEEDUP_VS_REFERENCE,
-    run_benchmark,
-)
 from base_placement.cli.options import JSON_OPTION
 from base_placement.cli.output import EXIT_FAILED, err, fail, out, print_json
 
@@ -29,6 +22,14 @@ def bench_command(
     as_json: bool = JSON_OPTION,
 ) -> None:
     """Time plan_placements on a 307,200-point scene against the per-try reference."""
+    from rich.table import Table
+
+    from base_placement.benchmark.run import (
+        GOAL_MAX_RATIO_VS_ONE_PASS,
+        GOAL_MAX_REACH_RATIO,
+        GOAL_SPEEDUP_VS_REFERENCE,
+        run_benchmark,
+    )
     from base_placement.core.errors import InvalidParameterError
     from base_placement.core.params import STRATEGIES
 

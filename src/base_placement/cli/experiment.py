@@ -21,7 +21,7 @@ from base_placement.cli.options import (
 )
 from base_placement.cli.output import err, out, print_json
 from base_placement.cli.usage import flag_names
-from base_placement.sim.scene import MAX_JITTER
+from base_placement.sim.limits import MAX_JITTER
 
 #: Words the campaign's messages use for its options.
 EXPERIMENT_FLAGS = {"localization_noise": "--localization-noise", "jitter": "--jitter",

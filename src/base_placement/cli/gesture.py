@@ -8,10 +8,9 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
 import typer
-from rich.table import Table
 
 from base_placement.cli.options import JSON_OPTION
 from base_placement.cli.output import err, out, print_json, styled
@@ -20,6 +19,9 @@ from base_placement.core.errors import FileFormatError, InvalidParameterError
 from base_placement.io import validate as files
 from base_placement.io.quiet import captured_c_output
 from base_placement.io.validate import FIGURE_SUFFIXES
+
+if TYPE_CHECKING:  # NumPy, Rich tables and MediaPipe load when a command runs (issue 18)
+    import numpy as np
 
 gesture_app = typer.Typer(help="Hand gestures: Scan (open palm), Point, Stop (fist).",
                           invoke_without_command=True)
@@ -41,6 +43,8 @@ def _load_image(path: Path) -> np.ndarray:
 
 
 def _boxes(box: list[str] | None) -> np.ndarray:
+    import numpy as np
+
     rows = []
     for text in box or []:
         try:
@@ -100,6 +104,8 @@ def gesture_command(
 
 
 def _run_image(path: Path, boxes, figure, classifier, mirrored: bool, as_json: bool) -> None:
+    from rich.table import Table
+
     from base_placement.gesture.landmarks import HandDetector
 
     rgb = _load_image(path)
@@ -210,6 +216,8 @@ def train_command(
     as_json: bool = JSON_OPTION,
 ) -> None:
     """Train the gesture MLP: on generated hands (reproduces the shipped model) or on --csv."""
+    from rich.table import Table
+
     from base_placement.gesture import train as tr
 
     if (csv is None) != (labels is None):
@@ -265,6 +273,8 @@ def train_command(
 
 def _same_as_shipped(model) -> bool:
     """Whether ``model`` has the shipped model's weights (to float32 storage precision)."""
+    import numpy as np
+
     from base_placement.gesture.mlp import GestureClassifier
 
     shipped = GestureClassifier.default()

@@ -2,7 +2,7 @@
 
 import typer
 
-from base_placement.sim.scene import CHAIR_SLOTS, MAX_CLUTTER
+from base_placement.sim.limits import CHAIR_SLOTS, MAX_CLUTTER
 
 CONFIG_OPTION = typer.Option(None, "--config", help="YAML file of planner parameters.")
 RETRY_OPTION = typer.Option(False, "--retry-unreachable",

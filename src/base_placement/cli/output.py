@@ -11,7 +11,6 @@ import json
 import sys
 from typing import Any
 
-import numpy as np
 from rich.console import Console
 from rich.text import Text
 
@@ -25,10 +24,9 @@ EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 70
 
 
 def _default(value: Any) -> Any:
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
+    np = sys.modules.get("numpy")  # a NumPy value means NumPy is loaded: no import needed here
+    if np is not None and isinstance(value, (np.generic, np.ndarray)):
+        return value.tolist() if isinstance(value, np.ndarray) else value.item()
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 

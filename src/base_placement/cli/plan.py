@@ -5,32 +5,31 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
 import typer
-from rich.table import Table
 
 from base_placement.cli.options import JSON_OPTION, STRATEGY_OPTION
 from base_placement.cli.output import EXIT_USAGE, fail, out, print_json, styled, warn
 from base_placement.cli.usage import flag_names
-from base_placement.core import validate
-from base_placement.core.errors import InvalidInputError
-from base_placement.core.grid import OccupancyGrid
-from base_placement.core.params import MAX_LENGTH
-from base_placement.core.planner import PlacementPlan, plan_placements
-from base_placement.core.pose import Pose2D
-from base_placement.core.ranking import candidate_costs, motion_cost
-from base_placement.io import validate as files
-from base_placement.io.cloudfile import load_cloud
-from base_placement.io.config import params_with_overrides
-from base_placement.io.mapfile import load_map
-from base_placement.io.validate import FIGURE_SUFFIXES
+
+if TYPE_CHECKING:  # the planner, SciPy and the file readers load when the command runs (issue 18)
+    import numpy as np
+    from rich.table import Table
+
+    from base_placement.core.grid import OccupancyGrid
+    from base_placement.core.planner import PlacementPlan
+    from base_placement.core.pose import Pose2D
 
 
 def plan_to_dict(plan: PlacementPlan, robot_pose: Pose2D | None,
                  grid: OccupancyGrid | None = None) -> dict:
     """The plan as the CLI's JSON document (candidates sorted by cost if a robot pose is given;
     the ``reach`` strategy's cost needs the ``grid`` for its path lengths)."""
+    import numpy as np
+
+    from base_placement.core.ranking import candidate_costs, motion_cost
+
     pairs = plan.candidate_directions
     cands = plan.candidates
     cost = motion_cost(plan, grid) if grid is not None else None
@@ -70,6 +69,8 @@ def _reach_fields(t) -> dict:
 
 def candidates_table(rows: list[dict], ranked: bool) -> Table:
     """A Rich table of the candidate rows of :func:`plan_to_dict`."""
+    from rich.table import Table
+
     table = Table(title="Stand-point candidates" + (" (ranked by cost)" if ranked else ""))
     for col in ("#", "x (m)", "y (m)", "yaw (deg)", "reach (m)", "direction (deg)", "cost (m)"):
         table.add_column(col, justify="right")
@@ -89,9 +90,15 @@ def load_inputs(map_path: Path | None, cloud_path: Path | None, bag: Path | None
                 tf_tolerance: float) -> tuple[OccupancyGrid, np.ndarray, dict | None]:
     """The grid and the map-frame cloud from ``--map``/``--cloud`` files or from ``--bag``;
     the third item describes where in the bag they came from (None for files)."""
+    from base_placement.core import validate
+    from base_placement.core.errors import InvalidInputError
+
     if bag is None:
         if map_path is None or cloud_path is None:
             raise InvalidInputError("give --map and --cloud, or --bag")
+        from base_placement.io.cloudfile import load_cloud
+        from base_placement.io.mapfile import load_map
+
         return load_map(map_path), load_cloud(cloud_path), None
     if map_path is not None or cloud_path is not None:
         raise InvalidInputError("--bag replaces --map and --cloud; give one or the other")
@@ -133,6 +140,16 @@ def plan_command(
     tf_tolerance: float = typer.Option(0.5, "--tf-tolerance", help="With --bag: how far (s) a transform may be from the cloud's stamp."),
 ) -> None:
     """Generate collision-free stand points around an object (Algorithm 1) and rank them."""
+    import numpy as np
+
+    from base_placement.core import validate
+    from base_placement.core.params import MAX_LENGTH
+    from base_placement.core.planner import plan_placements
+    from base_placement.core.pose import Pose2D
+    from base_placement.io import validate as files
+    from base_placement.io.config import params_with_overrides
+    from base_placement.io.validate import FIGURE_SUFFIXES
+
     params = params_with_overrides(config, {
         "robot_radius": robot_radius, "robot_height": robot_height, "d_min": d_min,
         "d_max": d_max, "k_obs": k_obs, "angle_step": angle_step,

@@ -6,24 +6,25 @@ import time
 from pathlib import Path
 
 import typer
-from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
-from rich.table import Table
 
 from base_placement.cli.options import JSON_OPTION
 from base_placement.cli.output import err, out, print_json
-from base_placement.core.reachability import KINDS, robot_names
-from base_placement.io.validate import FIGURE_SUFFIXES, output_file
 
 
 def reach_command(
-    robot: str = typer.Option("hsr", "--robot", help=f"Robot profile ({', '.join(robot_names())})."),
+    robot: str = typer.Option("hsr", "--robot", help="Robot profile (the shipped ones: hsr)."),
     out_path: Path = typer.Option(..., "--out", help="The model file to write (.npz)."),
     figure: Path = typer.Option(None, "--figure", help="Also draw the model (.png, .pdf, .svg)."),
     as_json: bool = JSON_OPTION,
 ) -> None:
     """Compute where the base can stand to grasp (top or side) with the pickup's own static check,
     over surface height, object height, gap to the surface edge and base distance."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+    from rich.table import Table
+
     from base_placement.core.errors import InvalidParameterError
+    from base_placement.core.reachability import KINDS, robot_names
+    from base_placement.io.validate import FIGURE_SUFFIXES, output_file
 
     if robot not in robot_names():
         raise InvalidParameterError(f"--robot must be one of {', '.join(robot_names())}, got {robot!r}")

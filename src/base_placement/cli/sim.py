@@ -32,7 +32,7 @@ from base_placement.cli.output import (
     styled,
 )
 from base_placement.cli.usage import flag_names
-from base_placement.sim.scene import MAX_JITTER
+from base_placement.sim.limits import MAX_JITTER
 
 #: Words the simulation's messages use for the options of demo and sim experiment.
 SIM_FLAGS = {"cell": "--cell", "cx": "--cell", "cy": "--cell", "approach": "--approach",

@@ -61,8 +61,13 @@ def _harden_param(param: Any) -> None:
         return
     original = param.process_value
     seed = _is_seed(param)
+    # Typer coerces every value but a bool through pydantic (about 0.2 s to import); an unset
+    # --help arrives as None, which would import it for nothing on every `COMMAND --help`
+    unset_flag = bool(getattr(param, "is_flag", False)) and not getattr(param, "expose_value", True)
 
     def process_value(self: Any, ctx: Any, value: Any) -> Any:
+        if value is None and unset_flag:  # an unset --help: a bool, so Typer skips its coercion
+            value = False
         value = original(ctx, value)
         problem = _problem(value, seed)
         if problem:
@@ -73,10 +78,24 @@ def _harden_param(param: Any) -> None:
     param._base_placement_hardened = True
 
 
+def _harden_help(command: Any) -> None:
+    """Harden the ``--help`` option too: Click makes it on first use, outside ``params``."""
+    original = command.get_help_option
+
+    def get_help_option(self: Any, ctx: Any) -> Any:
+        option = original(ctx)
+        if option is not None:
+            _harden_param(option)
+        return option
+
+    command.get_help_option = types.MethodType(get_help_option, command)
+
+
 def harden(command: Any) -> Any:
     """Add the checks above to every parameter of ``command`` and its subcommands, in place."""
     for param in command.params:
         _harden_param(param)
+    _harden_help(command)
     for sub in (getattr(command, "commands", None) or {}).values():
         harden(sub)
     return command

@@ -14,9 +14,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-from scipy import ndimage
-from scipy.spatial import cKDTree
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
 
 from base_placement.core.errors import MapError
 
@@ -113,6 +116,8 @@ class OccupancyGrid:
     def _blocked_tree(self, unknown_is_free: bool) -> cKDTree | None:
         key = ("tree", bool(unknown_is_free))
         if key not in self._cache:
+            from scipy.spatial import cKDTree  # imported on first use (issue 18: a quick CLI)
+
             rows, cols = np.nonzero(self.blocked(unknown_is_free))
             centres = self.cell_to_world(np.stack([rows, cols], axis=1))
             self._cache[key] = cKDTree(centres) if len(centres) else None
@@ -153,6 +158,8 @@ class OccupancyGrid:
         rows, cols = np.nonzero(self.blocked(unknown_is_free)[r0:r1, c0:c1])
         free = inside.copy()
         if len(rows):
+            from scipy.spatial import cKDTree
+
             centres = self.cell_to_world(np.stack([rows + r0, cols + c0], axis=1))
             dist, _ = cKDTree(centres).query(xy[inside])
             free[inside] = dist > radius
@@ -175,6 +182,8 @@ class OccupancyGrid:
         This is the grid inflated by ``radius`` (what a navigation planner searches), computed with
         one Euclidean distance transform; it agrees with :meth:`discs_free` at cell centres.
         """
+        from scipy import ndimage
+
         blocked = self.blocked(unknown_is_free)
         if blocked.any():
             dist = ndimage.distance_transform_edt(~blocked) * self.resolution

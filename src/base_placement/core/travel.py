@@ -16,9 +16,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from base_placement.core.grid import OccupancyGrid
 from base_placement.core.pose import Pose2D
@@ -82,6 +79,10 @@ def distance_field(grid: OccupancyGrid, start_xy: np.ndarray, robot_radius: floa
                    unknown_is_free: bool = False) -> DistanceField:
     """Shortest 8-connected path lengths (m) from ``start_xy`` over the grid inflated by
     ``robot_radius``, to every cell, in one Dijkstra pass."""
+    from scipy import ndimage  # here, not at the top: commands that never rank by travel skip it
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
     free = grid.free_cells(robot_radius, unknown_is_free)
     h, w = free.shape
     start = np.asarray(start_xy, float).reshape(2)

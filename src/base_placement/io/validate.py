@@ -13,9 +13,8 @@ from __future__ import annotations
 
 import os
 import re
+from functools import lru_cache
 from pathlib import Path
-
-import yaml
 
 from base_placement.core.errors import FileFormatError
 
@@ -64,9 +63,11 @@ def read_text(path: str | Path, what: str, *, max_bytes: int = MAX_TEXT_BYTES) -
 
 def load_yaml_mapping(path: str | Path, what: str, *, empty_ok: bool = False) -> dict:
     """Parse a file holding a YAML mapping with text keys (``{}`` for an empty file if allowed)."""
+    import yaml  # here: commands that read no YAML skip it
+
     text = read_text(path, what)
     try:
-        value = yaml.load(text, Loader=_Loader)  # noqa: S506 - _Loader is a SafeLoader
+        value = yaml.load(text, Loader=_loader())  # noqa: S506 - a SafeLoader
     except yaml.YAMLError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise FileFormatError(f"{what} {path} is not valid YAML: {first}") from None
@@ -148,12 +149,18 @@ def _looks_binary(data: bytes) -> bool:
     return b"\x00" in head or head.startswith((b"P5", b"P2", b"\x89PNG", b"BM", b"GIF8"))
 
 
-class _Loader(yaml.SafeLoader):
-    """A SafeLoader that also reads YAML 1.2 floats without a dot (``5e-1``, ``1E3``)."""
+@lru_cache(maxsize=1)
+def _loader() -> type:
+    """A SafeLoader that also reads YAML 1.2 floats without a dot (``5e-1``, ``1E3``); made on
+    first use, so that commands reading no YAML do not import PyYAML."""
+    import yaml
 
+    class Loader(yaml.SafeLoader):
+        pass
 
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
-)
+    Loader.add_implicit_resolver(
+        "tag:yaml.org,2002:float",
+        re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+        list("-+0123456789"),
+    )
+    return Loader

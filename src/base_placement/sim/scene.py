@@ -26,6 +26,7 @@ import numpy as np
 
 from base_placement.core.errors import InvalidParameterError
 from base_placement.core.pose import Pose2D
+from base_placement.sim.limits import CHAIR_SLOTS, MAX_CLUTTER, MAX_JITTER  # noqa: F401 - re-exported
 
 #: The paper's fixed baseline goal: by the short edge y = -0.9 (row cy = 0 side), facing the table
 #: (+y), base centre 0.45 m from that edge. The arm's plane sits 0.078 m to the robot's left
@@ -38,10 +39,6 @@ BASELINE_OFFSET = (0.078, 0.45)
 OBJECT_KINDS = ("box", "cylinder", "can")
 #: The paper's 3 x 4 grid cells (cx across the table 0..2, cy along it 0..3), row by row.
 CELLS = tuple((cx, cy) for cy in range(4) for cx in range(3))
-#: The largest seeded offset (m) of the target within its 20 cm cell: it stays inside the cell.
-MAX_JITTER = 0.075
-#: The most seeded clutter items :func:`default_scene` places on the table.
-MAX_CLUTTER = 8
 CLUTTER_KINDS = ("box", "cylinder")
 
 #: Default (size (x, y, z) full extents in metres, mass in kg, rgba) per object kind. For round
@@ -50,16 +47,6 @@ OBJECT_DEFAULTS: dict[str, tuple[tuple[float, float, float], float, tuple[float,
     "box": ((0.05, 0.05, 0.10), 0.10, (0.85, 0.15, 0.15, 1.0)),
     "cylinder": ((0.06, 0.06, 0.12), 0.12, (0.15, 0.35, 0.85, 1.0)),
     "can": ((0.066, 0.066, 0.122), 0.20, (0.75, 0.75, 0.78, 1.0)),
-}
-
-#: Chair slots around the table: name -> (x, y, yaw the seated person faces). None blocks the
-#: baseline goal at the short edge y = -0.9.
-CHAIR_SLOTS: dict[str, tuple[float, float, float]] = {
-    "west_south": (-0.62, -0.45, 0.0),
-    "west_north": (-0.62, 0.45, 0.0),
-    "east_south": (0.62, -0.45, math.pi),
-    "east_north": (0.62, 0.45, math.pi),
-    "north": (0.0, 1.12, -math.pi / 2.0),
 }
 
 _NAME_RE = re.compile(r"^[A-Za-z0-9_]+$")

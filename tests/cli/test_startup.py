@@ -1,0 +1,67 @@
+"""A quick CLI (issue 18): which modules a command imports, checked in a fresh interpreter.
+
+Not a timing test (``tests/cli/measure_startup.py`` measures the times): each command runs in a
+new process that reports the modules loaded when it ends. ``--help`` loads none of the heavy
+libraries, nor NumPy; ``plan`` on the bundled example loads none of those the planner does not use.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLE = ROOT / "examples" / "dining_room"
+#: What the CLI must not import for nothing: the simulator, the viewers, perception, gestures,
+#: ROS, Ray, and the big scientific stacks.
+HEAVY = ("scipy.ndimage", "scipy.spatial", "scipy.sparse", "matplotlib", "mujoco", "open3d",
+         "mediapipe", "ray", "rosbags", "skimage", "sklearn", "cv2", "foxglove", "mcap")
+#: ... and, for --help, nothing beyond Typer and Rich (Typer's pydantic coercion included).
+HELP_EXTRA = ("numpy", "scipy", "PIL", "yaml", "pydantic")
+
+REPORT = """
+import json, sys
+from base_placement.cli.main import main
+try:
+    code = main(sys.argv[1:])
+except SystemExit as exc:
+    code = exc.code
+sys.stdout.flush()
+sys.stderr.write("MODULES " + json.dumps({"code": code, "modules": sorted(sys.modules)}) + "\\n")
+"""
+
+
+def loaded(*argv: str) -> tuple[int, set[str]]:
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.run([sys.executable, "-c", REPORT, *argv], capture_output=True, text=True,
+                          env=env, cwd=ROOT, timeout=120)
+    line = next(x for x in proc.stderr.splitlines() if x.startswith("MODULES "))
+    doc = json.loads(line[len("MODULES "):])
+    return doc["code"], set(doc["modules"])
+
+
+def imported(modules: set[str], names: tuple[str, ...]) -> list[str]:
+    return [n for n in names if n in modules or any(m.startswith(n + ".") for m in modules)]
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["plan", "--help"], ["sim", "experiment", "--help"],
+                                  ["demo", "--help"], ["gesture", "--help"], ["detect", "--help"]])
+def test_help_imports_no_heavy_module(argv):
+    code, modules = loaded(*argv)
+    assert code in (0, None)
+    assert imported(modules, HEAVY + HELP_EXTRA) == [], f"{' '.join(argv)} imported them"
+
+
+def test_plan_imports_only_what_it_uses():
+    code, modules = loaded("plan", "--map", str(EXAMPLE / "map.yaml"), "--cloud", str(EXAMPLE / "cloud.ply"),
+                           "--object", "0.2", "-0.2", "0.79", "--object-size", "0.05", "0.1",
+                           "--robot-pose", "1.5", "-2.0", "2.0")
+    assert code in (0, None)
+    assert "base_placement.core.planner" in modules  # it did plan
+    uses = ("scipy.spatial", "scipy.sparse")  # the map's KD-tree (SciPy's spatial loads sparse)
+    assert imported(modules, tuple(h for h in HEAVY if h not in uses)) == []
