@@ -23,7 +23,7 @@ APT_PACKAGES := libegl1 libopengl0 libgl1-mesa-dri libglx-mesa0 libusb-1.0-0 lib
 ROS2_PREFIX := $(VENV)/ros2
 OUT ?= out
 
-.PHONY: setup ros2 demo test test-ros bench experiment plan-example fuzz clean
+.PHONY: setup ros2 demo test test-ros bench experiment plan-example fuzz clean dist
 
 setup: $(STAMP) ros2
 
@@ -86,7 +86,11 @@ plan-example: setup
 		--object 0.2 -0.2 0.79 --object-size 0.05 0.1 --robot-pose 1.5 -2.0 2.0 --figure $(OUT)/example/plan.png
 
 clean:
-	rm -rf $(OUT) .pytest_cache
+	rm -rf $(OUT) .pytest_cache dist build
+
+## The sdist and the wheel (offline: this venv's setuptools, no build isolation), in dist/.
+dist: setup
+	$(BIN)/python -m build --no-isolation --outdir dist .
 
 ## Many more fuzz examples than the normal suite (BASE_PLACEMENT_FUZZ times as many per test).
 FUZZ_SCALE ?= 50

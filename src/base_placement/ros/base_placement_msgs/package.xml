@@ -6,7 +6,7 @@
     planning (Algorithm 1), the pick with fallback (Algorithm 2) and the pickup action a robot
     integrator implements.</description>
   <maintainer email="base-placement@example.org">base-placement</maintainer>
-  <license>TODO: the project has not chosen a license yet</license>
+  <license>Apache-2.0</license>
   <buildtool_depend>catkin</buildtool_depend>
   <build_depend>message_generation</build_depend>
   <depend>actionlib_msgs</depend>
