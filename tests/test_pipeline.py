@@ -79,17 +79,50 @@ def test_closed_loop_picks_what_the_look_from_the_stand_point_measured():
     assert np.hypot(*(position[:2] - np.array(OBJECT.centre[:2]))) < 0.02
 
 
-def test_closed_loop_refuses_a_stand_point_out_of_the_reach_band():
-    from base_placement.core.params import PlannerParams
+class CheckingRobot(FakeRobot):
+    """A robot with a grasp check that refuses the first stand point it is asked about, and a
+    pickup that finds no clear grasp from the second."""
 
-    robot = FakeRobot()
-    far = PlannerParams()
+    def __init__(self):
+        super().__init__()
+        self.checks = []
+
+    def grasp_check(self, position, size):
+        self.checks.append(self.pose)
+        return "too far" if len(self.checks) == 1 else None
+
+    def pickup(self, object_position, object_size=None):
+        super().pickup(object_position, object_size)
+        return Result(len(self.pickups) > 1, None if len(self.pickups) > 1 else "unreachable")
+
+
+@dataclass
+class Result:
+    ok: bool
+    reason: str | None
+
+    def __bool__(self):
+        return self.ok
+
+
+def test_closed_loop_moves_on_from_a_stand_point_no_longer_good():
+    robot = CheckingRobot()
+    goals = [Pose2D(OBJECT.centre[0], OBJECT.centre[1] - d, np.pi / 2) for d in (0.55, 0.6, 0.65)]
     result = run_pipeline(FakeCamera(room() + [OBJECT]), robot, _grid(),
-                          select=nearest_to(OBJECT.centre, 0.1),
-                          goals=lambda plan: [Pose2D(OBJECT.centre[0] + 1.2, OBJECT.centre[1], np.pi)],
-                          params=far)
-    assert result.outcome.failure_reason == "unreachable" and robot.pickups == []
-    assert "reach band" in result.outcome.attempts[0].sighting.detail
+                          select=nearest_to(OBJECT.centre, 0.1), goals=lambda plan: goals)
+    # the first refused by the grasp check, the second by the pickup itself (no arm motion),
+    # the third picked: three looks, two pickups
+    assert result.outcome.success and len(result.outcome.attempts) == 3
+    first, second, third = result.outcome.attempts
+    assert first.sighting.reason == "unreachable" and "too far" in first.sighting.detail
+    assert first.pickup_result is None and second.pickup_result.reason == "unreachable"
+    assert [look.verdict for look in result.looks] == ["unreachable", "ok", "ok"]
+    assert len(robot.pickups) == 2
+    # the paper's open loop stops after the pickup's refusal
+    robot = CheckingRobot()
+    result = run_pipeline(FakeCamera(room() + [OBJECT]), robot, _grid(), closed_loop=False,
+                          select=nearest_to(OBJECT.centre, 0.1), goals=lambda plan: goals)
+    assert result.outcome.failure_reason == "unreachable" and len(result.outcome.attempts) == 1
 
 
 def test_no_object_near_the_cell_is_a_failed_pick_not_a_crash():

@@ -16,7 +16,7 @@ The loop is closed at the stand point (``closed_loop=True``, the default): after
 the robot looks at the target again and the pickup gets the re-measured position and size
 (:mod:`base_placement.reobserve`; a target not found again fails the attempt as
 ``object_lost``, a stand point no longer good for it as ``unreachable``, and Algorithm 2 moves
-on). ``closed_loop=False`` is the paper's pipeline: the pickup gets what was measured before
+on to the next stand point after either). ``closed_loop=False`` is the paper's pipeline: the pickup gets what was measured before
 the drive. Map frame, metres.
 """
 
@@ -40,7 +40,7 @@ from base_placement.core.ranking import motion_cost
 from base_placement.core.regions import influence_radius
 from base_placement.perception import DetectedObject, DetectionParams, Detections, detect_objects
 from base_placement.core.cloud import remove_sparse_points
-from base_placement.reobserve import LookRecord, StandPointLook
+from base_placement.reobserve import MOVE_ON, LookRecord, StandPointLook
 
 PERCEPTION_MODES = ("detect", "truth")
 Perception = Literal["detect", "truth"]
@@ -70,8 +70,8 @@ class PickRobot(Protocol):
 
     For the look from the stand point it may also offer ``look_at(point)`` (aim the head at a
     map point) and ``grasp_check(position, size)`` (why no grasp is clear from where it
-    stands, None if one is); without them the look captures as the head points and checks the
-    planner's reach band (:mod:`base_placement.reobserve`).
+    stands, None if one is); without them the look captures as the head points and leaves the
+    verdict to the pickup (:mod:`base_placement.reobserve`).
     """
 
     def current_pose(self) -> Pose2D: ...
@@ -231,8 +231,10 @@ def run_pipeline(
         if tuple(checks) != REASONS:
             plan = plan.with_checks(tuple(checks))
     chosen = list(goals(plan)) if goals is not None else plan.candidates
-    look = (StandPointLook(camera, robot, target, Target.from_detection, params=params,
-                           detection=detection, stage=stage) if closed_loop else None)
+    look = (StandPointLook(camera, robot, target, Target.from_detection, detection=detection,
+                           stage=stage) if closed_loop else None)
+    if closed_loop:
+        retry_pickup_reasons = frozenset(retry_pickup_reasons) | MOVE_ON
     size = (lambda: look.target.size) if look is not None else (lambda: target.size)
     with stage("execute"):
         outcome = pick_with_fallback(chosen, target.position, _SizedPickup(robot, size),

@@ -12,11 +12,13 @@ so an object measured once, from the start pose, is off by as much in the robot'
 3. not found: one more capture with the head re-aimed (at a point ``reaim_beyond`` metres
    beyond the expected centre, away from the robot: more of the supporting surface in view)
    and a bound ``reaim_factor`` times wider; still not found: ``object_lost``;
-4. found: the re-measured position and size replace the old ones (the pickup gets them), and
-   the stand point is checked for the new position: the robot's own grasp check if it has one
-   (``grasp_check(position, size) -> why not | None``, the pickup's static check), else the
-   planner's reach band (distance from the base to the object). A stand point that is no longer
-   good fails the attempt with ``unreachable`` and Algorithm 2 moves on to the next one.
+4. found: the re-measured position and size replace the old ones (the pickup gets them). A
+   stand point no longer good for the new position must not be grasped from: a robot may offer
+   a grasp check (``grasp_check(position, size) -> why not | None``) that the look asks, and a
+   refusal fails the attempt with ``unreachable``; a pickup that checks its grasp itself before
+   it moves (the simulated one: its static check, then its base slack) fails with
+   ``unreachable`` without moving the arm. Either way, in the closed loop Algorithm 2 then moves
+   on to the next stand point, ranked from the re-measured position (:data:`MOVE_ON`).
 
 Everything is measured through the robot's camera in the robot's believed map frame (as the
 frame's ``T_map_camera`` says); nothing the simulator knows is used. Map frame, metres, radians.
@@ -35,7 +37,6 @@ import numpy as np
 from base_placement.core.camera import PinholeCamera
 from base_placement.core.errors import PerceptionError
 from base_placement.core.executor import Sighting
-from base_placement.core.params import PlannerParams
 from base_placement.core.pose import Pose2D, wrap_angle
 from base_placement.perception import DetectedObject, DetectionParams, detect_objects, localize_in_bbox
 
@@ -46,6 +47,9 @@ if TYPE_CHECKING:
 OBJECT_LOST = "object_lost"
 #: Failure reason of an attempt whose stand point is no good for the re-measured object.
 STAND_POINT_BAD = "unreachable"
+#: Pickup failures after which the closed loop goes on to the next stand point: no clear grasp
+#: from here for the re-measured object (the arm never moved).
+MOVE_ON = frozenset({STAND_POINT_BAD})
 
 
 @dataclass(frozen=True)
@@ -65,7 +69,7 @@ class LookParams:
     reaim_beyond: float = 0.15
     reaim_factor: float = 1.5
     bbox_margin: float = 0.03
-    window: float = 0.25
+    window: float = 0.15
 
 
 @dataclass(frozen=True)
@@ -100,19 +104,6 @@ def _no_stage(name: str) -> Iterator[None]:
     yield
 
 
-def reach_band(params: PlannerParams, target: Target) -> tuple[float, float]:
-    """Distances (m, base centre to object) at which the planner's strategy expects a grasp:
-    ``d_min..d_max`` for the paper's strategy, the reachability model's band for ``reach``."""
-    if params.strategy == "reach":
-        from base_placement.core.reachability import shipped_map
-
-        support = float(target.position[2]) - target.size[2] / 2.0
-        band = shipped_map().distance_range(support, float(target.size[2]))
-        if band is not None:
-            return band
-    return (params.d_min, params.d_max)
-
-
 def bearing_change(base: Pose2D, a: np.ndarray, b: np.ndarray) -> float:
     """Change (rad) of the bearing from ``base`` to ``b`` against the bearing to ``a``."""
     ta = math.atan2(a[1] - base.y, a[0] - base.x)
@@ -132,11 +123,11 @@ class StandPointLook:
     """
 
     def __init__(self, camera: Any, robot: Any, target: Target,
-                 as_target: Callable[[DetectedObject], Target], *, params: PlannerParams,
+                 as_target: Callable[[DetectedObject], Target], *,
                  detection: DetectionParams | None = None, look: LookParams | None = None,
                  stage: Callable[[str], AbstractContextManager] = _no_stage) -> None:
         self.camera, self.robot, self.target, self.as_target = camera, robot, target, as_target
-        self.params, self.detection = params, detection
+        self.detection = detection
         self.look = look or LookParams()
         self.stage = stage
         self.records: list[LookRecord] = []
@@ -229,15 +220,9 @@ class StandPointLook:
         return (int(max(u0, 0)), int(max(v0, 0)), int(min(u1, w - 1)), int(min(v1, h - 1)))
 
     def _stand_problem(self, base: Pose2D, target: Target) -> str | None:
-        """Why the stand point is no good for ``target`` (None if it is)."""
+        """Why the stand point is no good for ``target``, if the robot can tell (None if it is)."""
         check = getattr(self.robot, "grasp_check", None)
-        if check is not None:
-            return check(target.position, target.size)
-        lo, hi = reach_band(self.params, target)
-        d = float(np.hypot(*(target.position[:2] - np.array([base.x, base.y]))))
-        if not lo <= d <= hi:
-            return f"the object is {d:.3f} m from the base, outside the reach band {lo:.2f}-{hi:.2f} m"
-        return None
+        return None if check is None else check(target.position, target.size)
 
 
 def _horizontal(a: Sequence[float], b: Sequence[float]) -> float:

@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 
 from base_placement.core.executor import pick_with_fallback
-from base_placement.core.params import PlannerParams
 from base_placement.core.pose import Pose2D
 from base_placement.pipeline import Target
 from base_placement.reobserve import OBJECT_LOST, StandPointLook
@@ -47,7 +46,7 @@ def _take_away(world, name: str = "target") -> None:
 
 
 def _look(robot, truth) -> StandPointLook:
-    return StandPointLook(robot, robot, truth, Target.from_detection, params=PlannerParams())
+    return StandPointLook(robot, robot, truth, Target.from_detection)
 
 
 def _in_believed_frame(robot: SimRobot, p: np.ndarray) -> np.ndarray:

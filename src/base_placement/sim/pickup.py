@@ -312,16 +312,13 @@ def static_grasp(
     params: PickupParams | None = None,
     grasp: Literal["auto", "top", "side"] = "auto",
     spec: hsr.HSRSpec | None = None,
-    slack: bool = False,
 ) -> tuple[GraspPlan | None, str]:
     """The pickup's static feasibility check alone: from where the base stands now, would
     :func:`pickup` find a clear grasp? Nothing is simulated; ``world.data`` is not changed.
 
     The same rules as :func:`pickup` up to its first plan: the turn in place (at most
-    ``max_turn_rad``), then :func:`plan_grasp` from the turned pose with the collision check,
-    and with ``slack`` (and ``params.base_slack_m`` > 0) the base slack's places after it as the
-    pickup tries them. Returns ``(plan, "")`` for the grasp the pickup would choose, or
-    ``(None, why)``.
+    ``max_turn_rad``), then :func:`plan_grasp` from the turned pose with the collision check.
+    Returns ``(plan, "")`` for the grasp the pickup would choose, or ``(None, why)``.
     """
     params = params or PickupParams()
     ctx, target, size = _prepare(world, object_position, object_size, params, grasp, spec, np.zeros(5), None)
@@ -339,12 +336,7 @@ def static_grasp(
     try:
         return plan_grasp(ctx, Pose2D(start.x, start.y, yaw), target, size, kinds, True), ""
     except _Abort as abort:
-        if not (slack and params.base_slack_m > 0):
-            return None, abort.detail
-        try:
-            return _plan_with_slack(ctx, start, target, size, kinds, True, abort)[0], ""
-        except _Abort as stuck:
-            return None, stuck.detail
+        return None, abort.detail
 
 
 def _validated_position(position: np.ndarray) -> np.ndarray:

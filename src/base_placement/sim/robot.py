@@ -207,23 +207,6 @@ class SimRobot:
                                      {"object_position": p.tolist()}, result))
         return result
 
-    def grasp_check(self, object_position: np.ndarray, object_size=None) -> str | None:
-        """Why the pickup would find no clear grasp for the object at ``object_position`` (3,)
-        (believed map frame) of ``object_size`` (w, d, h) m from where the base stands, or None
-        if it would: the pickup's own static check (turn in place, then its base slack), on
-        the robot's own model of itself and the scene, as the pickup plans. Nothing moves."""
-        from base_placement.sim.pickup import static_grasp
-
-        p = np.asarray(object_position, dtype=float).reshape(-1)
-        if p.shape != (3,) or not np.all(np.isfinite(p)):
-            raise InvalidParameterError(f"object_position must be 3 finite numbers, got {object_position!r}")
-        p_true = (self.believed_to_true() @ np.append(p, 1.0))[:3]
-        options = {k: v for k, v in self.pickup_kwargs.items() if k in ("object_size", "params", "grasp", "spec")}
-        if object_size is not None:
-            options["object_size"] = object_size
-        plan, why = static_grasp(self.world, p_true, slack=True, **options)
-        return None if plan is not None else why
-
     def capture(self, camera: str = sim_camera.HEAD_CAMERA) -> sim_camera.Capture:
         """An RGB-D frame from the head camera; ``T_map_camera`` in the believed map frame."""
         rng = np.random.default_rng([self.seed, CAPTURE_STREAM, self._captures])
