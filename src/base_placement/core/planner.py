@@ -295,6 +295,7 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
     body_counts, _ = _count_region_points(points, pos, width, height, own_r, cos_a, sin_a, dists, params,
                                           corridor=False, columns=columns)
     checks = reach_checks(points, pos, height, own_r, params, model, cos_a, sin_a, dists, columns)
+    arm_blocked = checks.arm_blocked(params.k_obs)
     directions = []
     for i, angle in enumerate(angles):
         tries = []
@@ -302,7 +303,7 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
             m = float(checks.margin[i, k])
             feasible = m > 0
             failed = (not map_ok[i, k], body_counts[i, k] > params.k_obs, not feasible,
-                      feasible and checks.arm_points[i, k] > params.k_obs)
+                      feasible and bool(arm_blocked[i, k]))
             tries.append(PlacementTry(
                 float(xs[i, k]), float(ys[i, k]), float(d),
                 tuple(name for name, bad in zip(REACH_REASONS, failed) if bad),

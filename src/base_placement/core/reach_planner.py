@@ -1,12 +1,16 @@
 """The ``reach`` placement strategy's own checks: reach margin from the robot's model and the
-arm's swept volume along the approach (:func:`reach_checks`).
+arm's swept volume through the whole pickup (:func:`reach_checks`).
 
 :func:`~base_placement.core.planner.plan_placements` with ``strategy="reach"`` tries, along every
 direction of Algorithm 1, the distances :func:`reach_distances` (every ``reach_step`` metres over
 the band the model marks feasible for the object's heights) with the same map and body checks as
 the paper; instead of the paper's arm corridor it asks the model for the grasp the pickup would
-choose there (reason ``reach`` if none) and counts cloud points in that grasp's swept volume
-(reason ``arm``). Every try is evaluated; up to ``reach_keep`` accepted tries per direction with
+choose there (reason ``reach`` if none) and counts cloud points in the volume the arm sweeps for
+that grasp, from the stowed pose through approach, lift and retract (reason ``arm``). The camera
+sees only the tops of things, so for the stowed hand (where it rests as the base parks) a point
+up to :data:`SURFACE_DEPTH` above it counts, and the supporting surface (never an obstacle point)
+is taken as a slab that deep: the hand under it, where the model does not know the surface
+(nearer the base than the measured edge: a wing, a corner), is ``arm`` too. Every try is evaluated; up to ``reach_keep`` accepted tries per direction with
 the largest margins become candidates, each posed at the yaw that puts the arm plane through the
 object (no turn left for the pickup).
 
@@ -31,9 +35,12 @@ from base_placement.core.reachability import ReachabilityMap
 from base_placement.core.swept import (
     SweptBoxes,
     approach_boxes,
+    lift_retract_boxes,
     obstacle_mask,
     points_in_boxes,
+    stowed_hand_box,
     supporting_surface,
+    under_surface,
     voxel_centroids,
 )
 
@@ -45,6 +52,9 @@ SURFACE_CELL = 0.02
 #: obstacles and the swept-volume test then work on the cubes' centroids, and a cube counts with
 #: all its points when its centroid lies in the volume (a dense cloud shrinks ~10x).
 VOXEL = 0.02
+#: The supporting surface is taken this deep (m) below its top where the stowed hand might meet
+#: it (the camera sees only its upper face): a table top and its apron.
+SURFACE_DEPTH = 0.05
 
 
 @dataclass(frozen=True)
@@ -55,9 +65,10 @@ class ReachChecks:
     grasp is feasible (:meth:`~base_placement.core.reachability.ReachabilityMap.robust_margin`;
     <= 0: the model rules the try out);
     ``top`` True where that grasp is a top grasp; ``pitch`` (rad) and ``branch`` (0/1) of it;
-    ``arm_points`` cloud points in its swept volume (0 where there is no grasp); ``yaw`` the
-    stand point's heading (rad, map: the arm plane through the object); ``edge`` (directions,)
-    the measured surface edge (m from the object along the direction).
+    ``arm_points`` cloud points in its swept volume (0 where there is no grasp); ``stow_blocked``
+    True where the stowed hand meets the supporting surface; ``yaw`` the stand point's heading
+    (rad, map: the arm plane through the object); ``edge`` (directions,) the measured surface
+    edge (m from the object along the direction).
     """
 
     margin: np.ndarray
@@ -67,6 +78,13 @@ class ReachChecks:
     arm_points: np.ndarray
     yaw: np.ndarray
     edge: np.ndarray
+    stow_blocked: np.ndarray | None = None
+
+    def arm_blocked(self, k_obs: int) -> np.ndarray:
+        """Where the swept volume rules a feasible try out: more than ``k_obs`` points in it, or
+        the stowed hand under the surface."""
+        blocked = self.arm_points > k_obs
+        return blocked if self.stow_blocked is None else blocked | self.stow_blocked
 
 
 def reach_distances(model: ReachabilityMap, support: float, object_height: float,
@@ -118,10 +136,17 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
     pitch, branch = _grasp_shape(model, support, object_height, gap, dists, top)
 
     arm_points = np.zeros((n_dir, n_try), dtype=np.int64)
+    stow_blocked = np.zeros((n_dir, n_try), dtype=bool)
     feasible = margin > 0
+    if feasible.any():
+        stowed = stowed_hand_box(arm, base[feasible], yaw[feasible])
+        rows = np.nonzero(feasible)[0]
+        towards = np.column_stack([cos_a[rows], sin_a[rows]])
+        stow_blocked[feasible] = under_surface(stowed, surface, support, SURFACE_DEPTH,
+                                               beyond=(pos[:2], towards, edge[rows]))
     if len(obstacles) and feasible.any():
-        boxes = approach_boxes(arm, base[feasible], pos, object_height, pitch[feasible],
-                               branch[feasible], top[feasible])
+        grasp = (arm, base[feasible], pos, object_height, pitch[feasible], branch[feasible], top[feasible])
+        boxes = _concat(approach_boxes(*grasp), lift_retract_boxes(*grasp), _raised(stowed, SURFACE_DEPTH))
         counts = np.zeros(int(feasible.sum()), dtype=np.int64)
         first = np.concatenate([[0], np.cumsum(feasible.sum(axis=1))])
         ox, oy = obstacles[:, 0] - pos[0], obstacles[:, 1] - pos[1]
@@ -134,7 +159,24 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
             counts[part] = points_in_boxes(obstacles[lane], SweptBoxes(
                 boxes.centre[part], boxes.axes[part], boxes.half[part]), weight[lane])
         arm_points[feasible] = counts
-    return ReachChecks(margin, top, pitch, branch, arm_points, yaw, edge)
+    return ReachChecks(margin, top, pitch, branch, arm_points, yaw, edge, stow_blocked)
+
+
+def _raised(boxes: SweptBoxes, depth: float) -> SweptBoxes:
+    """``boxes`` (third axis vertical) reaching ``depth`` metres higher: a point seen that little
+    above them is the top of something whose underside may reach down into them."""
+    centre = boxes.centre.copy()
+    half = boxes.half.copy()
+    centre[..., 2] += depth / 2.0
+    half[..., 2] += depth / 2.0
+    return SweptBoxes(centre, boxes.axes, half)
+
+
+def _concat(*parts: SweptBoxes) -> SweptBoxes:
+    """The boxes of ``parts`` (each (T, B_i, ...)) side by side: (T, sum B_i, ...)."""
+    return SweptBoxes(np.concatenate([p.centre for p in parts], axis=1),
+                      np.concatenate([p.axes for p in parts], axis=1),
+                      np.concatenate([p.half for p in parts], axis=1))
 
 
 def _grasp_shape(model: ReachabilityMap, support: float, object_height: float, gap: np.ndarray,

@@ -32,7 +32,7 @@ approach direction below horizontal (radians). Everything here is pure NumPy/Sci
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import MISSING, asdict, dataclass, fields
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -60,6 +60,11 @@ class ArmGeometry:
     Grasp rules (as in the pickup): top grasps put the site ``top_grasp_depth`` below the object's
     top but at least ``top_min_height`` above the surface; side grasps at ``side_grasp_height``
     of the object's height; the approach starts ``pregrasp_distance`` back along the pitch.
+    After the grasp the pickup lifts ``lift_distance`` straight up and retracts to a carry pose
+    (the arm as upright as the wrist's lower limit ``wrist_flex_min`` allows with the hand
+    keeping its pitch). The stowed arm is upright at the bottom of the lift with the hand rolled
+    across the arm plane towards the base centre (the HSR's "go" pose). Models written before
+    these last two fields existed load with their defaults (the HSR's).
     """
 
     flex_x: float
@@ -77,6 +82,8 @@ class ArmGeometry:
     top_min_height: float
     side_grasp_height: float
     max_turn: float
+    lift_distance: float = 0.10
+    wrist_flex_min: float = -1.92
 
     def grasp_height(self, kind: str, support: np.ndarray, object_height: np.ndarray) -> np.ndarray:
         """Height (m above the floor) of the grasp site for objects on ``support`` (arrays broadcast)."""
@@ -258,7 +265,8 @@ class ReachabilityMap:
                 raise FileFormatError(f"reachability model {path} has format {version}, expected {FORMAT_VERSION}")
             values = dict(zip((str(n) for n in data["arm_names"]), data["arm_values"].tolist()))
             values["lift_range"] = tuple(float(v) for v in data["lift_range"])
-            arm = ArmGeometry(**{f.name: values[f.name] for f in fields(ArmGeometry)})
+            arm = ArmGeometry(**{f.name: values[f.name] for f in fields(ArmGeometry)
+                                 if f.name in values or f.default is MISSING})
             return cls(robot, tuple(np.asarray(data[f"axis_{n}"], np.float64) for n in AXES),
                        {k: data[f"margin_{k}"] for k in KINDS}, {k: data[f"pitch_{k}"] for k in KINDS},
                        {k: data[f"branch_{k}"] for k in KINDS}, arm, float(width), source)

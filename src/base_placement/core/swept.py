@@ -1,18 +1,28 @@
-"""The volume the arm sweeps on its approach (pre-grasp to grasp), as oriented boxes, and the
-cloud points inside it.
+"""The volume the arm sweeps through the whole pickup, as oriented boxes, and the cloud points
+inside it.
 
 For a stand point, the arm plane passes through the object (base yaw ``bearing - asin(off / D)``,
 :meth:`~base_placement.core.reachability.ReachabilityMap.arm_plane_yaw`). In plane coordinates
 (``s`` forward from the base centre, ``z`` up; :mod:`base_placement.core.reachability`) the
-grasp site sits at the object (``s_o``, the pickup's grasp height) with pitch ``beta``; the
-approach moves the hand ``pregrasp_distance`` along its own axis, so the hand sweeps one box
-along that axis, from the wrist at pre-grasp to the fingertips at grasp (``2 hand_half_width``
-across the plane: the open fingers). The arm link runs from the shoulder (on the lift, at
-``s = flex_x``) to the wrist; it is taken at pre-grasp, half-way and at grasp, a box of
-``arm_radius`` half-thickness each. The pickup reaches the pre-grasp pose in whichever of its
-ways is clear; one is always to raise the lift to the top, swing and come down onto it, so the
-hand's footprint at pre-grasp, swept up to the top of the lift stroke, is the last box (a clear
-column there leaves the pickup a way in). Every box keeps :data:`CLEARANCE` to obstacles. Boxes are returned in ``map`` (metres):
+grasp site sits at the object (``s_o``, the pickup's grasp height) with pitch ``beta``.
+
+* **Approach** (:func:`approach_boxes`): the hand moves ``pregrasp_distance`` along its own
+  axis, so it sweeps one box along that axis, from the wrist at pre-grasp to the fingertips at
+  grasp (``2 hand_half_width`` across the plane: the open fingers). The arm link runs from the
+  shoulder (on the lift, at ``s = flex_x``) to the wrist; it is taken at pre-grasp, half-way and
+  at grasp, a box of ``arm_radius`` half-thickness each. The pickup reaches the pre-grasp pose
+  in whichever of its ways is clear; one is always to raise the lift to the top, swing and come
+  down onto it, so the hand's footprint at pre-grasp, swept up to the top of the lift stroke, is
+  the last box (a clear column there leaves the pickup a way in).
+* **Lift and retract** (:func:`lift_retract_boxes`): the hand half-way up and at the top of the
+  ``lift_distance`` lift, then the arm link and the hand half-way to and in the carry pose.
+* **Stow** (:func:`stowed_hand_box`): the stowed hand, across the arm plane at the top of the
+  upright arm (0.69 m up on the HSR, reaching past the base centre), where it rests while the
+  base parks. It can meet a table top the base has parked under: the camera sees only the top's
+  upper face, which is the supporting surface and so never an obstacle point, hence
+  :func:`under_surface` takes the surface as a slab of some depth below its top.
+
+Every box keeps :data:`CLEARANCE` to obstacles. Boxes are returned in ``map`` (metres):
 ``centre`` (..., B, 3), ``axes`` (..., B, 3, 3) whose rows are the box's unit axes and
 ``half`` (..., B, 3) the half extents along them.
 
@@ -37,6 +47,11 @@ from base_placement.core.reachability import ArmGeometry
 LINK_SAMPLES = (0.0, 0.5, 1.0)
 #: The hand's approach, the arm link at each sample, and the descent onto the pre-grasp pose.
 BOXES = 1 + len(LINK_SAMPLES) + 1
+#: After the grasp: the hand half-way up and at the top of the lift, then the arm link and the
+#: hand half-way to and in the carry pose.
+AFTER_BOXES = 2 + 2 * 2
+#: The pickup's carry pose keeps the wrist this far (rad) inside its lower limit.
+CARRY_WRIST_MARGIN = 0.05
 #: Every box is this much (m) larger than the part it stands for: the clearance the pickup's
 #: static check keeps between the robot and the world (``PickupParams.clearance_m``).
 CLEARANCE = 0.005
@@ -76,20 +91,25 @@ def _box(p0: np.ndarray, p1: np.ndarray, lateral: np.ndarray, half_w: float, hal
     return (p0 + p1) / 2.0, axes, half
 
 
-def approach_boxes(arm: ArmGeometry, base_xy: np.ndarray, object_position: np.ndarray,
-                   object_height: float, pitch: np.ndarray, branch: np.ndarray,
-                   kind: np.ndarray) -> SweptBoxes:
-    """Swept boxes of the approach for stand points ``base_xy`` (T, 2), map frame.
+@dataclass(frozen=True)
+class _ArmPlane:
+    """The arm plane of each stand point (T of them, map frame): forward unit ``f`` (T, 3),
+    ``lateral`` unit (T, 3) (left), the plane's origin on the floor (T, 3), the object's
+    forward distance ``s_obj`` (T,) and the grasp site's height ``z_site`` (T,)."""
 
-    ``object_position`` (3,) is the object's centre, ``object_height`` its height (m); ``pitch``
-    (T,) rad, ``branch`` (T,) 0/1 and ``kind`` (T,) bool, True for top grasps, per stand point.
-    Returns boxes of shape (T, :data:`BOXES`, ...).
-    """
-    base = np.asarray(base_xy, float).reshape(-1, 2)
-    obj = np.asarray(object_position, float)
-    beta = np.asarray(pitch, float).reshape(-1)
-    up_branch = np.asarray(branch).reshape(-1) == 1
-    top = np.asarray(kind, bool).reshape(-1)
+    f: np.ndarray
+    lateral: np.ndarray
+    origin: np.ndarray
+    s_obj: np.ndarray
+    z_site: np.ndarray
+
+    def at(self, s: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """Map points (T, 3) at plane coordinates ``s`` forward, ``z`` up (T,)."""
+        return self.origin + s[:, None] * self.f + z[:, None] * np.array([0.0, 0.0, 1.0])
+
+
+def _arm_plane(arm: ArmGeometry, base: np.ndarray, obj: np.ndarray, object_height: float,
+               top: np.ndarray) -> _ArmPlane:
     support = obj[2] - object_height / 2.0
     delta = obj[:2] - base
     dist = np.hypot(delta[:, 0], delta[:, 1])
@@ -100,11 +120,52 @@ def approach_boxes(arm: ArmGeometry, base_xy: np.ndarray, object_position: np.nd
     s_obj = np.sqrt(np.maximum(dist * dist - arm.offset_y ** 2, 0.0))
     z_site = np.where(top, arm.grasp_height("top", support, object_height),
                       arm.grasp_height("side", support, object_height))
+    return _ArmPlane(f, lateral, origin, s_obj, z_site)
+
+
+def _shoulder_z(arm: ArmGeometry, ws: np.ndarray, wz: np.ndarray, up_branch: np.ndarray) -> np.ndarray:
+    """Height of the shoulder (the flex axis, at ``s = flex_x``) for the wrist at (ws, wz)."""
+    k = np.clip((ws - arm.flex_x) / arm.arm_length, -1.0, 1.0)
+    rise = arm.arm_length * np.sqrt(1.0 - k * k)
+    return np.where(up_branch, wz + rise, wz - rise)
+
+
+def _column(plane: _ArmPlane, arm: ArmGeometry, ws, wz, ts, tz, climb) -> tuple[np.ndarray, ...]:
+    """The hand's footprint in the plane (wrist (ws, wz) to tip (ts, tz)) swept ``climb`` up."""
+    pad = arm.hand_half_thickness + CLEARANCE
+    s_lo, s_hi = np.minimum(ws, ts) - pad, np.maximum(ws, ts) + pad
+    z_lo, z_hi = np.minimum(wz, tz) - pad, np.maximum(wz, tz) + pad + climb
+    up = np.broadcast_to(np.array([0.0, 0.0, 1.0]), plane.f.shape)
+    return (plane.at((s_lo + s_hi) / 2.0, (z_lo + z_hi) / 2.0), np.stack([plane.f, plane.lateral, up], axis=-2),
+            np.stack([(s_hi - s_lo) / 2.0, np.full_like(s_lo, arm.hand_half_width + CLEARANCE),
+                      (z_hi - z_lo) / 2.0], axis=-1))
+
+
+def _stack(boxes: list[tuple[np.ndarray, ...]]) -> SweptBoxes:
+    return SweptBoxes(np.stack([b[0] for b in boxes], axis=1), np.stack([b[1] for b in boxes], axis=1),
+                      np.stack([b[2] for b in boxes], axis=1))
+
+
+def _inputs(base_xy, object_position, pitch, branch, kind):
+    base = np.asarray(base_xy, float).reshape(-1, 2)
+    return (base, np.asarray(object_position, float), np.asarray(pitch, float).reshape(-1),
+            np.asarray(branch).reshape(-1) == 1, np.asarray(kind, bool).reshape(-1))
+
+
+def approach_boxes(arm: ArmGeometry, base_xy: np.ndarray, object_position: np.ndarray,
+                   object_height: float, pitch: np.ndarray, branch: np.ndarray,
+                   kind: np.ndarray) -> SweptBoxes:
+    """Swept boxes of the approach for stand points ``base_xy`` (T, 2), map frame.
+
+    ``object_position`` (3,) is the object's centre, ``object_height`` its height (m); ``pitch``
+    (T,) rad, ``branch`` (T,) 0/1 and ``kind`` (T,) bool, True for top grasps, per stand point.
+    Returns boxes of shape (T, :data:`BOXES`, ...).
+    """
+    base, obj, beta, up_branch, top = _inputs(base_xy, object_position, pitch, branch, kind)
+    plane = _arm_plane(arm, base, obj, object_height, top)
+    s_obj, z_site, lateral = plane.s_obj, plane.z_site, plane.lateral
     # unit approach direction in the plane (ds, dz) and the hand axis, wrist -> tip
     ds, dz = np.cos(beta), -np.sin(beta)
-
-    def plane(s: np.ndarray, z: np.ndarray) -> np.ndarray:
-        return origin + s[:, None] * f + z[:, None] * np.array([0.0, 0.0, 1.0])
 
     def wrist(back: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Wrist (s, z) when the site is ``back`` metres back along the approach from the grasp."""
@@ -115,32 +176,113 @@ def approach_boxes(arm: ArmGeometry, base_xy: np.ndarray, object_position: np.nd
     ws_pre, wz_pre = wrist(p)
     tip_s = s_obj + arm.tip_beyond_site * ds
     tip_z = z_site + arm.tip_beyond_site * dz
-    boxes = [_box(plane(ws_pre, wz_pre), plane(tip_s, tip_z), lateral, arm.hand_half_width + CLEARANCE,
+    boxes = [_box(plane.at(ws_pre, wz_pre), plane.at(tip_s, tip_z), lateral, arm.hand_half_width + CLEARANCE,
                   arm.hand_half_thickness + CLEARANCE)]
     shoulder_pre = None
     for frac in LINK_SAMPLES:
         ws, wz = wrist((1.0 - frac) * p)
-        k = np.clip((ws - arm.flex_x) / arm.arm_length, -1.0, 1.0)
-        rise = arm.arm_length * np.sqrt(1.0 - k * k)
-        shoulder_z = np.where(up_branch, wz + rise, wz - rise)
+        shoulder_z = _shoulder_z(arm, ws, wz, up_branch)
         shoulder_pre = shoulder_z if shoulder_pre is None else shoulder_pre
-        shoulder = plane(np.full_like(ws, arm.flex_x), shoulder_z)
-        boxes.append(_box(shoulder, plane(ws, wz), lateral, arm.arm_radius + CLEARANCE,
-                          arm.arm_radius + CLEARANCE, pad=arm.arm_radius + CLEARANCE))
+        boxes.append(_box(plane.at(np.full_like(ws, arm.flex_x), shoulder_z), plane.at(ws, wz), lateral,
+                          arm.arm_radius + CLEARANCE, arm.arm_radius + CLEARANCE, pad=arm.arm_radius + CLEARANCE))
     # the way into the pre-grasp pose that is always open to the pickup: down from the top of
     # the lift stroke, the hand keeping its pre-grasp pose (its footprint, swept vertically)
     site_s, site_z = s_obj - p * ds, z_site - p * dz
     tip_pre_s, tip_pre_z = site_s + arm.tip_beyond_site * ds, site_z + arm.tip_beyond_site * dz
     climb = np.maximum(arm.lift_range[1] - (shoulder_pre - arm.lift_base_height), 0.0)
-    pad = arm.hand_half_thickness + CLEARANCE
-    s_lo, s_hi = np.minimum(ws_pre, tip_pre_s) - pad, np.maximum(ws_pre, tip_pre_s) + pad
-    z_lo, z_hi = np.minimum(wz_pre, tip_pre_z) - pad, np.maximum(wz_pre, tip_pre_z) + pad + climb
-    up = np.broadcast_to(np.array([0.0, 0.0, 1.0]), f.shape)
-    boxes.append((plane((s_lo + s_hi) / 2.0, (z_lo + z_hi) / 2.0), np.stack([f, lateral, up], axis=-2),
-                  np.stack([(s_hi - s_lo) / 2.0, np.full_like(s_lo, arm.hand_half_width + CLEARANCE),
-                            (z_hi - z_lo) / 2.0], axis=-1)))
-    return SweptBoxes(np.stack([b[0] for b in boxes], axis=1), np.stack([b[1] for b in boxes], axis=1),
-                      np.stack([b[2] for b in boxes], axis=1))
+    boxes.append(_column(plane, arm, ws_pre, wz_pre, tip_pre_s, tip_pre_z, climb))
+    return _stack(boxes)
+
+
+def carry_angle(arm: ArmGeometry, theta_up: np.ndarray, pitch: np.ndarray) -> np.ndarray:
+    """The arm's angle from upright (rad, forward positive) in the pickup's carry pose: as upright
+    as the wrist's lower limit allows with the hand keeping ``pitch``, never further out than
+    ``theta_up`` (the lifted pose's)."""
+    return np.minimum(theta_up, np.maximum(0.0, math.pi / 2 + pitch + arm.wrist_flex_min + CARRY_WRIST_MARGIN))
+
+
+def lift_retract_boxes(arm: ArmGeometry, base_xy: np.ndarray, object_position: np.ndarray,
+                       object_height: float, pitch: np.ndarray, branch: np.ndarray,
+                       kind: np.ndarray) -> SweptBoxes:
+    """Swept boxes of what follows the grasp, for stand points ``base_xy`` (T, 2), map frame
+    (arguments as :func:`approach_boxes`): the hand half-way up and at the top of the lift
+    (``lift_distance`` straight up; with the hand at the grasp, which the approach's box holds,
+    they cover the lift), then the arm link and the hand half-way to and in the carry pose (the
+    retract, :func:`carry_angle`). Returns boxes of shape (T, :data:`AFTER_BOXES`, ...).
+    """
+    base, obj, beta, up_branch, top = _inputs(base_xy, object_position, pitch, branch, kind)
+    plane = _arm_plane(arm, base, obj, object_height, top)
+    ds, dz = np.cos(beta), -np.sin(beta)
+    reach = arm.hand_length + arm.tip_beyond_site
+    ws, wz = plane.s_obj - arm.hand_length * ds, plane.z_site - arm.hand_length * dz
+    tip_s, tip_z = plane.s_obj + arm.tip_beyond_site * ds, plane.z_site + arm.tip_beyond_site * dz
+    boxes = [_box(plane.at(ws, wz + dh), plane.at(tip_s, tip_z + dh), plane.lateral,
+                  arm.hand_half_width + CLEARANCE, arm.hand_half_thickness + CLEARANCE)
+             for dh in (arm.lift_distance / 2.0, arm.lift_distance)]  # with the grasp's, the lift
+    wz_up = wz + arm.lift_distance
+    shoulder = _shoulder_z(arm, ws, wz_up, up_branch)
+    theta_up = np.arctan2(ws - arm.flex_x, wz_up - shoulder)
+    theta_c = carry_angle(arm, theta_up, beta)
+    for theta in ((theta_up + theta_c) / 2.0, theta_c):
+        w_s, w_z = arm.flex_x + arm.arm_length * np.sin(theta), shoulder + arm.arm_length * np.cos(theta)
+        wrist = plane.at(w_s, w_z)
+        boxes.append(_box(plane.at(np.full_like(w_s, arm.flex_x), shoulder), wrist, plane.lateral,
+                          arm.arm_radius + CLEARANCE, arm.arm_radius + CLEARANCE, pad=arm.arm_radius + CLEARANCE))
+        boxes.append(_box(wrist, plane.at(w_s + reach * ds, w_z + reach * dz), plane.lateral,
+                          arm.hand_half_width + CLEARANCE, arm.hand_half_thickness + CLEARANCE))
+    return _stack(boxes)
+
+
+def stowed_hand_box(arm: ArmGeometry, base_xy: np.ndarray, yaw: np.ndarray) -> SweptBoxes:
+    """The stowed hand of stand points ``base_xy`` (T, 2) at headings ``yaw`` (T,) (map frame),
+    where it rests while the base drives, parks and turns: the arm upright at the bottom of the
+    lift, the hand across the arm plane from the wrist (``arm_radius`` left of the plane) to its
+    fingertips (``hand_length + tip_beyond_site`` right of the wrist, past the base centre),
+    ``2 hand_half_width`` along the heading and ``2 hand_half_thickness`` high. Boxes (T, 1, ...)."""
+    base = np.asarray(base_xy, float).reshape(-1, 2)
+    yaw = np.asarray(yaw, float).reshape(-1)
+    f = np.stack([np.cos(yaw), np.sin(yaw), np.zeros_like(yaw)], axis=-1)
+    lateral = np.stack([-np.sin(yaw), np.cos(yaw), np.zeros_like(yaw)], axis=-1)
+    z = arm.lift_base_height + arm.lift_range[0] + arm.arm_length
+    wrist = np.column_stack([base, np.full(len(base), z)]) + arm.flex_x * f + arm.offset_y * lateral
+    root = wrist + arm.arm_radius * lateral
+    tips = wrist - (arm.hand_length + arm.tip_beyond_site) * lateral
+    return _stack([_box(root, tips, f, arm.hand_half_width + CLEARANCE, arm.hand_half_thickness + CLEARANCE)])
+
+
+def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float, thickness: float,
+                  beyond: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """Per stand point (boxes (T, B, ...) whose third axis is vertical), whether some box meets
+    the supporting surface taken as a slab ``thickness`` metres deep below ``support``: its
+    height range overlaps the slab's and some point of its footprint (sampled every half
+    surface cell) lies over the surface. (T,) bool. The camera sees only the surface's top, so
+    the points of :func:`obstacle_mask` never stand for it.
+
+    ``beyond`` = (object_xy (2,), direction (T, 2) unit vectors from the object towards each
+    stand point, edge (T,) m) counts only the surface nearer the stand point than two cells past
+    the edge along the direction: the reachability model already knows the surface up to its
+    edge (a straight edge across the approach); this finds what it does not (a wing of the
+    table beside the base, a corner, an edge running askew).
+    """
+    t, b = boxes.centre.shape[:2]
+    z_lo = boxes.centre[..., 2] - boxes.half[..., 2]
+    z_hi = boxes.centre[..., 2] + boxes.half[..., 2]
+    level = (z_hi >= support - thickness) & (z_lo <= support)                  # (T, B)
+    step = surface.cell / 2.0
+    n0 = int(np.ceil(2.0 * boxes.half[..., 0].max() / step)) + 1 if boxes.half.size else 1
+    n1 = int(np.ceil(2.0 * boxes.half[..., 1].max() / step)) + 1 if boxes.half.size else 1
+    u = np.linspace(-1.0, 1.0, n0)
+    v = np.linspace(-1.0, 1.0, n1)
+    a0 = boxes.axes[..., 0, :2] * boxes.half[..., 0:1]                         # (T, B, 2)
+    a1 = boxes.axes[..., 1, :2] * boxes.half[..., 1:2]
+    xy = (boxes.centre[..., None, None, :2] + u[:, None, None] * a0[..., None, None, :]
+          + v[None, :, None] * a1[..., None, None, :])                          # (T, B, n0, n1, 2)
+    over = surface.contains(xy)
+    if beyond is not None:
+        origin, direction, edge = (np.asarray(v, float) for v in beyond)
+        along = np.einsum("tbuvc,tc->tbuv", xy - origin[:2], direction.reshape(t, 2))
+        over &= along > edge.reshape(t, 1, 1, 1) + 2.0 * surface.cell
+    return (level & over.reshape(t, b, -1).any(axis=-1)).any(axis=1)
 
 
 def voxel_centroids(points: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray]:

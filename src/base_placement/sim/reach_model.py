@@ -70,7 +70,8 @@ def arm_geometry(spec: hsr.HSRSpec, params: PickupParams) -> ArmGeometry:
         hand_half_thickness=max(spec.palm_half_size[0], spec.arm_radius), arm_radius=spec.arm_radius,
         pregrasp_distance=params.pregrasp_distance, top_grasp_depth=params.top_grasp_depth,
         top_min_height=spec.pad_half_length + 0.01, side_grasp_height=params.side_grasp_height,
-        max_turn=params.max_turn_rad)
+        max_turn=params.max_turn_rad, lift_distance=params.lift_distance,
+        wrist_flex_min=spec.wrist_flex_range[0])
 
 
 def cell_grasp(world, surface_height: float, object_height: float, distance: float, kind: str,

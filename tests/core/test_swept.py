@@ -1,0 +1,112 @@
+"""The arm's swept volume through the whole pickup: stow, approach, lift, retract."""
+
+import math
+
+import numpy as np
+import pytest
+
+from base_placement.core.grid import OccupancyGrid
+from base_placement.core.params import PlannerParams
+from base_placement.core.planner import plan_placements
+from base_placement.core.reachability import shipped_map
+from base_placement.core.swept import (
+    AFTER_BOXES,
+    BOXES,
+    approach_boxes,
+    carry_angle,
+    lift_retract_boxes,
+    points_in_boxes,
+    stowed_hand_box,
+    supporting_surface,
+    under_surface,
+)
+
+TOP = 0.74
+BOX = (0.05, 0.10)
+ARM = shipped_map("hsr").arm
+
+
+def _lattice(x, y, z, step=0.01):
+    axes = [np.arange(lo, hi + 1e-9, step) if hi > lo else np.array([lo]) for lo, hi in (x, y, z)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+
+
+def test_the_stowed_hand_lies_where_the_simulated_robot_holds_it():
+    # the simulated HSR's stowed palm and fingers (base at the origin facing +x): x 0.076..0.206,
+    # y -0.192..0.087 (wrist link), z 0.655..0.715
+    box = stowed_hand_box(ARM, np.zeros((1, 2)), np.zeros(1))
+    corners = box.centre[0, 0] + np.array([[a, b, c] for a in (-1, 1) for b in (-1, 1) for c in (-1, 1)]) \
+        @ (box.axes[0, 0] * box.half[0, 0][:, None])
+    lo, hi = corners.min(axis=0), corners.max(axis=0)
+    assert lo[0] <= 0.076 and hi[0] >= 0.206 and lo[1] <= -0.192 and hi[1] >= 0.087
+    assert lo[2] <= 0.655 and 0.715 <= hi[2] <= 0.73
+
+
+def test_lift_and_retract_boxes_follow_the_hand_up_and_back():
+    base = np.array([[0.55, 0.0]])
+    obj = np.array([0.0, 0.0, TOP + BOX[1] / 2])
+    for top, pitch, branch in ((True, math.radians(90), 1), (False, 0.0, 0)):
+        grasp = (ARM, base, obj, BOX[1], np.array([pitch]), np.array([branch]), np.array([top]))
+        after = lift_retract_boxes(*grasp)
+        assert after.centre.shape == (1, AFTER_BOXES, 3)
+        before = approach_boxes(*grasp)
+        assert before.centre.shape == (1, BOXES, 3)
+        # the lifted hand is lift_distance above the grasp's
+        assert after.centre[0, 1, 2] - before.centre[0, 0, 2] > 0.0
+        top_z = (after.centre[0, :, 2] + np.einsum("bk,bk->b", after.half[0], np.abs(after.axes[0][:, :, 2]))).max()
+        assert top_z > obj[2] + ARM.lift_distance
+    assert carry_angle(ARM, np.array([2.0]), np.array([0.0]))[0] == 0.0  # side grasps carry upright
+    assert carry_angle(ARM, np.array([2.0]), np.array([math.pi / 2]))[0] == pytest.approx(
+        math.pi + ARM.wrist_flex_min + 0.05)
+
+
+def test_a_point_in_the_lifted_hands_way_is_counted():
+    base = np.array([[0.55, 0.0]])
+    obj = np.array([0.0, 0.0, TOP + BOX[1] / 2])
+    grasp = (ARM, base, obj, BOX[1], np.array([math.radians(90)]), np.array([1]), np.array([True]))
+    over = np.array([[0.0, 0.078 - 0.078, obj[2] + 0.25]])  # above the object, in the hand's path up
+    # the hand at the grasp is over the object in the arm plane: straight above it, 20-25 cm up
+    inside = points_in_boxes(over, lift_retract_boxes(*grasp))
+    assert inside[0] == 1
+    assert points_in_boxes(over + [0.0, 0.5, 0.0], lift_retract_boxes(*grasp))[0] == 0
+
+
+def _l_table(arm_from: float) -> np.ndarray:
+    """A table top ending at x = 0 (the robot stands at +x), with a wing along +x on the robot's
+    right (y >= ``arm_from``) that the stowed hand may end up under."""
+    main = _lattice((-0.8, 0.0), (-0.5, 0.5), (TOP, TOP))
+    wing = _lattice((0.0, 0.9), (arm_from, 0.6), (TOP, TOP))
+    return np.vstack([main, wing])
+
+
+@pytest.mark.parametrize("wing, blocked", [(0.17, True), (0.32, False)])
+def test_the_stowed_hand_under_a_table_edge_rules_the_stand_point_out(wing, blocked):
+    # the object 0.28 m in from the near edge; the stand point 0.52 m away along +x faces it
+    # with the table's wing on its right: the stowed hand (0.69 m up, reaching 0.19 m right of
+    # the base centre) is under the wing's top when the wing starts 17 cm right of the centre,
+    # clear when it starts at 32 cm (the surface raster grows by a cell). The body box is made tolerant here (k_obs) so that only
+    # the swept volume decides.
+    obj = np.array([-0.28, 0.0, TOP + BOX[1] / 2])
+    params = PlannerParams(strategy="reach", angle_step=math.pi / 4, k_obs=5000)
+    grid = OccupancyGrid(np.zeros((80, 80), np.int8), 0.05, (-2.0, -2.0))
+    plan = plan_placements(object_position=obj, object_size=BOX, cloud=_l_table(wing), grid=grid,
+                           params=params)
+    direction = plan.directions[0]
+    t = min(direction.tries, key=lambda t: abs(t.distance - 0.52))
+    assert t.margin > 0  # the model says the arm reaches from there
+    assert ("arm" in t.reasons) is blocked, t
+    if not blocked:
+        assert t.accepted
+
+
+def test_under_surface_needs_the_surface_over_the_footprint_and_at_the_boxs_height():
+    cloud = _lattice((-0.8, 0.0), (-0.5, 0.5), (TOP, TOP))
+    surface = supporting_surface(cloud, np.array([-0.3, 0.0, TOP + 0.05]), TOP, 0.9)
+    # a base 0.15 m from the edge, facing it: its stowed hand reaches 0.22 m forward, under the top
+    near = stowed_hand_box(ARM, np.array([[0.15, 0.0], [0.30, 0.0]]), np.array([math.pi, math.pi]))
+    assert under_surface(near, surface, TOP, 0.05).tolist() == [True, False]
+    # the same with the surface 20 cm higher (a bar counter): the hand passes under its slab
+    assert not under_surface(near, surface, TOP + 0.2, 0.05).any()
+    # the edge the model knows (0.3 m from the object along +x) is left to the model
+    beyond = (np.array([-0.3, 0.0]), np.array([[1.0, 0.0], [1.0, 0.0]]), np.array([0.3, 0.3]))
+    assert not under_surface(near, surface, TOP, 0.05, beyond=beyond).any()
