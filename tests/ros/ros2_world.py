@@ -152,8 +152,8 @@ class World:
                 self.set_base(self.stuck_at.x, self.stuck_at.y, self.stuck_at.yaw)
                 time.sleep(0.3)  # let the node's tf subscription see it before the result
             goal_handle.abort()
-            return NavigateToPose.Result(error_code=NavigateToPose.Result.UNKNOWN,
-                                         error_msg="stand-in: first goal fails")
+            # Jazzy's bt_navigator passes on the failing server's code: 208 is the planner's NO_VALID_PATH
+            return NavigateToPose.Result(error_code=208, error_msg="stand-in: first goal fails")
         self.set_base(pose.x, pose.y, pose.yaw)  # the robot is there now
         time.sleep(0.1)
         goal_handle.succeed()

@@ -73,12 +73,19 @@ def test_the_interfaces_key_follows_every_definition(tmp_path, monkeypatch):
     assert bi.interfaces_key() != changed
 
 
-def test_a_matching_stamp_skips_the_build_and_a_missing_tool_is_named(tmp_path, monkeypatch):
+def test_only_changed_packages_are_rebuilt_and_a_missing_tool_is_named(tmp_path, monkeypatch):
     for package in bi.PACKAGES:
         (site_packages(tmp_path) / package).mkdir(parents=True)
-    (tmp_path / bi.INTERFACES_STAMP).write_text(bi.interfaces_key() + "\n")
-    monkeypatch.setattr(bi, "build_package", lambda *a: pytest.fail("rebuilt although up to date"))
-    assert bi.build_interfaces(tmp_path).status == "up to date"
+    built = []
+    monkeypatch.setattr(bi, "_check_tools", lambda prefix: None)
+    monkeypatch.setattr(bi, "build_package", lambda package, prefix, jobs: built.append(package))
+    assert bi.build_interfaces(tmp_path).status == f"built {', '.join(bi.PACKAGES)}"
+    assert built == list(bi.PACKAGES)
+    assert (tmp_path / bi.INTERFACES_STAMP).read_text().split("\n")[0] == bi.interfaces_key()
+    assert bi.build_interfaces(tmp_path).status == "up to date" and len(built) == 3  # the second run
+    monkeypatch.setattr(bi, "package_key", lambda p, real=bi.package_key: "new" if p == "nav2_msgs" else real(p))
+    assert bi.build_interfaces(tmp_path).status == "built nav2_msgs" and built[-1] == "nav2_msgs"
+    monkeypatch.undo()
     monkeypatch.setenv("PATH", str(tmp_path / "empty"))
     with pytest.raises(bi.BuildError, match="cmake is not on PATH"):
         bi.build_interfaces(tmp_path, force=True)
@@ -135,5 +142,5 @@ def test_make_setup_built_these_definitions():
         if os.environ.get("CI"):
             pytest.fail(str(exc), pytrace=False)
         pytest.skip(str(exc))
-    stamp = (prefix / bi.INTERFACES_STAMP).read_text().strip()
+    stamp = (prefix / bi.INTERFACES_STAMP).read_text().split("\n")[0]
     assert stamp == bi.interfaces_key(), "the ROS 2 interfaces are out of date: run make setup"

@@ -8,8 +8,8 @@
 2. **interfaces**: ``tf2_msgs`` (``TFMessage``) and ``nav2_msgs`` (``action/NavigateToPose``) with
    upstream's names and fields, and our ``base_placement_msgs`` (the same ``.msg``/``.srv``/``.action``
    files as the ROS 1 package), each an ament_cmake package configured, built and installed into
-   the prefix with the wheels' rosidl generators, keyed by a hash of every definition and build
-   file. The wheels' exported targets name include directories of the machine that built them;
+   the prefix with the wheels' rosidl generators, each keyed by a hash of its definitions and
+   build files (a changed package is rebuilt alone). The wheels' exported targets name include directories of the machine that built them;
    ``packages/wheel_targets.cmake`` points those at this machine's (CMake's exit status is never
    ignored).
 
@@ -53,7 +53,7 @@ class BuildError(BasePlacementError):
 
 @dataclass(frozen=True)
 class StepResult:
-    """What one step did: ``"up to date"`` or ``"done"``, with its key and seconds taken."""
+    """What one step did (``"up to date"``, ``"done"``, ``"built <packages>"``), its key, seconds."""
 
     step: str
     status: str
@@ -72,14 +72,18 @@ def _sources(package: str) -> list[tuple[str, Path]]:
     return files
 
 
-def interfaces_key() -> str:
-    """Hash of every definition and build file of the interface packages (and the Python version)."""
+def package_key(package: str) -> str:
+    """Hash of one interface package's definitions and build files (and the Python version)."""
     h = hashlib.sha256(f"python{sys.version_info.major}.{sys.version_info.minor}\0".encode())
     h.update((PACKAGES_DIR / "wheel_targets.cmake").read_bytes())
-    for package in PACKAGES:
-        for name, path in _sources(package):
-            h.update(f"{package}/{name}\0".encode() + path.read_bytes() + b"\0")
+    for name, path in _sources(package):
+        h.update(f"{package}/{name}\0".encode() + path.read_bytes() + b"\0")
     return h.hexdigest()[:16]
+
+
+def interfaces_key() -> str:
+    """Hash of every interface package's key: what the stamp of a complete build holds."""
+    return hashlib.sha256(" ".join(package_key(p) for p in PACKAGES).encode()).hexdigest()[:16]
 
 
 def ros2_requirements(pyproject: Path | None = None) -> list[str]:
@@ -187,22 +191,39 @@ def build_package(package: str, prefix: Path, jobs: int) -> None:
             raise BuildError(f"{package} was built but {module} does not import: {tail}")
 
 
+def _built_keys(prefix: Path) -> dict[str, str]:
+    """``package -> key`` of the packages built in ``prefix`` (from the stamp's lines)."""
+    path = prefix / INTERFACES_STAMP
+    lines = path.read_text().split("\n")[1:] if path.is_file() else []
+    return dict(line.split(" ", 1) for line in lines if " " in line)
+
+
+def _write_stamp(prefix: Path, keys: dict[str, str]) -> None:
+    complete = all(keys.get(p) == package_key(p) for p in PACKAGES)
+    lines = [interfaces_key() if complete else "incomplete", *(f"{p} {k}" for p, k in keys.items())]
+    (prefix / INTERFACES_STAMP).write_text("\n".join(lines) + "\n")
+
+
 def build_interfaces(prefix: Path, *, jobs: int = 2, force: bool = False,
                      progress=print) -> StepResult:
-    """Build every interface package into ``prefix`` unless the stamp matches their hash."""
+    """Build the interface packages whose key differs from the one they were built with (all of
+    them with ``force``) into ``prefix``; the stamp's first line is then :func:`interfaces_key`."""
     key = interfaces_key()
     sp = site_packages(prefix)
-    if (not force and _stamp_matches(prefix, INTERFACES_STAMP, key)
-            and all((sp / p).is_dir() for p in PACKAGES)):
+    built = {} if force else _built_keys(prefix)
+    todo = [p for p in PACKAGES if built.get(p) != package_key(p) or not (sp / p).is_dir()]
+    if not todo:
         return StepResult("interfaces", "up to date", key, 0.0)
     _check_tools(prefix)
-    (prefix / INTERFACES_STAMP).unlink(missing_ok=True)
     start = time.monotonic()
-    for package in PACKAGES:
+    for package in todo:
         progress(f"building {package} into {prefix} ...")
+        built.pop(package, None)
+        _write_stamp(prefix, built)  # a build that stops half-way is redone next time
         build_package(package, prefix, jobs)
-    (prefix / INTERFACES_STAMP).write_text(key + "\n")
-    return StepResult("interfaces", "done", key, time.monotonic() - start)
+        built[package] = package_key(package)
+    _write_stamp(prefix, built)
+    return StepResult("interfaces", f"built {', '.join(todo)}", key, time.monotonic() - start)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -224,7 +245,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: cannot set up ROS 2 in {prefix}: {exc}", file=sys.stderr)
         return 1
     for r in results:
-        took = f" in {r.seconds:.0f} s" if r.status == "done" else ""
+        took = f" in {r.seconds:.0f} s" if r.status != "up to date" else ""
         print(f"ROS 2 {r.step}: {r.status}{took} ({prefix}, key {r.key})")
     return 0
 

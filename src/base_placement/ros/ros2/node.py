@@ -119,7 +119,7 @@ def _initial(spec: ParamSpec):
     return spec.default
 
 
-class PlannerNode2:
+class PlannerNode:
     """The rclpy node: parameters, subscriptions, service, pick action, markers."""
 
     def __init__(self, node) -> None:
@@ -363,7 +363,7 @@ class RclpyClients:
     """Nav2's navigate_to_pose, our pickup action and the pick's feedback for one pick
     (:class:`~base_placement.ros.node_core.pick.PickClients`)."""
 
-    def __init__(self, node: PlannerNode2, goal_handle) -> None:
+    def __init__(self, node: PlannerNode, goal_handle) -> None:
         self.node, self.goal_handle = node, goal_handle
 
     def wait_for_servers(self, timeout: float) -> str | None:
@@ -411,7 +411,7 @@ def run(argv: list[str]) -> None:
                                         "after --ros-args (-p name:=value, --params-file FILE, -r __ns:=/ns)")
         node = rclpy.create_node(NODE_NAME)
         try:
-            planner_node = PlannerNode2(node)
+            planner_node = PlannerNode(node)
         except BaseException:
             node.destroy_node()
             raise

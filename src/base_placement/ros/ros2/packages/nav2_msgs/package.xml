@@ -1,7 +1,7 @@
 <?xml version="1.0"?>
 <package format="3">
   <name>nav2_msgs</name>
-  <version>1.3.0</version>
+  <version>1.3.11</version>
   <description>nav2_msgs/action/NavigateToPose with Nav2's name and fields (Jazzy), built by
     base-placement because the PyPI wheels do not publish nav2_msgs.</description>
   <maintainer email="base-placement@example.org">base-placement</maintainer>
