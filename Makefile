@@ -23,7 +23,7 @@ APT_PACKAGES := libegl1 libopengl0 libgl1-mesa-dri libglx-mesa0 libusb-1.0-0 lib
 ROS2_PREFIX := $(VENV)/ros2
 OUT ?= out
 
-.PHONY: setup ros2 demo test test-ros bench experiment plan-example fuzz clean dist
+.PHONY: setup ros2 demo test test-ros bench bench-tf experiment plan-example fuzz clean dist
 
 setup: $(STAMP) ros2
 
@@ -62,6 +62,10 @@ test-ros: setup
 
 bench: setup
 	$(BIN)/base-placement bench
+
+## tf from a 100,000-sample bag: today's reader against the array buffer (about a minute).
+bench-tf: setup
+	$(BIN)/python -m base_placement.benchmark.tf_bench --storage bag --repeats 5
 
 ## The paper's 12-cell grasping experiment in simulation, both approaches (about 2 minutes).
 experiment: setup

@@ -16,6 +16,7 @@ from base_placement.cli.main import main
 from base_placement.core.pose import Pose2D
 from base_placement.ros.bag import BagError, RosbagsFactory, read_bag_scene, write_bag
 from base_placement.ros.convert import (
+    MessageError,
     cloud_to_msg,
     grid_to_msg,
     matrix_to_transform,
@@ -246,3 +247,26 @@ def test_errors_fit_a_line_and_mark_the_topics(exported, tmp_path):
     assert "25.000 s away from the requested 5.000 s (tolerance 0.500 s); tf from " in msg
     assert "/tf (tf/msg/tfMessage, 1 messages)" in msg and "/tf_static (tf/msg/tfMessage, 1 messages)" in msg
     assert msg.endswith("; ignored /tf (std_msgs/msg/String, not tf2_msgs/msg/TFMessage or tf/msg/tfMessage)")
+
+
+def test_a_malformed_tf_message_names_topic_and_time(exported, tmp_path):
+    """A tf message whose bytes are not a TFMessage (a foreign writer's bug): one line naming
+    the topic, the message's recording time and what is wrong."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.rosbag1 import Writer
+
+    from base_placement.ros.bag_tf import tf_connection_verdict
+
+    good = record(tmp_path / "good.bag", "bag", exported, tf_at=(5,), early_cloud=False)
+    bad = tmp_path / "bad.bag"
+    with AnyReader([good]) as reader, Writer(bad) as writer:
+        conns = {}
+        for conn, t, raw in reader.messages():
+            if conn.id not in conns:
+                conns[conn.id] = writer.add_connection(conn.topic, conn.msgtype, msgdef=conn.msgdef.data,
+                                                       md5sum=conn.digest)
+            writer.write(conns[conn.id], t, raw[:-9] if conn.topic == "/tf" else raw)
+        assert all(tf_connection_verdict(c, False) == "" for c in reader.connections if c.topic == "/tf")
+    with pytest.raises(MessageError, match=r"topic /tf \(tf2_msgs/msg/TFMessage\), message recorded at "
+                                       r"5\.000 s: TFMessage is truncated at transforms\[0\]\.transform"):
+        read_bag_scene(bad)

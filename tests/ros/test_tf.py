@@ -151,3 +151,26 @@ def test_a_live_buffer_stays_bounded_without_lookups():
     tf.compact()
     assert len(tf) == 11  # the newest second (1.0 s back from the newest sample, both ends kept)
     assert tf.lookup("odom", "base_link", 19 * S)[0, 3] == pytest.approx(1.9)
+
+
+def test_adding_on_one_thread_while_looking_up_on_another():
+    import threading
+
+    tf = TransformBuffer(tolerance_s=10.0, max_age_s=1.0)
+    tf.add("odom", "base_link", 0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+    errors = []
+
+    def subscriber():
+        try:
+            for k in range(1, 3000):
+                tf.add("odom", "base_link", k * 1_000_000, (k * 1e-3, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+        except Exception as exc:  # pragma: no cover - what the test looks for
+            errors.append(exc)
+
+    thread = threading.Thread(target=subscriber)
+    thread.start()
+    xs = []
+    while thread.is_alive():
+        xs.append(tf.lookup("odom", "base_link", 3 * S)[0, 3])
+    thread.join()
+    assert not errors and np.all(np.diff(xs) >= 0) and tf.lookup("odom", "base_link", 3 * S)[0, 3] == pytest.approx(2.999)

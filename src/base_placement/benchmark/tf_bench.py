@@ -8,7 +8,10 @@ run alternately: open the bag, read ``/tf`` and ``/tf_static``, and look up the 
 transform to the map. Their answers must be equal to the last bit, at the cloud's stamp and at
 random, exact and edge stamps along several chains.
 
-Run ``python -m base_placement.benchmark.tf_bench [--storage bag|db3|mcap] [--samples N]``.
+Run ``python -m base_placement.benchmark.tf_bench [--storage bag|db3|mcap] [--samples N]
+[--one-per-message]``. Reading the messages through rosbags costs the same for both readers
+and is the array buffer's floor, so the ratio is lower when every transform comes in a message
+of its own (``--one-per-message``).
 """
 
 from __future__ import annotations
@@ -46,6 +49,7 @@ class TfBenchResult:
     messages: int
     reference_s: float
     buffer_s: float
+    rosbags_read_s: float
     read_bag_scene_s: float
     speedup: float
     lookups_compared: int
@@ -72,9 +76,11 @@ def _transforms(f, pairs, stamp, rng):
     return out
 
 
-def write_tf_bag(path: Path, storage: str, samples: int = 100_000, seed: int = 0) -> tuple[Path, int]:
-    """Write the benchmark's recording (about ``samples`` tf samples); returns it and the number
-    of tf messages."""
+def write_tf_bag(path: Path, storage: str, samples: int = 100_000, seed: int = 0,
+                 split: bool = False) -> tuple[Path, int]:
+    """Write the benchmark's recording (about ``samples`` tf samples; with ``split`` every
+    transform in a message of its own, the worst case for per-message costs); returns it and
+    the number of tf messages."""
     from rosbags.typesys import Stores, get_typestore
 
     from base_placement.core.grid import OccupancyGrid
@@ -90,7 +96,8 @@ def write_tf_bag(path: Path, storage: str, samples: int = 100_000, seed: int = 0
     for k in range(ticks):
         t = start + k * (S // 50)
         lag = lambda: int(rng.integers(1_000_000, 5_000_000))  # noqa: E731 - stamp before recording
-        records.append(("/tf", t + lag(), f.tf_message(_transforms(f, ARM, t, rng))))
+        for group in ([[pair] for pair in ARM] if split else [ARM]):
+            records.append(("/tf", t + lag(), f.tf_message(_transforms(f, group, t, rng))))
         records.append(("/tf", t + lag(), f.tf_message(_transforms(f, [("odom", "base_link")], t + 7, rng))))
         if k % 5 == 0:
             records.append(("/tf", t + lag(), f.tf_message(_transforms(f, [("map", "odom")], t + 3, rng))))
@@ -177,7 +184,8 @@ def _read_and_look_up(path: Path, storage: str, read: Callable, stamp_ns: int) -
 
 
 def run_tf_benchmark(storage: str = "bag", samples: int = 100_000, repeats: int = 3, seed: int = 0,
-                     progress: Callable[[str], None] | None = None, lookups: int = 200) -> TfBenchResult:
+                     progress: Callable[[str], None] | None = None, lookups: int = 200,
+                     split: bool = False) -> TfBenchResult:
     """Write the bag in a temporary directory, check equality, then time both readers."""
     from base_placement.benchmark.tf_reference import reference_read_tf
     from base_placement.ros.bag import read_bag_scene
@@ -186,8 +194,8 @@ def run_tf_benchmark(storage: str = "bag", samples: int = 100_000, repeats: int 
     say = progress or (lambda _msg: None)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / ("tf.bag" if storage == "bag" else f"tf_{storage}")
-        say(f"writing a {storage} bag with about {samples:,} tf samples")
-        path, messages = write_tf_bag(path, storage, samples, seed)
+        say(f"writing a {storage} recording with about {samples:,} tf samples")
+        path, messages = write_tf_bag(path, storage, samples, seed, split)
         say("checking the answers against the reference")
         equal, compared = check_equal(path, storage, count=lookups, seed=seed)
         scene = read_bag_scene(path)
@@ -199,12 +207,27 @@ def run_tf_benchmark(storage: str = "bag", samples: int = 100_000, repeats: int 
             lambda: _read_and_look_up(path, storage, lambda r: read_tf(r, str(path), 0.5)[0],
                                       scene.cloud_stamp_ns),
             repeats)
-        t0 = time.perf_counter()
-        for _ in range(repeats):
-            read_bag_scene(path)
-        scene_s = (time.perf_counter() - t0) / repeats
-    return TfBenchResult(storage, held, messages, ref_s, new_s, scene_s, ref_s / new_s,
+        say("timing rosbags alone and the whole read_bag_scene")
+        read_s = _median(lambda: _read_messages(path, storage), repeats)
+        scene_s = _median(lambda: read_bag_scene(path), repeats)
+    return TfBenchResult(storage, held, messages, ref_s, new_s, read_s, scene_s, ref_s / new_s,
                          compared, equal)
+
+
+def _read_messages(path: Path, storage: str) -> int:
+    """Open the bag and fetch the tf messages' raw bytes, nothing more (both readers' floor)."""
+    with _open(path, storage) as reader:
+        conns = [c for c in reader.connections if c.topic in ("/tf", "/tf_static")]
+        return sum(1 for _ in reader.messages(connections=conns))
+
+
+def _median(fn: Callable[[], object], repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -215,6 +238,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--lookups", type=int, default=200, help="stamps compared per frame pair")
+    parser.add_argument("--one-per-message", action="store_true",
+                        help="every transform in its own message (the robot state publisher's eight too)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     if not (100 <= args.samples <= 10_000_000 and 1 <= args.repeats <= 100
@@ -222,7 +247,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--samples must be 100..10,000,000, --repeats 1..100, --lookups 10..100,000")
     r = run_tf_benchmark(args.storage, args.samples, args.repeats, args.seed,
                          progress=lambda msg: print(f"... {msg}", flush=True) if not args.json else None,
-                         lookups=args.lookups)
+                         lookups=args.lookups, split=args.one_per_message)
     if args.json:
         print(json.dumps(r.as_dict(), indent=2))
     else:
@@ -231,6 +256,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  today's reader (deserialise, one matrix per sample)  {r.reference_s:8.3f} s")
         print(f"  array buffer (bulk decode, lazy chain lookup)        {r.buffer_s:8.3f} s"
               f"   {r.speedup:.1f}x faster (goal >= {GOAL_SPEEDUP:g}x)")
+        print(f"  of which rosbags alone (open, fetch the tf messages) {r.rosbags_read_s:8.3f} s")
         print(f"  read_bag_scene, whole (map, cloud, tf)               {r.read_bag_scene_s:8.3f} s")
         print(f"  answers equal to the last bit ({r.lookups_compared} lookups and the cloud): "
               f"{'yes' if r.equal else 'NO'}; goal met: {'yes' if r.goal_met else 'no'}")

@@ -65,9 +65,9 @@ def read_tf(reader: Any, where: str, tolerance_s: float) -> tuple[TransformBuffe
     try:
         samples, per_message = tf_wire.decode(raws, static, cdr=ros2)
     except tf_wire.TfDecodeError as exc:
-        conn = used[sources[exc.index]]
-        raise tf_wire.TfDecodeError(f"{where}, topic {conn.topic} ({conn.msgtype}): {exc}",
-                                    exc.index) from None
+        conn, recorded = used[sources[exc.index]], records[exc.index][1]
+        raise tf_wire.TfDecodeError(f"{where}, topic {conn.topic} ({conn.msgtype}), message "
+                                    f"recorded at {recorded / 1e9:.3f} s: {exc}", exc.index) from None
     buffer = TransformBuffer(tolerance_s)
     try:
         buffer.add_samples(samples)

@@ -21,6 +21,7 @@ and at most a few of the known ones ("and N more").
 from __future__ import annotations
 
 import difflib
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -99,13 +100,11 @@ class _Edge:
         ``max_age_ns`` before the newest are dropped."""
         if self.chunks:
             parts = [(self.stamps, self.translations, self.rotations), *self.chunks]
-            in_order = all(len(p[0]) == 0 or len(q[0]) == 0 or p[0][-1] <= q[0][0]
-                           for p, q in zip(parts, parts[1:]))
             stamps, trans, rots = (np.concatenate([p[i] for p in parts]) for i in range(3))
             self.chunks = []
             if self.static:
                 stamps, trans, rots = stamps[-1:], trans[-1:], rots[-1:]
-            elif not (in_order and np.all(stamps[1:] >= stamps[:-1])):
+            elif not np.all(stamps[1:] >= stamps[:-1]):  # live samples mostly arrive in order
                 order = np.argsort(stamps, kind="stable")
                 stamps, trans, rots = stamps[order], trans[order], rots[order]
             if max_age_ns is not None and not self.static and len(stamps):
@@ -175,28 +174,33 @@ class TransformBuffer:
 
     ``tolerance_s`` is how far (s) outside an edge's samples a lookup may take the nearest one;
     with ``max_age_s`` a dynamic edge keeps only its samples that recent before its newest (a
-    live node's cache); ``None`` keeps everything (bags).
+    live node's cache); ``None`` keeps everything (bags). Adding and looking up may happen on
+    different threads (a subscriber's callback and a planner): each call holds the buffer's lock.
     """
 
     def __init__(self, tolerance_s: float = 0.5, max_age_s: float | None = None) -> None:
         self.tolerance_ns = int(round(tolerance_s * 1e9))
         self.max_age_ns = None if max_age_s is None else int(round(max_age_s * 1e9))
         self._edges: dict[str, _Edge] = {}
+        self._lock = threading.RLock()
 
     @property
     def frames(self) -> set[str]:
         """Every frame named by a transform (parents and children)."""
-        return set(self._edges) | {e.parent for e in self._edges.values()}
+        with self._lock:
+            return set(self._edges) | {e.parent for e in self._edges.values()}
 
     def __len__(self) -> int:
-        """The number of samples held."""
-        return sum(len(e.stamps) + sum(len(c[0]) for c in e.chunks) for e in self._edges.values())
+        """The number of samples held (pending chunks of a static edge count until merged)."""
+        with self._lock:
+            return sum(len(e.stamps) + sum(len(c[0]) for c in e.chunks) for e in self._edges.values())
 
     def compact(self) -> None:
         """Merge the samples added since the last lookup, dropping those older than ``max_age_s``
         (a live node calls this now and then, so that a buffer nobody looks up stays bounded)."""
-        for edge in self._edges.values():
-            edge.merged(self.max_age_ns)
+        with self._lock:
+            for edge in self._edges.values():
+                edge.merged(self.max_age_ns)
 
     def add(self, parent: str, child: str, stamps_ns: Any, translations: Any, rotations: Any,
             *, static: bool = False) -> None:
@@ -210,6 +214,8 @@ class TransformBuffer:
                 f"transform {parent} -> {child}: {stamps.shape} stamps, {trans.shape} translations "
                 f"and {rots.shape} rotations do not match (N, N x 3, N x 4)")
         _check_samples(parent, child, stamps, trans, rots)
+        if len(stamps) == 0:
+            return
         self._add(parent.lstrip("/"), child.lstrip("/"), stamps, trans, rots, bool(static))
 
     def add_matrix(self, parent: str, child: str, stamp_ns: int, T_parent_child: np.ndarray,
@@ -227,6 +233,10 @@ class TransformBuffer:
             return
         _check_samples("(several)", "(several)", samples.stamp_ns, samples.translation,
                        samples.rotation, samples=samples)
+        with self._lock:
+            self._add_samples(samples)
+
+    def _add_samples(self, samples: TransformSamples) -> None:
         order = np.argsort(samples.child, kind="stable")
         child_sorted = samples.child[order]
         starts = np.flatnonzero(np.r_[True, child_sorted[1:] != child_sorted[:-1]])
@@ -248,10 +258,11 @@ class TransformBuffer:
 
     def _add(self, parent: str, child: str, stamps: np.ndarray, trans: np.ndarray,
              rots: np.ndarray, static: bool) -> None:
-        edge = self._edges.get(child)
-        if edge is None or edge.parent != parent or edge.static != static:
-            edge = self._edges[child] = _Edge(parent, static)
-        edge.add(stamps, trans, rots)
+        with self._lock:
+            edge = self._edges.get(child)
+            if edge is None or edge.parent != parent or edge.static != static:
+                edge = self._edges[child] = _Edge(parent, static)
+            edge.add(stamps, trans, rots)
 
     def _chain(self, frame: str) -> list[str]:
         chain = [frame]
@@ -284,12 +295,13 @@ class TransformBuffer:
         target, source = target.lstrip("/"), source.lstrip("/")
         if target == source:
             return np.tile(np.eye(4), (len(stamps), 1, 1))
-        up_source, up_target = self._chain(source), self._chain(target)
-        common = next((f for f in up_source if f in up_target), None)
-        if common is None:
-            raise TransformLookupError(self._unconnected(target, source, up_target, up_source))
-        T_common_source = self._to_root(up_source, common, stamps, tolerance_ns)
-        T_common_target = self._to_root(up_target, common, stamps, tolerance_ns)
+        with self._lock:
+            up_source, up_target = self._chain(source), self._chain(target)
+            common = next((f for f in up_source if f in up_target), None)
+            if common is None:
+                raise TransformLookupError(self._unconnected(target, source, up_target, up_source))
+            T_common_source = self._to_root(up_source, common, stamps, tolerance_ns)
+            T_common_target = self._to_root(up_target, common, stamps, tolerance_ns)
         return np.linalg.inv(T_common_target) @ T_common_source
 
     def _unconnected(self, target: str, source: str, up_target: list[str],
@@ -314,8 +326,10 @@ class TransformBuffer:
 def _check_samples(parent: str, child: str, stamps: np.ndarray, trans: np.ndarray,
                    rots: np.ndarray, samples: TransformSamples | None = None) -> None:
     """Refuse non-finite samples and zero quaternions, naming the first bad one."""
-    finite = np.isfinite(trans).all(axis=1) & np.isfinite(rots).all(axis=1)
     rotation = np.abs(rots).max(axis=1, initial=0.0) > 1e-9
+    if np.isfinite(trans).all() and np.isfinite(rots).all() and rotation.all():
+        return
+    finite = np.isfinite(trans).all(axis=1) & np.isfinite(rots).all(axis=1)
     bad = np.flatnonzero(~(finite & rotation))
     if bad.size:
         k = int(bad[0])

@@ -130,7 +130,7 @@ def decode(raws: Sequence[bytes], static: Sequence[bool], *,
 
     Raises :class:`TfDecodeError` for the first malformed message met.
     """
-    lengths = np.fromiter((len(r) for r in raws), dtype=np.int64, count=len(raws))
+    lengths = np.fromiter(map(len, raws), dtype=np.int64, count=len(raws))
     frames: dict[str, int] = {}
     pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
 
@@ -149,7 +149,8 @@ def decode(raws: Sequence[bytes], static: Sequence[bool], *,
 
     for length in np.unique(lengths):
         members = np.flatnonzero(lengths == length)
-        rows = np.frombuffer(b"".join(raws[i] for i in members), dtype=np.uint8).reshape(len(members), -1)
+        joined = b"".join([raws[i] for i in members.tolist()])
+        rows = np.frombuffer(joined, dtype=np.uint8).reshape(len(members), -1)
         left = np.arange(len(members))
         for _ in range(MAX_LAYOUTS):
             if left.size == 0:
