@@ -222,7 +222,7 @@ def test_mixed_connections_on_one_topic(exported, tmp_path, capsys):
     ignored = conns["/tf", "std_msgs/msg/String"]
     assert not ignored["used"] and ignored["reason"] == "not tf2_msgs/msg/TFMessage or tf/msg/tfMessage"
     main(["plan", "--bag", str(bag), *exported.plan_args()])
-    assert "/tf (tf/msg/tfMessage, 1 transforms)" in capsys.readouterr().out
+    assert "/tf (tf/msg/tfMessage, 1 transform)" in capsys.readouterr().out
 
 
 def test_errors_fit_a_line_and_mark_the_topics(exported, tmp_path):

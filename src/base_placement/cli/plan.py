@@ -206,7 +206,8 @@ def _print_human(doc: dict, plan: PlacementPlan) -> None:
     if doc.get("bag"):
         b = doc["bag"]
         used = [c for c in b.get("tf_connections", []) if c["used"]]
-        fed = ", ".join(f"{c['topic']} ({c['msgtype']}, {c['transforms']} transforms)" for c in used)
+        fed = ", ".join(f"{c['topic']} ({c['msgtype']}, {c['transforms']} "
+                        f"transform{'' if c['transforms'] == 1 else 's'})" for c in used)
         out.print(f"from bag {b['path']}: cloud stamped {b['cloud_stamp']:.3f} s in "
                   f"{b['cloud_frame']!r}" + (f" (tf to {b['map_frame']!r} from {fed})" if b["transformed"] else ""))
     rows = doc["candidates"]
