@@ -29,6 +29,24 @@ def test_far_row_separates_the_approaches_and_workers_do_not_change_results(tmp_
     by = {r["approach"]: r for r in one.records}
     assert by["proposed"]["success"] and by["proposed"]["stand_point"] is not None
     assert not by["baseline"]["success"] and by["baseline"]["failure_reason"] == "unreachable"
+    # closed loop by default: the robot looked again from the stand point, and said what it saw
+    look = by["proposed"]["reobservation"]
+    assert look["closed_loop"] and look["reobserved"] and look["verdict"] == "ok"
+    assert look["correction_m"] < 0.01 and len(look["remeasured"]) == 3  # no localisation error here
+    assert "reobserve" in by["proposed"]["timings_s"]
+    # the oracle, asked about the baseline's failure: the planner's stand point shows one existed
+    assert by["baseline"]["oracle"]["feasible"] and by["baseline"]["oracle"]["navigable"]
+    assert by["proposed"]["oracle"] is None and "oracle" in by["baseline"]["timings_s"]
+    assert one.summary["baseline"]["oracle"] == {
+        "asked": 1, "feasible": 1, "avoidable": 1,
+        "by_reason": {"unreachable": {"asked": 1, "feasible": 1, "avoidable": 1}}}
+
+
+def test_open_loop_reproduces_the_papers_pipeline():
+    spec = CampaignSpec(approaches=("proposed",), cells=((1, 0),), trials=1, demo={"open_loop": True})
+    record = run_campaign(spec, None).records[0]
+    assert record["reobservation"]["closed_loop"] is False and not record["reobservation"]["reobserved"]
+    assert "reobserve" not in record["timings_s"]
 
 
 def test_every_approach_runs_on_the_clutter_scenario():

@@ -37,7 +37,23 @@ def summarize(records: list[dict], approaches: tuple[str, ...]) -> dict:
         out[a] = {"successes": ok, "trials": len(mine), "rate": ok / len(mine) if mine else None,
                   "ci95": [lo, hi], "per_unit": {u: {"successes": s[0], "trials": s[1]}
                                                   for u, s in per_unit.items()},
-                  "failure_reasons": dict(sorted(reasons.items()))}
+                  "failure_reasons": dict(sorted(reasons.items())),
+                  "oracle": oracle_summary(mine)}
+    return out
+
+
+def oracle_summary(records: list[dict]) -> dict:
+    """How many failures the stand-point oracle was asked about (``asked``: ending
+    ``no_candidates`` or ``unreachable``), and for how many a feasible stand point existed
+    (``feasible``) and one the robot's navigation also accepts (``avoidable``: failures the
+    planner could have avoided), per failure reason."""
+    asked = [r for r in records if r.get("oracle")]
+    out = {"asked": len(asked), "feasible": sum(r["oracle"]["feasible"] for r in asked),
+           "avoidable": sum(r["oracle"]["navigable"] for r in asked), "by_reason": {}}
+    for reason in sorted({r["failure_reason"] for r in asked}):
+        mine = [r for r in asked if r["failure_reason"] == reason]
+        out["by_reason"][reason] = {"asked": len(mine), "feasible": sum(r["oracle"]["feasible"] for r in mine),
+                                    "avoidable": sum(r["oracle"]["navigable"] for r in mine)}
     return out
 
 

@@ -11,9 +11,22 @@ from base_placement.campaign.spec import CampaignSpec, TrialKey
 TIMING_FIELDS = ("timings_s", "wall_s")
 
 
+def ask_oracle(scene, seed: int):
+    """Whether a feasible stand point existed for the scene's target: the oracle's dense search
+    in a fresh copy of the trial's world (the true scene, the robot's own map and goal checks)."""
+    from base_placement.sim.oracle import find_stand_point
+    from base_placement.sim.robot import SimRobot
+    from base_placement.sim.world import build_world
+
+    world = build_world(scene, seed=seed)
+    return find_stand_point(SimRobot(world, seed=seed), world.object_position(scene.target.name),
+                            tuple(float(v) for v in scene.target.size))
+
+
 def run_trial(spec: CampaignSpec, key: TrialKey) -> dict:
     """Run one trial and return its record (plain JSON data; see :data:`TIMING_FIELDS`)."""
     from base_placement.core.params import PlannerParams
+    from base_placement.sim.oracle import ASKED_AFTER
     from base_placement.sim.workflow import DemoConfig, run_demo
 
     t0 = time.perf_counter()
@@ -34,6 +47,11 @@ def run_trial(spec: CampaignSpec, key: TrialKey) -> dict:
                         **approach.demo_options(), **dict(spec.demo))
     report = run_demo(config)
     outcome = report.outcome
+    oracle, oracle_s = None, None
+    if outcome.failure_reason in ASKED_AFTER:  # could the planner have found a stand point?
+        t_oracle = time.perf_counter()
+        oracle = ask_oracle(scene, key.seed).as_dict()
+        oracle_s = time.perf_counter() - t_oracle
     used = next((a for a in reversed(outcome.attempts) if a.navigated), None)
     pickup = outcome.pickup_result
     return {
@@ -57,6 +75,8 @@ def run_trial(spec: CampaignSpec, key: TrialKey) -> dict:
                             "centre": list(scene.table.centre)},
                   "clutter": len(scene.clutter), "chairs": len(scene.chairs)},
         "reobservation": report.reobservation,
-        "timings_s": {k: round(v, 4) for k, v in report.timings_s.items()},
+        "oracle": oracle,
+        "timings_s": {k: round(v, 4) for k, v in
+                      {**report.timings_s, **({"oracle": oracle_s} if oracle_s is not None else {})}.items()},
         "wall_s": round(time.perf_counter() - t0, 4),
     }

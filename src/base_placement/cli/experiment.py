@@ -137,6 +137,11 @@ def _print_summary(result) -> None:
         reasons = ", ".join(f"{k} {v}" for k, v in s["failure_reasons"].items()) or "none"
         out.print(f"{a}: {s['successes']}/{s['trials']} ({100 * (s['rate'] or 0):.1f} %, 95 % CI "
                   f"{100 * lo:.0f}-{100 * hi:.0f} %); failures: {reasons}")
+        oracle = s.get("oracle") or {}
+        if oracle.get("asked"):
+            out.print(f"  oracle: of {oracle['asked']} no_candidates/unreachable failures, a feasible stand "
+                      f"point existed for {oracle['feasible']}, one the navigation accepts for "
+                      f"{oracle['avoidable']} (avoidable by the planner)")
     rate = f", {60 * result.ran / result.wall_s:.1f} trials/min" if result.ran and result.wall_s > 0 else ""
     out.print(f"{result.ran} trials run in {result.wall_s:.1f} s{rate}"
               + (f"; {result.resumed} kept from the earlier run" if result.resumed else ""))

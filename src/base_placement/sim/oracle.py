@@ -1,0 +1,124 @@
+"""The stand-point oracle: did a feasible stand point exist where the planner found none?
+
+For a trial that ended ``no_candidates`` or ``unreachable``, the oracle searches base poses
+densely around the object in the *true* scene (it is an oracle: it knows where everything is):
+positions every ``step`` metres (5 cm) over the arm's whole reach (``reach`` = the distances
+from the object's centre), headings every ``yaw_step`` (10 degrees). A pose is **feasible**
+when the base there touches nothing (the robot stowed at that pose, the static collision check
+against every world geom but the objects, with the pickup's clearance) and the pickup's own
+static grasp check (:func:`~base_placement.sim.pickup.static_grasp`: the turn in place, at most
+``max_turn_rad``, then a clear grasp from the turned pose) finds a grasp of the object at its
+true position and size. It is also **navigable** when the robot's navigation accepts it as a
+goal (the base disc free in the laser map, the torso clear of overhead obstacles:
+:func:`~base_placement.sim.navigation.goal_free`, as :class:`~base_placement.sim.robot.SimRobot`
+checks every goal) and a route leads there from where the robot starts (the grid inflated by
+the navigation's radius, :func:`~base_placement.core.travel.distance_field`).
+
+Headings only matter through the turn limit and the base check (the grasp is planned from the
+turned pose), so each position's grasp check runs once, for the first heading whose base is
+clear, and only at headings within the turn limit of facing the object. Positions are searched
+nearest the middle of the reach first; the search stops at the first feasible, navigable pose.
+Frames: map, metres, radians.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from base_placement.core.pose import Pose2D, wrap_angle
+from base_placement.core.travel import distance_field
+from base_placement.sim import hsr
+from base_placement.sim.kinematics import StaticChecker, arm_plane_yaw
+from base_placement.sim.navigation import goal_free
+from base_placement.sim.pickup import PickupParams, static_grasp
+
+#: Failure reasons after which the experiment asks the oracle.
+ASKED_AFTER = ("no_candidates", "unreachable")
+
+
+@dataclass(frozen=True)
+class OracleResult:
+    """What the search found: whether a feasible pose exists and whether one is also navigable,
+    the first such pose (map frame; None if none), how many positions and poses it checked, and
+    how many poses had a clear base."""
+
+    feasible: bool
+    navigable: bool
+    pose: Pose2D | None
+    positions: int
+    poses: int
+    clear_bases: int
+
+    def as_dict(self) -> dict:
+        return {"feasible": self.feasible, "navigable": self.navigable,
+                "pose": None if self.pose is None else {k: round(v, 4) for k, v in self.pose.as_dict().items()},
+                "positions": self.positions, "poses": self.poses, "clear_bases": self.clear_bases}
+
+
+def search_positions(object_xy: np.ndarray, reach: tuple[float, float], step: float) -> np.ndarray:
+    """Grid positions (N, 2) every ``step`` m whose distance from ``object_xy`` lies in ``reach``,
+    nearest the middle of the reach first."""
+    lo, hi = reach
+    n = int(math.ceil(hi / step))
+    offsets = np.arange(-n, n + 1) * step
+    xy = np.stack(np.meshgrid(offsets, offsets, indexing="ij"), axis=-1).reshape(-1, 2)
+    d = np.hypot(xy[:, 0], xy[:, 1])
+    keep = (d >= lo) & (d <= hi)
+    xy, d = xy[keep], d[keep]
+    order = np.lexsort((np.arctan2(xy[:, 1], xy[:, 0]), np.abs(d - (lo + hi) / 2.0)))
+    return np.asarray(object_xy, float)[:2] + xy[order]
+
+
+def find_stand_point(robot, object_position: np.ndarray, object_size, *,
+                     reach: tuple[float, float] = (0.35, 0.85), step: float = 0.05,
+                     yaw_step: float = math.radians(10.0), params: PickupParams | None = None
+                     ) -> OracleResult:
+    """Search base poses around ``object_position`` (3,) (map, its true centre) for ``robot``
+    (a :class:`~base_placement.sim.robot.SimRobot` on a scratch world, standing where the trial's
+    robot started: its base is moved) and the object of ``object_size`` (w, d, h) m; see the
+    module."""
+    params = params or PickupParams()
+    world = robot.world
+    model, data = world.model, world.data
+    index = hsr.robot_index(model)
+    names = [model.geom(i).name for i in range(model.ngeom)]
+    objects = np.array([n.startswith("object_") for n in names], dtype=bool)
+    checker = StaticChecker(model, data, index, params.clearance_m)
+    arm = data.qpos[index.arm_qpos].copy()
+    finger = float(data.qpos[index.finger_qpos[0]])
+    target = np.asarray(object_position, float)
+    headings = np.arange(0.0, 2.0 * math.pi, yaw_step)
+    routes = distance_field(robot.grid, np.array(world.base_pose().xy), robot.robot_radius)
+    positions = poses = clear = 0
+    found: tuple[Pose2D, bool] | None = None
+    for xy in search_positions(target[:2], reach, step):  # a loop over poses, each a MuJoCo check
+        positions += 1
+        facing = arm_plane_yaw(xy, target[:2], world.spec)
+        near = [float(h) for h in headings if abs(wrap_angle(h - facing)) <= params.max_turn_rad]
+        base_ok = []
+        for yaw in near:
+            poses += 1
+            if checker.check(yaw, arm, finger, objects, base_xy=xy).clear:
+                base_ok.append(yaw)
+        clear += len(base_ok)
+        if not base_ok:
+            continue
+        hsr.set_base_pose(model, data, Pose2D(float(xy[0]), float(xy[1]), base_ok[0]))
+        plan, _ = static_grasp(world, target, object_size=object_size, params=params)
+        if plan is None:
+            continue
+        routed = bool(np.isfinite(routes.path_length(xy[None, :]))[0])
+        navigable = [y for y in base_ok if routed and goal_free(
+            robot.grid, Pose2D(float(xy[0]), float(xy[1]), y), robot.robot_radius, False,
+            robot.overhead, robot.overhead_footprint)]
+        pose = Pose2D(float(xy[0]), float(xy[1]), (navigable or base_ok)[0])
+        if found is None:
+            found = (pose, bool(navigable))
+        if navigable:
+            found = (pose, True)
+            break
+    return OracleResult(found is not None, found is not None and found[1],
+                        None if found is None else found[0], positions, poses, clear)

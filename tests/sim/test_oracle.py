@@ -1,0 +1,56 @@
+"""The stand-point oracle: a dense search of base poses in the true scene, each checked with the
+base's collision check and the pickup's own static grasp check."""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import replace
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np
+
+from base_placement.core.pose import Pose2D
+from base_placement.sim.oracle import find_stand_point, search_positions
+from base_placement.sim.robot import SimRobot
+from base_placement.sim.scene import default_scene
+from base_placement.sim.world import build_world
+
+
+def test_search_positions_cover_the_reach_every_step_middle_first():
+    xy = search_positions(np.array([1.0, -2.0]), (0.35, 0.85), 0.05)
+    d = np.hypot(xy[:, 0] - 1.0, xy[:, 1] + 2.0)
+    assert d.min() >= 0.35 and d.max() <= 0.85 + 1e-9
+    assert np.all(np.diff(np.abs(d - 0.6)) >= -1e-12)  # nearest the middle of the reach first
+    # every 5 cm: each position's neighbours on the grid are 5 cm away
+    steps = np.round((xy - xy[0]) / 0.05, 6)
+    assert np.allclose(steps, np.round(steps))
+    assert len(np.unique(np.round(xy, 6), axis=0)) == len(xy)
+
+
+def _robot(scene, start=None):
+    world = build_world(scene, seed=0, robot_start=start)
+    return world, SimRobot(world, seed=0)
+
+
+def test_a_stand_point_exists_by_the_paper_tables_edge():
+    scene = default_scene(cell=(1, 0))
+    world, robot = _robot(scene)
+    found = find_stand_point(robot, world.object_position(scene.target.name), scene.target.size)
+    assert found.feasible and found.navigable and found.pose is not None
+    d = math.hypot(found.pose.x - world.object_position()[0], found.pose.y - world.object_position()[1])
+    assert 0.45 <= d <= 0.75
+    assert found.clear_bases >= 1 and found.positions >= 1
+
+
+def test_no_stand_point_for_an_object_out_of_reach_in_the_middle_of_a_wide_table():
+    scene = default_scene(cell=(1, 1))
+    wide = replace(scene.table, width=2.4, length=2.4)
+    scene = replace(scene, table=wide, target=replace(scene.target, position=(0.0, 0.0, wide.height + 0.05)))
+    world, robot = _robot(scene, Pose2D(0.0, -2.0, math.pi / 2))
+    # a coarse search keeps the test short: every base pose within reach is under the top
+    found = find_stand_point(robot, world.object_position(scene.target.name), scene.target.size,
+                             reach=(0.5, 0.8), step=0.15)
+    assert not found.feasible and not found.navigable and found.pose is None
+    assert found.positions > 20 and found.clear_bases == 0
