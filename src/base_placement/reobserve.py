@@ -69,7 +69,7 @@ class LookParams:
     reaim_beyond: float = 0.15
     reaim_factor: float = 1.5
     bbox_margin: float = 0.03
-    window: float = 0.15
+    window: float = 0.10
 
 
 @dataclass(frozen=True)

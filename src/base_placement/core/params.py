@@ -30,6 +30,8 @@ MAX_TRIES = 50_000
 MAX_LENGTH = 1000.0
 #: Placement strategies: the paper's Algorithm 1, and the reachability-aware extension.
 STRATEGIES = ("paper", "reach")
+#: The finest spacing (rad) of the ``reach`` strategy's refined directions: 1 degree.
+MIN_REFINE_STEP = math.radians(1.0)
 #: The finest spacing of the ``reach`` strategy's tries (m): finer than a base can be placed.
 MIN_REACH_STEP = 0.005
 
@@ -65,6 +67,9 @@ class PlannerParams:
             the paper strategy's; ``reach`` takes its distances from the model.
         reach_step: spacing (m) of the ``reach`` strategy's tries along a direction.
         reach_keep: at most this many candidates per direction (largest margins) for ``reach``.
+        reach_refine_step: when the ``reach`` strategy's directions (``angle_step`` apart) give
+            no candidate, it plans once more with directions this far apart (radians; 0: never). A gap between a table's corner and a chair can be narrower than the paper's
+            directions (about 25 degrees apart at ``d_min``), and most plans never pay for it.
     """
 
     robot_radius: float = HSR_ROBOT_RADIUS
@@ -81,6 +86,7 @@ class PlannerParams:
     strategy: str = "paper"
     reach_step: float = 0.02
     reach_keep: int = 3
+    reach_refine_step: float = math.radians(10.0)
 
     def __post_init__(self) -> None:
         for name in _LENGTHS:
@@ -95,6 +101,12 @@ class PlannerParams:
                                                              minimum=MIN_REACH_STEP, maximum=1.0))
         object.__setattr__(self, "reach_keep", validate.integer(self.reach_keep, "reach_keep",
                                                                 minimum=1, maximum=MAX_TRIES_PER_DIRECTION))
+        object.__setattr__(self, "reach_refine_step", validate.real(
+            self.reach_refine_step, "reach_refine_step", minimum=0.0, maximum=math.pi))
+        if 0.0 < self.reach_refine_step < MIN_REFINE_STEP:
+            raise InvalidParameterError(
+                f"reach_refine_step must be 0 (never) or at least {MIN_REFINE_STEP:.4f} rad (1 degree), "
+                f"got {self.reach_refine_step!r}")
         object.__setattr__(self, "unknown_is_free",
                            validate.boolean(self.unknown_is_free, "unknown_is_free"))
         for name in ("robot_radius", "robot_height", "d_min", "d_max"):
@@ -189,9 +201,11 @@ class PlannerParams:
         d = self.d_min + k * self.distance_step
         return d[d < self.d_max]
 
-    def direction_angles(self) -> np.ndarray:
-        """Direction angles (radians, map frame): ``i * angle_step`` for ``i < floor(2 pi / step)``."""
-        return np.arange(_direction_count(self.angle_step), dtype=np.float64) * self.angle_step
+    def direction_angles(self, step: float | None = None) -> np.ndarray:
+        """Direction angles (radians, map frame): ``i * step`` for ``i < floor(2 pi / step)``
+        (``step`` default: ``angle_step``)."""
+        step = self.angle_step if step is None else step
+        return np.arange(_direction_count(step), dtype=np.float64) * step
 
 
 def _direction_count(angle_step: float) -> int:

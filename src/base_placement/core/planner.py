@@ -282,8 +282,22 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
                 own_r: float, grid: OccupancyGrid, params: PlannerParams,
                 model: ReachabilityMap) -> PlacementPlan:
     """The ``reach`` strategy: every try at the model's distances is checked (map, body, reach,
-    swept arm); the accepted ones with the largest margins become candidates."""
-    angles = np.array(params.direction_angles())
+    swept arm); the accepted ones with the largest margins become candidates. With none, once
+    more with directions ``reach_refine_step`` apart (if finer than ``angle_step``)."""
+    plan = _plan_reach_along(params.direction_angles(), pos, width, height, points, dropped, own_r,
+                             grid, params, model)
+    fine = params.reach_refine_step
+    if plan.candidates or fine <= 0.0 or fine >= params.angle_step:
+        return plan
+    return _plan_reach_along(params.direction_angles(fine), pos, width, height, points, dropped, own_r,
+                             grid, params, model)
+
+
+def _plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height: float,
+                      points: np.ndarray, dropped: int, own_r: float, grid: OccupancyGrid,
+                      params: PlannerParams, model: ReachabilityMap) -> PlacementPlan:
+    """The ``reach`` strategy along the directions ``angles`` (radians, map frame)."""
+    angles = np.asarray(angles, dtype=np.float64)
     dists = reach_distances(model, pos[2] - height / 2.0, height, params.reach_step)
     if len(angles) * len(dists) > MAX_TRIES:  # the paper's tries are bounded in PlannerParams
         raise InvalidParameterError(
@@ -292,8 +306,7 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
             f"{MAX_TRIES:,} are planned: raise angle_step or reach_step")
     cos_a, sin_a, xs, ys, map_ok = _try_grid(pos, angles, dists, grid, params)
     columns = relative_columns(points, pos)
-    body_counts, _ = _count_region_points(points, pos, width, height, own_r, cos_a, sin_a, dists, params,
-                                          corridor=False, columns=columns)
+    body_counts = _count_body_discs(points, pos, cos_a, sin_a, dists, params, columns)
     checks = reach_checks(points, pos, height, own_r, params, model, cos_a, sin_a, dists, columns)
     arm_blocked = checks.arm_blocked(params.k_obs)
     directions = []
@@ -320,11 +333,10 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
 def _count_region_points(
     points: np.ndarray, pos: np.ndarray, width: float, height: float, own_r: float,
     cos_a: np.ndarray, sin_a: np.ndarray, dists: np.ndarray, params: PlannerParams,
-    corridor: bool = True, columns: tuple[np.ndarray, ...] | None = None,
+    columns: tuple[np.ndarray, ...] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Points in each try's body box and arm corridor, shape (directions, tries) each
-    (``corridor=False``: body boxes only, counted by bisection, and the corridor counts stay 0;
-    ``columns``: :func:`relative_columns` of the points, if the caller has them already).
+    (``columns``: :func:`relative_columns` of the points, if the caller has them already).
 
     One pass over the cloud keeps only points that can fall in some region (height bands and an
     annulus around the object; NaN/inf rows fail every comparison and drop out here). Then, per
@@ -344,7 +356,7 @@ def _count_region_points(
         body_keep &= rho2 >= body_inner2
     z_low, z_high = arm_z_band(pos[2], height, params)
     arm_keep = (z >= z_low) & (z <= z_high) & (rho2 > own_r ** 2) & (
-        rho2 <= (d_far * d_far + width * width / 4.0) * slack + 1e-12) if corridor else np.zeros(0, bool)
+        rho2 <= (d_far * d_far + width * width / 4.0) * slack + 1e-12)
 
     body = np.zeros((n_dir, n_try), dtype=np.int64)
     arm = np.zeros((n_dir, n_try), dtype=np.int64)
@@ -357,10 +369,6 @@ def _count_region_points(
         # t = -dx sin + dy cos, written as dy cos - dx sin: the same IEEE result.
         lane = np.flatnonzero(np.abs(by * c - bx * sn) <= r)
         s = bx[lane] * c + by[lane] * sn
-        if not corridor:  # many tries (reach strategy): count by bisection on the sorted s
-            s.sort()
-            body[i] = np.searchsorted(s, dists + r, "right") - np.searchsorted(s, dists - r, "left")
-            continue
         for k, d in enumerate(dists):
             body[i, k] = np.count_nonzero(np.abs(s - d) <= r)
         lane = np.flatnonzero(np.abs(ay * c - ax * sn) <= width / 2.0)
@@ -369,6 +377,34 @@ def _count_region_points(
         for k, d in enumerate(dists):
             arm[i, k] = np.count_nonzero(s <= d)
     return body, arm
+
+
+def _count_body_discs(points: np.ndarray, pos: np.ndarray, cos_a: np.ndarray, sin_a: np.ndarray,
+                      dists: np.ndarray, params: PlannerParams,
+                      columns: tuple[np.ndarray, ...]) -> np.ndarray:
+    """The ``reach`` strategy's body check: points (directions, tries) in the robot's round
+    footprint, the disc of ``robot_radius`` at each try, between ``floor_clearance`` and
+    ``robot_height`` (the paper's body box is the square around it, which at a table's corner or
+    beside its edge holds the table where the round base does not reach; what sticks out of the
+    disc, the stowed hand, is in the swept volume). Per direction only the points in its lane
+    are compared with every try."""
+    r = params.robot_radius
+    z, dx, dy, rho2 = columns
+    d_far = dists[-1]
+    keep = (z > params.floor_clearance) & (z <= params.robot_height) & (rho2 <= (d_far + r) ** 2 + 1e-9)
+    if dists[0] > r:
+        keep &= rho2 >= (dists[0] - r) ** 2 - 1e-9
+    idx = np.flatnonzero(keep)
+    sectors = _BearingSectors(dx[idx], dy[idx], r, dists[0] - r)
+    body = np.zeros((len(cos_a), len(dists)), dtype=np.int64)
+    for i in range(len(cos_a)):  # a loop over directions; points and tries are vectorised
+        c, sn = cos_a[i], sin_a[i]
+        bx, by = sectors.around(float(np.arctan2(sn, c)))
+        t = by * c - bx * sn
+        lane = np.abs(t) <= r
+        s, t = bx[lane] * c + by[lane] * sn, t[lane]
+        body[i] = np.count_nonzero((s[:, None] - dists[None, :]) ** 2 + (t * t)[:, None] <= r * r, axis=0)
+    return body
 
 
 def relative_columns(points: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, ...]:

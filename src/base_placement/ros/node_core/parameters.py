@@ -87,6 +87,8 @@ PLANNER_DOCS: dict[str, tuple[str, tuple]] = {
     "strategy": ("placement strategy: paper (Algorithm 1) or reach (reachability model)", STRATEGIES),
     "reach_step": ("spacing (m) of the reach strategy's tries", (MIN_REACH_STEP, 1.0)),
     "reach_keep": ("at most this many reach candidates per direction", (1, MAX_TRIES_PER_DIRECTION)),
+    "reach_refine_step": ("with no reach candidate, plan again with directions this far apart "
+                          "(rad); 0: never", (0.0, math.pi)),
 }
 
 
