@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import ast
 import math
+import threading
+import time
 from dataclasses import dataclass, fields
 from pathlib import Path
 from types import SimpleNamespace as NS
@@ -171,6 +173,15 @@ def test_requests_fail_with_the_reason(scene):
     elsewhere = NS(header=scene.f.header("nowhere", 0), point=scene.obj.point)
     assert planner.request(elsewhere, 0.05, 0.1).message == "no transform nowhere -> map"
     assert planner.robot_pose() is None
+
+
+def test_a_request_right_after_start_up_waits_for_the_first_cloud(scene):
+    planner = Planner(PlannerParams(), TfStub(None), input_timeout=10.0)
+    planner.set_map(scene.grid_msg)
+    threading.Timer(0.2, planner.set_cloud, [scene.cloud_msg]).start()
+    start = time.monotonic()
+    assert planner.request(scene.obj, *scene.scene.object_size).success
+    assert time.monotonic() - start < 5.0  # woken by the cloud, not by the timeout
 
 
 # -- Algorithm 2 over action clients --------------------------------------------------------------

@@ -105,6 +105,8 @@ class NodeSettings:
     pickup_action: str = setting("pickup action server (base_placement_msgs/Pickup)", "pickup")
     tf_timeout: float = setting("how long (s) a request waits for a transform", 0.5,
                                 minimum=0.0, maximum=MAX_SECONDS)
+    input_timeout: float = setting("how long (s) a request waits for the first map and cloud", 2.0,
+                                   minimum=0.0, maximum=MAX_SECONDS)
     navigation_timeout: float = setting("how long (s) one navigation goal may run", 120.0,
                                         minimum=0.0, maximum=MAX_SECONDS)
     pickup_timeout: float = setting("how long (s) the pickup may run", 120.0, minimum=0.0, maximum=MAX_SECONDS)

@@ -83,15 +83,18 @@ class Planner:
     """The latest map and cloud, and Algorithm 1 on them for one object at a time.
 
     ``on_plan(plan, frame)`` is called after every successful plan (the adapters publish the
-    markers there). ``params`` may be replaced while the node runs (ROS 2 parameter sets).
+    markers there). A request before the first map or cloud waits up to ``input_timeout`` s for
+    them (a node asked right after it started). ``params`` may be replaced while the node runs
+    (ROS 2 parameter sets).
     """
 
     def __init__(self, params: PlannerParams, lookup: Lookup, *, base_frame: str = "base_link",
-                 map_topic: str = "/map", cloud_topic: str = "/points",
+                 map_topic: str = "/map", cloud_topic: str = "/points", input_timeout: float = 0.0,
                  on_plan: Callable[[PlacementPlan, str], None] | None = None) -> None:
         self.params, self.lookup, self.base_frame = params, lookup, base_frame
         self.map_topic, self.cloud_topic, self.on_plan = map_topic, cloud_topic, on_plan
-        self._lock = threading.Lock()
+        self.input_timeout = input_timeout
+        self._lock = threading.Condition()
         self._grid = None
         self._map_frame = "map"
         self._cloud_msg: Any = None
@@ -106,11 +109,13 @@ class Planner:
         frame = frame_id(msg, "OccupancyGrid") or "map"
         with self._lock:
             self._grid, self._map_frame = grid, frame
+            self._lock.notify_all()
 
     def set_cloud(self, msg: Any) -> None:
         """Keep ``msg`` (a PointCloud2); it is converted when a request comes, at its stamp's tf."""
         with self._lock:
             self._cloud_msg = msg
+            self._lock.notify_all()
 
     def robot_pose(self) -> Pose2D | None:
         """The base's pose in the map frame (tf, latest), or None when tf does not know it."""
@@ -123,6 +128,8 @@ class Planner:
         """Algorithm 1 for a ``geometry_msgs/PointStamped`` ``obj`` (any frame tf knows) of
         ``width`` x ``height`` (m); returns the plan and the map frame it is in."""
         with self._lock:
+            self._lock.wait_for(lambda: self._grid is not None and self._cloud_msg is not None,
+                                timeout=self.input_timeout)
             grid, map_frame, cloud_msg, params = self._grid, self._map_frame, self._cloud_msg, self.params
         if grid is None:
             raise RequestFailed(f"no map received on {self.map_topic} yet")

@@ -126,7 +126,7 @@ class PlannerNode:
         self.markers = rospy.Publisher("~markers", MarkerArray, queue_size=1, latch=True)
         self.planner = Planner(params, self.lookup, base_frame=settings.base_frame,
                                map_topic=settings.map_topic, cloud_topic=settings.cloud_topic,
-                               on_plan=self._publish_markers)
+                               input_timeout=settings.input_timeout, on_plan=self._publish_markers)
         rospy.Subscriber(settings.map_topic, OccupancyGrid, self._on_map, queue_size=1)
         rospy.Subscriber(settings.cloud_topic, PointCloud2, self.planner.set_cloud, queue_size=1,
                          buff_size=2**26)

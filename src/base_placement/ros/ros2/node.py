@@ -154,7 +154,8 @@ class PlannerNode:
         s = self.settings
         self.markers = node.create_publisher(MarkerArray, "~/markers", latched)
         self.planner = Planner(self.params, self.lookup, base_frame=s.base_frame, map_topic=s.map_topic,
-                               cloud_topic=s.cloud_topic, on_plan=self._publish_markers)
+                               cloud_topic=s.cloud_topic, input_timeout=s.input_timeout,
+                               on_plan=self._publish_markers)
         node.create_subscription(OccupancyGrid, s.map_topic, self._on_map, latched, callback_group=inputs)
         node.create_subscription(PointCloud2, s.cloud_topic, self.planner.set_cloud, qos_profile_sensor_data,
                                  callback_group=inputs)
@@ -208,6 +209,7 @@ class PlannerNode:
             return SetParametersResult(successful=False, reason=str(exc))
         self.params, self.settings = params, settings
         self.planner.params, self.planner.base_frame = params, settings.base_frame
+        self.planner.input_timeout = settings.input_timeout
         with self._tf_lock:
             self.tf.tolerance_ns = int(round(settings.tf_tolerance * 1e9))
             self.tf.max_age_ns = int(round(settings.tf_cache * 1e9))
