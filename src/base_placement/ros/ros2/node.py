@@ -142,7 +142,6 @@ class PlannerNode:
         self.factory = RclpyFactory()
         self.specs = parameters.all_specs(Ros2Settings)
         self.params, self.settings = self._declare_parameters()
-        self._tf_lock = threading.Lock()
         self.tf = TransformBuffer(tolerance_s=self.settings.tf_tolerance, max_age_s=self.settings.tf_cache)
         self._busy = threading.Lock()
 
@@ -210,9 +209,8 @@ class PlannerNode:
         self.params, self.settings = params, settings
         self.planner.params, self.planner.base_frame = params, settings.base_frame
         self.planner.input_timeout = settings.input_timeout
-        with self._tf_lock:
-            self.tf.tolerance_ns = int(round(settings.tf_tolerance * 1e9))
-            self.tf.max_age_ns = int(round(settings.tf_cache * 1e9))
+        self.tf.tolerance_ns = int(round(settings.tf_tolerance * 1e9))  # the buffer is thread-safe
+        self.tf.max_age_ns = int(round(settings.tf_cache * 1e9))
         return SetParametersResult(successful=True)
 
     # -- inputs -------------------------------------------------------------------------------
@@ -227,14 +225,12 @@ class PlannerNode:
 
     def _add_tf(self, msg, static: bool) -> None:
         try:
-            with self._tf_lock:
-                self.tf.add_message(msg, static=static)
+            self.tf.add_message(msg, static=static)
         except BasePlacementError as exc:
             self.node.get_logger().warning(f"ignoring a bad transform: {exc}")
 
     def _compact_tf(self) -> None:
-        with self._tf_lock:  # keeps the buffer at tf_cache seconds even when nobody asks
-            self.tf.compact()
+        self.tf.compact()  # keeps the buffer at tf_cache seconds even when nobody asks
 
     def _on_tf(self, msg) -> None:
         self._add_tf(msg, False)
@@ -251,8 +247,7 @@ class PlannerNode:
         deadline = time.monotonic() + self.settings.tf_timeout
         while True:
             try:
-                with self._tf_lock:
-                    return self.tf.lookup(target, source, stamp)
+                return self.tf.lookup(target, source, stamp)
             except TransformLookupError as exc:
                 if time.monotonic() >= deadline:
                     when = "latest" if not stamp_ns else f"{stamp_ns / 1e9:.3f} s"
