@@ -14,13 +14,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from base_placement.core.camera import PinholeCamera, depth_to_points
 from base_placement.core.errors import InvalidInputError, PerceptionError
-from base_placement.perception.measure import measure_object
+from base_placement.perception import merge, phantoms
+from base_placement.perception.measure import measure_object, object_height
 from base_placement.perception.params import DetectionParams
 from base_placement.perception.types import DetectedObject, Detections, SupportPlane
 
@@ -30,13 +30,15 @@ _GROW_STEPS = 3  # pixels a depth-edge pixel may lie from its object's core
 @dataclass(frozen=True, eq=False)
 class _Frame:
     """A frame's valid pixels: map-frame ``points`` (N, 3), their flat pixel indices, the depth
-    image (invalid = 0) and the number of invalid pixels dropped."""
+    image (invalid = 0), the number of invalid pixels dropped and the flying pixels (H, W)
+    (:func:`.phantoms.flying_pixels`)."""
 
     camera: PinholeCamera
     depth: np.ndarray
     points: np.ndarray
     pixels: np.ndarray
     dropped: int
+    flying: np.ndarray
 
 
 def _prepare(rgb: np.ndarray | None, depth: np.ndarray, camera: PinholeCamera) -> _Frame:
@@ -58,7 +60,8 @@ def _prepare(rgb: np.ndarray | None, depth: np.ndarray, camera: PinholeCamera) -
         raise PerceptionError(f"depth image has no valid pixels ({depth.size} pixels, all 0, NaN or inf)")
     clean = np.where(valid, depth, 0.0)
     points, dropped = depth_to_points(clean, camera.intrinsics, camera.T_map_camera)
-    return _Frame(camera, clean, points, np.flatnonzero(valid.ravel()), int(depth.size - valid.sum()))
+    return _Frame(camera, clean, points, np.flatnonzero(valid.ravel()), int(depth.size - valid.sum()),
+                  phantoms.flying_pixels(clean))
 
 
 def _candidates(frame: _Frame, plane: SupportPlane, params: DetectionParams) -> tuple[np.ndarray, np.ndarray]:
@@ -141,64 +144,65 @@ def _components(frame: _Frame, idx: np.ndarray, params: DetectionParams) -> tupl
     return label.flat[flat], core.flat[flat]
 
 
-def _merge_stacked(labels: np.ndarray, xy: np.ndarray, h: np.ndarray, cell: float = 0.01) -> np.ndarray:
-    """Merge components whose height ranges do not overlap and whose footprints share at least
-    30 % of the upper one's ``cell``-sized grid cells (one lies on top of the other, as an
-    object's top face cut off from its front at a grazing view). Side-by-side objects both reach
-    down to the plane and stay apart."""
-    n = int(labels.max()) + 1 if len(labels) else 0
-    if n < 2:
-        return labels
-    lo = ndimage.minimum(h, labels, np.arange(n))
-    hi = ndimage.maximum(h, labels, np.arange(n))
-    key = np.floor(xy / cell).astype(np.int64)
-    key = (key[:, 0] << 32) + (key[:, 1] & 0xFFFFFFFF)
-    pairs = np.unique(np.stack([key, labels], axis=1), axis=0)
-    cells = np.bincount(pairs[:, 1], minlength=n)
-    same = pairs[1:, 0] == pairs[:-1, 0]
-    a, b = pairs[:-1, 1][same], pairs[1:, 1][same]
-    if len(a) == 0:
-        return labels
-    shared = np.unique(np.stack([a, b], axis=1), axis=0, return_counts=True)
-    (a, b), count = shared[0].T, shared[1]
-    upper = np.where(lo[a] >= lo[b], a, b)
-    stacked = ((np.minimum(hi[a], hi[b]) <= np.maximum(lo[a], lo[b]) + 0.005)
-               & (count >= 0.3 * cells[upper]))
-    graph = coo_matrix((np.ones(int(stacked.sum())), (a[stacked], b[stacked])), shape=(n, n))
-    return connected_components(graph, directed=False)[1][labels]
+@dataclass(frozen=True, eq=False)
+class _Surface:
+    """The frame's surface pixels (standing less than the clearance above the plane, more than
+    ``plane_distance`` below it): a (H, W) mask and every pixel's height (NaN where invalid)."""
+
+    mask: np.ndarray
+    height: np.ndarray
 
 
-def _merge_touching(labels: np.ndarray, points: np.ndarray, core: np.ndarray, gap: float) -> np.ndarray:
-    """Merge components whose core points come within ``gap`` m of each other in 3D: the pieces
-    of one object that a grazing face or a hole split in the image (distinct objects stand
-    further apart; grown edge pixels, which may be flying pixels, do not count)."""
-    from scipy.spatial import cKDTree
+def _surface(frame: _Frame, h: np.ndarray, plane: SupportPlane, params: DetectionParams) -> _Surface:
+    shape = frame.camera.shape
+    clearance = max(params.min_clearance, params.clearance_sigmas * plane.sigma)
+    height = np.full(shape, np.nan)
+    height.flat[frame.pixels] = h
+    with np.errstate(invalid="ignore"):
+        mask = (height > -params.plane_distance) & (height <= clearance)
+    return _Surface(mask, height)
 
-    n = int(labels.max()) + 1 if len(labels) else 0
-    if n < 2:
-        return labels
-    labels_core = labels[core]
-    order = np.argsort(labels_core, kind="stable")
-    parts = np.split(points[core][order], np.cumsum(np.bincount(labels_core, minlength=n))[:-1])
-    empty = np.array([len(p) == 0 for p in parts])
-    far = np.full(3, np.inf)
-    lo = np.array([p.min(axis=0) if len(p) else far for p in parts])
-    hi = np.array([p.max(axis=0) if len(p) else -far for p in parts])
-    trees = [cKDTree(p) if len(p) else None for p in parts]
-    a_idx, b_idx = [], []
-    for a in range(n):  # a loop over components (a few dozen at most), not over points
-        for b in range(a + 1, n):
-            if empty[a] or empty[b] or np.any(lo[a] - hi[b] > gap) or np.any(lo[b] - hi[a] > gap):
-                continue
-            small, big = (a, b) if len(parts[a]) <= len(parts[b]) else (b, a)
-            d, _ = trees[big].query(parts[small], distance_upper_bound=gap)
-            if np.isfinite(d).any():
-                a_idx.append(a)
-                b_idx.append(b)
-    if not a_idx:
-        return labels
-    graph = coo_matrix((np.ones(len(a_idx)), (a_idx, b_idx)), shape=(n, n))
-    return connected_components(graph, directed=False)[1][labels]
+
+def _surface_near(frame: _Frame, surface: _Surface, rows: np.ndarray, cols: np.ndarray,
+                  pixel: float) -> tuple[np.ndarray, np.ndarray]:
+    """Map xy (M, 2) and heights (M,) of the surface pixels in the part's image box grown by
+    ``phantoms.RING_M`` (at the part's range, ``pixel`` m per pixel)."""
+    grow = int(np.ceil(phantoms.RING_M / max(pixel, 1e-4)))
+    h, w = frame.camera.shape
+    v0, v1 = max(0, rows.min() - grow), min(h, rows.max() + grow + 1)
+    u0, u1 = max(0, cols.min() - grow), min(w, cols.max() + grow + 1)
+    sub = surface.mask[v0:v1, u0:u1]
+    vv, uu = np.nonzero(sub)
+    flat = (vv + v0) * w + (uu + u0)
+    where = np.searchsorted(frame.pixels, flat)
+    return frame.points[where, :2], surface.height.flat[flat]
+
+
+def _judge(frame: _Frame, sel: np.ndarray, plane: SupportPlane, params: DetectionParams,
+           surface: _Surface) -> tuple[np.ndarray | None, str]:
+    """The part's points that make an object (its flying pixels dropped), or None, and the rule
+    (see :mod:`.phantoms`) that it failed: ``flying``, ``sliver``, ``low``, ``noise``, ``flat``
+    or ``cut`` (it reaches the top of the height window: a wall, a person)."""
+    sel = sel[~frame.flying.flat[frame.pixels[sel]]]
+    if len(sel) < params.min_pixels:
+        return None, "flying"
+    rows, cols = np.divmod(frame.pixels[sel], frame.camera.shape[1])
+    if phantoms.is_sliver(rows, cols):
+        return None, "sliver"
+    points = frame.points[sel]
+    h = plane.heights(points)
+    height = object_height(h)
+    if h.max() >= params.max_object_height - 0.01:
+        return None, "cut"
+    if height < params.min_object_height:
+        return None, "low"
+    pixel = float(np.median(frame.depth.flat[frame.pixels[sel]])) / frame.camera.intrinsics.fx
+    ring_xy, ring_h = _surface_near(frame, surface, rows, cols, pixel)
+    if height < params.clearance_sigmas * phantoms.local_sigma(ring_h):
+        return None, "noise"
+    if phantoms.vertical_extent(points[:, :2], h, ring_xy) < 0.5 * params.min_object_height:
+        return None, "flat"
+    return sel, ""
 
 
 def _to_object(oid: int, frame: _Frame, sel: np.ndarray, plane: SupportPlane) -> DetectedObject:
@@ -206,20 +210,19 @@ def _to_object(oid: int, frame: _Frame, sel: np.ndarray, plane: SupportPlane) ->
     flat = frame.pixels[sel]
     rows, cols = np.divmod(flat, shape[1])
     points = frame.points[sel]
-    position, width, height = measure_object(points, rows, cols, frame.camera, plane, frame.depth > 0)
+    m = measure_object(points, frame.camera, plane)
     mask = np.zeros(shape, dtype=bool)
     mask.flat[flat] = True
     mask.setflags(write=False)
     points.setflags(write=False)
-    position.setflags(write=False)
+    m.position.setflags(write=False)
     bbox = (int(cols.min()), int(rows.min()), int(cols.max()), int(rows.max()))
-    return DetectedObject(oid, position, width, height, bbox, mask, points)
+    return DetectedObject(oid, m.position, m.width, m.height, bbox, mask, points, m.depth, m.footprint)
 
 
-def _objects(frame: _Frame, idx: np.ndarray, h: np.ndarray, plane: SupportPlane,
-             params: DetectionParams) -> list[np.ndarray]:
-    """Point-index sets (into the frame's points) of the objects among candidates ``idx``,
-    largest first."""
+def _parts(frame: _Frame, idx: np.ndarray, h: np.ndarray, params: DetectionParams) -> list[np.ndarray]:
+    """Point-index sets (into the frame's points) of the parts among candidates ``idx``: image
+    components (:func:`_components`) with the pieces of one object merged (:mod:`.merge`)."""
     if len(idx) == 0:
         return []
     labels, core = _components(frame, idx, params)
@@ -227,18 +230,31 @@ def _objects(frame: _Frame, idx: np.ndarray, h: np.ndarray, plane: SupportPlane,
     idx, labels, core = idx[keep], labels[keep], core[keep]
     if len(idx) == 0:
         return []
-    labels = _merge_stacked(labels, frame.points[idx, :2], h[idx])
+    labels = merge.merge_stacked(labels, frame.points[idx, :2], h[idx])
     labels = np.unique(labels, return_inverse=True)[1]
-    labels = _merge_touching(labels, frame.points[idx], core, params.merge_gap)
+    labels = merge.merge_touching(labels, frame.points[idx], core, params.merge_gap)
     labels = np.unique(labels, return_inverse=True)[1]
     counts = np.bincount(labels)
-    tops = ndimage.maximum(h[idx], labels, np.arange(len(counts)))
-    # a part cut off by the height window (a wall, a person) is not an object on the surface
-    keep = np.flatnonzero((counts >= params.min_pixels) & (tops >= params.min_object_height)
-                          & (tops < params.max_object_height - 0.01))
     order = np.argsort(labels, kind="stable")
-    groups = np.split(idx[order], np.cumsum(counts)[:-1])
-    return sorted((groups[k] for k in keep), key=len, reverse=True)
+    return np.split(idx[order], np.cumsum(counts)[:-1])
+
+
+def _objects(frame: _Frame, idx: np.ndarray, h: np.ndarray, plane: SupportPlane,
+             params: DetectionParams) -> tuple[list[np.ndarray], dict[str, int]]:
+    """Point-index sets of the objects among candidates ``idx``, largest first, and how many
+    parts each phantom rule rejected."""
+    surface = _surface(frame, h, plane, params)
+    kept, rejected = [], {}
+    for part in _parts(frame, idx, h, params):  # a loop over parts (tens), not over points
+        if len(part) < params.min_pixels:
+            rejected["small"] = rejected.get("small", 0) + 1
+            continue
+        sel, why = _judge(frame, part, plane, params, surface)
+        if sel is None:
+            rejected[why] = rejected.get(why, 0) + 1
+        else:
+            kept.append(sel)
+    return sorted(kept, key=len, reverse=True), rejected
 
 
 def detect_objects(rgb: np.ndarray | None, depth: np.ndarray, camera: PinholeCamera,
@@ -261,10 +277,10 @@ def detect_objects(rgb: np.ndarray | None, depth: np.ndarray, camera: PinholeCam
     frame = _prepare(rgb, depth, camera)
     plane, _ = find_support_plane(frame.points, frame.pixels, camera.shape, params)
     idx, h = _candidates(frame, plane, params)
-    groups = _objects(frame, idx, h, plane, params)
+    groups, rejected = _objects(frame, idx, h, plane, params)
     groups.sort(key=lambda g: float(np.mean(frame.pixels[g] % camera.shape[1])))
     objects = tuple(_to_object(i, frame, g, plane) for i, g in enumerate(groups))
-    return Detections(objects, plane, frame.dropped)
+    return Detections(objects, plane, frame.dropped, rejected)
 
 
 def _check_bbox(bbox, shape: tuple[int, int]) -> tuple[int, int, int, int]:
@@ -299,7 +315,7 @@ def localize_in_bbox(bbox, rgb: np.ndarray | None, depth: np.ndarray, camera: Pi
     rows, cols = np.divmod(frame.pixels[idx], camera.shape[1])
     idx = idx[(rows >= v0) & (rows <= v1) & (cols >= u0) & (cols <= u1)]
     relaxed = DetectionParams(**{**params.as_dict(), "min_pixels": min(params.min_pixels, 5)})
-    groups = _objects(frame, idx, h, plane, relaxed)
+    groups, _ = _objects(frame, idx, h, plane, relaxed)
     if not groups:
         raise PerceptionError(f"nothing stands on the supporting plane inside bbox {(u0, v0, u1, v1)}")
     return _to_object(0, frame, groups[0], plane)

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
+
+from base_placement.perception.footprint import Footprint
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,9 +48,10 @@ class DetectedObject:
     """An object standing on the supporting plane, measured from one RGB-D frame.
 
     ``position`` (3,) map frame: the centre of its footprint on the plane, at mid-height.
-    ``width``: its horizontal extent across the camera's line of sight; ``height``: its top above
-    the plane (metres). ``bbox`` = (u0, v0, u1, v1) pixels, inclusive; ``mask`` (H, W) bool its
-    pixels; ``points`` (N, 3) its map-frame points.
+    ``width``: its horizontal extent across the camera's line of sight; ``depth``: along it;
+    ``height``: its top above the plane (metres). ``bbox`` = (u0, v0, u1, v1) pixels, inclusive;
+    ``mask`` (H, W) bool its pixels; ``points`` (N, 3) its map-frame points; ``footprint`` its
+    oriented rectangle or circle on the plane (None when not measured; then depth = width).
     """
 
     id: int
@@ -58,31 +61,41 @@ class DetectedObject:
     bbox: tuple[int, int, int, int]
     mask: np.ndarray
     points: np.ndarray
+    depth: float | None = None
+    footprint: Footprint | None = None
 
     @property
     def size(self) -> tuple[float, float]:
         """(width, height) in metres, as the planner takes it."""
         return (self.width, self.height)
 
+    @property
+    def extent(self) -> tuple[float, float, float]:
+        """(width across, depth along the line of sight, height) in metres."""
+        return (self.width, self.width if self.depth is None else self.depth, self.height)
+
     def as_dict(self) -> dict:
         """The ``detect --json`` entry (``points`` is the count)."""
         return {"id": self.id, "position": [float(v) for v in self.position],
-                "width": float(self.width), "height": float(self.height),
+                "width": float(self.width), "depth": float(self.extent[1]), "height": float(self.height),
+                "footprint": None if self.footprint is None else self.footprint.as_dict(),
                 "bbox": [int(v) for v in self.bbox], "points": int(len(self.points))}
 
 
 @dataclass(frozen=True, eq=False)
 class Detections:
-    """The objects found in a frame, the plane they stand on and the invalid pixels dropped."""
+    """The objects found in a frame, the plane they stand on, the invalid pixels dropped and the
+    parts rejected as phantoms (count per rule of :mod:`.phantoms`)."""
 
     objects: tuple[DetectedObject, ...]
     plane: SupportPlane
     dropped_pixels: int
+    rejected: dict[str, int] = field(default_factory=dict)
 
     def as_dict(self) -> dict:
-        """The ``detect --json`` document."""
+        """The ``detect --json`` document (``rejected``: parts dropped, per phantom rule)."""
         return {"objects": [o.as_dict() for o in self.objects], "plane": self.plane.as_dict(),
-                "dropped_pixels": int(self.dropped_pixels)}
+                "dropped_pixels": int(self.dropped_pixels), "rejected": dict(self.rejected)}
 
     def nearest(self, point: np.ndarray) -> DetectedObject | None:
         """The object whose position is horizontally nearest ``point`` (map frame), if any."""

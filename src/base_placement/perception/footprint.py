@@ -1,0 +1,230 @@
+"""An object's footprint on its supporting plane: an oriented rectangle or a circle, fitted to the
+top view of what the camera sees of it.
+
+A camera above the object sees its top face and the side faces turned towards it; projected
+straight down onto the plane, the top face covers the whole footprint and the side faces fall on
+its near edges, so the top view of the seen points *is* the footprint, seen whole whenever the
+top face is. Two shapes are fitted to that top view and the better one is kept:
+
+* **rectangle**: the orientation whose trimmed extents (the ``TRIM`` and ``1 - TRIM`` quantiles
+  of the points along each axis, grown by one pixel's footprint) enclose the least area, searched
+  every ``COARSE_DEG`` over 90 degrees and refined every ``FINE_DEG``;
+* **circle**: a least-squares circle (algebraic fit, then geometric refinement) to the top-view
+  *outline*, the farthest point from the middle in each of ``SECTORS`` angular sectors, with
+  outline points off the circle by more than ``OUTLIER_M`` dropped (a mug's handle, a spout).
+
+The shape whose outline residual (median distance of the outline points from its boundary) is
+smaller wins. ``seen`` is the share of the footprint's ``SEEN_CELL_M`` cells that hold a point.
+Map frame on the plane: xy in metres, yaw in radians (counter-clockwise from map x).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+TRIM = 0.005
+COARSE_DEG = 3.0
+FINE_DEG = 0.5
+SECTORS = 36
+OUTLIER_M = 0.008
+SEEN_CELL_M = 0.005
+MAX_POINTS = 4000
+
+
+@dataclass(frozen=True, eq=False)
+class Footprint:
+    """An object's footprint on the plane (map frame, metres).
+
+    ``kind`` is ``rectangle`` or ``circle``; ``centre`` (2,) its middle in map xy; ``length`` >=
+    ``width`` its sides (a circle's are both its diameter); ``yaw`` (rad, in [-pi/2, pi/2)) the
+    direction of the length side from map x (0 for a circle); ``seen`` (0..1) the share of its
+    area covered by seen points; ``residual`` (m) the median distance of the top-view outline
+    from the shape's boundary.
+    """
+
+    kind: str
+    centre: np.ndarray
+    length: float
+    width: float
+    yaw: float
+    seen: float
+    residual: float
+
+    @property
+    def axes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Unit vectors (2,) along the length and the width sides."""
+        u = np.array([math.cos(self.yaw), math.sin(self.yaw)])
+        return u, np.array([-u[1], u[0]])
+
+    def extent_along(self, direction: np.ndarray) -> float:
+        """The footprint's extent (m) along the horizontal unit ``direction`` (2,)."""
+        d = np.asarray(direction, dtype=np.float64)[:2]
+        d = d / max(float(np.linalg.norm(d)), 1e-12)
+        if self.kind == "circle":
+            return float(self.length)
+        u, v = self.axes
+        return float(self.length * abs(u @ d) + self.width * abs(v @ d))
+
+    def extent_across(self, direction: np.ndarray) -> float:
+        """The footprint's extent (m) across the horizontal unit ``direction`` (2,), e.g. the
+        width across a line of sight."""
+        d = np.asarray(direction, dtype=np.float64)[:2]
+        return self.extent_along(np.array([-d[1], d[0]]))
+
+    def corners(self) -> np.ndarray:
+        """(4, 2) corners of the rectangle (counter-clockwise); for a circle, of its bounding square."""
+        u, v = self.axes
+        hl, hw = 0.5 * self.length, 0.5 * self.width
+        c = np.asarray(self.centre, dtype=np.float64)
+        return np.array([c + hl * u + hw * v, c - hl * u + hw * v, c - hl * u - hw * v, c + hl * u - hw * v])
+
+    def as_dict(self) -> dict:
+        return {"kind": self.kind, "centre": [float(v) for v in self.centre], "length": float(self.length),
+                "width": float(self.width), "yaw": float(self.yaw), "seen": float(self.seen),
+                "residual": float(self.residual)}
+
+
+def _rotations(deg: np.ndarray) -> np.ndarray:
+    """(K, 2, 2) rows = (length axis, width axis) for each angle in degrees."""
+    a = np.radians(deg)
+    c, s = np.cos(a), np.sin(a)
+    return np.stack([np.stack([c, s], axis=1), np.stack([-s, c], axis=1)], axis=1)
+
+
+def _extents(xy: np.ndarray, deg: np.ndarray, pad: float) -> tuple[np.ndarray, np.ndarray]:
+    """Trimmed extents (K, 2, 2: angle, axis, lo/hi) of ``xy`` in the frames at angles ``deg``,
+    each end grown by ``pad`` / 2, and the enclosed areas (K,)."""
+    proj = np.einsum("kij,nj->kin", _rotations(deg), xy)
+    q = np.quantile(proj, [TRIM, 1.0 - TRIM], axis=2)  # (2, K, 2)
+    ext = np.moveaxis(q, 0, 2) + np.array([-0.5 * pad, 0.5 * pad])
+    size = ext[..., 1] - ext[..., 0]
+    return ext, size[:, 0] * size[:, 1]
+
+
+def _rectangle(xy: np.ndarray, pad: float) -> tuple[np.ndarray, float, float, float]:
+    """(centre, length, width, yaw) of the least-area trimmed rectangle around ``xy``."""
+    coarse = np.arange(0.0, 90.0, COARSE_DEG)
+    _, area = _extents(xy, coarse, pad)
+    best = coarse[int(np.argmin(area))]
+    fine = best + np.arange(-COARSE_DEG, COARSE_DEG + 1e-9, FINE_DEG)
+    ext, area = _extents(xy, fine, pad)
+    k = int(np.argmin(area))
+    rot = _rotations(fine[k:k + 1])[0]
+    mid = ext[k].mean(axis=1)
+    size = ext[k, :, 1] - ext[k, :, 0]
+    centre = rot.T @ mid
+    yaw = math.radians(float(fine[k]))
+    if size[1] > size[0]:
+        size = size[::-1]
+        yaw += math.pi / 2
+    yaw = (yaw + math.pi / 2) % math.pi - math.pi / 2
+    return centre, float(size[0]), float(size[1]), yaw
+
+
+def _outline(xy: np.ndarray) -> np.ndarray:
+    """The top-view outline: in each of ``SECTORS`` sectors around the median point, the
+    farthest point (the second farthest where a sector has more than ten, against strays)."""
+    mid = np.median(xy, axis=0)
+    d = xy - mid
+    r = np.hypot(d[:, 0], d[:, 1])
+    sector = (np.floor((np.arctan2(d[:, 1], d[:, 0]) + math.pi) / (2 * math.pi) * SECTORS)).astype(int) % SECTORS
+    order = np.lexsort((-r, sector))
+    s_sorted = sector[order]
+    start = np.flatnonzero(np.r_[True, s_sorted[1:] != s_sorted[:-1]])
+    count = np.diff(np.r_[start, len(order)])
+    pick = start + (count > 10)
+    return xy[order[pick]]
+
+
+def _fit_circle(pts: np.ndarray) -> tuple[np.ndarray, float]:
+    """Least-squares circle (centre (2,), radius): the algebraic (Kasa) fit, then a few
+    Gauss-Newton steps on the geometric distances."""
+    A = np.column_stack([2 * pts, np.ones(len(pts))])
+    b = (pts ** 2).sum(axis=1)
+    sol, *_ = np.linalg.lstsq(A, b, rcond=None)
+    c = sol[:2]
+    r = math.sqrt(max(sol[2] + c @ c, 1e-12))
+    for _ in range(5):
+        d = pts - c
+        dist = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)
+        J = np.column_stack([-d / dist[:, None], -np.ones(len(pts))])
+        res = dist - r
+        step, *_ = np.linalg.lstsq(J, -res, rcond=None)
+        c, r = c + step[:2], r + step[2]
+        if np.abs(step).max() < 1e-6:
+            break
+    return c, abs(float(r))
+
+
+def _circle(outline: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """(centre, radius, residual) of the circle through the outline, points off it by more than
+    ``OUTLIER_M`` (after a first fit) dropped."""
+    c, r = _fit_circle(outline)
+    res = np.abs(np.hypot(*(outline - c).T) - r)
+    keep = res <= max(OUTLIER_M, 2.0 * float(np.median(res)))
+    if 5 <= keep.sum() < len(outline):
+        c, r = _fit_circle(outline[keep])
+        res = np.abs(np.hypot(*(outline - c).T) - r)
+    return c, r, float(np.median(res))
+
+
+def _rect_residual(outline: np.ndarray, centre: np.ndarray, length: float, width: float, yaw: float) -> float:
+    """Median distance of the outline points from the rectangle's boundary."""
+    u = np.array([math.cos(yaw), math.sin(yaw)])
+    v = np.array([-u[1], u[0]])
+    d = outline - centre
+    a, b = np.abs(d @ u) - 0.5 * length, np.abs(d @ v) - 0.5 * width
+    outside = np.hypot(np.maximum(a, 0), np.maximum(b, 0))
+    inside = np.minimum(np.maximum(a, b), 0.0)
+    return float(np.median(np.abs(outside + inside)))
+
+
+def _seen(xy: np.ndarray, fp: Footprint) -> float:
+    """Share of the footprint's ``SEEN_CELL_M`` cells that hold at least one point."""
+    cell = SEEN_CELL_M
+    u, v = fp.axes
+    d = xy - fp.centre
+    if fp.kind == "circle":
+        r = 0.5 * fp.length
+        gx = np.arange(-r + cell / 2, r, cell)
+        gx, gy = np.meshgrid(gx, gx)
+        inside = gx ** 2 + gy ** 2 <= r * r
+        local = np.column_stack([d[:, 0], d[:, 1]])
+        half = np.array([r, r])
+    else:
+        half = np.array([0.5 * fp.length, 0.5 * fp.width])
+        gx, gy = np.meshgrid(np.arange(-half[0] + cell / 2, half[0], cell),
+                             np.arange(-half[1] + cell / 2, half[1], cell))
+        inside = np.ones(gx.shape, dtype=bool)
+        local = np.column_stack([d @ u, d @ v])
+    total = int(inside.sum())
+    if total == 0:
+        return 1.0
+    idx = np.floor((local + half) / cell).astype(int)
+    ok = (idx[:, 0] >= 0) & (idx[:, 1] >= 0) & (idx[:, 0] < gx.shape[1]) & (idx[:, 1] < gx.shape[0])
+    hit = np.zeros(gx.shape, dtype=bool)
+    hit[idx[ok, 1], idx[ok, 0]] = True
+    return float((hit & inside).sum() / total)
+
+
+def fit_footprint(xy: np.ndarray, pixel: float) -> Footprint:
+    """The footprint of an object from the top view ``xy`` (N, 2) of its seen points (map frame,
+    on the plane; N >= 3); ``pixel`` (m) is one pixel's footprint at the object, by which the
+    trimmed extents are grown (the points are pixel centres). See the module docstring."""
+    xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    if len(xy) > MAX_POINTS:
+        xy = xy[:: int(math.ceil(len(xy) / MAX_POINTS))]
+    centre, length, width, yaw = _rectangle(xy, pixel)
+    outline = _outline(xy)
+    rect_res = _rect_residual(outline, centre, length, width, yaw)
+    fp = Footprint("rectangle", centre, length, width, yaw, 0.0, rect_res)
+    if len(outline) >= 8:
+        c, r, circ_res = _circle(outline)
+        # a circle must not stray far outside the points: its diameter is at most the rectangle's diagonal
+        if circ_res < rect_res and 2 * r <= math.hypot(length, width) + pixel:
+            d = 2 * r + pixel
+            fp = Footprint("circle", c, d, d, 0.0, 0.0, circ_res)
+    return Footprint(fp.kind, fp.centre, fp.length, fp.width, fp.yaw, _seen(xy, fp), fp.residual)
