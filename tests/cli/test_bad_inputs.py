@@ -228,3 +228,12 @@ def test_a_ray_address_where_no_cluster_answers(tmp_path, monkeypatch, capsys):
     refused(["sim", "experiment", "--engine", "ray", "--address", f"127.0.0.1:{port}", "--trials", "1",
              "--cells", "0,0"], capsys, f"--address 127.0.0.1:{port}", "no Ray cluster")
     assert not any(tmp_path.iterdir())
+
+
+def test_eval_frames_that_are_not_frames(tmp_path, capsys):
+    refused(["eval", "perception", "--frames", tmp_path / "none"], capsys, "--frames", "no such folder")
+    refused(["eval", "perception", "--frames", tmp_path], capsys, "--frames", "truth.json")
+    frame = tmp_path / "f"
+    frame.mkdir()
+    (frame / "truth.json").write_text(json.dumps({"objects": [{"name": "cup", "x": 1, "y": 0}]}))
+    refused(["eval", "perception", "--frames", frame], capsys, "truth.json", "'cup'")

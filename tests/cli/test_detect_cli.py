@@ -37,7 +37,7 @@ def test_json(frame, capsys, depth):
     assert set(doc) >= {"objects", "plane", "dropped_pixels"}
     assert len(doc["objects"]) == 2
     for o in doc["objects"]:
-        assert set(o) == {"id", "position", "width", "height", "bbox", "points"}
+        assert set(o) == {"id", "position", "width", "depth", "height", "footprint", "bbox", "points"}
         assert len(o["position"]) == 3 and len(o["bbox"]) == 4 and o["points"] > 0
     assert doc["plane"]["height"] == pytest.approx(TOP, abs=0.005) and len(doc["plane"]["normal"]) == 3
     assert doc["dropped_pixels"] > 0

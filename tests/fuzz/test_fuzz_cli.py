@@ -132,7 +132,7 @@ SIM_COMMANDS = {
                        "--nav-failure-rate", "--base-slack", "--strategy", "--workers", "--engine",
                        "--open-loop", "--address", "--config", "--out"],
     "bench": ["--repeats", "--reference-repeats", "--seed", "--strategy"],
-    "eval perception": ["--clutter", "--seed", "--depth-noise"],
+    "eval perception": ["--clutter", "--seed", "--depth-noise", "--frames"],
     "gesture": ["--image", "--video", "--box", "--figure", "--model", "--stable", "--window", "--timeout"],
     "gesture train": ["--csv", "--labels", "--out", "--seed"],
     "reach": ["--robot", "--out", "--figure"],
@@ -155,7 +155,7 @@ def test_simulation_commands_refuse_before_simulating(no_simulation, capsys, com
             if flag == "--out":
                 argv += [flag, data.draw(st.sampled_from([str(out_dir), "/proc/version/x", tmp + "/[x]",
                                                           str(out_dir / "m.npz")]))]
-            elif flag in ("--config", "--image", "--video", "--model", "--csv"):
+            elif flag in ("--config", "--image", "--video", "--model", "--csv", "--frames"):
                 argv += [flag, data.draw(st.sampled_from(["/etc/hostname", tmp, tmp + "/none.yaml",
                                                           str(EXAMPLE / "map.pgm"), str(EXAMPLE / "map.yaml")]))]
             elif flag == "--figure":

@@ -75,6 +75,30 @@ class Cyl:
         return 2.0 * self.radius
 
 
+@dataclass(frozen=True)
+class Bump:
+    """The table top bent up smoothly, as a sensor's distortion does: height ``amplitude`` x
+    exp(-r^2 / (2 sigma^2)) above the plane z = ``z0`` around ``xy`` (cut where under 0.5 mm)."""
+
+    xy: tuple[float, float]
+    amplitude: float
+    sigma: float
+    z0: float
+
+    def _lift(self, p: np.ndarray) -> np.ndarray:
+        r2 = np.sum((p - np.asarray(self.xy)) ** 2, axis=1)
+        return self.amplitude * np.exp(-r2 / (2 * self.sigma ** 2))
+
+    def hit(self, eye: np.ndarray, d: np.ndarray) -> np.ndarray:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (self.z0 - eye[2]) / d[:, 2]
+            for _ in range(8):  # fixed point: the ray meets the raised surface
+                lift = self._lift(eye[:2] + t[:, None] * d[:, :2])
+                t = (self.z0 + lift - eye[2]) / d[:, 2]
+            ok = (t > 1e-6) & (d[:, 2] < 0) & (self._lift(eye[:2] + t[:, None] * d[:, :2]) > 0.0005)
+        return np.where(ok, t, np.inf)
+
+
 def render(shapes, camera: PinholeCamera) -> np.ndarray:
     """Perfect depth (H, W) metres along the optical axis; 0 where nothing is hit."""
     dirs, axis = pixel_rays(camera.intrinsics, camera.T_map_camera)

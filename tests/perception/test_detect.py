@@ -110,8 +110,9 @@ def test_object_fields_are_consistent():
         assert o.bbox == (cols.min(), rows.min(), cols.max(), rows.max())
         assert np.all(det.plane.heights(o.points) > 0)
     doc = det.as_dict()
-    assert set(doc) == {"objects", "plane", "dropped_pixels"}
-    assert set(doc["objects"][0]) == {"id", "position", "width", "height", "bbox", "points"}
+    assert set(doc) == {"objects", "plane", "dropped_pixels", "rejected"}
+    assert set(doc["objects"][0]) == {"id", "position", "width", "depth", "height", "footprint", "bbox", "points"}
+    assert set(doc["objects"][0]["footprint"]) == {"kind", "centre", "length", "width", "yaw", "seen", "residual"}
 
 
 def test_localize_in_bbox_matches_detection():

@@ -1,6 +1,9 @@
-"""``base-placement eval perception``: detection accuracy on the simulator's frames."""
+"""``base-placement eval perception``: detection accuracy on the simulator's frames, or on recorded
+frames with measured truth (``--frames``)."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import typer
 from rich.table import Table
@@ -17,12 +20,20 @@ def perception_command(
                                       help="Clutter counts to evaluate (repeat the flag; default 0 and 4)."),
     seed: int = typer.Option(0, "--seed", help="First seed; scene i uses seed + i."),
     depth_noise: str = DEPTH_NOISE_OPTION,
+    frames: list[Path] | None = typer.Option(
+        None, "--frames", help="Recorded frame folders with a truth.json (or folders of them; repeat "
+                               "the flag): evaluate on these instead of the simulator's frames."),
     as_json: bool = JSON_OPTION,
 ) -> None:
     """Detect objects in head-camera frames over all 12 cells, every target kind and clutter
     count; compare with the simulator's ground truth; print the error table. Exits 1 when the
-    limits of issue 7 are not met."""
+    limits of issue 7 are not met. With --frames: the same on recorded frames with a truth.json,
+    exit 1 unless every trusted object is found within its limits and no detection is a phantom."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    if frames:
+        _frames_command(frames, as_json)
+        return
 
     from base_placement.depth_noise import DepthNoise
     from base_placement.sim.scene import CELLS
@@ -67,5 +78,49 @@ def _print_table(doc: dict) -> None:
                                           f"over limit {f['over_limit']}" if f["over_limit"] else "",
                                           f"{f['phantoms']} phantom(s)" if f["phantoms"] else "",
                                           f"{f['splits']} split(s)" if f["splits"] else "") if x))
+    out.print(styled(("meets the limits", "bold green")) if doc["meets_limits"]
+              else styled(("does not meet the limits", "bold red")))
+
+
+def _frames_command(frames: list[Path], as_json: bool) -> None:
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+    from base_placement.perception.frame_eval import FramesEval, evaluate_frame, find_frames
+
+    folders = find_frames(frames)
+    results = []
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), console=err,
+                  transient=True) as progress:
+        task = progress.add_task("frames", total=len(folders))
+        for folder in folders:
+            progress.update(task, description=f"frame {folder.name}")
+            results.append(evaluate_frame(folder))
+            progress.update(task, advance=1)
+    doc = FramesEval(tuple(results)).as_dict()
+    if as_json:
+        print_json(doc)
+    else:
+        _print_frames_table(doc)
+    if not doc["meets_limits"]:
+        raise typer.Exit(EXIT_FAILED)
+
+
+def _print_frames_table(doc: dict) -> None:
+    table = Table(title=f"perception on {doc['frames']} recorded frames; errors in cm, median / max")
+    for col in ("kind", "objects", "found", "missed", "measured", "horizontal", "height", "width"):
+        table.add_column(col, justify="right")
+    for kind, r in doc["kinds"].items():
+        table.add_row(kind, str(r["objects"]), str(r["found"]), str(r["missed"]), str(r["measured"]),
+                      *[f"{_cm(r[e], 'median')} / {_cm(r[e], 'max')}" for e in ("horizontal", "height", "width")])
+    out.print(table)
+    out.print(f"found {doc['found']} of {doc['objects']} trusted objects within their limits; "
+              f"phantoms {doc['phantoms']}; detection {doc['detect_s']['median'] * 1e3:.0f} ms median per frame")
+    for f in doc["failures"]:
+        out.print(f"  {f['frame']}: {f['object']} {f['status']}: {f['why']}")
+    for f in doc["per_frame"]:
+        for p in f["phantoms"]:
+            x, y, _ = p["position"]
+            out.print(f"  {f['frame']}: phantom at ({x:.3f}, {y:.3f}) m, {p['height'] * 100:.1f} cm high, "
+                      f"bbox {' '.join(str(v) for v in p['bbox'])}")
     out.print(styled(("meets the limits", "bold green")) if doc["meets_limits"]
               else styled(("does not meet the limits", "bold red")))

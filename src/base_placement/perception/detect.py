@@ -11,7 +11,7 @@ its 2D box (from any detector). Neither uses colour: ``rgb`` is checked for size
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -20,7 +20,7 @@ from scipy.sparse.csgraph import connected_components
 from base_placement.core.camera import PinholeCamera, depth_to_points
 from base_placement.core.errors import InvalidInputError, PerceptionError
 from base_placement.perception import merge, phantoms
-from base_placement.perception.measure import measure_object, object_height
+from base_placement.perception.measure import edge_holes, measure_object, object_height
 from base_placement.perception.params import DetectionParams
 from base_placement.perception.types import DetectedObject, Detections, SupportPlane
 
@@ -179,38 +179,44 @@ def _surface_near(frame: _Frame, surface: _Surface, rows: np.ndarray, cols: np.n
 
 
 def _judge(frame: _Frame, sel: np.ndarray, plane: SupportPlane, params: DetectionParams,
-           surface: _Surface) -> tuple[np.ndarray | None, str]:
-    """The part's points that make an object (its flying pixels dropped), or None, and the rule
-    (see :mod:`.phantoms`) that it failed: ``flying``, ``sliver``, ``low``, ``noise``, ``flat``
+           surface: _Surface) -> tuple[np.ndarray | None, float, str]:
+    """The part's points that make an object (its flying pixels dropped), or None, the local
+    noise of the surface around it (m, :func:`.phantoms.local_sigma`) and the rule (see
+    :mod:`.phantoms`) that it failed: ``flying``, ``sliver``, ``low``, ``noise``, ``smear``, ``flat``
     or ``cut`` (it reaches the top of the height window: a wall, a person)."""
-    sel = sel[~frame.flying.flat[frame.pixels[sel]]]
-    if len(sel) < params.min_pixels:
-        return None, "flying"
+    solid = sel[~frame.flying.flat[frame.pixels[sel]]]
+    if len(solid) < max(10, phantoms.SOLID_SHARE * len(sel)):
+        return None, 0.0, "flying"
+    sel = solid
     rows, cols = np.divmod(frame.pixels[sel], frame.camera.shape[1])
     if phantoms.is_sliver(rows, cols):
-        return None, "sliver"
+        return None, 0.0, "sliver"
     points = frame.points[sel]
     h = plane.heights(points)
-    height = object_height(h)
     if h.max() >= params.max_object_height - 0.01:
-        return None, "cut"
-    if height < params.min_object_height:
-        return None, "low"
+        return None, 0.0, "cut"
     pixel = float(np.median(frame.depth.flat[frame.pixels[sel]])) / frame.camera.intrinsics.fx
     ring_xy, ring_h = _surface_near(frame, surface, rows, cols, pixel)
-    if height < params.clearance_sigmas * phantoms.local_sigma(ring_h):
-        return None, "noise"
-    if phantoms.vertical_extent(points[:, :2], h, ring_xy) < 0.5 * params.min_object_height:
-        return None, "flat"
-    return sel, ""
+    sigma = phantoms.local_sigma(ring_h)
+    height = object_height(h, sigma)
+    if height < params.min_object_height:
+        return None, sigma, "low"
+    if height < params.clearance_sigmas * sigma:
+        return None, sigma, "noise"
+    if float(np.median(h)) < 0.5 * params.min_object_height:
+        return None, sigma, "smear"
+    if (phantoms.bordered_by(rows, cols, surface.mask) >= phantoms.OPEN_SHARE
+            and phantoms.vertical_extent(points[:, :2], h, ring_xy, ring_h) < 0.5 * params.min_object_height):
+        return None, sigma, "flat"
+    return sel, sigma, ""
 
 
-def _to_object(oid: int, frame: _Frame, sel: np.ndarray, plane: SupportPlane) -> DetectedObject:
+def _to_object(oid: int, frame: _Frame, sel: np.ndarray, plane: SupportPlane, noise: float) -> DetectedObject:
     shape = frame.camera.shape
     flat = frame.pixels[sel]
     rows, cols = np.divmod(flat, shape[1])
     points = frame.points[sel]
-    m = measure_object(points, frame.camera, plane)
+    m = measure_object(points, frame.camera, plane, noise, edge_holes(frame.depth > 0, rows, cols))
     mask = np.zeros(shape, dtype=bool)
     mask.flat[flat] = True
     mask.setflags(write=False)
@@ -230,9 +236,10 @@ def _parts(frame: _Frame, idx: np.ndarray, h: np.ndarray, params: DetectionParam
     idx, labels, core = idx[keep], labels[keep], core[keep]
     if len(idx) == 0:
         return []
-    labels = merge.merge_stacked(labels, frame.points[idx, :2], h[idx])
+    labels = merge.merge_overlapping(labels, frame.points[idx, :2], h[idx])
     labels = np.unique(labels, return_inverse=True)[1]
-    labels = merge.merge_touching(labels, frame.points[idx], core, params.merge_gap)
+    labels = merge.merge_touching(labels, frame.points[idx], core, params.merge_gap,
+                                  frame.camera.position, frame.camera.intrinsics.fx)
     labels = np.unique(labels, return_inverse=True)[1]
     counts = np.bincount(labels)
     order = np.argsort(labels, kind="stable")
@@ -240,21 +247,21 @@ def _parts(frame: _Frame, idx: np.ndarray, h: np.ndarray, params: DetectionParam
 
 
 def _objects(frame: _Frame, idx: np.ndarray, h: np.ndarray, plane: SupportPlane,
-             params: DetectionParams) -> tuple[list[np.ndarray], dict[str, int]]:
-    """Point-index sets of the objects among candidates ``idx``, largest first, and how many
-    parts each phantom rule rejected."""
+             params: DetectionParams) -> tuple[list[tuple[np.ndarray, float]], dict[str, int]]:
+    """Point-index sets of the objects among candidates ``idx``, largest first, each with the
+    local noise of the surface around it (m), and how many parts each phantom rule rejected."""
     surface = _surface(frame, h, plane, params)
     kept, rejected = [], {}
     for part in _parts(frame, idx, h, params):  # a loop over parts (tens), not over points
         if len(part) < params.min_pixels:
             rejected["small"] = rejected.get("small", 0) + 1
             continue
-        sel, why = _judge(frame, part, plane, params, surface)
+        sel, sigma, why = _judge(frame, part, plane, params, surface)
         if sel is None:
             rejected[why] = rejected.get(why, 0) + 1
         else:
-            kept.append(sel)
-    return sorted(kept, key=len, reverse=True), rejected
+            kept.append((sel, sigma))
+    return sorted(kept, key=lambda k: len(k[0]), reverse=True), rejected
 
 
 def detect_objects(rgb: np.ndarray | None, depth: np.ndarray, camera: PinholeCamera,
@@ -278,8 +285,12 @@ def detect_objects(rgb: np.ndarray | None, depth: np.ndarray, camera: PinholeCam
     plane, _ = find_support_plane(frame.points, frame.pixels, camera.shape, params)
     idx, h = _candidates(frame, plane, params)
     groups, rejected = _objects(frame, idx, h, plane, params)
-    groups.sort(key=lambda g: float(np.mean(frame.pixels[g] % camera.shape[1])))
-    objects = tuple(_to_object(i, frame, g, plane) for i, g in enumerate(groups))
+    groups.sort(key=lambda g: float(np.mean(frame.pixels[g[0]] % camera.shape[1])))
+    measured = [_to_object(0, frame, g, plane, sigma) for g, sigma in groups]
+    on = [o for o in measured if plane.contains_xy(o.position[:2], margin=phantoms.ON_SURFACE_M)[0]]
+    if len(on) < len(measured):
+        rejected["off"] = len(measured) - len(on)
+    objects = tuple(replace(o, id=i) for i, o in enumerate(on))
     return Detections(objects, plane, frame.dropped, rejected)
 
 
@@ -318,4 +329,5 @@ def localize_in_bbox(bbox, rgb: np.ndarray | None, depth: np.ndarray, camera: Pi
     groups, _ = _objects(frame, idx, h, plane, relaxed)
     if not groups:
         raise PerceptionError(f"nothing stands on the supporting plane inside bbox {(u0, v0, u1, v1)}")
-    return _to_object(0, frame, groups[0], plane)
+    sel, sigma = groups[0]
+    return _to_object(0, frame, sel, plane, sigma)

@@ -6,15 +6,16 @@ straight down onto the plane, the top face covers the whole footprint and the si
 its near edges, so the top view of the seen points *is* the footprint, seen whole whenever the
 top face is. Two shapes are fitted to that top view and the better one is kept:
 
-* **rectangle**: the orientation whose trimmed extents (the ``TRIM`` and ``1 - TRIM`` quantiles
-  of the points along each axis, grown by one pixel's footprint) enclose the least area, searched
+* **rectangle**: the orientation whose trimmed extents (:func:`trimmed_range` of the points along
+  each axis, grown by one pixel's footprint) enclose the least area, searched
   every ``COARSE_DEG`` over 90 degrees and refined every ``FINE_DEG``;
 * **circle**: a least-squares circle (algebraic fit, then geometric refinement) to the top-view
-  *outline*, the farthest point from the middle in each of ``SECTORS`` angular sectors, with
+  *outline* (:func:`_outline`: one point per angular sector), with
   outline points off the circle by more than ``OUTLIER_M`` dropped (a mug's handle, a spout).
 
-The shape whose outline residual (median distance of the outline points from its boundary) is
-smaller wins. ``seen`` is the share of the footprint's ``SEEN_CELL_M`` cells that hold a point.
+The shape whose outline residual (the median distance of the outline points from its boundary)
+is smaller wins: a box's outline runs along straight sides, a can's or a mug's around a circle.
+``seen`` is the share of the footprint's ``SEEN_CELL_M`` cells that hold a point.
 Map frame on the plane: xy in metres, yaw in radians (counter-clockwise from map x).
 """
 
@@ -25,11 +26,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-TRIM = 0.005
+TRIM = 0.02
 COARSE_DEG = 3.0
 FINE_DEG = 0.5
 SECTORS = 36
 OUTLIER_M = 0.008
+OUTLINE_QUANTILE = 0.9
 SEEN_CELL_M = 0.005
 MAX_POINTS = 4000
 
@@ -42,7 +44,7 @@ class Footprint:
     ``width`` its sides (a circle's are both its diameter); ``yaw`` (rad, in [-pi/2, pi/2)) the
     direction of the length side from map x (0 for a circle); ``seen`` (0..1) the share of its
     area covered by seen points; ``residual`` (m) the median distance of the top-view outline
-    from the shape's boundary.
+    from its boundary (the smaller of the two shapes' decided the kind).
     """
 
     kind: str
@@ -87,6 +89,16 @@ class Footprint:
                 "residual": float(self.residual)}
 
 
+def trimmed_range(values: np.ndarray, axis: int = -1) -> np.ndarray:
+    """Robust (lo, hi) of ``values`` along ``axis`` (a new last axis of 2): the ``TRIM`` and
+    ``1 - TRIM`` quantiles, spread about their middle by ``1 / (1 - 2 TRIM)``, which is exact for
+    points spread evenly over a face, and moves the ends by a fraction of the depth noise (not by
+    its extreme tails, as the minimum and maximum would)."""
+    q = np.quantile(values, [TRIM, 1.0 - TRIM], axis=axis)
+    mid, half = 0.5 * (q[0] + q[1]), 0.5 * (q[1] - q[0]) / (1.0 - 2.0 * TRIM)
+    return np.stack([mid - half, mid + half], axis=-1)
+
+
 def _rotations(deg: np.ndarray) -> np.ndarray:
     """(K, 2, 2) rows = (length axis, width axis) for each angle in degrees."""
     a = np.radians(deg)
@@ -98,8 +110,7 @@ def _extents(xy: np.ndarray, deg: np.ndarray, pad: float) -> tuple[np.ndarray, n
     """Trimmed extents (K, 2, 2: angle, axis, lo/hi) of ``xy`` in the frames at angles ``deg``,
     each end grown by ``pad`` / 2, and the enclosed areas (K,)."""
     proj = np.einsum("kij,nj->kin", _rotations(deg), xy)
-    q = np.quantile(proj, [TRIM, 1.0 - TRIM], axis=2)  # (2, K, 2)
-    ext = np.moveaxis(q, 0, 2) + np.array([-0.5 * pad, 0.5 * pad])
+    ext = trimmed_range(proj, axis=2) + np.array([-0.5 * pad, 0.5 * pad])
     size = ext[..., 1] - ext[..., 0]
     return ext, size[:, 0] * size[:, 1]
 
@@ -125,17 +136,19 @@ def _rectangle(xy: np.ndarray, pad: float) -> tuple[np.ndarray, float, float, fl
 
 
 def _outline(xy: np.ndarray) -> np.ndarray:
-    """The top-view outline: in each of ``SECTORS`` sectors around the median point, the
-    farthest point (the second farthest where a sector has more than ten, against strays)."""
+    """The top-view outline: in each of ``SECTORS`` sectors around the median point that holds
+    at least 3 points, the point at the sector's ``OUTLINE_QUANTILE`` distance from the middle
+    (not the farthest: depth noise and strays would make every outline ragged and round)."""
     mid = np.median(xy, axis=0)
     d = xy - mid
     r = np.hypot(d[:, 0], d[:, 1])
     sector = (np.floor((np.arctan2(d[:, 1], d[:, 0]) + math.pi) / (2 * math.pi) * SECTORS)).astype(int) % SECTORS
-    order = np.lexsort((-r, sector))
+    order = np.lexsort((r, sector))
     s_sorted = sector[order]
     start = np.flatnonzero(np.r_[True, s_sorted[1:] != s_sorted[:-1]])
     count = np.diff(np.r_[start, len(order)])
-    pick = start + (count > 10)
+    keep = count >= 3
+    pick = start[keep] + np.floor(OUTLINE_QUANTILE * (count[keep] - 1)).astype(int)
     return xy[order[pick]]
 
 
@@ -219,12 +232,12 @@ def fit_footprint(xy: np.ndarray, pixel: float) -> Footprint:
         xy = xy[:: int(math.ceil(len(xy) / MAX_POINTS))]
     centre, length, width, yaw = _rectangle(xy, pixel)
     outline = _outline(xy)
-    rect_res = _rect_residual(outline, centre, length, width, yaw)
-    fp = Footprint("rectangle", centre, length, width, yaw, 0.0, rect_res)
+    residual = _rect_residual(outline, centre, length - pixel, width - pixel, yaw)
+    fp = Footprint("rectangle", centre, length, width, yaw, 0.0, residual)
     if len(outline) >= 8:
-        c, r, circ_res = _circle(outline)
+        c, r, circle_residual = _circle(outline)
         # a circle must not stray far outside the points: its diameter is at most the rectangle's diagonal
-        if circ_res < rect_res and 2 * r <= math.hypot(length, width) + pixel:
+        if circle_residual < residual and 2 * r <= math.hypot(length, width):
             d = 2 * r + pixel
-            fp = Footprint("circle", c, d, d, 0.0, 0.0, circ_res)
+            fp = Footprint("circle", c, d, d, 0.0, 0.0, circle_residual)
     return Footprint(fp.kind, fp.centre, fp.length, fp.width, fp.yaw, _seen(xy, fp), fp.residual)

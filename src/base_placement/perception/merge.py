@@ -15,12 +15,18 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+OVERLAP_SHARE = 0.3
+GAP_PX = 3.0
+STACKED_SHARE = 0.3
 
-def merge_stacked(labels: np.ndarray, xy: np.ndarray, h: np.ndarray, cell: float = 0.01) -> np.ndarray:
-    """Merge components whose height ranges do not overlap and whose footprints share at least
-    30 % of the upper one's ``cell``-sized grid cells (one lies on top of the other, as an
-    object's top face cut off from its front at a grazing view). Side-by-side objects both reach
-    down to the plane and stay apart."""
+def merge_overlapping(labels: np.ndarray, xy: np.ndarray, h: np.ndarray, cell: float = 0.01) -> np.ndarray:
+    """Merge components that overlap in the top view (map xy (N, 2), heights ``h`` (N,) above
+    the plane): their footprints share at least ``OVERLAP_SHARE`` of the smaller one's
+    ``cell``-sized grid cells (a top face cut off from its side wall at a grazing view, a cap or
+    a lid beyond a depth jump: two solid objects cannot stand in the same place), or their height
+    ranges do not overlap and they share at least ``STACKED_SHARE`` of the upper one's cells (one
+    lies on top of the other). Side-by-side objects share at most the cells along where they
+    touch, and stay apart."""
     n = int(labels.max()) + 1 if len(labels) else 0
     if n < 2:
         return labels
@@ -37,16 +43,20 @@ def merge_stacked(labels: np.ndarray, xy: np.ndarray, h: np.ndarray, cell: float
     shared = np.unique(np.stack([a, b], axis=1), axis=0, return_counts=True)
     (a, b), count = shared[0].T, shared[1]
     upper = np.where(lo[a] >= lo[b], a, b)
-    stacked = ((np.minimum(hi[a], hi[b]) <= np.maximum(lo[a], lo[b]) + 0.005)
-               & (count >= 0.3 * cells[upper]))
+    stacked = (((np.minimum(hi[a], hi[b]) <= np.maximum(lo[a], lo[b]) + 0.005)
+                & (count >= STACKED_SHARE * cells[upper]))
+               | (count >= OVERLAP_SHARE * np.minimum(cells[a], cells[b])))
     graph = coo_matrix((np.ones(int(stacked.sum())), (a[stacked], b[stacked])), shape=(n, n))
     return connected_components(graph, directed=False)[1][labels]
 
 
-def merge_touching(labels: np.ndarray, points: np.ndarray, core: np.ndarray, gap: float) -> np.ndarray:
-    """Merge components whose core points come within ``gap`` m of each other in 3D: the pieces
-    of one object that a grazing face or a hole split in the image (distinct objects stand
-    further apart; grown edge pixels, which may be flying pixels, do not count)."""
+def merge_touching(labels: np.ndarray, points: np.ndarray, core: np.ndarray, gap: float,
+                   eye: np.ndarray, focal: float) -> np.ndarray:
+    """Merge components whose core points come within ``max(gap, GAP_PX pixels)`` (m, a pixel's
+    footprint at the farther part's range from the camera at ``eye`` (3,), focal length
+    ``focal`` px) of each other in 3D: the pieces of one object that a depth jump, a grazing
+    face or a hole split in the image (a handle, a cap beyond its edge pixels). Distinct objects
+    stand further apart; grown edge pixels, which may be flying pixels, do not count."""
     n = int(labels.max()) + 1 if len(labels) else 0
     if n < 2:
         return labels
@@ -58,13 +68,16 @@ def merge_touching(labels: np.ndarray, points: np.ndarray, core: np.ndarray, gap
     lo = np.array([p.min(axis=0) if len(p) else far for p in parts])
     hi = np.array([p.max(axis=0) if len(p) else -far for p in parts])
     trees = [cKDTree(p) if len(p) else None for p in parts]
+    reach = np.array([max(gap, GAP_PX * float(np.median(np.linalg.norm(p - eye, axis=1))) / focal)
+                      if len(p) else gap for p in parts])
     a_idx, b_idx = [], []
     for a in range(n):  # a loop over components (a few dozen at most), not over points
         for b in range(a + 1, n):
-            if empty[a] or empty[b] or np.any(lo[a] - hi[b] > gap) or np.any(lo[b] - hi[a] > gap):
+            g = max(reach[a], reach[b])
+            if empty[a] or empty[b] or np.any(lo[a] - hi[b] > g) or np.any(lo[b] - hi[a] > g):
                 continue
             small, big = (a, b) if len(parts[a]) <= len(parts[b]) else (b, a)
-            d, _ = trees[big].query(parts[small], distance_upper_bound=gap)
+            d, _ = trees[big].query(parts[small], distance_upper_bound=g)
             if np.isfinite(d).any():
                 a_idx.append(a)
                 b_idx.append(b)

@@ -7,20 +7,32 @@ the image corners), specks of noise. A part is an object only when it passes all
 
 1. **Not flying** (:func:`flying_pixels`): a pixel that has, within ``FLY_WINDOW`` x ``FLY_WINDOW``
    pixels, both a nearer and a farther neighbour by more than ``max(FLY_ABS_M, FLY_REL x range)``
-   belongs to neither surface; such pixels are not measured, and a part made mostly of them is
-   not an object (fewer than ``min_pixels`` remain).
+   and does not continue the surface on either side of it belongs to neither surface; such
+   pixels are not measured, and a part made mostly of them is not an object (less than
+   ``SOLID_SHARE`` of it, or fewer than 10 pixels, remain).
 2. **Not a sliver** (:func:`is_sliver`): a part no wider than ``SLIVER_PX`` pixels anywhere (a
    3 x 3 erosion of its mask leaves less than ``SLIVER_CORE`` of it) is a curtain of bad depth
    at an edge, not a thing (a 2 cm marker is 5 px wide even 2 m from a 525 px camera).
 3. **Tall enough**: its measured height (the same one it is reported with) is at least
    ``min_object_height`` and at least ``clearance_sigmas`` times the *local* noise of the
    surface around it (the robust spread of the plane's pixels within ``RING_M`` of it).
-4. **A real vertical extent** (:func:`vertical_extent`): somewhere it rises from the surface
-   steeply: a top-view cell of the part (``CELL_M``) stands higher above the plane than its
-   distance to the nearest surface pixel around it (steeper than 45 degrees), and that height
-   reaches ``min_object_height``. A side face, or a top face's silhouette beside the table, does
-   this; a patch of the surface bent up by the sensor rises over a distance many times its
-   height and, however large, is not an object.
+4. **Not a smear**: at least half of its pixels stand ``min_object_height / 2`` above the plane
+   (a smear of the surface beside a depth hole rises to a few pixels at the hole's rim).
+5. **A real vertical extent** (:func:`vertical_extent`): somewhere it rises from the surface
+   steeply: a top-view cell of the part (``CELL_M``) stands higher above the surface pixels
+   nearest it than ``STEEP`` times its distance to them (steeper than 63 degrees), and that
+   rise reaches ``min_object_height / 2``. A side face, or a top face's silhouette beside the table,
+   does this; a patch of the surface bent up by the sensor rises over a distance many times its
+   height and, however large, is not an object. The rule applies to parts with the surface
+   around them (at least ``OPEN_SHARE`` of their image border, :func:`bordered_by`): of a part
+   hidden behind a nearer object, the surface it stands on may not be seen at all.
+6. **On the surface**: its footprint's centre lies on the plane's footprint (the convex hull of
+   the surface seen) grown by ``ON_SURFACE_M``: a thing behind the table's far edge (a plant
+   beside the desk, a monitor's edge) does not stand on it.
+
+The rules run in this order and ``Detections.rejected`` counts the parts each one dropped
+(``small``: under ``min_pixels`` before any; ``flying``, ``sliver``, ``cut`` (reaching the top of
+the height window: a wall, a person), ``low``, ``noise``, ``smear``, ``flat``, ``off``).
 
 Pixels as flat indices into a row-major (H, W) image; map frame, metres.
 """
@@ -34,29 +46,69 @@ from scipy.spatial import cKDTree
 FLY_WINDOW = 5
 FLY_ABS_M = 0.01
 FLY_REL = 0.02
+SOLID_SHARE = 0.5
 SLIVER_PX = 2
 SLIVER_CORE = 0.1
 RING_M = 0.05
 CELL_M = 0.01
+ON_SURFACE_M = 0.02
+OPEN_SHARE = 0.5
+STEEP = 2.0
+SURFACE_K = 8
+
+
+def _along(a: np.ndarray, k: int, axis: int) -> np.ndarray:
+    """``a`` shifted so that entry i holds a[i + k] along ``axis`` (NaN beyond the edge)."""
+    out = np.full_like(a, np.nan)
+    n = a.shape[axis]
+    src = [slice(None)] * 2
+    dst = [slice(None)] * 2
+    if k > 0:
+        src[axis], dst[axis] = slice(k, n), slice(0, n - k)
+    else:
+        src[axis], dst[axis] = slice(0, n + k), slice(-k, n)
+    out[tuple(dst)] = a[tuple(src)]
+    return out
 
 
 def flying_pixels(depth: np.ndarray) -> np.ndarray:
     """(H, W) bool: valid pixels (depth > 0, metres) with both a nearer and a farther valid
-    neighbour, within the ``FLY_WINDOW`` window, by more than ``max(FLY_ABS_M, FLY_REL x depth)``."""
+    neighbour, within the ``FLY_WINDOW`` window, by more than ``jump = max(FLY_ABS_M, FLY_REL x
+    depth)``, unless the pixel continues the surface on one side of it (in a row or a column,
+    within jump / 2 of the linear extrapolation of its two neighbours on that side, along the
+    image axis in which depth changes most): a surface seen at a grazing angle changes depth
+    steeply but evenly, a mixed pixel does not."""
     valid = depth > 0
     near = ndimage.minimum_filter(np.where(valid, depth, np.inf), size=FLY_WINDOW, mode="nearest")
     far = ndimage.maximum_filter(np.where(valid, depth, -np.inf), size=FLY_WINDOW, mode="nearest")
     jump = np.maximum(FLY_ABS_M, FLY_REL * depth)
-    return valid & (depth - near > jump) & (far - depth > jump)
+    flying = valid & (depth - near > jump) & (far - depth > jump)
+    if not flying.any():
+        return flying
+    z = np.where(valid, depth, np.nan)
+    smooth = [np.zeros_like(flying), np.zeros_like(flying)]
+    steep = []
+    with np.errstate(invalid="ignore"):
+        for axis in (0, 1):
+            steep.append(np.fmax(np.abs(z - _along(z, 1, axis)), np.abs(z - _along(z, -1, axis))))
+            for side in (1, -1):
+                guess = 2.0 * _along(z, side, axis) - _along(z, 2 * side, axis)
+                smooth[axis] |= np.abs(z - guess) < 0.5 * jump
+    # judged along the image axis in which the depth changes most (across an edge, not along it)
+    along_rows = np.nan_to_num(steep[0]) >= np.nan_to_num(steep[1])
+    return flying & ~np.where(along_rows, smooth[0], smooth[1])
 
 
 def is_sliver(rows: np.ndarray, cols: np.ndarray) -> bool:
     """Whether the part with pixels (``rows``, ``cols``) is nowhere wider than ``SLIVER_PX``
-    pixels (a 3 x 3 erosion of its mask keeps less than ``SLIVER_CORE`` of it)."""
+    pixels: once its one-pixel holes (dropouts) are closed, a 3 x 3 erosion of its mask keeps
+    less than ``SLIVER_CORE`` of it."""
     r0, c0 = rows.min(), cols.min()
-    mask = np.zeros((rows.max() - r0 + 3, cols.max() - c0 + 3), dtype=bool)
-    mask[rows - r0 + 1, cols - c0 + 1] = True
-    core = ndimage.binary_erosion(mask, structure=np.ones((3, 3), bool), iterations=SLIVER_PX // 2)
+    mask = np.zeros((rows.max() - r0 + 5, cols.max() - c0 + 5), dtype=bool)
+    mask[rows - r0 + 2, cols - c0 + 2] = True
+    square = np.ones((3, 3), bool)
+    mask |= ndimage.binary_closing(mask, structure=square)
+    core = ndimage.binary_erosion(mask, structure=square, iterations=SLIVER_PX // 2)
     return bool(core.sum() < SLIVER_CORE * len(rows))
 
 
@@ -83,11 +135,26 @@ def local_sigma(surface_h: np.ndarray) -> float:
     return 1.4826 * float(np.median(np.abs(surface_h - np.median(surface_h))))
 
 
-def vertical_extent(xy: np.ndarray, h: np.ndarray, surface_xy: np.ndarray) -> float:
-    """How high (m) the part rises steeply from the surface: the greatest height of its
-    top-view cells (``CELL_M``; the median height of each cell's points) that exceeds the cell's
-    distance to the nearest of the ``surface_xy`` (M, 2) pixels around it. With no surface
-    pixels around (the part fills the view), its height."""
+def bordered_by(rows: np.ndarray, cols: np.ndarray, surface: np.ndarray) -> float:
+    """Share of the part's one-pixel outer border (inside the image) that is ``surface`` (H, W)
+    bool: 1 for a part with the surface all round it, less where a nearer object hides it or
+    depth is missing."""
+    h, w = surface.shape
+    r0, r1 = max(0, rows.min() - 1), min(h, rows.max() + 2)
+    c0, c1 = max(0, cols.min() - 1), min(w, cols.max() + 2)
+    mask = np.zeros((r1 - r0, c1 - c0), dtype=bool)
+    mask[rows - r0, cols - c0] = True
+    border = ndimage.binary_dilation(mask, structure=np.ones((3, 3), bool)) & ~mask
+    n = int(border.sum())
+    return float((border & surface[r0:r1, c0:c1]).sum() / n) if n else 0.0
+
+
+def vertical_extent(xy: np.ndarray, h: np.ndarray, surface_xy: np.ndarray, surface_h: np.ndarray) -> float:
+    """How high (m) the part rises steeply from the surface: the greatest rise of its top-view
+    cells (``CELL_M``, at least 3 points; the median height of each cell's points, over the
+    median height of the ``SURFACE_K`` nearest of the ``surface_xy`` (M, 2) pixels around it, at
+    heights ``surface_h``) that exceeds ``STEEP`` times the cell's distance to the nearest of
+    them. With no surface pixels around, its height."""
     if len(surface_xy) == 0:
         return float(h.max())
     key = np.floor(xy / CELL_M).astype(np.int64)
@@ -97,6 +164,9 @@ def vertical_extent(xy: np.ndarray, h: np.ndarray, surface_xy: np.ndarray) -> fl
     start = np.r_[0, np.cumsum(count)[:-1]]
     med = h[order][start + (count - 1) // 2]
     centre = np.column_stack([np.bincount(cell, xy[:, 0]) / count, np.bincount(cell, xy[:, 1]) / count])
-    dist, _ = cKDTree(surface_xy).query(centre)
-    steep = med > dist
-    return float(med[steep].max()) if steep.any() else 0.0
+    k = min(SURFACE_K, len(surface_xy))
+    dist, nearest = cKDTree(surface_xy).query(centre, k=k)
+    dist, nearest = dist.reshape(len(centre), k), nearest.reshape(len(centre), k)
+    rise = med - np.median(surface_h[nearest], axis=1)
+    steep = (rise > STEEP * dist[:, 0]) & (count >= 3)
+    return float(rise[steep].max()) if steep.any() else 0.0
