@@ -287,7 +287,7 @@ def detect_objects(rgb: np.ndarray | None, depth: np.ndarray, camera: PinholeCam
     groups, rejected = _objects(frame, idx, h, plane, params)
     groups.sort(key=lambda g: float(np.mean(frame.pixels[g[0]] % camera.shape[1])))
     measured = [_to_object(0, frame, g, plane, sigma) for g, sigma in groups]
-    on = [o for o in measured if plane.contains_xy(o.position[:2], margin=phantoms.ON_SURFACE_M)[0]]
+    on = [o for o in measured if phantoms.on_surface(o.footprint, plane)]
     if len(on) < len(measured):
         rejected["off"] = len(measured) - len(on)
     objects = tuple(replace(o, id=i) for i, o in enumerate(on))

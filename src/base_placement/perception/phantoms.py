@@ -26,9 +26,10 @@ the image corners), specks of noise. A part is an object only when it passes all
    height and, however large, is not an object. The rule applies to parts with the surface
    around them (at least ``OPEN_SHARE`` of their image border, :func:`bordered_by`): of a part
    hidden behind a nearer object, the surface it stands on may not be seen at all.
-6. **On the surface**: its footprint's centre lies on the plane's footprint (the convex hull of
-   the surface seen) grown by ``ON_SURFACE_M``: a thing behind the table's far edge (a plant
-   beside the desk, a monitor's edge) does not stand on it.
+6. **On the surface** (:func:`on_surface`): its footprint's centre lies within half its narrow
+   side plus ``ON_SURFACE_M`` of the plane's footprint (the convex hull of the surface seen: an
+   object at the table's edge hides the table behind it): a thing beyond the table's far edge
+   (a plant beside the desk) does not stand on it.
 
 The rules run in this order and ``Detections.rejected`` counts the parts each one dropped
 (``small``: under ``min_pixels`` before any; ``flying``, ``sliver``, ``cut`` (reaching the top of
@@ -147,6 +148,13 @@ def bordered_by(rows: np.ndarray, cols: np.ndarray, surface: np.ndarray) -> floa
     border = ndimage.binary_dilation(mask, structure=np.ones((3, 3), bool)) & ~mask
     n = int(border.sum())
     return float((border & surface[r0:r1, c0:c1]).sum() / n) if n else 0.0
+
+
+def on_surface(footprint, plane) -> bool:
+    """Whether an object's ``footprint`` (:class:`~.footprint.Footprint`) stands on ``plane``:
+    its centre within half its narrow side plus ``ON_SURFACE_M`` of the plane's footprint."""
+    margin = ON_SURFACE_M + 0.5 * footprint.width
+    return bool(plane.contains_xy(footprint.centre, margin=margin)[0])
 
 
 def vertical_extent(xy: np.ndarray, h: np.ndarray, surface_xy: np.ndarray, surface_h: np.ndarray) -> float:
