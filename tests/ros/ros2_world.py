@@ -228,10 +228,13 @@ class World:
             goal, feedback_callback=lambda fb: feedback.append([fb.feedback.attempt, fb.feedback.state])), 10)
         if not handle.accepted:
             return {"accepted": False}
+        second_accepted = None
         if cancel_after_first_goal:
             deadline = time.monotonic() + 10
             while not self.nav_goals and time.monotonic() < deadline:
                 time.sleep(0.02)
+            second = wait_future(self.pick_client.send_goal_async(goal), 10)  # while the first runs
+            second_accepted = second.accepted
             wait_future(handle.cancel_goal_async(), 10)
         result = wait_future(handle.get_result_async(), timeout)
         deadline = time.monotonic() + 5  # the Nav2 goal's cancel travels on its own connection
@@ -248,7 +251,7 @@ class World:
                 "success": r.success, "failure_reason": r.failure_reason, "attempts": r.attempts,
                 "stand_point": [r.stand_point.pose.position.x, r.stand_point.pose.position.y],
                 "feedback": feedback, "nav_goals": self.nav_goals, "pickups": self.pickups,
-                "nav_cancelled": self.nav_cancelled}
+                "nav_cancelled": self.nav_cancelled, "second_accepted": second_accepted}
 
     def set_parameter(self, name, value):
         if isinstance(value, bool):

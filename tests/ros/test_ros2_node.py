@@ -240,7 +240,7 @@ def test_action_falls_back_after_a_navigation_failure_and_picks(ros2):
         (1, "navigating"), (1, "navigation_failed"), (2, "navigating"), (2, "picking")]
 
 
-def test_cancel_cancels_the_running_nav2_goal(ros2):
+def test_cancel_cancels_the_running_nav2_goal_and_a_second_pick_is_refused(ros2):
     world, _ = ros2
     world("set_base", x=START.x, y=START.y, yaw=START.yaw)
     world("configure_nav", nav_delay=10.0)
@@ -250,6 +250,7 @@ def test_cancel_cancels_the_running_nav2_goal(ros2):
         world("configure_nav")
     assert result["status"] == "canceled" and result["failure_reason"] == "preempted", result
     assert len(result["nav_goals"]) == 1 and result["nav_cancelled"] == 1
+    assert result["second_accepted"] is False  # one pick at a time
 
 
 def test_stale_cloud_transform_is_a_failed_request_not_a_crash(ros2):
