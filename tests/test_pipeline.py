@@ -36,7 +36,7 @@ class FakeCamera:
 
 class FakeRobot:
     def __init__(self):
-        self.pose, self.pickups = Pose2D(0.3, -2.0, 1.57), []
+        self.pose, self.pickups, self.yaws = Pose2D(0.3, -2.0, 1.57), [], []
 
     def current_pose(self):
         return self.pose
@@ -45,8 +45,9 @@ class FakeRobot:
         self.pose = goal
         return True
 
-    def pickup(self, object_position, object_size=None):
+    def pickup(self, object_position, object_size=None, object_yaw=None):
         self.pickups.append((np.asarray(object_position), object_size))
+        self.yaws.append(object_yaw)
         return True
 
 
@@ -63,7 +64,13 @@ def test_detected_target_is_planned_and_picked_with_its_size():
     assert result.outcome.success and result.plan.candidates and result.looks == ()
     position, size = robot.pickups[0]
     assert np.allclose(position, result.target.position)
-    assert size == pytest.approx(result.target.size) and size[2] == pytest.approx(0.10, abs=0.015)
+    assert size == pytest.approx(result.target.pickup_options()["object_size"])
+    assert size[2] == pytest.approx(0.10, abs=0.015)
+    footprint = result.target.detection.footprint  # the pickup is told the real footprint
+    if footprint.kind == "rectangle":
+        assert robot.yaws[0] == pytest.approx(footprint.yaw) and size[:2] == pytest.approx(
+            (footprint.length, footprint.width))
+    assert result.target.size[1] == pytest.approx(result.target.detection.depth)
 
 
 def test_closed_loop_picks_what_the_look_from_the_stand_point_measured():
@@ -75,7 +82,7 @@ def test_closed_loop_picks_what_the_look_from_the_stand_point_measured():
     assert look.verdict == "ok" and look.found_by == "detection"
     assert look.expected == pytest.approx(tuple(result.target.position))
     position, size = robot.pickups[0]
-    assert tuple(position) == pytest.approx(look.remeasured) and size == pytest.approx(look.size)
+    assert tuple(position) == pytest.approx(look.remeasured) and size[2] == pytest.approx(look.size[2])
     assert np.hypot(*(position[:2] - np.array(OBJECT.centre[:2]))) < 0.02
 
 
@@ -91,8 +98,8 @@ class CheckingRobot(FakeRobot):
         self.checks.append(self.pose)
         return "too far" if len(self.checks) == 1 else None
 
-    def pickup(self, object_position, object_size=None):
-        super().pickup(object_position, object_size)
+    def pickup(self, object_position, object_size=None, object_yaw=None):
+        super().pickup(object_position, object_size, object_yaw)
         return Result(len(self.pickups) > 1, None if len(self.pickups) > 1 else "unreachable")
 
 

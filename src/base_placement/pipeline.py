@@ -78,26 +78,41 @@ class PickRobot(Protocol):
 
     def navigate(self, goal: Pose2D) -> bool: ...
 
-    def pickup(self, object_position: np.ndarray, object_size: Sequence[float] | None = None) -> Any: ...
+    def pickup(self, object_position: np.ndarray, object_size: Sequence[float] | None = None,
+               object_yaw: float | None = None) -> Any: ...
 
 
 @dataclass(frozen=True, eq=False)
 class Target:
-    """The object to pick: centre ``position`` (3,), ``size`` (width, depth, height), the points
-    that belong to it (or None), where it came from (``detect`` | ``truth``) and the detection."""
+    """The object to pick: centre ``position`` (3,), ``size`` (width across the camera's line of
+    sight, depth along it, height), the points that belong to it (or None), where it came from
+    (``detect`` | ``truth``), the detection, and its ``footprint`` (length, width, yaw: the sides
+    of its oriented rectangle, the length side at ``yaw`` rad in map) when it is known to be one."""
 
     position: np.ndarray
     size: tuple[float, float, float]
     points: np.ndarray | None = None
     source: str = "truth"
     detection: DetectedObject | None = None
+    footprint: tuple[float, float, float] | None = None
 
     @classmethod
     def from_detection(cls, obj: DetectedObject) -> Target:
-        """A detected object as a target; its depth along the line of sight is unseen, so the
-        footprint is taken as square (depth = width)."""
-        return cls(np.asarray(obj.position, float), (obj.width, obj.width, obj.height), obj.points,
-                   "detect", obj)
+        """A detected object as a target, sized by its measured footprint (width across and
+        depth along the line of sight); a rectangular footprint also gives its sides and yaw."""
+        fp = obj.footprint
+        rect = None if fp is None or fp.kind != "rectangle" else (fp.length, fp.width, fp.yaw)
+        return cls(np.asarray(obj.position, float), tuple(float(v) for v in obj.extent), obj.points,
+                   "detect", obj, rect)
+
+    def pickup_options(self) -> dict:
+        """The size the pickup is told: the footprint's (length, width, height) and its yaw when
+        the footprint is a rectangle (a top grasp then closes across its narrow side), else
+        (width, depth, height)."""
+        if self.footprint is None:
+            return {"object_size": tuple(self.size)}
+        length, width, yaw = self.footprint
+        return {"object_size": (length, width, float(self.size[2])), "object_yaw": yaw}
 
     @property
     def planner_size(self) -> tuple[float, float]:
@@ -143,10 +158,10 @@ class PipelineResult:
 
 
 class _SizedPickup:
-    """The robot as the executor sees it, its pickup told the target's latest size."""
+    """The robot as the executor sees it, its pickup told the latest target's size."""
 
-    def __init__(self, robot: PickRobot, size: Callable[[], tuple[float, float, float]]) -> None:
-        self._robot, self._size = robot, size
+    def __init__(self, robot: PickRobot, target: Callable[[], Target]) -> None:
+        self._robot, self._target = robot, target
 
     def current_pose(self) -> Pose2D:
         return self._robot.current_pose()
@@ -155,7 +170,7 @@ class _SizedPickup:
         return self._robot.navigate(goal)
 
     def pickup(self, object_position: np.ndarray) -> Any:
-        return self._robot.pickup(object_position, object_size=self._size())
+        return self._robot.pickup(object_position, **self._target().pickup_options())
 
 
 @contextmanager
@@ -235,9 +250,9 @@ def run_pipeline(
                            stage=stage) if closed_loop else None)
     if closed_loop:
         retry_pickup_reasons = frozenset(retry_pickup_reasons) | MOVE_ON
-    size = (lambda: look.target.size) if look is not None else (lambda: target.size)
+    latest = (lambda: look.target) if look is not None else (lambda: target)
     with stage("execute"):
-        outcome = pick_with_fallback(chosen, target.position, _SizedPickup(robot, size),
+        outcome = pick_with_fallback(chosen, target.position, _SizedPickup(robot, latest),
                                      retry_pickup_reasons=retry_pickup_reasons, fallback=fallback,
                                      on_attempt=on_attempt, cost=motion_cost(plan, grid), look=look)
     return PipelineResult(perception, frame, detections, target, cloud, int(dropped), int(sparse),

@@ -212,3 +212,34 @@ def test_base_slack_is_bounded_and_validated() -> None:
     assert not far and far.reason == "unreachable" and "base slack" in far.detail
     with pytest.raises(InvalidParameterError, match="base slack"):
         PickupParams(base_slack_m=2.0)
+
+
+def test_closing_is_across_the_footprint_narrow_side() -> None:
+    from base_placement.sim.pickup import closing
+
+    size = np.array([0.16, 0.05, 0.10])  # length along yaw 0 (map x)
+    width, roll = closing("top", size, math.pi / 2, 0.0, SPEC)  # arm plane along +y
+    assert width == pytest.approx(0.05) and abs(roll) == pytest.approx(math.pi / 2)  # the same, modulo pi
+    assert closing("top", size, 0.0, 0.0, SPEC) == pytest.approx((0.05, 0.0))
+    side, side_roll = closing("side", size, math.pi / 2, 0.0, SPEC)  # approached along +y: 16 cm across
+    assert side == pytest.approx(0.16) and side_roll == 0.0
+    assert closing("top", size, math.pi / 2, None, SPEC) == pytest.approx((0.05, 0.0))
+
+
+def test_top_grasp_of_a_long_box_turns_the_wrist() -> None:
+    """A 16 x 5 cm box lying across the arm plane: at wrist roll 0 the fingers would close on
+    its 16 cm (the gripper opens 12.4 cm); told its footprint, the pickup turns the wrist 90 deg
+    and closes across the 5 cm side."""
+    size = (0.16, 0.05, 0.10)
+    model = mujoco.MjModel.from_xml_string(hsr.bench_world_xml(object_xy=OBJECT_XY, object_size=size))
+    data = mujoco.MjData(model)
+    along = math.sqrt(0.55**2 - SPEC.arm_offset_y**2)
+    hsr.reset_robot(model, data, Pose2D(OBJECT_XY[0] + SPEC.arm_offset_y, OBJECT_XY[1] - along, math.pi / 2))
+    world = BenchWorld(model, data)
+    result = pickup(world, OBJECT, object_size=size, object_yaw=0.0, grasp="top")
+    assert result, result.detail
+    assert result.lift_height_m >= 0.05
+    roll = data.qpos[model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "wrist_roll_joint")]]
+    assert abs(abs(roll) - math.pi / 2) < 0.1
+    with pytest.raises(InvalidInputError, match="object_yaw"):
+        pickup(world, OBJECT, object_size=size, object_yaw=float("nan"))

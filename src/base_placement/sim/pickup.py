@@ -168,6 +168,7 @@ class _Context:
     on_step: Callable[[mujoco.MjData], Any] | None
     t0: float
     names: list[str] = field(default_factory=list)
+    object_yaw: float | None = None  # the footprint's length side (rad, map), when known
 
 
 class _Abort(Exception):
@@ -187,10 +188,15 @@ def pickup(
     check_collisions: bool = True,
     spec: hsr.HSRSpec | None = None,
     on_step: Callable[[mujoco.MjData], Any] | None = None,
+    object_yaw: float | None = None,
 ) -> PickupResult:
     """Pick up the object at ``object_position`` (map frame, its centre, metres) from where the base is.
 
-    ``object_size`` is (w, d, h) or (width, height) in metres (default 0.05 x 0.05 x 0.10).
+    ``object_size`` is (w, d, h) or (width, height) in metres (default 0.05 x 0.05 x 0.10). With
+    ``object_yaw`` (rad, map) it is the footprint's (length, width, height), the length side
+    along ``object_yaw``: a top grasp then turns the wrist so that the fingers close across the
+    footprint's narrow side, and a side grasp closes on the footprint's extent across its
+    approach (see :func:`closing`). Without it, the fingers close on the smaller of w and d.
     ``grasp`` restricts the grasp kinds tried. ``check_collisions=False`` skips the static
     collision check of the plan (for testing the run-time collision detection; contacts are always
     watched during execution). ``on_step`` is called with ``data`` every control tick (10 ms), e.g.
@@ -200,7 +206,8 @@ def pickup(
     params = params or PickupParams()
     rng = np.random.default_rng(seed)
     offsets = rng.normal(0.0, params.joint_noise_std, 5) if params.joint_noise_std > 0 else np.zeros(5)
-    ctx, target, size = _prepare(world, object_position, object_size, params, grasp, spec, offsets, on_step)
+    ctx, target, size = _prepare(world, object_position, object_size, params, grasp, spec, offsets, on_step,
+                                 object_yaw)
     model, data, spec = ctx.model, ctx.data, ctx.spec
     body, rest_z = _match_object(ctx, target)
     kinds: tuple[GraspKind, ...] = ("top", "side") if grasp == "auto" else (grasp,)
@@ -236,7 +243,8 @@ def pickup(
 
 def _prepare(world: PickupWorld, object_position, object_size, params: PickupParams, grasp: str,
              spec: hsr.HSRSpec | None, offsets: np.ndarray,
-             on_step: Callable[[mujoco.MjData], Any] | None) -> tuple[_Context, np.ndarray, np.ndarray]:
+             on_step: Callable[[mujoco.MjData], Any] | None,
+             object_yaw: float | None = None) -> tuple[_Context, np.ndarray, np.ndarray]:
     """Validate a pickup request and build its context: ``(ctx, target (3,), size (3,))``.
 
     Object geoms (``object_*``) are invisible to the static checks: the robot knows the object
@@ -246,12 +254,14 @@ def _prepare(world: PickupWorld, object_position, object_size, params: PickupPar
     size = _validated_size(object_size)
     if grasp not in ("auto", "top", "side"):
         raise InvalidParameterError(f"grasp must be 'auto', 'top' or 'side', got {grasp!r}")
+    if object_yaw is not None and not (isinstance(object_yaw, (int, float)) and math.isfinite(object_yaw)):
+        raise InvalidInputError(f"object_yaw must be a finite angle in radians, got {object_yaw!r}")
     model, data = world.model, world.data
     spec = spec or (world.spec if isinstance(getattr(world, "spec", None), hsr.HSRSpec) else hsr.HSRSpec())
     names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, i) or "" for i in range(model.ngeom)]
     ignore = np.array([n.startswith("object_") for n in names], dtype=bool)
     ctx = _Context(model, data, spec, hsr.robot_index(model), params, ignore, offsets, on_step,
-                   float(data.time), names)
+                   float(data.time), names, None if object_yaw is None else float(object_yaw))
     return ctx, target, size
 
 
@@ -312,6 +322,7 @@ def static_grasp(
     params: PickupParams | None = None,
     grasp: Literal["auto", "top", "side"] = "auto",
     spec: hsr.HSRSpec | None = None,
+    object_yaw: float | None = None,
 ) -> tuple[GraspPlan | None, str]:
     """The pickup's static feasibility check alone: from where the base stands now, would
     :func:`pickup` find a clear grasp? Nothing is simulated; ``world.data`` is not changed.
@@ -321,7 +332,8 @@ def static_grasp(
     Returns ``(plan, "")`` for the grasp the pickup would choose, or ``(None, why)``.
     """
     params = params or PickupParams()
-    ctx, target, size = _prepare(world, object_position, object_size, params, grasp, spec, np.zeros(5), None)
+    ctx, target, size = _prepare(world, object_position, object_size, params, grasp, spec, np.zeros(5), None,
+                                 object_yaw)
     model, data, spec = ctx.model, ctx.data, ctx.spec
     kinds: tuple[GraspKind, ...] = ("top", "side") if grasp == "auto" else (grasp,)
     start = hsr.base_pose(model, data)
@@ -388,21 +400,62 @@ def grasp_targets(kind: GraspKind, s: float, target: np.ndarray, size: np.ndarra
     return [PlaneTarget(s, z, math.radians(b)) for b in pitches]
 
 
+def closing(kind: GraspKind, size: np.ndarray, base_yaw: float, object_yaw: float | None,
+            spec: hsr.HSRSpec) -> tuple[float, float]:
+    """``(width the fingers close on (m), wrist roll (rad))`` for a grasp of ``kind`` from a base
+    at ``base_yaw`` (the arm plane's direction, map).
+
+    The fingers close across the arm plane (wrist roll 0), so a side grasp closes on the
+    footprint's extent across its approach. A top grasp turns the wrist so that they close across
+    the footprint's narrow side: closing direction ``base_yaw - pi/2 - roll`` (map), so ``roll =
+    base_yaw - object_yaw``, modulo pi (the fingers are symmetric), brought into the joint's
+    range. ``size`` is the footprint's (length, width, height) with its length side along
+    ``object_yaw``; with ``object_yaw`` None, (w, d, h) seen from anywhere: the smaller of w and
+    d, roll 0.
+    """
+    if object_yaw is None:
+        return float(min(size[0], size[1])), 0.0
+    length, width = float(max(size[0], size[1])), float(min(size[0], size[1]))
+    axis = object_yaw if size[0] >= size[1] else object_yaw + math.pi / 2
+    if kind == "side":
+        delta = axis - base_yaw
+        return length * abs(math.sin(delta)) + width * abs(math.cos(delta)), 0.0
+    roll = (base_yaw - axis + math.pi / 2) % math.pi - math.pi / 2
+    lo, hi = spec.wrist_roll_range
+    for candidate in (roll, roll + math.pi, roll - math.pi):
+        if lo + 0.01 <= candidate <= hi - 0.01:
+            return width, candidate
+    return width, 0.0
+
+
+def _footprint_half_extents(size: np.ndarray, object_yaw: float | None) -> tuple[float, float]:
+    """Half extents along map x and y of the footprint (its (length, width) of ``size`` along
+    ``object_yaw``); with the yaw unknown, of the square any yaw of it could cover."""
+    if object_yaw is None:
+        half = max(size[0], size[1]) / 2
+        return half, half
+    c, s = abs(math.cos(object_yaw)), abs(math.sin(object_yaw))
+    return (size[0] * c + size[1] * s) / 2, (size[0] * s + size[1] * c) / 2
+
+
 def plan_grasp(ctx: _Context, pose: Pose2D, target: np.ndarray, size: np.ndarray,
                kinds: tuple[GraspKind, ...], check_collisions: bool) -> GraspPlan:
     """The first candidate (top before side, steepest pitch first) whose whole motion is clear."""
     spec, params = ctx.spec, ctx.params
     local = to_base_frame(pose, target)
-    width = float(min(size[0], size[1]))
-    if width > spec.max_opening - 0.02:
+    fits = {kind: closing(kind, size, pose.yaw, ctx.object_yaw, spec) for kind in kinds}
+    fits = {kind: f for kind, f in fits.items() if f[0] <= spec.max_opening - 0.02}
+    if not fits:
+        width = min(closing(kind, size, pose.yaw, ctx.object_yaw, spec)[0] for kind in kinds)
         raise _Abort("unreachable", f"object {width:.3f} m wide does not fit the {spec.max_opening:.3f} m gripper")
-    closed = max(0.0, width / 2 - spec.pad_gap_closed - 0.004)
-    keepout = (target, np.array([max(size[0], size[1]) / 2, max(size[0], size[1]) / 2, size[2] / 2]))
+    keepout = (target, np.array([*_footprint_half_extents(size, ctx.object_yaw), size[2] / 2]))
     checker = StaticChecker(ctx.model, ctx.data, ctx.index, params.clearance_m)
     reasons: list[str] = []
-    for kind in kinds:
+    for kind, (width, roll) in fits.items():
+        closed = max(0.0, width / 2 - spec.pad_gap_closed - 0.004)
         for goal in grasp_targets(kind, float(local[0]), target, size, params, spec):
-            plan = _plan_candidate(ctx, checker, pose, kind, goal, closed, keepout, check_collisions, reasons)
+            plan = _plan_candidate(ctx, checker, pose, kind, goal, closed, keepout, check_collisions, reasons,
+                                   roll)
             if plan is not None:
                 return plan
     why = "; ".join(dict.fromkeys(reasons)) or "no inverse kinematics solution"
@@ -411,7 +464,7 @@ def plan_grasp(ctx: _Context, pose: Pose2D, target: np.ndarray, size: np.ndarray
 
 def _plan_candidate(ctx: _Context, checker: StaticChecker, pose: Pose2D, kind: GraspKind, goal: PlaneTarget,
                     closed: float, keepout: tuple[np.ndarray, np.ndarray], check_collisions: bool,
-                    reasons: list[str]) -> GraspPlan | None:
+                    reasons: list[str], roll: float = 0.0) -> GraspPlan | None:
     spec, params = ctx.spec, ctx.params
     pre = goal.backed_off(params.pregrasp_distance)
     for q_grasp in plane_ik(spec, goal):
@@ -430,11 +483,15 @@ def _plan_candidate(ctx: _Context, checker: StaticChecker, pose: Pose2D, kind: G
         if approach is None or lift is None:
             reasons.append(f"{kind}: straight approach leaves the workspace")
             continue
+        if roll:  # the wrist turned for the whole reach, grasp and lift (roll does not move the grasp site)
+            q_pre, q_up = _rolled(q_pre, roll), _rolled(q_up, roll)
+            approach, lift = _rolled(approach, roll), _rolled(lift, roll)
         open_ = spec.finger_stroke
         start = np.append(ctx.data.qpos[ctx.index.arm_qpos], ctx.data.qpos[ctx.index.finger_qpos[0]])
         for mode in ("direct", "staged", "raised"):
             to_pre = _to_pregrasp(spec, params, start, np.append(q_pre, open_), mode)
-            retract = _interpolate(np.append(q_up, closed), np.append(_carry(spec, q_up, goal.beta), closed), params)
+            retract = _interpolate(np.append(q_up, closed),
+                                   np.append(_rolled(_carry(spec, q_up, goal.beta), roll), closed), params)
             plan = GraspPlan(kind, goal.beta, pose.yaw, to_pre, _with_finger(approach, open_),
                              _with_finger(lift, closed), retract, closed)
             problem = _verify(ctx, checker, pose, plan, goal, check_collisions, keepout)
@@ -465,6 +522,13 @@ def _cartesian(spec: hsr.HSRSpec, a: PlaneTarget, b: PlaneTarget, flex: float, p
         flex = q[1]
     step = 0.01 / params.cartesian_speed  # seconds per centimetre
     return np.concatenate([_interpolate(p, q, params, min_duration=step) for p, q in zip(qs[:-1], qs[1:])])
+
+
+def _rolled(q: np.ndarray, roll: float) -> np.ndarray:
+    """Arm joints (5,) or a path of them (K, 5) with the wrist roll set to ``roll`` (rad)."""
+    q = np.array(q, dtype=float)
+    q[..., 4] = roll
+    return q
 
 
 def _with_finger(path: np.ndarray, finger: float) -> np.ndarray:

@@ -199,6 +199,9 @@ class SimRobot:
         options = {**self.pickup_kwargs, **kwargs}
         if object_size is not None:
             options["object_size"] = object_size
+        if options.get("object_yaw") is not None:  # believed map frame -> true
+            R = self.believed_to_true()
+            options["object_yaw"] = float(options["object_yaw"]) + math.atan2(R[1, 0], R[0, 0])
         options.setdefault("seed", self.seed * 1000 + self._pickups)
         self._pickups += 1
         result = sim_pickup(self.world, p_true, **options)
