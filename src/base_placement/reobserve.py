@@ -227,3 +227,52 @@ class StandPointLook:
 
 def _horizontal(a: Sequence[float], b: Sequence[float]) -> float:
     return float(np.hypot(a[0] - b[0], a[1] - b[1]))
+
+
+def locate_in_cloud(points: np.ndarray, expected: np.ndarray, size: Sequence[float],
+                    radius: float, cell: float = 0.02, min_points: int = 10
+                    ) -> tuple[np.ndarray, tuple[float, float, float]] | None:
+    """The target found again in a point cloud (map frame, (N, 3)) taken from the stand point,
+    for robots that publish clouds rather than RGB-D frames (the ROS nodes).
+
+    The points between 1 cm above the expected support (``expected`` z less half the height) and
+    5 cm above its expected top, within ``radius`` plus the footprint's half-diagonal of the
+    expected centre, are rasterised on the floor every ``cell`` metres; of their connected parts
+    (gaps of up to two cells bridged),
+    the one nearest the expected centre is the target if it holds ``min_points`` points and its
+    centre lies within ``radius``. Its centre is the middle of the footprint of its points near
+    its top (the top face, which a head camera sees whole), at mid-height above the expected
+    support; its size is that footprint's extent (w, d) and its height. None: not found.
+    """
+    from scipy import ndimage
+
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    exp = np.asarray(expected, dtype=float).reshape(3)
+    w, d, h = (float(v) for v in size)
+    support = exp[2] - h / 2.0
+    reach = radius + math.hypot(w, d) / 2.0
+    near = pts[(np.hypot(pts[:, 0] - exp[0], pts[:, 1] - exp[1]) <= reach)
+               & (pts[:, 2] > support + 0.01) & (pts[:, 2] < support + h + 0.05)]
+    if len(near) < min_points:
+        return None
+    ij = np.floor((near[:, :2] - (exp[:2] - reach)) / cell).astype(np.int64)
+    n = int(math.ceil(2.0 * reach / cell)) + 1
+    mask = np.zeros((n, n), dtype=bool)
+    mask[ij[:, 0], ij[:, 1]] = True
+    grown = ndimage.binary_dilation(mask, structure=np.ones((3, 3), bool))  # bridge sparse rows
+    labels, count = ndimage.label(grown, structure=np.ones((3, 3), bool))
+    part = labels[ij[:, 0], ij[:, 1]]
+    best = None
+    for k in range(1, count + 1):  # a loop over the few connected parts, not over points
+        mine = near[part == k]
+        if len(mine) < min_points:
+            continue
+        top = float(np.percentile(mine[:, 2], 98))
+        face = mine[mine[:, 2] >= top - 0.02, :2]
+        lo, hi = face.min(axis=0), face.max(axis=0)
+        centre = (lo + hi) / 2.0
+        gap = float(np.hypot(*(centre - exp[:2])))
+        if gap <= radius and (best is None or gap < best[0]):
+            best = (gap, np.array([centre[0], centre[1], (support + top) / 2.0]),
+                    (float(hi[0] - lo[0]), float(hi[1] - lo[1]), top - support))
+    return None if best is None else (best[1], best[2])

@@ -295,3 +295,62 @@ def test_a_pickup_that_times_out_is_cancelled_and_named(scene):
                         np.array(scene.scene.object_position), 0.05, 0.1, 1)
     outcome = robot.pickup(np.array(scene.scene.object_position))
     assert not outcome and outcome.reason == "pickup_timeout" and clients.handles[-1].cancelled
+
+
+# -- the look from the stand point ------------------------------------------------------------------
+class LookingClients(Clients):
+    """Shortly after every arrival the camera publishes ``cloud`` (a PointCloud2) to the planner,
+    from its own thread as a driver does."""
+
+    def __init__(self, tf, planner, cloud):
+        super().__init__(tf)
+        self.planner, self.cloud = planner, cloud
+
+    def navigate(self, goal, frame):
+        import threading
+
+        handle = super().navigate(goal, frame)
+        if handle.ok and self.cloud is not None:
+            threading.Timer(0.05, self.planner.set_cloud, [self.cloud]).start()
+        return handle
+
+
+def _moved_cloud(scene, shift):
+    """The scene's cloud with the object's points moved by ``shift`` (m, map frame) or removed."""
+    from base_placement.ros.convert import cloud_to_msg
+
+    cloud = scene.cloud.copy()
+    obj = np.array(scene.scene.object_position)
+    mine = (np.hypot(*(cloud[:, :2] - obj[:2]).T) < 0.06) & (cloud[:, 2] > obj[2] - scene.scene.object_size[1] / 2 + 0.01)
+    assert mine.sum() > 20  # the premise: the object is in the cloud
+    cloud = cloud[~mine] if shift is None else np.vstack([cloud[~mine], cloud[mine] + shift])
+    return cloud_to_msg(cloud, scene.f)
+
+
+def test_the_pickup_gets_the_position_looked_at_from_the_stand_point(scene):
+    planner = make_planner(scene)
+    shift = np.array([0.03, -0.02, 0.0])
+    clients = LookingClients(planner.lookup, planner, _moved_cloud(scene, shift))
+    reply = pick_object(planner, clients, NodeSettings(), scene.obj, *scene.scene.object_size)
+    obj = np.array(scene.scene.object_position)
+    assert reply.success and np.linalg.norm(clients.pickups[0][:2] - (obj + shift)[:2]) < 0.01
+    # the paper's open loop: the requested position, whatever the camera sees
+    planner = make_planner(scene)
+    clients = LookingClients(planner.lookup, planner, _moved_cloud(scene, shift))
+    reply = pick_object(planner, clients, NodeSettings(open_loop=True), scene.obj, *scene.scene.object_size)
+    assert reply.success and np.allclose(clients.pickups[0], obj)
+
+
+def test_an_object_gone_from_the_stand_points_view_is_lost_and_the_next_is_tried(scene):
+    planner = make_planner(scene)
+    clients = LookingClients(planner.lookup, planner, _moved_cloud(scene, None))
+    reply = pick_object(planner, clients, NodeSettings(), scene.obj, *scene.scene.object_size)
+    assert (reply.status, reply.failure_reason) == ("aborted", "object_lost")
+    assert clients.pickups == [] and reply.attempts == len(clients.goals) >= 2
+
+
+def test_without_a_new_cloud_the_pickup_gets_the_requested_position(scene):
+    planner = make_planner(scene)
+    clients = LookingClients(planner.lookup, planner, None)
+    reply = pick_object(planner, clients, NodeSettings(look_timeout=0.05), scene.obj, *scene.scene.object_size)
+    assert reply.success and np.allclose(clients.pickups[0], np.array(scene.scene.object_position))

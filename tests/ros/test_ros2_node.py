@@ -234,7 +234,9 @@ def test_action_falls_back_after_a_navigation_failure_and_picks(ros2):
     from_stuck = rest[int(np.argmin(candidate_costs(rest, np.array(plan.object_position), STUCK)))]
     assert (from_stuck.x, from_stuck.y) != pytest.approx((ranked[1].x, ranked[1].y))  # premise
     assert second[:2] == pytest.approx((from_stuck.x, from_stuck.y), abs=1e-6)
-    assert np.allclose(result["pickups"][0], exported.object_position)
+    # the node looked again from the stand point (the world keeps publishing its cloud): the
+    # object found there (the top face of a cloud seen from afar: about 1 cm off)
+    assert np.linalg.norm(np.subtract(result["pickups"][0], exported.object_position)) < 0.02
     assert result["stand_point"] == pytest.approx(second[:2], abs=1e-6)
     assert [tuple(f) for f in result["feedback"]] == [
         (1, "navigating"), (1, "navigation_failed"), (2, "navigating"), (2, "picking")]

@@ -6,6 +6,12 @@ navigation server, re-ranked from tf after a failure, then the pickup server; fe
 through :class:`PickClients` (ROS 1: actionlib's ``move_base``; ROS 2: Nav2's
 ``navigate_to_pose``). Every wait polls for cancellation of the pick and then cancels the running
 goal. The outcome is a :class:`PickReply` of plain data the adapter copies into its result.
+
+The loop is closed at the stand point unless ``open_loop`` is set (:class:`CloudLook`): after
+every arrival the node waits (``look_timeout``) for a cloud taken after it, finds the object
+again in it near where it was expected (:func:`~base_placement.reobserve.locate_in_cloud`) and
+sends the pickup the re-measured position; not found there: the attempt fails ``object_lost``
+and the next stand point is tried; no cloud in time: the pickup gets the expected position.
 Poses are in the map frame (x, y in m, yaw in rad).
 """
 
@@ -18,7 +24,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from base_placement.core.errors import BasePlacementError
-from base_placement.core.executor import Attempt, pick_with_fallback
+from base_placement.core.executor import Attempt, Sighting, pick_with_fallback
 from base_placement.core.pose import Pose2D
 from base_placement.core.ranking import travel_and_reach_cost
 from base_placement.ros.node_core.parameters import NodeSettings
@@ -125,6 +131,7 @@ class ActionRobot:
         self._last_pose: Pose2D | None = None
         self._object = np.asarray(object_position, dtype=float)
         self._goal, self._cost = Pose2D(0.0, 0.0), float("nan")  # the current navigation goal
+        self.clouds_before_arrival = 0  # clouds received when the last navigation ended
 
     def current_pose(self) -> Pose2D:
         pose = self.planner.robot_pose()
@@ -156,7 +163,9 @@ class ActionRobot:
         self._goal, self._cost = goal, cost
         self._feedback(goal, cost, "navigating")
         handle = self.clients.navigate(goal, self.frame)
-        return bool(self._wait(handle, self.settings.navigation_timeout))
+        arrived = bool(self._wait(handle, self.settings.navigation_timeout))
+        self.clouds_before_arrival = self.planner.clouds_received
+        return arrived
 
     def pickup(self, object_position: np.ndarray) -> PickupOutcome:
         self._feedback(self._goal, self._cost, "picking")
@@ -180,6 +189,25 @@ class ActionRobot:
             self._feedback(attempt.goal, attempt.cost, "pickup_failed")
 
 
+class CloudLook:
+    """The look from the stand point over the node's cloud topic (the executor's ``look``)."""
+
+    def __init__(self, planner: Planner, robot: ActionRobot, settings: NodeSettings) -> None:
+        self.planner, self.robot, self.settings = planner, robot, settings
+
+    def __call__(self, expected: np.ndarray) -> Sighting:
+        from base_placement.reobserve import OBJECT_LOST, LookParams, locate_in_cloud
+
+        cloud = self.planner.cloud_after(self.robot.clouds_before_arrival, self.settings.look_timeout)
+        if cloud is None:
+            return Sighting(expected, None, "no cloud after the arrival: the expected position")
+        size = (self.robot.width, self.robot.width, self.robot.height)
+        found = locate_in_cloud(cloud, expected, size, LookParams().match_radius)
+        if found is None:
+            return Sighting(None, OBJECT_LOST, "the object was not found again from the stand point")
+        return Sighting(found[0], None, "re-measured")
+
+
 def pick_object(planner: Planner, clients: PickClients, settings: NodeSettings, obj: Any,
                 width: float, height: float) -> PickReply:
     """The whole ``pick_object`` goal: plan for ``obj`` (a PointStamped), then Algorithm 2."""
@@ -196,7 +224,8 @@ def pick_object(planner: Planner, clients: PickClients, settings: NodeSettings, 
                 raise ServerUnavailable(f"action server {missing!r} is not available")
         outcome = pick_with_fallback(plan.candidates, np.array(plan.object_position), robot,
                                      retry_pickup_reasons=frozenset(settings.retry_pickup_reasons),
-                                     on_attempt=robot.report)
+                                     on_attempt=robot.report,
+                                     look=None if settings.open_loop else CloudLook(planner, robot, settings))
     except Preempted:
         return PickReply("preempted", False, "preempted", robot.attempts, "preempted", frame)
     except BasePlacementError as exc:

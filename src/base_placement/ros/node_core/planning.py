@@ -98,6 +98,7 @@ class Planner:
         self._grid = None
         self._map_frame = "map"
         self._cloud_msg: Any = None
+        self._clouds = 0  # clouds received so far
 
     @property
     def map_frame(self) -> str:
@@ -115,7 +116,28 @@ class Planner:
         """Keep ``msg`` (a PointCloud2); it is converted when a request comes, at its stamp's tf."""
         with self._lock:
             self._cloud_msg = msg
+            self._clouds += 1
             self._lock.notify_all()
+
+    @property
+    def clouds_received(self) -> int:
+        """How many clouds have come so far (to wait for one taken after some moment)."""
+        with self._lock:
+            return self._clouds
+
+    def cloud_after(self, count: int, timeout: float) -> np.ndarray | None:
+        """The first cloud received after the ``count``-th, in the map frame (its stamp's tf),
+        waiting up to ``timeout`` s for it; None if none came (or it cannot be transformed)."""
+        with self._lock:
+            if not self._lock.wait_for(lambda: self._clouds > count, timeout):
+                return None
+            msg, map_frame = self._cloud_msg, self._map_frame
+        try:
+            frame = frame_id(msg, "PointCloud2") or map_frame
+            T = self.lookup(map_frame, frame, header_stamp_ns(msg, "PointCloud2"))
+            return transform_points(cloud_from_msg(msg), T)
+        except BasePlacementError:
+            return None
 
     def robot_pose(self) -> Pose2D | None:
         """The base's pose in the map frame (tf, latest), or None when tf does not know it."""

@@ -10,8 +10,10 @@ Offers
   :func:`base_placement.ros.node_core.pick.pick_object` over actionlib clients: each stand point
   goes to ``move_base`` (move_base_msgs/MoveBaseAction, ``~move_base_action``), the rest are
   re-ranked from tf ``map -> base_link`` (``~base_frame``) after a failure, and the pickup runs
-  the ``~pickup_action`` (base_placement_msgs/Pickup, implemented by the robot integrator);
-  feedback after every step, preemption at any time (the running goal is cancelled).
+  the ``~pickup_action`` (base_placement_msgs/Pickup, implemented by the robot integrator) on
+  the object as found again in the first cloud after the arrival (``~open_loop: true``: as
+  requested, the paper's pipeline); feedback after every step, preemption at any time (the
+  running goal is cancelled).
 Publishes
   ``~markers`` (visualization_msgs/MarkerArray, latched) for every plan.
 Parameters
