@@ -192,6 +192,9 @@ def test_usage_errors_are_one_line(capsys, argv, needle):
                                   ["sim", "experiment", "--engine", "ray", "--address", "garbage"],
                                   ["sim", "experiment", "--engine", "ray", "--address", "host:99999"],
                                   ["sim", "experiment", "--address", "127.0.0.1:6379"],
+                                  ["demo", "--record", "run.txt"], ["demo", "--live", "70000"],
+                                  ["sim", "experiment", "--record-failures", "/proc/version/x"],
+                                  ["sim", "experiment", "--record-trials", "-1"],
                                   ["sim", "export", "--out", "exported", "--cell", "3", "0"]])
 def test_nothing_is_created_before_inputs_are_valid(tmp_path, monkeypatch, capsys, argv):
     monkeypatch.chdir(tmp_path)

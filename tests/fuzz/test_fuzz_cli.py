@@ -125,12 +125,13 @@ def test_plan_files(capsys, image, data, cloud, config):
 SIM_COMMANDS = {
     "demo": ["--cell", "--approach", "--seed", "--localization-noise", "--jitter", "--object",
              "--chairs", "--clutter", "--depth-noise", "--base-slack", "--strategy", "--perception",
-             "--open-loop", "--config", "--out"],
+             "--open-loop", "--config", "--out", "--record", "--live"],
     "sim export": ["--cell", "--seed", "--depth-noise", "--out"],
     "sim experiment": ["--trials", "--approaches", "--cells", "--scenario", "--scenes", "--seed",
                        "--localization-noise", "--jitter", "--object", "--depth-noise", "--perception",
                        "--nav-failure-rate", "--base-slack", "--strategy", "--workers", "--engine",
-                       "--open-loop", "--address", "--config", "--out"],
+                       "--open-loop", "--address", "--config", "--out", "--record-failures",
+                       "--record-trials"],
     "bench": ["--repeats", "--reference-repeats", "--seed", "--strategy"],
     "eval perception": ["--clutter", "--seed", "--depth-noise", "--frames"],
     "gesture": ["--image", "--video", "--box", "--figure", "--model", "--stable", "--window", "--timeout"],
@@ -158,6 +159,11 @@ def test_simulation_commands_refuse_before_simulating(no_simulation, capsys, com
             elif flag in ("--config", "--image", "--video", "--model", "--csv", "--frames"):
                 argv += [flag, data.draw(st.sampled_from(["/etc/hostname", tmp, tmp + "/none.yaml",
                                                           str(EXAMPLE / "map.pgm"), str(EXAMPLE / "map.yaml")]))]
+            elif flag == "--record-failures":
+                argv += [flag, data.draw(st.sampled_from([str(out_dir / "fails"), "/proc/version/x", tmp]))]
+            elif flag == "--record":
+                argv += [flag, data.draw(st.sampled_from([str(out_dir / "r.mcap"), tmp + "/r.txt", tmp,
+                                                          "/proc/version/r.mcap"]))]
             elif flag == "--figure":
                 argv += [flag, data.draw(st.sampled_from([tmp, str(out_dir / "f.png"), tmp + "/f.txt"]))]
             else:

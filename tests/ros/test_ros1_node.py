@@ -172,7 +172,8 @@ def ros(exported, tmp_path_factory):
         rospy.init_node("base_placement_test", anonymous=True, disable_signals=True)
         world = World(exported, msg)
         log = (tmp / "node.log").open("w")
-        node = subprocess.Popen([sys.executable, "-m", "base_placement.cli.main", "ros1", "node", *NODE_ARGS],
+        node = subprocess.Popen([sys.executable, "-m", "base_placement.cli.main", "ros1", "node", *NODE_ARGS,
+                                 f"_record:={tmp / 'recordings'}"],
                                 env=env, start_new_session=True, stdout=log, stderr=subprocess.STDOUT)
         try:
             rospy.wait_for_service("/base_placement/plan_stand_points", timeout=60)
@@ -255,6 +256,31 @@ def test_markers_show_accepted_and_rejected(ros):
     n = len(resp.candidates.poses)
     assert by_ns == {"object": 1, "stand_points": n, "body": n, "arm": n, "rejected": len(resp.rejected)}
     assert arrays[-1].markers[0].action == 3  # DELETEALL first
+
+
+def test_every_plan_is_recorded_for_foxglove(ros):
+    """The ``record`` parameter: each request leaves one MCAP file with the map, the tries, the
+    ranking and the robot's pose, on ROS time (issue 18)."""
+    pytest.importorskip("mcap_protobuf")
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
+
+    folder = Path(os.environ["ROS_HOME"]) / "recordings"
+    before = set(folder.glob("plan_*.mcap")) if folder.is_dir() else set()
+    resp = request(ros)
+    assert resp.success, resp.message
+    (path,) = set(folder.glob("plan_*.mcap")) - before
+    topics = {}
+    with open(path, "rb") as f:
+        for schema, channel, message, decoded in make_reader(
+                f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            topics.setdefault(channel.topic, []).append((schema.name, decoded))
+    assert {"/map", "/tf", "/plan/tries", "/plan/regions", "/plan/ranking", "/log"} <= set(topics)
+    tries = {e.id: e for e in topics["/plan/tries"][0][1].entities}
+    assert len(tries["accepted"].cubes) == len(resp.candidates.poses)
+    assert len(tries["rejected"].cubes) == len(resp.rejected)
+    ranked = [(a.pose.position.x, a.pose.position.y) for a in topics["/plan/ranking"][0][1].entities[0].arrows]
+    assert np.allclose(ranked, [(p.position.x, p.position.y) for p in resp.candidates.poses], atol=1e-6)
 
 
 def test_bad_request_fails_cleanly(ros):

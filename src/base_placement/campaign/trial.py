@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import time
 
 from base_placement.campaign.scenarios import build_scene, unit_cell
+from base_placement.campaign.recording import TrialRecording
 from base_placement.campaign.spec import CampaignSpec, TrialKey
 
 #: Fields of a record that measure time; everything else is a function of the spec and the key.
@@ -23,8 +25,11 @@ def ask_oracle(scene, seed: int):
                             tuple(float(v) for v in scene.target.size))
 
 
-def run_trial(spec: CampaignSpec, key: TrialKey) -> dict:
-    """Run one trial and return its record (plain JSON data; see :data:`TIMING_FIELDS`)."""
+def run_trial(spec: CampaignSpec, key: TrialKey, recording: TrialRecording | None = None) -> dict:
+    """Run one trial and return its record (plain JSON data; see :data:`TIMING_FIELDS`).
+
+    ``recording`` (``--record-failures``/``--record-trials``) keeps a Foxglove recording of the
+    trial when it asks for one (:mod:`base_placement.campaign.recording`); the record is the same."""
     from base_placement.core.params import PlannerParams
     from base_placement.sim.oracle import ASKED_AFTER
     from base_placement.sim.workflow import DemoConfig, run_demo
@@ -45,7 +50,10 @@ def run_trial(spec: CampaignSpec, key: TrialKey) -> dict:
                         object_kind=scene.target.kind, depth_noise=spec.depth_noise,
                         nav_failure_rate=spec.nav_failure_rate, base_slack=spec.base_slack, scene=scene,
                         **approach.demo_options(), **dict(spec.demo))
-    report = run_demo(config)
+    with (recording.session(key) if recording is not None else contextlib.nullcontext()) as session:
+        report = run_demo(config, recorder=None if session is None else session.recorder)
+        if session is not None:
+            session.finish(bool(report.outcome.success))
     outcome = report.outcome
     oracle, oracle_s = None, None
     if outcome.failure_reason in ASKED_AFTER:  # could the planner have found a stand point?

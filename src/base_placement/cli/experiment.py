@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 from pathlib import Path
 
@@ -53,6 +54,8 @@ def experiment_command(
     address: str | None = typer.Option(None, "--address", help="Ray cluster for --engine ray: host:port, ray://host:port, auto or local (default: a local Ray instance started here)."),
     resume: bool = typer.Option(False, "--resume", help="Continue an interrupted run in the same --out: finished trials are kept."),
     out_dir: Path = typer.Option(Path("out/experiment"), "--out", help="Directory for results.jsonl, summary.json, table.md, heatmap.png."),
+    record_failures: Path | None = typer.Option(None, "--record-failures", help="Write a Foxglove recording (.mcap, named after the trial's seed) of every failed trial into this directory."),
+    record_trials: int = typer.Option(0, "--record-trials", min=0, max=10_000, help="Also record the first N trials (canonical order), failed or not (into --record-failures, else OUT/recordings)."),
     as_json: bool = JSON_OPTION,
 ) -> None:
     """Experiment campaigns in simulation: approaches x scenario x cells/scenes x trials, paired seeds."""
@@ -63,6 +66,7 @@ def experiment_command(
     from base_placement.campaign.runner import run_campaign
     from base_placement.campaign.scenarios import parse_cells
     from base_placement.campaign.spec import CampaignSpec
+    from base_placement.campaign.trial import run_trial
     from base_placement.core.errors import InvalidParameterError
     from base_placement.depth_noise import DepthNoise
     from base_placement.io import validate as files
@@ -98,6 +102,7 @@ def experiment_command(
                                   **({"open_loop": True} if open_loop else {})})
         check_engine(engine, address, workers)  # the address's form; the engine is reached later
         files.output_dir(out_dir, "--out")
+        recording = _recording(spec, out_dir, record_failures, record_trials)
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                   TimeElapsedColumn(), TimeRemainingColumn(), console=err, transient=True) as progress:
         task = progress.add_task(f"{spec.scenario} campaign", total=spec.n_trials)
@@ -107,15 +112,34 @@ def experiment_command(
             progress.update(task, advance=1,
                             description=f"{rec['unit']} #{rec['trial']} {rec['approach']}: {verdict}")
 
+        trial_fn = {} if recording is None else {"trial_fn": functools.partial(run_trial, recording=recording)}
         result = run_campaign(spec, out_dir, workers=workers, engine=engine, address=address,
-                              resume=resume, on_record=advance)
+                              resume=resume, on_record=advance, **trial_fn)
         if result.resumed:
             progress.update(task, completed=spec.n_trials)
     doc = result.as_dict()
+    if recording is not None:
+        kept = sorted(str(p) for p in Path(recording.directory).glob("seed*.mcap")) if Path(recording.directory).is_dir() else []
+        doc["recordings"] = {"directory": str(recording.directory), "files": kept}
     if as_json:
         print_json(doc)
         return
     _print_summary(result)
+    if recording is not None:
+        out.print(f"{len(doc['recordings']['files'])} recording(s) in {recording.directory}")
+
+
+def _recording(spec, out_dir: Path, failures: Path | None, first: int):
+    """The campaign's :class:`~base_placement.campaign.recording.TrialRecording` (None: none)."""
+    if failures is None and first == 0:
+        return None
+    from base_placement.campaign.recording import TrialRecording, trial_id
+    from base_placement.io import validate as files
+
+    directory = failures if failures is not None else out_dir / "recordings"
+    files.output_dir(directory, "--record-failures" if failures is not None else "--record-trials")
+    return TrialRecording(directory, failures=failures is not None,
+                          first=frozenset(trial_id(k) for k in spec.keys()[:first]))
 
 
 def _print_summary(result) -> None:

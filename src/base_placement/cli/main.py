@@ -25,7 +25,7 @@ from base_placement.cli.output import (
     fail,
     one_line,
 )
-from base_placement.cli.usage import harden, usage_message
+from base_placement.cli.usage import fill_optional_values, harden, usage_message
 from base_placement.core.errors import BasePlacementError
 
 app = typer.Typer(
@@ -67,7 +67,8 @@ def main(argv: list[str] | None = None) -> int:
     """
     warnings.formatwarning = _one_line_warning
     try:
-        code = command().main(args=argv, prog_name="base-placement", standalone_mode=False)
+        args = fill_optional_values(sys.argv[1:] if argv is None else list(argv))
+        code = command().main(args=args, prog_name="base-placement", standalone_mode=False)
     except click_errors.NoArgsIsHelpError as exc:  # `base-placement sim`: the help, exit 2
         if exc.format_message().strip():  # Typer's Rich help has printed itself already
             sys.stderr.write(exc.format_message().rstrip() + "\n")

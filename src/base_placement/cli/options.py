@@ -37,3 +37,6 @@ OPEN_LOOP_OPTION = typer.Option(
     False, "--open-loop",
     help="The paper's open-loop pipeline: grasp the object as measured from the start pose, without "
          "looking at it again from the stand point (default: look again, closed loop).")
+RECORD_OPTION = typer.Option(
+    None, "--record", help="Write a Foxglove recording (.mcap) of the run: frames, map, camera, cloud, "
+                           "detections, hands, every try, the ranking, the route, the grasp, the outcome.")

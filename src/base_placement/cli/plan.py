@@ -138,6 +138,7 @@ def plan_command(
     cloud_topic: str = typer.Option("/points", "--cloud-topic", help="With --bag: sensor_msgs/PointCloud2 topic."),
     at: float | None = typer.Option(None, "--at", help="With --bag: use the cloud recorded nearest this time (s, ROS time); default the last."),
     tf_tolerance: float = typer.Option(0.5, "--tf-tolerance", help="With --bag: how far (s) a transform may be from the cloud's stamp."),
+    record: Path | None = typer.Option(None, "--record", help="Write a Foxglove recording (.mcap): map, cloud, every try, the ranking."),
 ) -> None:
     """Generate collision-free stand points around an object (Algorithm 1) and rank them."""
     import numpy as np
@@ -161,8 +162,12 @@ def plan_command(
                  for v, name in zip(object_size, ("width", "height")))
     if figure is not None:
         files.output_file(figure, "--figure", FIGURE_SUFFIXES)
+    if record is not None:
+        files.output_file(record, "--record", (".mcap",))
     grid, cloud, source = load_inputs(map_path, cloud_path, bag, map_topic=map_topic,
                                       cloud_topic=cloud_topic, at=at, tf_tolerance=tf_tolerance)
+    import scipy.spatial  # noqa: F401 - the map's KD-tree loads on first use: not on the planner's clock
+
     t0 = time.perf_counter()
     cloud_source = f"--cloud {cloud_path}" if bag is None else f"--bag {bag} ({cloud_topic})"
     map_source = f"--map {map_path}" if bag is None else f"--bag {bag} ({map_topic})"
@@ -190,6 +195,10 @@ def plan_command(
             figure_error = f"could not write figure {figure}: {exc}"
             doc["figure"] = None
 
+    if record is not None:
+        _record(record, doc, plan, grid, cloud, pose, 0.0 if source is None else source.get("cloud_stamp", 0.0))
+        doc["recording"] = str(record)
+
     if as_json:
         print_json(doc)
     else:
@@ -197,6 +206,20 @@ def plan_command(
     if figure_error:
         fail(figure_error)
         raise typer.Exit(EXIT_USAGE)
+
+
+def _record(path: Path, doc: dict, plan: PlacementPlan, grid: OccupancyGrid, cloud: np.ndarray,
+            pose: Pose2D | None, t: float) -> None:
+    """The plan as a Foxglove recording at ``path``, on the input's clock (the bag's cloud
+    stamp; 0 for files): the map, the cloud, every try and the ranked candidates."""
+    from base_placement.core.pose import Pose2D
+    from base_placement.record.recorder import Recorder
+    from base_placement.record.tape import Ranked, RunTape
+
+    ranking = tuple(Ranked(Pose2D(r["x"], r["y"], r["yaw"]), r["cost"]) for r in doc["candidates"])
+    with Recorder(path) as rec:
+        rec.write(RunTape(t0=t, grid=grid, start_pose=pose, cloud=cloud, plan=plan, plan_t=t,
+                          ranking=ranking))
 
 
 def _print_human(doc: dict, plan: PlacementPlan) -> None:
@@ -224,3 +247,5 @@ def _print_human(doc: dict, plan: PlacementPlan) -> None:
               + f"; planned in {doc['timing_s']['plan'] * 1e3:.1f} ms")
     if doc.get("figure"):
         out.print(f"figure: {doc['figure']}")
+    if doc.get("recording"):
+        out.print(f"recording: {doc['recording']} (open it in Foxglove)")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import typer
@@ -20,6 +21,7 @@ from base_placement.cli.options import (
     OBJECT_OPTION,
     OPEN_LOOP_OPTION,
     RETRY_OPTION,
+    RECORD_OPTION,
     STRATEGY_OPTION,
 )
 from base_placement.cli.output import (
@@ -69,6 +71,9 @@ def demo_command(
     perception: str = PERCEPTION_OPTION,
     select: str = SELECT_OPTION,
     open_loop: bool = OPEN_LOOP_OPTION,
+    record: Path | None = RECORD_OPTION,
+    live: int | None = typer.Option(None, "--live", min=0, max=65535, metavar="[PORT]",
+                                    help="Serve the recording to Foxglove over its WebSocket on PORT (default 8765; 0: any free port)."),
     as_json: bool = JSON_OPTION,
 ) -> None:
     """Run the whole workflow in simulation: sense, select the target, plan stand points, drive, pick up."""
@@ -88,12 +93,24 @@ def demo_command(
                             object_kind=object_kind, chairs=chairs, clutter=clutter,
                             depth_noise=depth_noise, base_slack=base_slack,
                             perception=perception, select=select, open_loop=open_loop)
-    with err.status("starting") as status:
-        report = run_demo(
-            config, on_stage=lambda name: status.update(f"stage: {name}"),
-            on_attempt=lambda a: status.update(
-                f"navigation to ({a.goal.x:.2f}, {a.goal.y:.2f}) {'ok' if a.navigated else 'failed'}"))
+        if record is not None:
+            files.output_file(record, "--record", (".mcap",))
+    recorder = open_recorder(record, live)
+    try:
+        with err.status("starting") as status:
+            report = run_demo(
+                config, on_stage=lambda name: status.update(f"stage: {name}"),
+                on_attempt=lambda a: status.update(
+                    f"navigation to ({a.goal.x:.2f}, {a.goal.y:.2f}) {'ok' if a.navigated else 'failed'}"),
+                recorder=recorder)
+        if recorder is not None and recorder.url is not None and sys.stdin.isatty():
+            err.print(f"serving the recording on {recorder.url}; Ctrl-C to stop")
+            _wait_for_interrupt()
+    finally:
+        if recorder is not None:
+            recorder.close()
     doc = report.as_dict()
+    doc["recording"] = None if record is None else str(record)
     if as_json:
         print_json(doc)
     else:
@@ -103,6 +120,29 @@ def demo_command(
         raise typer.Exit(EXIT_USAGE)
     if not report.success:
         raise typer.Exit(EXIT_FAILED)
+
+
+def open_recorder(path: Path | None, live: int | None):
+    """A :class:`~base_placement.record.recorder.Recorder` for ``--record`` and ``--live`` (None
+    without either); a port that cannot be served is a user error naming it."""
+    if path is None and live is None:
+        return None
+    from base_placement.record.recorder import Recorder
+
+    recorder = Recorder(path, live_port=live)
+    if recorder.url is not None:
+        err.print(f"live: Foxglove can connect to {recorder.url} (Open connection > Foxglove WebSocket)")
+    return recorder
+
+
+def _wait_for_interrupt() -> None:
+    import time
+
+    try:
+        while True:
+            time.sleep(0.5)
+    except KeyboardInterrupt:
+        pass
 
 
 def _print_selection(sel: dict | None) -> None:
@@ -165,6 +205,8 @@ def _print_report(doc: dict) -> None:
         out.print(styled(("failed", "bold red"), f": {doc['failure_reason']}{detail}"))
     for f in doc["figures"]:
         out.print(f"figure: {f}")
+    if doc.get("recording"):
+        out.print(f"recording: {doc['recording']} (open it in Foxglove; layout: docs/foxglove_layout.json)")
 
 
 def _look_cell(look: dict | None) -> str:

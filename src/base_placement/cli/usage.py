@@ -101,6 +101,24 @@ def harden(command: Any) -> Any:
     return command
 
 
+#: Options whose value may be left out (``--live`` alone serves on Foxglove's default port):
+#: Typer has no optional option values, so :func:`fill_optional_values` supplies the default.
+OPTIONAL_VALUES = {"--live": "8765"}
+
+
+def fill_optional_values(argv: list[str]) -> list[str]:
+    """``argv`` with the default value after each :data:`OPTIONAL_VALUES` option given without
+    one (last, or followed by another option); everything after ``--`` is left alone."""
+    out: list[str] = []
+    for i, token in enumerate(argv):
+        out.append(token)
+        if token == "--":
+            return out + list(argv[i + 1:])
+        if token in OPTIONAL_VALUES and (i + 1 == len(argv) or argv[i + 1].startswith("-")):
+            out.append(OPTIONAL_VALUES[token])
+    return out
+
+
 def usage_message(exc: click_errors.UsageError) -> str:
     """One line for a Click usage error: the message and where to read the command's help."""
     lines = [line.strip() for line in exc.format_message().splitlines() if line.strip()]

@@ -61,7 +61,9 @@ class NavResult:
     """Outcome of one navigation: ``reason`` is None on success, else one of ``goal_not_free``,
     ``no_path``, ``blocked``, ``timeout``; ``final_pose`` is read from the physics;
     ``path_length_m`` the planned path's length (0 without a path); ``duration_s`` simulated
-    seconds spent driving; ``wall_s`` real seconds; ``detail`` a human-readable note."""
+    seconds spent driving; ``wall_s`` real seconds; ``detail`` a human-readable note; ``track``
+    (N, 4) rows of (simulated time, x, y, yaw) of the base at each control step while it drove
+    (None when it did not drive), for recordings."""
 
     success: bool
     reason: str | None
@@ -71,6 +73,7 @@ class NavResult:
     path: Path | None = None
     wall_s: float = 0.0
     detail: str = ""
+    track: np.ndarray | None = None
 
     def as_dict(self) -> dict:
         return {"success": self.success, "reason": self.reason, "final_pose": self.final_pose.as_dict(),
@@ -273,10 +276,12 @@ def drive(world, path: Path, goal: Pose2D | None = None, *, limits: DriveLimits 
     window = max(2, int(round(lim.stall_window_s / dt)))
     v_cmd, w_cmd, s_prog = np.zeros(2), 0.0, 0.0
     history: list[tuple[np.ndarray, float, float]] = []
+    track: list[tuple[float, float, float, float]] = []
     reason, detail = "timeout", f"not at the goal after {timeout_s:.1f} s"
     while world.time - t0 < timeout_s:
         pose = world.base_pose()
         p = pose.xy
+        track.append((world.time, pose.x, pose.y, pose.yaw))
         dist = float(np.linalg.norm(goal.xy - p))
         yaw_err = wrap_angle(goal.yaw - pose.yaw)
         speed = float(np.linalg.norm(world.base_velocity()[:2]))
@@ -314,8 +319,10 @@ def drive(world, path: Path, goal: Pose2D | None = None, *, limits: DriveLimits 
                 break
     world.set_base_velocity(0.0, 0.0, 0.0)
     world.step(n_sub)
-    return NavResult(reason is None, reason, world.base_pose(), path.length_m, world.time - t0,
-                     path, time.perf_counter() - wall0, detail)
+    end = world.base_pose()
+    track.append((world.time, end.x, end.y, end.yaw))
+    return NavResult(reason is None, reason, end, path.length_m, world.time - t0,
+                     path, time.perf_counter() - wall0, detail, np.array(track))
 
 
 def navigate(world, grid: OccupancyGrid, goal: Pose2D, robot_radius: float, *,

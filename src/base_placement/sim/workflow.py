@@ -263,8 +263,11 @@ class _Stages:
 
 
 def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = None,
-             on_attempt: Callable[[Attempt], None] | None = None) -> DemoReport:
-    """Run the whole simulated workflow once and return its report (figures in ``config.out``)."""
+             on_attempt: Callable[[Attempt], None] | None = None, recorder=None) -> DemoReport:
+    """Run the whole simulated workflow once and return its report (figures in ``config.out``).
+
+    ``recorder`` (a :class:`~base_placement.record.recorder.Recorder`, optional) gets the run as a
+    tape (:func:`~base_placement.sim.recording.demo_tape`) on the simulator's clock."""
     from base_placement.sim import camera as sim_camera
     from base_placement.sim.mapping import occupancy_grid
     from base_placement.sim.pickup import PickupParams
@@ -307,6 +310,12 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
         # the operator's gesture did not give the intended object: the robot never moves
         outcome = replace(outcome, failure_reason=gesture.last.failure)
         perception_error = f"gesture selection: {gesture.last.failure}"
+    if recorder is not None:
+        from base_placement.sim.recording import demo_tape
+
+        with stage("record"):
+            recorder.write(demo_tape(grid, start, run, outcome, robot.trace, world.time,
+                                       None if gesture is None else gesture.last))
     figures: list[str] = []
     figure_error = None
     if config.out is not None:

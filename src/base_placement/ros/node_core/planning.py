@@ -104,6 +104,11 @@ class Planner:
     def map_frame(self) -> str:
         return self._map_frame
 
+    @property
+    def grid(self):  # noqa: ANN201 - the OccupancyGrid, or None before a map came
+        """The map the next request plans on (None until one is received)."""
+        return self._grid
+
     def set_map(self, msg: Any) -> None:
         """Keep ``msg`` (an OccupancyGrid) as the map; a bad one raises and the old one stays."""
         grid = grid_from_msg(msg)

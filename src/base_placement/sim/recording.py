@@ -1,0 +1,77 @@
+"""A simulated run as a :class:`~base_placement.record.tape.RunTape`, on the simulator's clock.
+
+The demo hands this what its run produced (the map, the start pose, the pipeline's result, the
+operator's gesture, the robot's trace, the outcome and the world's time at the end) and gets
+plain data back for the recorder: the capture at its simulated time, each navigation's route and
+the base's poses while driving (the physics pose), each grasp, the outcome. Map frame, metres.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from base_placement.core.executor import PickOutcome
+from base_placement.core.grid import OccupancyGrid
+from base_placement.core.pose import Pose2D
+from base_placement.core.ranking import candidate_costs, motion_cost
+from base_placement.record.tape import Box3D, CameraShot, Drive, Grasp, Hand, Ranked, RunTape
+
+
+def demo_tape(grid: OccupancyGrid, start: Pose2D, run, outcome: PickOutcome, trace, end_time: float,
+              gesture=None) -> RunTape:
+    """The tape of one simulated run: ``run`` a :class:`~base_placement.pipeline.PipelineResult`,
+    ``trace`` the robot's :class:`~base_placement.sim.robot.TraceEvent` list, ``gesture`` the
+    operator's :class:`~base_placement.sim.operator.SceneGesture` (None without one)."""
+    frame = run.frame
+    t_cap = float(getattr(frame, "time", 0.0))
+    camera = CameraShot(t_cap, frame.rgb, frame.depth, frame.intrinsics, frame.T_map_camera)
+    detections = () if run.detections is None else tuple(
+        Box3D(o.id, np.asarray(o.position, float), (o.width, o.width, o.height), tuple(int(v) for v in o.bbox))
+        for o in run.detections.objects)
+    target = None
+    if run.target is not None:
+        det = run.target.detection
+        target = Box3D(-1 if det is None else det.id, np.asarray(run.target.position, float),
+                       tuple(float(v) for v in run.target.size),
+                       None if det is None else tuple(int(v) for v in det.bbox), "target")
+    ranking = ()
+    if run.plan is not None and run.plan.candidates:
+        costs = candidate_costs(run.plan.candidates, np.asarray(run.plan.object_position), start,
+                                *([c] if (c := motion_cost(run.plan, grid)) else []))
+        ranking = tuple(Ranked(p, float(c)) for c, p in sorted(zip(costs, run.plan.candidates),
+                                                                  key=lambda pc: pc[0]))
+    drives, grasps = [], []
+    for event in trace:
+        if event.kind == "navigate":
+            r = event.result
+            goal = event.request["goal"]
+            drives.append(Drive(event.sim_time, Pose2D(goal["x"], goal["y"], goal["yaw"]),
+                                None if r.path is None else np.asarray(r.path.waypoints, float),
+                                np.empty((0, 4)) if r.track is None else r.track, bool(r.success), r.reason))
+        elif event.kind == "pickup":
+            r = event.result
+            grasps.append(Grasp(event.sim_time, np.asarray(event.request["object_position"], float),
+                                getattr(r, "grasp", None), bool(r), getattr(r, "reason", None)))
+    return RunTape(t0=0.0, grid=grid, start_pose=start, camera=camera, cloud=run.cloud,
+                   detections=detections, target=target, hands=_hands(t_cap, gesture), plan=run.plan,
+                   plan_t=t_cap, ranking=ranking, drives=tuple(drives), grasps=tuple(grasps),
+                   success=bool(outcome.success), failure_reason=outcome.failure_reason,
+                   outcome_t=float(end_time))
+
+
+def _hands(t: float, gesture) -> tuple[Hand, ...]:
+    """The operator's open palm (its last Scan frame) and the pointing hand with its ray."""
+    sel = None if gesture is None else gesture.selection
+    if sel is None:
+        return ()
+    hands = []
+    scan = [f for f in sel.frames if f.phase == "scan" and f.landmarks is not None]
+    if scan:
+        hands.append(Hand(t, np.asarray(scan[-1].landmarks, float), "scan"))
+    result = sel.result
+    if result.landmarks is not None:
+        ray = result.ray
+        hands.append(Hand(t, np.asarray(result.landmarks, float), "point",
+                          None if ray is None else np.asarray(ray.origin, float),
+                          None if ray is None else np.asarray(ray.direction, float)))
+    return tuple(hands)
