@@ -160,8 +160,17 @@ def test_live_server_serves_and_stops():
         port = int(rec.url.rsplit(":", 1)[1])
         with socket.create_connection(("127.0.0.1", port), timeout=5):
             pass
-    with pytest.raises(OSError), socket.create_connection(("127.0.0.1", port), timeout=1):
-        pass
+    assert rec.url is None
+    import time
+
+    deadline = time.monotonic() + 5  # the server's threads wind down after stop()
+    while time.monotonic() < deadline:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=1).close()
+        except OSError:
+            return
+        time.sleep(0.1)
+    pytest.fail(f"port {port} still served after close()")
 
 
 def test_a_taken_port_is_a_named_error():
