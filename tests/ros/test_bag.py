@@ -270,3 +270,20 @@ def test_a_malformed_tf_message_names_topic_and_time(exported, tmp_path):
     with pytest.raises(MessageError, match=r"topic /tf \(tf2_msgs/msg/TFMessage\), message recorded at "
                                        r"5\.000 s: TFMessage is truncated at transforms\[0\]\.transform"):
         read_bag_scene(bad)
+
+
+def test_plan_on_a_bag_records_on_the_bags_clock(exported, tmp_path, capsys):
+    """``plan --bag --record`` (issue 18): the recording's messages carry the cloud's stamp."""
+    pytest.importorskip("mcap_protobuf")
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
+
+    bag = record(tmp_path / "scene.bag", "bag", exported, tf_at=(5,))
+    doc = plan_json(["--bag", str(bag), *exported.plan_args(), "--record", str(tmp_path / "plan.mcap")], capsys)
+    with open(tmp_path / "plan.mcap", "rb") as f:
+        got = {ch.topic: (m.log_time, d) for _, ch, m, d in
+               make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages()}
+    assert {"/map", "/cloud", "/plan/tries", "/plan/ranking"} <= set(got)
+    assert got["/cloud"][0] == got["/plan/tries"][0] == 5_000_000_000  # the cloud's stamp, 5 s
+    cloud = got["/cloud"][1]
+    assert len(cloud.data) // cloud.point_stride == doc["cloud"]["points"]
