@@ -173,7 +173,7 @@ def test_live_server_serves_and_stops():
     pytest.fail(f"port {port} still served after close()")
 
 
-def test_a_taken_port_is_a_named_error():
+def test_a_taken_port_is_a_named_error_and_writes_nothing(tmp_path):
     from base_placement.core.errors import InvalidParameterError
 
     with socket.socket() as s:
@@ -181,7 +181,8 @@ def test_a_taken_port_is_a_named_error():
         s.listen()
         port = s.getsockname()[1]
         with pytest.raises(InvalidParameterError, match=f"port {port}"):
-            Recorder(live_port=port)
+            Recorder(tmp_path / "run.mcap", live_port=port)
+    assert not (tmp_path / "run.mcap").exists()
 
 
 def test_height_colours_run_from_blue_to_red():

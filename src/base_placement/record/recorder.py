@@ -60,9 +60,9 @@ _TRY_SIZE = 0.04
 
 class Recorder:
     """A recording sink: an MCAP file at ``path``, a live Foxglove WebSocket server on
-    ``live_port`` (``host``, default localhost), or both. Use as a context manager, or
-    :meth:`close` it; :meth:`write` adds one run (several runs may share a recording: a node
-    records every request)."""
+    ``live_port`` (``host``, default localhost), or both (the server starts first: a port that
+    cannot be served leaves no file behind). Use as a context manager, or
+    :meth:`close` it; :meth:`write` adds one run (several runs may share a recording)."""
 
     def __init__(self, path: str | Path | None = None, *, live_port: int | None = None,
                  host: str = "127.0.0.1") -> None:
@@ -70,13 +70,6 @@ class Recorder:
         self._context = foxglove.Context()
         self._channels: dict[str, object] = {}
         self._writer = self._server = None
-        if self.path is not None:
-            try:
-                self.path.parent.mkdir(parents=True, exist_ok=True)
-                self._writer = foxglove.open_mcap(str(self.path), allow_overwrite=True, context=self._context)
-            except OSError as exc:
-                raise FileFormatError(f"recording {self.path} cannot be written: "
-                                      f"{exc.strerror or exc}") from None
         if live_port is not None:
             try:
                 self._server = foxglove.start_server(name="base-placement", host=host, port=live_port,
@@ -85,6 +78,14 @@ class Recorder:
                 self.close()
                 reason = str(exc).split(": ", 1)[-1]
                 raise InvalidParameterError(f"live recording: port {live_port} cannot be served ({reason})") from None
+        if self.path is not None:
+            try:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+                self._writer = foxglove.open_mcap(str(self.path), allow_overwrite=True, context=self._context)
+            except OSError as exc:
+                self.close()
+                raise FileFormatError(f"recording {self.path} cannot be written: "
+                                      f"{exc.strerror or exc}") from None
 
     @property
     def url(self) -> str | None:
