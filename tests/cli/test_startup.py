@@ -2,7 +2,7 @@
 
 Not a timing test (``tests/cli/measure_startup.py`` measures the times): each command runs in a
 new process that reports the modules loaded when it ends. ``--help`` loads none of the heavy
-libraries, nor NumPy; ``plan`` on the bundled example loads none of those the planner does not use.
+libraries, nor NumPy; ``plan`` on the bundled example loads NumPy, PIL and PyYAML, not SciPy.
 """
 
 from __future__ import annotations
@@ -63,5 +63,4 @@ def test_plan_imports_only_what_it_uses():
                            "--robot-pose", "1.5", "-2.0", "2.0")
     assert code in (0, None)
     assert "base_placement.core.planner" in modules  # it did plan
-    uses = ("scipy.spatial", "scipy.sparse")  # the map's KD-tree (SciPy's spatial loads sparse)
-    assert imported(modules, tuple(h for h in HEAVY if h not in uses)) == []
+    assert imported(modules, HEAVY + ("scipy",)) == []  # the map's disc checks are NumPy alone

@@ -166,8 +166,6 @@ def plan_command(
         files.output_file(record, "--record", (".mcap",))
     grid, cloud, source = load_inputs(map_path, cloud_path, bag, map_topic=map_topic,
                                       cloud_topic=cloud_topic, at=at, tf_tolerance=tf_tolerance)
-    import scipy.spatial  # noqa: F401 - the map's KD-tree loads on first use: not on the planner's clock
-
     t0 = time.perf_counter()
     cloud_source = f"--cloud {cloud_path}" if bag is None else f"--bag {bag} ({cloud_topic})"
     map_source = f"--map {map_path}" if bag is None else f"--bag {bag} ({map_topic})"

@@ -138,7 +138,10 @@ class OccupancyGrid:
         """For each centre (N, 2), is the disc of ``radius`` metres there free? Shape (N,), bool.
 
         A disc is free when it lies wholly inside the map and no blocked cell's centre is within
-        ``radius`` of its centre. Computed with one KD-tree over blocked cells, built once per grid.
+        ``radius`` of its centre. Only the cells of the square of ``2k + 1`` cells around the
+        centre's cell, ``k = ceil(radius / resolution) + 1``, can hold such a centre, so those are
+        looked up directly in the grid (vectorised over queries and cells, in chunks), with the
+        same distance to the cell centres as :meth:`clearance` takes.
         """
         xy = np.atleast_2d(np.asarray(xy, dtype=float))
         x_min, x_max, y_min, y_max = self.extent
@@ -148,33 +151,33 @@ class OccupancyGrid:
         )
         if not inside.any():
             return inside
-        window = self._window(xy[inside], radius)
-        if window is None:  # the queries span most of the map: the whole-map tree, built once
-            return inside & (self.clearance(xy, unknown_is_free) > radius)
-        # Only blocked cells within ``radius`` of a query can decide it, so a tree over the
-        # window around the queries gives the same answers; a large map then costs only its
-        # window (a 5000 x 5000 map would otherwise build a 25-million-point tree).
-        (r0, r1), (c0, c1) = window
-        rows, cols = np.nonzero(self.blocked(unknown_is_free)[r0:r1, c0:c1])
         free = inside.copy()
-        if len(rows):
-            from scipy.spatial import cKDTree
-
-            centres = self.cell_to_world(np.stack([rows + r0, cols + c0], axis=1))
-            dist, _ = cKDTree(centres).query(xy[inside])
-            free[inside] = dist > radius
+        free[inside] = ~self._blocked_within(xy[inside], radius, unknown_is_free)
         return free
 
-    def _window(self, xy: np.ndarray, radius: float) -> tuple[tuple[int, int], tuple[int, int]] | None:
-        """Rows and columns (half-open, with a cell of margin) of the cells whose centres can lie
-        within ``radius`` of the points ``xy`` (N, 2); None when that is most of the map."""
-        lo = self.world_to_cell(xy.min(axis=0) - radius) - 1
-        hi = self.world_to_cell(xy.max(axis=0) + radius) + 2
-        r0, c0 = np.maximum(lo, 0)
-        r1, c1 = np.minimum(hi, (self.height, self.width))
-        if (r1 - r0) * (c1 - c0) > self.data.size // 2:
-            return None
-        return (int(r0), int(r1)), (int(c0), int(c1))
+    #: Query-cell pairs looked up at once by :meth:`discs_free` (bounds its memory: ~20 MB).
+    _CHUNK = 1 << 18
+
+    def _blocked_within(self, xy: np.ndarray, radius: float, unknown_is_free: bool) -> np.ndarray:
+        """For each point (N, 2) inside the map, does a blocked cell's centre lie within ``radius``?"""
+        blocked = self.blocked(unknown_is_free)
+        k = int(np.ceil(radius / self.resolution)) + 1
+        span = np.arange(-k, k + 1)
+        d_row, d_col = (a.ravel() for a in np.meshgrid(span, span, indexing="ij"))
+        cells = self.world_to_cell(xy)
+        hit = np.zeros(len(xy), dtype=bool)
+        step = max(1, self._CHUNK // len(d_row))
+        for s in range(0, len(xy), step):
+            rows = cells[s:s + step, 0:1] + d_row
+            cols = cells[s:s + step, 1:2] + d_col
+            ok = (rows >= 0) & (rows < self.height) & (cols >= 0) & (cols < self.width)
+            rows, cols = np.where(ok, rows, 0), np.where(ok, cols, 0)
+            near = ok & blocked[rows, cols]
+            centres = self.cell_to_world(np.stack([rows, cols], axis=-1))
+            d = centres - xy[s:s + step, None, :]
+            dist = np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1])
+            hit[s:s + step] = (near & (dist <= radius)).any(axis=1)
+        return hit
 
     def free_cells(self, radius: float, unknown_is_free: bool = False) -> np.ndarray:
         """Boolean (height, width): True where a disc of ``radius`` at the cell centre is free.
