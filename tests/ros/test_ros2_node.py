@@ -144,7 +144,8 @@ def _graph(exported, tmp: Path, env: dict[str, str]):
     node_log = tmp / "node.log"
     node = subprocess.Popen(
         [sys.executable, "-m", "base_placement.cli.main", "ros2", "node", "--ros-args",
-         "--params-file", str(params), "-p", "tf_timeout:=0.3", "-r", f"__ns:={NAMESPACE}"],
+         "--params-file", str(params), "-p", "tf_timeout:=0.3", "-p", f"record:={tmp / 'recordings'}",
+         "-r", f"__ns:={NAMESPACE}"],
         env=env, start_new_session=True, stdout=node_log.open("w"), stderr=subprocess.STDOUT)
     world = None
     try:
@@ -207,6 +208,26 @@ def test_markers_show_accepted_and_rejected(ros2):
     assert markers["by_ns"] == {"object": 1, "stand_points": n, "body": n, "arm": n,
                                 "rejected": len(resp["rejected"])}
     assert markers["first_action"] == 3 and markers["frame"] == "map"  # DELETEALL first
+
+
+def test_every_plan_is_recorded_for_foxglove(ros2):
+    """The ``record`` parameter (issue 18): one MCAP file per request, the tries and ranking in it."""
+    pytest.importorskip("mcap_protobuf")
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
+
+    world, _ = ros2
+    folder = world.log.parent / "recordings"
+    before = set(folder.glob("plan_*.mcap")) if folder.is_dir() else set()
+    resp = world("plan")
+    assert resp["success"], resp["message"]
+    (path,) = set(folder.glob("plan_*.mcap")) - before
+    with open(path, "rb") as f:
+        topics = {ch.topic: d for _, ch, _, d in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages()}
+    assert {"/map", "/plan/tries", "/plan/ranking"} <= set(topics)
+    tries = {e.id: e for e in topics["/plan/tries"].entities}
+    assert len(tries["accepted"].cubes) == len(resp["poses"])
+    assert len(tries["rejected"].cubes) == len(resp["rejected"])
 
 
 def test_bad_request_fails_cleanly(ros2):

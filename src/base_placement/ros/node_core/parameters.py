@@ -114,6 +114,8 @@ class NodeSettings:
                                     minimum=0.0, maximum=MAX_SECONDS)
     retry_pickup_reasons: tuple[str, ...] = setting(
         "pickup failure reasons that move on to the next stand point (default none: the paper)", ())
+    record: str = setting("directory for a Foxglove recording (.mcap) of every plan (map, tries, "
+                          "ranking, robot pose), one file per request; empty: none", "")
     open_loop: bool = setting("grasp the object where the request put it, without looking again from "
                               "the stand point (the paper's pipeline; default: look again)", False)
     look_timeout: float = setting("how long (s) the look from the stand point waits for a cloud taken "

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import importlib
 from dataclasses import dataclass, fields
-from pathlib import Path
 
 import numpy as np
 
@@ -46,7 +45,7 @@ from base_placement.ros.convert import pose2d_to_pose, transform_to_matrix
 from base_placement.ros.node_core import parameters
 from base_placement.ros.node_core.markers import plan_markers
 from base_placement.ros.node_core.pick import PickFeedback, pick_object
-from base_placement.ros.node_core.planning import Planner, PlanReply, RequestFailed, plan_reply
+from base_placement.ros.node_core.planning import Planner, PlanReply, RequestFailed
 from base_placement.ros.ros1.msgs import load_messages
 
 __all__ = ["NodeSettings", "PlannerNode", "RequestFailed", "RospyFactory", "read_parameters", "run"]
@@ -89,9 +88,6 @@ class NodeSettings(parameters.NodeSettings):
 
     navigation_action: str = parameters.setting("navigation action server (move_base_msgs/MoveBase)",
                                                 "move_base")
-    record: str = parameters.setting("directory for a Foxglove recording (.mcap) of every plan "
-                                     "(map, tries, ranking, robot pose), one file per request; "
-                                     "empty: none", "")
 
 
 def read_parameters(rospy) -> tuple[PlannerParams, NodeSettings]:
@@ -172,24 +168,13 @@ class PlannerNode:
             self._record(plan, frame, stamp_ns)
 
     def _record(self, plan, frame: str, stamp_ns: int) -> None:
-        """The plan as ``<record>/plan_<stamp ns>.mcap`` on ROS time: the map, every try, the
-        ranking from the robot's pose (a recording that cannot be written is logged, not fatal)."""
-        from base_placement.record.recorder import Recorder
-        from base_placement.record.tape import Ranked, RunTape
+        """The plan as a Foxglove recording (``record``; one that cannot be written is logged)."""
+        from base_placement.ros.node_core.recording import record_plan
 
-        pose = self.planner.robot_pose()
-        reply = plan_reply(plan, frame, pose)
-        ranking = tuple(Ranked(c, cost) for c, cost in
-                        zip(reply.candidates, reply.costs or [None] * len(reply.candidates)))
-        t = stamp_ns / 1e9
-        path = Path(self.settings.record) / f"plan_{stamp_ns}.mcap"
         try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            with Recorder(path) as rec:
-                rec.write(RunTape(t0=t, grid=self.planner.grid, start_pose=pose, plan=plan, plan_t=t,
-                                  ranking=ranking))
-        except OSError as exc:
-            self.rospy.logwarn("could not write the recording %s: %s", path, exc)
+            record_plan(self.settings.record, self.planner, plan, frame, stamp_ns)
+        except (OSError, BasePlacementError) as exc:
+            self.rospy.logwarn("could not write a recording into %s: %s", self.settings.record, exc)
 
     def pose_stamped(self, pose: Pose2D, frame: str):
         f = self.factory

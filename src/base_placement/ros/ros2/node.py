@@ -255,7 +255,15 @@ class PlannerNode:
             time.sleep(TF_POLL_S)
 
     def _publish_markers(self, plan, frame: str) -> None:
-        self.markers.publish(plan_markers(plan, self.factory, frame=frame, stamp_ns=self.now_ns()))
+        stamp_ns = self.now_ns()
+        self.markers.publish(plan_markers(plan, self.factory, frame=frame, stamp_ns=stamp_ns))
+        if self.settings.record:  # the plan as a Foxglove recording (node_core.recording)
+            from base_placement.ros.node_core.recording import record_plan
+
+            try:
+                record_plan(self.settings.record, self.planner, plan, frame, stamp_ns)
+            except (OSError, BasePlacementError) as exc:
+                self.node.get_logger().warning(f"could not write a recording into {self.settings.record}: {exc}")
 
     def pose_stamped(self, pose: Pose2D, frame: str):
         f = self.factory
