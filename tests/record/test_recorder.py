@@ -214,3 +214,28 @@ def test_the_layout_shows_every_topic():
         return [node] if isinstance(node, str) else leaves(node["first"]) + leaves(node["second"])
 
     assert sorted(leaves(layout["layout"])) == sorted(panels)
+
+
+def test_the_demo_is_written_as_it_happens():
+    """``--live`` shows the run while it runs: the map first, each drive after its attempt, the
+    perception, the plan and the outcome when the run ends (a recorder that keeps the parts)."""
+    from base_placement.sim.workflow import DemoConfig, run_demo
+
+    class Parts:
+        def __init__(self):
+            self.tapes, self.attempts_seen = [], []
+
+        def write(self, tape):
+            self.tapes.append(tape)
+
+    parts = Parts()
+    report = run_demo(DemoConfig(cell=(1, 0)), recorder=parts,
+                      on_attempt=lambda a: parts.attempts_seen.append(len(parts.tapes)))
+    first, *middle, last = parts.tapes
+    assert first.grid is not None and first.plan is None and first.drives == ()
+    assert last.plan is not None and last.success == report.success
+    drives = [d for t in parts.tapes for d in t.drives]
+    assert len(drives) == len(report.outcome.attempts)
+    assert [t.first_drive for t in parts.tapes if t.drives] == list(range(len(drives)))
+    # the caller's own callback still runs, each time before that attempt's part is written
+    assert parts.attempts_seen == list(range(1, len(report.outcome.attempts) + 1))

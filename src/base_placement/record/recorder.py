@@ -70,6 +70,7 @@ class Recorder:
         self._context = foxglove.Context()
         self._channels: dict[str, object] = {}
         self._writer = self._server = None
+        self._grasps = 0
         if live_port is not None:
             try:
                 self._server = foxglove.start_server(name="base-placement", host=host, port=live_port,
@@ -122,7 +123,8 @@ class Recorder:
 
     # -- a run ---------------------------------------------------------------------------------
     def write(self, tape: RunTape) -> None:
-        """Add every part of ``tape`` that is present, each at its own time."""
+        """Add every part of ``tape`` that is present, each at its own time (a live viewer sees
+        it now; a run may be written in several parts, as it happens)."""
         if tape.grid is not None:
             self._log("map", msg.grid(tape.t0, tape.grid), tape.t0)
         if tape.start_pose is not None:
@@ -139,10 +141,11 @@ class Recorder:
             self._write_detections(tape)
         if tape.plan is not None:
             self._write_plan(tape)
-        for i, drive in enumerate(tape.drives):
+        for i, drive in enumerate(tape.drives, tape.first_drive):
             self._write_drive(i, drive)
-        for i, grasp in enumerate(tape.grasps):
-            self._write_grasp(i, grasp)
+        for grasp in tape.grasps:
+            self._write_grasp(self._grasps, grasp)
+            self._grasps += 1
         for t, note in tape.notes:
             self._log("log", msg.log(t, note), t)
         if tape.success is not None:

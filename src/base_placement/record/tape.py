@@ -97,8 +97,8 @@ class Grasp:
 
 @dataclass(frozen=True, eq=False)
 class RunTape:
-    """One run as plain data (see the module). ``start_pose`` is the base's pose at ``t0``;
-    ``plan_t`` when the plan was made; ``outcome_t`` when the run ended."""
+    """One run, or a part of one, as plain data (see the module). ``start_pose`` is the base's
+    pose at ``t0``; ``plan_t`` when the plan was made; ``outcome_t`` when the run ended."""
 
     t0: float = 0.0
     grid: OccupancyGrid | None = None
@@ -117,3 +117,6 @@ class RunTape:
     failure_reason: str | None = None
     outcome_t: float = 0.0
     notes: tuple[tuple[float, str], ...] = field(default=())
+    #: The number of the first of ``drives`` in the run (a run written in parts: earlier drives
+    #: were in an earlier part), so that routes keep their ids.
+    first_drive: int = 0

@@ -1,9 +1,12 @@
-"""A simulated run as a :class:`~base_placement.record.tape.RunTape`, on the simulator's clock.
+"""A simulated run as :class:`~base_placement.record.tape.RunTape` parts, on the simulator's clock.
 
-The demo hands this what its run produced (the map, the start pose, the pipeline's result, the
-operator's gesture, the robot's trace, the outcome and the world's time at the end) and gets
-plain data back for the recorder: the capture at its simulated time, each navigation's route and
-the base's poses while driving (the physics pose), each grasp, the outcome. Map frame, metres.
+The demo hands this what its run produced and gets plain data back for the recorder, in the
+order it happens, so a live viewer follows the run: :func:`start_tape` (the map and the start
+pose, before the pipeline), :func:`trace_tape` (each navigation's route and the base's poses
+while driving, the physics pose, and each grasp, as the robot's trace grows: after every
+attempt) and :func:`result_tape` (the capture at its simulated time, the cloud, the detections,
+the operator's hands, the plan, the ranking and the outcome, when the run ends). Map frame,
+metres. :class:`DemoRecording` keeps track of what was written.
 """
 
 from __future__ import annotations
@@ -17,11 +20,55 @@ from base_placement.core.ranking import candidate_costs, motion_cost
 from base_placement.record.tape import Box3D, CameraShot, Drive, Grasp, Hand, Ranked, RunTape
 
 
-def demo_tape(grid: OccupancyGrid, start: Pose2D, run, outcome: PickOutcome, trace, end_time: float,
-              gesture=None) -> RunTape:
-    """The tape of one simulated run: ``run`` a :class:`~base_placement.pipeline.PipelineResult`,
-    ``trace`` the robot's :class:`~base_placement.sim.robot.TraceEvent` list, ``gesture`` the
-    operator's :class:`~base_placement.sim.operator.SceneGesture` (None without one)."""
+class DemoRecording:
+    """Feeds one simulated run to ``recorder`` part by part (see the module)."""
+
+    def __init__(self, recorder, grid: OccupancyGrid, start: Pose2D, t0: float) -> None:
+        self.recorder, self.grid, self.start = recorder, grid, start
+        self._written = 0
+        recorder.write(start_tape(grid, start, t0))
+
+    def trace(self, trace) -> None:
+        """Write the trace events not yet written (call after each attempt and at the end)."""
+        self.recorder.write(trace_tape(trace[self._written:], first_drive=self._drives(trace)))
+        self._written = len(trace)
+
+    def _drives(self, trace) -> int:
+        return sum(e.kind == "navigate" for e in trace[:self._written])
+
+    def finish(self, run, outcome: PickOutcome, trace, end_time: float, gesture=None) -> None:
+        self.trace(trace)
+        self.recorder.write(result_tape(self.grid, self.start, run, outcome, end_time, gesture))
+
+
+def start_tape(grid: OccupancyGrid, start: Pose2D, t0: float = 0.0) -> RunTape:
+    """The map and the robot's start pose at ``t0``."""
+    return RunTape(t0=t0, grid=grid, start_pose=start)
+
+
+def trace_tape(events, first_drive: int = 0) -> RunTape:
+    """The navigations and pickups among the robot's :class:`~base_placement.sim.robot.TraceEvent`
+    ``events``; ``first_drive`` numbers the first drive (earlier ones were written before)."""
+    drives, grasps = [], []
+    for event in events:
+        if event.kind == "navigate":
+            r = event.result
+            goal = event.request["goal"]
+            drives.append(Drive(event.sim_time, Pose2D(goal["x"], goal["y"], goal["yaw"]),
+                                None if r.path is None else np.asarray(r.path.waypoints, float),
+                                np.empty((0, 4)) if r.track is None else r.track, bool(r.success), r.reason))
+        elif event.kind == "pickup":
+            r = event.result
+            grasps.append(Grasp(event.sim_time, np.asarray(event.request["object_position"], float),
+                                getattr(r, "grasp", None), bool(r), getattr(r, "reason", None)))
+    return RunTape(drives=tuple(drives), grasps=tuple(grasps), first_drive=first_drive)
+
+
+def result_tape(grid: OccupancyGrid, start: Pose2D, run, outcome: PickOutcome, end_time: float,
+                gesture=None) -> RunTape:
+    """What the pipeline saw and decided, and the outcome: ``run`` a
+    :class:`~base_placement.pipeline.PipelineResult`, ``gesture`` the operator's
+    :class:`~base_placement.sim.operator.SceneGesture` (None without one)."""
     frame = run.frame
     t_cap = float(getattr(frame, "time", 0.0))
     camera = CameraShot(t_cap, frame.rgb, frame.depth, frame.intrinsics, frame.T_map_camera)
@@ -40,21 +87,8 @@ def demo_tape(grid: OccupancyGrid, start: Pose2D, run, outcome: PickOutcome, tra
                                 *([c] if (c := motion_cost(run.plan, grid)) else []))
         ranking = tuple(Ranked(p, float(c)) for c, p in sorted(zip(costs, run.plan.candidates),
                                                                   key=lambda pc: pc[0]))
-    drives, grasps = [], []
-    for event in trace:
-        if event.kind == "navigate":
-            r = event.result
-            goal = event.request["goal"]
-            drives.append(Drive(event.sim_time, Pose2D(goal["x"], goal["y"], goal["yaw"]),
-                                None if r.path is None else np.asarray(r.path.waypoints, float),
-                                np.empty((0, 4)) if r.track is None else r.track, bool(r.success), r.reason))
-        elif event.kind == "pickup":
-            r = event.result
-            grasps.append(Grasp(event.sim_time, np.asarray(event.request["object_position"], float),
-                                getattr(r, "grasp", None), bool(r), getattr(r, "reason", None)))
-    return RunTape(t0=0.0, grid=grid, start_pose=start, camera=camera, cloud=run.cloud,
-                   detections=detections, target=target, hands=_hands(t_cap, gesture), plan=run.plan,
-                   plan_t=t_cap, ranking=ranking, drives=tuple(drives), grasps=tuple(grasps),
+    return RunTape(camera=camera, cloud=run.cloud, detections=detections, target=target,
+                   hands=_hands(t_cap, gesture), plan=run.plan, plan_t=t_cap, ranking=ranking,
                    success=bool(outcome.success), failure_reason=outcome.failure_reason,
                    outcome_t=float(end_time))
 

@@ -266,8 +266,8 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
              on_attempt: Callable[[Attempt], None] | None = None, recorder=None) -> DemoReport:
     """Run the whole simulated workflow once and return its report (figures in ``config.out``).
 
-    ``recorder`` (a :class:`~base_placement.record.recorder.Recorder`, optional) gets the run as a
-    tape (:func:`~base_placement.sim.recording.demo_tape`) on the simulator's clock."""
+    ``recorder`` (a :class:`~base_placement.record.recorder.Recorder`, optional) gets the run on
+    the simulator's clock as it happens (:class:`~base_placement.sim.recording.DemoRecording`)."""
     from base_placement.sim import camera as sim_camera
     from base_placement.sim.mapping import occupancy_grid
     from base_placement.sim.pickup import PickupParams
@@ -289,6 +289,12 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
                                         "params": PickupParams(base_slack_m=config.base_slack)},
                          depth_noise=DepthNoise.profile(config.depth_noise),
                          nav_failure_rate=config.nav_failure_rate)
+    tape = None
+    if recorder is not None:  # the map and the start now; the drives after each attempt
+        from base_placement.sim.recording import DemoRecording
+
+        tape = DemoRecording(recorder, grid, start, world.time)
+        on_attempt = _also(on_attempt, lambda attempt: tape.trace(robot.trace))
     with stage("look"):
         robot.look_at(_table_centre(scene))
     goal = baseline_goal(scene.table)
@@ -310,12 +316,9 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
         # the operator's gesture did not give the intended object: the robot never moves
         outcome = replace(outcome, failure_reason=gesture.last.failure)
         perception_error = f"gesture selection: {gesture.last.failure}"
-    if recorder is not None:
-        from base_placement.sim.recording import demo_tape
-
+    if tape is not None:
         with stage("record"):
-            recorder.write(demo_tape(grid, start, run, outcome, robot.trace, world.time,
-                                       None if gesture is None else gesture.last))
+            tape.finish(run, outcome, robot.trace, world.time, None if gesture is None else gesture.last)
     figures: list[str] = []
     figure_error = None
     if config.out is not None:
@@ -334,6 +337,16 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
                       bool(frame.raycast), figure_error, run.sparse_removed, truth.position,
                       None if run.detections is None else len(run.detections.objects),
                       perception_error, selection, run.looks)
+
+
+def _also(first: Callable[[Attempt], None] | None, then: Callable[[Attempt], None]) -> Callable[[Attempt], None]:
+    """A callback calling ``first`` (if any), then ``then``."""
+    def both(attempt: Attempt) -> None:
+        if first is not None:
+            first(attempt)
+        then(attempt)
+
+    return both
 
 
 def _selection_doc(config: DemoConfig, gesture, run) -> dict:
