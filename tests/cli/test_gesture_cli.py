@@ -52,6 +52,13 @@ def test_user_errors_are_one_line_exit_2(capsys, tmp_path):
         ["gesture", "train", "--csv", str(tmp_path / "missing.csv"), "--labels", "a,b"],
         ["gesture", "train", "--csv", str(tmp_path / "missing.csv")],
         ["gesture", "train", "--out", str(tmp_path / "m.pkl")],
+        ["gesture", "train", "--real", str(tmp_path / "missing.csv")],
+        ["gesture", "train", "--labels", "a,b"],
+        ["gesture", "eval"],
+        ["gesture", "eval", "--csv", str(tmp_path / "missing.csv")],
+        ["gesture", "eval", "--csv", str(tmp_path / "bad.png")],
+        ["gesture", "loso", "--real", str(tmp_path / "missing.csv")],
+        ["gesture", "loso", "--threshold", "2"],
     ]
     for argv in cases:
         code, out, err = run(argv, capsys)
@@ -73,7 +80,7 @@ def test_train_from_keypoint_csv(capsys, tmp_path):
                           "--out", str(out_model), "--json"], capsys)
     assert code == 0, err
     doc = json.loads(out)
-    assert doc["labels"] == ["scan", "stop", "point"] and doc["held_out"] == 60
+    assert doc["labels"] == ["scan", "stop", "point"] and doc["held_out"] == 3 * 24  # last 30 % of each class
     assert np.array(doc["confusion"]["counts"]).shape == (3, 4)
     from base_placement.gesture.mlp import GestureClassifier
 
@@ -99,3 +106,46 @@ def test_video_runs_the_selection_loop(capsys, tmp_path):
     assert code == 0, err
     doc = json.loads(out)
     assert doc["status"] == "ended" and doc["events"][0]["state"] == "wait_scan"
+
+
+def _labelled_csv(path, data, names, sources=None):
+    from base_placement.gesture.features import canonical
+
+    q = canonical(data.landmarks).reshape(len(data.labels), 42)
+    head = "source,label," + ",".join(f"x{i},y{i}" for i in range(21))
+    src = sources if sources is not None else ["me"] * len(q)
+    rows = [",".join([s, names[c]] + [f"{v:.5f}" for v in r]) for s, c, r in zip(src, data.labels, q)]
+    path.write_text(head + "\n" + "\n".join(rows) + "\n")
+    return path
+
+
+def test_eval_a_labelled_csv_with_the_shipped_model(capsys, tmp_path):
+    from base_placement.gesture.dataset import generate
+
+    data = generate(40, seed=21)
+    csv = _labelled_csv(tmp_path / "rec.csv", data, data.names)
+    code, out, err = run(["gesture", "eval", "--csv", str(csv), "--json"], capsys)
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["rows"] == 160 and np.array(doc["confusion"]["counts"]).sum() == 160
+    assert doc["accuracy"] > 0.85 and set(doc["per_class"]) == {"scan", "point", "stop", "none"}
+    code, out, _ = run(["gesture", "eval", "--csv", str(csv)], capsys)
+    assert code == 0 and "recall" in out and "accuracy" in out
+    # a label the model does not know is a one-line error
+    bad = _labelled_csv(tmp_path / "bad.csv", data, ("wave", "point", "stop", "none"))
+    code, _, err = run(["gesture", "eval", "--csv", str(bad)], capsys)
+    assert code == 2 and "wave" in err
+
+
+def test_train_on_a_labelled_csv_then_eval_it(capsys, tmp_path):
+    from base_placement.gesture.dataset import generate
+
+    data = generate(60, seed=22, labels=("scan", "stop", "point"))
+    csv = _labelled_csv(tmp_path / "mine.csv", data, data.names)
+    model = tmp_path / "mine.npz"
+    code, out, err = run(["gesture", "train", "--csv", str(csv), "--out", str(model), "--json"], capsys)
+    assert code == 0, err
+    assert sorted(json.loads(out)["labels"]) == ["point", "scan", "stop"]  # in first-seen order
+    code, out, err = run(["gesture", "eval", "--csv", str(csv), "--model", str(model), "--json"], capsys)
+    assert code == 0, err
+    assert json.loads(out)["accuracy"] > 0.8

@@ -63,6 +63,12 @@ def no_simulation(monkeypatch):
     import base_placement.sim.reach_model as reach_model
 
     monkeypatch.setattr(reach_model, "compute_map", _stub)
+    import base_placement.gesture.loso as loso
+    import base_placement.gesture.train as gesture_train
+
+    monkeypatch.setattr(gesture_train, "train_default", _stub)
+    monkeypatch.setattr(gesture_train, "train_user", _stub)
+    monkeypatch.setattr(loso, "leave_one_source_out", _stub)
 
 
 def check_run(argv: list[str], capsys, allowed=(0, 2), expect_json: bool = False) -> tuple[int, str, str]:
@@ -135,7 +141,9 @@ SIM_COMMANDS = {
     "bench": ["--repeats", "--reference-repeats", "--seed", "--strategy"],
     "eval perception": ["--clutter", "--seed", "--depth-noise", "--frames"],
     "gesture": ["--image", "--video", "--box", "--figure", "--model", "--stable", "--window", "--timeout"],
-    "gesture train": ["--csv", "--labels", "--out", "--seed"],
+    "gesture train": ["--csv", "--labels", "--real", "--out", "--seed"],
+    "gesture eval": ["--csv", "--labels", "--model"],
+    "gesture loso": ["--real", "--threshold", "--seed"],
     "reach": ["--robot", "--out", "--figure"],
 }
 WORDS = st.one_of(flag_number, st.sampled_from(["box", "spoon", "both", "proposed", "baseline", "none",
@@ -156,7 +164,7 @@ def test_simulation_commands_refuse_before_simulating(no_simulation, capsys, com
             if flag == "--out":
                 argv += [flag, data.draw(st.sampled_from([str(out_dir), "/proc/version/x", tmp + "/[x]",
                                                           str(out_dir / "m.npz")]))]
-            elif flag in ("--config", "--image", "--video", "--model", "--csv", "--frames"):
+            elif flag in ("--config", "--image", "--video", "--model", "--csv", "--frames", "--real"):
                 argv += [flag, data.draw(st.sampled_from(["/etc/hostname", tmp, tmp + "/none.yaml",
                                                           str(EXAMPLE / "map.pgm"), str(EXAMPLE / "map.yaml")]))]
             elif flag == "--record-failures":

@@ -41,3 +41,40 @@ def test_missing_and_empty(tmp_path):
     (tmp_path / "e.csv").write_text("\n")
     with pytest.raises(FileFormatError, match="no data rows"):
         load_keypoint_csv(tmp_path / "e.csv", 3)
+
+
+def _labelled(tmp_path, rows, header=None):
+    head = header or "source,label," + ",".join(f"x{i},y{i}" for i in range(21))
+    f = tmp_path / "rec.csv"
+    f.write_text(head + "\n" + "\n".join(rows) + "\n")
+    return f
+
+
+def test_labelled_csv_keeps_order_labels_and_sources(tmp_path):
+    from base_placement.gesture.keypoint_csv import is_labelled_csv, load_labelled_csv
+
+    rng = np.random.default_rng(2)
+    rows = [f"a/b@1,{lab}," + _row(0, rng).split(",", 1)[1] for lab in ("scan", "point", "none")]
+    f = _labelled(tmp_path, rows)
+    assert is_labelled_csv(f)
+    rec = load_labelled_csv(f)
+    assert len(rec) == 3 and list(rec.labels) == ["scan", "point", "none"] and set(rec.sources) == {"a/b@1"}
+    assert rec.landmarks.shape == (3, 21, 2)
+    assert len(rec.subset(rec.labels != "none")) == 2
+
+
+def test_labelled_csv_errors_name_the_problem(tmp_path):
+    from base_placement.gesture.keypoint_csv import load_labelled_csv
+
+    rng = np.random.default_rng(3)
+    good = "s,scan," + _row(0, rng).split(",", 1)[1]
+    with pytest.raises(FileFormatError, match="lacks column"):
+        load_labelled_csv(_labelled(tmp_path, [good], header="source,label,x0"))
+    with pytest.raises(FileFormatError, match=r"rec.csv:3: expected 44 values"):
+        load_labelled_csv(_labelled(tmp_path, [good, "s,scan,1,2"]))
+    with pytest.raises(FileFormatError, match=r"rec.csv:2: empty label"):
+        load_labelled_csv(_labelled(tmp_path, ["s,," + _row(0, rng).split(",", 1)[1]]))
+    with pytest.raises(FileFormatError, match=r"rec.csv:2: the 42 coordinates"):
+        load_labelled_csv(_labelled(tmp_path, ["s,scan" + ",x" * 42]))
+    with pytest.raises(FileFormatError, match="no data rows"):
+        load_labelled_csv(_labelled(tmp_path, []))

@@ -2,7 +2,7 @@
 
     base-placement gesture --image F [--box U0,V0,U1,V1 ...] [--json] [--figure OUT.png] [--model M]
     base-placement gesture --video F [--box ...] [--json] [--model M]
-    base-placement gesture train [--csv FILE --labels a,b,c] [--out MODEL.npz] [--seed S] [--json]
+    base-placement gesture train | eval | loso ...   (see :mod:`base_placement.cli.gesture_models`)
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 
 import typer
 
+from base_placement.cli import gesture_models
 from base_placement.cli.options import JSON_OPTION
 from base_placement.cli.output import err, out, print_json, styled
 from base_placement.cli.usage import flag_names
@@ -89,7 +90,7 @@ def gesture_command(
     if ctx.invoked_subcommand is not None:
         return
     if (image is None) == (video is None):
-        raise InvalidParameterError("give exactly one of --image F or --video F (or use `gesture train`)")
+        raise InvalidParameterError("give exactly one of --image F or --video F (or use `gesture train`, `gesture eval`, `gesture loso`)")
     boxes = _boxes(box)
     if figure is not None and image is None:
         raise InvalidParameterError("--figure needs --image")
@@ -160,7 +161,7 @@ def _video_frames(path: Path, detector, classifier):
             cls = []
             for h in hands:
                 label, conf = classifier.classify(h.points)
-                cls.append(ClassifiedHand(label, conf, h.points))
+                cls.append(ClassifiedHand(label, conf, h.points, h.world))
             index += 1
             yield GestureFrame(t, tuple(cls)), (bgr.shape[1], bgr.shape[0])
     finally:
@@ -207,77 +208,6 @@ def _run_video(path: Path, boxes, classifier, mirrored, stable, window, timeout,
     out.print(styled((result.status, "bold"), f": {result.reason}"))
 
 
-@gesture_app.command("train")
-def train_command(
-    csv: Path | None = typer.Option(None, "--csv", help="Your keypoint CSV (class id, 21 wrist-relative x, y)."),
-    labels: str | None = typer.Option(None, "--labels", help="Comma-separated class names for the CSV's ids, e.g. scan,stop,point."),
-    out_path: Path | None = typer.Option(None, "--out", help="Where to write the model (.npz). Default: print only."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the data and the training."),
-    as_json: bool = JSON_OPTION,
-) -> None:
-    """Train the gesture MLP: on generated hands (reproduces the shipped model) or on --csv."""
-    from rich.table import Table
-
-    from base_placement.gesture import train as tr
-
-    if (csv is None) != (labels is None):
-        raise InvalidParameterError("--csv and --labels go together")
-    if out_path is not None:
-        if out_path.suffix != ".npz":
-            raise InvalidParameterError(f"--out {out_path}: the model is an .npz file")
-        if not out_path.parent.is_dir():
-            raise FileFormatError(f"--out {out_path}: directory {out_path.parent} does not exist")
-    with err.status("generating hands and training" if csv is None else f"training on {csv}"):
-        if csv is None:
-            result = tr.train_default(seed=seed)
-            source = "synthetic hands (base_placement.gesture.dataset)"
-        else:
-            from base_placement.gesture.keypoint_csv import load_keypoint_csv
-
-            names = tuple(s.strip() for s in labels.split(","))
-            if not all(names) or len(set(names)) != len(names):
-                raise InvalidParameterError(f"--labels {labels!r}: give distinct, non-empty names")
-            pts, ids = load_keypoint_csv(csv, len(names))
-            result = tr.train_split(pts, ids, names, seed=seed)
-            source = str(csv)
-    if out_path is not None:
-        result.model.save(out_path)
-    same = _same_as_shipped(result.model) if csv is None else None
-    ev = result.evaluation
-    doc = {"source": source, "seed": seed, "labels": list(ev.labels), "train": result.n_train,
-           "held_out": result.n_test, "accuracy": round(ev.accuracy, 4),
-           "per_class": {k: round(v, 4) for k, v in ev.per_class().items()},
-           "confusion": {"rows": list(ev.labels), "columns": list(ev.predicted_labels),
-                         "counts": ev.confusion.tolist()},
-           "seconds": round(result.seconds, 2), "model": str(out_path) if out_path else None,
-           "same_as_shipped": same}
-    if as_json:
-        print_json(doc)
-        return
-    out.print(f"trained on {result.n_train} hands from {source} in {result.seconds:.1f} s")
-    table = Table(title=f"held-out confusion ({result.n_test} hands): rows true, columns predicted")
-    table.add_column("true \\ predicted")
-    for c in ev.predicted_labels:
-        table.add_column(c, justify="right")
-    table.add_column("recall", justify="right")
-    for i, lab in enumerate(ev.labels):
-        table.add_row(lab, *[str(v) for v in ev.confusion[i]], f"{100 * ev.per_class()[lab]:.1f} %")
-    out.print(table)
-    out.print(styled("held-out accuracy: ", (f"{100 * ev.accuracy:.2f} %", "bold")))
-    if out_path is not None:
-        out.print(f"model: {out_path}")
-    if same is not None:
-        out.print("identical to the shipped model" if same else
-                  styled(("differs from the shipped model", "yellow"), " (another seed, or the shipped one is stale)"))
-
-
-def _same_as_shipped(model) -> bool:
-    """Whether ``model`` has the shipped model's weights (to float32 storage precision)."""
-    import numpy as np
-
-    from base_placement.gesture.mlp import GestureClassifier
-
-    shipped = GestureClassifier.default()
-    return len(shipped.weights) == len(model.weights) and all(
-        a.shape == b.shape and np.allclose(a, b.astype(np.float32), atol=1e-6)
-        for a, b in zip(shipped.weights + shipped.biases, model.weights + model.biases))
+gesture_app.command("train")(gesture_models.train_command)
+gesture_app.command("eval")(gesture_models.eval_command)
+gesture_app.command("loso")(gesture_models.loso_command)

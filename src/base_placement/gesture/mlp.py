@@ -54,7 +54,11 @@ class GestureClassifier:
     # -- inference ------------------------------------------------------------------------------
     def probabilities(self, landmarks: np.ndarray) -> np.ndarray:
         """Class probabilities (N, len(labels)) of landmarks (N, 21, 2) or (21, 2)."""
-        x = (features(landmarks) - self.mean) / self.std
+        return self.probabilities_of_features(features(landmarks))
+
+    def probabilities_of_features(self, feats: np.ndarray) -> np.ndarray:
+        """Class probabilities (N, len(labels)) of a feature matrix (N, N_FEATURES)."""
+        x = (np.asarray(feats, float) - self.mean) / self.std
         for w, b in zip(self.weights[:-1], self.biases[:-1]):
             x = np.maximum(x @ w + b, 0.0)
         z = x @ self.weights[-1] + self.biases[-1]
@@ -120,8 +124,8 @@ class GestureClassifier:
 
     @classmethod
     def default(cls) -> GestureClassifier:
-        """The shipped model, trained on synthetic hands only (``base-placement gesture train``);
-        loaded once per process (the classifier is immutable)."""
+        """The shipped model, trained on synthetic hands and real recordings
+        (``base-placement gesture train``); loaded once per process (the classifier is immutable)."""
         return _default_model()
 
 

@@ -1,8 +1,13 @@
 """Training the gesture MLP (scikit-learn's MLPClassifier) and measuring it on held-out data.
 
-The shipped model is :func:`train_default`: synthetic hands only (:mod:`base_placement.gesture.dataset`),
-seeded, so ``base-placement gesture train`` reproduces it. The weights are copied out of
-scikit-learn into a :class:`~base_placement.gesture.mlp.GestureClassifier`, which needs NumPy alone.
+The shipped model is :func:`train_default`: synthetic hands (:mod:`base_placement.gesture.dataset`)
+plus the real recordings of ``shared/data/gesture/real_keypoints_dev.csv``
+(:func:`default_recordings_path`), each real row augmented (:mod:`base_placement.gesture.augment`)
+into :data:`REAL_COPIES` copies; seeded, so ``base-placement gesture train`` reproduces it. The
+same recipe (:func:`fit_recipe`) is what :mod:`base_placement.gesture.loso` validates source by
+source. :func:`train_user` trains on a user's own recordings (augmented, classes balanced) with a
+time-ordered validation split. The weights are copied out of scikit-learn into a
+:class:`~base_placement.gesture.mlp.GestureClassifier`, which needs NumPy alone.
 """
 
 from __future__ import annotations
@@ -10,19 +15,34 @@ from __future__ import annotations
 import time
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-from base_placement.core.errors import InvalidInputError
+from base_placement.core.errors import FileFormatError, InvalidInputError, InvalidParameterError
+from base_placement.gesture.augment import augment
 from base_placement.gesture.dataset import generate
 from base_placement.gesture.features import features
-from base_placement.gesture.mlp import DEFAULT_THRESHOLD, GestureClassifier
+from base_placement.gesture.keypoint_csv import Recordings, load_labelled_csv
+from base_placement.gesture.mlp import DEFAULT_THRESHOLD, NONE, GestureClassifier
 from base_placement.gesture.poses import LABELS
 
 HIDDEN = (64, 32)
-TRAIN_PER_LABEL = 12000
-TEST_PER_LABEL = 1500
+SYNTHETIC_PER_LABEL = 10000  # generated training hands per label
+REAL_COPIES = 3              # augmented copies of every real row
+EPOCHS = 30
+TEST_PER_LABEL = 1500        # generated held-out hands per label
 SEED = 0
+USER_COPIES = 8              # augmented copies of a user's rows (before class balancing)
+USER_EPOCHS = 60
+VALIDATION_FRACTION = 0.3    # the last part of each class in a user's recordings
+DEV_CSV = Path("data") / "gesture" / "real_keypoints_dev.csv"
+
+
+def default_recordings_path() -> Path:
+    """Where the real dev recordings live: ``shared/`` beside the repository (the checkout's
+    parent directory), ``data/gesture/real_keypoints_dev.csv``."""
+    return Path(__file__).resolve().parents[4] / "shared" / DEV_CSV
 
 
 @dataclass(frozen=True)
@@ -43,27 +63,44 @@ class Evaluation:
         return {lab: float(self.confusion[i, i] / rows[i]) if rows[i] else float("nan")
                 for i, lab in enumerate(self.labels)}
 
+    def as_dict(self) -> dict:
+        return {"accuracy": round(self.accuracy, 4), "rows": int(self.confusion.sum()),
+                "per_class": {k: round(v, 4) for k, v in self.per_class().items()},
+                "confusion": {"rows": list(self.labels), "columns": list(self.predicted_labels),
+                              "counts": self.confusion.tolist()}}
+
 
 @dataclass(frozen=True)
 class TrainResult:
+    """A trained model and its held-out evaluation; ``extra`` holds further named evaluations
+    (e.g. the real recordings the model was trained on)."""
+
     model: GestureClassifier
     evaluation: Evaluation
     n_train: int
     n_test: int
     seconds: float
+    extra: tuple[tuple[str, Evaluation], ...] = ()
 
 
 def fit(landmarks: np.ndarray, labels: np.ndarray, names: tuple[str, ...], *, seed: int = SEED,
         hidden: tuple[int, ...] = HIDDEN, threshold: float = DEFAULT_THRESHOLD,
-        max_iter: int = 60) -> GestureClassifier:
+        max_iter: int = EPOCHS) -> GestureClassifier:
     """Train an MLP on landmarks (N, 21, 2) with integer ``labels`` indexing ``names``."""
-    from sklearn.exceptions import ConvergenceWarning
-    from sklearn.neural_network import MLPClassifier
-
     y = np.asarray(labels)
     if len(np.unique(y)) < 2:
         raise InvalidInputError("training needs examples of at least two classes")
-    x = features(landmarks)
+    return fit_features(features(landmarks), y, names, seed=seed, hidden=hidden, threshold=threshold,
+                        max_iter=max_iter)
+
+
+def fit_features(x: np.ndarray, y: np.ndarray, names: tuple[str, ...], *, seed: int = SEED,
+                 hidden: tuple[int, ...] = HIDDEN, threshold: float = DEFAULT_THRESHOLD,
+                 max_iter: int = EPOCHS) -> GestureClassifier:
+    """Train on a feature matrix (N, N_FEATURES) (see :func:`fit`)."""
+    from sklearn.exceptions import ConvergenceWarning
+    from sklearn.neural_network import MLPClassifier
+
     mean, std = x.mean(axis=0), x.std(axis=0) + 1e-6
     clf = MLPClassifier(hidden_layer_sizes=hidden, alpha=1e-4, batch_size=min(256, len(y)), learning_rate_init=1e-3,
                         max_iter=max_iter, random_state=seed, n_iter_no_change=max_iter, tol=0.0)
@@ -85,34 +122,121 @@ def fit(landmarks: np.ndarray, labels: np.ndarray, names: tuple[str, ...], *, se
 
 def evaluate(model: GestureClassifier, landmarks: np.ndarray, labels: np.ndarray) -> Evaluation:
     """Confusion matrix of ``model`` on labelled landmarks (after the confidence threshold)."""
-    predicted = list(model.labels) + ([] if "none" in model.labels else ["none"])
+    predicted = list(model.labels) + ([] if NONE in model.labels else [NONE])
     got, _ = model.classify_batch(landmarks)
-    j = np.array([predicted.index(g) for g in got])
+    j = np.array([predicted.index(g) for g in got], dtype=int)
     conf = np.zeros((len(model.labels), len(predicted)), dtype=int)
-    np.add.at(conf, (np.asarray(labels), j), 1)
+    np.add.at(conf, (np.asarray(labels, dtype=int), j), 1)
     return Evaluation(model.labels, tuple(predicted), conf)
 
 
-def train_default(seed: int = SEED, n_train: int = TRAIN_PER_LABEL, n_test: int = TEST_PER_LABEL) -> TrainResult:
-    """Train the shipped model on generated hands and evaluate it on a held-out generated set."""
+def label_indices(names: np.ndarray, labels: tuple[str, ...] = LABELS) -> np.ndarray:
+    """Class names (N,) -> indices into ``labels``; an unknown name raises InvalidInputError."""
+    unknown = sorted(set(names.tolist()) - set(labels))
+    if unknown:
+        raise InvalidInputError(f"label(s) {', '.join(unknown)} are not among {', '.join(labels)}")
+    return np.array([labels.index(n) for n in names], dtype=int)
+
+
+def load_recordings(path: str | Path | None = None) -> Recordings:
+    """The real dev recordings (default :func:`default_recordings_path`); a clear error when absent."""
+    p = default_recordings_path() if path is None else Path(path)
+    if path is None and not p.is_file():
+        raise FileFormatError(f"the real recordings {p} are not there; give --real PATH "
+                              f"(shared/{DEV_CSV} beside the repository)")
+    rec = load_labelled_csv(p)
+    label_indices(rec.labels)
+    return rec
+
+
+def synthetic_features(n_per_label: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Features and label indices of ``n_per_label`` generated hands per label of :data:`LABELS`."""
+    data = generate(n_per_label, seed=seed, labels=LABELS)
+    return features(data.landmarks), data.labels
+
+
+def real_features(rec: Recordings, copies: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Features, label indices and sources of ``copies`` augmented copies of every recorded row."""
+    rng = np.random.default_rng(seed + 7919)
+    x = features(augment(rec.landmarks, copies, rng))
+    return x, np.tile(label_indices(rec.labels), copies), np.tile(rec.sources, copies)
+
+
+def fit_recipe(synthetic: tuple[np.ndarray, np.ndarray], real: tuple[np.ndarray, np.ndarray], *,
+               seed: int = SEED) -> GestureClassifier:
+    """The shipped model's recipe on precomputed features: synthetic (x, y) plus augmented real
+    (x, y), one MLP over both (:data:`HIDDEN`, :data:`EPOCHS`)."""
+    x = np.concatenate([synthetic[0], real[0]])
+    y = np.concatenate([synthetic[1], real[1]])
+    return fit_features(x, y, LABELS, seed=seed)
+
+
+def train_default(seed: int = SEED, recordings: Recordings | None = None,
+                  n_synthetic: int = SYNTHETIC_PER_LABEL, n_test: int = TEST_PER_LABEL) -> TrainResult:
+    """Train the shipped model on generated hands and the real recordings (default
+    :func:`load_recordings`); evaluate it on held-out generated hands (and, for reference, on the
+    real rows it was trained on: leave-one-source-out is :mod:`base_placement.gesture.loso`)."""
     t0 = time.perf_counter()
-    train = generate(n_train, seed=seed, labels=LABELS)
+    rec = load_recordings() if recordings is None else recordings
+    syn = synthetic_features(n_synthetic, seed)
+    xr, yr, _ = real_features(rec, REAL_COPIES, seed)
+    model = fit_recipe(syn, (xr, yr), seed=seed)
     test = generate(n_test, seed=seed + 1_000_003, labels=LABELS)
-    model = fit(train.landmarks, train.labels, LABELS, seed=seed)
-    return TrainResult(model, evaluate(model, test.landmarks, test.labels), len(train.labels),
-                       len(test.labels), time.perf_counter() - t0)
+    ev = evaluate(model, test.landmarks, test.labels)
+    on_real = evaluate(model, rec.landmarks, label_indices(rec.labels))
+    return TrainResult(model, ev, len(syn[1]) + len(yr), len(test.labels), time.perf_counter() - t0,
+                       (("real recordings (trained on)", on_real),))
 
 
-def train_split(landmarks: np.ndarray, labels: np.ndarray, names: tuple[str, ...], *, seed: int = SEED,
-                test_fraction: float = 0.25) -> TrainResult:
-    """Train on a user's data with a seeded, stratified hold-out of ``test_fraction`` per class."""
-    t0 = time.perf_counter()
-    rng = np.random.default_rng(seed)
+def time_ordered_split(labels: np.ndarray, fraction: float = VALIDATION_FRACTION) -> np.ndarray:
+    """Validation mask (N,): the last ``fraction`` of each class's rows in file order (recorded
+    later), never fewer than one row of a class with at least two."""
+    if not 0.0 < fraction < 1.0:
+        raise InvalidParameterError(f"the validation fraction must be in (0, 1), got {fraction}")
     y = np.asarray(labels)
-    test = np.zeros(len(y), bool)
+    val = np.zeros(len(y), bool)
     for c in np.unique(y):
-        idx = rng.permutation(np.flatnonzero(y == c))
-        test[idx[: int(round(test_fraction * len(idx)))] if len(idx) > 1 else []] = True
-    model = fit(landmarks[~test], y[~test], names, seed=seed, max_iter=200)
-    ev = evaluate(model, landmarks[test], y[test]) if test.any() else evaluate(model, landmarks, y)
-    return TrainResult(model, ev, int((~test).sum()), int(test.sum()), time.perf_counter() - t0)
+        idx = np.flatnonzero(y == c)
+        k = max(1, int(round(fraction * len(idx)))) if len(idx) > 1 else 0
+        val[idx[len(idx) - k:]] = True
+    return val
+
+
+def _balanced_augmented(landmarks: np.ndarray, y: np.ndarray, copies: int,
+                        rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Every class brought to ``copies`` x the largest class's count by augmented resampling."""
+    target = copies * int(np.bincount(y).max())
+    xs, ys = [], []
+    for c in np.unique(y):
+        rows = landmarks[y == c]
+        reps = -(-target // len(rows))
+        aug = augment(rows, reps, rng)[:target]
+        xs.append(features(aug))
+        ys.append(np.full(len(aug), c))
+    return np.concatenate(xs), np.concatenate(ys)
+
+
+def fit_user(landmarks: np.ndarray, labels: np.ndarray, names: tuple[str, ...], *, seed: int = SEED,
+             copies: int = USER_COPIES, threshold: float = DEFAULT_THRESHOLD) -> GestureClassifier:
+    """A model of a user's recordings: augmented (:func:`~base_placement.gesture.augment.augment`),
+    classes balanced, the shipped features and layer sizes."""
+    y = np.asarray(labels, dtype=int)
+    if len(np.unique(y)) < 2:
+        raise InvalidInputError("training needs examples of at least two classes")
+    x, yy = _balanced_augmented(np.asarray(landmarks, float), y, copies, np.random.default_rng(seed))
+    return fit_features(x, yy, names, seed=seed, threshold=threshold, max_iter=USER_EPOCHS)
+
+
+def train_user(landmarks: np.ndarray, labels: np.ndarray, names: tuple[str, ...], *, seed: int = SEED,
+               fraction: float = VALIDATION_FRACTION) -> TrainResult:
+    """Train on a user's recordings, validated on the last ``fraction`` of each class (rows in
+    recording order); the returned model is then refit on every row with the same recipe."""
+    t0 = time.perf_counter()
+    y = np.asarray(labels, dtype=int)
+    val = time_ordered_split(y, fraction)
+    if len(np.unique(y[~val])) < 2:
+        raise InvalidInputError("training needs examples of at least two classes")
+    model = fit_user(landmarks[~val], y[~val], names, seed=seed)
+    ev = evaluate(model, landmarks[val], y[val]) if val.any() else evaluate(model, landmarks, y)
+    final = fit_user(landmarks, y, names, seed=seed)
+    return TrainResult(final, ev, int((~val).sum()), int(val.sum()), time.perf_counter() - t0)
