@@ -97,3 +97,28 @@ def test_stop_from_any_hand_wins_and_bad_parameters():
     assert f.label == "stop"
     with pytest.raises(InvalidParameterError):
         SelectionLoop(detect=list, image_size=(640, 480), window=3, min_count=4)
+
+
+def test_hands_below_the_confidence_threshold_are_none():
+    def unsure(labels, conf):
+        return [GestureFrame(i * 0.1, (ClassifiedHand(lab, conf, AT_1),)) for i, lab in enumerate(labels)]
+
+    lp, calls = loop(min_confidence=0.8)
+    result = lp.run(unsure(["scan"] * 8, 0.7))
+    assert result.status == "ended" and not calls
+    lp, calls = loop(min_confidence=0.8)
+    result = lp.run(unsure(["scan"] * 6, 0.9) + unsure(["point"] * 6, 0.7) + unsure(["stop"] * 6, 0.75))
+    assert result.status == "ended" and result.index is None and len(calls) == 1
+    with pytest.raises(InvalidParameterError):
+        loop(min_confidence=1.0)
+
+
+def test_a_3d_pointer_without_depth_falls_back_to_the_image_ray():
+    from base_placement.core.camera import CameraIntrinsics
+    from base_placement.gesture.pointing3d import Pointer3D
+
+    pointer = Pointer3D(CameraIntrinsics(640, 480, 500.0, 500.0, 320.0, 240.0), np.eye(4))
+    lp, _ = loop(pointer=pointer)
+    result = lp.run(frames(["scan"] * 6 + ["point"] * 6))
+    assert result.status == "selected" and result.index == 1 and result.pointing == "image"
+    assert result.ray3d is None and "image ray" in result.reason

@@ -113,3 +113,36 @@ def test_stand_spots_ring_a_rotated_table():
     local = table.to_local(spots)
     outside = np.maximum(np.abs(local[:, 0]) - table.width / 2, np.abs(local[:, 1]) - table.length / 2)
     assert np.all((outside >= 0.299) & (outside <= 0.451))
+
+
+def test_operator_points_in_3d_with_a_body_in_the_frame(table_scene):
+    from base_placement.sim.operator import operator_selects
+    from base_placement.sim.operator_body import body_geom_ids
+
+    scene = table_scene[0]
+    world = build_world(scene, seed=0)
+    cam.look_at(world, [0.0, 0.0, 0.74])
+    frame = cam.capture(world)
+    truth = table_scene[2]
+
+    class Det:
+        def __init__(self, bbox, geom):
+            self.bbox = tuple(bbox)
+            v, u = np.nonzero(frame.segmentation == geom)
+            z = frame.depth[v, u].astype(float)
+            K, T = frame.intrinsics, frame.T_map_camera
+            c = np.stack([(u - K.cx) * z / K.fx, (v - K.cy) * z / K.fy, z], axis=1)
+            self.points = c @ T[:3, :3].T + T[:3, 3]
+
+    ids = [mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_GEOM, o.body_name) for o in scene.all_objects]
+    dets = [Det(b, g) for b, g in zip(truth[::-1], ids[::-1])]
+    got = operator_selects(world, scene, frame, dets, np.random.default_rng(5))
+    assert got.failure is None and got.intended
+    r = got.selection.result
+    assert r.pointing == "3d" and r.ray3d is not None and "3d ray" in r.reason
+    shot = got.selection.pointing_frame
+    assert np.isin(shot.segmentation, body_geom_ids(world.model)).sum() > 100  # the person is in view
+    assert not np.isin(cam.capture(world).segmentation, body_geom_ids(world.model)).any()  # and gone after
+    # the same scene aimed in the image alone still works
+    img = operator_selects(world, scene, frame, dets, np.random.default_rng(5), pointing="image")
+    assert img.intended and img.selection.result.pointing == "image"

@@ -40,11 +40,14 @@ class MissingDependencyError(BasePlacementError):
 @dataclass(frozen=True, eq=False)
 class HandLandmarks:
     """One detected hand: ``points`` (21, 2) pixels (u right, v down; MediaPipe's landmark order),
-    ``handedness`` ("left" or "right", the person's hand) and the detector's ``score`` in [0, 1]."""
+    ``handedness`` ("left" or "right", the person's hand), the detector's ``score`` in [0, 1] and
+    MediaPipe's ``world`` landmarks (21, 3): metres about the hand's centre, x right, y down, z
+    away from the camera (None if MediaPipe gave none)."""
 
     points: np.ndarray
     handedness: str
     score: float
+    world: np.ndarray | None = None
 
 
 def _mediapipe():
@@ -157,12 +160,15 @@ class HandDetector:
         self._first = False
         h, w = rgb.shape[:2]
         hands = []
-        for marks, cats in zip(result.hand_landmarks, result.handedness):
+        worlds = list(getattr(result, "hand_world_landmarks", None) or [])
+        for i, (marks, cats) in enumerate(zip(result.hand_landmarks, result.handedness)):
             pts = np.array([[p.x * w, p.y * h] for p in marks], dtype=np.float64)
             side = cats[0].category_name.lower()
             if not self.mirrored:
                 side = {"left": "right", "right": "left"}.get(side, side)
-            hands.append(HandLandmarks(pts, side, float(cats[0].score)))
+            world = (np.array([[p.x, p.y, p.z] for p in worlds[i]], dtype=np.float64)
+                     if i < len(worlds) and len(worlds[i]) == 21 else None)
+            hands.append(HandLandmarks(pts, side, float(cats[0].score), world))
         return hands
 
     def detect(self, image: np.ndarray) -> list[HandLandmarks]:

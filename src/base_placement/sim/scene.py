@@ -595,7 +595,10 @@ OVERVIEW_TARGET = (0.0, -0.2, 0.4)
 
 def scene_mjcf(scene: Scene) -> SceneMJCF:
     """MJCF fragments for the world: checker floor, walls, table, chairs, objects, clutter,
-    shadowless lights and a fixed ``overview`` camera (for rendering the end state)."""
+    shadowless lights, a fixed ``overview`` camera (for rendering the end state) and the virtual
+    operator's body, parked out of sight (:mod:`base_placement.sim.operator_body`)."""
+    from base_placement.sim.operator_body import body_mjcf
+
     ox, oy = scene.room.outer_half
     assets = (
         '<texture name="sky" type="skybox" builtin="gradient" rgb1="0.92 0.93 0.96" '
@@ -625,7 +628,8 @@ def scene_mjcf(scene: Scene) -> SceneMJCF:
     )
     objects = "".join(o.mjcf() for o in scene.all_objects)
     clutter = "".join(c.mjcf(i) for i, c in enumerate(scene.clutter))
-    return SceneMJCF(assets, visual, lights + floor + camera + walls + table + chairs + objects + clutter)
+    return SceneMJCF(assets, visual, lights + floor + camera + walls + table + chairs + objects + clutter
+                     + body_mjcf())
 
 
 # -- start pose ---------------------------------------------------------------------------------

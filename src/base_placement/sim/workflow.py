@@ -364,6 +364,7 @@ def _selection_doc(config: DemoConfig, gesture, run) -> dict:
     det = None if result is None else result.detection
     return {"by": "gesture", "status": None if result is None else result.status,
             "reason": None if result is None else result.reason,
+            "pointing": None if result is None else result.pointing,
             "bbox": None if det is None else [int(v) for v in det.bbox],
             "intended": g.intended, "failure": g.failure,
             "operator": None if op is None else {"stand": [round(float(v), 3) for v in op.stand],
@@ -441,6 +442,7 @@ def _gesture_figure(path: Path, frame, detections, gesture, config) -> Path:
                           "ray": pointing_ray(point[-1].landmarks)})
     verdict = ("selected the intended object" if gesture.intended
                else f"{gesture.failure}: {result.reason}")
-    return plot_gesture_figure(path, frame.rgb, hands, boxes, result.index,
+    shot = sel.pointing_frame  # the head camera with the pointing operator's body, when rendered
+    return plot_gesture_figure(path, frame.rgb if shot is None else shot.rgb, hands, boxes, result.index,
                                title=f"gesture selection, cell {tuple(config.cell)}, seed {config.seed}: {verdict}",
                                zoom=True)
