@@ -109,3 +109,43 @@ def test_pointer_aims_in_map_and_reports_no_depth():
     aim = p.aim([(_depth_with(pts), hand)] * 3, [other, target])
     assert aim is not None and aim.index == 1 and aim.lifted_by == "world+depth"
     assert p.aim([(None, hand)], [other, target]) is None
+
+
+def test_first_hit_follows_the_ray_into_the_scene_depth():
+    from base_placement.gesture.pointing3d import first_hit
+
+    wall = np.full((K.height, K.width), 2.0, np.float32)  # a wall 2 m ahead of the camera
+    ray = Ray3D(np.array([0.0, 0.0, 0.5]), np.array([0.0, 0.0, 1.0]))
+    hit = first_hit(ray, wall, K, np.eye(4))
+    assert hit is not None and abs(hit[2] - 2.03) < 0.02
+    assert first_hit(ray, np.zeros_like(wall), K, np.eye(4)) is None  # no depth: no hit
+
+
+def test_an_undetected_surface_in_the_way_vetoes_the_selection():
+    # a camera 1.2 m up looking along map +x (optical z -> map x, x -> -y, y -> -z)
+    T = np.eye(4)
+    T[:3, :3] = [[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]]
+    T[:3, 3] = [0.0, 0.0, 1.2]
+
+    def to_map(p):
+        return p @ T[:3, :3].T + T[:3, 3]
+
+    rng = np.random.default_rng(3)
+    pts = _hand_in_camera(rng)
+    uv = _project(pts)
+    true = pointing_ray_3d(pts)
+    near = true.origin + 0.5 * true.direction
+    target = _Det(to_map(_cube(near)))
+    hand = ClassifiedHand("point", 0.9, uv, pts - pts.mean(axis=0))
+    # the scene's depth: the target's cube where it is ...
+    scene = np.zeros((K.height, K.width), np.float32)
+    c = _project(near[None])[0].round().astype(int)
+    scene[c[1] - 15:c[1] + 16, c[0] - 15:c[0] + 16] = near[2] - 0.04
+    p = Pointer3D(K, T, scene_depth=scene)
+    assert p.aim([(_depth_with(pts), hand)], [target]).index == 0
+    # ... and an object nobody detected 20 cm in front of it along the finger
+    blocker = true.origin + 0.3 * true.direction
+    b = _project(blocker[None])[0].round().astype(int)
+    scene[b[1] - 10:b[1] + 11, b[0] - 10:b[0] + 11] = blocker[2] - 0.02
+    aim = p.aim([(_depth_with(pts), hand)], [target])
+    assert aim.index is None and "undetected" in aim.note

@@ -100,7 +100,7 @@ def test_operator_selects_in_a_captured_scene_and_flags_wrong_objects(table_scen
     assert box_iou(got.detection.bbox, truth[0]) > 0.8
     # if the detector missed the target, whatever is selected is the wrong object (or nothing)
     missed = operator_selects(world, scene, frame, dets[:2], np.random.default_rng(3))
-    assert not missed.intended and missed.failure in ("wrong_object", "no_selection")
+    assert not missed.intended and missed.failure == "object_not_detected"
     assert box_iou((0, 0, 10, 10), (5, 0, 15, 10)) == pytest.approx(1 / 3)
 
 

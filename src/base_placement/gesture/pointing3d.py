@@ -36,6 +36,9 @@ WINDOW_PX = 2            # half-size of the depth window around a landmark
 AGREE_M = 0.04           # back-projected landmarks within this of the robust fit agree
 MIN_AGREEING = 4         # fewer agreeing landmarks: no depth at the hand
 MAX_SAMPLES = 400        # object points used per object (evenly subsampled)
+HIT_RANGE_M, HIT_STEP_M, HIT_TOLERANCE_M = 3.0, 0.01, 0.03  # following the ray into the scene's depth
+HIT_ABOVE_PLANE_M = 0.02  # a hit this far above the supporting plane is on an object
+HIT_MATCH_M = 0.05        # ... and must lie this close to the selected detection's points
 
 
 @dataclass(frozen=True, eq=False)
@@ -196,16 +199,47 @@ def select_target_3d(ray: Ray3D, objects: Sequence[np.ndarray], *, plane_z: floa
     return Aim3D(int(order[0]) if ok else None, angles, float(min(margin, 180.0)))
 
 
+def first_hit(ray: Ray3D, depth: np.ndarray, K: CameraIntrinsics, T_map_camera: np.ndarray, *,
+              max_range: float = HIT_RANGE_M, step: float = HIT_STEP_M, tolerance: float = HIT_TOLERANCE_M
+              ) -> np.ndarray | None:
+    """Where a ``map`` ray first passes behind the surface a depth image (H, W) of the scene saw
+    (the first sample more than ``tolerance`` beyond the measured depth, after one in front of
+    it), as a map point (3,); None when it never does within ``max_range`` metres of the image."""
+    T = np.asarray(T_map_camera, float)
+    t = np.arange(step, max_range, step)
+    pts = ray.origin + t[:, None] * ray.direction
+    q = (pts - T[:3, 3]) @ T[:3, :3]
+    ahead = q[:, 2] > 0.05  # in front of the camera
+    pts, q = pts[ahead], q[ahead]
+    z = q[:, 2]
+    u = np.round(K.fx * q[:, 0] / z + K.cx).astype(int)
+    v = np.round(K.fy * q[:, 1] / z + K.cy).astype(int)
+    h, w = depth.shape
+    inside = (u >= 0) & (u < w) & (v >= 0) & (v < h)
+    d = np.zeros(len(z))
+    d[inside] = depth[v[inside], u[inside]]
+    seen = inside & (d > 0)
+    front = seen & (z < d + tolerance)
+    behind = seen & (z > d + tolerance)
+    started = np.cumsum(front) > 0
+    k = np.flatnonzero(behind & started)
+    return None if not k.size else pts[k[0]]
+
+
 @dataclass(frozen=True, eq=False)
 class PointerAim:
     """A 3D aim over a window of pointing frames: the selected detection ``index`` (or None), the
-    mean ray in ``map``, the margin, every detection's angle and how the hand was lifted."""
+    mean ray in ``map``, the margin, every detection's angle, how the hand was lifted, where the
+    ray first meets the scene (``hit``, map, None without a scene depth image or a hit) and why
+    nothing was selected (``note``)."""
 
     index: int | None
     ray: Ray3D
     margin_deg: float
     angles_deg: np.ndarray
     lifted_by: str
+    hit: np.ndarray | None = None
+    note: str = ""
 
 
 def _points(detection: Any) -> np.ndarray:
@@ -226,13 +260,18 @@ class Pointer3D:
     """Aims a pointing hand in 3D for the selection loop: the camera's ``intrinsics`` and
     ``T_map_camera`` (optical -> map) of the frames, the margin (degrees) the closest object
     must have over the second, the largest angle that still counts, and ``points_of`` (a
-    detection's map-frame points (N, 3); default its ``points``)."""
+    detection's map-frame points (N, 3); default its ``points``). With ``scene_depth`` (the
+    depth image the detections came from, same camera) the ray is also followed into the scene
+    (:func:`first_hit`): when it first meets a surface above the supporting plane that is not the
+    selected detection's (an object the detector missed, in front of or being the target),
+    nothing is selected."""
 
     intrinsics: CameraIntrinsics
     T_map_camera: np.ndarray
     margin_deg: float = 2.0
     max_angle_deg: float = 4.0
     points_of: Callable[[Any], np.ndarray] = field(default=_points)
+    scene_depth: np.ndarray | None = None
 
     def aim(self, hands: Sequence[tuple[np.ndarray | None, Any]], detections: Sequence[Any]) -> PointerAim | None:
         """The mean 3D ray of the hands that lift (``(depth, hand)`` pairs; a hand has
@@ -249,6 +288,15 @@ class Pointer3D:
         d = np.mean([r.direction for r in rays], axis=0)
         ray = Ray3D(np.mean([r.origin for r in rays], axis=0), d / np.linalg.norm(d)).transformed(self.T_map_camera)
         objects = [self.points_of(x) for x in detections]
-        a = select_target_3d(ray, objects, plane_z=plane_height(detections), margin_deg=self.margin_deg,
+        plane = plane_height(detections)
+        a = select_target_3d(ray, objects, plane_z=plane, margin_deg=self.margin_deg,
                              max_angle_deg=self.max_angle_deg)
-        return PointerAim(a.index, ray, a.margin_deg, a.angles_deg, "+".join(sorted(how)))
+        hit, index, note = None, a.index, ""
+        if self.scene_depth is not None:
+            hit = first_hit(ray, np.asarray(self.scene_depth), self.intrinsics, self.T_map_camera)
+        if index is not None and hit is not None and (plane is None or hit[2] > plane + HIT_ABOVE_PLANE_M):
+            gap = float(np.min(np.linalg.norm(_subsample(objects[index]) - hit, axis=1)))
+            if gap > HIT_MATCH_M:
+                index, note = None, (f"the ray meets a surface {100 * gap:.0f} cm from the closest "
+                                     f"detection (something undetected in the way)")
+        return PointerAim(index, ray, a.margin_deg, a.angles_deg, "+".join(sorted(how)), hit, note)

@@ -177,9 +177,9 @@ class SelectionLoop:
             if aim is not None:
                 k = aim.index
                 return {"index": k, "ray": ray, "landmarks": mean, "pointing": "3d", "ray3d": aim.ray,
-                        "note": "" if k is not None else
-                        f"pointing in 3D, but no object is clearly closest to the ray (margin "
-                        f"{aim.margin_deg:.1f} degrees)"}
+                        "note": "" if k is not None else "pointing in 3D, but " + (
+                            aim.note or f"no object is clearly closest to the ray (margin "
+                                        f"{aim.margin_deg:.1f} degrees)")}
             note = "no depth at the hand: "
         return {"index": select_target(ray, self._boxes, self.image_size), "ray": ray, "landmarks": mean,
                 "pointing": "image", "note": note + "pointing, but the image ray hit no object"}

@@ -547,9 +547,10 @@ def operator_selects(world, scene, capture, detections: Sequence, rng: np.random
     alone, the body unseen.
 
     Failure reasons: ``target_not_visible`` (the target has no pixels), ``no_pointing_view``
-    (no spot around the table lets the finger line reach the target first), ``no_selection``
-    (the loop was cancelled, timed out or ran out of frames), ``wrong_object`` (it selected a
-    detection that is not the target).
+    (no spot around the table lets the finger line reach the target first),
+    ``object_not_detected`` (no detection is the target: perception missed it, so whatever the
+    loop did could not be right), ``no_selection`` (the loop was cancelled, timed out or ran out
+    of frames), ``wrong_object`` (it selected a detection that is not the target).
     """
     from base_placement.sim import operator_body as body
 
@@ -572,7 +573,7 @@ def operator_selects(world, scene, capture, detections: Sequence, rng: np.random
     if three_d:
         points = _geom_points(capture, [geoms[k] for k in keep], T_true)
         kw = {"objects": [p for _, p in points] + back_points,
-              "pointer": Pointer3D(capture.intrinsics, capture.T_map_camera),
+              "pointer": Pointer3D(capture.intrinsics, capture.T_map_camera, scene_depth=capture.depth),
               "render": lambda op, f: _render_pointing(world, capture, op, f, target, rng),
               "embody": lambda op, pts: _embodied(world, op, pts, target)}
     try:
@@ -580,6 +581,9 @@ def operator_selects(world, scene, capture, detections: Sequence, rng: np.random
                                 detect=lambda: list(detections), rng=rng, classifier=classifier, noise=noise, **kw)
     except NoPointingViewError:
         return SceneGesture(None, truth, False, "no_pointing_view")
+    if not any(is_intended(d, capture.segmentation, geoms[0], truth[0]) for d in detections):
+        # perception missed the target: no selection could be right (as with --select cell)
+        return SceneGesture(sel, truth, False, "object_not_detected")
     if not sel.result.selected:
         return SceneGesture(sel, truth, False, "no_selection")
     ok = is_intended(sel.result.detection, capture.segmentation, geoms[0], truth[0])
@@ -631,7 +635,8 @@ class OperatorSelector:
 
     Returns the selected detection when it is the intended object, else None; :attr:`last` keeps
     the whole :class:`SceneGesture` (its ``failure`` says why: ``wrong_object``,
-    ``no_selection``, ``no_pointing_view``, ``target_not_visible``) for the report and figure.
+    ``no_selection``, ``no_pointing_view``, ``target_not_visible``, ``object_not_detected``)
+    for the report and figure.
     """
 
     def __init__(self, world, scene, rng: np.random.Generator, *, classifier=None, noise: bool = True,
