@@ -14,12 +14,11 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from base_placement.core.camera import PinholeCamera, depth_to_points
 from base_placement.core.errors import InvalidInputError, PerceptionError
 from base_placement.perception import merge, phantoms
+from base_placement.perception.components import grid_components
 from base_placement.perception.measure import edge_holes, measure_object, object_height
 from base_placement.perception.params import DetectionParams
 from base_placement.perception.types import DetectedObject, Detections, SupportPlane
@@ -30,15 +29,13 @@ _GROW_STEPS = 3  # pixels a depth-edge pixel may lie from its object's core
 @dataclass(frozen=True, eq=False)
 class _Frame:
     """A frame's valid pixels: map-frame ``points`` (N, 3), their flat pixel indices, the depth
-    image (invalid = 0), the number of invalid pixels dropped and the flying pixels (H, W)
-    (:func:`.phantoms.flying_pixels`)."""
+    image (invalid = 0) and the number of invalid pixels dropped."""
 
     camera: PinholeCamera
     depth: np.ndarray
     points: np.ndarray
     pixels: np.ndarray
     dropped: int
-    flying: np.ndarray
 
 
 def _prepare(rgb: np.ndarray | None, depth: np.ndarray, camera: PinholeCamera) -> _Frame:
@@ -60,8 +57,7 @@ def _prepare(rgb: np.ndarray | None, depth: np.ndarray, camera: PinholeCamera) -
         raise PerceptionError(f"depth image has no valid pixels ({depth.size} pixels, all 0, NaN or inf)")
     clean = np.where(valid, depth, 0.0)
     points, dropped = depth_to_points(clean, camera.intrinsics, camera.T_map_camera)
-    return _Frame(camera, clean, points, np.flatnonzero(valid.ravel()), int(depth.size - valid.sum()),
-                  phantoms.flying_pixels(clean))
+    return _Frame(camera, clean, points, np.flatnonzero(valid.ravel()), int(depth.size - valid.sum()))
 
 
 def _candidates(frame: _Frame, plane: SupportPlane, params: DetectionParams) -> tuple[np.ndarray, np.ndarray]:
@@ -99,68 +95,74 @@ def _components(frame: _Frame, idx: np.ndarray, params: DetectionParams) -> tupl
     grown into the adjacent object of the closest depth, a few pixels at most, which never joins
     two objects: a rim or a curtain of mixed pixels cannot bridge two objects.
     """
-    shape = frame.camera.shape
-    z = frame.depth
+    rows, cols = np.divmod(frame.pixels[idx], frame.camera.shape[1])
+    h, w = frame.camera.shape
+    v0, v1 = max(0, int(rows.min()) - 1), min(h, int(rows.max()) + 2)
+    u0, u1 = max(0, int(cols.min()) - 1), min(w, int(cols.max()) + 2)
+    z = frame.depth[v0:v1, u0:u1]  # the candidates' box and its one-pixel rim
+    shape = z.shape
     tau = params.join_abs + params.join_rel * z * z
     cand = np.zeros(shape, dtype=bool)
-    cand.flat[frame.pixels[idx]] = True
+    cand[rows - v0, cols - u0] = True
     core = cand.copy()
     for dv, du in _SHIFTS:
         zn = _shifted(z, dv, du, 0.0)
         core &= (zn <= 0) | (np.abs(z - zn) < tau)
     # split components across depth jumps between core neighbours
-    node = np.full(shape, -1, dtype=np.int64)
-    node[core] = np.arange(int(core.sum()))
-    src, dst = [], []
-    for dv, du in ((0, 1), (1, 0)):
-        nb = _shifted(node, dv, du, -1)
-        zn = _shifted(z, dv, du, 0.0)
-        ok = (node >= 0) & (nb >= 0) & (np.abs(z - zn) < tau)
-        src.append(node[ok])
-        dst.append(nb[ok])
-    src, dst = np.concatenate(src), np.concatenate(dst)
-    m = int(core.sum())
-    graph = coo_matrix((np.ones(len(src), dtype=np.int8), (src, dst)), shape=(m, m))
-    comp = connected_components(graph, directed=False)[1]
-    label = np.full(shape, -1, dtype=np.int64)
-    label[core] = comp
-    # grow the other candidates into the adjacent object of the closest depth
+    links = [np.abs(z - _shifted(z, dv, du, 0.0)) < tau for dv, du in ((0, 1), (1, 0))]
+    label = grid_components(core, links[0], links[1]).astype(np.int64) - 1
+    # grow the other candidates into the adjacent object of the closest depth (a few pixels each)
+    hh, ww = shape
     for _ in range(_GROW_STEPS):
-        todo = cand & (label < 0)
-        if not todo.any():
+        tv, tu = np.nonzero(cand & (label < 0))
+        if len(tv) == 0:
             break
-        best_gap = np.full(shape, np.inf)
-        best = np.full(shape, -1, dtype=np.int64)
-        for dv, du in _SHIFTS:
-            ln = _shifted(label, dv, du, -1)
-            gap = np.abs(z - _shifted(z, dv, du, 0.0))
-            better = todo & (ln >= 0) & (gap < 2.0 * tau) & (gap < best_gap)
+        zt, taut = z[tv, tu], tau[tv, tu]
+        best_gap = np.full(len(tv), np.inf)
+        best = np.full(len(tv), -1, dtype=np.int64)
+        for dv, du in _SHIFTS:  # the four neighbours of the pixels still to place
+            nv, nu = tv + dv, tu + du
+            inside = (nv >= 0) & (nv < hh) & (nu >= 0) & (nu < ww)
+            nv, nu = np.clip(nv, 0, hh - 1), np.clip(nu, 0, ww - 1)
+            ln = np.where(inside, label[nv, nu], -1)
+            gap = np.abs(zt - z[nv, nu])
+            better = (ln >= 0) & (z[nv, nu] > 0) & (gap < 2.0 * taut) & (gap < best_gap)
             best_gap[better] = gap[better]
             best[better] = ln[better]
-        if not (best >= 0).any():
+        placed = best >= 0
+        if not placed.any():
             break
-        label = np.where(best >= 0, best, label)
-    flat = frame.pixels[idx]
-    return label.flat[flat], core.flat[flat]
+        label[tv[placed], tu[placed]] = best[placed]
+    return label[rows - v0, cols - u0], core[rows - v0, cols - u0]
 
 
 @dataclass(frozen=True, eq=False)
 class _Surface:
     """The frame's surface pixels (standing less than the clearance above the plane, more than
-    ``plane_distance`` below it): a (H, W) mask and every pixel's height (NaN where invalid)."""
+    ``plane_distance`` below it): a (H, W) mask, every pixel's height (NaN where invalid), and
+    the flying pixels (:func:`.phantoms.flying_pixels`, found around the candidates only)."""
 
     mask: np.ndarray
     height: np.ndarray
+    flying: np.ndarray
 
 
-def _surface(frame: _Frame, h: np.ndarray, plane: SupportPlane, params: DetectionParams) -> _Surface:
+def _surface(frame: _Frame, h: np.ndarray, plane: SupportPlane, params: DetectionParams,
+             idx: np.ndarray) -> _Surface:
     shape = frame.camera.shape
+    flying = np.zeros(shape, dtype=bool)
+    if len(idx):
+        rows, cols = np.divmod(frame.pixels[idx], shape[1])
+        m = phantoms.FLY_WINDOW // 2 + 2  # the window and the extrapolation's two pixels
+        v0, v1 = max(0, int(rows.min()) - m), min(shape[0], int(rows.max()) + m + 1)
+        u0, u1 = max(0, int(cols.min()) - m), min(shape[1], int(cols.max()) + m + 1)
+        flying[v0:v1, u0:u1] = phantoms.flying_pixels(frame.depth[v0:v1, u0:u1])
     clearance = max(params.min_clearance, params.clearance_sigmas * plane.sigma)
     height = np.full(shape, np.nan)
     height.flat[frame.pixels] = h
     with np.errstate(invalid="ignore"):
         mask = (height > -params.plane_distance) & (height <= clearance)
-    return _Surface(mask, height)
+    return _Surface(mask, height, flying)
 
 
 def _surface_near(frame: _Frame, surface: _Surface, rows: np.ndarray, cols: np.ndarray,
@@ -184,7 +186,7 @@ def _judge(frame: _Frame, sel: np.ndarray, plane: SupportPlane, params: Detectio
     noise of the surface around it (m, :func:`.phantoms.local_sigma`) and the rule (see
     :mod:`.phantoms`) that it failed: ``flying``, ``sliver``, ``low``, ``noise``, ``smear``, ``flat``
     or ``cut`` (it reaches the top of the height window: a wall, a person)."""
-    solid = sel[~frame.flying.flat[frame.pixels[sel]]]
+    solid = sel[~surface.flying.flat[frame.pixels[sel]]]
     if len(solid) < max(10, phantoms.SOLID_SHARE * len(sel)):
         return None, 0.0, "flying"
     sel = solid
@@ -205,7 +207,7 @@ def _judge(frame: _Frame, sel: np.ndarray, plane: SupportPlane, params: Detectio
         return None, sigma, "noise"
     if float(np.median(h)) < 0.5 * params.min_object_height:
         return None, sigma, "smear"
-    if (phantoms.bordered_by(rows, cols, surface.mask) >= phantoms.OPEN_SHARE
+    if (height < phantoms.FLAT_MAX_M and phantoms.bordered_by(rows, cols, surface.mask) >= phantoms.OPEN_SHARE
             and phantoms.vertical_extent(points[:, :2], h, ring_xy, ring_h) < 0.5 * params.min_object_height):
         return None, sigma, "flat"
     return sel, sigma, ""
@@ -250,7 +252,7 @@ def _objects(frame: _Frame, idx: np.ndarray, h: np.ndarray, plane: SupportPlane,
              params: DetectionParams) -> tuple[list[tuple[np.ndarray, float]], dict[str, int]]:
     """Point-index sets of the objects among candidates ``idx``, largest first, each with the
     local noise of the surface around it (m), and how many parts each phantom rule rejected."""
-    surface = _surface(frame, h, plane, params)
+    surface = _surface(frame, h, plane, params, idx)
     kept, rejected = [], {}
     for part in _parts(frame, idx, h, params):  # a loop over parts (tens), not over points
         if len(part) < params.min_pixels:

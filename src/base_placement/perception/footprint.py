@@ -27,13 +27,13 @@ from dataclasses import dataclass
 import numpy as np
 
 TRIM = 0.02
-COARSE_DEG = 3.0
+COARSE_DEG = 5.0
 FINE_DEG = 0.5
 SECTORS = 36
 OUTLIER_M = 0.008
 OUTLINE_QUANTILE = 0.9
 SEEN_CELL_M = 0.005
-MAX_POINTS = 4000
+MAX_POINTS = 2500
 
 
 @dataclass(frozen=True, eq=False)

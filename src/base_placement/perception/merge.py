@@ -10,10 +10,7 @@ Map frame, metres.
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
-from scipy.spatial import cKDTree
+from base_placement.perception.components import graph_components
 
 OVERLAP_SHARE = 0.3
 GAP_PX = 3.0
@@ -30,24 +27,27 @@ def merge_overlapping(labels: np.ndarray, xy: np.ndarray, h: np.ndarray, cell: f
     n = int(labels.max()) + 1 if len(labels) else 0
     if n < 2:
         return labels
-    lo = ndimage.minimum(h, labels, np.arange(n))
-    hi = ndimage.maximum(h, labels, np.arange(n))
-    key = np.floor(xy / cell).astype(np.int64)
-    key = (key[:, 0] << 32) + (key[:, 1] & 0xFFFFFFFF)
-    pairs = np.unique(np.stack([key, labels], axis=1), axis=0)
-    cells = np.bincount(pairs[:, 1], minlength=n)
-    same = pairs[1:, 0] == pairs[:-1, 0]
-    a, b = pairs[:-1, 1][same], pairs[1:, 1][same]
+    lo = np.full(n, np.inf)
+    hi = np.full(n, -np.inf)
+    np.minimum.at(lo, labels, h)
+    np.maximum.at(hi, labels, h)
+    ij = np.floor(xy / cell).astype(np.int64)
+    ij -= ij.min(axis=0)
+    key = ij[:, 0] * (int(ij[:, 1].max()) + 1) + ij[:, 1]
+    pairs = np.unique(key * n + labels)  # one entry per (cell, part), sorted by cell
+    cell_of, part = np.divmod(pairs, n)
+    cells = np.bincount(part, minlength=n)
+    same = cell_of[1:] == cell_of[:-1]
+    a, b = part[:-1][same], part[1:][same]
     if len(a) == 0:
         return labels
-    shared = np.unique(np.stack([a, b], axis=1), axis=0, return_counts=True)
-    (a, b), count = shared[0].T, shared[1]
+    shared, count = np.unique(a * n + b, return_counts=True)
+    a, b = np.divmod(shared, n)
     upper = np.where(lo[a] >= lo[b], a, b)
     stacked = (((np.minimum(hi[a], hi[b]) <= np.maximum(lo[a], lo[b]) + 0.005)
                 & (count >= STACKED_SHARE * cells[upper]))
                | (count >= OVERLAP_SHARE * np.minimum(cells[a], cells[b])))
-    graph = coo_matrix((np.ones(int(stacked.sum())), (a[stacked], b[stacked])), shape=(n, n))
-    return connected_components(graph, directed=False)[1][labels]
+    return graph_components(n, a[stacked], b[stacked])[labels]
 
 
 def merge_touching(labels: np.ndarray, points: np.ndarray, core: np.ndarray, gap: float,
@@ -61,27 +61,68 @@ def merge_touching(labels: np.ndarray, points: np.ndarray, core: np.ndarray, gap
     if n < 2:
         return labels
     labels_core = labels[core]
-    order = np.argsort(labels_core, kind="stable")
-    parts = np.split(points[core][order], np.cumsum(np.bincount(labels_core, minlength=n))[:-1])
-    empty = np.array([len(p) == 0 for p in parts])
-    far = np.full(3, np.inf)
-    lo = np.array([p.min(axis=0) if len(p) else far for p in parts])
-    hi = np.array([p.max(axis=0) if len(p) else -far for p in parts])
-    trees = [cKDTree(p) if len(p) else None for p in parts]
-    reach = np.array([max(gap, GAP_PX * float(np.median(np.linalg.norm(p - eye, axis=1))) / focal)
-                      if len(p) else gap for p in parts])
-    a_idx, b_idx = [], []
-    for a in range(n):  # a loop over components (a few dozen at most), not over points
-        for b in range(a + 1, n):
-            g = max(reach[a], reach[b])
-            if empty[a] or empty[b] or np.any(lo[a] - hi[b] > g) or np.any(lo[b] - hi[a] > g):
-                continue
-            small, big = (a, b) if len(parts[a]) <= len(parts[b]) else (b, a)
-            d, _ = trees[big].query(parts[small], distance_upper_bound=g)
-            if np.isfinite(d).any():
-                a_idx.append(a)
-                b_idx.append(b)
-    if not a_idx:
+    pts = points[core]
+    if len(pts) == 0:
         return labels
-    graph = coo_matrix((np.ones(len(a_idx)), (a_idx, b_idx)), shape=(n, n))
-    return connected_components(graph, directed=False)[1][labels]
+    eye = np.asarray(eye, dtype=np.float64)
+    count = np.bincount(labels_core, minlength=n)
+    rng = np.bincount(labels_core, np.linalg.norm(pts - eye, axis=1), minlength=n) / np.maximum(count, 1)
+    reach = np.maximum(gap, GAP_PX * rng / focal)
+    # voxels of the largest reach: parts within reach of each other lie in neighbouring voxels
+    cell = float(reach.max())
+    vox = np.floor(pts / cell).astype(np.int64)
+    vox -= vox.min(axis=0)
+    dims = vox.max(axis=0) + 3
+    key = ((vox[:, 0] + 1) * dims[1] + vox[:, 1] + 1) * dims[2] + vox[:, 2] + 1
+    occupied = np.unique(key * n + labels_core)
+    occupied = np.stack(np.divmod(occupied, n), axis=1)
+    a_idx, b_idx = [], []
+    offsets = [(dx * dims[1] + dy) * dims[2] + dz for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1)]
+    keys, owner = occupied[:, 0], occupied[:, 1]
+    for off in offsets:  # 27 neighbour offsets, vectorised over voxels
+        j = np.searchsorted(keys, keys + off)
+        hit = j < len(keys)
+        j = np.where(hit, j, 0)
+        hit &= keys[j] == keys + off
+        # every part in the neighbouring voxel (voxel keys repeat, one row per part)
+        first = np.flatnonzero(hit)
+        for k in range(4):  # up to 4 parts share a voxel (more are merged through the first ones)
+            jj = j[first] + k
+            ok = jj < len(keys)
+            jj = np.where(ok, jj, 0)
+            ok &= keys[jj] == keys[first] + off
+            pa, pb = owner[first[ok]], owner[jj[ok]]
+            diff = pa != pb
+            a_idx.append(pa[diff])
+            b_idx.append(pb[diff])
+    a_arr, b_arr = np.concatenate(a_idx), np.concatenate(b_idx)
+    if len(a_arr) == 0:
+        return labels
+    pairs = np.unique(np.minimum(a_arr, b_arr) * n + np.maximum(a_arr, b_arr))
+    pairs = np.stack(np.divmod(pairs, n), axis=1)
+    close = [_within(pts[labels_core == pa], pts[labels_core == pb], max(reach[pa], reach[pb]))
+             for pa, pb in pairs]  # a loop over candidate pairs of parts, vectorised over points
+    pairs = pairs[np.array(close, dtype=bool)]
+    if len(pairs) == 0:
+        return labels
+    return graph_components(n, pairs[:, 0], pairs[:, 1])[labels]
+
+
+def _within(p: np.ndarray, q: np.ndarray, gap: float) -> bool:
+    """Whether some point of ``p`` (N, 3) lies within ``gap`` of some point of ``q`` (M, 3): only
+    the points inside the other's box grown by ``gap`` are compared, pairwise in chunks."""
+    lo, hi = q.min(axis=0) - gap, q.max(axis=0) + gap
+    p = p[np.all((p >= lo) & (p <= hi), axis=1)]
+    if len(p) == 0:
+        return False
+    lo, hi = p.min(axis=0) - gap, p.max(axis=0) + gap
+    q = q[np.all((q >= lo) & (q <= hi), axis=1)]
+    if len(q) == 0:
+        return False
+    g2 = gap * gap
+    step = max(1, 1_000_000 // len(q))
+    for start in range(0, len(p), step):  # chunks bound the memory to ~24 MB
+        d = p[start:start + step, None, :] - q[None, :, :]
+        if (np.einsum("ijk,ijk->ij", d, d) <= g2).any():
+            return True
+    return False

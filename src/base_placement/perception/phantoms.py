@@ -23,9 +23,10 @@ the image corners), specks of noise. A part is an object only when it passes all
    nearest it than ``STEEP`` times its distance to them (steeper than 63 degrees), and that
    rise reaches ``min_object_height / 2``. A side face, or a top face's silhouette beside the table,
    does this; a patch of the surface bent up by the sensor rises over a distance many times its
-   height and, however large, is not an object. The rule applies to parts with the surface
-   around them (at least ``OPEN_SHARE`` of their image border, :func:`bordered_by`): of a part
-   hidden behind a nearer object, the surface it stands on may not be seen at all.
+   height and, however large, is not an object. The rule applies to parts lower than
+   ``FLAT_MAX_M`` (a sensor bends a surface by a few centimetres, not by a hand's breadth) with
+   the surface around them (at least ``OPEN_SHARE`` of their image border, :func:`bordered_by`):
+   of a part hidden behind a nearer object, the surface it stands on may not be seen at all.
 6. **On the surface** (:func:`on_surface`): its footprint's centre lies within half its narrow
    side plus ``ON_SURFACE_M`` of the plane's footprint (the convex hull of the surface seen: an
    object at the table's edge hides the table behind it): a thing beyond the table's far edge
@@ -41,8 +42,6 @@ Pixels as flat indices into a row-major (H, W) image; map frame, metres.
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
-from scipy.spatial import cKDTree
 
 FLY_WINDOW = 5
 FLY_ABS_M = 0.01
@@ -54,8 +53,8 @@ RING_M = 0.05
 CELL_M = 0.01
 ON_SURFACE_M = 0.02
 OPEN_SHARE = 0.5
+FLAT_MAX_M = 0.06
 STEEP = 2.0
-SURFACE_K = 8
 
 
 def _along(a: np.ndarray, k: int, axis: int) -> np.ndarray:
@@ -79,9 +78,13 @@ def flying_pixels(depth: np.ndarray) -> np.ndarray:
     within jump / 2 of the linear extrapolation of its two neighbours on that side, along the
     image axis in which depth changes most): a surface seen at a grazing angle changes depth
     steeply but evenly, a mixed pixel does not."""
+    import cv2
+
     valid = depth > 0
-    near = ndimage.minimum_filter(np.where(valid, depth, np.inf), size=FLY_WINDOW, mode="nearest")
-    far = ndimage.maximum_filter(np.where(valid, depth, -np.inf), size=FLY_WINDOW, mode="nearest")
+    kernel = np.ones((FLY_WINDOW, FLY_WINDOW), np.uint8)
+    z32 = depth.astype(np.float32)
+    near = cv2.erode(np.where(valid, z32, np.float32(np.inf)), kernel, borderType=cv2.BORDER_REPLICATE)
+    far = cv2.dilate(np.where(valid, z32, np.float32(-np.inf)), kernel, borderType=cv2.BORDER_REPLICATE)
     jump = np.maximum(FLY_ABS_M, FLY_REL * depth)
     flying = valid & (depth - near > jump) & (far - depth > jump)
     if not flying.any():
@@ -104,28 +107,15 @@ def is_sliver(rows: np.ndarray, cols: np.ndarray) -> bool:
     """Whether the part with pixels (``rows``, ``cols``) is nowhere wider than ``SLIVER_PX``
     pixels: once its one-pixel holes (dropouts) are closed, a 3 x 3 erosion of its mask keeps
     less than ``SLIVER_CORE`` of it."""
+    import cv2
+
     r0, c0 = rows.min(), cols.min()
-    mask = np.zeros((rows.max() - r0 + 5, cols.max() - c0 + 5), dtype=bool)
-    mask[rows - r0 + 2, cols - c0 + 2] = True
-    square = np.ones((3, 3), bool)
-    mask |= ndimage.binary_closing(mask, structure=square)
-    core = ndimage.binary_erosion(mask, structure=square, iterations=SLIVER_PX // 2)
-    return bool(core.sum() < SLIVER_CORE * len(rows))
-
-
-def surface_around(xy: np.ndarray, surface_xy: np.ndarray, surface_tree: cKDTree | None,
-                   surface_h: np.ndarray) -> np.ndarray:
-    """Indices into the surface pixels (``surface_xy`` (M, 2), heights ``surface_h``) that lie
-    within ``RING_M`` of the part's top view ``xy`` (N, 2) (its bounding box grown by ``RING_M``)."""
-    if surface_tree is None or len(surface_xy) == 0:
-        return np.zeros(0, dtype=np.int64)
-    lo, hi = xy.min(axis=0) - RING_M, xy.max(axis=0) + RING_M
-    centre, radius = 0.5 * (lo + hi), 0.5 * float(np.linalg.norm(hi - lo))
-    idx = np.asarray(surface_tree.query_ball_point(centre, radius), dtype=np.int64)
-    if len(idx) == 0:
-        return idx
-    p = surface_xy[idx]
-    return idx[np.all((p >= lo) & (p <= hi), axis=1)]
+    mask = np.zeros((rows.max() - r0 + 5, cols.max() - c0 + 5), dtype=np.uint8)
+    mask[rows - r0 + 2, cols - c0 + 2] = 1
+    square = np.ones((3, 3), np.uint8)
+    mask |= cv2.morphologyEx(mask, cv2.MORPH_CLOSE, square)
+    core = cv2.erode(mask, square, iterations=SLIVER_PX // 2, borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    return bool(np.count_nonzero(core) < SLIVER_CORE * len(rows))
 
 
 def local_sigma(surface_h: np.ndarray) -> float:
@@ -143,9 +133,11 @@ def bordered_by(rows: np.ndarray, cols: np.ndarray, surface: np.ndarray) -> floa
     h, w = surface.shape
     r0, r1 = max(0, rows.min() - 1), min(h, rows.max() + 2)
     c0, c1 = max(0, cols.min() - 1), min(w, cols.max() + 2)
-    mask = np.zeros((r1 - r0, c1 - c0), dtype=bool)
-    mask[rows - r0, cols - c0] = True
-    border = ndimage.binary_dilation(mask, structure=np.ones((3, 3), bool)) & ~mask
+    import cv2
+
+    mask = np.zeros((r1 - r0, c1 - c0), dtype=np.uint8)
+    mask[rows - r0, cols - c0] = 1
+    border = cv2.dilate(mask, np.ones((3, 3), np.uint8)).astype(bool) & ~mask.astype(bool)
     n = int(border.sum())
     return float((border & surface[r0:r1, c0:c1]).sum() / n) if n else 0.0
 
@@ -157,24 +149,53 @@ def on_surface(footprint, plane) -> bool:
     return bool(plane.contains_xy(footprint.centre, margin=margin)[0])
 
 
+def _rise_and_distance(centre: np.ndarray, height: np.ndarray, surface_xy: np.ndarray,
+                       surface_h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each top-view cell (``centre`` (N, 2), median ``height`` (N,)): its rise above the
+    surface pixel nearest it and its distance (m) to that pixel. The surface pixels are binned
+    into a raster of ``CELL_M / 2`` (median height per bin), and OpenCV's distance transform with
+    labels gives every raster cell its nearest surface bin."""
+    import cv2
+
+    res = 0.5 * CELL_M
+    lo = np.minimum(surface_xy.min(axis=0), centre.min(axis=0)) - res
+    hi = np.maximum(surface_xy.max(axis=0), centre.max(axis=0)) + res
+    shape = tuple(int(v) for v in np.ceil((hi - lo) / res)[::-1] + 1)  # (rows = y, cols = x)
+    sij = np.floor((surface_xy - lo) / res).astype(np.int64)
+    key = sij[:, 1] * shape[1] + sij[:, 0]
+    order = np.lexsort((surface_h, key))
+    k = key[order]
+    start = np.flatnonzero(np.r_[True, k[1:] != k[:-1]])
+    count = np.diff(np.r_[start, len(k)])
+    bin_h = surface_h[order][start + (count - 1) // 2]
+    free = np.ones(shape, dtype=np.uint8)
+    free.flat[k[start]] = 0
+    dist, labels = cv2.distanceTransformWithLabels(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE,
+                                                   labelType=cv2.DIST_LABEL_PIXEL)
+    # label of each surface bin (the distance transform numbers the zero pixels in raster order)
+    label_h = np.zeros(int(labels.max()) + 1)
+    label_h[labels.flat[k[start]]] = bin_h
+    cij = np.floor((centre - lo) / res).astype(np.int64)
+    flat = cij[:, 1] * shape[1] + cij[:, 0]
+    return height - label_h[labels.flat[flat]], dist.flat[flat].astype(np.float64) * res
+
+
 def vertical_extent(xy: np.ndarray, h: np.ndarray, surface_xy: np.ndarray, surface_h: np.ndarray) -> float:
     """How high (m) the part rises steeply from the surface: the greatest rise of its top-view
     cells (``CELL_M``, at least 3 points; the median height of each cell's points, over the
-    median height of the ``SURFACE_K`` nearest of the ``surface_xy`` (M, 2) pixels around it, at
-    heights ``surface_h``) that exceeds ``STEEP`` times the cell's distance to the nearest of
-    them. With no surface pixels around, its height."""
+    surface nearest it: the ``surface_xy`` (M, 2) pixels around it, at heights ``surface_h``,
+    binned to ``CELL_M / 2``) that exceeds ``STEEP`` times the cell's distance to that surface.
+    With no surface pixels around, its height."""
     if len(surface_xy) == 0:
         return float(h.max())
     key = np.floor(xy / CELL_M).astype(np.int64)
-    _, cell, count = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    key = (key[:, 0] - key[:, 0].min()) * (int(key[:, 1].max() - key[:, 1].min()) + 1) + key[:, 1] - key[:, 1].min()
+    _, cell, count = np.unique(key, return_inverse=True, return_counts=True)
     cell = cell.reshape(-1)
     order = np.lexsort((h, cell))
     start = np.r_[0, np.cumsum(count)[:-1]]
     med = h[order][start + (count - 1) // 2]
     centre = np.column_stack([np.bincount(cell, xy[:, 0]) / count, np.bincount(cell, xy[:, 1]) / count])
-    k = min(SURFACE_K, len(surface_xy))
-    dist, nearest = cKDTree(surface_xy).query(centre, k=k)
-    dist, nearest = dist.reshape(len(centre), k), nearest.reshape(len(centre), k)
-    rise = med - np.median(surface_h[nearest], axis=1)
-    steep = (rise > STEEP * dist[:, 0]) & (count >= 3)
+    rise, dist = _rise_and_distance(centre, med, surface_xy, surface_h)
+    steep = (rise > STEEP * dist) & (count >= 3)
     return float(rise[steep].max()) if steep.any() else 0.0

@@ -18,15 +18,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import ndimage
-from scipy.spatial import ConvexHull
 
 from base_placement.core.errors import PerceptionError
 from base_placement.perception.params import DetectionParams
 from base_placement.perception.types import SupportPlane
 
-_MAX_HULL_POINTS = 20000
-_MAX_RANSAC_POINTS = 30000
+_MAX_RANSAC_POINTS = 8000
+_MAX_HULL_POINTS = 40000
+_HULL_TOLERANCE_M = 0.005
+_MAX_REFIT_POINTS = 40000
 _MAX_CANDIDATES = 3  # planes re-fitted on all pixels
 _BIN = 0.01  # height histogram bin (m)
 _SLAB = 0.08  # half-height of the slab searched around a histogram peak (m)
@@ -90,22 +90,25 @@ def _distinct(models: list[np.ndarray], sample: np.ndarray, params: DetectionPar
 
 def _refit(points: np.ndarray, model: np.ndarray, band: float, rounds: int = 3
            ) -> tuple[np.ndarray, np.ndarray]:
-    """Least-squares re-fit of ``model`` on the points within ``band`` of it (a few rounds);
-    returns the model and the mask of the points within ``band`` of it."""
-    inlier = np.abs(points @ model[:3] + model[3]) < band
+    """Least-squares re-fit of ``model`` on the points within ``band`` of it (a few rounds, on
+    every k-th point, at most ``_MAX_REFIT_POINTS``); returns the model and the mask of all the
+    points within ``band`` of it."""
+    sample = points[:: max(1, int(np.ceil(len(points) / _MAX_REFIT_POINTS)))]
+    inlier = np.abs(sample @ model[:3] + model[3]) < band
     for _ in range(rounds):
         if inlier.sum() < 3:
             break
-        sel = points[inlier]
+        sel = sample[inlier]
         centre = sel.mean(axis=0)
-        _, _, vt = np.linalg.svd(sel - centre, full_matrices=False)
-        n = vt[2] if vt[2][2] >= 0 else -vt[2]
+        d = sel - centre
+        _, vecs = np.linalg.eigh(d.T @ d)  # the normal: the scatter's least eigenvector
+        n = vecs[:, 0] if vecs[2, 0] >= 0 else -vecs[:, 0]
         model = np.array([*n, -n @ centre])
-        new = np.abs(points @ model[:3] + model[3]) < band
+        new = np.abs(sample @ model[:3] + model[3]) < band
         if np.array_equal(new, inlier):
             break
         inlier = new
-    return model, inlier
+    return model, np.abs(points @ model[:3] + model[3]) < band
 
 
 def _ransac(points: np.ndarray, band: float, rng: np.random.Generator, iterations: int = 200
@@ -135,16 +138,43 @@ def _ransac(points: np.ndarray, band: float, rng: np.random.Generator, iteration
 def _largest_region(inlier: np.ndarray, pixels: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     """Mask over ``inlier`` points of the largest 8-connected image region of inlier pixels
     (small gaps from missing depth closed first)."""
-    image = np.zeros(shape, dtype=bool)
-    image.flat[pixels[inlier]] = True
-    closed = ndimage.binary_closing(image, structure=np.ones((3, 3), bool)) | image
-    labels, n = ndimage.label(closed, structure=np.ones((3, 3), bool))
+    import cv2
+
+    image = np.zeros(shape, dtype=np.uint8)
+    image.flat[pixels[inlier]] = 1
+    closed = cv2.morphologyEx(image, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8)) | image
+    n, labels = cv2.connectedComponents(closed, connectivity=8)
+    n -= 1  # label 0 is the background
     if n == 0:
         return np.zeros_like(inlier)
     point_labels = labels.flat[pixels] * inlier
     counts = np.bincount(point_labels, minlength=n + 1)
     counts[0] = 0
     return point_labels == int(np.argmax(counts))
+
+
+def _hull(xy: np.ndarray) -> tuple[np.ndarray, float]:
+    """Corners (K, 2), counter-clockwise, and area (m^2) of the convex hull of map xy (N, 2)
+    (OpenCV's, of every k-th point, at most ``_MAX_HULL_POINTS``, on coordinates taken about
+    their mean for float32 precision, its corners thinned
+    to within ``_HULL_TOLERANCE_M`` of it by Douglas-Peucker). Raises
+    :class:`PerceptionError` for fewer than 3 points or a degenerate (collinear) set."""
+    import cv2
+
+    if len(xy) < 3:
+        raise PerceptionError("no supporting plane: the horizontal surface found has fewer than 3 pixels")
+    mid = xy.mean(axis=0)
+    xy = xy[:: max(1, int(np.ceil(len(xy) / _MAX_HULL_POINTS)))]
+    hull = cv2.convexHull((xy - mid).astype(np.float32))
+    # a hull of many pixels has hundreds of corners a few mm apart: keep those that matter
+    hull = cv2.approxPolyDP(hull, _HULL_TOLERANCE_M, closed=True).reshape(-1, 2).astype(np.float64)
+    x, y = hull[:, 0], hull[:, 1]
+    signed = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+    if len(hull) < 3 or abs(signed) < 1e-12:
+        raise PerceptionError("no supporting plane: the horizontal surface found is degenerate")
+    if signed < 0:
+        hull = hull[::-1]
+    return hull + mid, abs(signed)
 
 
 def find_support_plane(points: np.ndarray, pixels: np.ndarray, shape: tuple[int, int],
@@ -173,18 +203,11 @@ def find_support_plane(points: np.ndarray, pixels: np.ndarray, shape: tuple[int,
     residual = points[region] @ model[:3] + model[3]
     sigma = 1.4826 * float(np.median(np.abs(residual - np.median(residual))))
     xy = points[region, :2]
-    area_check = xy[:: max(1, len(xy) // _MAX_HULL_POINTS)]
-    if len(area_check) < 3:
-        raise PerceptionError("no supporting plane: the horizontal surface found has fewer than 3 pixels")
-    try:
-        hull = ConvexHull(area_check)
-    except Exception:  # noqa: BLE001 - qhull fails only on degenerate (collinear) input
-        raise PerceptionError("no supporting plane: the horizontal surface found is degenerate") from None
-    if hull.volume < params.min_plane_area:  # in 2D, ConvexHull.volume is the area
+    corners, area = _hull(xy)
+    if area < params.min_plane_area:
         raise PerceptionError(
-            f"no supporting plane: the largest horizontal surface in view covers {hull.volume:.3f} m^2 "
+            f"no supporting plane: the largest horizontal surface in view covers {area:.3f} m^2 "
             f"(< min_plane_area {params.min_plane_area:g} m^2)")
-    corners = area_check[hull.vertices]  # counter-clockwise for 2D input
     centre = xy.mean(axis=0)
     height = float(-(model[3] + centre @ model[:2]) / model[2])
     plane = SupportPlane(model[:3].copy(), float(model[3]), height, int(region.sum()), sigma, corners)
