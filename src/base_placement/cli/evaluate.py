@@ -124,3 +124,28 @@ def _print_frames_table(doc: dict) -> None:
                       f"bbox {' '.join(str(v) for v in p['bbox'])}")
     out.print(styled(("meets the limits", "bold green")) if doc["meets_limits"]
               else styled(("does not meet the limits", "bold red")))
+
+
+@eval_app.command("depth-noise")
+def depth_noise_command(
+    frames: list[Path] = typer.Option(..., "--frames", help="Recorded frame folders (camera.json and depth; "
+                                                            "or folders of them; repeat the flag)."),
+    as_json: bool = JSON_OPTION,
+) -> None:
+    """Measure how a real sensor's pixels scatter about the supporting plane, by range and
+    incidence angle, and compare with the depth sensor model (DepthNoise)."""
+    from base_placement.depth_calibration import measure_frames
+    from base_placement.perception.frame_eval import find_frames
+
+    bins = measure_frames(find_frames(frames, marker="camera.json"))
+    if as_json:
+        print_json({"bins": [b.as_dict() for b in bins]})
+        return
+    table = Table(title="depth noise on the supporting plane: measured (local) vs the model, axial sigma in mm")
+    for col in ("sensor", "range (m)", "incidence (deg)", "pixels", "measured", "model", "ratio", "plane RMS"):
+        table.add_column(col, justify="right")
+    for b in bins:
+        table.add_row(b.sensor, f"{b.range_m[0]:.2f}-{b.range_m[1]:.2f}", f"{b.angle_deg[0]:.0f}-{b.angle_deg[1]:.0f}",
+                      str(b.pixels), f"{b.measured * 1e3:.2f}", f"{b.model * 1e3:.2f}",
+                      f"{b.measured / b.model:.2f}", f"{b.plane * 1e3:.2f}")
+    out.print(table)

@@ -147,20 +147,21 @@ def load_truth(path: str | Path) -> FrameTruth:
                             if isinstance(c, dict) and not c.get("objects")))
 
 
-def find_frames(dirs: Iterable[str | Path]) -> list[Path]:
-    """The frame folders among ``dirs``: each a folder holding ``truth.json``, or a folder whose
-    sub-folders do (sorted). Raises :class:`InvalidInputError` for a path that is neither."""
+def find_frames(dirs: Iterable[str | Path], marker: str = TRUTH) -> list[Path]:
+    """The frame folders among ``dirs``: each a folder holding ``marker`` (``truth.json``), or a
+    folder whose sub-folders do (sorted). Raises :class:`InvalidInputError` for a path that is
+    neither."""
     frames: list[Path] = []
     for d in dirs:
         d = Path(d)
         if not d.is_dir():
             raise InvalidInputError(f"--frames {d}: no such folder")
-        if (d / TRUTH).is_file():
+        if (d / marker).is_file():
             frames.append(d)
             continue
-        found = sorted(p for p in d.iterdir() if (p / TRUTH).is_file())
+        found = sorted(p for p in d.iterdir() if (p / marker).is_file())
         if not found:
-            raise InvalidInputError(f"--frames {d}: neither it nor a folder in it holds a {TRUTH}")
+            raise InvalidInputError(f"--frames {d}: neither it nor a folder in it holds a {marker}")
         frames.extend(found)
     return frames
 
