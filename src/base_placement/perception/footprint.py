@@ -10,11 +10,11 @@ top face is. Two shapes are fitted to that top view and the better one is kept:
   each axis, grown by one pixel's footprint) enclose the least area, searched
   every ``COARSE_DEG`` over 90 degrees and refined every ``FINE_DEG``;
 * **circle**: a least-squares circle (algebraic fit, then geometric refinement) to the top-view
-  *outline* (:func:`_outline`: one point per angular sector), with
+  *outline* (:func:`_outline`: one point per angular sector, at its ``RIM_QUANTILE`` distance), with
   outline points off the circle by more than ``OUTLIER_M`` dropped (a mug's handle, a spout).
 
-The shape whose outline residual (the median distance of the outline points from its boundary)
-is smaller wins: a box's outline runs along straight sides, a can's or a mug's around a circle.
+The shape whose outline residual (the median distance of the points of the ``OUTLINE_QUANTILE``
+outline from its boundary) is smaller wins: a box's outline runs along straight sides, a can's or a mug's around a circle.
 ``seen`` is the share of the footprint's ``SEEN_CELL_M`` cells that hold a point.
 Map frame on the plane: xy in metres, yaw in radians (counter-clockwise from map x).
 """
@@ -32,6 +32,7 @@ FINE_DEG = 0.5
 SECTORS = 36
 OUTLIER_M = 0.008
 OUTLINE_QUANTILE = 0.9
+RIM_QUANTILE = 0.98
 SEEN_CELL_M = 0.005
 MAX_POINTS = 2500
 
@@ -135,10 +136,11 @@ def _rectangle(xy: np.ndarray, pad: float) -> tuple[np.ndarray, float, float, fl
     return centre, float(size[0]), float(size[1]), yaw
 
 
-def _outline(xy: np.ndarray) -> np.ndarray:
+def _outline(xy: np.ndarray, quantile: float = 0.9) -> np.ndarray:
     """The top-view outline: in each of ``SECTORS`` sectors around the median point that holds
-    at least 3 points, the point at the sector's ``OUTLINE_QUANTILE`` distance from the middle
-    (not the farthest: depth noise and strays would make every outline ragged and round)."""
+    at least 3 points, the point at the sector's ``quantile`` of distance from the middle (for
+    choosing the shape not the farthest: depth noise and strays would make every outline ragged
+    and round)."""
     mid = np.median(xy, axis=0)
     d = xy - mid
     r = np.hypot(d[:, 0], d[:, 1])
@@ -148,7 +150,7 @@ def _outline(xy: np.ndarray) -> np.ndarray:
     start = np.flatnonzero(np.r_[True, s_sorted[1:] != s_sorted[:-1]])
     count = np.diff(np.r_[start, len(order)])
     keep = count >= 3
-    pick = start[keep] + np.floor(OUTLINE_QUANTILE * (count[keep] - 1)).astype(int)
+    pick = start[keep] + np.floor(quantile * (count[keep] - 1)).astype(int)
     return xy[order[pick]]
 
 
@@ -227,17 +229,19 @@ def fit_footprint(xy: np.ndarray, pixel: float) -> Footprint:
     """The footprint of an object from the top view ``xy`` (N, 2) of its seen points (map frame,
     on the plane; N >= 3); ``pixel`` (m) is one pixel's footprint at the object, by which the
     trimmed extents are grown (the points are pixel centres). See the module docstring."""
-    xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-    if len(xy) > MAX_POINTS:
-        xy = xy[:: int(math.ceil(len(xy) / MAX_POINTS))]
+    every = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    xy = every[:: int(math.ceil(len(every) / MAX_POINTS))] if len(every) > MAX_POINTS else every
     centre, length, width, yaw = _rectangle(xy, pixel)
-    outline = _outline(xy)
+    outline = _outline(xy, OUTLINE_QUANTILE)
     residual = _rect_residual(outline, centre, length - pixel, width - pixel, yaw)
     fp = Footprint("rectangle", centre, length, width, yaw, 0.0, residual)
     if len(outline) >= 8:
-        c, r, circle_residual = _circle(outline)
+        _, _, circle_residual = _circle(outline)
+        # the circle itself through the outermost points (less the strays): the top face's points
+        # spread evenly over a disc lie inside its rim, at 0.95 of the radius for the 90 % one
+        c, r, _ = _circle(_outline(xy, RIM_QUANTILE))
         # a circle must not stray far outside the points: its diameter is at most the rectangle's diagonal
         if circle_residual < residual and 2 * r <= math.hypot(length, width):
             d = 2 * r + pixel
             fp = Footprint("circle", c, d, d, 0.0, 0.0, circle_residual)
-    return Footprint(fp.kind, fp.centre, fp.length, fp.width, fp.yaw, _seen(xy, fp), fp.residual)
+    return Footprint(fp.kind, fp.centre, fp.length, fp.width, fp.yaw, _seen(every, fp), fp.residual)
