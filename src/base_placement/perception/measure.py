@@ -8,7 +8,7 @@ depth along it, and height.
   When the top spans fewer than ``TOP_ROWS`` image rows (a low, far view: the far side of the
   outline is a few noisy pixels, or not seen at all), the footprint is taken as deep as it is
   wide, behind its near side (the side wall facing the camera, always seen), unless a fitted
-  rectangle shows its depth (:func:`_from_near_side`).
+  rectangle shows its depth (:func:`_from_near_side`), and the width is the silhouette's alone.
 * **Width**: the extent across the line of sight of the footprint together with the seen points
   (their :func:`~.footprint.trimmed_range` across it, plus one pixel's footprint, plus half the
   holes of missing depth at the silhouette's ends: :func:`edge_holes`), so a handle sticking
@@ -180,11 +180,13 @@ def measure_object(points: np.ndarray, camera: PinholeCamera, plane: SupportPlan
     view = view / dist if dist > 1e-9 else np.array([1.0, 0.0])
     lateral = np.array([-view[1], view[0]])
     seen_lo, seen_hi = trimmed_range((xy[raised] - eye) @ lateral) + np.array([-0.25, 0.25]) * holes * pixel
-    if _top_rows(seen_hi - seen_lo, footprint.centre, camera, plane, height) < TOP_ROWS:
+    thin = _top_rows(seen_hi - seen_lo, footprint.centre, camera, plane, height) < TOP_ROWS
+    if thin:
         footprint = _from_near_side(footprint, xy, h, height, eye, view, (seen_lo, seen_hi), pixel)
     offset = (footprint.centre - eye) @ lateral
     t_lo, t_hi = seen_lo - offset, seen_hi - offset
-    half = 0.5 * footprint.extent_across(view)
+    # a top too thin to show the footprint leaves its yaw unsure: the silhouette is the width then
+    half = 0.0 if thin else 0.5 * footprint.extent_across(view)
     width = float(max(half, t_hi + 0.5 * pixel) + max(half, -t_lo + 0.5 * pixel))
     depth = footprint.extent_along(view)
     n = plane.normal
