@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from base_placement.perception.components import graph_components
 
-OVERLAP_SHARE = 0.3
+OVERLAP_SHARE = 0.5
 GAP_PX = 3.0
 STACKED_SHARE = 0.3
 
