@@ -8,7 +8,8 @@ top face is. Two shapes are fitted to that top view and the better one is kept:
 
 * **rectangle**: the orientation whose trimmed extents (:func:`trimmed_range` of the points along
   each axis, grown by one pixel's footprint) enclose the least area, searched
-  every ``COARSE_DEG`` over 90 degrees and refined every ``FINE_DEG``;
+  every ``COARSE_DEG`` over 90 degrees (on ``COARSE_POINTS`` of the points) and refined every
+  ``FINE_DEG``;
 * **circle**: a least-squares circle (algebraic fit, then geometric refinement) to the top-view
   *outline* (:func:`_outline`: one point per angular sector, at its ``RIM_QUANTILE`` distance), with
   outline points off the circle by more than ``OUTLIER_M`` dropped (a mug's handle, a spout).
@@ -35,6 +36,7 @@ OUTLINE_QUANTILE = 0.9
 RIM_QUANTILE = 0.98
 SEEN_CELL_M = 0.005
 MAX_POINTS = 2500
+COARSE_POINTS = 800
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,7 +97,11 @@ def trimmed_range(values: np.ndarray, axis: int = -1) -> np.ndarray:
     ``1 - TRIM`` quantiles, spread about their middle by ``1 / (1 - 2 TRIM)``, which is exact for
     points spread evenly over a face, and moves the ends by a fraction of the depth noise (not by
     its extreme tails, as the minimum and maximum would)."""
-    q = np.quantile(values, [TRIM, 1.0 - TRIM], axis=axis)
+    values = np.moveaxis(np.asarray(values, dtype=np.float64), axis, -1)
+    n = values.shape[-1]
+    k = (int(TRIM * (n - 1)), int(round((1.0 - TRIM) * (n - 1))))
+    part = np.partition(values, k, axis=-1)  # the two order statistics, without a full sort
+    q = (part[..., k[0]], part[..., k[1]])
     mid, half = 0.5 * (q[0] + q[1]), 0.5 * (q[1] - q[0]) / (1.0 - 2.0 * TRIM)
     return np.stack([mid - half, mid + half], axis=-1)
 
@@ -119,7 +125,7 @@ def _extents(xy: np.ndarray, deg: np.ndarray, pad: float) -> tuple[np.ndarray, n
 def _rectangle(xy: np.ndarray, pad: float) -> tuple[np.ndarray, float, float, float]:
     """(centre, length, width, yaw) of the least-area trimmed rectangle around ``xy``."""
     coarse = np.arange(0.0, 90.0, COARSE_DEG)
-    _, area = _extents(xy, coarse, pad)
+    _, area = _extents(xy[:: max(1, len(xy) // COARSE_POINTS)], coarse, pad)
     best = coarse[int(np.argmin(area))]
     fine = best + np.arange(-COARSE_DEG, COARSE_DEG + 1e-9, FINE_DEG)
     ext, area = _extents(xy, fine, pad)
