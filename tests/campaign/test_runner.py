@@ -4,6 +4,7 @@ records, and the engines (1 or 2 workers, Ray) give the same results."""
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import signal
@@ -122,6 +123,7 @@ def test_the_ray_engine_gives_the_local_engines_results(tmp_path):
     pytest.importorskip("ray")
     spec = CampaignSpec(cells=((0, 0), (2, 3)), trials=2)
     local = run_campaign(spec, tmp_path / "local", trial_fn=fake_trial)
-    ray = run_campaign(spec, tmp_path / "ray", engine="ray", workers=2, trial_fn=fake_trial)
+    # a partial, as sim experiment --record-failures passes it (Ray wants plain functions)
+    ray = run_campaign(spec, tmp_path / "ray", engine="ray", workers=2, trial_fn=functools.partial(fake_trial))
     assert untimed(ray.records) == untimed(local.records)
     assert (tmp_path / "ray" / "summary.json").read_text() == (tmp_path / "local" / "summary.json").read_text()

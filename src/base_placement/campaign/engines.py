@@ -229,8 +229,8 @@ def _first_line(exc: BaseException) -> str:
 
 
 def _ray_records(ray, spec: CampaignSpec, keys: Sequence[TrialKey], trial_fn: TrialFn) -> Iterator[dict]:  # noqa: ANN001
-    task = ray.remote(num_cpus=1)(trial_fn)
-    pending = [task.remote(spec, k) for k in keys]
+    task = ray.remote(num_cpus=1)(_call_trial)  # any picklable trial_fn (a partial too)
+    pending = [task.remote(trial_fn, spec, k) for k in keys]
     try:
         while pending:  # short waits: a signal is handled within POLL_S
             done, pending = ray.wait(pending, num_returns=1, timeout=POLL_S)
@@ -240,6 +240,11 @@ def _ray_records(ray, spec: CampaignSpec, keys: Sequence[TrialKey], trial_fn: Tr
         for ref in pending:
             with contextlib.suppress(Exception):
                 ray.cancel(ref, force=True)
+
+
+def _call_trial(trial_fn: TrialFn, spec: CampaignSpec, key: TrialKey) -> dict:
+    """One trial, as a Ray task (Ray's remote functions must be plain functions)."""
+    return trial_fn(spec, key)
 
 
 @contextlib.contextmanager
