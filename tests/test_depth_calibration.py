@@ -26,3 +26,21 @@ def test_the_model_measures_itself(tmp_path):
     for b in bins:
         assert b.measured == pytest.approx(b.model, rel=0.3), b
         assert b.plane == pytest.approx(b.model * np.cos(np.radians(np.mean(b.angle_deg))), rel=0.4), b
+
+
+def test_the_measured_profile_has_the_measured_structure(tmp_path):
+    """``structured-light-measured``: pixel noise about 0.7 of the default sigma, the whole
+    residual about twice it (a slow correlated error), as measured on the Kinect frames."""
+    camera = camera_at((0.0, -0.9, 1.45), (0.0, 0.0, TOP))
+    exact = render(room(table_size=(1.6, 2.4)), camera)
+    model = DepthNoise.profile("structured-light-measured")
+    assert model.bend_ratio > 0 and model.sigma_base_m < DepthNoise().sigma_base_m
+    noisy = model.apply(exact, camera.intrinsics, np.random.default_rng(1))
+    save_depth_mm(noisy, tmp_path / "depth.png")
+    save_camera(camera, tmp_path / "camera.json")
+    bins = [b for b in measure_frames([tmp_path]) if b.pixels >= 5000]
+    assert bins
+    for b in bins:  # b.model is the default model's sigma
+        assert b.measured / b.model == pytest.approx(0.7, abs=0.2), b
+        along_ray = b.plane / np.cos(np.radians(np.mean(b.angle_deg)))
+        assert along_ray / b.model == pytest.approx(2.0, abs=0.7), b

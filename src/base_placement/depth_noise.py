@@ -19,6 +19,10 @@ camera is an Xtion) does not deliver that. :class:`DepthNoise` turns an exact de
   and on very dark surfaces (when an RGB image is given; a proxy for low IR reflectivity).
 * **Random dropouts** of a few per cent, the **working range** and the **16-bit millimetre
   quantisation** of the published image (16UC1).
+* Optionally (``bend_ratio`` > 0; the ``structured-light-measured`` profile) a **slow, correlated
+  error**: a smooth random field (white noise on a grid ``bend_px`` pixels apart, interpolated
+  bicubically, unit variance) times ``bend_ratio`` x the axial sigma, as a real sensor's depth
+  bends over the image and steps with its disparity.
 
 Everything is vectorised over pixels. Angles in radians, lengths in metres, pixels as (u, v) =
 (column, row) of a row-major (H, W) image.
@@ -36,7 +40,18 @@ from base_placement.core.camera import CameraIntrinsics
 from base_placement.core.errors import InvalidParameterError
 
 #: Names accepted by ``--depth-noise``.
-DEPTH_NOISE_PROFILES = ("none", "structured-light")
+DEPTH_NOISE_PROFILES = ("none", "structured-light", "structured-light-measured")
+#: What ``eval depth-noise`` measured on a Kinect v1's frames at 1-2 m (README): pixel-to-pixel
+#: noise 0.65-0.75 of the default sigma, the whole residual about a plane 1.7-2.4 times it, most
+#: of it a slow error correlated over tens of pixels.
+#: Matched by ``tests/test_depth_calibration.py`` (the same measurement on a table rendered
+#: through the profile): the axial sigma scaled by 0.6 and the lateral jitter lowered to 0.3 px
+#: (independent jitter on a sloping table is pixel noise too), plus a slow error of 1.9 times the
+#: default sigma on an 80 px grid.
+MEASURED_PIXEL_SCALE = 0.6
+MEASURED_LATERAL_PX = 0.3
+MEASURED_BEND_RATIO = 1.9 / MEASURED_PIXEL_SCALE
+MEASURED_BEND_PX = 80.0
 
 
 @dataclass(frozen=True)
@@ -58,6 +73,8 @@ class DepthNoise:
         dropout: probability that any pixel is lost at random.
         min_range_m, max_range_m: working range; depth outside it reads 0.
         quantization_m: output resolution (1 mm: a 16UC1 image in millimetres).
+        bend_ratio: sigma of the slow correlated error as a multiple of the axial sigma (0: none).
+        bend_px: the correlated error's grid spacing (pixels).
     """
 
     sigma_base_m: float = 0.0012
@@ -77,13 +94,17 @@ class DepthNoise:
     min_range_m: float = 0.4
     max_range_m: float = 4.5
     quantization_m: float = 0.001
+    bend_ratio: float = 0.0
+    bend_px: float = 40.0
 
     def __post_init__(self) -> None:
         for name in ("sigma_base_m", "sigma_quad_m", "sigma_z0_m", "sigma_angle_m", "lateral_px",
-                     "baseline_m", "edge_jump_m", "edge_jump_rel", "quantization_m", "min_range_m"):
+                     "baseline_m", "edge_jump_m", "edge_jump_rel", "quantization_m", "min_range_m",
+                     "bend_ratio"):
             validate.real(getattr(self, name), f"DepthNoise.{name}", minimum=0.0)
         for name in ("edge_drop", "dark_drop", "dropout", "dark_threshold"):
             validate.real(getattr(self, name), f"DepthNoise.{name}", minimum=0.0, maximum=1.0)
+        validate.real(self.bend_px, "DepthNoise.bend_px", minimum=1.0)
         validate.real(self.grazing_start, "DepthNoise.grazing_start")
         validate.real(self.grazing_end, "DepthNoise.grazing_end")
         if not 0.0 < self.grazing_start < self.grazing_end <= math.pi / 2:
@@ -96,11 +117,20 @@ class DepthNoise:
 
     @classmethod
     def profile(cls, name: str) -> DepthNoise | None:
-        """The model named by ``--depth-noise``: ``none`` (perfect depth) or ``structured-light``."""
+        """The model named by ``--depth-noise``: ``none`` (perfect depth), ``structured-light``
+        (the defaults) or ``structured-light-measured`` (the level and structure measured on a
+        Kinect v1's frames: less pixel noise, a slow correlated error)."""
         if name == "none":
             return None
         if name == "structured-light":
             return cls()
+        if name == "structured-light-measured":
+            base = cls()
+            return cls(sigma_base_m=MEASURED_PIXEL_SCALE * base.sigma_base_m,
+                       sigma_quad_m=MEASURED_PIXEL_SCALE * base.sigma_quad_m,
+                       sigma_angle_m=MEASURED_PIXEL_SCALE * base.sigma_angle_m,
+                       lateral_px=MEASURED_LATERAL_PX, bend_ratio=MEASURED_BEND_RATIO,
+                       bend_px=MEASURED_BEND_PX)
         raise InvalidParameterError(
             f"--depth-noise must be one of {', '.join(DEPTH_NOISE_PROFILES)}, got {name!r}")
 
@@ -142,6 +172,8 @@ class DepthNoise:
         ej, sj = edge[src_v, src_u], shadow[src_v, src_u]
 
         out = zj + rng.standard_normal((h, w)) * self.axial_sigma(zj, tj)
+        if self.bend_ratio > 0:
+            out = out + self.bend_ratio * self.axial_sigma(zj) * smooth_field((h, w), self.bend_px, rng)
         # flying pixels: discontinuity pixels that survive get a depth between the two surfaces
         lo, hi = _neighbour_range(z, valid)
         flying = ej & (rng.random((h, w)) >= self.edge_drop)
@@ -251,3 +283,16 @@ def projector_shadow(z: np.ndarray, valid: np.ndarray, f_times_baseline: float) 
     best = np.full_like(key, -np.inf)
     best[:, :-1] = rev[:, 1:]
     return valid & (best >= key + 0.5)  # half a pixel: flat or gently slanted surfaces stay lit
+
+
+def smooth_field(shape: tuple[int, int], spacing_px: float, rng: np.random.Generator) -> np.ndarray:
+    """A smooth random field (H, W) of zero mean and unit variance: white noise on a grid
+    ``spacing_px`` pixels apart, interpolated bicubically (OpenCV) and normalised."""
+    import cv2
+
+    h, w = shape
+    coarse = rng.standard_normal((int(math.ceil(h / spacing_px)) + 2, int(math.ceil(w / spacing_px)) + 2))
+    field = cv2.resize(coarse.astype(np.float32), (w, h), interpolation=cv2.INTER_CUBIC).astype(np.float64)
+    field -= field.mean()
+    return field / max(float(field.std()), 1e-12)
+
