@@ -45,7 +45,13 @@ def plot_detections(rgb: np.ndarray | None, detections: Detections, camera: Pinh
         if len(pts) > MAX_POINTS_PER_OBJECT:
             pts = pts[rng.choice(len(pts), MAX_POINTS_PER_OBJECT, replace=False)]
         ax_top.scatter(pts[:, 0], pts[:, 1], s=1, color=c, alpha=0.4)
-        ax_top.add_patch(Circle(o.position[:2], o.width / 2, fill=False, ec=c, lw=1.5))
+        fp = o.footprint
+        if fp is None:
+            ax_top.add_patch(Circle(o.position[:2], o.width / 2, fill=False, ec=c, lw=1.5))
+        elif fp.kind == "circle":
+            ax_top.add_patch(Circle(fp.centre, fp.length / 2, fill=False, ec=c, lw=1.5))
+        else:
+            ax_top.add_patch(Polygon(fp.corners(), closed=True, fill=False, ec=c, lw=1.5))
         ax_top.plot(*o.position[:2], "+", color=c, ms=8)
         ax_top.annotate(f"{o.id}: w {o.width * 100:.1f} cm, h {o.height * 100:.1f} cm",
                         o.position[:2], xytext=(6, 6), textcoords="offset points", fontsize=8, color=c)
@@ -62,7 +68,7 @@ def plot_detections(rgb: np.ndarray | None, detections: Detections, camera: Pinh
     ax_top.set_aspect("equal")
     ax_top.set_xlabel("x (m, map)")
     ax_top.set_ylabel("y (m, map)")
-    ax_top.set_title("top view: footprint centres and widths")
+    ax_top.set_title("top view: footprints (rectangle or circle) and centres")
     ax_top.legend(loc="best", fontsize=8)
     if title:
         fig.suptitle(title)
