@@ -21,7 +21,7 @@ def run(argv, capsys):
 
 
 def test_json_document_shape_and_ranking(capsys, tmp_path):
-    code, out, err = run(BASE + ["--robot-pose", "1.5", "-2", "2", "--json",
+    code, out, err = run(BASE + ["--robot-pose", "1.5", "-2", "2", "--json", "--strategy", "paper",
                                  "--figure", str(tmp_path / "f.png")], capsys)
     assert code == 0, err
     doc = json.loads(out)

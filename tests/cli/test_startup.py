@@ -63,4 +63,7 @@ def test_plan_imports_only_what_it_uses():
                            "--robot-pose", "1.5", "-2.0", "2.0")
     assert code in (0, None)
     assert "base_placement.core.planner" in modules  # it did plan
-    assert imported(modules, HEAVY + ("scipy",)) == []  # the map's disc checks are NumPy alone
+    # the reach strategy (the default) finds the supporting surface (SciPy's ndimage) and ranks by
+    # the navigation's path length (its sparse graphs); the map's disc checks are NumPy alone
+    uses = ("scipy.ndimage", "scipy.sparse")
+    assert imported(modules, tuple(h for h in HEAVY if h not in uses)) == []

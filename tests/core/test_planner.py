@@ -11,7 +11,7 @@ from base_placement.core.errors import InvalidInputError, InvalidParameterError,
 
 OBJ = np.array([0.0, 0.0, 0.80])
 SIZE = (0.05, 0.10)
-PARAMS = PlannerParams(robot_radius=0.2, d_min=0.5, d_max=1.0, angle_step=math.pi / 2, k_obs=2)
+PARAMS = PlannerParams(robot_radius=0.2, d_min=0.5, d_max=1.0, angle_step=math.pi / 2, k_obs=2, strategy="paper")
 
 
 def empty_grid(size=6.0, res=0.05):
@@ -136,7 +136,7 @@ def test_bad_object(obj, size, message):
 def test_synthetic_scene_matches_reference(small_scene):
     scene, cloud, grid = small_scene
     p = plan_placements(object_position=scene.object_position, object_size=scene.object_size,
-                        cloud=cloud, grid=grid)
+                        cloud=cloud, grid=grid, params=PlannerParams(strategy="paper"))
     assert plan_as_records(p) == reference_plan(scene.object_position, scene.object_size, cloud,
                                                 grid, p.params)
     assert p.candidates, "the synthetic scene has free space by the table's long side"
@@ -155,7 +155,7 @@ def test_random_scenes_equal_the_reference(seed, n_points, radius, d_min, span, 
     rng = np.random.default_rng(seed)
     params = PlannerParams(robot_radius=radius, d_min=d_min, d_max=d_min + span, k_obs=k_obs,
                            angle_step=angle_step, unknown_is_free=unknown_is_free,
-                           distance_step=distance_step, own_margin=own_margin)
+                           distance_step=distance_step, own_margin=own_margin, strategy="paper")
     obj = np.array([rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(0.3, 1.2)])
     # clusters of points around the object (dense enough to trip k_obs), some NaN rows
     centres = obj + rng.uniform([-1.2, -1.2, -obj[2]], [1.2, 1.2, 0.6], size=(6, 3))

@@ -63,7 +63,7 @@ def arm_rejections(plan):
     return sum("arm" in t.reasons for d in plan.directions for t in d.tries)
 
 
-PARAMS = PlannerParams(angle_step=np.pi / 8)
+PARAMS = PlannerParams(angle_step=np.pi / 8, strategy="paper")
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -88,7 +88,7 @@ def test_without_the_noise_margin_the_targets_own_points_block_its_corridors():
     clean, _ = scene(rng, clutter=False)
     noisy = add_noise(clean, rng, 0.004, 0.005)
     kw = dict(object_position=OBJ, object_size=SIZE, cloud=noisy, grid=grid())
-    bare = plan_placements(params=PlannerParams(angle_step=np.pi / 8, own_margin=0.0), **kw)
+    bare = plan_placements(params=PlannerParams(angle_step=np.pi / 8, own_margin=0.0, strategy="paper"), **kw)
     robust = plan_placements(params=PARAMS, **kw)
     assert arm_rejections(bare) > 8 and arm_rejections(robust) == 0
     assert all(accepted(robust))

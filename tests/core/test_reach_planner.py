@@ -125,7 +125,7 @@ def test_an_object_out_of_every_reach_is_rejected_with_reason_reach():
 def test_strategy_parameters_are_checked():
     from base_placement.core.errors import InvalidParameterError
 
-    assert PlannerParams().strategy == "paper"  # the paper's Algorithm 1 stays the default
+    assert PlannerParams().strategy == "reach"  # the better strategy is the default (README)
     with pytest.raises(InvalidParameterError, match="strategy"):
         PlannerParams(strategy="nearest")
     with pytest.raises(InvalidParameterError, match="reach_step"):

@@ -142,7 +142,7 @@ class TfStub:
 
 
 def make_planner(scene, base=Pose2D(1.6, -1.9, 2.0), on_plan=None):
-    planner = Planner(PlannerParams(), TfStub(base), on_plan=on_plan)
+    planner = Planner(PlannerParams(strategy="paper"), TfStub(base), on_plan=on_plan)
     planner.set_map(scene.grid_msg)
     planner.set_cloud(scene.cloud_msg)
     return planner
@@ -154,7 +154,7 @@ def test_a_request_equals_the_library_ranked_from_the_robot(scene):
     reply = planner.request(scene.obj, *scene.scene.object_size)
     plan = plan_placements(object_position=np.array(scene.scene.object_position),
                            object_size=scene.scene.object_size, cloud=scene.cloud, grid=scene.grid,
-                           params=PlannerParams())
+                           params=PlannerParams(strategy="paper"))
     costs = candidate_costs(plan.candidates, np.array(plan.object_position), Pose2D(1.6, -1.9, 2.0))
     assert reply.success and seen == ["map"] and len(reply.candidates) == len(plan.candidates) >= 2
     assert list(reply.costs) == pytest.approx(sorted(costs))

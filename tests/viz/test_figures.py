@@ -1,7 +1,7 @@
 import numpy as np
 from PIL import Image
 
-from base_placement import Attempt, Pose2D, plan_placements
+from base_placement import Attempt, PlannerParams, Pose2D, plan_placements
 from base_placement.viz.heatmap import plot_success_heatmaps
 from base_placement.viz.planning_figure import plot_plan
 
@@ -9,7 +9,7 @@ from base_placement.viz.planning_figure import plot_plan
 def test_planning_figure_is_written(small_scene, tmp_path):
     scene, cloud, grid = small_scene
     plan = plan_placements(object_position=scene.object_position, object_size=scene.object_size,
-                           cloud=cloud, grid=grid)
+                           cloud=cloud, grid=grid, params=PlannerParams(strategy="paper"))
     start = Pose2D(1.5, -2.0, 2.0)
     attempt = Attempt(plan.candidates[0], False, start, 1.0)
     path = plot_plan(plan, grid, cloud, tmp_path / "sub" / "plan.png", robot_pose=start,

@@ -86,7 +86,7 @@ def run_benchmark(*, repeats: int = 21, reference_repeats: int = 5, seed: int = 
     scene = dining_scene(seed=seed)
     cloud = scene_cloud(scene)
     grid = scene_grid(scene)
-    params = PlannerParams()
+    params = PlannerParams(strategy="paper")  # Algorithm 1, which the reference implements
     kwargs = dict(object_position=scene.object_position, object_size=scene.object_size,
                   cloud=cloud, grid=grid, params=params)
     plan = plan_placements(**kwargs)

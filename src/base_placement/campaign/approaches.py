@@ -38,7 +38,8 @@ class Approach:
 
 
 APPROACHES: dict[str, Approach] = {a.name: a for a in (
-    Approach("proposed", "Algorithms 1 + 2 as in the paper"),
+    Approach("proposed", "Algorithms 1 + 2 (placement strategy from --strategy: reach by default, "
+             "paper for the paper's Algorithm 1)"),
     Approach("baseline", "the paper's baseline: a fixed goal by the table's short edge", planned=False),
     Approach("proposed-nocloud", "ablation: Algorithm 1 without the RGB-D checks (map only)",
              checks=("map",)),
@@ -49,8 +50,8 @@ APPROACHES: dict[str, Approach] = {a.name: a for a in (
     Approach("proposed+retry", "extension: go on to the next stand point when no grasp is reachable",
              retry_unreachable=True),
     Approach("proposed+fine", "extension: tries every 5 cm instead of every r_r", distance_step=0.05),
-    Approach("proposed+reach", "extension: the reach strategy (reachability model, the arm's swept "
-             "volume, navigation path cost)", strategy="reach"),
+    Approach("proposed+reach", "the reach strategy whatever --strategy says (reachability model, the "
+             "arm's swept volume, navigation path cost)", strategy="reach"),
 )}
 
 

@@ -24,8 +24,8 @@ BASE_SLACK_OPTION = typer.Option(
          "is clear from where it stands (0: turn in place only, as the paper's pickup is modelled).")
 STRATEGY_OPTION = typer.Option(
     None, "--strategy",
-    help="Placement strategy: paper (Algorithm 1, the default) or reach (the robot's reachability "
-         "model, the arm's swept volume, navigation path cost; beyond the paper).")
+    help="Placement strategy: reach (the default: the robot's reachability model, the arm's swept "
+         "volume, navigation path cost; beyond the paper) or paper (Algorithm 1 as published).")
 PERCEPTION_OPTION = typer.Option(
     "detect", "--perception",
     help="Where the target's position and size come from: detect (perception on the head camera's "

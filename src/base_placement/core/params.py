@@ -60,10 +60,11 @@ class PlannerParams:
             flying pixels at its edges), so the bare footprint would count its own points. The
             own extent is the circumcircle ``w / sqrt(2)`` of the footprint, or the farthest
             point perception assigned to the target when those points are given.
-        strategy: ``"paper"`` (Algorithm 1 as published, the default) or ``"reach"`` (distances
-            from the robot's reachability model, the arm's swept volume instead of the corridor,
-            several candidates per direction scored by reach margin; see
-            :mod:`base_placement.core.reach_planner`). ``d_min``/``d_max``/``distance_step`` are
+        strategy: ``"reach"`` (the default: distances from the robot's reachability model,
+            the arm's swept volume instead of the corridor, several candidates per direction
+            scored by reach margin; see :mod:`base_placement.core.reach_planner`; it picks at
+            least as many objects as the paper's strategy in every scenario of the README) or
+            ``"paper"`` (Algorithm 1 as published). ``d_min``/``d_max``/``distance_step`` are
             the paper strategy's; ``reach`` takes its distances from the model.
         reach_step: spacing (m) of the ``reach`` strategy's tries along a direction.
         reach_keep: at most this many candidates per direction (largest margins) for ``reach``.
@@ -83,7 +84,7 @@ class PlannerParams:
     unknown_is_free: bool = False
     distance_step: float | None = None
     own_margin: float = 0.03
-    strategy: str = "paper"
+    strategy: str = "reach"
     reach_step: float = 0.02
     reach_keep: int = 3
     reach_refine_step: float = math.radians(10.0)
