@@ -71,17 +71,23 @@ bench-tf: setup
 experiment: setup
 	$(BIN)/base-placement sim experiment --trials 5 --out $(OUT)/experiment
 
-## The README's experiment campaigns (each resumable; about an hour on 2 cores): the paper's grid
-## with and without the pickup's base slack, navigation faults with and without fallback, 100
-## random scenes, clutter with every ablation (target chosen by cell: see the README). Results in $(OUT)/campaigns/<name>/.
+## The README's experiment campaigns (each resumable; results in $(OUT)/campaigns/<name>/). First the
+## closed-loop set (issue 16, about 45 minutes on 2 cores): the paper's grid with both strategies and
+## the baseline, the paper's open-loop pipeline beside it, clutter and 100 random scenes with both
+## strategies (target chosen by cell there: see the README); then the older campaigns (base slack,
+## navigation faults, clutter with every ablation).
 CAMPAIGN := $(BIN)/base-placement sim experiment --workers 2 --resume
 campaigns: setup
-	$(CAMPAIGN) --out $(OUT)/campaigns/paper --approaches proposed,baseline,proposed-nofallback --trials 5
-	$(CAMPAIGN) --out $(OUT)/campaigns/paper-slack --approaches proposed,baseline --base-slack 0.1 --trials 5
-	$(CAMPAIGN) --out $(OUT)/campaigns/nav-0.3 --approaches proposed,proposed-nofallback --nav-failure-rate 0.3 --trials 5
-	$(CAMPAIGN) --out $(OUT)/campaigns/nav-0.6 --approaches proposed,proposed-nofallback --nav-failure-rate 0.6 --trials 5
-	$(CAMPAIGN) --out $(OUT)/campaigns/random --scenario random --scenes 100 --trials 1 --approaches proposed,baseline
-	$(CAMPAIGN) --out $(OUT)/campaigns/clutter --scenario clutter --select cell --trials 2 \
+	$(CAMPAIGN) --out $(OUT)/campaigns/paper --strategy paper --approaches proposed,baseline,proposed+reach --trials 5
+	$(CAMPAIGN) --out $(OUT)/campaigns/paper-open --open-loop --strategy paper --approaches proposed,baseline --trials 5
+	$(CAMPAIGN) --out $(OUT)/campaigns/clutter --scenario clutter --select cell --trials 5 --strategy paper \
+		--approaches proposed,proposed+reach
+	$(CAMPAIGN) --out $(OUT)/campaigns/random --scenario random --scenes 100 --trials 1 --select cell --strategy paper \
+		--approaches proposed,proposed+reach
+	$(CAMPAIGN) --out $(OUT)/campaigns/paper-slack --strategy paper --approaches proposed,baseline --base-slack 0.1 --trials 5
+	$(CAMPAIGN) --out $(OUT)/campaigns/nav-0.3 --strategy paper --approaches proposed,proposed-nofallback --nav-failure-rate 0.3 --trials 5
+	$(CAMPAIGN) --out $(OUT)/campaigns/nav-0.6 --strategy paper --approaches proposed,proposed-nofallback --nav-failure-rate 0.6 --trials 5
+	$(CAMPAIGN) --out $(OUT)/campaigns/clutter-ablations --scenario clutter --select cell --trials 2 --strategy paper \
 		--approaches proposed,baseline,proposed-nocloud,proposed-nomap,proposed-nofallback,proposed+retry,proposed+fine,proposed+reach
 
 ## Algorithm 1 alone, on the bundled example scene.

@@ -91,13 +91,20 @@ def test_symmetric_samples_interpolate_to_the_true_pose():
     assert np.allclose(got[:3, :3], T[:3, :3]) and np.allclose(got[:3, 3], T[:3, 3], atol=1e-3)
 
 
+#: Plans from a bag and from files are compared with the paper's strategy: its costs are straight
+#: lines, exact to the last bit; the reach strategy's are grid path lengths, which move by a cell
+#: with the last bits of a pose.
+PAPER = ["--strategy", "paper"]
+
+
 @pytest.mark.parametrize("storage", ["bag", "db3", "mcap"])
 def test_bag_plans_like_the_files(storage, exported, tmp_path, capsys):
     name = "scene.bag" if storage == "bag" else f"scene_{storage}"
     bag = record(tmp_path / name, storage, exported, tf_at=(5,))
     from_files = plan_json(["--map", str(exported.path / "map.yaml"),
-                            "--cloud", str(exported.path / "cloud.ply"), *exported.plan_args()], capsys)
-    from_bag = plan_json(["--bag", str(bag), *exported.plan_args()], capsys)
+                            "--cloud", str(exported.path / "cloud.ply"), *exported.plan_args(), *PAPER],
+                           capsys)
+    from_bag = plan_json(["--bag", str(bag), *exported.plan_args(), *PAPER], capsys)
     assert from_bag["bag"]["transformed"] and from_bag["bag"]["cloud_stamp"] == 5.0
     assert from_bag["cloud"] == from_files["cloud"]
     assert len(from_files["candidates"]) >= 2
@@ -211,8 +218,9 @@ def test_mixed_connections_on_one_topic(exported, tmp_path, capsys):
     bag = record(tmp_path / "mixed.bag", "bag", exported, tf_at=(5,), legacy_map_odom=True,
                  extra=[foreign])
     from_files = plan_json(["--map", str(exported.path / "map.yaml"),
-                            "--cloud", str(exported.path / "cloud.ply"), *exported.plan_args()], capsys)
-    doc = plan_json(["--bag", str(bag), *exported.plan_args()], capsys)
+                            "--cloud", str(exported.path / "cloud.ply"), *exported.plan_args(), *PAPER],
+                           capsys)
+    doc = plan_json(["--bag", str(bag), *exported.plan_args(), *PAPER], capsys)
     for a, b in zip(doc["candidates"], from_files["candidates"], strict=True):
         assert a == pytest.approx(b, abs=1e-9)
     conns = {(c["topic"], c["msgtype"]): c for c in doc["bag"]["tf_connections"]}

@@ -1,6 +1,6 @@
 """RViz markers of a plan (``visualization_msgs/MarkerArray``), as in the paper's Fig. 3.
 
-Namespaces: ``object`` (the target's box, blue), ``stand_points`` (accepted stand points: green
+Namespaces: ``object`` (the target's box, blue), ``stand_points`` (the plan's candidates: green
 arrows facing the object), ``body`` (their 2 r_r x 2 r_r x h_r body boxes, translucent green),
 ``arm`` (their arm corridors, from the object to the stand point, w_o wide, over the arm's height
 band) and ``rejected`` (rejected tries: red spheres). The first marker deletes the previous plan's.
@@ -38,10 +38,13 @@ def plan_markers(plan: PlacementPlan, factory, *, frame: str, stamp_ns: int):
 
     add("object", CUBE, Pose2D(ox, oy, 0.0), oz, (width, width, height), BLUE, 0.9)
     z_low, z_high = arm_z_band(oz, height, p)
+    kept = {id(t) for _, t in plan.candidate_directions}
     for direction in plan.directions:
         for t in direction.tries:
             if not t.accepted:
                 add("rejected", SPHERE, Pose2D(t.x, t.y, 0.0), 0.05, (0.08, 0.08, 0.08), RED, 0.9)
+                continue
+            if id(t) not in kept:  # accepted, but the reach strategy kept tries with more margin
                 continue
             phi = direction.angle
             facing = math.atan2(oy - t.y, ox - t.x)
