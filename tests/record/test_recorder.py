@@ -58,7 +58,8 @@ def test_plan_record_holds_the_plan(tmp_path, capsys):
     tries = [t for d in doc["directions"] for t in d["tries"]]
     ok = sorted((round(c.pose.position.x, 6), round(c.pose.position.y, 6)) for c in entities["accepted"].cubes)
     bad = sorted((round(c.pose.position.x, 6), round(c.pose.position.y, 6)) for c in entities["rejected"].cubes)
-    assert ok == sorted((round(t["x"], 6), round(t["y"], 6)) for t in tries if t["accepted"])
+    # green: the plan's candidates (the reach strategy keeps the accepted tries with most margin)
+    assert ok == sorted((round(c["x"], 6), round(c["y"], 6)) for c in doc["candidates"])
     assert bad == sorted((round(t["x"], 6), round(t["y"], 6)) for t in tries if not t["accepted"])
     assert sorted(t.text for t in entities["rejected"].texts) == sorted(
         ", ".join(t["reasons"]) for t in tries if not t["accepted"])

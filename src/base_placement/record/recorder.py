@@ -199,11 +199,12 @@ class Recorder:
         p = plan.params
         o = np.asarray(plan.object_position, float)
         ok, bad, labels, regions = [], [], [], []
+        kept = {id(tr) for _, tr in plan.candidate_directions}  # the reach strategy keeps the best few
         for direction in plan.directions:
             for tr in direction.tries:
-                if tr.accepted:
+                if id(tr) in kept:
                     ok.append(msg.cube(tr.x, tr.y, _TRY_SIZE / 2, (_TRY_SIZE,) * 3, msg.GREEN))
-                else:
+                elif not tr.accepted:
                     bad.append(msg.cube(tr.x, tr.y, _TRY_SIZE / 2, (_TRY_SIZE,) * 3, msg.RED))
                     labels.append(msg.text(tr.x, tr.y, 0.12, ", ".join(tr.reasons), msg.RED, size=10.0))
         self._scene("tries", t, msg.entity(t, "accepted", cubes=ok),
