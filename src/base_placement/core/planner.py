@@ -387,7 +387,9 @@ def _count_body_discs(points: np.ndarray, pos: np.ndarray, cos_a: np.ndarray, si
     ``robot_height`` (the paper's body box is the square around it, which at a table's corner or
     beside its edge holds the table where the round base does not reach; what sticks out of the
     disc, the stowed hand, is in the swept volume). Per direction only the points in its lane
-    are compared with every try."""
+    count: a point at lateral offset ``t`` lies in the disc of a try at ``d`` when ``|s - d|`` is
+    at most its half-chord ``sqrt(r^2 - t^2)``, so two sorted arrays and a bisection per try
+    count them."""
     r = params.robot_radius
     z, dx, dy, rho2 = columns
     d_far = dists[-1]
@@ -402,8 +404,11 @@ def _count_body_discs(points: np.ndarray, pos: np.ndarray, cos_a: np.ndarray, si
         bx, by = sectors.around(float(np.arctan2(sn, c)))
         t = by * c - bx * sn
         lane = np.abs(t) <= r
-        s, t = bx[lane] * c + by[lane] * sn, t[lane]
-        body[i] = np.count_nonzero((s[:, None] - dists[None, :]) ** 2 + (t * t)[:, None] <= r * r, axis=0)
+        s = bx[lane] * c + by[lane] * sn
+        half = np.sqrt(np.maximum(r * r - t[lane] * t[lane], 0.0))
+        lo, hi = np.sort(s - half), np.sort(s + half)
+        # in the disc: s - half <= d <= s + half (and s + half < d implies s - half < d)
+        body[i] = np.searchsorted(lo, dists, "right") - np.searchsorted(hi, dists, "left")
     return body
 
 
