@@ -37,8 +37,8 @@ def _plan(cloud, obj, strategy, **extra):
                            grid=_grid(), params=params)
 
 
-def _try(plan, distance):
-    direction = plan.directions[0]  # angle 0: towards +x
+def _try(plan, distance, direction=0):
+    direction = plan.directions[direction]  # 0: towards +x; with angle_step pi / 4, 1: 45 degrees
     return min(direction.tries, key=lambda t: abs(t.distance - distance))
 
 
@@ -132,3 +132,40 @@ def test_strategy_parameters_are_checked():
         PlannerParams(strategy="reach", reach_step=0.0001)
     with pytest.raises(InvalidParameterError, match="reach_keep"):
         PlannerParams(strategy="reach", reach_keep=0)
+    for bad in (-0.1, 0.001, 4.0, float("nan"), "fine"):
+        with pytest.raises(InvalidParameterError, match="reach_refine_step"):
+            PlannerParams(reach_refine_step=bad)
+    assert PlannerParams(reach_refine_step=0).reach_refine_step == 0.0  # never refine
+
+
+def test_with_no_candidate_the_directions_are_refined():
+    # obstacles all round beside the table but a pocket for the base at 12.7 degrees, 0.6 m out:
+    # between two of the coarse directions (about 25 degrees apart), so only the refined pass
+    # (10 degrees apart) stands the round base in it
+    obj = np.array([0.0, 0.0, TABLE_Z + BOX[1] / 2])
+    bearing = math.radians(12.7)
+    pocket = 0.6 * np.array([math.cos(bearing), math.sin(bearing)])
+    around = _lattice((0.32, 1.3), (-1.3, 1.3), (0.2, 0.5), 0.03)
+    r = np.hypot(around[:, 0], around[:, 1])
+    around = around[(r > 0.3) & (r < 1.3) & (np.hypot(*(around[:, :2] - pocket).T) > 0.27)]
+    cloud = np.vstack([_table(0.3), around])
+    plan = lambda params: plan_placements(object_position=obj, object_size=BOX, cloud=cloud,  # noqa: E731
+                                          grid=_grid(), params=params)
+    coarse = plan(PlannerParams(reach_refine_step=0.0))
+    assert len(coarse.directions) == 14 and coarse.candidates == []
+    refined = plan(PlannerParams())
+    assert len(refined.directions) == 36 and refined.candidates
+    for pose in refined.candidates:
+        assert np.hypot(pose.x - pocket[0], pose.y - pocket[1]) < 0.06
+
+
+def test_the_round_base_stands_where_the_papers_square_body_box_meets_a_tables_edge():
+    # a stand point 0.6 m out at 45 degrees to the table's edge, its centre 0.27 m from it: the
+    # round base (0.22 m) is clear of the table top; the paper's square body box, turned 45
+    # degrees, puts a corner over it
+    obj = (-0.15, 0.0, TABLE_Z + BOX[1] / 2)
+    cloud = _lattice((-0.8, 0.0), (-0.6, 0.8), (TABLE_Z, TABLE_Z), 0.01)
+    square = _try(_plan(cloud, obj, "paper", d_min=0.6, d_max=0.8), 0.6, direction=1)
+    disc = _try(_plan(cloud, obj, "reach"), 0.6, direction=1)
+    assert square.distance == pytest.approx(0.6) and square.body_points > 10 and "body" in square.reasons
+    assert disc.body_points == 0 and "body" not in disc.reasons
