@@ -162,10 +162,11 @@ def test_with_no_candidate_the_directions_are_refined():
 def test_the_round_base_stands_where_the_papers_square_body_box_meets_a_tables_edge():
     # a stand point 0.6 m out at 45 degrees to the table's edge, its centre 0.27 m from it: the
     # round base (0.22 m) is clear of the table top; the paper's square body box, turned 45
-    # degrees, puts a corner over it
+    # degrees, puts a corner over it. (The stowed hand, reaching 0.27 m out towards the table at
+    # this heading, does meet the top's edge: the swept volume rules the try out as ``arm``.)
     obj = (-0.15, 0.0, TABLE_Z + BOX[1] / 2)
     cloud = _lattice((-0.8, 0.0), (-0.6, 0.8), (TABLE_Z, TABLE_Z), 0.01)
     square = _try(_plan(cloud, obj, "paper", d_min=0.6, d_max=0.8), 0.6, direction=1)
     disc = _try(_plan(cloud, obj, "reach"), 0.6, direction=1)
     assert square.distance == pytest.approx(0.6) and square.body_points > 10 and "body" in square.reasons
-    assert disc.body_points == 0 and "body" not in disc.reasons
+    assert disc.body_points == 0 and disc.reasons == ("arm",) and disc.arm_points == 0
