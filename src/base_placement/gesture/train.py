@@ -27,7 +27,7 @@ from base_placement.gesture.keypoint_csv import Recordings, load_labelled_csv
 from base_placement.gesture.mlp import DEFAULT_THRESHOLD, NONE, GestureClassifier
 from base_placement.gesture.poses import LABELS
 
-HIDDEN = (64, 32)
+HIDDEN = (128, 64)
 SYNTHETIC_PER_LABEL = 10000  # generated training hands per label
 REAL_COPIES = 3              # augmented copies of every real row
 EPOCHS = 30
