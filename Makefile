@@ -96,7 +96,11 @@ plan-example: setup
 		--object 0.2 -0.2 0.79 --object-size 0.05 0.1 --robot-pose 1.5 -2.0 2.0 --figure $(OUT)/example/plan.png
 
 clean:
-	rm -rf $(OUT) .pytest_cache dist build
+	rm -rf $(OUT) .pytest_cache dist build site
+
+## The documentation site (MkDocs Material, mkdocstrings; strict: a broken link fails) in site/.
+docs: setup
+	NO_MKDOCS_2_WARNING=1 $(BIN)/python -m mkdocs build --strict
 
 ## The sdist and the wheel (offline: this venv's setuptools, no build isolation), in dist/.
 dist: setup

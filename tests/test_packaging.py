@@ -33,7 +33,8 @@ SHIPPED = ("py.typed", "robots/hsr_reach.npz", "gesture/models/gesture_mlp.npz",
            "ros/base_placement_msgs/srv/PlanStandPoints.srv", "ros/base_placement_msgs/action/PickObject.action",
            "ros/ros2/packages/base_placement_msgs/package.xml", "ros/ros2/packages/tf2_msgs/msg/TFMessage.msg",
            "ros/ros2/packages/nav2_msgs/action/NavigateToPose.action")
-SOURCES = ("pyproject.toml", "README.md", "LICENSE", "MANIFEST.in", "Makefile", "src", "examples", "docs", "tests")
+SOURCES = ("pyproject.toml", "README.md", "LICENSE", "MANIFEST.in", "Makefile", "mkdocs.yml", "src", "examples", "docs",
+           "tests")
 
 
 def _setuptools_new_enough() -> bool:
