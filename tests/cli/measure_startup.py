@@ -32,8 +32,10 @@ COMMANDS = {
         "--object", "0.2", "-0.2", "0.79", "--object-size", "0.05", "0.1",
         "--robot-pose", "1.5", "-2.0", "2.0"],
 }
+COMMANDS["base-placement plan --strategy paper"] = [*COMMANDS["base-placement plan (bundled example)"],
+                                                     "--strategy", "paper"]
 TARGETS_S = {"base-placement --help": 0.3, "base-placement plan --help": 0.3,
-             "base-placement plan (bundled example)": 0.8}
+             "base-placement plan (bundled example)": 0.8, "base-placement plan --strategy paper": 0.8}
 
 
 def run_once(argv: list[str]) -> tuple[float, float]:
