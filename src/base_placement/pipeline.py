@@ -29,7 +29,7 @@ from typing import Any, Literal, Protocol
 
 import numpy as np
 
-from base_placement.core.camera import CameraIntrinsics, PinholeCamera, depth_to_points
+from base_placement.core.camera import PinholeCamera, depth_to_points
 from base_placement.core.errors import InvalidParameterError, PerceptionError
 from base_placement.core.executor import Attempt, PickOutcome, pick_with_fallback
 from base_placement.core.grid import OccupancyGrid
@@ -40,6 +40,7 @@ from base_placement.core.ranking import motion_cost
 from base_placement.core.regions import influence_radius
 from base_placement.perception import DetectedObject, DetectionParams, Detections, detect_objects
 from base_placement.core.cloud import remove_sparse_points
+from base_placement.observation import Frame, Target
 from base_placement.reobserve import MOVE_ON, LookRecord, StandPointLook
 
 PERCEPTION_MODES = ("detect", "truth")
@@ -48,16 +49,6 @@ Perception = Literal["detect", "truth"]
 NOT_DETECTED = "object_not_detected"
 #: Neighbourhood (m) of the sparse-point filter applied to the capture before planning.
 SPARSE_RADIUS = 0.03
-
-
-class Frame(Protocol):
-    """An RGB-D frame: ``rgb`` (H, W, 3), ``depth`` (H, W) metres (0/NaN/inf invalid), the
-    intrinsics and ``T_map_camera`` (optical frame -> map)."""
-
-    rgb: np.ndarray
-    depth: np.ndarray
-    intrinsics: CameraIntrinsics
-    T_map_camera: np.ndarray
 
 
 class RGBDCamera(Protocol):
@@ -80,44 +71,6 @@ class PickRobot(Protocol):
 
     def pickup(self, object_position: np.ndarray, object_size: Sequence[float] | None = None,
                object_yaw: float | None = None) -> Any: ...
-
-
-@dataclass(frozen=True, eq=False)
-class Target:
-    """The object to pick: centre ``position`` (3,), ``size`` (width across the camera's line of
-    sight, depth along it, height), the points that belong to it (or None), where it came from
-    (``detect`` | ``truth``), the detection, and its ``footprint`` (length, width, yaw: the sides
-    of its oriented rectangle, the length side at ``yaw`` rad in map) when it is known to be one."""
-
-    position: np.ndarray
-    size: tuple[float, float, float]
-    points: np.ndarray | None = None
-    source: str = "truth"
-    detection: DetectedObject | None = None
-    footprint: tuple[float, float, float] | None = None
-
-    @classmethod
-    def from_detection(cls, obj: DetectedObject) -> Target:
-        """A detected object as a target, sized by its measured footprint (width across and
-        depth along the line of sight); a rectangular footprint also gives its sides and yaw."""
-        fp = obj.footprint
-        rect = None if fp is None or fp.kind != "rectangle" else (fp.length, fp.width, fp.yaw)
-        return cls(np.asarray(obj.position, float), tuple(float(v) for v in obj.extent), obj.points,
-                   "detect", obj, rect)
-
-    def pickup_options(self) -> dict:
-        """The size the pickup is told: the footprint's (length, width, height) and its yaw when
-        the footprint is a rectangle (a top grasp then closes across its narrow side), else
-        (width, depth, height)."""
-        if self.footprint is None:
-            return {"object_size": tuple(self.size)}
-        length, width, yaw = self.footprint
-        return {"object_size": (length, width, float(self.size[2])), "object_yaw": yaw}
-
-    @property
-    def planner_size(self) -> tuple[float, float]:
-        """(width, height), as Algorithm 1 takes it."""
-        return (float(self.size[0]), float(self.size[2]))
 
 
 Selector = Callable[[Detections, Frame], DetectedObject | None]

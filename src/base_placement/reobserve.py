@@ -30,7 +30,7 @@ import math
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import AbstractContextManager, contextmanager
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -38,10 +38,8 @@ from base_placement.core.camera import PinholeCamera
 from base_placement.core.errors import PerceptionError
 from base_placement.core.executor import Sighting
 from base_placement.core.pose import Pose2D, wrap_angle
+from base_placement.observation import Frame, Target
 from base_placement.perception import DetectedObject, DetectionParams, detect_objects, localize_in_bbox
-
-if TYPE_CHECKING:
-    from base_placement.pipeline import Frame, Target
 
 #: Failure reason of an attempt whose look did not find the target again.
 OBJECT_LOST = "object_lost"
