@@ -11,7 +11,7 @@ from rich.table import Table
 from base_placement.cli.options import DEPTH_NOISE_OPTION, JSON_OPTION
 from base_placement.cli.output import EXIT_FAILED, err, out, print_json, styled
 
-eval_app = typer.Typer(help="Evaluate a stage against the simulator's ground truth.", no_args_is_help=True)
+eval_app = typer.Typer(help="Evaluate a stage against ground truth: the simulator's, or recorded frames with a truth.json.", no_args_is_help=True)
 
 
 @eval_app.command("perception")
@@ -27,7 +27,8 @@ def perception_command(
 ) -> None:
     """Detect objects in head-camera frames over all 12 cells, every target kind and clutter
     count; compare with the simulator's ground truth; print the error table. Exits 1 when the
-    limits of issue 7 are not met. With --frames: the same on recorded frames with a truth.json,
+    limits are not met (every target found, its errors within 2 cm horizontally and 1.5 cm in
+    height and width; no phantom, no split). With --frames: the same on recorded frames with a truth.json,
     exit 1 unless every trusted object is found within its limits and no detection is a phantom."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
