@@ -29,13 +29,14 @@ _GROW_STEPS = 3  # pixels a depth-edge pixel may lie from its object's core
 @dataclass(frozen=True, eq=False)
 class _Frame:
     """A frame's valid pixels: map-frame ``points`` (N, 3), their flat pixel indices, the depth
-    image (invalid = 0) and the number of invalid pixels dropped."""
+    image (invalid = 0), the number of invalid pixels dropped and the (H, W) mask of valid ones."""
 
     camera: PinholeCamera
     depth: np.ndarray
     points: np.ndarray
     pixels: np.ndarray
     dropped: int
+    valid: np.ndarray
 
 
 def _prepare(rgb: np.ndarray | None, depth: np.ndarray, camera: PinholeCamera) -> _Frame:
@@ -57,7 +58,7 @@ def _prepare(rgb: np.ndarray | None, depth: np.ndarray, camera: PinholeCamera) -
         raise PerceptionError(f"depth image has no valid pixels ({depth.size} pixels, all 0, NaN or inf)")
     clean = np.where(valid, depth, 0.0)
     points, dropped = depth_to_points(clean, camera.intrinsics, camera.T_map_camera)
-    return _Frame(camera, clean, points, np.flatnonzero(valid.ravel()), int(depth.size - valid.sum()))
+    return _Frame(camera, clean, points, np.flatnonzero(valid.ravel()), int(depth.size - valid.sum()), valid)
 
 
 def _candidates(frame: _Frame, plane: SupportPlane, params: DetectionParams) -> tuple[np.ndarray, np.ndarray]:
@@ -218,7 +219,7 @@ def _to_object(oid: int, frame: _Frame, sel: np.ndarray, plane: SupportPlane, no
     flat = frame.pixels[sel]
     rows, cols = np.divmod(flat, shape[1])
     points = frame.points[sel]
-    m = measure_object(points, frame.camera, plane, noise, edge_holes(frame.depth > 0, rows, cols))
+    m = measure_object(points, frame.camera, plane, noise, edge_holes(frame.valid, rows, cols))
     mask = np.zeros(shape, dtype=bool)
     mask.flat[flat] = True
     mask.setflags(write=False)

@@ -100,7 +100,12 @@ def merge_touching(labels: np.ndarray, points: np.ndarray, core: np.ndarray, gap
         return labels
     pairs = np.unique(np.minimum(a_arr, b_arr) * n + np.maximum(a_arr, b_arr))
     pairs = np.stack(np.divmod(pairs, n), axis=1)
-    close = [_within(pts[labels_core == pa], pts[labels_core == pb], max(reach[pa], reach[pb]))
+    # each part's core points, a slice of them sorted by part (not a pass over all per pair)
+    order = np.argsort(labels_core, kind="stable")
+    by_part = pts[order]
+    bounds = np.r_[0, np.cumsum(count)]
+    close = [_within(by_part[bounds[pa]:bounds[pa + 1]], by_part[bounds[pb]:bounds[pb + 1]],
+                     max(reach[pa], reach[pb]))
              for pa, pb in pairs]  # a loop over candidate pairs of parts, vectorised over points
     pairs = pairs[np.array(close, dtype=bool)]
     if len(pairs) == 0:

@@ -57,20 +57,6 @@ FLAT_MAX_M = 0.06
 STEEP = 2.0
 
 
-def _along(a: np.ndarray, k: int, axis: int) -> np.ndarray:
-    """``a`` shifted so that entry i holds a[i + k] along ``axis`` (NaN beyond the edge)."""
-    out = np.full_like(a, np.nan)
-    n = a.shape[axis]
-    src = [slice(None)] * 2
-    dst = [slice(None)] * 2
-    if k > 0:
-        src[axis], dst[axis] = slice(k, n), slice(0, n - k)
-    else:
-        src[axis], dst[axis] = slice(0, n + k), slice(-k, n)
-    out[tuple(dst)] = a[tuple(src)]
-    return out
-
-
 def flying_pixels(depth: np.ndarray) -> np.ndarray:
     """(H, W) bool: valid pixels (depth > 0, metres) with both a nearer and a farther valid
     neighbour, within the ``FLY_WINDOW`` window, by more than ``jump = max(FLY_ABS_M, FLY_REL x
@@ -89,18 +75,30 @@ def flying_pixels(depth: np.ndarray) -> np.ndarray:
     flying = valid & (depth - near > jump) & (far - depth > jump)
     if not flying.any():
         return flying
+    # the continuation test, only at the (few) candidates: their neighbours up to two pixels away
+    v, u = np.nonzero(flying)
     z = np.where(valid, depth, np.nan)
-    smooth = [np.zeros_like(flying), np.zeros_like(flying)]
-    steep = []
+    zc = z[v, u]
+    half_jump = 0.5 * jump[v, u]
+    smooth, steep = [], []
     with np.errstate(invalid="ignore"):
         for axis in (0, 1):
-            steep.append(np.fmax(np.abs(z - _along(z, 1, axis)), np.abs(z - _along(z, -1, axis))))
-            for side in (1, -1):
-                guess = 2.0 * _along(z, side, axis) - _along(z, 2 * side, axis)
-                smooth[axis] |= np.abs(z - guess) < 0.5 * jump
+            step = ((1, 0), (0, 1))[axis]
+            at = {k: _at(z, v + k * step[0], u + k * step[1]) for k in (-2, -1, 1, 2)}
+            steep.append(np.fmax(np.abs(zc - at[1]), np.abs(zc - at[-1])))
+            smooth.append((np.abs(zc - (2.0 * at[1] - at[2])) < half_jump)
+                          | (np.abs(zc - (2.0 * at[-1] - at[-2])) < half_jump))
     # judged along the image axis in which the depth changes most (across an edge, not along it)
     along_rows = np.nan_to_num(steep[0]) >= np.nan_to_num(steep[1])
-    return flying & ~np.where(along_rows, smooth[0], smooth[1])
+    flying[v, u] = ~np.where(along_rows, smooth[0], smooth[1])
+    return flying
+
+
+def _at(z: np.ndarray, v: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """``z[v, u]`` (NaN where (v, u) lies off the image)."""
+    h, w = z.shape
+    inside = (v >= 0) & (v < h) & (u >= 0) & (u < w)
+    return np.where(inside, z[np.clip(v, 0, h - 1), np.clip(u, 0, w - 1)], np.nan)
 
 
 def is_sliver(rows: np.ndarray, cols: np.ndarray) -> bool:

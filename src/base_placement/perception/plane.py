@@ -88,11 +88,11 @@ def _distinct(models: list[np.ndarray], sample: np.ndarray, params: DetectionPar
     return kept[:_MAX_CANDIDATES]
 
 
-def _refit(points: np.ndarray, model: np.ndarray, band: float, rounds: int = 3
-           ) -> tuple[np.ndarray, np.ndarray]:
+def _refit(points: np.ndarray, model: np.ndarray, band: float, rounds: int = 3, mask: bool = True
+           ) -> tuple[np.ndarray, np.ndarray | None]:
     """Least-squares re-fit of ``model`` on the points within ``band`` of it (a few rounds, on
     every k-th point, at most ``_MAX_REFIT_POINTS``); returns the model and the mask of all the
-    points within ``band`` of it."""
+    points within ``band`` of it (None unless ``mask``)."""
     sample = points[:: max(1, int(np.ceil(len(points) / _MAX_REFIT_POINTS)))]
     inlier = np.abs(sample @ model[:3] + model[3]) < band
     for _ in range(rounds):
@@ -108,7 +108,7 @@ def _refit(points: np.ndarray, model: np.ndarray, band: float, rounds: int = 3
         if np.array_equal(new, inlier):
             break
         inlier = new
-    return model, np.abs(points @ model[:3] + model[3]) < band
+    return model, (np.abs(points @ model[:3] + model[3]) < band) if mask else None
 
 
 def _ransac(points: np.ndarray, band: float, rng: np.random.Generator, iterations: int = 200
@@ -126,8 +126,10 @@ def _ransac(points: np.ndarray, band: float, rng: np.random.Generator, iteration
     offsets = -np.einsum("kj,kj->k", normals, triples[:, 0])
     counts = np.zeros(len(normals), dtype=np.int64)
     for start in range(0, n, 8192):  # chunks of points, all hypotheses at once
-        chunk = points[start:start + 8192]
-        counts += np.count_nonzero(np.abs(chunk @ normals.T + offsets) < band, axis=0)
+        dist = points[start:start + 8192] @ normals.T
+        dist += offsets
+        np.abs(dist, out=dist)
+        counts += np.count_nonzero(dist < band, axis=0)
     best = int(np.argmax(counts))
     model = np.array([*normals[best], offsets[best]])
     if model[2] < 0:
@@ -192,17 +194,19 @@ def find_support_plane(points: np.ndarray, pixels: np.ndarray, shape: tuple[int,
         if model[2] < math.cos(math.radians(params.max_tilt_deg)):
             continue
         region = _largest_region(inlier, pixels, shape)
-        if best is None or region.sum() > best[1].sum():
-            best = (model, region)
+        size = int(np.count_nonzero(region))
+        if best is None or size > best[2]:
+            best = (model, region, size)
     if best is None:
         raise PerceptionError(
             "no supporting plane: no horizontal surface at least "
             f"{params.min_plane_height:g} m above the floor and {params.min_plane_area:g} m^2 in view")
-    model, region = best
-    model, _ = _refit(points[region], model, params.plane_distance)
-    residual = points[region] @ model[:3] + model[3]
+    model, region, size = best
+    on = points[region]
+    model, _ = _refit(on, model, params.plane_distance, mask=False)
+    residual = on @ model[:3] + model[3]
     sigma = 1.4826 * float(np.median(np.abs(residual - np.median(residual))))
-    xy = points[region, :2]
+    xy = on[:, :2]
     corners, area = _hull(xy)
     if area < params.min_plane_area:
         raise PerceptionError(
@@ -210,5 +214,5 @@ def find_support_plane(points: np.ndarray, pixels: np.ndarray, shape: tuple[int,
             f"(< min_plane_area {params.min_plane_area:g} m^2)")
     centre = xy.mean(axis=0)
     height = float(-(model[3] + centre @ model[:2]) / model[2])
-    plane = SupportPlane(model[:3].copy(), float(model[3]), height, int(region.sum()), sigma, corners)
+    plane = SupportPlane(model[:3].copy(), float(model[3]), height, size, sigma, corners)
     return plane, region
