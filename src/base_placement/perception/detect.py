@@ -141,11 +141,13 @@ def _components(frame: _Frame, idx: np.ndarray, params: DetectionParams) -> tupl
 class _Surface:
     """The frame's surface pixels (standing less than the clearance above the plane, more than
     ``plane_distance`` below it): a (H, W) mask, every pixel's height (NaN where invalid), and
-    the flying pixels (:func:`.phantoms.flying_pixels`, found around the candidates only)."""
+    the flying pixels (:func:`.phantoms.flying_pixels`, found around the candidates only), and
+    the index (H * W,) into the frame's points of every valid pixel (flat index)."""
 
     mask: np.ndarray
     height: np.ndarray
     flying: np.ndarray
+    point_of: np.ndarray
 
 
 def _surface(frame: _Frame, h: np.ndarray, plane: SupportPlane, params: DetectionParams,
@@ -163,7 +165,9 @@ def _surface(frame: _Frame, h: np.ndarray, plane: SupportPlane, params: Detectio
     height.flat[frame.pixels] = h
     with np.errstate(invalid="ignore"):
         mask = (height > -params.plane_distance) & (height <= clearance)
-    return _Surface(mask, height, flying)
+    point_of = np.zeros(height.size, dtype=np.int64)
+    point_of[frame.pixels] = np.arange(len(frame.pixels))
+    return _Surface(mask, height, flying, point_of)
 
 
 def _surface_near(frame: _Frame, surface: _Surface, rows: np.ndarray, cols: np.ndarray,
@@ -177,8 +181,7 @@ def _surface_near(frame: _Frame, surface: _Surface, rows: np.ndarray, cols: np.n
     sub = surface.mask[v0:v1, u0:u1]
     vv, uu = np.nonzero(sub)
     flat = (vv + v0) * w + (uu + u0)
-    where = np.searchsorted(frame.pixels, flat)
-    return frame.points[where, :2], surface.height.flat[flat]
+    return frame.points[surface.point_of[flat], :2], surface.height.flat[flat]
 
 
 def _judge(frame: _Frame, sel: np.ndarray, plane: SupportPlane, params: DetectionParams,

@@ -32,11 +32,14 @@ class SupportPlane:
         """Whether map-frame xy points (N, 2) lie within the footprint grown by ``margin`` m."""
         xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
         inside = np.ones(len(xy), dtype=bool)
+        left = np.arange(len(xy))  # the points not yet found outside an edge
         corners, following = self.hull, np.roll(self.hull, -1, axis=0)
         for a, b in zip(corners, following):  # a loop over the hull's few edges, not over points
             edge = b - a
             outward = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)
-            inside &= (xy - a) @ outward <= margin
+            out = ~((xy[left] - a) @ outward <= margin)
+            inside[left[out]] = False
+            left = left[~out]
         return inside
 
     def as_dict(self) -> dict:
