@@ -9,13 +9,13 @@ weighs on both alike; its goal is at most :data:`GOAL_MAX_REACH_RATIO` times the
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
 from base_placement.benchmark.reference import plan_as_records, reference_plan
+from base_placement.benchmark.timing import median_time, paired_medians
 from base_placement.core.cloud import transform_points
 from base_placement.core.params import PlannerParams
 from base_placement.core.planner import plan_placements
@@ -56,27 +56,6 @@ class BenchResult:
                                           "met": self.goals_met}}
 
 
-def _median_time(fn: Callable[[], object], repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
-
-
-def _paired_medians(first: Callable[[], object], second: Callable[[], object],
-                    repeats: int) -> tuple[float, float]:
-    """Median times of two functions run alternately (so both see the same machine load)."""
-    a, b = [], []
-    for _ in range(repeats):
-        for fn, times in ((first, a), (second, b)):
-            t0 = time.perf_counter()
-            fn()
-            times.append(time.perf_counter() - t0)
-    return float(np.median(a)), float(np.median(b))
-
-
 def run_benchmark(*, repeats: int = 21, reference_repeats: int = 5, seed: int = 0,
                   progress: Callable[[str], None] | None = None, reach: bool = True) -> BenchResult:
     """Build the scene, check the planner against the reference, then time all three (and the
@@ -97,20 +76,20 @@ def run_benchmark(*, repeats: int = 21, reference_repeats: int = 5, seed: int = 
     T[:3, :3] = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
     T[:3, 3] = (0.1, -0.2, 0.3)
     say("timing one pass over the cloud")
-    one_pass = _median_time(lambda: transform_points(cloud, T), repeats)
+    one_pass = median_time(lambda: transform_points(cloud, T), repeats)
     reach_s = reach_tries = None
     if reach:
         say("timing the planner, paper and reach strategies alternately")
         reach_kwargs = {**kwargs, "params": replace(params, strategy="reach")}
         reach_plan = plan_placements(**reach_kwargs)
         reach_tries = sum(len(d.tries) for d in reach_plan.directions)
-        planner, reach_s = _paired_medians(lambda: plan_placements(**kwargs),
+        planner, reach_s = paired_medians(lambda: plan_placements(**kwargs),
                                            lambda: plan_placements(**reach_kwargs), repeats)
     else:
         say("timing the planner")
-        planner = _median_time(lambda: plan_placements(**kwargs), repeats)
+        planner = median_time(lambda: plan_placements(**kwargs), repeats)
     say("timing the reference")
-    reference = _median_time(
+    reference = median_time(
         lambda: reference_plan(scene.object_position, scene.object_size, cloud, grid, params),
         reference_repeats)
     return BenchResult(

@@ -19,12 +19,13 @@ from __future__ import annotations
 import argparse
 import json
 import tempfile
-import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+
+from base_placement.benchmark.timing import median_time, paired_medians
 
 #: The speed-up the array buffer must reach on 100,000 samples.
 GOAL_SPEEDUP = 20.0
@@ -165,18 +166,6 @@ def check_equal(path: Path, storage: str, count: int = 200, seed: int = 0) -> tu
     return bool(equal), len(PAIRS) * len(stamps)
 
 
-def _paired_medians(first: Callable[[], object], second: Callable[[], object],
-                    repeats: int) -> tuple[float, float]:
-    """Median times of two functions run alternately (so both see the same machine load)."""
-    a, b = [], []
-    for _ in range(repeats):
-        for fn, times in ((first, a), (second, b)):
-            t0 = time.perf_counter()
-            fn()
-            times.append(time.perf_counter() - t0)
-    return float(np.median(a)), float(np.median(b))
-
-
 def _read_and_look_up(path: Path, storage: str, read: Callable, stamp_ns: int) -> np.ndarray:
     """Open the bag, fill a buffer with ``read(reader)``, look up the cloud's transform."""
     with _open(path, storage) as reader:
@@ -202,14 +191,14 @@ def run_tf_benchmark(storage: str = "bag", samples: int = 100_000, repeats: int 
         with _open(path, storage) as reader:
             held = len(read_tf(reader, str(path), 0.5)[0])
         say("timing today's reader and the array buffer alternately")
-        ref_s, new_s = _paired_medians(
+        ref_s, new_s = paired_medians(
             lambda: _read_and_look_up(path, storage, reference_read_tf, scene.cloud_stamp_ns),
             lambda: _read_and_look_up(path, storage, lambda r: read_tf(r, str(path), 0.5)[0],
                                       scene.cloud_stamp_ns),
             repeats)
         say("timing rosbags alone and the whole read_bag_scene")
-        read_s = _median(lambda: _read_messages(path, storage), repeats)
-        scene_s = _median(lambda: read_bag_scene(path), repeats)
+        read_s = median_time(lambda: _read_messages(path, storage), repeats)
+        scene_s = median_time(lambda: read_bag_scene(path), repeats)
     return TfBenchResult(storage, held, messages, ref_s, new_s, read_s, scene_s, ref_s / new_s,
                          compared, equal)
 
@@ -219,17 +208,6 @@ def _read_messages(path: Path, storage: str) -> int:
     with _open(path, storage) as reader:
         conns = [c for c in reader.connections if c.topic in ("/tf", "/tf_static")]
         return sum(1 for _ in reader.messages(connections=conns))
-
-
-def _median(fn: Callable[[], object], repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
-
-
 def main(argv: list[str] | None = None) -> int:
     """Print both figures and the ratio (or JSON); exit 1 if the answers differ."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
