@@ -2,7 +2,7 @@
 
 Run by ``tests/ros/test_ros2_node.py`` (``python ros2_world.py EXPORT_DIR NAMESPACE``). Its rclpy
 node publishes the map (from the `sim export` map_server YAML, transient-local), the exported
-cloud in the head camera's optical frame (sensor-data QoS) and tf (``/tf_static``: map -> camera
+cloud in the head camera's optical frame (reliable QoS, as camera drivers publish by default) and tf (``/tf_static``: map -> camera
 and map -> base_link, always the full set, as tf2_ros' static broadcaster does), and runs a
 stand-in Nav2 ``navigate_to_pose`` server (it aborts the first goal when told to, leaving the
 robot elsewhere) and a stand-in ``pickup`` server. It talks to the planner node as any ROS 2
@@ -32,7 +32,7 @@ from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.action import ActionClient, ActionServer, CancelResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from nav_msgs.msg import OccupancyGrid
 from sensor_msgs.msg import PointCloud2
 from tf2_msgs.msg import TFMessage
@@ -86,7 +86,9 @@ class World:
         self.set_static("map", CAMERA, self.T_map_camera)
         self.map_pub = self.node.create_publisher(OccupancyGrid, "/map", LATCHED)
         self.map_pub.publish(grid_to_msg(grid, self.f, frame="map", stamp_ns=self.now()))
-        self.cloud_pub = self.node.create_publisher(PointCloud2, "/points", qos_profile_sensor_data)
+        # reliable, as realsense-ros and most camera drivers publish by default (a best-effort
+        # subscriber rarely gets a whole 3 MB cloud over Fast DDS's default transports)
+        self.cloud_pub = self.node.create_publisher(PointCloud2, "/points", QoSProfile(depth=5))
         self.stream_cloud()
         self.node.create_timer(0.2, self._publish_cloud)  # 5 Hz, as a camera does
         self.nav_goals: list[list[float]] = []
@@ -275,6 +277,11 @@ class World:
                 ParameterType.PARAMETER_BOOL: v.bool_value, ParameterType.PARAMETER_STRING: v.string_value
                 }.get(v.type)
 
+    def cloud_subscriptions(self):
+        """The reliability of every subscription to ``/points`` (the node's), as the graph has it."""
+        return ["reliable" if i.qos_profile.reliability == ReliabilityPolicy.RELIABLE else "best_effort"
+                for i in self.node.get_subscriptions_info_by_topic("/points")]
+
     def stale_cloud(self):
         T = self.f.new("geometry_msgs/TransformStamped", header=self.f.header("map", self.now() - 30 * 10**9),
                        child_frame_id="drifting_camera",
@@ -295,7 +302,7 @@ def main() -> int:
     commands = {
         "wait_ready": world.wait_ready, "plan": world.plan, "markers": world.latest_markers,
         "pick": world.pick, "set_parameter": world.set_parameter, "get_parameter": world.get_parameter,
-        "stale_cloud": world.stale_cloud, "stream_camera_cloud": lambda: world.stream_cloud() or True,
+        "stale_cloud": world.stale_cloud, "cloud_subscriptions": world.cloud_subscriptions, "stream_camera_cloud": lambda: world.stream_cloud() or True,
         "set_base": lambda x, y, yaw: world.set_base(x, y, yaw) or True,
         "configure_nav": world.configure_nav, "set_object": world.set_object,
     }

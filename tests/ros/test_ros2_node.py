@@ -156,6 +156,10 @@ def _graph(exported, tmp: Path, env: dict[str, str]):
             world("wait_ready", timeout=90)
         except AssertionError as exc:
             raise AssertionError(f"{exc}; node log: {node_log.read_text()[-2000:]}") from None
+        # the first plan waits for the map, the cloud and tf to have come (on a loaded machine
+        # discovery and a 3 MB cloud take seconds); every test after it starts from a working graph
+        first = plan_until(world, lambda r: r["success"], timeout=60)
+        assert first["success"], f"{first['message']}; node log: {node_log.read_text()[-2000:]}"
         yield world, exported
     finally:
         if world is not None:
@@ -172,7 +176,7 @@ def library_plan(exported, start: Pose2D = START):
     return plan, [plan.candidates[i] for i in order], [costs[i] for i in order]
 
 
-def plan_until(world, predicate, timeout: float = 10.0, **args):
+def plan_until(world, predicate, timeout: float = 30.0, **args):
     """Plan until ``predicate(reply)`` holds (tf and clouds take a moment to arrive)."""
     deadline = time.monotonic() + timeout
     while True:
@@ -298,7 +302,16 @@ def test_parameter_set_is_checked_and_a_bad_one_refused(ros2):
     assert world("set_parameter", name="k_obs", value=12)["successful"]
     assert world("get_parameter", name="k_obs") == 12
     assert world("set_parameter", name="k_obs", value=10)["successful"]
-    assert world("plan")["success"]
+    assert not world("set_parameter", name="cloud_reliability", value="reliable")["successful"]  # read-only
+    resp = plan_until(world, lambda r: r["success"])
+    assert resp["success"], resp["message"]
+
+
+def test_the_cloud_is_subscribed_with_the_reliability_its_publisher_offers(ros2):
+    """``cloud_reliability`` auto: the world's camera publishes reliable, so the node subscribes
+    reliable (a best-effort subscriber would lose most 3 MB clouds: ros2/qos.py)."""
+    world, _ = ros2
+    assert world("cloud_subscriptions") == ["reliable"]
 
 
 def test_invalid_parameter_exits_2_with_one_line(tmp_path):
@@ -310,6 +323,8 @@ def test_invalid_parameter_exits_2_with_one_line(tmp_path):
 BAD_ARGUMENTS = [
     (["--ros-args", "-p", "d_min:=0.9", "-p", "d_max:=0.8"], "d_min (0.9) must be smaller than d_max (0.8)"),
     (["--ros-args", "-p", "k_obs:=-3"], "parameter k_obs: "),  # outside the descriptor's range
+    (["--ros-args", "-p", "cloud_reliability:=fast"],
+     "cloud_reliability must be one of auto, best_effort, reliable, got 'fast'"),
     (["extra"], "unexpected argument(s) extra: ROS arguments go after --ros-args"),
 ]
 

@@ -177,6 +177,8 @@ def check_value(spec: ParamSpec, value: Any) -> Any:
     if spec.kind is str:
         if not isinstance(value, str):
             raise InvalidInputError(f"{name} must be a string, got {validate.describe(value)}")
+        if spec.choices and value not in spec.choices:
+            raise InvalidInputError(f"{name} must be one of {', '.join(spec.choices)}, got {value!r}")
         return value
     if spec.kind is bool:
         return validate.boolean(value, name)

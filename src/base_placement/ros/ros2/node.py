@@ -5,9 +5,10 @@ params.yaml``, ``-r __ns:=/robot``, remappings).
 
 Subscribes
   ``/map`` (``map_topic``; nav_msgs/OccupancyGrid, transient-local QoS: latched, as map_server
-  publishes it), ``/points`` (``cloud_topic``; sensor_msgs/PointCloud2 with sensor-data QoS, any
-  frame), ``/tf`` and ``/tf_static`` (tf2_msgs/TFMessage) into the NumPy tf buffer of
-  :mod:`base_placement.ros.tf` (interpolation, tolerance and "no transform" errors as there).
+  publishes it), ``/points`` (``cloud_topic``; sensor_msgs/PointCloud2, any frame; sensor-data QoS,
+  reliable when every publisher offers reliable: ``cloud_reliability``, :mod:`.qos`), ``/tf``
+  and ``/tf_static`` (tf2_msgs/TFMessage) into the NumPy tf buffer of :mod:`base_placement.ros.tf`
+  (interpolation, tolerance and "no transform" errors as there).
 Offers
   ``~/plan_stand_points`` (base_placement_msgs/srv/PlanStandPoints): Algorithm 1 on the latest map
   and cloud, the cloud brought into the map frame at its ``header.stamp``;
@@ -48,11 +49,12 @@ from base_placement.ros.node_core.markers import plan_markers
 from base_placement.ros.node_core.parameters import MAX_SECONDS, ParamSpec, setting
 from base_placement.ros.node_core.pick import PickFeedback, pick_object
 from base_placement.ros.node_core.planning import Planner, PlanReply, RequestFailed
+from base_placement.ros.ros2 import qos
 from base_placement.ros.tf import TransformBuffer, TransformLookupError
 
 NODE_NAME = "base_placement"
 #: Settings wired at start-up: read-only parameters.
-READ_ONLY = frozenset({"map_topic", "cloud_topic", "navigation_action", "pickup_action"})
+READ_ONLY = frozenset({"map_topic", "cloud_topic", "cloud_reliability", "navigation_action", "pickup_action"})
 #: How often (s) a transform lookup retries while it waits for tf.
 TF_POLL_S = 0.02
 
@@ -65,6 +67,10 @@ class Ros2Settings(parameters.NodeSettings):
                                   0.5, minimum=0.0, maximum=MAX_SECONDS)
     tf_cache: float = setting("how much (s) of each moving transform's history is kept, back from "
                               "its newest sample (tf2's cache: 10 s)", 10.0, minimum=0.0, maximum=MAX_SECONDS)
+    cloud_reliability: str = setting(
+        "QoS reliability of the cloud subscription: auto takes reliable when every publisher offers "
+        "it (large clouds arrive far more often) and best effort otherwise (it matches any publisher)",
+        "auto", choices=qos.CHOICES)
 
 
 class RclpyFactory:
@@ -127,8 +133,7 @@ class PlannerNode:
         from nav_msgs.msg import OccupancyGrid
         from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
         from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
-        from sensor_msgs.msg import PointCloud2
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from tf2_msgs.msg import TFMessage
         from visualization_msgs.msg import MarkerArray
 
@@ -156,8 +161,10 @@ class PlannerNode:
                                cloud_topic=s.cloud_topic, input_timeout=s.input_timeout,
                                on_plan=self._publish_markers)
         node.create_subscription(OccupancyGrid, s.map_topic, self._on_map, latched, callback_group=inputs)
-        node.create_subscription(PointCloud2, s.cloud_topic, self.planner.set_cloud, qos_profile_sensor_data,
-                                 callback_group=inputs)
+        self._cloud_sub, self._cloud_reliability, self._inputs = None, None, inputs
+        self._subscribe_cloud()
+        if s.cloud_reliability == "auto":  # publishers come and go: look again every second
+            node.create_timer(1.0, self._subscribe_cloud, callback_group=inputs)
         node.create_subscription(TFMessage, "/tf", self._on_tf, QoSProfile(depth=100), callback_group=inputs)
         node.create_subscription(TFMessage, "/tf_static", self._on_tf_static, tf_static, callback_group=inputs)
         self.navigation = ActionClient(node, NavigateToPose, s.navigation_action, callback_group=calls)
@@ -228,6 +235,31 @@ class PlannerNode:
             self.tf.add_message(msg, static=static)
         except BasePlacementError as exc:
             self.node.get_logger().warning(f"ignoring a bad transform: {exc}")
+
+    def _subscribe_cloud(self) -> None:
+        """(Re-)subscribe to the cloud with the reliability :func:`qos.cloud_reliability` picks
+        for the current publishers (sensor-data QoS otherwise: keep last 5, volatile)."""
+        from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+        from sensor_msgs.msg import PointCloud2
+
+        topic = self.node.resolve_topic_name(self.settings.cloud_topic)
+        offered = ["reliable" if info.qos_profile.reliability == ReliabilityPolicy.RELIABLE else "best_effort"
+                   for info in self.node.get_publishers_info_by_topic(topic)]
+        want = qos.cloud_reliability(self.settings.cloud_reliability, offered)
+        if want == self._cloud_reliability:
+            return
+        if self._cloud_sub is not None:
+            self.node.destroy_subscription(self._cloud_sub)
+        profile = QoSProfile(history=qos_profile_sensor_data.history, depth=qos_profile_sensor_data.depth,
+                             durability=qos_profile_sensor_data.durability,
+                             reliability=ReliabilityPolicy.RELIABLE if want == "reliable"
+                             else ReliabilityPolicy.BEST_EFFORT)
+        self._cloud_sub = self.node.create_subscription(PointCloud2, topic, self.planner.set_cloud, profile,
+                                                        callback_group=self._inputs)
+        if self._cloud_reliability is not None or offered:
+            self.node.get_logger().info(f"subscribed to {topic} with {want} QoS (its publishers offer "
+                                        f"{', '.join(offered) or 'nothing yet'})")
+        self._cloud_reliability = want
 
     def _compact_tf(self) -> None:
         self.tf.compact()  # keeps the buffer at tf_cache seconds even when nobody asks
