@@ -140,6 +140,21 @@ def test_no_object_near_the_cell_is_a_failed_pick_not_a_crash():
     assert result.plan is None and "selected" in result.perception_error and robot.pickups == []
 
 
+def test_on_planned_sees_the_plan_before_the_robot_moves_and_a_miss_without_one():
+    robot, seen = FakeRobot(), []
+    result = run_pipeline(FakeCamera(room() + [OBJECT]), robot, _grid(), select=nearest_to(OBJECT.centre, 0.1),
+                          closed_loop=False, on_planned=lambda p: seen.append((p, list(robot.pickups))))
+    (planned, pickups_then), = seen
+    assert pickups_then == [] and robot.pickups  # called before the pickup, which then ran
+    assert planned.plan is result.plan and planned.target is result.target and planned.frame is result.frame
+    assert planned.detections is result.detections and planned.cloud is result.cloud
+    seen.clear()
+    result = run_pipeline(FakeCamera(room() + [OBJECT]), FakeRobot(), _grid(),
+                          select=nearest_to((-0.3, 0.5, TOP), 0.1), on_planned=seen.append)
+    (planned,) = seen
+    assert planned.plan is None and planned.target is None and planned.detections is result.detections
+
+
 def test_frame_without_plane_is_a_failed_pick():
     floor_only = [OBox((0.0, 0.0, -0.05), (10.0, 10.0, 0.1))]
     result = run_pipeline(FakeCamera(floor_only), FakeRobot(), _grid(), select=nearest_to((0, 0, 0)))

@@ -110,6 +110,19 @@ class PipelineResult:
     looks: tuple[LookRecord, ...] = ()
 
 
+@dataclass(frozen=True)
+class Planned:
+    """What the pipeline knows before the robot moves, handed to ``on_planned`` (a live recording
+    shows it then): the frame, the detections (None with ``perception="truth"``), the target and
+    the plan (both None when no target was found) and the cloud the planner used (map frame, m)."""
+
+    frame: Frame
+    detections: Detections | None
+    target: Target | None
+    cloud: np.ndarray
+    plan: PlacementPlan | None
+
+
 class _SizedPickup:
     """The robot as the executor sees it, its pickup told the latest target's size."""
 
@@ -158,6 +171,7 @@ def run_pipeline(
     stage: Callable[[str], AbstractContextManager] = _no_stage,
     on_attempt: Callable[[Attempt], None] | None = None,
     closed_loop: bool = True,
+    on_planned: Callable[[Planned], None] | None = None,
 ) -> PipelineResult:
     """Capture, localise the target, plan stand points around it and pick it up.
 
@@ -168,7 +182,8 @@ def run_pipeline(
     ``closed_loop`` looks at the target again from every stand point before the pickup (see the
     module; False: the paper's open loop). Each step runs inside ``stage(name)`` (``capture``,
     ``perception``, ``plan``, ``execute``, and ``reobserve`` for each look, within ``execute``)
-    for timing.
+    for timing. ``on_planned`` gets a :class:`Planned` once the plan is made (or perception
+    found no target), before the robot moves; ``on_attempt`` gets each attempt as it ends.
     """
     if perception not in PERCEPTION_MODES:
         raise InvalidParameterError(
@@ -188,6 +203,8 @@ def run_pipeline(
         else:
             target = truth
     if target is None:
+        if on_planned is not None:
+            on_planned(Planned(frame, detections, None, raw_cloud, None))
         return PipelineResult(perception, frame, detections, None, raw_cloud, int(dropped), 0, None,
                               PickOutcome(False, (), NOT_DETECTED), error)
     with stage("plan"):
@@ -198,6 +215,8 @@ def run_pipeline(
                                cloud=cloud, grid=grid, params=params, object_points=target.points)
         if tuple(checks) != REASONS:
             plan = plan.with_checks(tuple(checks))
+    if on_planned is not None:
+        on_planned(Planned(frame, detections, target, cloud, plan))
     chosen = list(goals(plan)) if goals is not None else plan.candidates
     look = (StandPointLook(camera, robot, target, Target.from_detection, detection=detection,
                            stage=stage) if closed_loop else None)

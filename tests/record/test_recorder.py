@@ -218,8 +218,9 @@ def test_the_layout_shows_every_topic():
 
 
 def test_the_demo_is_written_as_it_happens():
-    """``--live`` shows the run while it runs: the map first, each drive after its attempt, the
-    perception, the plan and the outcome when the run ends (a recorder that keeps the parts)."""
+    """``--live`` shows the run while it runs: the map first, then the capture, the detections
+    and the plan before the robot moves, each drive after its attempt, the outcome when the run
+    ends (a recorder that keeps the parts)."""
     from base_placement.sim.workflow import DemoConfig, run_demo
 
     class Parts:
@@ -232,11 +233,17 @@ def test_the_demo_is_written_as_it_happens():
     parts = Parts()
     report = run_demo(DemoConfig(cell=(1, 0)), recorder=parts,
                       on_attempt=lambda a: parts.attempts_seen.append(len(parts.tapes)))
-    first, *middle, last = parts.tapes
+    first, planned, *middle, last = parts.tapes
     assert first.grid is not None and first.plan is None and first.drives == ()
-    assert last.plan is not None and last.success == report.success
+    assert planned.plan is report.plan and planned.camera is not None and planned.detections
+    assert planned.success is None and planned.drives == ()  # before the robot moved
+    assert [c.x for c in planned.plan.candidates] == [c.x for c in report.plan.candidates]
+    assert all(t.plan is None and t.success is None for t in middle)
+    assert last.plan is None and last.success == report.success
+    assert last.failure_reason == report.outcome.failure_reason
     drives = [d for t in parts.tapes for d in t.drives]
     assert len(drives) == len(report.outcome.attempts)
     assert [t.first_drive for t in parts.tapes if t.drives] == list(range(len(drives)))
     # the caller's own callback still runs, each time before that attempt's part is written
-    assert parts.attempts_seen == list(range(1, len(report.outcome.attempts) + 1))
+    # (after the map and the plan: two parts before the first attempt's)
+    assert parts.attempts_seen == list(range(2, len(report.outcome.attempts) + 2))

@@ -303,6 +303,8 @@ class Recorder:
             where = np.asarray(tape.target.position, float)
         elif tape.plan is not None:
             where = np.asarray(tape.plan.object_position, float)
+        elif tape.outcome_at is not None:
+            where = np.asarray(tape.outcome_at, float)
         if where is not None:
             self._scene("outcome", t, msg.entity(t, "outcome", texts=[
                 msg.text(where[0], where[1], where[2] + 0.5, words, msg.GREEN if tape.success else msg.RED, 18.0)]))

@@ -116,6 +116,9 @@ class RunTape:
     success: bool | None = None
     failure_reason: str | None = None
     outcome_t: float = 0.0
+    #: Where (map, m) the outcome is shown when this part holds neither the target nor the plan
+    #: (a run written in parts: they came earlier).
+    outcome_at: np.ndarray | None = None
     notes: tuple[tuple[float, str], ...] = field(default=())
     #: The number of the first of ``drives`` in the run (a run written in parts: earlier drives
     #: were in an earlier part), so that routes keep their ids.

@@ -2,11 +2,12 @@
 
 The demo hands this what its run produced and gets plain data back for the recorder, in the
 order it happens, so a live viewer follows the run: :func:`start_tape` (the map and the start
-pose, before the pipeline), :func:`trace_tape` (each navigation's route and the base's poses
-while driving, the physics pose, and each grasp, as the robot's trace grows: after every
-attempt) and :func:`result_tape` (the capture at its simulated time, the cloud, the detections,
-the operator's hands, the plan, the ranking and the outcome, when the run ends). Map frame,
-metres. :class:`DemoRecording` keeps track of what was written.
+pose, before the pipeline), :func:`planned_tape` (the capture at its simulated time, the cloud,
+the detections, the operator's hands, the plan and the ranking, once the plan is made and
+before the robot moves), :func:`trace_tape` (each navigation's route and the base's poses while
+driving, the physics pose, and each grasp, as the robot's trace grows: after every attempt) and
+:func:`outcome_tape` (when the run ends). Map frame, metres. :class:`DemoRecording` keeps track
+of what was written.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ class DemoRecording:
     def __init__(self, recorder, grid: OccupancyGrid, start: Pose2D, t0: float) -> None:
         self.recorder, self.grid, self.start = recorder, grid, start
         self._written = 0
+        self._target: np.ndarray | None = None  # where the outcome is shown (the target, once known)
         recorder.write(start_tape(grid, start, t0))
 
     def trace(self, trace) -> None:
@@ -36,9 +38,17 @@ class DemoRecording:
     def _drives(self, trace) -> int:
         return sum(e.kind == "navigate" for e in trace[:self._written])
 
-    def finish(self, run, outcome: PickOutcome, trace, end_time: float, gesture=None) -> None:
+    def planned(self, planned, gesture=None) -> None:
+        """Write what the pipeline saw and decided (a :class:`~base_placement.pipeline.Planned`),
+        ``gesture`` the operator's :class:`~base_placement.sim.operator.SceneGesture` (or None)."""
+        tape = planned_tape(self.grid, self.start, planned, gesture)
+        self._target = None if tape.target is None else tape.target.position
+        self.recorder.write(tape)
+
+    def finish(self, outcome: PickOutcome, trace, end_time: float) -> None:
+        """Write the trace events not yet written and the outcome at ``end_time`` (s)."""
         self.trace(trace)
-        self.recorder.write(result_tape(self.grid, self.start, run, outcome, end_time, gesture))
+        self.recorder.write(outcome_tape(outcome, end_time, self._target))
 
 
 def start_tape(grid: OccupancyGrid, start: Pose2D, t0: float = 0.0) -> RunTape:
@@ -64,33 +74,38 @@ def trace_tape(events, first_drive: int = 0) -> RunTape:
     return RunTape(drives=tuple(drives), grasps=tuple(grasps), first_drive=first_drive)
 
 
-def result_tape(grid: OccupancyGrid, start: Pose2D, run, outcome: PickOutcome, end_time: float,
-                gesture=None) -> RunTape:
-    """What the pipeline saw and decided, and the outcome: ``run`` a
-    :class:`~base_placement.pipeline.PipelineResult`, ``gesture`` the operator's
-    :class:`~base_placement.sim.operator.SceneGesture` (None without one)."""
-    frame = run.frame
+def planned_tape(grid: OccupancyGrid, start: Pose2D, planned, gesture=None) -> RunTape:
+    """What the pipeline saw and decided before the robot moved: ``planned`` a
+    :class:`~base_placement.pipeline.Planned`, ``gesture`` the operator's
+    :class:`~base_placement.sim.operator.SceneGesture` (None without one); the ranking is the
+    candidates' cost order from ``start``."""
+    frame = planned.frame
     t_cap = float(getattr(frame, "time", 0.0))
     camera = CameraShot(t_cap, frame.rgb, frame.depth, frame.intrinsics, frame.T_map_camera)
-    detections = () if run.detections is None else tuple(
+    detections = () if planned.detections is None else tuple(
         Box3D(o.id, np.asarray(o.position, float), (o.width, o.width, o.height), tuple(int(v) for v in o.bbox))
-        for o in run.detections.objects)
+        for o in planned.detections.objects)
     target = None
-    if run.target is not None:
-        det = run.target.detection
-        target = Box3D(-1 if det is None else det.id, np.asarray(run.target.position, float),
-                       tuple(float(v) for v in run.target.size),
+    if planned.target is not None:
+        det = planned.target.detection
+        target = Box3D(-1 if det is None else det.id, np.asarray(planned.target.position, float),
+                       tuple(float(v) for v in planned.target.size),
                        None if det is None else tuple(int(v) for v in det.bbox), "target")
-    ranking = ()
-    if run.plan is not None and run.plan.candidates:
-        costs = candidate_costs(run.plan.candidates, np.asarray(run.plan.object_position), start,
-                                *([c] if (c := motion_cost(run.plan, grid)) else []))
-        ranking = tuple(Ranked(p, float(c)) for c, p in sorted(zip(costs, run.plan.candidates),
+    plan, ranking = planned.plan, ()
+    if plan is not None and plan.candidates:
+        costs = candidate_costs(plan.candidates, np.asarray(plan.object_position), start,
+                                *([c] if (c := motion_cost(plan, grid)) else []))
+        ranking = tuple(Ranked(p, float(c)) for c, p in sorted(zip(costs, plan.candidates),
                                                                   key=lambda pc: pc[0]))
-    return RunTape(camera=camera, cloud=run.cloud, detections=detections, target=target,
-                   hands=_hands(t_cap, gesture), plan=run.plan, plan_t=t_cap, ranking=ranking,
-                   success=bool(outcome.success), failure_reason=outcome.failure_reason,
-                   outcome_t=float(end_time))
+    return RunTape(camera=camera, cloud=planned.cloud, detections=detections, target=target,
+                   hands=_hands(t_cap, gesture), plan=plan, plan_t=t_cap, ranking=ranking)
+
+
+def outcome_tape(outcome: PickOutcome, end_time: float, where: np.ndarray | None = None) -> RunTape:
+    """The run's outcome at ``end_time`` (s, the simulator's clock), shown above ``where`` (map,
+    m; the target)."""
+    return RunTape(success=bool(outcome.success), failure_reason=outcome.failure_reason,
+                   outcome_t=float(end_time), outcome_at=where)
 
 
 def _hands(t: float, gesture) -> tuple[Hand, ...]:

@@ -290,7 +290,7 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
                          depth_noise=DepthNoise.profile(config.depth_noise),
                          nav_failure_rate=config.nav_failure_rate)
     tape = None
-    if recorder is not None:  # the map and the start now; the drives after each attempt
+    if recorder is not None:  # the map and the start now, the plan when made, each drive after its attempt
         from base_placement.sim.recording import DemoRecording
 
         tape = DemoRecording(recorder, grid, start, world.time)
@@ -303,13 +303,17 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
         from base_placement.sim.operator import OperatorSelector
 
         gesture = OperatorSelector(world, scene, np.random.default_rng([config.seed, GESTURE_STREAM]))
+    on_planned = None
+    if tape is not None:  # the capture, the detections and the plan before the robot moves
+        def on_planned(planned):
+            tape.planned(planned, None if gesture is None else gesture.last)
     run = run_pipeline(
         robot, robot, grid, perception=config.perception, truth=truth,
         select=gesture or nearest_to(truth.position, SELECT_RADIUS), params=config.params,
         goals=None if config.approach == "proposed" else (lambda plan: [goal]),
         checks=config.checks, fallback=config.fallback,
         retry_pickup_reasons=frozenset({"unreachable"}) if config.retry_unreachable else frozenset(),
-        stage=stage, on_attempt=on_attempt, closed_loop=not config.open_loop)
+        stage=stage, on_attempt=on_attempt, closed_loop=not config.open_loop, on_planned=on_planned)
     frame, plan, outcome, cloud = run.frame, run.plan, run.outcome, run.cloud
     selection, perception_error = _selection_doc(config, gesture, run), run.perception_error
     if gesture is not None and gesture.last is not None and gesture.last.failure is not None:
@@ -318,7 +322,7 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
         perception_error = f"gesture selection: {gesture.last.failure}"
     if tape is not None:
         with stage("record"):
-            tape.finish(run, outcome, robot.trace, world.time, None if gesture is None else gesture.last)
+            tape.finish(outcome, robot.trace, world.time)
     figures: list[str] = []
     figure_error = None
     if config.out is not None:
