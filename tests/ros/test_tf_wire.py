@@ -97,3 +97,29 @@ def test_malformed_messages_name_the_problem_and_the_message():
         assert info.value.index == 1
     with pytest.raises(tf_wire.TfDecodeError, match="encapsulation"):
         tf_wire.decode([b"\x00\x07\x00\x00" + bytes(8)], [False], cdr=True)
+
+
+@pytest.mark.parametrize("flavour", ["ros1", "cdr_le"])
+def test_packed_messages_anywhere_in_a_buffer_decode_alike(flavour):
+    """decode_packed reads messages at any offsets of one buffer (out of order, with bytes of
+    other messages between them, several with evenly spaced offsets) as decode reads them."""
+    store = get_typestore(Stores.ROS1_NOETIC if flavour == "ros1" else Stores.ROS2_HUMBLE)
+    f = RosbagsFactory(store)
+    rng = np.random.default_rng(4)
+    msgs = messages(f, rng, 300, names=("a", "bb"))
+    ser = store.serialize_ros1 if flavour == "ros1" else store.serialize_cdr
+    raws = [bytes(ser(m, TF_TYPE)) for m in msgs]
+    static = rng.random(len(raws)) < 0.2
+    placed = rng.permutation(len(raws))  # message placed[k] is the k-th in the buffer
+    gaps = rng.integers(0, 3, len(raws)) * 7  # many zero gaps: runs evenly spaced
+    chunks, offsets, at = [], np.zeros(len(raws), dtype=np.int64), 0
+    for k, i in enumerate(placed):
+        chunks.append(bytes(int(gaps[k])) + raws[i])
+        offsets[i] = at + gaps[k]
+        at += gaps[k] + len(raws[i])
+    data = np.frombuffer(b"".join(chunks), dtype=np.uint8)
+    lengths = np.array([len(r) for r in raws])
+    got, counts = tf_wire.decode_packed(data, offsets, lengths, static, cdr=flavour != "ros1")
+    want, want_counts = tf_wire.decode(raws, static, cdr=flavour != "ros1")
+    assert rows_of(got) == rows_of(want) == expected(msgs, static)
+    assert counts.tolist() == want_counts.tolist()

@@ -9,9 +9,12 @@ transform to the map. Their answers must be equal to the last bit, at the cloud'
 random, exact and edge stamps along several chains.
 
 Run ``python -m base_placement.benchmark.tf_bench [--storage bag|db3|mcap] [--samples N]
-[--one-per-message]``. Reading the messages through rosbags costs the same for both readers
-and is the array buffer's floor, so the ratio is lower when every transform comes in a message
-of its own (``--one-per-message``).
+[--one-per-message] [--compression none|bz2|lz4]``. Today's reader fetches the messages one by
+one through rosbags, which is its floor. The array buffer reads a ROS 1 bag's tf chunks in bulk
+(:mod:`base_placement.ros.bag1_chunks`), so there its floor is rosbags opening the bag (which
+parses the whole index); from a ROS 2 bag it fetches the messages through rosbags too, so the
+ratio is lower when every transform comes in a message of its own (``--one-per-message``, the
+worst case for per-message costs). Both floors are timed and printed.
 """
 
 from __future__ import annotations
@@ -48,8 +51,11 @@ class TfBenchResult:
     storage: str
     samples: int
     messages: int
+    one_per_message: bool
+    compression: str
     reference_s: float
     buffer_s: float
+    rosbags_open_s: float
     rosbags_read_s: float
     read_bag_scene_s: float
     speedup: float
@@ -78,10 +84,10 @@ def _transforms(f, pairs, stamp, rng):
 
 
 def write_tf_bag(path: Path, storage: str, samples: int = 100_000, seed: int = 0,
-                 split: bool = False) -> tuple[Path, int]:
+                 split: bool = False, compression: str = "none") -> tuple[Path, int]:
     """Write the benchmark's recording (about ``samples`` tf samples; with ``split`` every
-    transform in a message of its own, the worst case for per-message costs); returns it and
-    the number of tf messages."""
+    transform in a message of its own, the worst case for per-message costs; a ROS 1 bag's
+    chunks compressed with ``compression``); returns it and the number of tf messages."""
     from rosbags.typesys import Stores, get_typestore
 
     from base_placement.core.grid import OccupancyGrid
@@ -108,7 +114,8 @@ def write_tf_bag(path: Path, storage: str, samples: int = 100_000, seed: int = 0
     records.append(("/points", cloud_stamp + 20_000_000,
                     cloud_to_msg(rng.normal(size=(1000, 3)), f, frame=CLOUD_FRAME,
                                  stamp_ns=cloud_stamp, float64=True)))
-    write_bag(path, records, storage=storage, factory=f)
+    write_bag(path, records, storage=storage, factory=f,
+              **({"compression": compression} if storage == "bag" else {}))
     return path, len(records) - 2
 
 
@@ -174,7 +181,7 @@ def _read_and_look_up(path: Path, storage: str, read: Callable, stamp_ns: int) -
 
 def run_tf_benchmark(storage: str = "bag", samples: int = 100_000, repeats: int = 3, seed: int = 0,
                      progress: Callable[[str], None] | None = None, lookups: int = 200,
-                     split: bool = False) -> TfBenchResult:
+                     split: bool = False, compression: str = "none") -> TfBenchResult:
     """Write the bag in a temporary directory, check equality, then time both readers."""
     from base_placement.benchmark.tf_reference import reference_read_tf
     from base_placement.ros.bag import read_bag_scene
@@ -184,7 +191,7 @@ def run_tf_benchmark(storage: str = "bag", samples: int = 100_000, repeats: int 
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / ("tf.bag" if storage == "bag" else f"tf_{storage}")
         say(f"writing a {storage} recording with about {samples:,} tf samples")
-        path, messages = write_tf_bag(path, storage, samples, seed, split)
+        path, messages = write_tf_bag(path, storage, samples, seed, split, compression)
         say("checking the answers against the reference")
         equal, compared = check_equal(path, storage, count=lookups, seed=seed)
         scene = read_bag_scene(path)
@@ -197,17 +204,28 @@ def run_tf_benchmark(storage: str = "bag", samples: int = 100_000, repeats: int 
                                       scene.cloud_stamp_ns),
             repeats)
         say("timing rosbags alone and the whole read_bag_scene")
+        open_s = median_time(lambda: _open_only(path, storage), repeats)
         read_s = median_time(lambda: _read_messages(path, storage), repeats)
         scene_s = median_time(lambda: read_bag_scene(path), repeats)
-    return TfBenchResult(storage, held, messages, ref_s, new_s, read_s, scene_s, ref_s / new_s,
-                         compared, equal)
+    return TfBenchResult(storage, held, messages, split, compression if storage == "bag" else "none",
+                         ref_s, new_s, open_s, read_s, scene_s, ref_s / new_s, compared, equal)
+
+
+def _open_only(path: Path, storage: str) -> int:
+    """Open the bag and close it (rosbags reads its metadata; of a ROS 1 bag, the whole index):
+    the floor of both readers, and the array buffer's for a ROS 1 bag."""
+    with _open(path, storage) as reader:
+        return len(reader.connections)
 
 
 def _read_messages(path: Path, storage: str) -> int:
-    """Open the bag and fetch the tf messages' raw bytes, nothing more (both readers' floor)."""
+    """Open the bag and fetch the tf messages' raw bytes one by one through rosbags, nothing
+    more (today's reader's floor; the array buffer's for a ROS 2 bag)."""
     with _open(path, storage) as reader:
         conns = [c for c in reader.connections if c.topic in ("/tf", "/tf_static")]
         return sum(1 for _ in reader.messages(connections=conns))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Print both figures and the ratio (or JSON); exit 1 if the answers differ."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -218,6 +236,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--lookups", type=int, default=200, help="stamps compared per frame pair")
     parser.add_argument("--one-per-message", action="store_true",
                         help="every transform in its own message (the robot state publisher's eight too)")
+    parser.add_argument("--compression", choices=("none", "bz2", "lz4"), default="none",
+                        help="compress a ROS 1 bag's chunks (both readers decompress the same chunks)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     if not (100 <= args.samples <= 10_000_000 and 1 <= args.repeats <= 100
@@ -225,16 +245,20 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--samples must be 100..10,000,000, --repeats 1..100, --lookups 10..100,000")
     r = run_tf_benchmark(args.storage, args.samples, args.repeats, args.seed,
                          progress=lambda msg: print(f"... {msg}", flush=True) if not args.json else None,
-                         lookups=args.lookups, split=args.one_per_message)
+                         lookups=args.lookups, split=args.one_per_message,
+                         compression=args.compression)
     if args.json:
         print(json.dumps(r.as_dict(), indent=2))
     else:
-        print(f"{r.storage}: {r.samples:,} tf samples in {r.messages:,} messages; open, read tf, look up "
-              f"the cloud's transform (median of {args.repeats}):")
+        kind = "one transform each" if r.one_per_message else "as published"
+        packing = f", {r.compression} chunks" if r.storage == "bag" else ""
+        print(f"{r.storage}{packing}: {r.samples:,} tf samples in {r.messages:,} messages ({kind}); "
+              f"open, read tf, look up the cloud's transform (median of {args.repeats}):")
         print(f"  today's reader (deserialise, one matrix per sample)  {r.reference_s:8.3f} s")
         print(f"  array buffer (bulk decode, lazy chain lookup)        {r.buffer_s:8.3f} s"
               f"   {r.speedup:.1f}x faster (goal >= {GOAL_SPEEDUP:g}x)")
-        print(f"  of which rosbags alone (open, fetch the tf messages) {r.rosbags_read_s:8.3f} s")
+        print(f"  rosbags opening the bag (parses its index)           {r.rosbags_open_s:8.3f} s")
+        print(f"  rosbags open + fetch the tf messages one by one      {r.rosbags_read_s:8.3f} s")
         print(f"  read_bag_scene, whole (map, cloud, tf)               {r.read_bag_scene_s:8.3f} s")
         print(f"  answers equal to the last bit ({r.lookups_compared} lookups and the cloud): "
               f"{'yes' if r.equal else 'NO'}; goal met: {'yes' if r.goal_met else 'no'}")

@@ -260,9 +260,12 @@ class RosbagsFactory:
 
 
 def write_bag(path: str | Path, records: list[tuple[str, int, Any]], *, storage: str,
-              factory: RosbagsFactory) -> Path:
+              factory: RosbagsFactory, compression: str = "none",
+              chunk_bytes: int | None = None) -> Path:
     """Write ``(topic, recorded_ns, message)`` records to a new bag; ``storage`` is ``"bag"``
     (ROS 1 file at ``path``), ``"db3"`` or ``"mcap"`` (a ROS 2 bag directory at ``path``).
+    A ROS 1 bag's chunks are compressed with ``compression`` (``none``, ``bz2`` or ``lz4``) and
+    closed once they hold ``chunk_bytes`` (rosbags' default, 1 MiB, if ``None``).
 
     Message types are taken from the message objects (``__msgtype__``); the bag embeds their
     definitions, so readers need no type store. Returns ``path``.
@@ -272,6 +275,12 @@ def write_bag(path: str | Path, records: list[tuple[str, int, Any]], *, storage:
         from rosbags.rosbag1 import Writer
 
         writer, serialize = Writer(path), factory.store.serialize_ros1
+        if compression not in ("none", "bz2", "lz4"):
+            raise BagError(f"unknown ROS 1 bag compression {compression!r} (none, bz2 or lz4)")
+        if compression != "none":
+            writer.set_compression(Writer.CompressionFormat[compression.upper()])
+        if chunk_bytes is not None:
+            writer.chunk_threshold = int(chunk_bytes)
         add = lambda topic, typ: writer.add_connection(  # noqa: E731
             topic, typ, typestore=factory.store, latching=1 if topic in ("/map", "/tf_static") else None)
     elif storage in ("db3", "mcap"):

@@ -3,12 +3,15 @@
 A connection on ``/tf`` or ``/tf_static`` is read when its type is ``tf2_msgs/TFMessage`` or
 ROS 1's ``tf/tfMessage`` (the same definition; every ROS 1 tf2 listener receives both), and, in
 a ROS 1 bag, its MD5 is that definition's. Any other connection on those topics is ignored, with
-the reason. The raw messages of the read connections, in recording order, are decoded in bulk
-(:mod:`base_placement.ros.tf_wire`) into one :class:`~base_placement.ros.tf.TransformBuffer`.
+the reason. The raw messages of the read connections, in recording order (from a ROS 1 bag's
+chunks in bulk, :mod:`base_placement.ros.bag1_chunks`; from a ROS 2 bag through rosbags), are
+decoded in bulk (:mod:`base_placement.ros.tf_wire`) into one
+:class:`~base_placement.ros.tf.TransformBuffer`.
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -16,6 +19,7 @@ import numpy as np
 
 from base_placement.core.errors import BasePlacementError
 from base_placement.ros import tf_wire
+from base_placement.ros.bag1_chunks import RawMessages, indexed_reader, read_raw_messages
 from base_placement.ros.tf import TransformBuffer
 
 TF_TOPICS = {"/tf": False, "/tf_static": True}
@@ -57,15 +61,14 @@ def read_tf(reader: Any, where: str, tolerance_s: float) -> tuple[TransformBuffe
     verdicts = {id(c): tf_connection_verdict(c, ros2) for c in on_topics}
     used = [c for c in on_topics if not verdicts[id(c)]]
     index = {id(c): k for k, c in enumerate(used)}
-    records = list(reader.messages(connections=used)) if used else []
-    raws = [raw for _, _, raw in records]
-    sources = np.fromiter((index[id(conn)] for conn, _, _ in records), dtype=np.int64,
-                          count=len(records))
+    messages = _raw_messages(reader, used, where)
+    sources = messages.connection
     static = np.array([TF_TOPICS[c.topic] for c in used], dtype=bool)[sources] if used else sources
     try:
-        samples, per_message = tf_wire.decode(raws, static, cdr=ros2)
+        samples, per_message = tf_wire.decode_packed(messages.data, messages.offsets,
+                                                     messages.lengths, static, cdr=ros2)
     except tf_wire.TfDecodeError as exc:
-        conn, recorded = used[sources[exc.index]], records[exc.index][1]
+        conn, recorded = used[sources[exc.index]], int(messages.time_ns[exc.index])
         raise tf_wire.TfDecodeError(f"{where}, topic {conn.topic} ({conn.msgtype}), message "
                                     f"recorded at {recorded / 1e9:.3f} s: {exc}", exc.index) from None
     buffer = TransformBuffer(tolerance_s)
@@ -73,10 +76,27 @@ def read_tf(reader: Any, where: str, tolerance_s: float) -> tuple[TransformBuffe
         buffer.add_samples(samples)
     except BasePlacementError as exc:
         raise type(exc)(f"{where}, tf: {exc}") from None
-    messages = np.bincount(sources, minlength=len(used))
+    counts = np.bincount(sources, minlength=len(used))
     transforms = np.bincount(sources, weights=per_message, minlength=len(used))
     report = [TfConnection(c.topic, c.msgtype, False, reason=verdicts[id(c)]) if verdicts[id(c)]
-              else TfConnection(c.topic, c.msgtype, True, int(messages[index[id(c)]]),
+              else TfConnection(c.topic, c.msgtype, True, int(counts[index[id(c)]]),
                                 int(transforms[index[id(c)]]))
               for c in on_topics]
     return buffer, report
+
+
+def _raw_messages(reader: Any, used: list[Any], where: str) -> RawMessages:
+    """The raw messages of ``used`` in rosbags' reading order: from a ROS 1 bag's chunks in bulk
+    (:mod:`base_placement.ros.bag1_chunks`), otherwise (ROS 2, several bags, or a rosbags whose
+    ROS 1 reader keeps no parsed index: a warning says so) through ``reader.messages``."""
+    if not used:
+        return RawMessages.from_records([])
+    bag1, why_not = indexed_reader(used)
+    if bag1 is not None:
+        return read_raw_messages(bag1, used, where)
+    if why_not:
+        warnings.warn(f"{where}: reading tf message by message through rosbags ({why_not})",
+                      stacklevel=3)
+    index = {id(c): k for k, c in enumerate(used)}
+    return RawMessages.from_records([(index[id(conn)], t, raw)
+                                     for conn, t, raw in reader.messages(connections=used)])

@@ -20,6 +20,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 
 from base_placement.ros.convert import MessageError
 from base_placement.ros.tf import TransformSamples
@@ -131,6 +132,25 @@ def decode(raws: Sequence[bytes], static: Sequence[bool], *,
     Raises :class:`TfDecodeError` for the first malformed message met.
     """
     lengths = np.fromiter(map(len, raws), dtype=np.int64, count=len(raws))
+    data = np.frombuffer(b"".join(raws), dtype=np.uint8)
+    return decode_packed(data, np.cumsum(lengths) - lengths, lengths, static, cdr=cdr)
+
+
+def _rows(data: np.ndarray, starts: np.ndarray, length: int) -> np.ndarray:
+    """(M, length) bytes: row ``k`` is ``data[starts[k]:starts[k] + length]`` (rows of a
+    sliding-window view, so NumPy copies whole rows, not byte by byte)."""
+    if length == 0:
+        return np.zeros((len(starts), 0), dtype=np.uint8)
+    return sliding_window_view(data, length)[starts]
+
+
+def decode_packed(data: np.ndarray, offsets: np.ndarray, lengths: np.ndarray,
+                  static: Sequence[bool], *, cdr: bool) -> tuple[TransformSamples, np.ndarray]:
+    """:func:`decode` of messages held in one buffer: message ``i`` is
+    ``data[offsets[i]:offsets[i] + lengths[i]]`` (``data`` a uint8 array, ``offsets`` and
+    ``lengths`` int arrays in message order; the messages may lie anywhere in ``data``)."""
+    data = np.asarray(data, dtype=np.uint8)
+    offsets, lengths = np.asarray(offsets, dtype=np.int64), np.asarray(lengths, dtype=np.int64)
     frames: dict[str, int] = {}
     pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
 
@@ -143,14 +163,13 @@ def decode(raws: Sequence[bytes], static: Sequence[bool], *,
 
     def walk(i: int) -> _Layout:
         try:
-            return _walk(raws[i], cdr)
+            return _walk(data[offsets[i]:offsets[i] + lengths[i]].tobytes(), cdr)
         except MessageError as exc:
             raise TfDecodeError(str(exc), i) from None
 
     for length in np.unique(lengths):
         members = np.flatnonzero(lengths == length)
-        joined = b"".join([raws[i] for i in members.tolist()])
-        rows = np.frombuffer(joined, dtype=np.uint8).reshape(len(members), -1)
+        rows = _rows(data, offsets[members], int(length))
         left = np.arange(len(members))
         for _ in range(MAX_LAYOUTS):
             if left.size == 0:
@@ -166,9 +185,9 @@ def decode(raws: Sequence[bytes], static: Sequence[bool], *,
     if not pieces:
         empty = np.zeros(0, dtype=np.int64)
         return (TransformSamples((), empty, empty, empty, np.zeros((0, 3)), np.zeros((0, 4)),
-                                 np.zeros(0, dtype=bool)), np.zeros(len(raws), dtype=np.int64))
+                                 np.zeros(0, dtype=bool)), np.zeros(len(lengths), dtype=np.int64))
     message, index, pairs, stamps, numbers = (np.concatenate(p) for p in zip(*pieces))
-    counts = np.bincount(message, minlength=len(raws))
+    counts = np.bincount(message, minlength=len(lengths))
     order = np.empty(len(message), dtype=np.int64)  # back into message order, then field order
     order[(np.cumsum(counts) - counts)[message] + index] = np.arange(len(message))
     numbers = numbers[order]
