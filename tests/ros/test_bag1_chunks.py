@@ -145,6 +145,10 @@ def test_records_of_another_layout_or_behind_a_connection_record_are_walked():
                                                  np.array([5 * S + 7, 6 * S, 7 * S, 8 * S]), None)
     assert [chunk[s:s + n] for s, n in zip(starts, lengths)] == [b"first", b"second!", b"third", b"4th"]
     assert layout.size == len(parts[0]) - 4 - 4 - len(b"first")
+    one = np.ones(1, dtype=np.int64)
+    for tiny in (b"", b"\x01", parts[0][:6]):
+        with pytest.raises(bag1_chunks._RecordError, match="no record header|runs past"):
+            bag1_chunks._split(tiny, np.zeros(1, dtype=np.int64), one, one, layout)
 
 
 @pytest.mark.parametrize("damage, problem", [

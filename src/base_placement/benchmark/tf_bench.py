@@ -251,7 +251,8 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(r.as_dict(), indent=2))
     else:
         kind = "one transform each" if r.one_per_message else "as published"
-        packing = f", {r.compression} chunks" if r.storage == "bag" else ""
+        packing = (f", {r.compression} chunks" if r.compression != "none" else ", uncompressed") \
+            if r.storage == "bag" else ""
         print(f"{r.storage}{packing}: {r.samples:,} tf samples in {r.messages:,} messages ({kind}); "
               f"open, read tf, look up the cloud's transform (median of {args.repeats}):")
         print(f"  today's reader (deserialise, one matrix per sample)  {r.reference_s:8.3f} s")

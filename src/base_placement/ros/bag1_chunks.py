@@ -232,6 +232,8 @@ def _layout(chunk: bytes, pos: int, fields: dict[str, tuple[int, int]], end: int
 
 def _u32_at(data: np.ndarray, at: np.ndarray) -> np.ndarray:
     """Little-endian ``uint32`` values at byte positions ``at`` of ``data``, as int64."""
+    if len(at) == 0:
+        return np.zeros(0, dtype=np.int64)
     return np.ascontiguousarray(sliding_window_view(data, 4)[at]).view("<u4")[:, 0].astype(np.int64)
 
 
@@ -241,49 +243,55 @@ def _split(chunk: bytes, offsets: np.ndarray, conn_ids: np.ndarray, times: np.nd
     and how long it is; each record's ``conn`` and ``time`` must equal ``conn_ids`` and
     ``times``. ``layout`` is the header layout read in bulk (the first record's if ``None``).
     Raises :class:`_RecordError` (message, row) for the first record that does not fit."""
-    data = np.frombuffer(chunk, dtype=np.uint8)
-    n = len(data)
     if layout is None:
         try:
             layout = _layout(chunk, *_walk(chunk, int(offsets[0])))
         except _RecordError as exc:
             raise _RecordError(str(exc), 0) from None
-    starts, lengths = np.zeros(len(offsets), dtype=np.int64), np.zeros(len(offsets), dtype=np.int64)
-    heads = offsets + 4
-    fast = (offsets >= 0) & (heads + layout.size + 4 <= n)
-    fast[fast] = _u32_at(data, offsets[fast]) == layout.size
-    if fast.any():
-        rows = np.flatnonzero(fast)
-        header = sliding_window_view(data, layout.size)[heads[rows]][:, layout.fixed]
-        fast[rows[~(header == layout.expect[layout.fixed]).all(axis=1)]] = False
-    rows = np.flatnonzero(fast)
-    conn, sec, nsec = (_u32_at(data, heads[rows] + k) for k in
-                       (layout.conn, layout.time, layout.time + 4))
-    starts[rows] = heads[rows] + layout.size + 4
-    lengths[rows] = _u32_at(data, heads[rows] + layout.size)
-    got_conn, got_time = np.zeros(len(offsets), dtype=np.int64), np.zeros(len(offsets), dtype=np.int64)
-    got_conn[rows], got_time[rows] = conn, sec * 1_000_000_000 + nsec
+    data = np.frombuffer(chunk, dtype=np.uint8)
+    fast, conn, time, starts, lengths = _read_bulk(data, offsets, layout)
     for k in np.flatnonzero(~fast).tolist():  # another layout: walked one by one
         try:
-            pos, fields, end = _walk(chunk, int(offsets[k]))
+            conn[k], time[k], starts[k], lengths[k] = _read_walked(chunk, int(offsets[k]))
         except _RecordError as exc:
             raise _RecordError(str(exc), k) from None
-        got_conn[k] = _U32.unpack_from(chunk, fields["conn"][0])[0]
-        sec_k, nsec_k = struct.unpack_from("<II", chunk, fields["time"][0])
-        got_time[k] = sec_k * 1_000_000_000 + nsec_k
-        if end + 4 > n:
-            raise _RecordError("the message's data length is cut off", k)
-        starts[k], lengths[k] = end + 4, _U32.unpack_from(chunk, end)[0]
-    bad = (got_conn != conn_ids) | (got_time != times) | (starts + lengths > n)
+    bad = (conn != conn_ids) | (time != times) | (starts + lengths > len(data))
     if bad.any():
         k = int(np.argmax(bad))
-        problem = (f"the record is on connection {got_conn[k]}, the index says {conn_ids[k]}"
-                   if got_conn[k] != conn_ids[k] else
-                   f"the record is stamped {got_time[k]} ns, the index says {times[k]} ns"
-                   if got_time[k] != times[k] else
-                   f"the message's {lengths[k]} bytes run past the chunk's end")
-        raise _RecordError(problem, k)
+        raise _RecordError(
+            f"the record is on connection {conn[k]}, the index says {conn_ids[k]}" if conn[k] != conn_ids[k]
+            else f"the record is stamped {time[k]} ns, the index says {times[k]} ns" if time[k] != times[k]
+            else f"the message's {lengths[k]} bytes run past the chunk's end", k)
     return starts, lengths, layout
+
+
+def _read_bulk(data: np.ndarray, offsets: np.ndarray, layout: _Layout) -> tuple[np.ndarray, ...]:
+    """Which records at ``offsets`` have ``layout`` (bool mask), and for those their ``conn``,
+    ``time`` (ns), data start and data length (int64 arrays over all records; zero elsewhere)."""
+    heads = offsets + 4
+    fast = heads + layout.size + 4 <= len(data)
+    fast[fast] = _u32_at(data, offsets[fast]) == layout.size
+    rows = np.flatnonzero(fast)
+    if rows.size:
+        header = sliding_window_view(data, layout.size)[heads[rows]][:, layout.fixed]
+        fast[rows[~(header == layout.expect[layout.fixed]).all(axis=1)]] = False
+    rows, heads = np.flatnonzero(fast), heads[fast]
+    out = [np.zeros(len(offsets), dtype=np.int64) for _ in range(4)]
+    out[0][rows] = _u32_at(data, heads + layout.conn)
+    out[1][rows] = _u32_at(data, heads + layout.time) * 1_000_000_000 + _u32_at(data, heads + layout.time + 4)
+    out[2][rows] = heads + layout.size + 4
+    out[3][rows] = _u32_at(data, heads + layout.size)
+    return (fast, *out)
+
+
+def _read_walked(chunk: bytes, offset: int) -> tuple[int, int, int, int]:
+    """``conn``, ``time`` (ns), data start and data length of the record at ``offset``, walked."""
+    _, fields, end = _walk(chunk, offset)
+    sec, nsec = struct.unpack_from("<II", chunk, fields["time"][0])
+    if end + 4 > len(chunk):
+        raise _RecordError("the message's data length is cut off")
+    return (_U32.unpack_from(chunk, fields["conn"][0])[0], sec * 1_000_000_000 + nsec, end + 4,
+            _U32.unpack_from(chunk, end)[0])
 
 
 def _compact(data: np.ndarray, starts: np.ndarray, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -11,6 +11,8 @@ Messages of a topic repeat one layout: the same frames, so the same offsets. :fu
 walks one message of each layout in Python, then reads every message that has the same bytes
 outside its stamps and numbers through strided NumPy views, so the cost per message is a few
 array operations, not a deserialisation. Messages that fit no layout are walked one by one.
+:func:`decode_packed` does the same for messages that lie at given offsets of one buffer (a
+ROS 1 bag's chunks, :mod:`base_placement.ros.bag1_chunks`), with no bytes object per message.
 """
 
 from __future__ import annotations
