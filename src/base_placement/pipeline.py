@@ -172,6 +172,7 @@ def run_pipeline(
     on_attempt: Callable[[Attempt], None] | None = None,
     closed_loop: bool = True,
     on_planned: Callable[[Planned], None] | None = None,
+    on_look: Callable[[Frame, LookRecord], None] | None = None,
 ) -> PipelineResult:
     """Capture, localise the target, plan stand points around it and pick it up.
 
@@ -183,7 +184,8 @@ def run_pipeline(
     module; False: the paper's open loop). Each step runs inside ``stage(name)`` (``capture``,
     ``perception``, ``plan``, ``execute``, and ``reobserve`` for each look, within ``execute``)
     for timing. ``on_planned`` gets a :class:`Planned` once the plan is made (or perception
-    found no target), before the robot moves; ``on_attempt`` gets each attempt as it ends.
+    found no target), before the robot moves; ``on_look`` each look's last frame and record;
+    ``on_attempt`` each attempt as it ends.
     """
     if perception not in PERCEPTION_MODES:
         raise InvalidParameterError(
@@ -219,7 +221,7 @@ def run_pipeline(
         on_planned(Planned(frame, detections, target, cloud, plan))
     chosen = list(goals(plan)) if goals is not None else plan.candidates
     look = (StandPointLook(camera, robot, target, Target.from_detection, detection=detection,
-                           stage=stage) if closed_loop else None)
+                           stage=stage, on_look=on_look) if closed_loop else None)
     if closed_loop:
         retry_pickup_reasons = frozenset(retry_pickup_reasons) | MOVE_ON
     latest = (lambda: look.target) if look is not None else (lambda: target)

@@ -117,14 +117,17 @@ class StandPointLook:
     clear from where it stands, else why not). ``target`` is the object as measured before the
     drive; :attr:`target` is the latest measurement (what the pickup is told), made from the
     re-found detection by ``as_target`` (the pipeline's ``Target.from_detection``). Every look
-    runs inside ``stage("reobserve")``.
+    runs inside ``stage("reobserve")``; ``on_look`` (optional) gets each look's last frame and
+    its :class:`LookRecord` (a recording shows them).
     """
 
     def __init__(self, camera: Any, robot: Any, target: Target,
                  as_target: Callable[[DetectedObject], Target], *,
                  detection: DetectionParams | None = None, look: LookParams | None = None,
-                 stage: Callable[[str], AbstractContextManager] = _no_stage) -> None:
+                 stage: Callable[[str], AbstractContextManager] = _no_stage,
+                 on_look: Callable[[Frame, LookRecord], None] | None = None) -> None:
         self.camera, self.robot, self.target, self.as_target = camera, robot, target, as_target
+        self.on_look = on_look
         self.detection = detection
         self.look = look or LookParams()
         self.stage = stage
@@ -151,7 +154,7 @@ class StandPointLook:
         exp = tuple(float(v) for v in expected)
         if found is None:
             record = LookRecord(captures, None, exp, None, None, None, None, OBJECT_LOST)
-            self.records.append(record)
+            self._keep(frame, record)
             return Sighting(None, OBJECT_LOST, f"the target was not found again within "
                             f"{aims[-1][1]:.2f} m of where it was expected", record)
         new = self.as_target(found)
@@ -161,11 +164,16 @@ class StandPointLook:
             captures, how, exp, tuple(float(v) for v in new.position), tuple(float(v) for v in new.size),
             float(np.hypot(*(new.position[:2] - expected[:2]))), bearing_change(base, expected, new.position),
             "ok" if why is None else STAND_POINT_BAD)
-        self.records.append(record)
+        self._keep(frame, record)
         if why is not None:
             return Sighting(new.position, STAND_POINT_BAD, f"stand point no good for the re-measured object: {why}",
                             record)
         return Sighting(new.position, None, "re-measured", record)
+
+    def _keep(self, frame: Frame, record: LookRecord) -> None:
+        self.records.append(record)
+        if self.on_look is not None:
+            self.on_look(frame, record)
 
     def _reaimed(self, base: Pose2D, expected: np.ndarray) -> np.ndarray:
         away = expected[:2] - np.array([base.x, base.y])

@@ -134,6 +134,11 @@ def test_demo_record_follows_the_run(demo):
     assert len(rec["/grasp"]) == sum(a["pickup"] is not None for a in attempts)
     outcome = rec["/outcome"][0][2].entities[0].texts[0].text
     assert outcome == ("picked" if doc["success"] else f"failed: {doc['failure_reason']}")
+    looks = rec["/look"]  # one per look, after the drive to its stand point, before the grasp there
+    assert len(looks) == doc["reobservation"]["looks"] >= 1
+    assert routes[0][0] <= looks[0][0] and (not rec["/grasp"] or looks[0][0] <= rec["/grasp"][0][0])
+    assert looks[-1][2].entities[0].texts[0].text.startswith(f"look {len(looks)}: ")
+    assert len(rec["/camera/rgb"]) == 1 + len(looks)  # the first capture, then each look's frame
     hands = rec["/camera/annotations"][0][2]
     assert {t.text for t in hands.texts} >= {"scan", "point"}  # the operator's palm and pointing hand
 
@@ -245,5 +250,15 @@ def test_the_demo_is_written_as_it_happens():
     assert len(drives) == len(report.outcome.attempts)
     assert [t.first_drive for t in parts.tapes if t.drives] == list(range(len(drives)))
     # the caller's own callback still runs, each time before that attempt's part is written
-    # (after the map and the plan: two parts before the first attempt's)
-    assert parts.attempts_seen == list(range(2, len(report.outcome.attempts) + 2))
+    # the caller's callback runs before that attempt's own part is written
+    parts_before = [i for i, t in enumerate(parts.tapes) if t.drives or t.grasps]
+    assert len(parts.attempts_seen) == len(report.outcome.attempts)
+    assert all(seen <= i for seen, i in zip(parts.attempts_seen, parts_before[1:] + [len(parts.tapes)]))
+    # each look is its own part, with its frame, written after the drive to its stand point
+    looks = [(i, t) for i, t in enumerate(parts.tapes) if t.looks]
+    assert len(looks) == len(report.looks) >= 1
+    for (i, t), record in zip(looks, report.looks):
+        assert t.camera is not None and t.looks[0].verdict == record.verdict
+        assert t.looks[0].expected == pytest.approx(record.expected)
+        assert any(d for p in parts.tapes[:i] for d in p.drives)  # the drive came first
+        assert t.camera.t >= max(d.t for p in parts.tapes[:i] for d in p.drives)

@@ -49,7 +49,7 @@ TOPICS = {
     "calibration": "/camera/calibration", "annotations": "/camera/annotations", "cloud": "/cloud",
     "detections": "/detections", "tries": "/plan/tries", "regions": "/plan/regions",
     "ranking": "/plan/ranking", "route": "/navigation/route", "base_pose": "/navigation/base_pose",
-    "grasp": "/grasp", "outcome": "/outcome", "log": "/log",
+    "look": "/look", "grasp": "/grasp", "outcome": "/outcome", "log": "/log",
 }
 #: The most base poses a second of driving gives (the controller runs faster).
 POSE_RATE_HZ = 20.0
@@ -71,6 +71,7 @@ class Recorder:
         self._channels: dict[str, object] = {}
         self._writer = self._server = None
         self._grasps = 0
+        self._looks = 0
         if live_port is not None:
             try:
                 self._server = foxglove.start_server(name="base-placement", host=host, port=live_port,
@@ -143,6 +144,9 @@ class Recorder:
             self._write_plan(tape)
         for i, drive in enumerate(tape.drives, tape.first_drive):
             self._write_drive(i, drive)
+        for look in tape.looks:
+            self._write_look(self._looks, look)
+            self._looks += 1
         for grasp in tape.grasps:
             self._write_grasp(self._grasps, grasp)
             self._grasps += 1
@@ -279,6 +283,23 @@ class Recorder:
             self._log("tf", fm.FrameTransforms(transforms=[msg.base_transform(pt, p2)]), pt)
             self._log("base_pose", fm.PoseInFrame(timestamp=msg.stamp(pt), frame_id=msg.MAP,
                                                   pose=msg.pose(p2.x, p2.y, 0.0, p2.yaw)), pt)
+
+    def _write_look(self, i: int, look) -> None:
+        """The expected box (grey) and the re-found one (yellow), the correction in words."""
+        t = look.t
+        ex, ey, ez = np.asarray(look.expected, float)
+        size = look.size or (0.05, 0.05, 0.05)
+        cubes = [msg.cube(ex, ey, ez, size, (0.6, 0.6, 0.6, 0.35))]
+        if look.remeasured is None:
+            words = f"look {i + 1}: {look.verdict}"
+        else:
+            cubes.append(msg.cube(*np.asarray(look.remeasured, float), size, (1.0, 0.85, 0.1, 0.6)))
+            words = (f"look {i + 1}: {look.verdict}, by {look.found_by}, corrected {look.correction_m * 100:.1f} cm "
+                     f"{math.degrees(look.correction_rad):+.1f} deg")
+        ok = look.verdict == "ok"
+        self._scene("look", t, msg.entity(t, f"look-{i}", cubes=cubes, texts=[
+            msg.text(ex, ey, ez + size[2] / 2 + 0.15, words, msg.GREEN if ok else msg.RED)]))
+        self._log("log", msg.log(t, words, level="info" if ok else "warning"), t)
 
     def _write_grasp(self, i: int, g) -> None:
         x, y, z = np.asarray(g.position, float)

@@ -4,7 +4,7 @@ A :class:`RunTape` holds what one run saw and did, each part with its time ``t``
 the run's clock (the simulator's time for the simulated demo and experiment, ROS time for a bag
 or a node, 0 for files): the map, the head camera's frame, the cloud the planner used, the
 detections, the operator's hands, the plan and its ranking, each navigation (route and the base's
-poses while driving), each grasp and the outcome. Every field is optional; the recorder writes
+poses while driving), each look from a stand point, each grasp and the outcome. Every field is optional; the recorder writes
 what is there. Map frame, metres, radians; images in pixels.
 
 Backends build tapes from their own objects (:mod:`base_placement.sim.recording`, the CLI's
@@ -96,6 +96,23 @@ class Grasp:
 
 
 @dataclass(frozen=True, eq=False)
+class Look:
+    """One look at the target from a stand point at ``t``: where it was ``expected`` (3,) and
+    where it was found again (``remeasured`` (3,) and ``size`` (w, d, h), None when lost), how
+    (``found_by``), the correction (horizontal m, bearing rad) and the verdict (``ok``,
+    ``object_lost`` or ``unreachable``)."""
+
+    t: float
+    expected: np.ndarray
+    remeasured: np.ndarray | None
+    size: tuple[float, float, float] | None
+    found_by: str | None
+    correction_m: float | None
+    correction_rad: float | None
+    verdict: str
+
+
+@dataclass(frozen=True, eq=False)
 class RunTape:
     """One run, or a part of one, as plain data (see the module). ``start_pose`` is the base's
     pose at ``t0``; ``plan_t`` when the plan was made; ``outcome_t`` when the run ended."""
@@ -113,6 +130,7 @@ class RunTape:
     ranking: tuple[Ranked, ...] = ()
     drives: tuple[Drive, ...] = ()
     grasps: tuple[Grasp, ...] = ()
+    looks: tuple[Look, ...] = ()
     success: bool | None = None
     failure_reason: str | None = None
     outcome_t: float = 0.0

@@ -5,7 +5,8 @@ order it happens, so a live viewer follows the run: :func:`start_tape` (the map 
 pose, before the pipeline), :func:`planned_tape` (the capture at its simulated time, the cloud,
 the detections, the operator's hands, the plan and the ranking, once the plan is made and
 before the robot moves), :func:`trace_tape` (each navigation's route and the base's poses while
-driving, the physics pose, and each grasp, as the robot's trace grows: after every attempt) and
+driving, the physics pose, and each grasp, as the robot's trace grows: after every attempt),
+:func:`look_tape` (each look from a stand point, its frame and what it found, as it is made) and
 :func:`outcome_tape` (when the run ends). Map frame, metres. :class:`DemoRecording` keeps track
 of what was written.
 """
@@ -18,7 +19,7 @@ from base_placement.core.executor import PickOutcome
 from base_placement.core.grid import OccupancyGrid
 from base_placement.core.pose import Pose2D
 from base_placement.core.ranking import candidate_costs, motion_cost
-from base_placement.record.tape import Box3D, CameraShot, Drive, Grasp, Hand, Ranked, RunTape
+from base_placement.record.tape import Box3D, CameraShot, Drive, Grasp, Hand, Look, Ranked, RunTape
 
 
 class DemoRecording:
@@ -44,6 +45,14 @@ class DemoRecording:
         tape = planned_tape(self.grid, self.start, planned, gesture)
         self._target = None if tape.target is None else tape.target.position
         self.recorder.write(tape)
+
+    def look(self, frame, record, trace=None) -> None:
+        """Write one look from a stand point: its frame (the camera channels show the new view)
+        and ``record`` (a :class:`~base_placement.reobserve.LookRecord`), after the ``trace``
+        events not yet written (the drive to the stand point)."""
+        if trace is not None:
+            self.trace(trace)
+        self.recorder.write(look_tape(frame, record))
 
     def finish(self, outcome: PickOutcome, trace, end_time: float) -> None:
         """Write the trace events not yet written and the outcome at ``end_time`` (s)."""
@@ -99,6 +108,17 @@ def planned_tape(grid: OccupancyGrid, start: Pose2D, planned, gesture=None) -> R
                                                                   key=lambda pc: pc[0]))
     return RunTape(camera=camera, cloud=planned.cloud, detections=detections, target=target,
                    hands=_hands(t_cap, gesture), plan=plan, plan_t=t_cap, ranking=ranking)
+
+
+def look_tape(frame, record) -> RunTape:
+    """A look from a stand point: the frame it took last (at its simulated time) and what it found
+    (``record`` a :class:`~base_placement.reobserve.LookRecord`)."""
+    t = float(getattr(frame, "time", 0.0))
+    look = Look(t, np.asarray(record.expected, float),
+                None if record.remeasured is None else np.asarray(record.remeasured, float),
+                record.size, record.found_by, record.correction_m, record.correction_rad, record.verdict)
+    return RunTape(camera=CameraShot(t, frame.rgb, frame.depth, frame.intrinsics, frame.T_map_camera),
+                   looks=(look,))
 
 
 def outcome_tape(outcome: PickOutcome, end_time: float, where: np.ndarray | None = None) -> RunTape:
