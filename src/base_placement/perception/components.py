@@ -28,6 +28,17 @@ def graph_components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.unique(roots, return_inverse=True)[1].reshape(-1)
 
 
+def dense_labels(labels: np.ndarray) -> np.ndarray:
+    """Non-negative integer ``labels`` (N,) renumbered 0, 1, ... in increasing order of value (what
+    ``np.unique(labels, return_inverse=True)[1]`` gives), in linear time: a count per value, not
+    a sort."""
+    labels = np.asarray(labels, dtype=np.int64).reshape(-1)
+    if len(labels) == 0:
+        return labels
+    present = np.bincount(labels) > 0
+    return (np.cumsum(present) - 1)[labels]
+
+
 def grid_components(nodes: np.ndarray, right: np.ndarray, down: np.ndarray) -> np.ndarray:
     """Labels (H, W) int32 of the 4-connected components of the ``nodes`` (H, W) bool, where a
     node joins its right neighbour when ``right`` (H, W) is set at it and its lower one when

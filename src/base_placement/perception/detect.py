@@ -18,9 +18,10 @@ import numpy as np
 from base_placement.core.camera import PinholeCamera, depth_to_points
 from base_placement.core.errors import InvalidInputError, PerceptionError
 from base_placement.perception import merge, phantoms
-from base_placement.perception.components import grid_components
+from base_placement.perception.components import dense_labels, grid_components
 from base_placement.perception.measure import edge_holes, measure_object, object_height
 from base_placement.perception.params import DetectionParams
+from base_placement.perception.robust import median
 from base_placement.perception.types import DetectedObject, Detections, SupportPlane
 
 _GROW_STEPS = 3  # pixels a depth-edge pixel may lie from its object's core
@@ -106,12 +107,13 @@ def _components(frame: _Frame, idx: np.ndarray, params: DetectionParams) -> tupl
     cand = np.zeros(shape, dtype=bool)
     cand[rows - v0, cols - u0] = True
     core = cand.copy()
+    close = {}
     for dv, du in _SHIFTS:
         zn = _shifted(z, dv, du, 0.0)
-        core &= (zn <= 0) | (np.abs(z - zn) < tau)
+        close[dv, du] = np.abs(z - zn) < tau
+        core &= (zn <= 0) | close[dv, du]
     # split components across depth jumps between core neighbours
-    links = [np.abs(z - _shifted(z, dv, du, 0.0)) < tau for dv, du in ((0, 1), (1, 0))]
-    label = grid_components(core, links[0], links[1]).astype(np.int64) - 1
+    label = grid_components(core, close[0, 1], close[1, 0]).astype(np.int64) - 1
     # grow the other candidates into the adjacent object of the closest depth (a few pixels each)
     hh, ww = shape
     for _ in range(_GROW_STEPS):
@@ -201,7 +203,7 @@ def _judge(frame: _Frame, sel: np.ndarray, plane: SupportPlane, params: Detectio
     h = plane.heights(points)
     if h.max() >= params.max_object_height - 0.01:
         return None, 0.0, "cut"
-    pixel = float(np.median(frame.depth.flat[frame.pixels[sel]])) / frame.camera.intrinsics.fx
+    pixel = median(frame.depth.flat[frame.pixels[sel]]) / frame.camera.intrinsics.fx
     ring_xy, ring_h = _surface_near(frame, surface, rows, cols, pixel)
     sigma = phantoms.local_sigma(ring_h)
     height = object_height(h, sigma)
@@ -209,7 +211,7 @@ def _judge(frame: _Frame, sel: np.ndarray, plane: SupportPlane, params: Detectio
         return None, sigma, "low"
     if height < params.clearance_sigmas * sigma:
         return None, sigma, "noise"
-    if float(np.median(h)) < 0.5 * params.min_object_height:
+    if median(h) < 0.5 * params.min_object_height:
         return None, sigma, "smear"
     if (height < phantoms.FLAT_MAX_M and phantoms.bordered_by(rows, cols, surface.mask) >= phantoms.OPEN_SHARE
             and phantoms.vertical_extent(points[:, :2], h, ring_xy, ring_h) < 0.5 * params.min_object_height):
@@ -242,11 +244,10 @@ def _parts(frame: _Frame, idx: np.ndarray, h: np.ndarray, params: DetectionParam
     idx, labels, core = idx[keep], labels[keep], core[keep]
     if len(idx) == 0:
         return []
-    labels = merge.merge_overlapping(labels, frame.points[idx, :2], h[idx])
-    labels = np.unique(labels, return_inverse=True)[1]
+    labels = dense_labels(merge.merge_overlapping(labels, frame.points[idx, :2], h[idx]))
     labels = merge.merge_touching(labels, frame.points[idx], core, params.merge_gap,
                                   frame.camera.position, frame.camera.intrinsics.fx)
-    labels = np.unique(labels, return_inverse=True)[1]
+    labels = dense_labels(labels)
     counts = np.bincount(labels)
     order = np.argsort(labels, kind="stable")
     return np.split(idx[order], np.cumsum(counts)[:-1])

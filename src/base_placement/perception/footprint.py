@@ -27,6 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from base_placement.perception.robust import median
+
 TRIM = 0.02
 COARSE_DEG = 5.0
 FINE_DEG = 0.5
@@ -100,7 +102,7 @@ def trimmed_range(values: np.ndarray, axis: int = -1) -> np.ndarray:
     values = np.moveaxis(np.asarray(values, dtype=np.float64), axis, -1)
     n = values.shape[-1]
     k = (int(TRIM * (n - 1)), int(round((1.0 - TRIM) * (n - 1))))
-    part = np.partition(values, k, axis=-1)  # the two order statistics, without a full sort
+    part = np.sort(values, axis=-1)  # the two order statistics (NumPy's sort beats its partition here)
     q = (part[..., k[0]], part[..., k[1]])
     mid, half = 0.5 * (q[0] + q[1]), 0.5 * (q[1] - q[0]) / (1.0 - 2.0 * TRIM)
     return np.stack([mid - half, mid + half], axis=-1)
@@ -116,7 +118,8 @@ def _rotations(deg: np.ndarray) -> np.ndarray:
 def _extents(xy: np.ndarray, deg: np.ndarray, pad: float) -> tuple[np.ndarray, np.ndarray]:
     """Trimmed extents (K, 2, 2: angle, axis, lo/hi) of ``xy`` in the frames at angles ``deg``,
     each end grown by ``pad`` / 2, and the enclosed areas (K,)."""
-    proj = np.einsum("kij,nj->kin", _rotations(deg), xy)
+    rot = _rotations(deg)
+    proj = (rot.reshape(-1, 2) @ xy.T).reshape(len(deg), 2, len(xy))  # one matrix product
     ext = trimmed_range(proj, axis=2) + np.array([-0.5 * pad, 0.5 * pad])
     size = ext[..., 1] - ext[..., 0]
     return ext, size[:, 0] * size[:, 1]
@@ -147,11 +150,13 @@ def _outline(xy: np.ndarray, quantile: float = 0.9) -> np.ndarray:
     at least 3 points, the point at the sector's ``quantile`` of distance from the middle (for
     choosing the shape not the farthest: depth noise and strays would make every outline ragged
     and round)."""
-    mid = np.median(xy, axis=0)
+    mid = np.array([median(xy[:, 0]), median(xy[:, 1])])
     d = xy - mid
     r = np.hypot(d[:, 0], d[:, 1])
     sector = (np.floor((np.arctan2(d[:, 1], d[:, 0]) + math.pi) / (2 * math.pi) * SECTORS)).astype(int) % SECTORS
-    order = np.lexsort((r, sector))
+    # by sector, then by distance (np.lexsort((r, sector))): two stable sorts, the second a radix sort
+    by_r = np.argsort(r, kind="stable")
+    order = by_r[np.argsort(sector[by_r].astype(np.int16), kind="stable")]
     s_sorted = sector[order]
     start = np.flatnonzero(np.r_[True, s_sorted[1:] != s_sorted[:-1]])
     count = np.diff(np.r_[start, len(order)])
@@ -185,11 +190,11 @@ def _circle(outline: np.ndarray) -> tuple[np.ndarray, float, float]:
     ``OUTLIER_M`` (after a first fit) dropped."""
     c, r = _fit_circle(outline)
     res = np.abs(np.hypot(*(outline - c).T) - r)
-    keep = res <= max(OUTLIER_M, 2.0 * float(np.median(res)))
+    keep = res <= max(OUTLIER_M, 2.0 * median(res))
     if 5 <= keep.sum() < len(outline):
         c, r = _fit_circle(outline[keep])
         res = np.abs(np.hypot(*(outline - c).T) - r)
-    return c, r, float(np.median(res))
+    return c, r, median(res)
 
 
 def _rect_residual(outline: np.ndarray, centre: np.ndarray, length: float, width: float, yaw: float) -> float:
@@ -200,7 +205,7 @@ def _rect_residual(outline: np.ndarray, centre: np.ndarray, length: float, width
     a, b = np.abs(d @ u) - 0.5 * length, np.abs(d @ v) - 0.5 * width
     outside = np.hypot(np.maximum(a, 0), np.maximum(b, 0))
     inside = np.minimum(np.maximum(a, b), 0.0)
-    return float(np.median(np.abs(outside + inside)))
+    return median(np.abs(outside + inside))
 
 
 def _seen(xy: np.ndarray, fp: Footprint) -> float:

@@ -34,6 +34,7 @@ import numpy as np
 
 from base_placement.core.camera import PinholeCamera
 from base_placement.perception.footprint import TRIM, Footprint, fit_footprint, trimmed_range
+from base_placement.perception.robust import median, sorted_median, sorted_quantile
 from base_placement.perception.types import SupportPlane
 
 TOP_QUANTILE = 0.995
@@ -68,7 +69,7 @@ def edge_holes(valid: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> float:
     object's image rows, the median over rows of their sum: sensors lose the pixels at a depth
     edge, so the silhouette is that much narrower than the object (``valid`` (H, W) marks the
     pixels with depth; ``rows``/``cols`` (N,) are the object's pixels)."""
-    order = np.lexsort((cols, rows))
+    order = np.argsort(rows * valid.shape[1] + cols, kind="stable")  # by row, then column; often sorted already
     r, c = rows[order], cols[order]
     start = np.flatnonzero(np.r_[True, r[1:] != r[:-1]])
     end = np.r_[start[1:], len(r)] - 1
@@ -81,14 +82,16 @@ def edge_holes(valid: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> float:
             cc = edge + step * k
             open_ &= (cc >= 0) & (cc < w) & ~valid[rr, np.clip(cc, 0, w - 1)]
             total += open_
-    return float(np.median(total)) if len(total) else 0.0
+    return median(total) if len(total) else 0.0
 
 
 def object_height(h: np.ndarray, noise: float = 0.0) -> float:
     """The top (m) of an object from its points' heights ``h`` (N,) above the plane, where the
     depth noise spreads heights by ``noise`` (m, 1 sigma) (see the module docstring)."""
-    top = float(np.quantile(h, TOP_QUANTILE))
-    return float(np.median(h[h >= top - max(TOP_BAND_M, TOP_BAND_SIGMAS * noise)]))
+    s = np.sort(h)
+    top = sorted_quantile(s, TOP_QUANTILE)
+    band = s[np.searchsorted(s, top - max(TOP_BAND_M, TOP_BAND_SIGMAS * noise), side="left"):]
+    return sorted_median(band)  # of the points at least that high: a tail of the sorted heights
 
 
 def _on_plane(points: np.ndarray, plane: SupportPlane) -> np.ndarray:
@@ -172,7 +175,7 @@ def measure_object(points: np.ndarray, camera: PinholeCamera, plane: SupportPlan
     height = object_height(h, noise)
     xy = _on_plane(points, plane)
     eye = camera.position[:2]
-    pixel = float(np.median(np.linalg.norm(points - camera.position, axis=1))) / camera.intrinsics.fx
+    pixel = median(np.linalg.norm(points - camera.position, axis=1)) / camera.intrinsics.fx
     raised = h >= min(FOOT_FLOOR_M, FOOT_FLOOR_SHARE * height)
     footprint = fit_footprint(xy[raised], pixel)
     view = footprint.centre - eye

@@ -10,6 +10,7 @@ Map frame, metres.
 from __future__ import annotations
 
 import numpy as np
+from base_placement.perception.columns import col_max, col_min
 from base_placement.perception.components import graph_components
 
 OVERLAP_SHARE = 0.5
@@ -32,7 +33,7 @@ def merge_overlapping(labels: np.ndarray, xy: np.ndarray, h: np.ndarray, cell: f
     np.minimum.at(lo, labels, h)
     np.maximum.at(hi, labels, h)
     ij = np.floor(xy / cell).astype(np.int64)
-    ij -= ij.min(axis=0)
+    ij -= col_min(ij)
     key = ij[:, 0] * (int(ij[:, 1].max()) + 1) + ij[:, 1]
     pairs = np.unique(key * n + labels)  # one entry per (cell, part), sorted by cell
     cell_of, part = np.divmod(pairs, n)
@@ -68,42 +69,19 @@ def merge_touching(labels: np.ndarray, points: np.ndarray, core: np.ndarray, gap
     count = np.bincount(labels_core, minlength=n)
     rng = np.bincount(labels_core, np.linalg.norm(pts - eye, axis=1), minlength=n) / np.maximum(count, 1)
     reach = np.maximum(gap, GAP_PX * rng / focal)
-    # voxels of the largest reach: parts within reach of each other lie in neighbouring voxels
-    cell = float(reach.max())
-    vox = np.floor(pts / cell).astype(np.int64)
-    vox -= vox.min(axis=0)
-    dims = vox.max(axis=0) + 3
-    key = ((vox[:, 0] + 1) * dims[1] + vox[:, 1] + 1) * dims[2] + vox[:, 2] + 1
-    occupied = np.unique(key * n + labels_core)
-    occupied = np.stack(np.divmod(occupied, n), axis=1)
-    a_idx, b_idx = [], []
-    offsets = [(dx * dims[1] + dy) * dims[2] + dz for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1)]
-    keys, owner = occupied[:, 0], occupied[:, 1]
-    for off in offsets:  # 27 neighbour offsets, vectorised over voxels
-        j = np.searchsorted(keys, keys + off)
-        hit = j < len(keys)
-        j = np.where(hit, j, 0)
-        hit &= keys[j] == keys + off
-        # every part in the neighbouring voxel (voxel keys repeat, one row per part)
-        first = np.flatnonzero(hit)
-        for k in range(4):  # up to 4 parts share a voxel (more are merged through the first ones)
-            jj = j[first] + k
-            ok = jj < len(keys)
-            jj = np.where(ok, jj, 0)
-            ok &= keys[jj] == keys[first] + off
-            pa, pb = owner[first[ok]], owner[jj[ok]]
-            diff = pa != pb
-            a_idx.append(pa[diff])
-            b_idx.append(pb[diff])
-    a_arr, b_arr = np.concatenate(a_idx), np.concatenate(b_idx)
-    if len(a_arr) == 0:
-        return labels
-    pairs = np.unique(np.minimum(a_arr, b_arr) * n + np.maximum(a_arr, b_arr))
-    pairs = np.stack(np.divmod(pairs, n), axis=1)
     # each part's core points, a slice of them sorted by part (not a pass over all per pair)
     order = np.argsort(labels_core, kind="stable")
     by_part = pts[order]
     bounds = np.r_[0, np.cumsum(count)]
+    # candidate pairs: parts whose boxes, grown by the pair's reach, overlap (a few hundred
+    # parts at most: all pairs at once); only those are compared point by point
+    has = np.flatnonzero(count > 0)
+    lo = np.minimum.reduceat(by_part, bounds[has], axis=0)
+    hi = np.maximum.reduceat(by_part, bounds[has], axis=0)
+    a, b = np.triu_indices(len(has), k=1)
+    g = np.maximum(reach[has[a]], reach[has[b]])[:, None]
+    near = np.all((lo[a] - g <= hi[b]) & (lo[b] - g <= hi[a]), axis=1)
+    pairs = np.stack([has[a[near]], has[b[near]]], axis=1)
     close = [_within(by_part[bounds[pa]:bounds[pa + 1]], by_part[bounds[pb]:bounds[pb + 1]],
                      max(reach[pa], reach[pb]))
              for pa, pb in pairs]  # a loop over candidate pairs of parts, vectorised over points
@@ -116,12 +94,12 @@ def merge_touching(labels: np.ndarray, points: np.ndarray, core: np.ndarray, gap
 def _within(p: np.ndarray, q: np.ndarray, gap: float) -> bool:
     """Whether some point of ``p`` (N, 3) lies within ``gap`` of some point of ``q`` (M, 3): only
     the points inside the other's box grown by ``gap`` are compared, pairwise in chunks."""
-    lo, hi = q.min(axis=0) - gap, q.max(axis=0) + gap
-    p = p[np.all((p >= lo) & (p <= hi), axis=1)]
+    lo, hi = col_min(q) - gap, col_max(q) + gap
+    p = p[_inside(p, lo, hi)]
     if len(p) == 0:
         return False
-    lo, hi = p.min(axis=0) - gap, p.max(axis=0) + gap
-    q = q[np.all((q >= lo) & (q <= hi), axis=1)]
+    lo, hi = col_min(p) - gap, col_max(p) + gap
+    q = q[_inside(q, lo, hi)]
     if len(q) == 0:
         return False
     g2 = gap * gap
@@ -131,3 +109,11 @@ def _within(p: np.ndarray, q: np.ndarray, gap: float) -> bool:
         if (np.einsum("ijk,ijk->ij", d, d) <= g2).any():
             return True
     return False
+
+
+def _inside(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Whether each point of ``p`` (N, 3) lies in the box ``lo``..``hi`` (3,), bounds included."""
+    inside = (p[:, 0] >= lo[0]) & (p[:, 0] <= hi[0])
+    for j in (1, 2):
+        inside &= (p[:, j] >= lo[j]) & (p[:, j] <= hi[j])
+    return inside

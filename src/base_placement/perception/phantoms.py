@@ -43,6 +43,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from base_placement.perception.columns import col_max, col_min
+from base_placement.perception.robust import mad_sigma
+
 FLY_WINDOW = 5
 FLY_ABS_M = 0.01
 FLY_REL = 0.02
@@ -121,7 +124,7 @@ def local_sigma(surface_h: np.ndarray) -> float:
     fewer than 10."""
     if len(surface_h) < 10:
         return 0.0
-    return 1.4826 * float(np.median(np.abs(surface_h - np.median(surface_h))))
+    return mad_sigma(surface_h)
 
 
 def bordered_by(rows: np.ndarray, cols: np.ndarray, surface: np.ndarray) -> float:
@@ -156,8 +159,8 @@ def _rise_and_distance(centre: np.ndarray, height: np.ndarray, surface_xy: np.nd
     import cv2
 
     res = 0.5 * CELL_M
-    lo = np.minimum(surface_xy.min(axis=0), centre.min(axis=0)) - res
-    hi = np.maximum(surface_xy.max(axis=0), centre.max(axis=0)) + res
+    lo = np.minimum(col_min(surface_xy), col_min(centre)) - res
+    hi = np.maximum(col_max(surface_xy), col_max(centre)) + res
     shape = tuple(int(v) for v in np.ceil((hi - lo) / res)[::-1] + 1)  # (rows = y, cols = x)
     sij = np.floor((surface_xy - lo) / res).astype(np.int64)
     key = sij[:, 1] * shape[1] + sij[:, 0]

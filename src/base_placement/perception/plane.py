@@ -20,10 +20,13 @@ import math
 import numpy as np
 
 from base_placement.core.errors import PerceptionError
+from base_placement.perception.columns import col_mean
 from base_placement.perception.params import DetectionParams
+from base_placement.perception.robust import mad_sigma
 from base_placement.perception.types import SupportPlane
 
 _MAX_RANSAC_POINTS = 8000
+_RANSAC_CHUNK = 1024  # points scored at once against all hypotheses: 1.6 MB of distances stay in cache
 _MAX_HULL_POINTS = 40000
 _HULL_TOLERANCE_M = 0.005
 _MAX_REFIT_POINTS = 40000
@@ -66,7 +69,7 @@ def _ransac_planes(points: np.ndarray, params: DetectionParams) -> list[np.ndarr
             if len(inliers) < min_points:
                 break
             pts = slab[inliers]
-            height = -(model[3] + pts[:, :2].mean(axis=0) @ model[:2]) / max(model[2], 1e-9)
+            height = -(model[3] + col_mean(pts[:, :2]) @ model[:2]) / max(model[2], 1e-9)
             if model[2] >= cos_tilt and height >= params.min_plane_height:
                 found.append(model)
             slab = np.delete(slab, inliers, axis=0)
@@ -93,13 +96,13 @@ def _refit(points: np.ndarray, model: np.ndarray, band: float, rounds: int = 3, 
     """Least-squares re-fit of ``model`` on the points within ``band`` of it (a few rounds, on
     every k-th point, at most ``_MAX_REFIT_POINTS``); returns the model and the mask of all the
     points within ``band`` of it (None unless ``mask``)."""
-    sample = points[:: max(1, int(np.ceil(len(points) / _MAX_REFIT_POINTS)))]
+    sample = np.ascontiguousarray(points[:: max(1, int(np.ceil(len(points) / _MAX_REFIT_POINTS)))])
     inlier = np.abs(sample @ model[:3] + model[3]) < band
     for _ in range(rounds):
         if inlier.sum() < 3:
             break
         sel = sample[inlier]
-        centre = sel.mean(axis=0)
+        centre = col_mean(sel)
         d = sel - centre
         _, vecs = np.linalg.eigh(d.T @ d)  # the normal: the scatter's least eigenvector
         n = vecs[:, 0] if vecs[2, 0] >= 0 else -vecs[:, 0]
@@ -125,8 +128,8 @@ def _ransac(points: np.ndarray, band: float, rng: np.random.Generator, iteration
         return np.array([0.0, 0.0, 1.0, 0.0]), np.zeros(0, dtype=np.int64)
     offsets = -np.einsum("kj,kj->k", normals, triples[:, 0])
     counts = np.zeros(len(normals), dtype=np.int64)
-    for start in range(0, n, 8192):  # chunks of points, all hypotheses at once
-        dist = points[start:start + 8192] @ normals.T
+    for start in range(0, n, _RANSAC_CHUNK):  # chunks of points, all hypotheses at once
+        dist = points[start:start + _RANSAC_CHUNK] @ normals.T
         dist += offsets
         np.abs(dist, out=dist)
         counts += np.count_nonzero(dist < band, axis=0)
@@ -155,17 +158,16 @@ def _largest_region(inlier: np.ndarray, pixels: np.ndarray, shape: tuple[int, in
     return point_labels == int(np.argmax(counts))
 
 
-def _hull(xy: np.ndarray) -> tuple[np.ndarray, float]:
+def _hull(xy: np.ndarray, mid: np.ndarray) -> tuple[np.ndarray, float]:
     """Corners (K, 2), counter-clockwise, and area (m^2) of the convex hull of map xy (N, 2)
     (OpenCV's, of every k-th point, at most ``_MAX_HULL_POINTS``, on coordinates taken about
-    their mean for float32 precision, its corners thinned
+    their mean ``mid`` (2,) for float32 precision, its corners thinned
     to within ``_HULL_TOLERANCE_M`` of it by Douglas-Peucker). Raises
     :class:`PerceptionError` for fewer than 3 points or a degenerate (collinear) set."""
     import cv2
 
     if len(xy) < 3:
         raise PerceptionError("no supporting plane: the horizontal surface found has fewer than 3 pixels")
-    mid = xy.mean(axis=0)
     xy = xy[:: max(1, int(np.ceil(len(xy) / _MAX_HULL_POINTS)))]
     hull = cv2.convexHull((xy - mid).astype(np.float32))
     # a hull of many pixels has hundreds of corners a few mm apart: keep those that matter
@@ -193,6 +195,8 @@ def find_support_plane(points: np.ndarray, pixels: np.ndarray, shape: tuple[int,
         model, inlier = _refit(points, model, params.plane_distance)
         if model[2] < math.cos(math.radians(params.max_tilt_deg)):
             continue
+        if best is not None and np.count_nonzero(inlier) <= best[2]:
+            continue  # its largest region, a part of its inliers, cannot be larger than the best
         region = _largest_region(inlier, pixels, shape)
         size = int(np.count_nonzero(region))
         if best is None or size > best[2]:
@@ -205,14 +209,14 @@ def find_support_plane(points: np.ndarray, pixels: np.ndarray, shape: tuple[int,
     on = points[region]
     model, _ = _refit(on, model, params.plane_distance, mask=False)
     residual = on @ model[:3] + model[3]
-    sigma = 1.4826 * float(np.median(np.abs(residual - np.median(residual))))
+    sigma = mad_sigma(residual)
     xy = on[:, :2]
-    corners, area = _hull(xy)
+    centre = col_mean(xy)
+    corners, area = _hull(xy, centre)
     if area < params.min_plane_area:
         raise PerceptionError(
             f"no supporting plane: the largest horizontal surface in view covers {area:.3f} m^2 "
             f"(< min_plane_area {params.min_plane_area:g} m^2)")
-    centre = xy.mean(axis=0)
     height = float(-(model[3] + centre @ model[:2]) / model[2])
     plane = SupportPlane(model[:3].copy(), float(model[3]), height, size, sigma, corners)
     return plane, region

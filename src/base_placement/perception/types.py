@@ -31,15 +31,14 @@ class SupportPlane:
     def contains_xy(self, xy: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """Whether map-frame xy points (N, 2) lie within the footprint grown by ``margin`` m."""
         xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        x, y = np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1])
         inside = np.ones(len(xy), dtype=bool)
-        left = np.arange(len(xy))  # the points not yet found outside an edge
         corners, following = self.hull, np.roll(self.hull, -1, axis=0)
         for a, b in zip(corners, following):  # a loop over the hull's few edges, not over points
             edge = b - a
             outward = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)
-            out = ~((xy[left] - a) @ outward <= margin)
-            inside[left[out]] = False
-            left = left[~out]
+            # whole columns, no gathers: cheaper than narrowing to the points still inside
+            inside &= (x - a[0]) * outward[0] + (y - a[1]) * outward[1] <= margin
         return inside
 
     def as_dict(self) -> dict:
