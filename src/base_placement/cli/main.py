@@ -1,21 +1,24 @@
 """The ``base-placement`` command line (Typer). User errors exit with code 2, never a traceback.
 
-Register a command on :data:`app` and it inherits the checks of :mod:`base_placement.cli.usage`
-and the error handling of :func:`main`.
+Register a command in :data:`COMMANDS` or :data:`GROUPS` and it joins :data:`app` (built on first
+use), inherits the checks of :mod:`base_placement.cli.usage` and the error handling of
+:func:`main`. To answer quickly, :func:`main` builds only the command it is asked for (importing
+only that command's module); ``base-placement --help`` and :func:`command` build the whole tree.
 """
 
 from __future__ import annotations
 
 import contextlib
 import functools
+import importlib
 import os
 import sys
 import warnings
+from typing import Any
 
 import typer
 from typer._click import exceptions as click_errors  # Typer >= 0.25 vendors its own Click
 
-from base_placement.cli import bench, detect, evaluate, gesture, plan, reach, ros, sim
 from base_placement.cli.output import (
     EXIT_FAILED,
     EXIT_INTERNAL,
@@ -28,23 +31,42 @@ from base_placement.cli.output import (
 from base_placement.cli.usage import fill_optional_values, harden, usage_message
 from base_placement.core.errors import BasePlacementError
 
-app = typer.Typer(
-    name="base-placement",
-    help="Plan where a mobile manipulator should park its base to pick up an object.",
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-)
-app.command("plan")(plan.plan_command)
-app.command("bench")(bench.bench_command)
-app.command("detect")(detect.detect_command)
-app.command("reach")(reach.reach_command)
-app.command("demo")(sim.demo_command)
-app.add_typer(sim.sim_app, name="sim")
-app.add_typer(gesture.gesture_app, name="gesture")
-app.add_typer(ros.ros1_app, name="ros1")
-app.add_typer(ros.ros2_app, name="ros2")
-app.add_typer(evaluate.eval_app, name="eval")
+#: The top-level commands: name -> (module of base_placement.cli, the command function in it).
+COMMANDS = {"plan": ("plan", "plan_command"), "bench": ("bench", "bench_command"),
+            "detect": ("detect", "detect_command"), "reach": ("reach", "reach_command"),
+            "demo": ("sim", "demo_command")}
+#: The command groups: name -> (module, the Typer sub-app in it).
+GROUPS = {"sim": ("sim", "sim_app"), "gesture": ("gesture", "gesture_app"), "ros1": ("ros", "ros1_app"),
+          "ros2": ("ros", "ros2_app"), "eval": ("evaluate", "eval_app")}
+
+
+def _entry(module: str, attribute: str) -> Any:
+    return getattr(importlib.import_module(f"base_placement.cli.{module}"), attribute)
+
+
+def build_app() -> typer.Typer:
+    """The Typer app with every command and group registered (imports every command module)."""
+    app = typer.Typer(
+        name="base-placement",
+        help="Plan where a mobile manipulator should park its base to pick up an object.",
+        no_args_is_help=True,
+        add_completion=False,
+        pretty_exceptions_enable=False,
+    )
+    for name, (module, attribute) in COMMANDS.items():
+        app.command(name)(_entry(module, attribute))
+    for name, (module, attribute) in GROUPS.items():
+        app.add_typer(_entry(module, attribute), name=name)
+    app._base_placement_built = True  # type: ignore[attr-defined]
+    return app
+
+
+def __getattr__(name: str) -> Any:
+    """``base_placement.cli.main.app``: the whole Typer app, built on first use."""
+    if name == "app":
+        globals()["app"] = build_app()
+        return globals()["app"]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _one_line_warning(message, category, filename, lineno, line=None) -> str:
@@ -54,7 +76,35 @@ def _one_line_warning(message, category, filename, lineno, line=None) -> str:
 @functools.lru_cache(maxsize=1)
 def command():  # noqa: ANN201 - a Typer-built Click command
     """The Click command tree of :data:`app`, with every parameter's type hardened (cli.usage)."""
-    return harden(typer.main.get_command(app))
+    return harden(typer.main.get_command(globals().get("app") or __getattr__("app")))
+
+
+def one_command(name: str):  # noqa: ANN201 - a Typer-built Click command
+    """The hardened Click command (or group) of the top-level command ``name`` alone, built from
+    its own module as :func:`command`'s tree has it; None for another name, or when :data:`app` is
+    not the one :func:`build_app` makes (a test's: then only the whole tree knows its commands)."""
+    if "app" in globals() and not getattr(globals()["app"], "_base_placement_built", False):
+        return None
+    return _built_alone(name) if name in COMMANDS or name in GROUPS else None
+
+
+@functools.lru_cache(maxsize=None)
+def _built_alone(name: str):  # noqa: ANN202
+    if name in COMMANDS:
+        single = typer.Typer(add_completion=False, pretty_exceptions_enable=False)
+        single.command(name)(_entry(*COMMANDS[name]))
+        return harden(typer.main.get_command(single))
+    return harden(typer.main.get_group(_entry(*GROUPS[name])))
+
+
+def command_for(args: list[str]) -> tuple[Any, str, list[str]]:
+    """The Click command to run ``args`` with, its program name and its arguments: the top-level
+    command ``args[0]`` alone (``base-placement NAME``) when it names one, else the whole tree."""
+    if args and not args[0].startswith("-"):
+        one = one_command(args[0])
+        if one is not None:
+            return one, f"base-placement {args[0]}", args[1:]
+    return command(), "base-placement", args
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -68,7 +118,8 @@ def main(argv: list[str] | None = None) -> int:
     warnings.formatwarning = _one_line_warning
     try:
         args = fill_optional_values(sys.argv[1:] if argv is None else list(argv))
-        code = command().main(args=args, prog_name="base-placement", standalone_mode=False)
+        cli, prog, args = command_for(args)
+        code = cli.main(args=args, prog_name=prog, standalone_mode=False)
     except click_errors.NoArgsIsHelpError as exc:  # `base-placement sim`: the help, exit 2
         if exc.format_message().strip():  # Typer's Rich help has printed itself already
             sys.stderr.write(exc.format_message().rstrip() + "\n")

@@ -7,7 +7,8 @@ parsed value, whatever command declared it:
   refused by Click with the flag's name;
 * integers must fit in int64 (NumPy's and the simulator's integers), and a parameter named
   ``seed`` (or ``*_seed``) must be in ``0..SEED_MAX``, the range every seeded library here accepts;
-* paths must not hold NUL bytes.
+* paths must not hold NUL bytes;
+* plain path and string values are coerced without pydantic (:mod:`base_placement.cli.coercion`).
 
 :func:`usage_message` turns a Click usage error (bad value, missing or unknown option, wrong
 number of values) into one line naming the flag, with a pointer to the command's ``--help``.
@@ -26,6 +27,7 @@ from typing import Any
 
 from typer._click import exceptions as click_errors  # Typer >= 0.25 vendors its own Click
 
+from base_placement.cli.coercion import plain_coercion
 from base_placement.core.errors import BasePlacementError
 
 SEED_MAX = 2**32 - 1
@@ -59,6 +61,7 @@ def _is_seed(param: Any) -> bool:
 def _harden_param(param: Any) -> None:
     if getattr(param, "_base_placement_hardened", False):
         return
+    plain_coercion(param)  # a Path or str value without importing pydantic (cli/coercion.py)
     original = param.process_value
     seed = _is_seed(param)
     # Typer coerces every value but a bool through pydantic (about 0.2 s to import); an unset
