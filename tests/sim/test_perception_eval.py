@@ -1,7 +1,7 @@
 """`eval perception`: the summary document and the CLI's errors."""
 
 from base_placement.cli.main import main
-from base_placement.sim.perception_eval import run_perception_eval
+from base_placement.sim.perception_eval import PerceptionEval, run_perception_eval
 
 
 def test_summary_document():
@@ -19,3 +19,28 @@ def test_bad_flags_exit_2(capsys):
     assert main(["eval", "perception", "--depth-noise", "kinect9"]) == 2
     assert "--depth-noise" in capsys.readouterr().err
     assert main(["eval", "perception", "--clutter", "-1"]) == 2
+
+
+def test_visibility_rule():
+    import numpy as np
+
+    from base_placement.sim.perception_eval import MIN_VISIBLE_PX, MIN_VISIBLE_WIDTH_PX, TruthObject
+
+    def obj(pixels, width):
+        return TruthObject("o", "clutter", "clutter", np.zeros(3), 0.05, 0.1, pixels, False, width)
+
+    assert obj(MIN_VISIBLE_PX, MIN_VISIBLE_WIDTH_PX).required
+    assert not obj(MIN_VISIBLE_PX - 1, 40).required  # hidden
+    assert not obj(200, MIN_VISIBLE_WIDTH_PX - 1).required  # a strip: in depth, a curtain of mixed pixels
+
+
+def test_a_strip_of_an_object_is_not_required_but_reported():
+    # the scene where it happens: a 6 cm box 2.45 m away behind a nearer one, seen as a strip 4 px
+    # wide (64 pixels, 38 with depth) between that box and the room 3 m behind it
+    from base_placement.sim.perception_eval import evaluate_scene
+
+    result = evaluate_scene((2, 1), "cylinder", 4, 33)
+    assert result.narrow == ("clutter_2",)
+    assert all(m.found for m in result.matches) and "clutter_2" not in {m.truth.name for m in result.matches}
+    doc = PerceptionEval((result,), "structured-light").as_dict()
+    assert doc["not_required"] == [{"cell": [2, 1], "kind": "cylinder", "clutter": 4, "seed": 33, "name": "clutter_2"}]

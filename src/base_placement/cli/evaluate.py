@@ -61,6 +61,8 @@ def _cm(stat: dict | None, key: str) -> str:
 
 
 def _print_table(doc: dict) -> None:
+    from base_placement.sim.perception_eval import MIN_VISIBLE_WIDTH_PX
+
     lim = doc["limits"]
     table = Table(title=f"perception on {doc['frames']} simulated head-camera frames "
                         f"(depth model: {doc['depth_noise']}); errors in cm, median / max")
@@ -73,6 +75,10 @@ def _print_table(doc: dict) -> None:
     out.print(f"phantoms {doc['phantoms']}, split objects {doc['splits']}; limits: horizontal "
               f"{lim['horizontal'] * 100:g} cm, height {lim['height'] * 100:g} cm, width {lim['width'] * 100:g} cm; "
               f"detection {doc['detect_s']['median'] * 1e3:.0f} ms median per frame")
+    if doc.get("not_required"):
+        out.print(f"not required (seen only as a strip under {MIN_VISIBLE_WIDTH_PX} px wide, not found): "
+                  + ", ".join(f"{n['name']} (cell {tuple(n['cell'])} {n['kind']} clutter {n['clutter']} seed {n['seed']})"
+                              for n in doc["not_required"]))
     for f in doc["failures"]:
         out.print(f"  cell {tuple(f['cell'])} {f['kind']} clutter {f['clutter']} seed {f['seed']}: "
                   + ", ".join(x for x in (f["error"], f"missed {f['missed']}" if f["missed"] else "",

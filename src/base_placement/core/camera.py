@@ -100,7 +100,8 @@ def depth_to_points(
     x = (u - intrinsics.cx) * z / intrinsics.fx
     y = (v - intrinsics.cy) * z / intrinsics.fy
     points_cam = np.stack([x, y, z], axis=1)
-    points_map = points_cam @ T[:3, :3].T + T[:3, 3]
+    points_map = points_cam @ T[:3, :3].T
+    points_map += T[:3, 3]  # in place: no second (N, 3) temporary
     return points_map, int(depth.size - valid.sum())
 
 

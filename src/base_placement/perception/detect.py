@@ -19,9 +19,9 @@ from base_placement.core.camera import PinholeCamera, depth_to_points
 from base_placement.core.errors import InvalidInputError, PerceptionError
 from base_placement.perception import merge, phantoms
 from base_placement.perception.components import dense_labels, grid_components
-from base_placement.perception.measure import edge_holes, measure_object, object_height
+from base_placement.perception.measure import edge_holes, measure_object, object_height_sorted
 from base_placement.perception.params import DetectionParams
-from base_placement.perception.robust import median
+from base_placement.perception.robust import median, sorted_median
 from base_placement.perception.types import DetectedObject, Detections, SupportPlane
 
 _GROW_STEPS = 3  # pixels a depth-edge pixel may lie from its object's core
@@ -187,44 +187,47 @@ def _surface_near(frame: _Frame, surface: _Surface, rows: np.ndarray, cols: np.n
 
 
 def _judge(frame: _Frame, sel: np.ndarray, plane: SupportPlane, params: DetectionParams,
-           surface: _Surface) -> tuple[np.ndarray | None, float, str]:
+           surface: _Surface) -> tuple[np.ndarray | None, float, float, str]:
     """The part's points that make an object (its flying pixels dropped), or None, the local
-    noise of the surface around it (m, :func:`.phantoms.local_sigma`) and the rule (see
+    noise of the surface around it (m, :func:`.phantoms.local_sigma`), its height (m, as
+    :func:`.measure.object_height` measures it) and the rule (see
     :mod:`.phantoms`) that it failed: ``flying``, ``sliver``, ``low``, ``noise``, ``smear``, ``flat``
     or ``cut`` (it reaches the top of the height window: a wall, a person)."""
     solid = sel[~surface.flying.flat[frame.pixels[sel]]]
     if len(solid) < max(10, phantoms.SOLID_SHARE * len(sel)):
-        return None, 0.0, "flying"
+        return None, 0.0, 0.0, "flying"
     sel = solid
     rows, cols = np.divmod(frame.pixels[sel], frame.camera.shape[1])
     if phantoms.is_sliver(rows, cols):
-        return None, 0.0, "sliver"
+        return None, 0.0, 0.0, "sliver"
     points = frame.points[sel]
     h = plane.heights(points)
     if h.max() >= params.max_object_height - 0.01:
-        return None, 0.0, "cut"
+        return None, 0.0, 0.0, "cut"
     pixel = median(frame.depth.flat[frame.pixels[sel]]) / frame.camera.intrinsics.fx
     ring_xy, ring_h = _surface_near(frame, surface, rows, cols, pixel)
     sigma = phantoms.local_sigma(ring_h)
-    height = object_height(h, sigma)
+    s = np.sort(h)
+    height = object_height_sorted(s, sigma)
     if height < params.min_object_height:
-        return None, sigma, "low"
+        return None, sigma, height, "low"
     if height < params.clearance_sigmas * sigma:
-        return None, sigma, "noise"
-    if median(h) < 0.5 * params.min_object_height:
-        return None, sigma, "smear"
+        return None, sigma, height, "noise"
+    if sorted_median(s) < 0.5 * params.min_object_height:
+        return None, sigma, height, "smear"
     if (height < phantoms.FLAT_MAX_M and phantoms.bordered_by(rows, cols, surface.mask) >= phantoms.OPEN_SHARE
             and phantoms.vertical_extent(points[:, :2], h, ring_xy, ring_h) < 0.5 * params.min_object_height):
-        return None, sigma, "flat"
-    return sel, sigma, ""
+        return None, sigma, height, "flat"
+    return sel, sigma, height, ""
 
 
-def _to_object(oid: int, frame: _Frame, sel: np.ndarray, plane: SupportPlane, noise: float) -> DetectedObject:
+def _to_object(oid: int, frame: _Frame, sel: np.ndarray, plane: SupportPlane, noise: float,
+               height: float | None = None) -> DetectedObject:
     shape = frame.camera.shape
     flat = frame.pixels[sel]
     rows, cols = np.divmod(flat, shape[1])
     points = frame.points[sel]
-    m = measure_object(points, frame.camera, plane, noise, edge_holes(frame.valid, rows, cols))
+    m = measure_object(points, frame.camera, plane, noise, edge_holes(frame.valid, rows, cols), height)
     mask = np.zeros(shape, dtype=bool)
     mask.flat[flat] = True
     mask.setflags(write=False)
@@ -254,20 +257,21 @@ def _parts(frame: _Frame, idx: np.ndarray, h: np.ndarray, params: DetectionParam
 
 
 def _objects(frame: _Frame, idx: np.ndarray, h: np.ndarray, plane: SupportPlane,
-             params: DetectionParams) -> tuple[list[tuple[np.ndarray, float]], dict[str, int]]:
+             params: DetectionParams) -> tuple[list[tuple[np.ndarray, float, float]], dict[str, int]]:
     """Point-index sets of the objects among candidates ``idx``, largest first, each with the
-    local noise of the surface around it (m), and how many parts each phantom rule rejected."""
+    local noise of the surface around it (m) and its height (m), and how many parts each phantom
+    rule rejected."""
     surface = _surface(frame, h, plane, params, idx)
     kept, rejected = [], {}
     for part in _parts(frame, idx, h, params):  # a loop over parts (tens), not over points
         if len(part) < params.min_pixels:
             rejected["small"] = rejected.get("small", 0) + 1
             continue
-        sel, sigma, why = _judge(frame, part, plane, params, surface)
+        sel, sigma, height, why = _judge(frame, part, plane, params, surface)
         if sel is None:
             rejected[why] = rejected.get(why, 0) + 1
         else:
-            kept.append((sel, sigma))
+            kept.append((sel, sigma, height))
     return sorted(kept, key=lambda k: len(k[0]), reverse=True), rejected
 
 
@@ -293,7 +297,7 @@ def detect_objects(rgb: np.ndarray | None, depth: np.ndarray, camera: PinholeCam
     idx, h = _candidates(frame, plane, params)
     groups, rejected = _objects(frame, idx, h, plane, params)
     groups.sort(key=lambda g: float(np.mean(frame.pixels[g[0]] % camera.shape[1])))
-    measured = [_to_object(0, frame, g, plane, sigma) for g, sigma in groups]
+    measured = [_to_object(0, frame, g, plane, sigma, height) for g, sigma, height in groups]
     on = [o for o in measured if phantoms.on_surface(o.footprint, plane)]
     if len(on) < len(measured):
         rejected["off"] = len(measured) - len(on)
@@ -336,5 +340,5 @@ def localize_in_bbox(bbox, rgb: np.ndarray | None, depth: np.ndarray, camera: Pi
     groups, _ = _objects(frame, idx, h, plane, relaxed)
     if not groups:
         raise PerceptionError(f"nothing stands on the supporting plane inside bbox {(u0, v0, u1, v1)}")
-    sel, sigma = groups[0]
-    return _to_object(0, frame, sel, plane, sigma)
+    sel, sigma, height = groups[0]
+    return _to_object(0, frame, sel, plane, sigma, height)

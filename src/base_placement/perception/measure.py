@@ -88,7 +88,11 @@ def edge_holes(valid: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> float:
 def object_height(h: np.ndarray, noise: float = 0.0) -> float:
     """The top (m) of an object from its points' heights ``h`` (N,) above the plane, where the
     depth noise spreads heights by ``noise`` (m, 1 sigma) (see the module docstring)."""
-    s = np.sort(h)
+    return object_height_sorted(np.sort(h), noise)
+
+
+def object_height_sorted(s: np.ndarray, noise: float = 0.0) -> float:
+    """:func:`object_height` of heights ``s`` (N,) already sorted."""
     top = sorted_quantile(s, TOP_QUANTILE)
     band = s[np.searchsorted(s, top - max(TOP_BAND_M, TOP_BAND_SIGMAS * noise), side="left"):]
     return sorted_median(band)  # of the points at least that high: a tail of the sorted heights
@@ -165,14 +169,15 @@ def _from_near_side(footprint: Footprint, xy: np.ndarray, h: np.ndarray, height:
 
 
 def measure_object(points: np.ndarray, camera: PinholeCamera, plane: SupportPlane,
-                   noise: float = 0.0, holes: float = 0.0) -> Measurement:
+                   noise: float = 0.0, holes: float = 0.0, height: float | None = None) -> Measurement:
     """Measure an object from its map-frame ``points`` (N >= 3, 3) standing on ``plane``, seen by
     ``camera``, with depth noise spreading heights by ``noise`` (m, 1 sigma; the surface's around
     it) and ``holes`` pixels of missing depth at its silhouette's two ends (:func:`edge_holes`;
-    half of them are counted as the object's) (see the module docstring)."""
+    half of them are counted as the object's) (see the module docstring). ``height``, when
+    given, is :func:`object_height` of these points with this ``noise``, already measured."""
     points = np.asarray(points, dtype=np.float64)
     h = plane.heights(points)
-    height = object_height(h, noise)
+    height = object_height(h, noise) if height is None else height
     xy = _on_plane(points, plane)
     eye = camera.position[:2]
     pixel = median(np.linalg.norm(points - camera.position, axis=1)) / camera.intrinsics.fx

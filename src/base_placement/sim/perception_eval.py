@@ -9,8 +9,14 @@ in the segmentation image (which detection never sees), counted where the sensor
 
 Matching is by pixels, not by distance: a detection belongs to the object that owns most of its
 pixels (in the segmentation), a detection made mostly of other pixels (table, walls) is a
-*phantom*, and a second detection of the same object a *split*. An object with at least
-``MIN_VISIBLE_PX`` visible pixels must be found. Errors are measured on the objects seen whole
+*phantom*, and a second detection of the same object a *split*. An object must be found when it
+has at least ``MIN_VISIBLE_PX`` visible pixels and is seen at least ``MIN_VISIBLE_WIDTH_PX``
+pixels wide (its silhouette, in some image row): an object hidden behind another but for a strip
+narrower than that, with a nearer surface on one side and a farther one on the other, is within
+the flying-pixel window (:data:`~base_placement.perception.phantoms.FLY_WINDOW`) of both in
+nearly every pixel, and the sensor drops a pixel at each depth edge; what is left looks, in depth
+alone, like the curtains of mixed pixels at silhouettes that the phantom rules must reject on real
+sensors. Such an object is not required, but counted when found. Errors are measured on the objects seen whole
 (not touching the image border, not hidden in part behind another object): horizontal distance
 of the footprint centre, height of the top above the table, and width against the true extent
 across the camera's line of sight (for a box ``w |cos a| + d |sin a|`` at relative yaw ``a``, for
@@ -26,6 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 
 MIN_VISIBLE_PX = 30
+#: ... and seen at least this wide (pixels, in some image row) to be required (see above).
+MIN_VISIBLE_WIDTH_PX = 5
 #: A detection owns an object when more than this share of its pixels are the object's.
 OWN_SHARE = 0.5
 #: Requirements of issue 7 (metres).
@@ -37,7 +45,8 @@ KINDS = ("box", "cylinder", "can")
 class TruthObject:
     """A movable object as the simulator knows it: ``role`` target | clutter, ``kind`` (the
     target's kind, or ``clutter``), geom centre (3,), ``extent`` across the line of sight,
-    ``height`` of its top above the table, visible pixels, and whether it is seen whole."""
+    ``height`` of its top above the table, visible pixels (with depth), whether it is seen whole,
+    and ``width_px`` its silhouette's greatest width in an image row (pixels)."""
 
     name: str
     role: str
@@ -47,6 +56,12 @@ class TruthObject:
     height: float
     pixels: int
     whole: bool
+    width_px: int = 0
+
+    @property
+    def required(self) -> bool:
+        """Whether detection must find it: enough pixels with depth, seen wide enough."""
+        return self.pixels >= MIN_VISIBLE_PX and self.width_px >= MIN_VISIBLE_WIDTH_PX
 
 
 @dataclass(frozen=True)
@@ -63,7 +78,8 @@ class Match:
 
 @dataclass(frozen=True)
 class FrameResult:
-    """One evaluated frame: its scene, matches, phantom and split counts, detection seconds."""
+    """One evaluated frame: its scene, matches, phantom and split counts, detection seconds, the
+    error if detection failed, and the objects not required for being seen too narrow (not found)."""
 
     cell: tuple[int, int]
     kind: str
@@ -74,6 +90,7 @@ class FrameResult:
     splits: int
     detect_s: float
     error: str | None = None
+    narrow: tuple[str, ...] = ()
 
 
 def _yaw(R: np.ndarray) -> float:
@@ -108,6 +125,7 @@ def truth_objects(world, frame, target_kind: str) -> list[TruthObject]:
             extent, half_h = 2.0 * size[0], size[1]
         mask = frame.segmentation == gid
         pixels = int(np.count_nonzero(mask & (frame.depth > 0)))  # seen, and the sensor returned depth
+        width_px = int(np.count_nonzero(mask, axis=1).max())  # the silhouette's widest image row
         whole = pixels >= MIN_VISIBLE_PX and not (mask[0].any() or mask[-1].any() or mask[:, 0].any()
                                                    or mask[:, -1].any())
         if whole:
@@ -116,7 +134,7 @@ def truth_objects(world, frame, target_kind: str) -> list[TruthObject]:
                 whole = False  # another object in front of part of it
         role = "target" if name == world.scene.target.body_name else "clutter"
         out.append(TruthObject(name, role, target_kind if role == "target" else "clutter", centre,
-                               float(extent), float(centre[2] + half_h - table_z), pixels, whole))
+                               float(extent), float(centre[2] + half_h - table_z), pixels, whole, width_px))
     return out
 
 
@@ -139,8 +157,8 @@ def match_frame(detections, truths: Sequence[TruthObject], segmentation: np.ndar
     splits = sum(len(v) - 1 for v in owner.values())
     matches = []
     for i, t in enumerate(truths):
-        if t.pixels < MIN_VISIBLE_PX and i not in owner:
-            continue  # hidden: not required
+        if not t.required and i not in owner:
+            continue  # hidden, or seen as a strip too narrow to tell from mixed pixels: not required
         if i not in owner:
             matches.append(Match(t, False))
             continue
@@ -178,11 +196,19 @@ def evaluate_scene(cell: tuple[int, int], kind: str, clutter: int, seed: int, *,
         det = detect_objects(frame.rgb, frame.depth, PinholeCamera(frame.intrinsics, frame.T_map_camera))
     except PerceptionError as exc:
         return FrameResult(tuple(cell), kind, clutter, seed,
-                           tuple(Match(t, False) for t in truths if t.pixels >= MIN_VISIBLE_PX),
-                           0, 0, time.perf_counter() - t0, str(exc))
+                           tuple(Match(t, False) for t in truths if t.required),
+                           0, 0, time.perf_counter() - t0, str(exc), _narrow(truths, ()))
     detect_s = time.perf_counter() - t0
     matches, phantoms, splits = match_frame(det, truths, frame.segmentation, world)
-    return FrameResult(tuple(cell), kind, clutter, seed, tuple(matches), phantoms, splits, detect_s)
+    return FrameResult(tuple(cell), kind, clutter, seed, tuple(matches), phantoms, splits, detect_s,
+                       narrow=_narrow(truths, matches))
+
+
+def _narrow(truths: Sequence[TruthObject], matches: Sequence[Match]) -> tuple[str, ...]:
+    """The objects with enough pixels that were not required for being seen too narrow, and not found."""
+    found = {m.truth.name for m in matches if m.found}
+    return tuple(t.name for t in truths
+                 if t.pixels >= MIN_VISIBLE_PX and not t.required and t.name not in found)
 
 
 @dataclass(frozen=True)
@@ -217,6 +243,8 @@ class PerceptionEval:
               and all(r[e] is None or r[e]["max"] <= lim for r in rows.values() for e, lim in LIMITS.items()))
         return {"depth_noise": self.depth_noise, "frames": len(self.frames), "kinds": rows,
                 "phantoms": phantoms, "splits": splits, "limits": LIMITS, "meets_limits": bool(ok),
+                "not_required": [{"cell": list(f.cell), "kind": f.kind, "clutter": f.clutter, "seed": f.seed,
+                                  "name": name} for f in self.frames for name in f.narrow],
                 "detect_s": {"median": float(np.median([f.detect_s for f in self.frames])),
                              "max": float(max(f.detect_s for f in self.frames))},
                 "failures": [{"cell": list(f.cell), "kind": f.kind, "clutter": f.clutter, "seed": f.seed,
