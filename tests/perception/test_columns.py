@@ -22,3 +22,11 @@ def test_dense_labels_is_unique_inverse():
     rng = np.random.default_rng(2)
     for labels in (rng.integers(0, 50, size=1000), np.array([7, 7, 3, 9, 3]), np.array([0]), np.array([], int)):
         assert np.array_equal(dense_labels(labels), np.unique(labels, return_inverse=True)[1].reshape(-1))
+
+
+def test_row_norms_are_numpys():
+    from base_placement.perception.columns import row_norms
+
+    a = np.random.default_rng(3).normal(size=(4000, 3))
+    assert np.array_equal(row_norms(a), np.linalg.norm(a, axis=1))
+    assert np.array_equal(row_norms(a[:, :2]), np.linalg.norm(a[:, :2], axis=1))

@@ -25,3 +25,12 @@ def col_max(a: np.ndarray) -> np.ndarray:
 def col_mean(a: np.ndarray) -> np.ndarray:
     """The mean (k,) float64 of each column of an (N >= 1, k) array."""
     return np.array([a[:, j].mean() for j in range(a.shape[1])], dtype=np.float64)
+
+
+def row_norms(a: np.ndarray) -> np.ndarray:
+    """The Euclidean norm (N,) of each row of an (N, k) array, as ``np.linalg.norm(a, axis=1)``
+    (the squares summed in column order), from whole columns."""
+    total = a[:, 0] * a[:, 0]
+    for j in range(1, a.shape[1]):
+        total += a[:, j] * a[:, j]
+    return np.sqrt(total)

@@ -76,15 +76,6 @@ def _candidates(frame: _Frame, plane: SupportPlane, params: DetectionParams) -> 
 _SHIFTS = ((0, 1), (0, -1), (1, 0), (-1, 0))
 
 
-def _shifted(image: np.ndarray, dv: int, du: int, fill) -> np.ndarray:
-    """``image`` moved so that entry (v, u) holds image[v + dv, u + du] (``fill`` off the edge)."""
-    out = np.full_like(image, fill)
-    h, w = image.shape
-    out[max(0, -dv):h - max(0, dv), max(0, -du):w - max(0, du)] = \
-        image[max(0, dv):h - max(0, -dv), max(0, du):w - max(0, -du)]
-    return out
-
-
 def _components(frame: _Frame, idx: np.ndarray, params: DetectionParams) -> tuple[np.ndarray, np.ndarray]:
     """Object label (len(idx),) of the candidate pixels (-1 for none) and whether each is a core
     pixel (see below).
@@ -106,18 +97,23 @@ def _components(frame: _Frame, idx: np.ndarray, params: DetectionParams) -> tupl
     tau = params.join_abs + params.join_rel * z * z
     cand = np.zeros(shape, dtype=bool)
     cand[rows - v0, cols - u0] = True
-    core = cand.copy()
-    close = {}
-    for dv, du in _SHIFTS:
-        zn = _shifted(z, dv, du, 0.0)
-        close[dv, du] = np.abs(z - zn) < tau
-        core &= (zn <= 0) | close[dv, du]
+    # the depth steps to the right and downward neighbours (each also the step back from them)
+    step_u, step_v = np.abs(z[:, 1:] - z[:, :-1]), np.abs(z[1:] - z[:-1])
+    right, down = np.zeros(shape, dtype=bool), np.zeros(shape, dtype=bool)
+    right[:, :-1] = step_u < tau[:, :-1]
+    down[:-1] = step_v < tau[:-1]
+    invalid = z <= 0
+    core = cand.copy()  # every neighbour in the image either without depth or close
+    core[:, :-1] &= invalid[:, 1:] | right[:, :-1]
+    core[:, 1:] &= invalid[:, :-1] | (step_u < tau[:, 1:])
+    core[:-1] &= invalid[1:] | down[:-1]
+    core[1:] &= invalid[:-1] | (step_v < tau[1:])
     # split components across depth jumps between core neighbours
-    label = grid_components(core, close[0, 1], close[1, 0]).astype(np.int64) - 1
+    label = grid_components(core, right, down).astype(np.int64) - 1
     # grow the other candidates into the adjacent object of the closest depth (a few pixels each)
     hh, ww = shape
+    tv, tu = np.nonzero(cand & (label < 0))
     for _ in range(_GROW_STEPS):
-        tv, tu = np.nonzero(cand & (label < 0))
         if len(tv) == 0:
             break
         zt, taut = z[tv, tu], tau[tv, tu]
@@ -136,6 +132,7 @@ def _components(frame: _Frame, idx: np.ndarray, params: DetectionParams) -> tupl
         if not placed.any():
             break
         label[tv[placed], tu[placed]] = best[placed]
+        tv, tu = tv[~placed], tu[~placed]  # the candidates still to place, in the same order
     return label[rows - v0, cols - u0], core[rows - v0, cols - u0]
 
 
@@ -174,8 +171,9 @@ def _surface(frame: _Frame, h: np.ndarray, plane: SupportPlane, params: Detectio
 
 def _surface_near(frame: _Frame, surface: _Surface, rows: np.ndarray, cols: np.ndarray,
                   pixel: float) -> tuple[np.ndarray, np.ndarray]:
-    """Map xy (M, 2) and heights (M,) of the surface pixels in the part's image box grown by
-    ``phantoms.RING_M`` (at the part's range, ``pixel`` m per pixel)."""
+    """Flat pixel indices (M,) and heights (M,) of the surface pixels in the part's image box
+    grown by ``phantoms.RING_M`` (at the part's range, ``pixel`` m per pixel); their map xy is
+    ``frame.points[surface.point_of[flat], :2]``, gathered only where the flat test needs it."""
     grow = int(np.ceil(phantoms.RING_M / max(pixel, 1e-4)))
     h, w = frame.camera.shape
     v0, v1 = max(0, rows.min() - grow), min(h, rows.max() + grow + 1)
@@ -183,7 +181,7 @@ def _surface_near(frame: _Frame, surface: _Surface, rows: np.ndarray, cols: np.n
     sub = surface.mask[v0:v1, u0:u1]
     vv, uu = np.nonzero(sub)
     flat = (vv + v0) * w + (uu + u0)
-    return frame.points[surface.point_of[flat], :2], surface.height.flat[flat]
+    return flat, surface.height.flat[flat]
 
 
 def _judge(frame: _Frame, sel: np.ndarray, plane: SupportPlane, params: DetectionParams,
@@ -205,7 +203,7 @@ def _judge(frame: _Frame, sel: np.ndarray, plane: SupportPlane, params: Detectio
     if h.max() >= params.max_object_height - 0.01:
         return None, 0.0, 0.0, "cut"
     pixel = median(frame.depth.flat[frame.pixels[sel]]) / frame.camera.intrinsics.fx
-    ring_xy, ring_h = _surface_near(frame, surface, rows, cols, pixel)
+    ring, ring_h = _surface_near(frame, surface, rows, cols, pixel)
     sigma = phantoms.local_sigma(ring_h)
     s = np.sort(h)
     height = object_height_sorted(s, sigma)
@@ -216,7 +214,8 @@ def _judge(frame: _Frame, sel: np.ndarray, plane: SupportPlane, params: Detectio
     if sorted_median(s) < 0.5 * params.min_object_height:
         return None, sigma, height, "smear"
     if (height < phantoms.FLAT_MAX_M and phantoms.bordered_by(rows, cols, surface.mask) >= phantoms.OPEN_SHARE
-            and phantoms.vertical_extent(points[:, :2], h, ring_xy, ring_h) < 0.5 * params.min_object_height):
+            and phantoms.vertical_extent(points[:, :2], h, frame.points[surface.point_of[ring], :2], ring_h)
+            < 0.5 * params.min_object_height):
         return None, sigma, height, "flat"
     return sel, sigma, height, ""
 

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from base_placement.core.camera import PinholeCamera
+from base_placement.perception.columns import row_norms
 from base_placement.perception.footprint import TRIM, Footprint, fit_footprint, trimmed_range
 from base_placement.perception.robust import median, sorted_median, sorted_quantile
 from base_placement.perception.types import SupportPlane
@@ -180,7 +181,7 @@ def measure_object(points: np.ndarray, camera: PinholeCamera, plane: SupportPlan
     height = object_height(h, noise) if height is None else height
     xy = _on_plane(points, plane)
     eye = camera.position[:2]
-    pixel = median(np.linalg.norm(points - camera.position, axis=1)) / camera.intrinsics.fx
+    pixel = median(row_norms(points - camera.position)) / camera.intrinsics.fx
     raised = h >= min(FOOT_FLOOR_M, FOOT_FLOOR_SHARE * height)
     footprint = fit_footprint(xy[raised], pixel)
     view = footprint.centre - eye

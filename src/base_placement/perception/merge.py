@@ -10,7 +10,7 @@ Map frame, metres.
 from __future__ import annotations
 
 import numpy as np
-from base_placement.perception.columns import col_max, col_min
+from base_placement.perception.columns import col_max, col_min, row_norms
 from base_placement.perception.components import graph_components
 
 OVERLAP_SHARE = 0.5
@@ -67,7 +67,7 @@ def merge_touching(labels: np.ndarray, points: np.ndarray, core: np.ndarray, gap
         return labels
     eye = np.asarray(eye, dtype=np.float64)
     count = np.bincount(labels_core, minlength=n)
-    rng = np.bincount(labels_core, np.linalg.norm(pts - eye, axis=1), minlength=n) / np.maximum(count, 1)
+    rng = np.bincount(labels_core, row_norms(pts - eye), minlength=n) / np.maximum(count, 1)
     reach = np.maximum(gap, GAP_PX * rng / focal)
     # each part's core points, a slice of them sorted by part (not a pass over all per pair)
     order = np.argsort(labels_core, kind="stable")

@@ -145,17 +145,18 @@ def _largest_region(inlier: np.ndarray, pixels: np.ndarray, shape: tuple[int, in
     (small gaps from missing depth closed first)."""
     import cv2
 
+    on = pixels[inlier]
     image = np.zeros(shape, dtype=np.uint8)
-    image.flat[pixels[inlier]] = 1
+    image.flat[on] = 1
     closed = cv2.morphologyEx(image, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8)) | image
     n, labels = cv2.connectedComponents(closed, connectivity=8)
-    n -= 1  # label 0 is the background
+    n -= 1  # label 0 is the background, which no inlier pixel is
     if n == 0:
         return np.zeros_like(inlier)
-    point_labels = labels.flat[pixels] * inlier
-    counts = np.bincount(point_labels, minlength=n + 1)
-    counts[0] = 0
-    return point_labels == int(np.argmax(counts))
+    on_labels = labels.ravel()[on]  # the inliers' regions only
+    region = np.zeros_like(inlier)
+    region[inlier] = on_labels == int(np.argmax(np.bincount(on_labels, minlength=n + 1)))
+    return region
 
 
 def _hull(xy: np.ndarray, mid: np.ndarray) -> tuple[np.ndarray, float]:
