@@ -20,9 +20,6 @@ def detect_command(
     figure: Path | None = typer.Option(None, "--figure", help="Write the image with boxes and a top view (PNG)."),
 ) -> None:
     """Find the supporting plane and the objects standing on it (map frame)."""
-    from base_placement.cli.blas import single_blas_thread
-
-    single_blas_thread()  # before NumPy loads: detection's matrices are too small for BLAS threads
     from base_placement.io import validate as files
     from base_placement.io.camerafile import check_frame, load_camera, load_depth, load_rgb
     from base_placement.io.validate import FIGURE_SUFFIXES

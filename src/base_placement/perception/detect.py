@@ -27,6 +27,18 @@ from base_placement.perception.types import DetectedObject, Detections, SupportP
 _GROW_STEPS = 3  # pixels a depth-edge pixel may lie from its object's core
 
 
+def one_blas_thread():  # noqa: ANN201 - threadpoolctl's context manager
+    """A context in which NumPy's BLAS runs on one thread (threadpoolctl), restored after it.
+
+    Detection's matrix products are small (an (N, 3) cloud times a 3 x 3 rotation or a plane's
+    normal, a thousand points times 200 plane hypotheses): OpenBLAS's threads, one per core,
+    make them no faster but spin between calls, and doubled the CPU time of a detection (278
+    against 138 ms on a 640 x 480 frame, on 2 cores, for the same wall time)."""
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 @dataclass(frozen=True, eq=False)
 class _Frame:
     """A frame's valid pixels: map-frame ``points`` (N, 3), their flat pixel indices, the depth
@@ -291,10 +303,19 @@ def detect_objects(rgb: np.ndarray | None, depth: np.ndarray, camera: PinholeCam
     from base_placement.perception.plane import find_support_plane
 
     params = params or DetectionParams()
-    frame = _prepare(rgb, depth, camera)
-    plane, _ = find_support_plane(frame.points, frame.pixels, camera.shape, params)
-    idx, h = _candidates(frame, plane, params)
-    groups, rejected = _objects(frame, idx, h, plane, params)
+    with one_blas_thread():
+        frame = _prepare(rgb, depth, camera)
+        plane, _ = find_support_plane(frame.points, frame.pixels, camera.shape, params)
+        idx, h = _candidates(frame, plane, params)
+        groups, rejected = _objects(frame, idx, h, plane, params)
+        return _detections(frame, groups, plane, rejected)
+
+
+def _detections(frame: _Frame, groups: list[tuple[np.ndarray, float, float]], plane: SupportPlane,
+                rejected: dict[str, int]) -> Detections:
+    """The objects measured from the point-index sets ``groups`` (each with its local noise and
+    height), numbered left to right, those not standing on the plane dropped (``off``)."""
+    camera = frame.camera
     groups.sort(key=lambda g: float(np.mean(frame.pixels[g[0]] % camera.shape[1])))
     measured = [_to_object(0, frame, g, plane, sigma, height) for g, sigma, height in groups]
     on = [o for o in measured if phantoms.on_surface(o.footprint, plane)]
@@ -329,15 +350,16 @@ def localize_in_bbox(bbox, rgb: np.ndarray | None, depth: np.ndarray, camera: Pi
     from base_placement.perception.plane import find_support_plane
 
     params = params or DetectionParams()
-    frame = _prepare(rgb, depth, camera)
-    u0, v0, u1, v1 = _check_bbox(bbox, camera.shape)
-    plane, _ = find_support_plane(frame.points, frame.pixels, camera.shape, params)
-    idx, h = _candidates(frame, plane, params)
-    rows, cols = np.divmod(frame.pixels[idx], camera.shape[1])
-    idx = idx[(rows >= v0) & (rows <= v1) & (cols >= u0) & (cols <= u1)]
-    relaxed = DetectionParams(**{**params.as_dict(), "min_pixels": min(params.min_pixels, 5)})
-    groups, _ = _objects(frame, idx, h, plane, relaxed)
-    if not groups:
-        raise PerceptionError(f"nothing stands on the supporting plane inside bbox {(u0, v0, u1, v1)}")
-    sel, sigma, height = groups[0]
-    return _to_object(0, frame, sel, plane, sigma, height)
+    with one_blas_thread():
+        frame = _prepare(rgb, depth, camera)
+        u0, v0, u1, v1 = _check_bbox(bbox, camera.shape)
+        plane, _ = find_support_plane(frame.points, frame.pixels, camera.shape, params)
+        idx, h = _candidates(frame, plane, params)
+        rows, cols = np.divmod(frame.pixels[idx], camera.shape[1])
+        idx = idx[(rows >= v0) & (rows <= v1) & (cols >= u0) & (cols <= u1)]
+        relaxed = DetectionParams(**{**params.as_dict(), "min_pixels": min(params.min_pixels, 5)})
+        groups, _ = _objects(frame, idx, h, plane, relaxed)
+        if not groups:
+            raise PerceptionError(f"nothing stands on the supporting plane inside bbox {(u0, v0, u1, v1)}")
+        sel, sigma, height = groups[0]
+        return _to_object(0, frame, sel, plane, sigma, height)
