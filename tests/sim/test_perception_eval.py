@@ -26,12 +26,13 @@ def test_visibility_rule():
 
     from base_placement.sim.perception_eval import MIN_VISIBLE_PX, MIN_VISIBLE_WIDTH_PX, TruthObject
 
-    def obj(pixels, width):
-        return TruthObject("o", "clutter", "clutter", np.zeros(3), 0.05, 0.1, pixels, False, width)
+    def obj(pixels, width, occluded=True):
+        return TruthObject("o", "clutter", "clutter", np.zeros(3), 0.05, 0.1, pixels, False, width, occluded)
 
     assert obj(MIN_VISIBLE_PX, MIN_VISIBLE_WIDTH_PX).required
     assert not obj(MIN_VISIBLE_PX - 1, 40).required  # hidden
-    assert not obj(200, MIN_VISIBLE_WIDTH_PX - 1).required  # a strip: in depth, a curtain of mixed pixels
+    assert not obj(200, MIN_VISIBLE_WIDTH_PX - 1).required  # a strip beside a nearer object: mixed pixels
+    assert obj(200, MIN_VISIBLE_WIDTH_PX - 1, occluded=False).required  # a thin thing standing free
 
 
 def test_a_strip_of_an_object_is_not_required_but_reported():

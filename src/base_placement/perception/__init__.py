@@ -1,5 +1,5 @@
 """Perception from RGB-D: the supporting plane and the objects standing on it (an adapter at the
-edge: Open3D is used here, never in ``core``)."""
+edge: OpenCV's labelling and morphology are used here, never in ``core``)."""
 
 from base_placement.perception.detect import detect_objects, localize_in_bbox
 from base_placement.perception.params import DetectionParams

@@ -1,4 +1,4 @@
-"""Objects standing on the supporting surface in one RGB-D frame (Open3D for the plane).
+"""Objects standing on the supporting surface in one RGB-D frame.
 
 :func:`detect_objects`: back-project the depth image into ``map`` (invalid pixels dropped and
 counted), find the supporting plane (:mod:`.plane`), keep the pixels standing above it inside its

@@ -10,9 +10,10 @@ in the segmentation image (which detection never sees), counted where the sensor
 Matching is by pixels, not by distance: a detection belongs to the object that owns most of its
 pixels (in the segmentation), a detection made mostly of other pixels (table, walls) is a
 *phantom*, and a second detection of the same object a *split*. An object must be found when it
-has at least ``MIN_VISIBLE_PX`` visible pixels and is seen at least ``MIN_VISIBLE_WIDTH_PX``
-pixels wide (its silhouette, in some image row): an object hidden behind another but for a strip
-narrower than that, with a nearer surface on one side and a farther one on the other, is within
+has at least ``MIN_VISIBLE_PX`` visible pixels, and, when another object hides part of it, it is
+seen at least ``MIN_VISIBLE_WIDTH_PX`` pixels wide (its silhouette, in some image row): an object
+hidden behind another but for a strip narrower than that, with a nearer surface on one side and a
+farther one on the other, is within
 the flying-pixel window (:data:`~base_placement.perception.phantoms.FLY_WINDOW`) of both in
 nearly every pixel, and the sensor drops a pixel at each depth edge; what is left looks, in depth
 alone, like the curtains of mixed pixels at silhouettes that the phantom rules must reject on real
@@ -32,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 MIN_VISIBLE_PX = 30
-#: ... and seen at least this wide (pixels, in some image row) to be required (see above).
+#: ... and, when partly hidden by another object, seen at least this wide (pixels, in an image row).
 MIN_VISIBLE_WIDTH_PX = 5
 #: A detection owns an object when more than this share of its pixels are the object's.
 OWN_SHARE = 0.5
@@ -46,7 +47,8 @@ class TruthObject:
     """A movable object as the simulator knows it: ``role`` target | clutter, ``kind`` (the
     target's kind, or ``clutter``), geom centre (3,), ``extent`` across the line of sight,
     ``height`` of its top above the table, visible pixels (with depth), whether it is seen whole,
-    and ``width_px`` its silhouette's greatest width in an image row (pixels)."""
+    ``width_px`` its silhouette's greatest width in an image row (pixels), and whether another
+    object hides part of it (``occluded``)."""
 
     name: str
     role: str
@@ -57,11 +59,13 @@ class TruthObject:
     pixels: int
     whole: bool
     width_px: int = 0
+    occluded: bool = False
 
     @property
     def required(self) -> bool:
-        """Whether detection must find it: enough pixels with depth, seen wide enough."""
-        return self.pixels >= MIN_VISIBLE_PX and self.width_px >= MIN_VISIBLE_WIDTH_PX
+        """Whether detection must find it: enough pixels with depth, and unless another object
+        hides all but a strip of it, seen wide enough (see the module docstring)."""
+        return self.pixels >= MIN_VISIBLE_PX and (self.width_px >= MIN_VISIBLE_WIDTH_PX or not self.occluded)
 
 
 @dataclass(frozen=True)
@@ -126,15 +130,16 @@ def truth_objects(world, frame, target_kind: str) -> list[TruthObject]:
         mask = frame.segmentation == gid
         pixels = int(np.count_nonzero(mask & (frame.depth > 0)))  # seen, and the sensor returned depth
         width_px = int(np.count_nonzero(mask, axis=1).max())  # the silhouette's widest image row
-        whole = pixels >= MIN_VISIBLE_PX and not (mask[0].any() or mask[-1].any() or mask[:, 0].any()
-                                                   or mask[:, -1].any())
-        if whole:
+        cut = bool(mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())
+        occluded = False  # another object in front of part of it
+        if mask.any():
             ring = ndimage.binary_dilation(mask, iterations=3) & ~mask & movable
-            if ring.any() and np.median(depth[ring]) < np.median(depth[mask]):
-                whole = False  # another object in front of part of it
+            occluded = bool(ring.any() and np.median(depth[ring]) < np.median(depth[mask]))
+        whole = pixels >= MIN_VISIBLE_PX and not cut and not occluded
         role = "target" if name == world.scene.target.body_name else "clutter"
         out.append(TruthObject(name, role, target_kind if role == "target" else "clutter", centre,
-                               float(extent), float(centre[2] + half_h - table_z), pixels, whole, width_px))
+                               float(extent), float(centre[2] + half_h - table_z), pixels, whole, width_px,
+                               occluded))
     return out
 
 
