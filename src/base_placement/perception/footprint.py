@@ -11,7 +11,7 @@ top face is. Two shapes are fitted to that top view and the better one is kept:
   every ``COARSE_DEG`` over 90 degrees (on ``COARSE_POINTS`` of the points) and refined every
   ``FINE_DEG``;
 * **circle**: a least-squares circle (algebraic fit, then geometric refinement) to the top-view
-  *outline* (:func:`_outline`: one point per angular sector, at its ``RIM_QUANTILE`` distance), with
+  *outline* (:func:`_outlines`: one point per angular sector, at its ``RIM_QUANTILE`` distance), with
   outline points off the circle by more than ``OUTLIER_M`` dropped (a mug's handle, a spout).
 
 The shape whose outline residual (the median distance of the points of the ``OUTLINE_QUANTILE``
@@ -145,11 +145,11 @@ def _rectangle(xy: np.ndarray, pad: float) -> tuple[np.ndarray, float, float, fl
     return centre, float(size[0]), float(size[1]), yaw
 
 
-def _outline(xy: np.ndarray, quantile: float = 0.9) -> np.ndarray:
-    """The top-view outline: in each of ``SECTORS`` sectors around the median point that holds
-    at least 3 points, the point at the sector's ``quantile`` of distance from the middle (for
-    choosing the shape not the farthest: depth noise and strays would make every outline ragged
-    and round)."""
+def _outlines(xy: np.ndarray, quantiles: tuple[float, ...]) -> list[np.ndarray]:
+    """The top-view outline at each of ``quantiles``: in each of ``SECTORS`` sectors around the
+    median point that holds at least 3 points, the point at the sector's quantile of distance
+    from the middle (for choosing the shape not the farthest: depth noise and strays would make
+    every outline ragged and round). The points are sorted once for all the quantiles."""
     mid = np.array([median(xy[:, 0]), median(xy[:, 1])])
     d = xy - mid
     r = np.hypot(d[:, 0], d[:, 1])
@@ -161,8 +161,7 @@ def _outline(xy: np.ndarray, quantile: float = 0.9) -> np.ndarray:
     start = np.flatnonzero(np.r_[True, s_sorted[1:] != s_sorted[:-1]])
     count = np.diff(np.r_[start, len(order)])
     keep = count >= 3
-    pick = start[keep] + np.floor(quantile * (count[keep] - 1)).astype(int)
-    return xy[order[pick]]
+    return [xy[order[start[keep] + np.floor(q * (count[keep] - 1)).astype(int)]] for q in quantiles]
 
 
 def _fit_circle(pts: np.ndarray) -> tuple[np.ndarray, float]:
@@ -243,14 +242,14 @@ def fit_footprint(xy: np.ndarray, pixel: float) -> Footprint:
     every = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
     xy = every[:: int(math.ceil(len(every) / MAX_POINTS))] if len(every) > MAX_POINTS else every
     centre, length, width, yaw = _rectangle(xy, pixel)
-    outline = _outline(xy, OUTLINE_QUANTILE)
+    outline, rim = _outlines(xy, (OUTLINE_QUANTILE, RIM_QUANTILE))
     residual = _rect_residual(outline, centre, length - pixel, width - pixel, yaw)
     fp = Footprint("rectangle", centre, length, width, yaw, 0.0, residual)
     if len(outline) >= 8:
         _, _, circle_residual = _circle(outline)
         # the circle itself through the outermost points (less the strays): the top face's points
         # spread evenly over a disc lie inside its rim, at 0.95 of the radius for the 90 % one
-        c, r, _ = _circle(_outline(xy, RIM_QUANTILE))
+        c, r, _ = _circle(rim)
         # a circle must not stray far outside the points: its diameter is at most the rectangle's diagonal
         if circle_residual < residual and 2 * r <= math.hypot(length, width):
             d = 2 * r + pixel

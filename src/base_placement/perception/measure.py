@@ -102,7 +102,7 @@ def object_height_sorted(s: np.ndarray, noise: float = 0.0) -> float:
 def _on_plane(points: np.ndarray, plane: SupportPlane) -> np.ndarray:
     """The map-frame points (N, 3) moved along the plane's normal onto it; their xy (N, 2)."""
     h = plane.heights(points)
-    return (points - h[:, None] * plane.normal[None, :])[:, :2]
+    return points[:, :2] - h[:, None] * plane.normal[None, :2]
 
 
 def _near_side(s: np.ndarray, t: np.ndarray, bin_m: float) -> float:
