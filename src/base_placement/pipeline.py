@@ -214,7 +214,8 @@ def run_pipeline(
         cloud, sparse = remove_sparse_points(raw_cloud, centre=target.position,
                                              keep_within=influence_radius(params) + SPARSE_RADIUS)
         plan = plan_placements(object_position=target.position, object_size=target.planner_size,
-                               cloud=cloud, grid=grid, params=params, object_points=target.points)
+                               cloud=cloud, grid=grid, params=params, object_points=target.points,
+                               start=robot.current_pose())
         if tuple(checks) != REASONS:
             plan = plan.with_checks(tuple(checks))
     if on_planned is not None:

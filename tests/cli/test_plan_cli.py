@@ -98,6 +98,7 @@ def test_bad_input_exits_2_with_one_line(capsys, change, message):
     (["--d-min", "0.9", "--d-max", "0.8"], "d_min"),
     (["--robot-radius", "-1"], "robot_radius must be positive"),
     (["--robot-height", "0"], "robot_height must be positive"),
+    (["--footprint-padding", "-0.1"], "footprint_padding must be >= 0"),
     (["--k-obs", "-3"], "k_obs"),
 ])
 def test_impossible_parameters_exit_2(capsys, extra, message):

@@ -13,6 +13,15 @@ def test_defaults_are_hsr_like_and_angle_step_follows_the_paper():
     assert p.d_min < p.d_max
 
 
+def test_navigation_radius_is_the_padded_footprint():
+    p = PlannerParams()
+    assert p.footprint_padding == pytest.approx(0.03)
+    assert p.navigation_radius == pytest.approx(p.robot_radius + p.footprint_padding)
+    assert PlannerParams(robot_radius=0.3, footprint_padding=0.0).navigation_radius == 0.3
+    # the padding is the navigation's, not the paper's r_r: the paper's steps do not change
+    assert PlannerParams(footprint_padding=0.1).try_distances() == pytest.approx(p.try_distances())
+
+
 def test_tries_and_directions():
     p = PlannerParams(robot_radius=0.2, d_min=0.5, d_max=1.0, angle_step=math.pi / 2)
     assert p.try_distances() == pytest.approx([0.5, 0.7, 0.9])
@@ -32,6 +41,8 @@ def test_tries_and_directions():
     ({"angle_step": 0.0}, "angle_step must be in"),
     ({"d_min": math.nan}, "d_min must be finite"),
     ({"floor_clearance": -0.1}, "floor_clearance must be >= 0"),
+    ({"footprint_padding": -0.01}, "footprint_padding must be >= 0"),
+    ({"footprint_padding": math.inf}, "footprint_padding must be finite"),
     ({"robot_radius": "big"}, "robot_radius must be a number"),
     ({"robot_radius": 1.2, "d_min": 0.5, "d_max": 2.0}, "cannot derive angle_step"),
     ({"distance_step": 0.0}, "distance_step must be positive"),

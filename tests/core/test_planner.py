@@ -93,6 +93,49 @@ def test_map_check_and_all_reasons_listed():
     assert t0.reasons == ("map", "body")
 
 
+@pytest.mark.parametrize("strategy", ["paper", "reach"])
+def test_map_check_uses_the_navigation_radius(strategy):
+    """One occupied cell 0.235 m beyond a try: free for the disc of r_r (0.22 m), not for the
+    navigation's padded disc (0.25 m), the disc the navigation refuses goals with."""
+    data = np.zeros((600, 600), np.int8)
+    g = OccupancyGrid(data, 0.01, (-3.0, -3.0))
+    data[tuple(g.world_to_cell(np.array([0.735, 0.005])))] = 100
+    g = OccupancyGrid(data, 0.01, (-3.0, -3.0))
+    tight = PlannerParams(strategy=strategy, angle_step=math.pi / 2)
+    bare = PlannerParams(strategy=strategy, angle_step=math.pi / 2, footprint_padding=0.0)
+    assert (bare.navigation_radius, tight.navigation_radius) == pytest.approx((0.22, 0.25))
+    for params in (tight, bare):
+        tries = [t for t in plan(far_point_cloud(), grid=g, params=params).directions[0].tries
+                 if bare.navigation_radius < math.hypot(t.x - 0.735, t.y - 0.005) < tight.navigation_radius]
+        assert tries, "the fixture puts a try between the two radii"
+        assert all(("map" in t.reasons) == (params is tight) for t in tries)
+
+
+def test_reach_map_check_asks_for_a_route_from_where_the_robot_stands():
+    """A wall across the map at x = 1.2: from x = 2 no try around the object is reachable (all
+    fail ``map``); from x = -2 the same tries as without a start; the paper's strategy and a start
+    off the map ask for no route."""
+    data = np.zeros((120, 120), np.int8)
+    g = OccupancyGrid(data, 0.05, (-3.0, -3.0))
+    data[:, g.world_to_cell(np.array([1.2, 0.0]))[1]] = 100
+    g = OccupancyGrid(data, 0.05, (-3.0, -3.0))
+    params = PlannerParams(strategy="reach")
+
+    def reasons(start, p=params):
+        got = plan_placements(object_position=OBJ, object_size=SIZE, cloud=far_point_cloud(), grid=g,
+                              params=p, start=start)
+        return [("map" in t.reasons) for d in got.directions for t in d.tries], got
+
+    free, plan_free = reasons(None)
+    assert plan_free.candidates and not all(free)
+    behind, plan_behind = reasons(Pose2D(2.0, 0.0, 0.0))
+    assert all(behind) and not plan_behind.candidates
+    assert reasons(Pose2D(-2.0, 0.0, 0.0))[0] == free
+    assert reasons(Pose2D(9.0, 0.0, 0.0))[0] == free  # off the map: no route asked
+    paper = PlannerParams(strategy="paper")
+    assert reasons(Pose2D(2.0, 0.0, 0.0), paper)[0] == reasons(None, paper)[0]
+
+
 def test_no_free_try_gives_no_candidate_in_that_direction():
     wall = block((0.75, 0.0, 0.5), (0.3, 0.3, 0.4), n=4000)
     p = plan(np.vstack([far_point_cloud(), wall]))

@@ -101,8 +101,7 @@ def test_reach_plans_name_every_rejection_and_keep_only_feasible_candidates():
             assert set(t.reasons) <= set(REACH_REASONS)
             assert ("reach" in t.reasons) == (t.margin <= 0)
             if t.accepted:
-                gap = t.distance - direction.edge
-                assert model.best_margin(support, BOX[1], gap, t.distance) > 0
+                assert model.best_margin(support, BOX[1], t.gap, t.distance) > 0
         margins = [t.margin for t in direction.tries if t.accepted]
         assert [t.margin for t in direction.kept_tries] == sorted(margins, reverse=True)[:2]
     for pose, (_, t) in zip(plan.candidates, plan.candidate_directions):

@@ -14,6 +14,7 @@ from base_placement.core.swept import (
     BOXES,
     approach_boxes,
     carry_angle,
+    lane_gaps,
     lift_retract_boxes,
     points_in_boxes,
     stowed_hand_box,
@@ -81,12 +82,12 @@ def _l_table(arm_from: float) -> np.ndarray:
 
 @pytest.mark.parametrize("wing, blocked", [(0.17, True), (0.32, False)])
 def test_the_stowed_hand_under_a_table_edge_rules_the_stand_point_out(wing, blocked):
-    # the object 0.28 m in from the near edge; the stand point 0.52 m away along +x faces it
+    # the object 0.27 m in from the near edge; the stand point 0.52 m away along +x faces it
     # with the table's wing on its right: the stowed hand (0.69 m up, reaching 0.19 m right of
     # the base centre) is under the wing's top when the wing starts 17 cm right of the centre,
     # clear when it starts at 32 cm (the surface raster grows by a cell). The body box is made tolerant here (k_obs) so that only
     # the swept volume decides.
-    obj = np.array([-0.28, 0.0, TOP + BOX[1] / 2])
+    obj = np.array([-0.27, 0.0, TOP + BOX[1] / 2])
     params = PlannerParams(strategy="reach", angle_step=math.pi / 4, k_obs=5000)
     grid = OccupancyGrid(np.zeros((80, 80), np.int8), 0.05, (-2.0, -2.0))
     plan = plan_placements(object_position=obj, object_size=BOX, cloud=_l_table(wing), grid=grid,
@@ -110,3 +111,47 @@ def test_under_surface_needs_the_surface_over_the_footprint_and_at_the_boxs_heig
     # the edge the model knows (0.3 m from the object along +x) is left to the model
     beyond = (np.array([-0.3, 0.0]), np.array([[1.0, 0.0], [1.0, 0.0]]), np.array([0.3, 0.3]))
     assert not under_surface(near, surface, TOP, 0.05, beyond=beyond).any()
+
+
+def _gaps(cloud, obj, base, yaw):
+    """The arm-lane gap of one stand point, and the old measure: ``d`` less the edge found in a
+    20 cm lane about the ray."""
+    support = TOP
+    surface = supporting_surface(cloud, obj, support, 1.0, cell=0.02)
+    rim = surface.rim_points(cloud, support)
+    d = float(np.hypot(*(np.asarray(base) - obj[:2])))
+    ahead = math.sqrt(d * d - ARM.offset_y ** 2)
+    gap = lane_gaps(rim, np.array([base]), np.array([yaw]), ARM.offset_y, ARM.hand_half_width, np.array([ahead]))
+    u = (np.asarray(base) - obj[:2]) / d
+    edge = surface.edges(obj[:2], u[:1], u[1:], d, 0.10)
+    return float(gap[0]), d - float(edge[0])
+
+
+def test_the_gap_is_measured_to_the_surface_points_in_the_arms_lane():
+    # a table top ending at x = 0.4 (points every 1 cm); the base 0.25 m beyond it faces -x
+    # with its arm plane (0.078 m to its left, -y) through the object: the gap is the points',
+    # 0.25 m, where the raster's grown cells put the edge 2-4 cm nearer
+    obj = np.array([0.0, -ARM.offset_y, TOP + BOX[1] / 2])
+    table = _lattice((-0.4, 0.4), (-0.5, 0.5), (TOP, TOP))
+    gap, lane_gap = _gaps(table, obj, (0.65, 0.0), math.pi)
+    assert gap == pytest.approx(0.25, abs=0.002)
+    assert lane_gap < 0.235
+    # a wing of the table beside the base on its right (+y), outside the arm's lane: the old
+    # lane about the ray meets it, the arm does not
+    wing = _lattice((0.4, 0.6), (0.06, 0.5), (TOP, TOP))
+    gap, lane_gap = _gaps(np.vstack([table, wing]), obj, (0.65, 0.0), math.pi)
+    assert gap == pytest.approx(0.25, abs=0.002)
+    assert lane_gap < 0.1
+    # the same wing on the arm's side (-y) is where the arm goes: the gap shrinks to it
+    wing = _lattice((0.4, 0.6), (-0.5, -0.06), (TOP, TOP))
+    gap, _ = _gaps(np.vstack([table, wing]), obj, (0.65, 0.0), math.pi)
+    assert gap == pytest.approx(0.05, abs=0.002)
+
+
+def test_lane_gaps_shapes_and_no_rim():
+    base = np.zeros((2, 3, 2))
+    out = lane_gaps(np.zeros((0, 2)), base, np.zeros((2, 3)), 0.078, 0.07, np.full((2, 3), 0.5))
+    assert out.shape == (2, 3) and np.isinf(out).all()
+    rim = np.array([[0.3, 0.078], [0.3, -0.3], [-0.2, 0.078], [0.9, 0.078]])  # in, beside, behind, beyond
+    out = lane_gaps(rim, base, np.zeros((2, 3)), 0.078, 0.07, np.full((2, 3), 0.5))
+    assert np.allclose(out, 0.3)

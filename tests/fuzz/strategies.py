@@ -198,8 +198,9 @@ def npy_bytes(draw) -> bytes:
 
 
 # -- configs and flags ---------------------------------------------------------------------------
-PARAM_KEYS = ("robot_radius", "robot_height", "d_min", "d_max", "k_obs", "angle_step",
-              "floor_clearance", "surface_clearance", "unknown_is_free", "distance_step", "own_margin")
+PARAM_KEYS = ("robot_radius", "footprint_padding", "robot_height", "d_min", "d_max", "k_obs",
+              "angle_step", "floor_clearance", "surface_clearance", "unknown_is_free", "distance_step",
+              "own_margin")
 
 
 @st.composite

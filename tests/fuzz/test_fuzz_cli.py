@@ -86,6 +86,7 @@ def check_run(argv: list[str], capsys, allowed=(0, 2), expect_json: bool = False
 
 
 PLAN_FLAGS = {"--object": 3, "--object-size": 2, "--robot-pose": 3, "--robot-radius": 1,
+              "--footprint-padding": 1,
               "--robot-height": 1, "--d-min": 1, "--d-max": 1, "--k-obs": 1, "--angle-step": 1,
               "--floor-clearance": 1, "--surface-clearance": 1, "--distance-step": 1,
               "--tf-tolerance": 1}

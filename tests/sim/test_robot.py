@@ -105,3 +105,24 @@ def test_whole_episode_is_reproducible() -> None:
     assert a[0] == b[0] and a[1] == b[1] and a[3] == b[3]
     assert np.array_equal(a[2], b[2])
     assert math.isfinite(a[3].yaw)
+
+
+def test_the_navigation_refuses_exactly_the_goals_the_planners_map_check_refuses() -> None:
+    """One disc for both: the robot's navigation radius is the planner's ``navigation_radius``
+    (the base radius plus the footprint padding), so a stand point the planner's map check
+    accepts is a goal the navigation accepts, and the other way round."""
+    from base_placement.core.params import PlannerParams
+    from base_placement.sim.navigation import goal_free
+
+    params = PlannerParams()
+    world = build_world(default_scene(chairs=4), seed=1)
+    robot = SimRobot(world, overhead=False)
+    assert world.spec.base_radius == pytest.approx(params.robot_radius)
+    assert robot.robot_radius == pytest.approx(params.navigation_radius)
+    xy = np.random.default_rng(0).uniform(-1.5, 1.5, size=(400, 2))
+    planner_ok = robot.grid.discs_free(xy, params.navigation_radius, params.unknown_is_free)
+    nav_ok = np.array([goal_free(robot.grid, Pose2D(x, y, 0.0), robot.robot_radius) for x, y in xy])
+    assert planner_ok.any() and not planner_ok.all()
+    assert np.array_equal(planner_ok, nav_ok)
+    # the bare base disc accepts goals the navigation refuses: the mismatch this rules out
+    assert (robot.grid.discs_free(xy, params.robot_radius) & ~nav_ok).any()

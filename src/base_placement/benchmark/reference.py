@@ -68,7 +68,7 @@ def reference_plan(object_position, object_size, cloud, grid: OccupancyGrid,
                 z <= z_high) & ~own
             n_body, n_arm = int(body.sum()), int(arm.sum())
             reasons = []
-            if not reference_disc_free(grid, x, y, r, params.unknown_is_free):
+            if not reference_disc_free(grid, x, y, params.navigation_radius, params.unknown_is_free):
                 reasons.append("map")
             if n_body > params.k_obs:
                 reasons.append("body")

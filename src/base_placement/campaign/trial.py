@@ -13,15 +13,17 @@ from base_placement.campaign.spec import CampaignSpec, TrialKey
 TIMING_FIELDS = ("timings_s", "wall_s")
 
 
-def ask_oracle(scene, seed: int):
+def ask_oracle(scene, seed: int, navigation_radius: float | None = None):
     """Whether a feasible stand point existed for the scene's target: the oracle's dense search
-    in a fresh copy of the trial's world (the true scene, the robot's own map and goal checks)."""
+    in a fresh copy of the trial's world (the true scene, the robot's own map and goal checks,
+    with the navigation's radius ``navigation_radius``, m: the trial's, default the robot's)."""
     from base_placement.sim.oracle import find_stand_point
     from base_placement.sim.robot import SimRobot
     from base_placement.sim.world import build_world
 
     world = build_world(scene, seed=seed)
-    return find_stand_point(SimRobot(world, seed=seed), world.object_position(scene.target.name),
+    robot = SimRobot(world, seed=seed, robot_radius=navigation_radius)
+    return find_stand_point(robot, world.object_position(scene.target.name),
                             tuple(float(v) for v in scene.target.size))
 
 
@@ -58,7 +60,7 @@ def run_trial(spec: CampaignSpec, key: TrialKey, recording: TrialRecording | Non
     oracle, oracle_s = None, None
     if outcome.failure_reason in ASKED_AFTER:  # could the planner have found a stand point?
         t_oracle = time.perf_counter()
-        oracle = ask_oracle(scene, key.seed).as_dict()
+        oracle = ask_oracle(scene, key.seed, config.params.navigation_radius).as_dict()
         oracle_s = time.perf_counter() - t_oracle
     used = next((a for a in reversed(outcome.attempts) if a.navigated), None)
     pickup = outcome.pickup_result

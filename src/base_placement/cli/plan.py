@@ -118,8 +118,10 @@ def plan_command(
     cloud_path: Path | None = typer.Option(None, "--cloud", help="Point cloud in map frame: .ply, .pcd or .npy (N x 3)."),
     object_xyz: tuple[float, float, float] = typer.Option(..., "--object", help="Object centre X Y Z (m, map)."),
     object_size: tuple[float, float] = typer.Option(..., "--object-size", help="Object width and height W H (m)."),
-    robot_pose: tuple[float, float, float] | None = typer.Option(None, "--robot-pose", help="Robot pose X Y YAW (m, m, rad) to rank by cost."),
+    robot_pose: tuple[float, float, float] | None = typer.Option(None, "--robot-pose", help="Robot pose X Y YAW (m, m, rad) to rank by cost (and, for the reach strategy, to ask for a route to each stand point)."),
     robot_radius: float | None = typer.Option(None, help="r_r (m)."),
+    footprint_padding: float | None = typer.Option(
+        None, help="Margin (m) the navigation keeps beyond r_r: the map check's disc is r_r + this (default 0.03)."),
     robot_height: float | None = typer.Option(None, help="h_r (m)."),
     d_min: float | None = typer.Option(None, help="Minimum reach (m)."),
     d_max: float | None = typer.Option(None, help="Maximum reach (m)."),
@@ -152,7 +154,8 @@ def plan_command(
     from base_placement.io.validate import FIGURE_SUFFIXES
 
     params = params_with_overrides(config, {
-        "robot_radius": robot_radius, "robot_height": robot_height, "d_min": d_min,
+        "robot_radius": robot_radius, "footprint_padding": footprint_padding,
+        "robot_height": robot_height, "d_min": d_min,
         "d_max": d_max, "k_obs": k_obs, "angle_step": angle_step,
         "floor_clearance": floor_clearance, "surface_clearance": surface_clearance,
         "unknown_is_free": unknown_is_free, "distance_step": distance_step, "strategy": strategy,
@@ -171,7 +174,7 @@ def plan_command(
     map_source = f"--map {map_path}" if bag is None else f"--bag {bag} ({map_topic})"
     with flag_names({"cloud": cloud_source, "object": "--object", "map": map_source}):
         plan = plan_placements(object_position=np.array(object_xyz), object_size=size,
-                               cloud=cloud, grid=grid, params=params)
+                               cloud=cloud, grid=grid, params=params, start=pose)
     planning_s = time.perf_counter() - t0
     if plan.dropped_points:
         warn(f"dropped {plan.dropped_points} non-finite (NaN/inf) cloud point(s) of {len(cloud)}")

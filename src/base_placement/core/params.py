@@ -17,6 +17,10 @@ HSR_ROBOT_RADIUS = 0.22
 HSR_ROBOT_HEIGHT = 1.35
 HSR_D_MIN = 0.50
 HSR_D_MAX = 0.75
+#: How far (m) the navigation keeps the base's disc from obstacles beyond ``robot_radius``: the
+#: simulated navigation plans for ``robot_radius + footprint_padding`` (0.25 m for the HSR-like
+#: base), as Nav2 pads its costmap footprint by its own ``footprint_padding`` (default 0.01 m).
+HSR_FOOTPRINT_PADDING = 0.03
 
 #: Bounds on the planner's work, checked when the parameters are made, so that no parameter set
 #: can make :func:`~base_placement.core.planner.plan_placements` run for minutes or exhaust memory:
@@ -41,7 +45,15 @@ class PlannerParams:
     """Parameters of the placement planner. Lengths in metres, angles in radians.
 
     Attributes:
-        robot_radius: r_r, radius of the robot's footprint (the map disc and half the body box).
+        robot_radius: r_r, radius of the robot's footprint (half the body box; the body disc of
+            the ``reach`` strategy).
+        footprint_padding: the margin (m) the robot's navigation keeps beyond ``robot_radius``:
+            a goal whose disc of :attr:`navigation_radius` (``robot_radius +
+            footprint_padding``) is not free in the map is refused, and routes are planned on the
+            map inflated by it. The planner's map check and its path-length cost use that same
+            disc, so it never offers a stand point the navigation refuses. Set it so that
+            ``navigation_radius`` is the navigation's own (for Nav2: the inscribed radius of its
+            padded costmap footprint); 0 is the paper's map check, the disc of ``r_r``.
         robot_height: h_r, height of the body box above the floor.
         d_min, d_max: reach range; tries lie at d_min + k * distance_step while below d_max.
         k_obs: a body box or arm corridor holding more than this many points is an obstacle.
@@ -74,6 +86,7 @@ class PlannerParams:
     """
 
     robot_radius: float = HSR_ROBOT_RADIUS
+    footprint_padding: float = HSR_FOOTPRINT_PADDING
     robot_height: float = HSR_ROBOT_HEIGHT
     d_min: float = HSR_D_MIN
     d_max: float = HSR_D_MAX
@@ -112,7 +125,7 @@ class PlannerParams:
                            validate.boolean(self.unknown_is_free, "unknown_is_free"))
         for name in ("robot_radius", "robot_height", "d_min", "d_max"):
             validate.positive(getattr(self, name), name, maximum=MAX_LENGTH)
-        for name in ("floor_clearance", "surface_clearance", "own_margin"):
+        for name in ("floor_clearance", "surface_clearance", "own_margin", "footprint_padding"):
             if getattr(self, name) < 0:
                 raise InvalidParameterError(f"{name} must be >= 0, got {getattr(self, name)}")
             validate.real(getattr(self, name), name, maximum=MAX_LENGTH)
@@ -191,6 +204,12 @@ class PlannerParams:
         """All parameters, with the derived ``angle_step``, for JSON/YAML output."""
         return asdict(self)
 
+    @property
+    def navigation_radius(self) -> float:
+        """The disc (m) the navigation keeps free around the base centre: ``robot_radius +
+        footprint_padding``; the planner's map check and path-length cost use it."""
+        return self.robot_radius + self.footprint_padding
+
     def try_distances(self) -> np.ndarray:
         """Distances tried along each direction: ``d_min + k distance_step`` while below ``d_max``.
 
@@ -217,5 +236,5 @@ def _k_obs(value: object) -> int:
     return validate.integer(value, "k_obs", minimum=0)
 
 
-_LENGTHS = ("robot_radius", "robot_height", "d_min", "d_max", "angle_step", "floor_clearance",
-            "surface_clearance", "distance_step", "own_margin")
+_LENGTHS = ("robot_radius", "footprint_padding", "robot_height", "d_min", "d_max", "angle_step",
+            "floor_clearance", "surface_clearance", "distance_step", "own_margin")

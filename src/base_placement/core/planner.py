@@ -2,15 +2,18 @@
 
 Directions are evenly spaced by ``angle_step`` around the object's floor projection; along each,
 tries at ``d_min + k r_r`` (while below ``d_max``) are checked against the occupancy grid (a disc
-of radius r_r must be free), the robot-body box and the arm corridor (each may hold at most
-``k_obs`` cloud points; see :mod:`base_placement.core.regions`). The first try that passes all
+of the navigation's radius, r_r plus ``footprint_padding``, must be free: the disc the robot's
+navigation keeps free, so that no stand point is offered that it refuses), the robot-body box
+and the arm corridor (each may hold at most ``k_obs`` cloud points; see
+:mod:`base_placement.core.regions`). The first try that passes all
 three checks becomes a candidate facing the object. The plan keeps every try for figures and
 debugging; each try lists *all* checks it failed, not just the first.
 
 ``strategy="reach"`` in :class:`~base_placement.core.params.PlannerParams` selects the second
 code path, beyond the paper (:mod:`base_placement.core.reach_planner`): distances from the
 robot's reachability model, the arm's swept volume instead of the corridor (reasons ``map``,
-``body``, ``reach``, ``arm``), several candidates per direction. The paper's path is unchanged.
+``body``, ``reach``, ``arm``), several candidates per direction, and, given where the robot
+stands, a route to each try as part of the map check. The paper's path is unchanged.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from base_placement.core.pose import Pose2D
 from base_placement.core.reach_planner import reach_checks, reach_distances
 from base_placement.core.reachability import ArmGeometry, ReachabilityMap, shipped_map
 from base_placement.core.regions import arm_z_band, own_radius, points_reach
+from base_placement.core.travel import DistanceField, distance_field
 
 REASONS = ("map", "body", "arm")
 #: The ``reach`` strategy's checks, in the order a try lists them.
@@ -43,7 +47,8 @@ class PlacementTry:
     points found in the body box / arm corridor (``reach``: the arm's swept volume). The
     ``reach`` strategy also fills ``yaw`` (the stand point's heading, rad, map), ``margin``
     (signed reach margin, m), ``grasp`` (``"top"``/``"side"``, None if none is feasible) and
-    the grasp's ``pitch`` (rad) and arm ``branch``.
+    the grasp's ``pitch`` (rad) and arm ``branch``, and ``gap`` (m): how far ahead of the base
+    centre the supporting surface begins in the arm's lane (the reachability model's gap).
     """
 
     x: float
@@ -57,6 +62,7 @@ class PlacementTry:
     grasp: str | None = None
     pitch: float | None = None
     branch: int | None = None
+    gap: float | None = None
 
     @property
     def accepted(self) -> bool:
@@ -199,6 +205,7 @@ def plan_placements(
     params: PlannerParams | None = None,
     object_points: np.ndarray | None = None,
     reach_map: ReachabilityMap | None = None,
+    start: Pose2D | None = None,
 ) -> PlacementPlan:
     """Run Algorithm 1 and return every direction's tries and the accepted candidates.
 
@@ -213,6 +220,11 @@ def plan_placements(
             count as the object's own; without them the footprint's circumcircle is used.
         reach_map: the robot's reachability model for ``strategy="reach"`` (default: the
             shipped model of the simulated HSR); unused by the paper's strategy.
+        start: where the robot stands (map frame). With it the ``reach`` strategy's map check
+            also asks for a route: a try the navigation cannot reach from ``start`` over the map
+            inflated by ``navigation_radius`` fails ``map`` (a free pocket behind a gap narrower
+            than the padded base; a start outside the map asks for none). Unused by the paper's
+            strategy (Algorithm 1 as published).
     """
     params = params or PlannerParams()
     pos, (width, height) = validate_object(object_position, object_size)
@@ -233,8 +245,10 @@ def plan_placements(
         object_points = as_cloud(object_points, name="object_points")
     own_r = own_radius(width, params.own_margin, points_reach(object_points, pos))
     if params.strategy == "reach":
+        routes = None if start is None or not grid.contains(start.xy) else distance_field(
+            grid, start.xy, params.navigation_radius, params.unknown_is_free)
         return _plan_reach(pos, width, height, points, dropped, own_r, grid, params,
-                           reach_map or shipped_map("hsr"))
+                           reach_map or shipped_map("hsr"), routes)
 
     angles = np.array(params.direction_angles())
     dists = np.array(params.try_distances())
@@ -273,30 +287,33 @@ def _try_grid(pos: np.ndarray, angles: np.ndarray, dists: np.ndarray, grid: Occu
     xs = pos[0] + dists[None, :] * cos_a[:, None]
     ys = pos[1] + dists[None, :] * sin_a[:, None]
     map_ok = grid.discs_free(
-        np.stack([xs.ravel(), ys.ravel()], axis=1), params.robot_radius, params.unknown_is_free
+        np.stack([xs.ravel(), ys.ravel()], axis=1), params.navigation_radius, params.unknown_is_free
     ).reshape(xs.shape)
     return cos_a, sin_a, xs, ys, map_ok
 
 
 def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray, dropped: int,
                 own_r: float, grid: OccupancyGrid, params: PlannerParams,
-                model: ReachabilityMap) -> PlacementPlan:
-    """The ``reach`` strategy: every try at the model's distances is checked (map, body, reach,
-    swept arm); the accepted ones with the largest margins become candidates. With none, once
-    more with directions ``reach_refine_step`` apart (if finer than ``angle_step``)."""
+                model: ReachabilityMap, routes: DistanceField | None = None) -> PlacementPlan:
+    """The ``reach`` strategy: every try at the model's distances is checked (map, with a route
+    in ``routes`` if given; body, reach, swept arm); the accepted ones with the largest margins
+    become candidates. With none, once more with directions ``reach_refine_step`` apart (if
+    finer than ``angle_step``)."""
     plan = _plan_reach_along(params.direction_angles(), pos, width, height, points, dropped, own_r,
-                             grid, params, model)
+                             grid, params, model, routes)
     fine = params.reach_refine_step
     if plan.candidates or fine <= 0.0 or fine >= params.angle_step:
         return plan
     return _plan_reach_along(params.direction_angles(fine), pos, width, height, points, dropped, own_r,
-                             grid, params, model)
+                             grid, params, model, routes)
 
 
 def _plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height: float,
                       points: np.ndarray, dropped: int, own_r: float, grid: OccupancyGrid,
-                      params: PlannerParams, model: ReachabilityMap) -> PlacementPlan:
-    """The ``reach`` strategy along the directions ``angles`` (radians, map frame)."""
+                      params: PlannerParams, model: ReachabilityMap,
+                      routes: DistanceField | None = None) -> PlacementPlan:
+    """The ``reach`` strategy along the directions ``angles`` (radians, map frame); a try with
+    no route in ``routes`` (the navigation's distance field from the robot) fails ``map``."""
     angles = np.asarray(angles, dtype=np.float64)
     dists = reach_distances(model, pos[2] - height / 2.0, height, params.reach_step)
     if len(angles) * len(dists) > MAX_TRIES:  # the paper's tries are bounded in PlannerParams
@@ -305,6 +322,9 @@ def _plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height:
             f"tries (reach_step {params.reach_step:g} m) = {len(angles) * len(dists):,} tries; at most "
             f"{MAX_TRIES:,} are planned: raise angle_step or reach_step")
     cos_a, sin_a, xs, ys, map_ok = _try_grid(pos, angles, dists, grid, params)
+    if routes is not None:
+        routed = np.isfinite(routes.path_length(np.stack([xs.ravel(), ys.ravel()], axis=1)))
+        map_ok = map_ok & routed.reshape(xs.shape)
     columns = relative_columns(points, pos)
     body_counts = _count_body_discs(points, pos, cos_a, sin_a, dists, params, columns)
     checks = reach_checks(points, pos, height, own_r, params, model, cos_a, sin_a, dists, columns)
@@ -322,7 +342,8 @@ def _plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height:
                 tuple(name for name, bad in zip(REACH_REASONS, failed) if bad),
                 int(body_counts[i, k]), int(checks.arm_points[i, k]), float(checks.yaw[i, k]),
                 m if math.isfinite(m) else -1.0, ("top" if checks.top[i, k] else "side") if feasible else None,
-                float(checks.pitch[i, k]) if feasible else None, int(checks.branch[i, k]) if feasible else None))
+                float(checks.pitch[i, k]) if feasible else None, int(checks.branch[i, k]) if feasible else None,
+                float(checks.gap[i, k])))
         ok = [k for k, t in enumerate(tries) if t.accepted]
         kept = tuple(sorted(ok, key=lambda k: (-tries[k].margin, k))[:params.reach_keep])
         directions.append(DirectionResult(float(angle), tuple(tries), kept, float(checks.edge[i])))

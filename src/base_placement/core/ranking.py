@@ -93,11 +93,12 @@ class ReachAwareCost:
 def motion_cost(plan, grid: OccupancyGrid) -> CostFunction:
     """The executor's cost for a :class:`~base_placement.core.planner.PlacementPlan`: the
     paper's straight-line :func:`travel_and_reach_cost` for the paper's strategy; for ``reach``,
-    :class:`ReachAwareCost` over :class:`PathLengthCost` on ``grid`` (the navigation's path
-    length and the turn at the goal, plus the reach-margin shortfall)."""
+    :class:`ReachAwareCost` over :class:`PathLengthCost` on ``grid`` inflated by the
+    navigation's radius (:attr:`~base_placement.core.params.PlannerParams.navigation_radius`:
+    the navigation's path length and the turn at the goal, plus the reach-margin shortfall)."""
     if plan.params.strategy != "reach":
         return travel_and_reach_cost
-    travel = PathLengthCost(grid, plan.params.robot_radius, plan.params.unknown_is_free)
+    travel = PathLengthCost(grid, plan.params.navigation_radius, plan.params.unknown_is_free)
     return ReachAwareCost(plan.candidate_margins, travel=travel)
 
 

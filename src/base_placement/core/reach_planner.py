@@ -15,9 +15,15 @@ the largest margins become candidates, each posed at the yaw that puts the arm p
 object (no turn left for the pickup).
 
 The supporting surface is found in the cloud (the connected region of points within 2 cm of the
-support height under the object, :func:`~base_placement.core.swept.supporting_surface`); per
-direction its near edge is where a lane around the ray leaves it, and a try at distance ``d``
-has ``gap = d - edge`` to the surface, the model's third axis. The margin is that of *any*
+support height under the object, :func:`~base_placement.core.swept.supporting_surface`). The
+model's third axis, the gap, was computed with a straight edge square to the base's heading and
+ahead of the whole arm; each try's gap is measured where its arm goes: the smallest distance
+ahead of the base centre of the surface's rim points (the cloud's own points, not the raster's
+grown cells) in the arm's lane, ``hand_half_width`` about the arm plane
+(:func:`~base_placement.core.swept.lane_gaps`). At a corner or an edge running askew that is
+where the arm meets the surface, whatever lies beside the base on its other side; where no rim
+point lies in the lane, ``gap = d - edge`` with the edge where a lane about the ray leaves the
+raster. The stowed hand's check keeps that per-direction edge. The margin is that of *any*
 grasp (the pickup falls back from top to side by itself) under an error along the approach, with
 the surface fixed (distance and gap change together); the swept volume is that of the grasp the
 pickup would choose (top first).
@@ -33,8 +39,10 @@ import numpy as np
 from base_placement.core.params import PlannerParams
 from base_placement.core.reachability import ReachabilityMap
 from base_placement.core.swept import (
+    CLEARANCE,
     SweptBoxes,
     approach_boxes,
+    lane_gaps,
     lift_retract_boxes,
     obstacle_mask,
     points_in_boxes,
@@ -68,7 +76,8 @@ class ReachChecks:
     ``arm_points`` cloud points in its swept volume (0 where there is no grasp); ``stow_blocked``
     True where the stowed hand meets the supporting surface; ``yaw`` the stand point's heading
     (rad, map: the arm plane through the object); ``edge`` (directions,) the measured surface
-    edge (m from the object along the direction).
+    edge (m from the object along the direction, in a lane about it); ``gap`` the model's gap
+    of each try (m, measured in the arm's lane; ``d - edge`` where no rim point lies there).
     """
 
     margin: np.ndarray
@@ -79,6 +88,7 @@ class ReachChecks:
     yaw: np.ndarray
     edge: np.ndarray
     stow_blocked: np.ndarray | None = None
+    gap: np.ndarray | None = None
 
     def arm_blocked(self, k_obs: int) -> np.ndarray:
         """Where the swept volume rules a feasible try out: more than ``k_obs`` points in it, or
@@ -119,10 +129,11 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
     reach_r = float(dists[-1]) + arm.hand_half_width + arm.offset_y
     z_top = arm.lift_base_height + arm.lift_range[1] + arm.arm_length + arm.hand_length
     z, _, _, rho2 = columns
-    cand = points[np.flatnonzero((z > params.floor_clearance) & (z <= z_top) & (rho2 <= reach_r * reach_r))]
-    cand, weight = voxel_centroids(cand, VOXEL)
+    near = points[np.flatnonzero((z > params.floor_clearance) & (z <= z_top) & (rho2 <= reach_r * reach_r))]
+    cand, weight = voxel_centroids(near, VOXEL)
     surface = supporting_surface(cand, pos, support, reach_r, cell=SURFACE_CELL)
     edge = surface.edges(pos[:2], cos_a, sin_a, float(dists[-1]), EDGE_LANE)
+    rim = surface.rim_points(near, support)
     keep = obstacle_mask(cand, pos, own_r, support, surface, params.surface_clearance, params.floor_clearance)
     obstacles, weight = cand[keep], weight[keep]
 
@@ -130,7 +141,8 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
     ys = pos[1] + dists[None, :] * sin_a[:, None]
     base = np.stack([xs, ys], axis=-1)
     yaw = model.arm_plane_yaw(base, pos[:2])
-    gap = dists[None, :] - edge[:, None]
+    gap = _arm_lane_gaps(rim, pos[:2], arm, base, yaw, cos_a, sin_a, dists)
+    gap = np.where(np.isfinite(gap), gap, dists[None, :] - edge[:, None])  # no rim seen: the lane's edge
     top = model.margins("top", support, object_height, gap, dists[None, :]) > 0
     margin = model.robust_margin(support, object_height, gap, np.broadcast_to(dists[None, :], gap.shape))
     pitch, branch = _grasp_shape(model, support, object_height, gap, dists, top)
@@ -159,7 +171,26 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
             counts[part] = points_in_boxes(obstacles[lane], SweptBoxes(
                 boxes.centre[part], boxes.axes[part], boxes.half[part]), weight[lane])
         arm_points[feasible] = counts
-    return ReachChecks(margin, top, pitch, branch, arm_points, yaw, edge, stow_blocked)
+    return ReachChecks(margin, top, pitch, branch, arm_points, yaw, edge, stow_blocked, gap)
+
+
+def _arm_lane_gaps(rim: np.ndarray, object_xy: np.ndarray, arm, base: np.ndarray, yaw: np.ndarray,
+                   cos_a: np.ndarray, sin_a: np.ndarray, dists: np.ndarray) -> np.ndarray:
+    """:func:`~base_placement.core.swept.lane_gaps` of every try (directions, tries), the arm's
+    lane ``hand_half_width`` (and the clearance) about its plane; per direction only the rim
+    points in a band about the direction that holds every try's lane are looked at."""
+    gap = np.full(yaw.shape, np.inf)
+    if len(rim) == 0:
+        return gap
+    ahead = np.sqrt(np.maximum(dists ** 2 - arm.offset_y ** 2, 0.0))  # the object, along the heading
+    half = arm.hand_half_width + CLEARANCE
+    rx, ry = rim[:, 0] - object_xy[0], rim[:, 1] - object_xy[1]
+    for i in range(len(cos_a)):
+        s = rx * cos_a[i] + ry * sin_a[i]
+        t = ry * cos_a[i] - rx * sin_a[i]
+        band = (s >= -half) & (s <= dists[-1]) & (np.abs(t) <= arm.offset_y + 2.0 * half)
+        gap[i] = lane_gaps(rim[band], base[i], yaw[i], arm.offset_y, half, ahead)
+    return gap
 
 
 def _raised(boxes: SweptBoxes, depth: float) -> SweptBoxes:

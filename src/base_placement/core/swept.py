@@ -344,6 +344,26 @@ class SupportingSurface:
         out[inside] = self.mask[ij[..., 1][inside], ij[..., 0][inside]]
         return out
 
+    def rim_points(self, points: np.ndarray, support: float, tolerance: float = 0.02,
+                   depth: int = 2) -> np.ndarray:
+        """The ``points`` (N, 3) that lie at the surface's height (within ``tolerance`` of
+        ``support``) over its rim, the cells within ``depth`` cells of the region's border:
+        their map xy (M, 2). The region is grown by a cell, so the true edge's points lie a
+        cell inside its border; where the surface ends is then known to the points' spacing,
+        not to the raster's cells."""
+        from scipy import ndimage
+
+        pts = np.asarray(points, float).reshape(-1, 3)
+        band = pts[np.abs(pts[:, 2] - support) <= tolerance, :2]
+        inner = ndimage.binary_erosion(self.mask, structure=np.ones((3, 3), bool), iterations=depth,
+                                       border_value=0)
+        rim = self.mask & ~inner
+        ij = np.floor((band - self.origin) / self.cell).astype(np.int64)
+        h, w = self.mask.shape
+        ok = (ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)
+        ok[ok] = rim[ij[ok, 1], ij[ok, 0]]
+        return band[ok]
+
     def edges(self, object_xy: np.ndarray, cos_a: np.ndarray, sin_a: np.ndarray, s_max: float,
               lane: float = 0.10) -> np.ndarray:
         """Per direction (unit vectors ``cos_a``, ``sin_a``), the surface's near edge: the largest
@@ -358,6 +378,35 @@ class SupportingSurface:
         over = self.contains(np.stack([x, y], axis=-1)).any(axis=-1)       # (dirs, s)
         last = np.where(over, s[None, :], 0.0)
         return last.max(axis=1)
+
+
+def lane_gaps(rim_xy: np.ndarray, base_xy: np.ndarray, yaw: np.ndarray, offset: float,
+              half_width: float, reach: np.ndarray) -> np.ndarray:
+    """Per stand point, how far ahead of the base centre (m, along its heading ``yaw``) the
+    surface begins in the arm's lane: the smallest forward distance, between 0 and ``reach``
+    (the object's), of the ``rim_xy`` points (M, 2; :meth:`SupportingSurface.rim_points`) lying
+    within ``half_width`` of the arm plane (``offset`` to the base's left). This is the
+    reachability model's gap as it was computed (a straight edge square to the heading, ahead
+    of the whole arm), measured where the arm goes: at a corner or an edge running askew the
+    arm meets the surface there, not where a lane about the approach first does. ``base_xy``
+    (..., 2), ``yaw`` and ``reach`` (...,); inf where no rim point lies in the lane."""
+    base = np.asarray(base_xy, float)
+    shape = base.shape[:-1]
+    base = base.reshape(-1, 2)
+    yaw = np.asarray(yaw, float).reshape(-1)
+    reach = np.broadcast_to(np.asarray(reach, float), shape).reshape(-1)
+    out = np.full(len(base), np.inf)
+    rim = np.asarray(rim_xy, float).reshape(-1, 2)
+    if len(rim) == 0 or len(base) == 0:
+        return out.reshape(shape)
+    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    rx = rim[None, :, 0] - base[:, 0:1]
+    ry = rim[None, :, 1] - base[:, 1:2]
+    ahead = rx * c + ry * s                                  # (T, M) forward of the base centre
+    left = ry * c - rx * s                                   # to its left
+    lane = (np.abs(left - offset) <= half_width) & (ahead >= 0.0) & (ahead <= reach[:, None])
+    gaps = np.where(lane, ahead, np.inf).min(axis=1)
+    return gaps.reshape(shape)
 
 
 def supporting_surface(points: np.ndarray, object_position: np.ndarray, support: float,

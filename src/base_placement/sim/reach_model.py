@@ -32,7 +32,7 @@ from base_placement.sim.pickup import PickupParams, static_grasp
 DEFAULT_AXES = (
     np.round(np.arange(0.44, 1.041, 0.10), 3),
     np.array([0.05, 0.10, 0.15, 0.25]),
-    np.array([0.22, 0.30, 0.40, 0.60]),
+    np.array([0.22, 0.24, 0.26, 0.28, 0.30, 0.40, 0.60]),
     np.round(np.arange(0.38, 0.781, 0.01), 3),
 )
 #: The widest object of the scene's kinds (the 6.6 cm can): the gripper's keep-out box.

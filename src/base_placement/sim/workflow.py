@@ -285,6 +285,7 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
     with stage("map"):
         grid = occupancy_grid(world)
         robot = SimRobot(world, grid, seed=config.seed, localization_noise=config.localization_noise,
+                         robot_radius=config.params.navigation_radius,
                          pickup_kwargs={"object_size": truth.size,
                                         "params": PickupParams(base_slack_m=config.base_slack)},
                          depth_noise=DepthNoise.profile(config.depth_noise),

@@ -67,8 +67,11 @@ def setting(description: str, default: Any, *, minimum: float | None = None,
 
 #: Description and (minimum, maximum) or choices of every planner parameter.
 PLANNER_DOCS: dict[str, tuple[str, tuple]] = {
-    "robot_radius": ("r_r: radius of the robot's footprint (m), the map disc and half the body box",
+    "robot_radius": ("r_r: radius of the robot's footprint (m), half the body box",
                      (0.0, MAX_LENGTH)),
+    "footprint_padding": ("margin (m) the navigation keeps beyond robot_radius: the map check and "
+                          "path costs use the disc robot_radius + footprint_padding (match the "
+                          "navigation's inscribed radius)", (0.0, MAX_LENGTH)),
     "robot_height": ("h_r: height of the body box above the floor (m)", (0.0, MAX_LENGTH)),
     "d_min": ("nearest stand-point distance from the object (m); below d_max", (0.0, MAX_LENGTH)),
     "d_max": ("farthest stand-point distance from the object (m), exclusive", (0.0, MAX_LENGTH)),

@@ -170,7 +170,7 @@ class Planner:
         p = obj.point
         position = T_obj @ np.array([p.x, p.y, p.z, 1.0])
         plan = plan_placements(object_position=position[:3], object_size=(width, height),
-                               cloud=points, grid=grid, params=params)
+                               cloud=points, grid=grid, params=params, start=self.robot_pose())
         if self.on_plan is not None:
             self.on_plan(plan, map_frame)
         return plan, map_frame
