@@ -80,13 +80,15 @@ def _l_table(arm_from: float) -> np.ndarray:
     return np.vstack([main, wing])
 
 
-@pytest.mark.parametrize("wing, blocked", [(0.17, True), (0.32, False)])
+@pytest.mark.parametrize("wing, blocked", [(0.08, True), (0.17, True), (0.32, False)])
 def test_the_stowed_hand_under_a_table_edge_rules_the_stand_point_out(wing, blocked):
     # the object 0.27 m in from the near edge; the stand point 0.52 m away along +x faces it
     # with the table's wing on its right: the stowed hand (0.69 m up, reaching 0.19 m right of
     # the base centre) is under the wing's top when the wing starts 17 cm right of the centre,
-    # clear when it starts at 32 cm (the surface raster grows by a cell). The body box is made tolerant here (k_obs) so that only
-    # the swept volume decides.
+    # clear when it starts at 32 cm (the surface raster grows by a cell). A wing 8 cm right of
+    # the centre lies in a lane about the approach but not in the arm's: the model's gap, measured
+    # in the arm's lane, does not see it, so the stowed hand's check must. The body box is made
+    # tolerant here (k_obs) so that only the swept volume decides.
     obj = np.array([-0.27, 0.0, TOP + BOX[1] / 2])
     params = PlannerParams(strategy="reach", angle_step=math.pi / 4, k_obs=5000)
     grid = OccupancyGrid(np.zeros((80, 80), np.int8), 0.05, (-2.0, -2.0))

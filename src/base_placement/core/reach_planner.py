@@ -23,7 +23,8 @@ grown cells) in the arm's lane, ``hand_half_width`` about the arm plane
 (:func:`~base_placement.core.swept.lane_gaps`). At a corner or an edge running askew that is
 where the arm meets the surface, whatever lies beside the base on its other side; where no rim
 point lies in the lane, ``gap = d - edge`` with the edge where a lane about the ray leaves the
-raster. The stowed hand's check keeps that per-direction edge. The margin is that of *any*
+raster. The stowed hand's check leaves the surface beyond that gap (ahead of the model's slab
+edge) to the model and rules out a try whose stowed hand meets the surface nearer than it. The margin is that of *any*
 grasp (the pickup falls back from top to side by itself) under an error along the approach, with
 the surface fixed (distance and gap change together); the swept volume is that of the grasp the
 pickup would choose (top first).
@@ -152,10 +153,9 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
     feasible = margin > 0
     if feasible.any():
         stowed = stowed_hand_box(arm, base[feasible], yaw[feasible])
-        rows = np.nonzero(feasible)[0]
-        towards = np.column_stack([cos_a[rows], sin_a[rows]])
+        back = -np.stack([np.cos(yaw[feasible]), np.sin(yaw[feasible])], axis=-1)
         stow_blocked[feasible] = under_surface(stowed, surface, support, SURFACE_DEPTH,
-                                               beyond=(pos[:2], towards, edge[rows]))
+                                               beyond=(base[feasible], back, -gap[feasible]))
     if len(obstacles) and feasible.any():
         grasp = (arm, base[feasible], pos, object_height, pitch[feasible], branch[feasible], top[feasible])
         boxes = _concat(approach_boxes(*grasp), lift_retract_boxes(*grasp), _raised(stowed, SURFACE_DEPTH))

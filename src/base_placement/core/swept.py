@@ -258,11 +258,13 @@ def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float,
     surface cell) lies over the surface. (T,) bool. The camera sees only the surface's top, so
     the points of :func:`obstacle_mask` never stand for it.
 
-    ``beyond`` = (object_xy (2,), direction (T, 2) unit vectors from the object towards each
-    stand point, edge (T,) m) counts only the surface nearer the stand point than two cells past
-    the edge along the direction: the reachability model already knows the surface up to its
-    edge (a straight edge across the approach); this finds what it does not (a wing of the
-    table beside the base, a corner, an edge running askew).
+    ``beyond`` = (origin (2,) or (T, 2), direction (T, 2) unit vectors, edge (T,) m) counts
+    only the surface whose coordinate along the direction from the origin exceeds the edge by
+    two cells: the part the reachability model does not know. The planner passes each stand
+    point's base centre, minus its heading and minus its gap, so that the surface ahead of the
+    model's slab edge (a straight edge square to the heading, ``gap`` ahead) is left to the
+    model, and what lies nearer (a wing of the table beside the base, a corner, an edge
+    running askew) is found here.
     """
     t, b = boxes.centre.shape[:2]
     z_lo = boxes.centre[..., 2] - boxes.half[..., 2]
@@ -280,7 +282,8 @@ def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float,
     over = surface.contains(xy)
     if beyond is not None:
         origin, direction, edge = (np.asarray(v, float) for v in beyond)
-        along = np.einsum("tbuvc,tc->tbuv", xy - origin[:2], direction.reshape(t, 2))
+        origin = np.broadcast_to(origin.reshape(-1, 2)[..., :2], (t, 2))[:, None, None, None, :]
+        along = np.einsum("tbuvc,tc->tbuv", xy - origin, direction.reshape(t, 2))
         over &= along > edge.reshape(t, 1, 1, 1) + 2.0 * surface.cell
     return (level & over.reshape(t, b, -1).any(axis=-1)).any(axis=1)
 
