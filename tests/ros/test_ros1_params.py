@@ -21,7 +21,8 @@ class FakeRospy:
 
 
 def test_every_planner_field_is_a_private_parameter():
-    values = {"robot_radius": 0.25, "robot_height": 1.2, "d_min": 0.55, "d_max": 0.8, "k_obs": 3,
+    values = {"robot_radius": 0.25, "footprint_padding": 0.01, "robot_height": 1.2, "d_min": 0.55,
+              "d_max": 0.8, "k_obs": 3,
               "angle_step": 0.3, "floor_clearance": 0.04, "surface_clearance": 0.03,
               "unknown_is_free": True, "distance_step": 0.1, "own_margin": 0.02,
               "strategy": "reach", "reach_step": 0.03, "reach_keep": 2,
