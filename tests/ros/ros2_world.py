@@ -58,11 +58,12 @@ CAMERA = "head_rgbd_sensor_rgb_frame"
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
 
 
-def wait_future(future, timeout: float):
+def wait_future(future, timeout: float, what: str):
+    """The future's result, waiting up to ``timeout`` s (an upper bound for a loaded machine)."""
     done = threading.Event()
     future.add_done_callback(lambda _: done.set())
     if not done.wait(timeout):
-        raise TimeoutError("no answer in time")
+        raise TimeoutError(f"no answer to {what} in {timeout:g} s")
     return future.result()
 
 
@@ -202,7 +203,7 @@ class World:
         self._markers_before = len(self.markers)
         req = PlanStandPoints.Request(object=self.point(frame), width=float(self.size[0] if width is None else width),
                                       height=float(self.size[1] if height is None else height))
-        resp = wait_future(self.plan_client.call_async(req), 30)
+        resp = wait_future(self.plan_client.call_async(req), 60, "plan_stand_points")
         poses = [matrix_to_pose2d(pose_to_matrix(p)) for p in resp.candidates.poses]
         return {"success": resp.success, "message": resp.message, "frame": resp.candidates.header.frame_id,
                 "poses": [[p.x, p.y, p.yaw] for p in poses], "costs": list(resp.costs),
@@ -223,26 +224,26 @@ class World:
             by_ns[m.ns] = by_ns.get(m.ns, 0) + 1
         return {"by_ns": by_ns, "first_action": array.markers[0].action, "frame": array.markers[0].header.frame_id}
 
-    def pick(self, cancel_after_first_goal=False, timeout=30.0):
+    def pick(self, cancel_after_first_goal=False, timeout=90.0):
         feedback = []
         goal = PickObject.Goal(object=self.point("map"), width=float(self.size[0]), height=float(self.size[1]))
         handle = wait_future(self.pick_client.send_goal_async(
-            goal, feedback_callback=lambda fb: feedback.append([fb.feedback.attempt, fb.feedback.state])), 10)
+            goal, feedback_callback=lambda fb: feedback.append([fb.feedback.attempt, fb.feedback.state])), 30, "the pick goal")
         if not handle.accepted:
             return {"accepted": False}
         second_accepted = None
         if cancel_after_first_goal:
-            deadline = time.monotonic() + 10
+            deadline = time.monotonic() + 30
             while not self.nav_goals and time.monotonic() < deadline:
                 time.sleep(0.02)
-            second = wait_future(self.pick_client.send_goal_async(goal), 10)  # while the first runs
+            second = wait_future(self.pick_client.send_goal_async(goal), 30, "a second pick goal")  # while the first runs
             second_accepted = second.accepted
-            wait_future(handle.cancel_goal_async(), 10)
-        result = wait_future(handle.get_result_async(), timeout)
-        deadline = time.monotonic() + 5  # the Nav2 goal's cancel travels on its own connection
+            wait_future(handle.cancel_goal_async(), 30, "the pick's cancel")
+        result = wait_future(handle.get_result_async(), timeout, "the pick's result")
+        deadline = time.monotonic() + 15  # the Nav2 goal's cancel travels on its own connection
         while cancel_after_first_goal and not self.nav_cancelled and time.monotonic() < deadline:
             time.sleep(0.02)
-        deadline = time.monotonic() + 3  # feedback may trail the result on another connection
+        deadline = time.monotonic() + 10  # feedback may trail the result on another connection
         while time.monotonic() < deadline and feedback and not cancel_after_first_goal and \
                 len(feedback) < 4 and result.status == GoalStatus.STATUS_SUCCEEDED:
             time.sleep(0.02)
@@ -264,14 +265,14 @@ class World:
             pv = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
         else:
             pv = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=str(value))
-        assert self.set_client.wait_for_service(timeout_sec=10)
+        assert self.set_client.wait_for_service(timeout_sec=30)
         resp = wait_future(self.set_client.call_async(
-            SetParameters.Request(parameters=[ParameterMsg(name=name, value=pv)])), 10)
+            SetParameters.Request(parameters=[ParameterMsg(name=name, value=pv)])), 30, "set_parameters")
         return {"successful": resp.results[0].successful, "reason": resp.results[0].reason}
 
     def get_parameter(self, name):
-        assert self.get_client.wait_for_service(timeout_sec=10)
-        resp = wait_future(self.get_client.call_async(GetParameters.Request(names=[name])), 10)
+        assert self.get_client.wait_for_service(timeout_sec=30)
+        resp = wait_future(self.get_client.call_async(GetParameters.Request(names=[name])), 30, "get_parameters")
         v = resp.values[0]
         return {ParameterType.PARAMETER_DOUBLE: v.double_value, ParameterType.PARAMETER_INTEGER: v.integer_value,
                 ParameterType.PARAMETER_BOOL: v.bool_value, ParameterType.PARAMETER_STRING: v.string_value

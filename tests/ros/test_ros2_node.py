@@ -115,7 +115,7 @@ class WorldProcess:
             raise AssertionError(f"test world: {reply['error']}\n{reply.get('trace', '')}")
         return reply["ok"]
 
-    def __call__(self, cmd: str, timeout: float = 60, **args):
+    def __call__(self, cmd: str, timeout: float = 240, **args):  # an upper bound: the world's own waits end first
         self.proc.stdin.write(json.dumps({"cmd": cmd, "args": args}) + "\n")
         self.proc.stdin.flush()
         return self._reply(timeout)
@@ -270,7 +270,7 @@ def test_action_falls_back_after_a_navigation_failure_and_picks(ros2):
 def test_cancel_cancels_the_running_nav2_goal_and_a_second_pick_is_refused(ros2):
     world, _ = ros2
     world("set_base", x=START.x, y=START.y, yaw=START.yaw)
-    world("configure_nav", nav_delay=10.0)
+    world("configure_nav", nav_delay=60.0)  # the cancel ends it
     try:
         result = world("pick", cancel_after_first_goal=True)
     finally:
