@@ -13,15 +13,15 @@ pixels (in the segmentation), a detection made mostly of other pixels (table, wa
 has at least ``MIN_VISIBLE_PX`` visible pixels, and, when another object hides part of it, it is
 seen at least ``MIN_VISIBLE_WIDTH_PX`` pixels wide (its silhouette, in some image row): an object
 hidden behind another but for a strip narrower than that, with a nearer surface on one side and a
-farther one on the other, is within
-the flying-pixel window (:data:`~base_placement.perception.phantoms.FLY_WINDOW`) of both in
-nearly every pixel, and the sensor drops a pixel at each depth edge; what is left looks, in depth
-alone, like the curtains of mixed pixels at silhouettes that the phantom rules must reject on real
-sensors. Such an object is not required, but counted when found. Errors are measured on the objects seen whole
-(not touching the image border, not hidden in part behind another object): horizontal distance
-of the footprint centre, height of the top above the table, and width against the true extent
-across the camera's line of sight (for a box ``w |cos a| + d |sin a|`` at relative yaw ``a``, for
-a cylinder its diameter). Map frame, metres.
+farther one on the other, is within the flying-pixel window
+(:data:`~base_placement.perception.phantoms.FLY_WINDOW`) of both in nearly every pixel, and the
+sensor drops a pixel at each depth edge; what is left looks, in depth alone, like the curtains of
+mixed pixels at silhouettes that the phantom rules must reject on real sensors. Such an object is
+not required, but counted when found. Errors are measured on the objects seen whole (not
+touching the image border, not hidden in part behind another object): horizontal distance of the
+footprint centre, height of the top above the table, and width against the true extent across
+the camera's line of sight (for a box ``w |cos a| + d |sin a|`` at relative yaw ``a``, for a
+cylinder its diameter). Map frame, metres.
 """
 
 from __future__ import annotations
