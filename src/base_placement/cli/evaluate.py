@@ -60,18 +60,23 @@ def _cm(stat: dict | None, key: str) -> str:
     return "-" if stat is None else f"{stat[key] * 100:.1f}"
 
 
+def _kinds_table(title: str, kinds: dict) -> Table:
+    """One row per object kind: counts, and the errors' median / max in cm."""
+    table = Table(title=title)
+    for col in ("kind", "objects", "found", "missed", "measured", "horizontal", "height", "width"):
+        table.add_column(col, justify="right")
+    for kind, r in kinds.items():
+        table.add_row(kind, str(r["objects"]), str(r["found"]), str(r["missed"]), str(r["measured"]),
+                      *[f"{_cm(r[e], 'median')} / {_cm(r[e], 'max')}" for e in ("horizontal", "height", "width")])
+    return table
+
+
 def _print_table(doc: dict) -> None:
     from base_placement.sim.perception_eval import MIN_VISIBLE_WIDTH_PX
 
     lim = doc["limits"]
-    table = Table(title=f"perception on {doc['frames']} simulated head-camera frames "
-                        f"(depth model: {doc['depth_noise']}); errors in cm, median / max")
-    for col in ("kind", "objects", "found", "missed", "measured", "horizontal", "height", "width"):
-        table.add_column(col, justify="right")
-    for kind, r in doc["kinds"].items():
-        table.add_row(kind, str(r["objects"]), str(r["found"]), str(r["missed"]), str(r["measured"]),
-                      *[f"{_cm(r[e], 'median')} / {_cm(r[e], 'max')}" for e in ("horizontal", "height", "width")])
-    out.print(table)
+    out.print(_kinds_table(f"perception on {doc['frames']} simulated head-camera frames "
+                           f"(depth model: {doc['depth_noise']}); errors in cm, median / max", doc["kinds"]))
     out.print(f"phantoms {doc['phantoms']}, split objects {doc['splits']}; limits: horizontal "
               f"{lim['horizontal'] * 100:g} cm, height {lim['height'] * 100:g} cm, width {lim['width'] * 100:g} cm; "
               f"detection {doc['detect_s']['median'] * 1e3:.0f} ms median per frame")
@@ -113,13 +118,8 @@ def _frames_command(frames: list[Path], as_json: bool) -> None:
 
 
 def _print_frames_table(doc: dict) -> None:
-    table = Table(title=f"perception on {doc['frames']} recorded frames; errors in cm, median / max")
-    for col in ("kind", "objects", "found", "missed", "measured", "horizontal", "height", "width"):
-        table.add_column(col, justify="right")
-    for kind, r in doc["kinds"].items():
-        table.add_row(kind, str(r["objects"]), str(r["found"]), str(r["missed"]), str(r["measured"]),
-                      *[f"{_cm(r[e], 'median')} / {_cm(r[e], 'max')}" for e in ("horizontal", "height", "width")])
-    out.print(table)
+    out.print(_kinds_table(f"perception on {doc['frames']} recorded frames; errors in cm, median / max",
+                           doc["kinds"]))
     out.print(f"found {doc['found']} of {doc['objects']} trusted objects within their limits; "
               f"phantoms {doc['phantoms']}; detection {doc['detect_s']['median'] * 1e3:.0f} ms median per frame")
     for f in doc["failures"]:
