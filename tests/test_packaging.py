@@ -28,7 +28,8 @@ if not FIXTURES.is_dir():
     FIXTURES = Path("/work/shared/fixtures/hands")
 PHOTOS = sorted(FIXTURES.glob("*.jpg")) if FIXTURES.is_dir() else []
 #: Files the package needs at run time besides its modules (paths inside base_placement/).
-SHIPPED = ("py.typed", "robots/hsr_reach.npz", "gesture/models/gesture_mlp.npz",
+SHIPPED = ("py.typed", "robots/hsr/reach.npz", "robots/hsr/profile.yaml", "robots/stretch3/reach.npz",
+           "robots/stretch3/profile.yaml", "gesture/models/gesture_mlp.npz",
            "ros/base_placement_msgs/package.xml", "ros/base_placement_msgs/msg/PlacementTry.msg",
            "ros/base_placement_msgs/srv/PlanStandPoints.srv", "ros/base_placement_msgs/action/PickObject.action",
            "ros/ros2/packages/base_placement_msgs/package.xml", "ros/ros2/packages/tf2_msgs/msg/TFMessage.msg",

@@ -19,6 +19,8 @@ from base_placement.benchmark.timing import median_time, paired_medians
 from base_placement.core.cloud import transform_points
 from base_placement.core.params import PlannerParams
 from base_placement.core.planner import plan_placements
+from base_placement.core.reachability import ReachabilityMap
+from base_placement.core.robot import RobotProfile
 from base_placement.synthetic import dining_scene, scene_cloud, scene_grid
 
 GOAL_SPEEDUP_VS_REFERENCE = 20.0
@@ -38,14 +40,14 @@ class BenchResult:
     one_pass_s: float
     speedup_vs_reference: float
     ratio_vs_one_pass: float
-    equal: bool
+    equal: bool | None
     reach_s: float | None = None
     reach_tries: int | None = None
     reach_ratio: float | None = None
 
     @property
     def goals_met(self) -> bool:
-        return (self.equal and self.speedup_vs_reference >= GOAL_SPEEDUP_VS_REFERENCE
+        return (self.equal is not False and self.speedup_vs_reference >= GOAL_SPEEDUP_VS_REFERENCE
                 and self.ratio_vs_one_pass <= GOAL_MAX_RATIO_VS_ONE_PASS
                 and (self.reach_ratio is None or self.reach_ratio <= GOAL_MAX_REACH_RATIO))
 
@@ -57,21 +59,26 @@ class BenchResult:
 
 
 def run_benchmark(*, repeats: int = 21, reference_repeats: int = 5, seed: int = 0,
-                  progress: Callable[[str], None] | None = None, reach: bool = True) -> BenchResult:
+                  progress: Callable[[str], None] | None = None, reach: bool = True,
+                  robot: RobotProfile | None = None, reach_map: ReachabilityMap | None = None) -> BenchResult:
     """Build the scene, check the planner against the reference, then time all three (and the
-    ``reach`` strategy against the paper's, if ``reach``)."""
+    ``reach`` strategy against the paper's, if ``reach``), for ``robot`` (default: the planner's
+    HSR-like defaults) and its ``reach_map``. The reference is the paper's Algorithm 1 for a
+    round base; for a polygon footprint it is still timed, but the plans are not compared
+    (``equal`` is None)."""
     say = progress or (lambda _msg: None)
     say("building the 640 x 480 scene")
     scene = dining_scene(seed=seed)
     cloud = scene_cloud(scene)
     grid = scene_grid(scene)
-    params = PlannerParams(strategy="paper")  # Algorithm 1, which the reference implements
+    params = (robot.planner_params(strategy="paper") if robot is not None
+              else PlannerParams(strategy="paper"))  # Algorithm 1, which the reference implements
     kwargs = dict(object_position=scene.object_position, object_size=scene.object_size,
                   cloud=cloud, grid=grid, params=params)
     plan = plan_placements(**kwargs)
     say("checking against the reference")
     ref = reference_plan(scene.object_position, scene.object_size, cloud, grid, params)
-    equal = plan_as_records(plan) == ref
+    equal = plan_as_records(plan) == ref if params.footprint is None else None
     T = np.eye(4)
     T[:3, :3] = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
     T[:3, 3] = (0.1, -0.2, 0.3)
@@ -80,7 +87,7 @@ def run_benchmark(*, repeats: int = 21, reference_repeats: int = 5, seed: int = 
     reach_s = reach_tries = None
     if reach:
         say("timing the planner, paper and reach strategies alternately")
-        reach_kwargs = {**kwargs, "params": replace(params, strategy="reach")}
+        reach_kwargs = {**kwargs, "params": replace(params, strategy="reach"), "reach_map": reach_map}
         reach_plan = plan_placements(**reach_kwargs)
         reach_tries = sum(len(d.tries) for d in reach_plan.directions)
         planner, reach_s = paired_medians(lambda: plan_placements(**kwargs),

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from base_placement.cli.options import JSON_OPTION
+from base_placement.cli.options import JSON_OPTION, ROBOT_OPTION
 from base_placement.cli.output import EXIT_FAILED, err, fail, out, print_json
 
 
@@ -20,6 +20,7 @@ def bench_command(
                                  help="paper: time the paper's strategy only; reach: also time the "
                                       "reach strategy on the same frame and report its ratio."),
     as_json: bool = JSON_OPTION,
+    robot: str = ROBOT_OPTION,
 ) -> None:
     """Time plan_placements on a 307,200-point scene against the per-try reference."""
     from rich.table import Table
@@ -33,13 +34,18 @@ def bench_command(
     from base_placement.core.errors import InvalidParameterError
     from base_placement.core.params import STRATEGIES
 
+    from base_placement.robots import load_reach_model, load_robot
+
     if strategy not in STRATEGIES:
         raise InvalidParameterError(f"--strategy must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
+    profile = load_robot(robot)
+    reach_map = load_reach_model(profile) if strategy == "reach" else None
     with err.status("benchmarking") as status:
         result = run_benchmark(repeats=repeats, reference_repeats=reference_repeats, seed=seed,
-                               progress=lambda msg: status.update(msg), reach=strategy == "reach")
+                               progress=lambda msg: status.update(msg), reach=strategy == "reach",
+                               robot=profile, reach_map=reach_map)
     if as_json:
-        print_json(result.as_dict())
+        print_json({**result.as_dict(), "robot": profile.as_dict()})
     else:
         table = Table(title=f"plan_placements on {result.points:,} points "
                             f"({result.directions} directions, {result.tries} tries)")
@@ -56,8 +62,9 @@ def bench_command(
                           f"{result.reach_s * 1e3:.2f} ms",
                           f"{result.reach_ratio:.2f}x the paper's strategy (goal <= {GOAL_MAX_REACH_RATIO:g}x)")
         out.print(table)
-        out.print(f"results equal to the reference: {'yes' if result.equal else 'NO'}; "
+        same = {True: "yes", False: "NO", None: "not compared (the reference is for a round base)"}[result.equal]
+        out.print(f"robot {profile.name}; results equal to the reference: {same}; "
                   f"goals met: {'yes' if result.goals_met else 'no'}")
-    if not result.equal:
+    if result.equal is False:
         fail("the planner's result differs from the reference implementation")
         raise typer.Exit(EXIT_FAILED)

@@ -41,3 +41,7 @@ OPEN_LOOP_OPTION = typer.Option(
 RECORD_OPTION = typer.Option(
     None, "--record", help="Write a Foxglove recording (.mcap) of the run: frames, map, camera, cloud, "
                            "detections, hands, every try, the ranking, the route, the grasp, the outcome.")
+ROBOT_OPTION = typer.Option(
+    "hsr", "--robot",
+    help="Robot profile: a shipped robot (hsr, stretch3) or a profile YAML file (its footprint, "
+         "arm direction and reach model; see the docs' Your robot page).")

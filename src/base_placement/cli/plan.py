@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 import typer
 
-from base_placement.cli.options import JSON_OPTION, STRATEGY_OPTION
+from base_placement.cli.options import JSON_OPTION, ROBOT_OPTION, STRATEGY_OPTION
 from base_placement.cli.output import EXIT_USAGE, fail, out, print_json, styled, warn
 from base_placement.cli.usage import flag_names
 
@@ -58,6 +58,13 @@ def plan_to_dict(plan: PlacementPlan, robot_pose: Pose2D | None,
             for d in plan.directions
         ],
     }
+
+
+def robot_used(profile, params) -> dict:
+    """Which robot and which footprint a plan used (``--json``'s ``robot``): the profile, and the
+    footprint as planned (the profile's, or flags' and configs' replacements)."""
+    return {**profile.as_dict(), "footprint": params.base_footprint.as_dict(),
+            "navigation_radius": params.navigation_radius}
 
 
 def _reach_fields(t) -> dict:
@@ -141,6 +148,7 @@ def plan_command(
     at: float | None = typer.Option(None, "--at", help="With --bag: use the cloud recorded nearest this time (s, ROS time); default the last."),
     tf_tolerance: float = typer.Option(0.5, "--tf-tolerance", help="With --bag: how far (s) a transform may be from the cloud's stamp."),
     record: Path | None = typer.Option(None, "--record", help="Write a Foxglove recording (.mcap): map, cloud, every try, the ranking."),
+    robot: str = ROBOT_OPTION,
 ) -> None:
     """Generate collision-free stand points around an object (Algorithm 1) and rank them."""
     import numpy as np
@@ -153,13 +161,17 @@ def plan_command(
     from base_placement.io.config import params_with_overrides
     from base_placement.io.validate import FIGURE_SUFFIXES
 
+    from base_placement.robots import load_reach_model, load_robot
+
+    profile = load_robot(robot)
     params = params_with_overrides(config, {
         "robot_radius": robot_radius, "footprint_padding": footprint_padding,
         "robot_height": robot_height, "d_min": d_min,
         "d_max": d_max, "k_obs": k_obs, "angle_step": angle_step,
         "floor_clearance": floor_clearance, "surface_clearance": surface_clearance,
         "unknown_is_free": unknown_is_free, "distance_step": distance_step, "strategy": strategy,
-    })
+    }, base=profile.planner_values())
+    reach_map = load_reach_model(profile) if params.strategy == "reach" else None
     pose = Pose2D(*robot_pose) if robot_pose is not None else None
     size = tuple(validate.positive(v, f"--object-size {name}", maximum=MAX_LENGTH)
                  for v, name in zip(object_size, ("width", "height")))
@@ -174,11 +186,12 @@ def plan_command(
     map_source = f"--map {map_path}" if bag is None else f"--bag {bag} ({map_topic})"
     with flag_names({"cloud": cloud_source, "object": "--object", "map": map_source}):
         plan = plan_placements(object_position=np.array(object_xyz), object_size=size,
-                               cloud=cloud, grid=grid, params=params, start=pose)
+                               cloud=cloud, grid=grid, params=params, start=pose, reach_map=reach_map)
     planning_s = time.perf_counter() - t0
     if plan.dropped_points:
         warn(f"dropped {plan.dropped_points} non-finite (NaN/inf) cloud point(s) of {len(cloud)}")
     doc = plan_to_dict(plan, pose, grid)
+    doc["robot"] = robot_used(profile, params)
     doc["timing_s"] = {"plan": planning_s}
     if source is not None:
         doc["bag"] = source
@@ -225,6 +238,10 @@ def _record(path: Path, doc: dict, plan: PlacementPlan, grid: OccupancyGrid, clo
 
 def _print_human(doc: dict, plan: PlacementPlan) -> None:
     o = doc["object"]
+    r = doc["robot"]
+    shape = (f"radius {r['footprint']['radius']:.3f} m" if "radius" in r["footprint"]
+             else f"{len(r['footprint']['polygon'])}-point polygon")
+    out.print(f"robot {r['name']} ({shape} footprint, padding {r['footprint']['padding']:.3f} m)")
     out.print(f"object at ({o['x']:.3f}, {o['y']:.3f}, {o['z']:.3f}) m, "
               f"size {o['width']:.3f} x {o['height']:.3f} m; cloud {doc['cloud']['points']} points")
     if doc.get("bag"):

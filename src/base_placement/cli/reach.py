@@ -7,12 +7,12 @@ from pathlib import Path
 
 import typer
 
-from base_placement.cli.options import JSON_OPTION
+from base_placement.cli.options import JSON_OPTION, ROBOT_OPTION
 from base_placement.cli.output import err, out, print_json
 
 
 def reach_command(
-    robot: str = typer.Option("hsr", "--robot", help="Robot profile (the shipped ones: hsr)."),
+    robot: str = ROBOT_OPTION,
     out_path: Path = typer.Option(..., "--out", help="The model file to write (.npz)."),
     figure: Path = typer.Option(None, "--figure", help="Also draw the model (.png, .pdf, .svg)."),
     as_json: bool = JSON_OPTION,
@@ -22,22 +22,22 @@ def reach_command(
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
     from rich.table import Table
 
-    from base_placement.core.errors import InvalidParameterError
-    from base_placement.core.reachability import KINDS, robot_names
+    from base_placement.core.reachability import KINDS
     from base_placement.io.validate import FIGURE_SUFFIXES, output_file
+    from base_placement.robots import load_robot, reach_computer
 
-    if robot not in robot_names():
-        raise InvalidParameterError(f"--robot must be one of {', '.join(robot_names())}, got {robot!r}")
+    profile = load_robot(robot)
     output_file(out_path, "--out", (".npz",))
     if figure is not None:
         output_file(figure, "--figure", FIGURE_SUFFIXES)
-    from base_placement.sim.reach_model import compute_map
+    compute_map = reach_computer(profile)
+    robot = profile.name
 
     t0 = time.perf_counter()
     with Progress(TextColumn("reachability cells"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                   TimeRemainingColumn(), console=err, transient=True, disable=as_json) as bar:
         task = bar.add_task("cells", total=None)
-        model = compute_map(robot=robot, on_cell=lambda done, total: bar.update(task, completed=done, total=total))
+        model = compute_map(on_cell=lambda done, total: bar.update(task, completed=done, total=total))
     compute_s = time.perf_counter() - t0
     model.save(out_path)
     figures = []
@@ -46,7 +46,7 @@ def reach_command(
 
         figures.append(str(plot_reach_map(model, figure)))
     feasible = {k: int((model.margin[k] > 0).sum()) for k in KINDS}
-    summary = {"robot": robot, "out": str(out_path), "bytes": out_path.stat().st_size,
+    summary = {"robot": robot, "arm": model.arm.kind, "out": str(out_path), "bytes": out_path.stat().st_size,
                "shape": list(model.shape), "cells": int(model.margin["top"].size),
                "feasible_cells": feasible, "compute_s": compute_s, "figures": figures,
                "axes": {name: [float(a[0]), float(a[-1]), len(a)] for name, a in

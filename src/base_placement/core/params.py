@@ -9,6 +9,7 @@ import numpy as np
 
 from base_placement.core import validate
 from base_placement.core.errors import InvalidParameterError
+from base_placement.core.footprint import Footprint
 
 #: HSR-like defaults. ``d_min``/``d_max`` match the simulated robot's reach for a 5 x 5 x 10 cm box
 #: on a 0.74 m table: top grasps work with the base centre 0.49-0.66 m from the object, side grasps
@@ -81,8 +82,21 @@ class PlannerParams:
         reach_step: spacing (m) of the ``reach`` strategy's tries along a direction.
         reach_keep: at most this many candidates per direction (largest margins) for ``reach``.
         reach_refine_step: when the ``reach`` strategy's directions (``angle_step`` apart) give
-            no candidate, it plans once more with directions this far apart (radians; 0: never). A gap between a table's corner and a chair can be narrower than the paper's
+            no candidate, it plans once more with directions this far apart (radians; 0: never).
+            A gap between a table's corner and a chair can be narrower than the paper's
             directions (about 25 degrees apart at ``d_min``), and most plans never pay for it.
+        footprint: the base's outline as a polygon in ``base_link`` (x forward, y left, metres;
+            at least three vertices), or ``None`` for the disc of ``robot_radius`` about the base
+            origin (the paper's robot). With a polygon, the map check asks the polygon padded by
+            ``footprint_padding`` (as Nav2 pads its footprint) turned to each stand point's
+            heading to be free, the body check counts the cloud points in the turned polygon,
+            and routes are planned for the padded polygon's inscribed radius, as Nav2's planners
+            do; ``robot_radius`` is then the polygon's circumscribed radius (it spaces the
+            paper's directions and tries). See :class:`~base_placement.core.footprint.Footprint`.
+        arm_direction: the direction the arm reaches in, in ``base_link`` (rad: 0 forward, as
+            the HSR's; ``-pi/2`` to the base's right, as Stretch's telescoping arm). Stand points
+            are turned so that this direction points at the object; the ``reach`` strategy's
+            model must have been computed for the same direction.
     """
 
     robot_radius: float = HSR_ROBOT_RADIUS
@@ -101,8 +115,17 @@ class PlannerParams:
     reach_step: float = 0.02
     reach_keep: int = 3
     reach_refine_step: float = math.radians(10.0)
+    footprint: tuple[tuple[float, float], ...] | None = None
+    arm_direction: float = 0.0
 
     def __post_init__(self) -> None:
+        if self.footprint is not None:
+            shape = Footprint(polygon=self.footprint)
+            object.__setattr__(self, "footprint", shape.polygon)
+            if self.robot_radius != shape.circumscribed_radius(padded=False):
+                object.__setattr__(self, "robot_radius", shape.circumscribed_radius(padded=False))
+        object.__setattr__(self, "arm_direction", validate.real(
+            self.arm_direction, "arm_direction", minimum=-math.pi, maximum=math.pi))
         for name in _LENGTHS:
             if name in ("angle_step", "distance_step") and getattr(self, name) is None:
                 continue
@@ -201,14 +224,30 @@ class PlannerParams:
         return cls(**values)
 
     def as_dict(self) -> dict:
-        """All parameters, with the derived ``angle_step``, for JSON/YAML output."""
-        return asdict(self)
+        """All parameters, with the derived ``angle_step``, for JSON/YAML output (the footprint
+        polygon as a list of ``[x, y]`` pairs)."""
+        values = asdict(self)
+        if self.footprint is not None:
+            values["footprint"] = [list(p) for p in self.footprint]
+        return values
 
     @property
     def navigation_radius(self) -> float:
         """The disc (m) the navigation keeps free around the base centre: ``robot_radius +
-        footprint_padding``; the planner's map check and path-length cost use it."""
+        footprint_padding``; the planner's map check and path-length cost use it. For a
+        polygon :attr:`footprint`, the padded polygon's inscribed radius (what Nav2's planners
+        keep free along a route; the stand point itself is checked with the whole polygon)."""
+        if self.footprint is not None:
+            return self.base_footprint.inscribed_radius(padded=True)
         return self.robot_radius + self.footprint_padding
+
+    @property
+    def base_footprint(self) -> Footprint:
+        """The base's outline with the navigation's padding: the :attr:`footprint` polygon, or
+        the disc of ``robot_radius``."""
+        if self.footprint is not None:
+            return Footprint(polygon=self.footprint, padding=self.footprint_padding)
+        return Footprint(radius=self.robot_radius, padding=self.footprint_padding)
 
     def try_distances(self) -> np.ndarray:
         """Distances tried along each direction: ``d_min + k distance_step`` while below ``d_max``.

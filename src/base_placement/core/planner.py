@@ -25,6 +25,7 @@ import numpy as np
 
 from base_placement.core.cloud import as_cloud, count_non_finite_rows
 from base_placement.core.errors import InvalidInputError, InvalidParameterError, MapError
+from base_placement.core.footprint_checks import facing_yaw, footprint_points, footprints_free
 from base_placement.core.grid import OccupancyGrid
 from base_placement.core.params import MAX_LENGTH, MAX_TRIES, PlannerParams
 from base_placement.core.pose import Pose2D
@@ -127,7 +128,7 @@ class PlacementPlan:
         up to ``reach_keep`` per direction, arm plane through the object (``reach``)."""
         ox, oy = self.object_position[:2]
         return [
-            Pose2D(t.x, t.y, math.atan2(oy - t.y, ox - t.x) if t.yaw is None else t.yaw)
+            Pose2D(t.x, t.y, math.atan2(oy - t.y, ox - t.x) - self.params.arm_direction if t.yaw is None else t.yaw)
             for _, t in self.candidate_directions
         ]
 
@@ -152,7 +153,7 @@ class PlacementPlan:
             tries = []
             for t in d.tries:
                 kept = tuple(r for r in t.reasons if r in checks)
-                tries.append(PlacementTry(t.x, t.y, t.distance, kept, t.body_points, t.arm_points))
+                tries.append(replace(t, reasons=kept))
                 if not kept:
                     break
             directions.append(DirectionResult(d.angle, tuple(tries)))
@@ -179,6 +180,17 @@ class PlacementPlan:
         """Reach margin (m) of each candidate (``reach`` strategy; empty for the paper's)."""
         return {c: t.margin for c, (_, t) in zip(self.candidates, self.candidate_directions)
                 if t.margin is not None}
+
+
+def check_arm_direction(model: ReachabilityMap, params: PlannerParams) -> None:
+    """Refuse a reachability model computed for an arm that reaches in another direction than
+    ``params.arm_direction`` (its stand points would face the object with the wrong side)."""
+    direction = float(getattr(model.arm, "direction", 0.0))
+    if abs(math.remainder(direction - params.arm_direction, 2.0 * math.pi)) > 1e-6:
+        raise InvalidParameterError(
+            f"the reachability model of {model.robot!r} is for an arm reaching at "
+            f"{math.degrees(direction):.1f} deg in the base frame, but arm_direction is "
+            f"{math.degrees(params.arm_direction):.1f} deg: use the robot's own model (or profile)")
 
 
 def validate_object(object_position, object_size) -> tuple[np.ndarray, tuple[float, float]]:
@@ -245,16 +257,21 @@ def plan_placements(
         object_points = as_cloud(object_points, name="object_points")
     own_r = own_radius(width, params.own_margin, points_reach(object_points, pos))
     if params.strategy == "reach":
+        model = reach_map or shipped_map("hsr")
+        check_arm_direction(model, params)
         routes = None if start is None or not grid.contains(start.xy) else distance_field(
             grid, start.xy, params.navigation_radius, params.unknown_is_free)
-        return _plan_reach(pos, width, height, points, dropped, own_r, grid, params,
-                           reach_map or shipped_map("hsr"), routes)
+        return _plan_reach(pos, width, height, points, dropped, own_r, grid, params, model, routes)
 
     angles = np.array(params.direction_angles())
     dists = np.array(params.try_distances())
-    cos_a, sin_a, xs, ys, map_ok = _try_grid(pos, angles, dists, grid, params)
+    cos_a, sin_a, xs, ys = _try_places(pos, angles, dists)
+    yaw = None if params.footprint is None else facing_yaw(pos, xs, ys, params.arm_direction)
+    map_ok = _map_ok(xs, ys, yaw, grid, params)
     body_counts, arm_counts = _count_region_points(points, pos, width, height, own_r, cos_a, sin_a,
                                                    dists, params)
+    if yaw is not None:  # the turned polygon, not the paper's body box
+        body_counts = footprint_points(points, xs, ys, yaw, params)
 
     directions = []
     for i, angle in enumerate(angles):
@@ -267,7 +284,8 @@ def plan_placements(
                 ) if failed
             )
             tries.append(PlacementTry(float(xs[i, k]), float(ys[i, k]), float(d), reasons,
-                                      int(body_counts[i, k]), int(arm_counts[i, k])))
+                                      int(body_counts[i, k]), int(arm_counts[i, k]),
+                                      None if yaw is None else float(yaw[i, k])))
             if not reasons:
                 break
         directions.append(DirectionResult(float(angle), tuple(tries)))
@@ -275,10 +293,9 @@ def plan_placements(
                          tuple(directions), int(len(points) - dropped), dropped, own_r)
 
 
-def _try_grid(pos: np.ndarray, angles: np.ndarray, dists: np.ndarray, grid: OccupancyGrid,
-              params: PlannerParams) -> tuple[np.ndarray, ...]:
-    """Every try's place and map check, shape (directions, tries): ``(cos, sin, x, y, map_ok)``
-    with ``cos``/``sin`` (directions,) and the rest (directions, tries); map frame, metres.
+def _try_places(pos: np.ndarray, angles: np.ndarray, dists: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Every try's place: ``(cos, sin, x, y)`` with ``cos``/``sin`` (directions,) and ``x``/``y``
+    (directions, tries); map frame, metres.
 
     ``math.cos``/``sin`` (libm), not NumPy's SIMD versions, so results match the reference to the bit.
     """
@@ -286,10 +303,17 @@ def _try_grid(pos: np.ndarray, angles: np.ndarray, dists: np.ndarray, grid: Occu
     sin_a = np.array([math.sin(a) for a in angles])
     xs = pos[0] + dists[None, :] * cos_a[:, None]
     ys = pos[1] + dists[None, :] * sin_a[:, None]
-    map_ok = grid.discs_free(
-        np.stack([xs.ravel(), ys.ravel()], axis=1), params.navigation_radius, params.unknown_is_free
-    ).reshape(xs.shape)
-    return cos_a, sin_a, xs, ys, map_ok
+    return cos_a, sin_a, xs, ys
+
+
+def _map_ok(xs: np.ndarray, ys: np.ndarray, yaw: np.ndarray | None, grid: OccupancyGrid,
+            params: PlannerParams) -> np.ndarray:
+    """The map check of every try (directions, tries): the disc of ``navigation_radius`` free,
+    or, for a polygon footprint, the padded polygon turned to the try's ``yaw`` (rad, map)."""
+    xy = np.stack([xs.ravel(), ys.ravel()], axis=1)
+    if params.footprint is None:
+        return grid.discs_free(xy, params.navigation_radius, params.unknown_is_free).reshape(xs.shape)
+    return footprints_free(grid, xy, yaw.ravel(), params).reshape(xs.shape)
 
 
 def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray, dropped: int,
@@ -321,13 +345,17 @@ def _plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height:
             f"{len(angles)} directions (angle_step {params.angle_step:g} rad) x {len(dists)} reach "
             f"tries (reach_step {params.reach_step:g} m) = {len(angles) * len(dists):,} tries; at most "
             f"{MAX_TRIES:,} are planned: raise angle_step or reach_step")
-    cos_a, sin_a, xs, ys, map_ok = _try_grid(pos, angles, dists, grid, params)
+    cos_a, sin_a, xs, ys = _try_places(pos, angles, dists)
+    columns = relative_columns(points, pos)
+    checks = reach_checks(points, pos, height, own_r, params, model, cos_a, sin_a, dists, columns)
+    map_ok = _map_ok(xs, ys, checks.yaw, grid, params)
     if routes is not None:
         routed = np.isfinite(routes.path_length(np.stack([xs.ravel(), ys.ravel()], axis=1)))
         map_ok = map_ok & routed.reshape(xs.shape)
-    columns = relative_columns(points, pos)
-    body_counts = _count_body_discs(points, pos, cos_a, sin_a, dists, params, columns)
-    checks = reach_checks(points, pos, height, own_r, params, model, cos_a, sin_a, dists, columns)
+    if params.footprint is None:
+        body_counts = _count_body_discs(points, pos, cos_a, sin_a, dists, params, columns)
+    else:
+        body_counts = footprint_points(points, xs, ys, checks.yaw, params)
     arm_blocked = checks.arm_blocked(params.k_obs)
     directions = []
     for i, angle in enumerate(angles):

@@ -37,17 +37,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from base_placement.core.arm_boxes import arm_boxes
 from base_placement.core.params import PlannerParams
 from base_placement.core.reachability import ReachabilityMap
 from base_placement.core.swept import (
     CLEARANCE,
     SweptBoxes,
-    approach_boxes,
     lane_gaps,
-    lift_retract_boxes,
     obstacle_mask,
     points_in_boxes,
-    stowed_hand_box,
     supporting_surface,
     under_surface,
     voxel_centroids,
@@ -127,8 +125,9 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
     support = pos[2] - object_height / 2.0
     n_dir, n_try = len(cos_a), len(dists)
     arm = model.arm
-    reach_r = float(dists[-1]) + arm.hand_half_width + arm.offset_y
-    z_top = arm.lift_base_height + arm.lift_range[1] + arm.arm_length + arm.hand_length
+    offset = abs(arm.offset_y)
+    reach_r = float(dists[-1]) + arm.hand_half_width + offset
+    z_top = arm.top_height()
     z, _, _, rho2 = columns
     near = points[np.flatnonzero((z > params.floor_clearance) & (z <= z_top) & (rho2 <= reach_r * reach_r))]
     cand, weight = voxel_centroids(near, VOXEL)
@@ -141,8 +140,8 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
     xs = pos[0] + dists[None, :] * cos_a[:, None]
     ys = pos[1] + dists[None, :] * sin_a[:, None]
     base = np.stack([xs, ys], axis=-1)
-    yaw = model.arm_plane_yaw(base, pos[:2])
-    gap = _arm_lane_gaps(rim, pos[:2], arm, base, yaw, cos_a, sin_a, dists)
+    heading = model.arm_heading(base, pos[:2])  # of the arm's reach direction; the base's is below
+    gap = _arm_lane_gaps(rim, pos[:2], arm, base, heading, cos_a, sin_a, dists)
     gap = np.where(np.isfinite(gap), gap, dists[None, :] - edge[:, None])  # no rim seen: the lane's edge
     top = model.margins("top", support, object_height, gap, dists[None, :]) > 0
     margin = model.robust_margin(support, object_height, gap, np.broadcast_to(dists[None, :], gap.shape))
@@ -151,18 +150,19 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
     arm_points = np.zeros((n_dir, n_try), dtype=np.int64)
     stow_blocked = np.zeros((n_dir, n_try), dtype=bool)
     feasible = margin > 0
+    boxes_of = arm_boxes(arm)
     if feasible.any():
-        stowed = stowed_hand_box(arm, base[feasible], yaw[feasible])
-        back = -np.stack([np.cos(yaw[feasible]), np.sin(yaw[feasible])], axis=-1)
+        stowed = boxes_of.stowed(arm, base[feasible], heading[feasible])
+        back = -np.stack([np.cos(heading[feasible]), np.sin(heading[feasible])], axis=-1)
         stow_blocked[feasible] = under_surface(stowed, surface, support, SURFACE_DEPTH,
                                                beyond=(base[feasible], back, -gap[feasible]))
     if len(obstacles) and feasible.any():
         grasp = (arm, base[feasible], pos, object_height, pitch[feasible], branch[feasible], top[feasible])
-        boxes = _concat(approach_boxes(*grasp), lift_retract_boxes(*grasp), _raised(stowed, SURFACE_DEPTH))
+        boxes = _concat(boxes_of.approach(*grasp), boxes_of.lift_retract(*grasp), _raised(stowed, SURFACE_DEPTH))
         counts = np.zeros(int(feasible.sum()), dtype=np.int64)
         first = np.concatenate([[0], np.cumsum(feasible.sum(axis=1))])
         ox, oy = obstacles[:, 0] - pos[0], obstacles[:, 1] - pos[1]
-        lane_half = arm.offset_y + arm.hand_half_width + arm.arm_radius
+        lane_half = offset + arm.hand_half_width + arm.arm_radius
         for i in np.flatnonzero(feasible.any(axis=1)):
             s = ox * cos_a[i] + oy * sin_a[i]
             t = oy * cos_a[i] - ox * sin_a[i]
@@ -171,14 +171,16 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
             counts[part] = points_in_boxes(obstacles[lane], SweptBoxes(
                 boxes.centre[part], boxes.axes[part], boxes.half[part]), weight[lane])
         arm_points[feasible] = counts
+    yaw = heading - arm.direction
     return ReachChecks(margin, top, pitch, branch, arm_points, yaw, edge, stow_blocked, gap)
 
 
 def _arm_lane_gaps(rim: np.ndarray, object_xy: np.ndarray, arm, base: np.ndarray, yaw: np.ndarray,
                    cos_a: np.ndarray, sin_a: np.ndarray, dists: np.ndarray) -> np.ndarray:
     """:func:`~base_placement.core.swept.lane_gaps` of every try (directions, tries), the arm's
-    lane ``hand_half_width`` (and the clearance) about its plane; per direction only the rim
-    points in a band about the direction that holds every try's lane are looked at."""
+    lane ``hand_half_width`` (and the clearance) about its plane, ``yaw`` the arm's reach
+    heading (rad, map); per direction only the rim points in a band about the direction that
+    holds every try's lane are looked at."""
     gap = np.full(yaw.shape, np.inf)
     if len(rim) == 0:
         return gap
@@ -188,7 +190,7 @@ def _arm_lane_gaps(rim: np.ndarray, object_xy: np.ndarray, arm, base: np.ndarray
     for i in range(len(cos_a)):
         s = rx * cos_a[i] + ry * sin_a[i]
         t = ry * cos_a[i] - rx * sin_a[i]
-        band = (s >= -half) & (s <= dists[-1]) & (np.abs(t) <= arm.offset_y + 2.0 * half)
+        band = (s >= -half) & (s <= dists[-1]) & (np.abs(t) <= abs(arm.offset_y) + 2.0 * half)
         gap[i] = lane_gaps(rim[band], base[i], yaw[i], arm.offset_y, half, ahead)
     return gap
 

@@ -32,8 +32,9 @@ approach direction below horizontal (radians). Everything here is pure NumPy/Sci
 
 from __future__ import annotations
 
-from dataclasses import MISSING, asdict, dataclass, fields
+from dataclasses import dataclass
 from functools import lru_cache
+from typing import TYPE_CHECKING
 from importlib import resources
 from pathlib import Path
 
@@ -41,10 +42,13 @@ import numpy as np
 
 from base_placement.core.errors import FileFormatError, InvalidParameterError
 
+if TYPE_CHECKING:
+    from base_placement.core.telescoping import TelescopingArm
+
 KINDS = ("top", "side")
 AXES = ("surface_height", "object_height", "gap", "distance")
 #: Robots whose model ships with the package: name -> file under ``base_placement/robots``.
-SHIPPED = {"hsr": "hsr_reach.npz"}
+SHIPPED = {"hsr": "hsr/reach.npz", "stretch3": "stretch3/reach.npz"}
 FORMAT_VERSION = 1
 
 
@@ -84,6 +88,14 @@ class ArmGeometry:
     max_turn: float
     lift_distance: float = 0.10
     wrist_flex_min: float = -1.92
+    direction: float = 0.0
+
+    #: The arm kind (a planar lift-and-flex chain); see :mod:`base_placement.core.arms`.
+    kind = "planar"
+
+    def top_height(self) -> float:
+        """The highest the arm can reach (m above the floor): lift at the top, arm and hand upright."""
+        return self.lift_base_height + self.lift_range[1] + self.arm_length + self.hand_length
 
     def grasp_height(self, kind: str, support: np.ndarray, object_height: np.ndarray) -> np.ndarray:
         """Height (m above the floor) of the grasp site for objects on ``support`` (arrays broadcast)."""
@@ -120,7 +132,7 @@ class ReachabilityMap:
     margin: dict[str, np.ndarray]
     pitch: dict[str, np.ndarray]
     branch: dict[str, np.ndarray]
-    arm: ArmGeometry
+    arm: ArmGeometry | TelescopingArm
     object_width: float
     source: str = ""
 
@@ -226,13 +238,20 @@ class ReachabilityMap:
         idx = np.flatnonzero(ok)
         return float(d[idx[0]]), float(d[idx[-1]])
 
-    def arm_plane_yaw(self, base_xy: np.ndarray, object_xy: np.ndarray) -> np.ndarray:
-        """Base yaw (rad, map) that puts the arm plane through the object: bearing - asin(off / D).
+    def arm_heading(self, base_xy: np.ndarray, object_xy: np.ndarray) -> np.ndarray:
+        """Heading (rad, map) of the arm's reach direction that puts its plane through the object:
+        ``bearing - asin(off / D)``, ``off`` the plane's offset to the left of the reach direction.
         ``base_xy`` (..., 2) and ``object_xy`` (2,) in ``map``; D must exceed the arm offset."""
         delta = np.asarray(object_xy, float)[:2] - np.asarray(base_xy, float)
         dist = np.hypot(delta[..., 0], delta[..., 1])
         return np.arctan2(delta[..., 1], delta[..., 0]) - np.arcsin(
-            np.minimum(self.arm.offset_y / np.maximum(dist, 1e-9), 1.0))
+            np.clip(self.arm.offset_y / np.maximum(dist, 1e-9), -1.0, 1.0))
+
+    def arm_plane_yaw(self, base_xy: np.ndarray, object_xy: np.ndarray) -> np.ndarray:
+        """Base yaw (rad, map) that puts the arm plane through the object: the
+        :meth:`arm_heading` less the arm's reach direction in the base frame (0 for an arm that
+        reaches forward, ``-pi/2`` for one that reaches to the base's right)."""
+        return self.arm_heading(base_xy, object_xy) - self.arm.direction
 
     # --- files ------------------------------------------------------------------------------
 
@@ -243,10 +262,9 @@ class ReachabilityMap:
             arrays[f"margin_{kind}"] = self.margin[kind].astype(np.float32)
             arrays[f"pitch_{kind}"] = self.pitch[kind].astype(np.float32)
             arrays[f"branch_{kind}"] = self.branch[kind].astype(np.int8)
-        arm = asdict(self.arm)
-        arrays["arm_names"] = np.array(list(arm))
-        arrays["arm_values"] = np.array([v if not isinstance(v, tuple) else np.nan for v in arm.values()])
-        arrays["lift_range"] = np.array(self.arm.lift_range)
+        from base_placement.core.arms import arm_arrays  # imports this module: not at load time
+
+        arrays.update(arm_arrays(self.arm))
         arrays["meta"] = np.array([self.robot, str(FORMAT_VERSION), repr(self.object_width), self.source])
         with open(path, "wb") as fh:
             np.savez_compressed(fh, **arrays)
@@ -263,10 +281,9 @@ class ReachabilityMap:
             robot, version, width, source = (str(v) for v in data["meta"])
             if int(version) != FORMAT_VERSION:
                 raise FileFormatError(f"reachability model {path} has format {version}, expected {FORMAT_VERSION}")
-            values = dict(zip((str(n) for n in data["arm_names"]), data["arm_values"].tolist()))
-            values["lift_range"] = tuple(float(v) for v in data["lift_range"])
-            arm = ArmGeometry(**{f.name: values[f.name] for f in fields(ArmGeometry)
-                                 if f.name in values or f.default is MISSING})
+            from base_placement.core.arms import arm_from_arrays
+
+            arm = arm_from_arrays(data)
             return cls(robot, tuple(np.asarray(data[f"axis_{n}"], np.float64) for n in AXES),
                        {k: data[f"margin_{k}"] for k in KINDS}, {k: data[f"pitch_{k}"] for k in KINDS},
                        {k: data[f"branch_{k}"] for k in KINDS}, arm, float(width), source)

@@ -17,15 +17,17 @@ def load_params_dict(path: str | Path) -> dict:
 
 
 def params_with_overrides(config: str | Path | None, overrides: dict,
-                          flags: dict[str, str] | None = None) -> PlannerParams:
-    """Parameters from ``config`` (if any), then ``overrides`` (entries that are None are skipped).
+                          flags: dict[str, str] | None = None, base: dict | None = None) -> PlannerParams:
+    """Parameters from ``base`` (a robot's, :meth:`~base_placement.core.robot.RobotProfile.planner_values`;
+    default: the planner's defaults), then ``config`` (if any), then ``overrides`` (entries that
+    are None are skipped).
 
     An invalid parameter is reported with where it came from: the flag that set it (``flags`` maps
     parameter names to flag names; by default ``d_min`` -> ``--d-min``) or the config file.
     """
     from_file = load_params_dict(config) if config else {}
     given = {k: v for k, v in overrides.items() if v is not None}
-    values = {**from_file, **given}
+    values = {**(base or {}), **from_file, **given}
     known = {f.name for f in fields(PlannerParams)}
     unknown = [repr(k) if not k.isidentifier() else k for k in from_file if k not in known]
     if unknown:
@@ -35,7 +37,7 @@ def params_with_overrides(config: str | Path | None, overrides: dict,
         return PlannerParams.from_dict(values)
     except InvalidParameterError as exc:
         sources = [(flags or {}).get(k, "--" + k.replace("_", "-")) if k in given
-                   else f"{k} in config file {config}"
+                   else f"{k} in config file {config}" if k in from_file else f"the robot's {k}"
                    for k in _mentioned(str(exc), values)]
         prefix = (", ".join(sources) + ": ") if sources else ""
         raise InvalidParameterError(prefix + str(exc)) from None

@@ -40,6 +40,7 @@ from foxglove import channels as fc
 from foxglove import messages as fm
 
 from base_placement.core.errors import FileFormatError, InvalidParameterError
+from base_placement.core.footprint import Footprint
 from base_placement.core.pose import Pose2D
 from base_placement.record import messages as msg
 from base_placement.record.tape import RunTape
@@ -217,11 +218,17 @@ class Recorder:
         body_z = (p.floor_clearance, p.robot_height)
         for direction in plan.directions:
             for tr in direction.kept_tries:
-                body = body_rectangle(o[:2], direction.angle, tr.distance, p)
-                centre = body.mean(axis=0)
-                regions.append(msg.cube(centre[0], centre[1], sum(body_z) / 2,
-                                        (2 * p.robot_radius, 2 * p.robot_radius, body_z[1] - body_z[0]),
-                                        (*msg.GREEN[:3], 0.12), yaw=direction.angle))
+                if p.footprint is not None and tr.yaw is not None:  # the polygon base, turned
+                    outline = Footprint(polygon=p.footprint).turned(np.array([[tr.x, tr.y]]), np.array([tr.yaw]))[0]
+                    for z in body_z:
+                        ring = np.column_stack([outline, np.full(len(outline), z)])
+                        regions.append(("line", msg.polyline(ring, (*msg.GREEN[:3], 0.8), 0.01, closed=True)))
+                else:
+                    body = body_rectangle(o[:2], direction.angle, tr.distance, p)
+                    centre = body.mean(axis=0)
+                    regions.append(msg.cube(centre[0], centre[1], sum(body_z) / 2,
+                                            (2 * p.robot_radius, 2 * p.robot_radius, body_z[1] - body_z[0]),
+                                            (*msg.GREEN[:3], 0.12), yaw=direction.angle))
                 arm = self._arm_footprints(plan, tr, direction.angle)
                 for quad in arm:
                     ring = np.column_stack([quad, np.full(len(quad), z_lo)])
@@ -251,9 +258,9 @@ class Recorder:
         """The footprints (4, 2) of the arm's swept volume of a ``reach`` try (none otherwise)."""
         if getattr(plan, "arm", None) is None or tr.pitch is None:
             return []
-        from base_placement.core.swept import approach_boxes
+        from base_placement.core.arm_boxes import arm_boxes
 
-        boxes = approach_boxes(plan.arm, np.array([[tr.x, tr.y]]), np.array(plan.object_position),
+        boxes = arm_boxes(plan.arm).approach(plan.arm, np.array([[tr.x, tr.y]]), np.array(plan.object_position),
                                plan.object_size[1], np.array([tr.pitch]), np.array([tr.branch]),
                                np.array([tr.grasp == "top"]))
         return list(boxes.corners_xy()[0])

@@ -26,7 +26,8 @@ from base_placement.core.grid import OccupancyGrid
 from base_placement.core.planner import PlacementPlan
 from base_placement.core.pose import Pose2D
 from base_placement.core.regions import arm_rectangle, body_rectangle
-from base_placement.core.swept import approach_boxes
+from base_placement.core.arm_boxes import arm_boxes
+from base_placement.core.footprint import Footprint
 
 MAX_CLOUD_POINTS = 40_000
 
@@ -119,6 +120,14 @@ def plot_plan(
     return path
 
 
+def body_outline(object_xy: np.ndarray, angle: float, t, params) -> np.ndarray:
+    """The outline (K, 2, map) drawn for a try's body: the paper's body box, or for a polygon
+    footprint the polygon (unpadded) turned to the try's heading."""
+    if params.footprint is None or t.yaw is None:
+        return body_rectangle(object_xy, angle, t.distance, params)
+    return Footprint(polygon=params.footprint).turned(np.array([[t.x, t.y]]), np.array([t.yaw]))[0]
+
+
 def _draw_tries(ax, plan: PlacementPlan, o: np.ndarray, width: float) -> None:
     """Every try: body box outlines (accepted green, rejected faint red), accepted arm corridors,
     and a marker per try; one collection per kind, so thousands of tries draw quickly."""
@@ -127,13 +136,13 @@ def _draw_tries(ax, plan: PlacementPlan, o: np.ndarray, width: float) -> None:
     bad = [(a, t) for a, t in tries if not t.accepted]
     if bad:
         ax.add_collection(PolyCollection(
-            [body_rectangle(o, a, t.distance, plan.params) for a, t in bad], closed=True,
+            [body_outline(o, a, t, plan.params) for a, t in bad], closed=True,
             facecolors="none", edgecolors="tab:red", linewidths=0.5, alpha=0.35, zorder=2))
         ax.plot([t.x for _, t in bad], [t.y for _, t in bad], "x", color="tab:red", ms=6, mew=1.5,
                 ls="none", zorder=4)
     if ok:
         ax.add_collection(PolyCollection(
-            [body_rectangle(o, a, t.distance, plan.params) for a, t in ok], closed=True,
+            [body_outline(o, a, t, plan.params) for a, t in ok], closed=True,
             facecolors="none", edgecolors="tab:green", linewidths=1.2, alpha=0.9, zorder=2))
         ax.add_collection(PolyCollection(
             [arm_rectangle(o, a, t.distance, width) for a, t in ok], closed=True,
@@ -159,11 +168,11 @@ def _draw_reach_tries(ax, plan: PlacementPlan) -> None:
                 ax.plot(t.x, t.y, "x", color="tab:purple" if "reach" in t.reasons else "tab:red",
                         ms=3, mew=0.8, alpha=0.6, zorder=3)
         for t in direction.kept_tries:
-            body = body_rectangle(o, direction.angle, t.distance, plan.params)
+            body = body_outline(o, direction.angle, t, plan.params)
             ax.add_patch(Polygon(body, closed=True, fill=False, ec="tab:green", lw=1.0, zorder=2))
             ax.plot(t.x, t.y, "o", color="tab:green", ms=5, zorder=4)
             if plan.arm is not None and t.pitch is not None:
-                boxes = approach_boxes(plan.arm, np.array([[t.x, t.y]]), np.array(plan.object_position),
+                boxes = arm_boxes(plan.arm).approach(plan.arm, np.array([[t.x, t.y]]), np.array(plan.object_position),
                                        plan.object_size[1], np.array([t.pitch]), np.array([t.branch]),
                                        np.array([t.grasp == "top"]))
                 for quad in boxes.corners_xy()[0]:

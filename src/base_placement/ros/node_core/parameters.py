@@ -19,7 +19,11 @@ from typing import Any
 
 from base_placement.core import validate
 from base_placement.core.errors import InvalidInputError, InvalidParameterError
+from base_placement.core.footprint import Footprint
 from base_placement.core.params import MAX_LENGTH, MAX_TRIES_PER_DIRECTION, MIN_REACH_STEP, STRATEGIES, PlannerParams
+from base_placement.core.reachability import ReachabilityMap
+from base_placement.core.robot import RobotProfile
+from base_placement.robots import DEFAULT_ROBOT, load_reach_model, load_robot
 
 #: The longest time (s) a timeout may be: a day.
 MAX_SECONDS = 86_400.0
@@ -92,13 +96,21 @@ PLANNER_DOCS: dict[str, tuple[str, tuple]] = {
     "reach_keep": ("at most this many reach candidates per direction", (1, MAX_TRIES_PER_DIRECTION)),
     "reach_refine_step": ("with no reach candidate, plan again with directions this far apart "
                           "(rad); 0: never", (0.0, math.pi)),
+    "footprint": ("the base's outline as a polygon in the base frame, in Nav2's form "
+                  "\"[[x, y], ...]\" (m); \"[]\": the disc of robot_radius; empty: the robot profile's", ()),
+    "arm_direction": ("the direction the arm reaches in, in the base frame (rad): 0 forward, "
+                      "-pi/2 to the right", (-math.pi, math.pi)),
 }
+#: The planner parameter given as text (Nav2's footprint string), parsed by :func:`configure`.
+TEXT_PLANNER_PARAMS = ("footprint",)
 
 
 @dataclass(frozen=True)
 class NodeSettings:
     """The node's own parameters: topics, frames, action names, timeouts (s)."""
 
+    robot: str = setting("robot profile: a shipped robot (hsr, stretch3) or a profile YAML file; it "
+                         "gives the planner parameters' defaults and the reach model", DEFAULT_ROBOT)
     map_topic: str = setting("nav_msgs/OccupancyGrid topic (latched, as map_server publishes it)", "/map")
     cloud_topic: str = setting("sensor_msgs/PointCloud2 topic (any frame with a transform to the map)",
                                "/points")
@@ -148,13 +160,17 @@ def settings_specs(cls: type[NodeSettings] = NodeSettings) -> tuple[ParamSpec, .
     return tuple(specs)
 
 
-def planner_specs() -> tuple[ParamSpec, ...]:
-    """One :class:`ParamSpec` per :class:`PlannerParams` field, with its default."""
-    defaults = PlannerParams()
+def planner_specs(profile: RobotProfile | None = None) -> tuple[ParamSpec, ...]:
+    """One :class:`ParamSpec` per :class:`PlannerParams` field, with its default (the
+    ``profile``'s planner parameters; without one, the planner's defaults)."""
+    defaults = profile.planner_params() if profile is not None else PlannerParams()
     hints = typing.get_type_hints(PlannerParams)
     specs = []
     for f in fields(PlannerParams):
         description, bounds = PLANNER_DOCS[f.name]
+        if f.name in TEXT_PLANNER_PARAMS:
+            specs.append(ParamSpec(f.name, str, nav2_footprint(defaults.footprint), description, planner=True))
+            continue
         hint = hints[f.name]
         optional = type(None) in typing.get_args(hint)
         kind = next((a for a in typing.get_args(hint) if a is not type(None)), hint) if optional else hint
@@ -165,9 +181,41 @@ def planner_specs() -> tuple[ParamSpec, ...]:
     return tuple(specs)
 
 
-def all_specs(cls: type[NodeSettings] = NodeSettings) -> tuple[ParamSpec, ...]:
-    """The whole table: planner parameters, then node settings."""
-    return planner_specs() + settings_specs(cls)
+def all_specs(cls: type[NodeSettings] = NodeSettings, profile: RobotProfile | None = None) -> tuple[ParamSpec, ...]:
+    """The whole table: planner parameters (defaults from ``profile``), then node settings."""
+    return planner_specs(profile) + settings_specs(cls)
+
+
+def nav2_footprint(polygon: tuple[tuple[float, float], ...] | None) -> str:
+    """A footprint polygon in Nav2's string form (``""`` for none)."""
+    return "" if polygon is None else "[" + ", ".join(f"[{x:.12g}, {y:.12g}]" for x, y in polygon) + "]"
+
+
+def footprint_value(text: str, profile: RobotProfile) -> tuple[tuple[float, float], ...] | None:
+    """The ``footprint`` parameter (Nav2's string form) as a polygon: ``"[]"`` is Nav2's "no
+    polygon" (the disc of ``robot_radius``), an empty string the ``profile``'s footprint."""
+    if not isinstance(text, str):
+        raise InvalidInputError(f"footprint must be a string such as \"[[x, y], ...]\", got {validate.describe(text)}")
+    text = text.strip()
+    if text == "[]":
+        return None
+    if not text:
+        return profile.planner_values()["footprint"]
+    return Footprint.from_nav2(footprint=text, footprint_padding=0.0).polygon
+
+
+def robot_profile(values: Mapping[str, Any]) -> RobotProfile:
+    """The robot profile the parameter ``robot`` names (default: the HSR-like robot's)."""
+    spec = next(s for s in settings_specs() if s.name == "robot")
+    return load_robot(check_value(spec, values.get("robot", DEFAULT_ROBOT)))
+
+
+def reach_model(settings: NodeSettings, params: PlannerParams) -> ReachabilityMap | None:
+    """The reach model the ``reach`` strategy plans with: the ``robot`` profile's (checked
+    against it); None for the paper's strategy."""
+    if params.strategy != "reach":
+        return None
+    return load_reach_model(load_robot(settings.robot))
 
 
 def check_value(spec: ParamSpec, value: Any) -> Any:
@@ -207,15 +255,19 @@ def configure(values: Mapping[str, Any], settings_cls: type[NodeSettings] = Node
     if unknown:
         raise InvalidParameterError(f"unknown parameter(s) {', '.join(unknown)} "
                                     f"(known: {', '.join(sorted({**planner, **settings}))})")
+    profile = robot_profile(values)
     given = {}
     for name, value in values.items():
         spec = planner.get(name)
         if spec is None:
             continue
+        if name in TEXT_PLANNER_PARAMS:
+            given[name] = footprint_value(check_value(spec, value), profile)
+            continue
         if spec.optional and (value is None or (not isinstance(value, bool) and value == 0)):
             continue
         given[name] = check_value(spec, value) if spec.kind in (bool, str) else value
-    params = PlannerParams.from_dict(given)
+    params = PlannerParams.from_dict({**profile.planner_values(), **given})
     return params, settings_cls(**{n: v for n, v in values.items() if n in settings})
 
 
@@ -228,4 +280,5 @@ def replace_settings(current: NodeSettings, changes: Mapping[str, Any]) -> NodeS
 
 def as_values(params: PlannerParams, settings: NodeSettings) -> dict[str, Any]:
     """The whole table's current values (derived planner values included)."""
-    return {**params.as_dict(), **{f.name: getattr(settings, f.name) for f in fields(settings)}}
+    return {**params.as_dict(), "footprint": nav2_footprint(params.footprint),
+            **{f.name: getattr(settings, f.name) for f in fields(settings)}}

@@ -20,6 +20,7 @@ import numpy as np
 from base_placement.core.cloud import transform_points
 from base_placement.core.errors import BasePlacementError
 from base_placement.core.params import PlannerParams
+from base_placement.core.reachability import ReachabilityMap
 from base_placement.core.planner import PlacementPlan, plan_placements
 from base_placement.core.pose import Pose2D
 from base_placement.core.ranking import candidate_costs
@@ -90,8 +91,10 @@ class Planner:
 
     def __init__(self, params: PlannerParams, lookup: Lookup, *, base_frame: str = "base_link",
                  map_topic: str = "/map", cloud_topic: str = "/points", input_timeout: float = 0.0,
-                 on_plan: Callable[[PlacementPlan, str], None] | None = None) -> None:
+                 on_plan: Callable[[PlacementPlan, str], None] | None = None,
+                 reach_map: ReachabilityMap | None = None) -> None:
         self.params, self.lookup, self.base_frame = params, lookup, base_frame
+        self.reach_map = reach_map  # the robot's, for the reach strategy (None: the HSR's)
         self.map_topic, self.cloud_topic, self.on_plan = map_topic, cloud_topic, on_plan
         self.input_timeout = input_timeout
         self._lock = threading.Condition()
@@ -158,6 +161,7 @@ class Planner:
             self._lock.wait_for(lambda: self._grid is not None and self._cloud_msg is not None,
                                 timeout=self.input_timeout)
             grid, map_frame, cloud_msg, params = self._grid, self._map_frame, self._cloud_msg, self.params
+            reach_map = self.reach_map
         if grid is None:
             raise RequestFailed(f"no map received on {self.map_topic} yet")
         if cloud_msg is None:
@@ -170,7 +174,8 @@ class Planner:
         p = obj.point
         position = T_obj @ np.array([p.x, p.y, p.z, 1.0])
         plan = plan_placements(object_position=position[:3], object_size=(width, height),
-                               cloud=points, grid=grid, params=params, start=self.robot_pose())
+                               cloud=points, grid=grid, params=params, start=self.robot_pose(),
+                               reach_map=reach_map)
         if self.on_plan is not None:
             self.on_plan(plan, map_frame)
         return plan, map_frame

@@ -92,19 +92,23 @@ class NodeSettings(parameters.NodeSettings):
 
 def read_parameters(rospy) -> tuple[PlannerParams, NodeSettings]:
     """Planner parameters and node settings from the node's private parameters."""
-    overrides = {f.name: rospy.get_param("~" + f.name) for f in fields(PlannerParams)
-                 if rospy.has_param("~" + f.name)}
-    config = rospy.get_param("~config", None)
-    params = params_with_overrides(config or None, overrides)
     given = {}
     for spec in parameters.settings_specs(NodeSettings):
         name = "~" + PARAM_NAMES.get(spec.name, spec.name)
         if rospy.has_param(name):
             given[spec.name] = rospy.get_param(name)
     try:
-        return params, NodeSettings(**given)
+        settings = NodeSettings(**given)
+        profile = parameters.robot_profile({"robot": settings.robot})
     except InvalidInputError as exc:
         raise InvalidInputError(f"~{exc}") from None
+    overrides = {f.name: rospy.get_param("~" + f.name) for f in fields(PlannerParams)
+                 if rospy.has_param("~" + f.name)}
+    if "footprint" in overrides:  # Nav2's string form, as the ROS 2 node takes it
+        overrides["footprint"] = parameters.footprint_value(overrides["footprint"], profile)
+    config = rospy.get_param("~config", None)
+    params = params_with_overrides(config or None, overrides, base=profile.planner_values())
+    return params, settings
 
 
 class PlannerNode:
@@ -128,7 +132,8 @@ class PlannerNode:
         self.markers = rospy.Publisher("~markers", MarkerArray, queue_size=1, latch=True)
         self.planner = Planner(params, self.lookup, base_frame=settings.base_frame,
                                map_topic=settings.map_topic, cloud_topic=settings.cloud_topic,
-                               input_timeout=settings.input_timeout, on_plan=self._publish_markers)
+                               input_timeout=settings.input_timeout, on_plan=self._publish_markers,
+                               reach_map=parameters.reach_model(settings, params))
         rospy.Subscriber(settings.map_topic, OccupancyGrid, self._on_map, queue_size=1)
         rospy.Subscriber(settings.cloud_topic, PointCloud2, self.planner.set_cloud, queue_size=1,
                          buff_size=2**26)

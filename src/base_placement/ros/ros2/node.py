@@ -54,7 +54,7 @@ from base_placement.ros.tf import TransformBuffer, TransformLookupError
 
 NODE_NAME = "base_placement"
 #: Settings wired at start-up: read-only parameters.
-READ_ONLY = frozenset({"map_topic", "cloud_topic", "cloud_reliability", "navigation_action", "pickup_action"})
+READ_ONLY = frozenset({"robot", "map_topic", "cloud_topic", "cloud_reliability", "navigation_action", "pickup_action"})
 #: How often (s) a transform lookup retries while it waits for tf.
 TF_POLL_S = 0.02
 
@@ -145,8 +145,9 @@ class PlannerNode:
         self.PickObject, self.Pickup, self.NavigateToPose = PickObject, Pickup, NavigateToPose
         self.PlanStandPoints = PlanStandPoints
         self.factory = RclpyFactory()
-        self.specs = parameters.all_specs(Ros2Settings)
+        self.specs = parameters.all_specs(Ros2Settings, self._declare_robot())
         self.params, self.settings = self._declare_parameters()
+        reach_map = parameters.reach_model(self.settings, self.params)
         self.tf = TransformBuffer(tolerance_s=self.settings.tf_tolerance, max_age_s=self.settings.tf_cache)
         self._busy = threading.Lock()
 
@@ -159,7 +160,7 @@ class PlannerNode:
         self.markers = node.create_publisher(MarkerArray, "~/markers", latched)
         self.planner = Planner(self.params, self.lookup, base_frame=s.base_frame, map_topic=s.map_topic,
                                cloud_topic=s.cloud_topic, input_timeout=s.input_timeout,
-                               on_plan=self._publish_markers)
+                               on_plan=self._publish_markers, reach_map=reach_map)
         node.create_subscription(OccupancyGrid, s.map_topic, self._on_map, latched, callback_group=inputs)
         self._cloud_sub, self._cloud_reliability, self._inputs = None, None, inputs
         self._subscribe_cloud()
@@ -193,10 +194,19 @@ class PlannerNode:
                 values[spec.name] = list(value) if spec.kind is list else value
         return values
 
+    def _declare_robot(self):
+        """Declare the read-only ``robot`` parameter first and load its profile: the profile's
+        values are the other planner parameters' defaults."""
+        spec = next(s for s in parameters.settings_specs(Ros2Settings) if s.name == "robot")
+        self.node.declare_parameter(spec.name, spec.default, _descriptor(spec))
+        return parameters.robot_profile({"robot": self.node.get_parameter(spec.name).value})
+
     def _declare_parameters(self):
         from rclpy.exceptions import ParameterException
 
         for spec in self.specs:
+            if self.node.has_parameter(spec.name):  # robot, declared first
+                continue
             try:
                 self.node.declare_parameter(spec.name, _initial(spec), _descriptor(spec))
             except ParameterException as exc:
@@ -213,8 +223,13 @@ class PlannerNode:
             params, settings = parameters.configure(values, Ros2Settings)
         except BasePlacementError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
+        try:
+            reach_map = parameters.reach_model(settings, params)
+        except BasePlacementError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
         self.params, self.settings = params, settings
         self.planner.params, self.planner.base_frame = params, settings.base_frame
+        self.planner.reach_map = reach_map
         self.planner.input_timeout = settings.input_timeout
         self.tf.tolerance_ns = int(round(settings.tf_tolerance * 1e9))  # the buffer is thread-safe
         self.tf.max_age_ns = int(round(settings.tf_cache * 1e9))
