@@ -72,7 +72,8 @@ def ref_even_odd(px, py, verts):
 
 # -- random inputs -------------------------------------------------------------------------
 def random_convex(rng, scale):
-    pts = rng.uniform(-scale, scale, (int(rng.integers(3, 12)), 2)) + rng.uniform(-0.5, 0.5, 2) * scale
+    centre = rng.uniform(-0.5, 0.5, 2) * scale
+    pts = rng.uniform(-scale, scale, (int(rng.integers(3, 12)), 2)) + centre
     hull = pts[ConvexHull(pts).vertices]
     return hull[::-1] if rng.random() < 0.5 else hull
 
@@ -136,14 +137,19 @@ def test_polygons_free_matches_brute_force(shape):
     assert min(outcomes.values()) >= 50, outcomes
 
 
-def test_polygons_free_small_chunks_agree(monkeypatch):
+def test_small_chunks_agree(monkeypatch):
     rng = np.random.default_rng(3)
     grid = random_grid(rng)
     xy, yaw = random_poses(rng, grid, 400)
     fp = Footprint(polygon=L_SHAPE, padding=0.01)
     whole = polygons_free(grid, xy, yaw, fp)
+    points = rng.uniform(-2, 2, (500, 2))
+    counts = points_in_footprints(points, xy, yaw, fp)
     monkeypatch.setattr(fp_module, "_CHUNK", 7)
+    monkeypatch.setattr(fp_module, "_POSE_CHUNK", 3)
     assert np.array_equal(polygons_free(grid, xy, yaw, fp), whole)
+    assert np.array_equal(points_in_footprints(points, xy, yaw, fp), counts)
+    assert counts.sum() > 0
 
 
 @pytest.mark.parametrize("shape", ["convex", "star", "circle"])
@@ -234,7 +240,7 @@ def test_l_shape_notch_is_outside():
     pose = np.array([[1.5, 1.5]])
     assert not grid.discs_free(pose, fp.circumscribed_radius())[0]  # the disc alone would refuse
     assert polygons_free(grid, pose, [0.0], fp).tolist() == [True]
-    assert polygons_free(grid, pose, [np.pi], fp).tolist() == [False]  # turned, the lower arm covers it
+    assert polygons_free(grid, pose, [np.pi], fp).tolist() == [False]  # turned: the lower arm
     notch, arm = [1.55, 1.65], [1.35, 1.65]
     assert points_in_footprints([notch, arm], pose, [0.0], fp).tolist() == [1]
     assert points_in_footprints([notch], pose, [0.0], fp).tolist() == [0]
@@ -251,12 +257,16 @@ def test_origin_outside_polygon_skips_the_inscribed_disc():
     assert polygons_free(grid, pose - [0.45, 0], [0.0], ring_side).tolist() == [False]
 
 
-def test_empty_and_scalar_inputs():
+def test_empty_scalar_and_nan_inputs():
     grid = empty_grid()
     fp = Footprint(polygon=STRETCH_BOX)
     assert polygons_free(grid, np.zeros((0, 2)), np.zeros(0), fp).shape == (0,)
     assert polygons_free(grid, [1.5, 1.5], 0.3, fp).tolist() == [True]
     assert points_in_footprints(np.zeros((0, 2)), [[0, 0]], [0], fp).tolist() == [0]
+    pts = [[0.0, 0.0], [np.nan, 0.0], [0.01, 0.0]]
+    assert points_in_footprints(pts, [[0, 0], [np.nan, 0], [0, 0]], [0, 0, np.nan], fp).tolist() \
+        == [2, 0, 0]
+    assert not polygons_free(grid, [[np.nan, 1.5], [1.5, 1.5]], [0.0, np.nan], fp).any()
     with pytest.raises(ValueError, match="yaws must have shape"):
         polygons_free(grid, [[1.0, 1.0], [2.0, 2.0]], [0.0, 0.0, 0.0], fp)
 
@@ -294,7 +304,8 @@ def test_as_dict():
     assert d["padding"] == 0.0 and d["inscribed_radius"] == pytest.approx(0.048)
     assert d["circumscribed_radius"] == pytest.approx(math.hypot(0.276, 0.171))
     c = Footprint(radius=0.3).as_dict()
-    assert c == {"radius": 0.3, "padding": 0.0, "inscribed_radius": 0.3, "circumscribed_radius": 0.3}
+    assert c == {"radius": 0.3, "padding": 0.0,
+                 "inscribed_radius": 0.3, "circumscribed_radius": 0.3}
 
 
 def test_from_nav2_footprint_wins_and_falls_back():

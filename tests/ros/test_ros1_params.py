@@ -26,10 +26,27 @@ def test_every_planner_field_is_a_private_parameter():
               "angle_step": 0.3, "floor_clearance": 0.04, "surface_clearance": 0.03,
               "unknown_is_free": True, "distance_step": 0.1, "own_margin": 0.02,
               "strategy": "reach", "reach_step": 0.03, "reach_keep": 2,
-              "reach_refine_step": 0.1}
+              "reach_refine_step": 0.1, "footprint": "[]", "arm_direction": 0.0}
     assert set(values) == set(PlannerParams().as_dict())  # the test covers every field
     params, settings = read_parameters(FakeRospy(**values))
-    assert params == PlannerParams(**values) and settings == NodeSettings()
+    assert params == PlannerParams(**{**values, "footprint": None}) and settings == NodeSettings()
+
+
+def test_robot_profile_gives_the_defaults_and_nav2_footprints_override_it(tmp_path):
+    import math
+
+    params, settings = read_parameters(FakeRospy(robot="stretch3"))
+    assert settings.robot == "stretch3" and params.arm_direction == -math.pi / 2
+    assert params.footprint == ((0.048, 0.171), (0.048, -0.17), (-0.276, -0.17), (-0.276, 0.171))
+    params, _ = read_parameters(FakeRospy(robot="stretch3", footprint="[[0.1, 0.2], [0.1, -0.2], [-0.3, -0.2], [-0.3, 0.2]]",
+                                          footprint_padding=0.05))
+    assert params.footprint[0] == (0.1, 0.2) and params.footprint_padding == 0.05
+    with pytest.raises(BasePlacementError, match="three points"):
+        read_parameters(FakeRospy(footprint="[[0.1, 0.2]]"))
+    (tmp_path / "bad.yaml").write_text("name: x\n")
+    with pytest.raises(BasePlacementError, match="missing field") as info:
+        read_parameters(FakeRospy(robot=str(tmp_path / "bad.yaml")))
+    assert "\n" not in str(info.value)
 
 
 def test_config_file_then_single_parameters(tmp_path):

@@ -49,6 +49,9 @@ _MIN_AREA = 1e-12
 #: Pose-cell (or pose-point) pairs looked up at once (bounds memory, as the grid's ``_CHUNK``).
 _CHUNK = 1 << 18
 
+#: Poses whose point pairs :func:`points_in_footprints` gathers at once (bounds its memory).
+_POSE_CHUNK = 1 << 12
+
 #: A number as C++'s ``operator>>`` for float reads it (what Nav2's parser accepts), e.g. ``1e3``,
 #: which YAML 1.1 reads as text.
 _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
@@ -100,7 +103,7 @@ class Footprint:
         points = _nav2_points(footprint)
         if points is None:
             if robot_radius is None:
-                raise FootprintError("give robot_radius or a footprint polygon (footprint is empty)")
+                raise FootprintError("footprint is empty: give robot_radius or a polygon")
             return cls(radius=robot_radius, padding=footprint_padding)
         return cls(polygon=points, padding=footprint_padding)
 
@@ -139,13 +142,14 @@ class Footprint:
         return float(_segment_distance(np.zeros(2), a, np.roll(a, -1, axis=0)).min())
 
     def circumscribed_radius(self, padded: bool = True) -> float:
-        """Greatest distance (metres) from the origin to the polygon's vertices; a circle's radius."""
+        """Greatest distance (metres) from the origin to the polygon's vertices; a circle's radius.
+        """
         if self.is_circle:
             return self.padded_radius if padded else self.radius
         return float(np.hypot(*self._outline(padded).T).max())
 
     def turned(self, xy: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-        """Map-frame vertices (N, K, 2) of the padded polygon at poses ``xy`` (N, 2), ``yaw`` (N,)."""
+        """Map-frame vertices (N, K, 2) of the padded polygon at ``xy`` (N, 2) m, ``yaw`` (N,)."""
         xy, yaw = _poses(xy, yaw)
         return _turn(self.padded_polygon(), xy, yaw)
 
@@ -204,20 +208,29 @@ def points_in_footprints(points_xy: np.ndarray, xy: np.ndarray, yaw: np.ndarray,
 
     xy, yaw = _poses(xy, yaw)
     points = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+    points = points[np.isfinite(points).all(axis=1)]  # a NaN point lies in no footprint
     counts = np.zeros(len(xy), dtype=np.int64)
-    if len(points) == 0 or len(xy) == 0:
+    valid = np.flatnonzero(np.isfinite(xy).all(axis=1) & np.isfinite(yaw))
+    if len(points) == 0 or len(valid) == 0:
         return counts
     reach = footprint.circumscribed_radius(padded)
-    pairs = cKDTree(xy).sparse_distance_matrix(cKDTree(points), reach + ON_EDGE,
-                                               output_type="ndarray")
-    pose, point = pairs["i"].astype(np.int64), pairs["j"].astype(np.int64)
-    if footprint.is_circle:
-        d = points[point] - xy[pose]
-        hit = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]) <= reach
-    else:
-        lx, ly = _to_base(points[point], xy[pose], yaw[pose])
-        hit = _in_polygon(lx, ly, footprint._outline(padded))
-    return np.bincount(pose[hit], minlength=len(xy)).astype(np.int64)
+    outline = None if footprint.is_circle else footprint._outline(padded)
+    tree = cKDTree(points)
+    px, py = points[:, 0].copy(), points[:, 1].copy()
+    c, s = np.cos(yaw), np.sin(yaw)
+    for start in range(0, len(valid), _POSE_CHUNK):
+        chunk = valid[start:start + _POSE_CHUNK]
+        pairs = cKDTree(xy[chunk]).sparse_distance_matrix(tree, reach + ON_EDGE,
+                                                          output_type="ndarray")
+        pose, point = chunk[pairs["i"].astype(np.int64)], pairs["j"].astype(np.int64)
+        dx, dy = px[point] - xy[pose, 0], py[point] - xy[pose, 1]
+        if outline is None:
+            hit = np.sqrt(dx * dx + dy * dy) <= reach
+        else:
+            cp, sp = c[pose], s[pose]
+            hit = _in_polygon(cp * dx + sp * dy, cp * dy - sp * dx, outline)
+        counts += np.bincount(pose[hit], minlength=len(xy))
+    return counts
 
 
 # -- helpers ---------------------------------------------------------------------------------
@@ -317,7 +330,8 @@ def _vertices(polygon: object) -> tuple[tuple[float, float], ...]:
     vertices = []
     for i, vertex in enumerate(polygon):
         if isinstance(vertex, (str, bytes)) or not isinstance(vertex, Sequence) or len(vertex) != 2:
-            raise FootprintError(f"footprint vertex {i} must be an (x, y) pair, got {describe(vertex)}")
+            raise FootprintError(f"footprint vertex {i} must be an (x, y) pair, "
+                                 f"got {describe(vertex)}")
         vertices.append(tuple(_checked(real, v, f"footprint vertex {i} {axis}")
                               for v, axis in zip(vertex, "xy")))
     return tuple(vertices)
@@ -372,7 +386,8 @@ def _nav2_points(footprint: object) -> list | None:
     elif isinstance(footprint, np.ndarray):
         footprint = footprint.tolist()
     if isinstance(footprint, (str, bytes)) or not isinstance(footprint, Sequence):
-        raise FootprintError(f"footprint must be an array of [x, y] points, got {describe(footprint)}")
+        raise FootprintError(f"footprint must be an array of [x, y] points, "
+                             f"got {describe(footprint)}")
     if len(footprint) == 0:
         return None
     for i, point in enumerate(footprint):
@@ -386,7 +401,8 @@ def _nav2_points(footprint: object) -> list | None:
         if len(point) != 2:
             raise FootprintError("Points in the footprint specification must be pairs of numbers. "
                                  f"Found a point with {len(point)} numbers.")
-    return [[_number(v, f"footprint point {i}") for v in point] for i, point in enumerate(footprint)]
+    return [[_number(v, f"footprint point {i}") for v in point]
+            for i, point in enumerate(footprint)]
 
 
 def _parse(text: str) -> object:
@@ -399,7 +415,8 @@ def _parse(text: str) -> object:
         return yaml.safe_load(text)
     except yaml.YAMLError:
         raise FootprintError(f"footprint must be an array of [x, y] points such as "
-                             f"[[0.5, 0.3], [0.5, -0.3], [-0.5, 0.0]], got {describe(text)}") from None
+                             f"[[0.5, 0.3], [0.5, -0.3], [-0.5, 0.0]], "
+                             f"got {describe(text)}") from None
 
 
 def _number(value: object, name: str) -> float:

@@ -4,7 +4,8 @@ Arm frame: ``s`` (m) along the arm's reach direction from the base origin (the r
 is ``direction`` rad in ``base_link``: -pi/2 for Stretch, whose arm reaches to the base's right),
 ``y`` (m) to the LEFT of the reach direction, ``z`` (m) up from the floor. The gripper works in
 the vertical plane ``y = offset_y``; the telescoping tube runs along ``s`` at ``y = tube_y``,
-``z = tube_z + lift``. The wrist pitch axis (which, for this arm, is also where the wrist yaw
+``z = tube_z + lift`` (``arm_radius`` either side across, ``tube_half_height`` up and down).
+The wrist pitch axis (which, for this arm, is also where the wrist yaw
 axis meets the plane) sits at ``s = wrist_s + extension``, ``z = lift_base_height + lift``.
 At pitch ``beta`` (the approach direction below horizontal, rad: ``pi/2`` points the gripper
 down, 0 along ``s``) the gripper's axis is ``u = (cos beta, -sin beta)`` in (s, z) and its
@@ -23,7 +24,7 @@ oriented boxes (each :data:`~base_placement.core.swept.CLEARANCE` larger than th
 4. *extend*: the arm extends to the pre-grasp pose (``pregrasp_distance`` back along ``u``);
 5. *approach*: along ``u`` to the grasp (top grasps: down by the lift; side grasps: out by the
    arm); the tube, from the mast (``s = mast_s``) to its front end (``tube_front_s +
-   extension``), ``arm_radius`` half-section, at the pre-grasp and grasp heights;
+   extension``), at the pre-grasp and grasp heights;
 6. *lift* ``lift_distance`` straight up, then *retract* the arm at that height.
 
 ``stow_box`` and ``unfold_box`` are ``(s_lo, s_hi, y_lo, y_hi, dz_lo, dz_hi)``: arm-frame extents
@@ -70,6 +71,7 @@ class TelescopingArm:
     tube_z: float
     tube_front_s: float
     arm_radius: float
+    tube_half_height: float
     stow_lift: float
     stow_yaw: float
     stow_box: tuple[float, float, float, float, float, float]
@@ -86,7 +88,7 @@ class TelescopingArm:
     def top_height(self) -> float:
         """The highest point (m above the floor) the arm reaches in the pickup: the top of the
         tube, the hand or the folded wrist with the lift at the top."""
-        return self.lift_range[1] + max(self.tube_z + self.arm_radius,
+        return self.lift_range[1] + max(self.tube_z + self.tube_half_height,
                                         self.lift_base_height + self.hand_half_thickness,
                                         self.stow_box[5], self.unfold_box[5])
 
@@ -162,8 +164,8 @@ def _pitch_sector(plane: _ArmPlane, arm: TelescopingArm, a_s, a_z, pitch) -> tup
 def _tube(plane: _ArmPlane, arm: TelescopingArm, extension, lift_lo, lift_hi) -> tuple[np.ndarray, ...]:
     """The tube from the mast to its front end at ``extension``, over lifts ``lift_lo..lift_hi``."""
     return _aligned(plane, arm, arm.mast_s, arm.tube_front_s + extension, arm.tube_y - arm.arm_radius,
-                    arm.tube_y + arm.arm_radius, lift_lo + arm.tube_z - arm.arm_radius,
-                    lift_hi + arm.tube_z + arm.arm_radius)
+                    arm.tube_y + arm.arm_radius, lift_lo + arm.tube_z - arm.tube_half_height,
+                    lift_hi + arm.tube_z + arm.tube_half_height)
 
 
 @dataclass(frozen=True)
@@ -216,11 +218,11 @@ def approach_boxes(arm: TelescopingArm, base_xy: np.ndarray, object_position: np
     lift_pre, lift_g = g.lift(arm, g.pre_z), g.lift(arm, g.grasp_z)
     ext_pre, ext_g = g.extension(arm, g.pre_s), g.extension(arm, g.grasp_s)
     s0, s1, y0, y1, dz0, dz1 = arm.stow_box
-    r = arm.arm_radius
+    r, h = arm.arm_radius, arm.tube_half_height
     raise_ = _aligned(plane, arm, min(s0, arm.mast_s), max(s1, arm.tube_front_s),
                       min(y0, arm.tube_y - r), max(y1, arm.tube_y + r),
-                      np.minimum(arm.stow_lift, lift_pre) + min(dz0, arm.tube_z - r),
-                      np.maximum(arm.stow_lift, lift_pre) + max(dz1, arm.tube_z + r))
+                      np.minimum(arm.stow_lift, lift_pre) + min(dz0, arm.tube_z - h),
+                      np.maximum(arm.stow_lift, lift_pre) + max(dz1, arm.tube_z + h))
     u0, u1, v0, v1, ez0, ez1 = arm.unfold_box
     unfold = _aligned(plane, arm, u0, u1, v0, v1, lift_pre + ez0, lift_pre + ez1)
     sector = _pitch_sector(plane, arm, np.full_like(g.pre_s, arm.wrist_s), g.pre_z, g.pitch)

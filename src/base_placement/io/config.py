@@ -37,8 +37,8 @@ def params_with_overrides(config: str | Path | None, overrides: dict,
         return PlannerParams.from_dict(values)
     except InvalidParameterError as exc:
         sources = [(flags or {}).get(k, "--" + k.replace("_", "-")) if k in given
-                   else f"{k} in config file {config}" if k in from_file else f"the robot's {k}"
-                   for k in _mentioned(str(exc), values)]
+                   else f"{k} in config file {config}"
+                   for k in _mentioned(str(exc), {**from_file, **given})]
         prefix = (", ".join(sources) + ": ") if sources else ""
         raise InvalidParameterError(prefix + str(exc)) from None
 
