@@ -163,3 +163,39 @@ def test_reach_strategy_json_has_margins_grasps_and_reach_reasons(capsys, tmp_pa
     assert (tmp_path / "reach.png").stat().st_size > 10_000
     code, _, err = run(BASE + ["--strategy", "nearest"], capsys)
     assert code == 2 and "strategy" in err
+
+
+def test_robot_profile_and_its_footprint_in_the_json(capsys):
+    code, out, err = run(BASE + ["--robot-pose", "1.5", "-2", "2", "--json", "--strategy", "paper",
+                                 "--robot", "stretch3"], capsys)
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["robot"]["name"] == "stretch3"
+    assert len(doc["robot"]["footprint"]["polygon"]) == 4 and doc["robot"]["footprint"]["padding"] == 0.02
+    assert doc["params"]["arm_direction"] == pytest.approx(-math.pi / 2)
+    assert doc["candidates"]
+    for c in doc["candidates"]:  # the arm (base yaw - 90 deg) points at the object
+        arm = c["yaw"] - math.pi / 2
+        assert math.remainder(arm - math.atan2(-0.2 - c["y"], 0.2 - c["x"]), 2 * math.pi) == pytest.approx(0, abs=1e-9)
+    code, out, _ = run(BASE + ["--json", "--strategy", "paper"], capsys)
+    assert json.loads(out)["robot"]["footprint"] == {"radius": 0.22, "padding": 0.03, "inscribed_radius": 0.25,
+                                                     "circumscribed_radius": 0.25}
+
+
+@pytest.mark.parametrize("text, words", [
+    ("name: x\n", "missing field"),
+    ("name: x\nfootprint: [[0, 0], [1, 1]]\nfootprint_padding: 0.01\ndrive: holonomic\nbody_height: 1\n"
+     "arm: {direction: 0, mount: [0, 0]}\nreach_model: r.npz\nhead_camera_frame: c\nd_min: 0.5\nd_max: 0.8\n",
+     "three points"),
+])
+def test_bad_robot_profile_is_one_line_and_exit_2(tmp_path, capsys, text, words):
+    path = tmp_path / "robot.yaml"
+    path.write_text(text)
+    code, out, err = run(BASE + ["--robot", str(path)], capsys)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and words in err and str(path) in err
+
+
+def test_unknown_robot_name_is_exit_2(capsys):
+    code, _, err = run(BASE + ["--robot", "r2d2"], capsys)
+    assert code == 2 and "hsr, stretch3" in err and err.count("\n") == 1

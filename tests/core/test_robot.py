@@ -82,3 +82,9 @@ def test_planner_refuses_a_reach_model_for_another_arm_direction():
     with pytest.raises(InvalidParameterError, match="arm_direction"):
         plan_placements(object_position=(0, 0, 0.8), object_size=(0.05, 0.1), cloud=np.array([[1.0, 1.0, 0.5]]),
                         grid=grid, params=params)
+
+
+def test_the_shipped_hsr_profile_is_the_planner_default():
+    from base_placement.robots import load_robot
+
+    assert load_robot("hsr").planner_params() == PlannerParams()

@@ -354,3 +354,25 @@ def test_without_a_new_cloud_the_pickup_gets_the_requested_position(scene):
     clients = LookingClients(planner.lookup, planner, None)
     reply = pick_object(planner, clients, NodeSettings(look_timeout=0.05), scene.obj, *scene.scene.object_size)
     assert reply.success and np.allclose(clients.pickups[0], np.array(scene.scene.object_position))
+
+
+def test_the_robot_parameter_sets_the_planner_defaults_and_the_reach_model():
+    import math
+
+    from base_placement.robots import load_robot
+    from base_placement.ros.node_core.parameters import all_specs, configure, reach_model
+
+    params, settings = configure({"robot": "stretch3"})
+    assert params.arm_direction == -math.pi / 2 and len(params.footprint) == 4
+    assert reach_model(settings, params).robot == "stretch3"
+    specs = {s.name: s for s in all_specs(profile=load_robot("stretch3"))}
+    assert specs["footprint"].kind is str and specs["footprint"].default.startswith("[[0.048, 0.171]")
+    assert specs["robot_height"].default == 1.41
+    # the declared defaults, read back as a node would, give the same parameters
+    again, _ = configure({"robot": "stretch3", **{n: s.default for n, s in specs.items()
+                                                  if s.planner and not s.optional}})
+    assert again == params
+    circle, _ = configure({"robot": "stretch3", "footprint": "[]", "robot_radius": 0.3})
+    assert circle.footprint is None and circle.robot_radius == 0.3
+    with pytest.raises(BasePlacementError, match="robot"):
+        configure({"robot": "no_such_robot"})

@@ -11,17 +11,20 @@ from base_placement.core import validate
 from base_placement.core.errors import InvalidParameterError
 from base_placement.core.footprint import Footprint
 
-#: HSR-like defaults. ``d_min``/``d_max`` match the simulated robot's reach for a 5 x 5 x 10 cm box
-#: on a 0.74 m table: top grasps work with the base centre 0.49-0.66 m from the object, side grasps
-#: 0.46-0.73 m (``tests/sim/measure_reach.py``); the tries are then 0.50 m and 0.72 m.
-HSR_ROBOT_RADIUS = 0.22
-HSR_ROBOT_HEIGHT = 1.35
-HSR_D_MIN = 0.50
-HSR_D_MAX = 0.75
+#: The defaults are the default robot's, the HSR-like robot of ``robots/hsr/profile.yaml`` (a
+#: test keeps the two equal; any other robot's come from its profile,
+#: :meth:`~base_placement.core.robot.RobotProfile.planner_params`). ``d_min``/``d_max`` match the
+#: simulated robot's reach for a 5 x 5 x 10 cm box on a 0.74 m table: top grasps work with the
+#: base centre 0.49-0.66 m from the object, side grasps 0.46-0.73 m
+#: (``tests/sim/measure_reach.py``); the tries are then 0.50 m and 0.72 m.
+DEFAULT_ROBOT_RADIUS = 0.22
+DEFAULT_ROBOT_HEIGHT = 1.35
+DEFAULT_D_MIN = 0.50
+DEFAULT_D_MAX = 0.75
 #: How far (m) the navigation keeps the base's disc from obstacles beyond ``robot_radius``: the
 #: simulated navigation plans for ``robot_radius + footprint_padding`` (0.25 m for the HSR-like
 #: base), as Nav2 pads its costmap footprint by its own ``footprint_padding`` (default 0.01 m).
-HSR_FOOTPRINT_PADDING = 0.03
+DEFAULT_FOOTPRINT_PADDING = 0.03
 
 #: Bounds on the planner's work, checked when the parameters are made, so that no parameter set
 #: can make :func:`~base_placement.core.planner.plan_placements` run for minutes or exhaust memory:
@@ -43,7 +46,9 @@ MIN_REACH_STEP = 0.005
 
 @dataclass(frozen=True)
 class PlannerParams:
-    """Parameters of the placement planner. Lengths in metres, angles in radians.
+    """Parameters of the placement planner. Lengths in metres, angles in radians. The defaults
+    are the HSR-like robot's; :meth:`~base_placement.core.robot.RobotProfile.planner_params`
+    gives another robot's.
 
     Attributes:
         robot_radius: r_r, radius of the robot's footprint (half the body box; the body disc of
@@ -99,11 +104,11 @@ class PlannerParams:
             model must have been computed for the same direction.
     """
 
-    robot_radius: float = HSR_ROBOT_RADIUS
-    footprint_padding: float = HSR_FOOTPRINT_PADDING
-    robot_height: float = HSR_ROBOT_HEIGHT
-    d_min: float = HSR_D_MIN
-    d_max: float = HSR_D_MAX
+    robot_radius: float = DEFAULT_ROBOT_RADIUS
+    footprint_padding: float = DEFAULT_FOOTPRINT_PADDING
+    robot_height: float = DEFAULT_ROBOT_HEIGHT
+    d_min: float = DEFAULT_D_MIN
+    d_max: float = DEFAULT_D_MAX
     k_obs: int = 10
     angle_step: float | None = None
     floor_clearance: float = 0.05

@@ -21,6 +21,7 @@ from pathlib import Path
 from base_placement.core.errors import InvalidParameterError
 from base_placement.core.reachability import ReachabilityMap
 from base_placement.core.robot import RobotProfile
+from base_placement.io.robotfile import load_profile
 
 #: The robots whose profile and reach model ship with the package; the first is the default.
 SHIPPED_ROBOTS = ("hsr", "stretch3")
@@ -34,8 +35,6 @@ def robot_names() -> tuple[str, ...]:
 
 def load_robot(robot: str | Path = DEFAULT_ROBOT) -> RobotProfile:
     """The profile of a shipped robot (by name) or of the profile YAML file at ``robot``."""
-    from base_placement.io.robotfile import load_profile
-
     name = str(robot)
     if name in SHIPPED_ROBOTS:
         with resources.as_file(resources.files(__package__) / name / "profile.yaml") as path:

@@ -27,7 +27,7 @@ import numpy as np
 
 from base_placement.core.errors import InvalidParameterError
 from base_placement.core.grid import OccupancyGrid
-from base_placement.core.params import HSR_FOOTPRINT_PADDING, HSR_ROBOT_RADIUS
+from base_placement.core.params import DEFAULT_FOOTPRINT_PADDING, DEFAULT_ROBOT_RADIUS
 from base_placement.core.pose import Pose2D, wrap_angle
 from base_placement.sim import camera as sim_camera
 from base_placement.depth_noise import DepthNoise
@@ -73,7 +73,7 @@ class SimRobot:
         localization_noise: (std of x and y in m, std of yaw in rad) of the pose error after each
             navigation (see the module docstring). Default: no error.
         robot_radius: disc radius used for planning and goal checks (default: the base radius
-            plus :data:`~base_placement.core.params.HSR_FOOTPRINT_PADDING`, 0.03 m; pass the
+            plus :data:`~base_placement.core.params.DEFAULT_FOOTPRINT_PADDING`, 0.03 m; pass the
             planner's :attr:`~base_placement.core.params.PlannerParams.navigation_radius` so
             that the planner and the navigation check the same disc).
         overhead: grid of obstacles above the laser plane (default:
@@ -121,8 +121,8 @@ class SimRobot:
         if self.grid is None:
             self.grid = occupancy_grid(self.world)
         if self.robot_radius is None:
-            base = getattr(self.world.spec, "base_radius", HSR_ROBOT_RADIUS)
-            self.robot_radius = float(base) + HSR_FOOTPRINT_PADDING
+            base = getattr(self.world.spec, "base_radius", DEFAULT_ROBOT_RADIUS)
+            self.robot_radius = float(base) + DEFAULT_FOOTPRINT_PADDING
         if self.overhead is None or self.overhead is True:
             self.overhead = overhead_grid(self.world, like=self.grid)
         elif self.overhead is False:
