@@ -52,6 +52,7 @@ nav:
   - Home: index.md
   - Getting started: getting-started.md
   - Concepts: concepts.md
+  - Your robot: your-robot.md
   - Simulator: simulator.md
   - Perception: perception.md
   - Gestures: gestures.md
@@ -66,6 +67,7 @@ nav:
       - Core: api/core.md
       - Pipeline: api/pipeline.md
       - Input and output: api/io.md
+      - Robots: api/robots.md
       - Perception: api/perception.md
       - Gestures: api/gesture.md
       - Simulator: api/sim.md

@@ -11,7 +11,12 @@ mujoco = pytest.importorskip("mujoco")
 
 from base_placement.core.reachability import ReachabilityMap  # noqa: E402
 from base_placement.core.swept import SweptBoxes, points_in_boxes  # noqa: E402
-from base_placement.core.telescoping import TelescopingArm, approach_boxes, lift_retract_boxes, stowed_hand_box  # noqa: E402
+from base_placement.core.telescoping import (  # noqa: E402
+    TelescopingArm,
+    approach_boxes,
+    lift_retract_boxes,
+    stowed_hand_box,
+)
 from base_placement.robots.stretch3 import model as stretch  # noqa: E402
 from base_placement.robots.stretch3 import reach_model  # noqa: E402
 
@@ -136,7 +141,8 @@ def test_cells_recomputed_on_tiny_axes_agree_with_the_shipped_model(shipped):
     axes = (np.array([0.44, 0.74, 0.94]), np.array([0.05, 0.25]), np.array([0.20, 0.40, 0.80]),
             np.array([0.49, 0.50, 0.63, 0.64, 0.65, 0.73, 0.93, 0.94]))
     tiny = reach_model.compute_map(axes=axes)
-    idx = [np.array([int(np.argmin(np.abs(np.asarray(full) - v))) for v in part]) for full, part in zip(shipped.axes, axes)]
+    idx = [np.array([int(np.argmin(np.abs(np.asarray(full) - v))) for v in part])
+           for full, part in zip(shipped.axes, axes)]
     for full, part, ix in zip(shipped.axes, axes, idx):
         np.testing.assert_allclose(np.asarray(full)[ix], part)
     for kind in ("top", "side"):
