@@ -60,7 +60,7 @@ def no_simulation(monkeypatch):
     monkeypatch.setattr(perception_eval, "run_perception_eval", _stub)
     monkeypatch.setattr(perception, "detect_objects", _stub)
     monkeypatch.setattr(landmarks, "HandDetector", _stub)
-    import base_placement.sim.reach_model as reach_model
+    import base_placement.robots.hsr.reach_model as reach_model
 
     monkeypatch.setattr(reach_model, "compute_map", _stub)
     import base_placement.gesture.loso as loso

@@ -1,7 +1,7 @@
 """A robot's reachability model as data: from where its base can grasp an object, and how well.
 
 The model is a regular grid over four numbers that decide whether the pickup finds a clear grasp
-(see :mod:`base_placement.sim.reach_model`, which computes it from the simulated robot's
+(see :mod:`base_placement.robots.hsr.reach_model`, which computes it from the simulated robot's
 kinematics and collision model with the pickup's own static check):
 
 * ``surface_height``: the supporting surface's top above the floor (m);

@@ -48,7 +48,7 @@ def load_robot(robot: str | Path = DEFAULT_ROBOT) -> RobotProfile:
 
 #: Where each shipped robot's reachability model is computed (``compute_map`` of the module):
 #: from the robot's own kinematics and collision model, with its pickup's static check.
-REACH_COMPUTERS = {"hsr": "base_placement.sim.reach_model",
+REACH_COMPUTERS = {"hsr": "base_placement.robots.hsr.reach_model",
                    "stretch3": "base_placement.robots.stretch3.reach_model"}
 
 

@@ -1,6 +1,6 @@
-"""The HSR-like robot: its profile (``profile.yaml``) and reachability model (``reach.npz``).
+"""The HSR-like robot: its profile (``profile.yaml``), its reachability model (``reach.npz``) and
+the model's computation (:mod:`.reach_model`, ``base-placement reach --robot hsr``).
 
-Its simulated model, controller and pickup are the simulator's (:mod:`base_placement.sim.hsr`,
-:mod:`base_placement.sim.pickup`), and ``base-placement reach --robot hsr`` computes its model
-there (:mod:`base_placement.sim.reach_model`).
+Its simulated model, controller and pickup are the simulator's default robot
+(:mod:`base_placement.sim.hsr`, :mod:`base_placement.sim.pickup`).
 """

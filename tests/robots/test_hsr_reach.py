@@ -13,7 +13,7 @@ from base_placement.core.pose import Pose2D
 from base_placement.core.reachability import shipped_map
 from base_placement.sim import hsr
 from base_placement.sim.pickup import pickup, static_grasp
-from base_placement.sim.reach_model import compute_map
+from base_placement.robots.hsr.reach_model import compute_map
 
 SPEC = hsr.HSRSpec()
 TABLE_EDGE = 0.4  # the bench table spans x in [-0.4, 0.4] with its top at 0.74 m
