@@ -4,8 +4,9 @@
 (``arm_kind``), its scalar fields (``arm_names``, ``arm_values``; tuples as NaN there), its
 ``lift_range`` and every other tuple field ``<name>`` as ``arm_<name>``. A file without
 ``arm_kind`` holds a planar arm (models written before other kinds existed); fields missing from
-a file take their defaults. This module imports both arm kinds; they import neither it nor each
-other's module at load time.
+a file take their defaults. This module imports both arm kinds (and so, through
+:mod:`~base_placement.core.swept`, :mod:`~base_placement.core.reachability`), so the latter imports
+it only inside ``save`` and ``load``.
 """
 
 from __future__ import annotations
@@ -46,6 +47,6 @@ def arm_from_arrays(data: dict[str, np.ndarray]) -> ArmGeometry | TelescopingArm
     values = dict(zip((str(n) for n in data["arm_names"]), data["arm_values"].tolist()))
     values["lift_range"] = tuple(float(v) for v in data["lift_range"])
     for f in fields(cls):
-        if f"arm_{f.name}" in data and f.name not in ("names", "values", "kind"):
+        if str(f.type).startswith("tuple") and f"arm_{f.name}" in data:
             values[f.name] = tuple(float(v) for v in data[f"arm_{f.name}"])
     return cls(**{f.name: values[f.name] for f in fields(cls) if f.name in values or f.default is MISSING})

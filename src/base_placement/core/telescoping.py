@@ -28,7 +28,11 @@ oriented boxes (each :data:`~base_placement.core.swept.CLEARANCE` larger than th
 6. *lift* ``lift_distance`` straight up, then *retract* the arm at that height.
 
 ``stow_box`` and ``unfold_box`` are ``(s_lo, s_hi, y_lo, y_hi, dz_lo, dz_hi)``: arm-frame extents
-(m) of the hand, heights relative to the lift (``z = lift + dz``). Pure NumPy.
+(m) of the hand, heights relative to the lift (``z = lift + dz``). Stretch 3's values, measured
+on its URDF model (:func:`base_placement.robots.stretch3.reach_model.measure_arm`): ``offset_y``
+-0.0213, ``mast_s`` -0.135, ``wrist_s`` 0.145, ``lift_base_height`` 0.1337, lift 0-1.1,
+extension 0-0.52, ``hand_length`` 0.270, ``hand_drop`` 0.024, hand ±0.093 across and ±0.071
+thick, tube at ``y`` -0.071 (±0.071, taking in the wrist mount), ``z`` 0.195 (±0.038). Pure NumPy.
 """
 
 from __future__ import annotations

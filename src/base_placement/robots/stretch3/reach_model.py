@@ -25,6 +25,12 @@ centre out to ``s`` 0.935 and heights 0.11-1.21, top grasps ``s`` 0.121-0.641 an
 ±0.093 across the plane). Stowed (lift 0.23, wrist yaw 3.4, Stretch's ``stow`` pose) the hand
 lies over the base, ``s`` -0.13..0.19, up to 0.43 m. The base's collision mesh reaches
 ``s`` 0.1805 on the arm side.
+
+The shipped model (``reach.npz``, :func:`main`: ``python -m base_placement.robots.stretch3.reach_model``)
+takes about 50 s on two cores (18144 cells, ~2 ms per cell and kind): top grasps feasible in 5040
+cells (distances 0.20-0.64 m, surfaces up to 0.84 m), side grasps in 6356 (0.50-0.93 m, all
+surfaces); none with the gap 0.19 m (the folded hand, out to ``s`` 0.194, meets the edge on the
+way up).
 """
 
 from __future__ import annotations
