@@ -74,6 +74,7 @@ def test_box_base_stand_points_are_free_and_face_the_object_with_the_arm(seed):
     grid, cloud, obj = random_scene(seed)
     plan = plan_placements(object_position=obj, object_size=(0.05, 0.1), cloud=cloud, grid=grid, params=SIDEWAYS)
     padded = SIDEWAYS.base_footprint
+    assert plan.candidates  # every one of these scenes has stand points
     for cand in plan.candidates:
         assert brute_force_free(grid, cand, padded)
         assert brute_force_body(cloud, cand, SIDEWAYS) <= SIDEWAYS.k_obs
@@ -125,3 +126,34 @@ def test_box_base_is_turned_not_a_disc():
     assert towards_wall.tries[0].accepted  # 0.40 m: the box reaches only 0.171 m towards the wall
     disc = grid.discs_free(np.array([[towards_wall.tries[0].x, towards_wall.tries[0].y]]), params.robot_radius)
     assert not disc[0]  # its circumscribed disc (0.32 m) would reach the wall
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_stretch_reach_strategy_on_random_scenes(seed):
+    """The default strategy with Stretch's profile and shipped model: free turned footprints, no
+    cloud point in the body, the object in the gripper's plane on the base's right, within the
+    arm's reach, and the model's margin positive."""
+    from base_placement.robots import load_reach_model, load_robot
+
+    profile = load_robot("stretch3")
+    model = load_reach_model(profile)
+    params = profile.planner_params()
+    grid, cloud, obj = random_scene(seed)
+    plan = plan_placements(object_position=obj, object_size=(0.05, 0.1), cloud=cloud, grid=grid, params=params,
+                           reach_map=model, start=Pose2D(2.0, 2.0, 0.0))
+    assert plan.candidates  # every one of these scenes has stand points
+    arm = model.arm
+    reach = arm.wrist_s + arm.max_extension + arm.hand_length + arm.tip_beyond_site
+    for (_, t), cand in zip(plan.candidate_directions, plan.candidates):
+        assert brute_force_free(grid, cand, params.base_footprint)
+        assert brute_force_body(cloud, cand, params) <= params.k_obs
+        c, s = math.cos(cand.yaw), math.sin(cand.yaw)
+        local = np.array([c * (obj[0] - cand.x) + s * (obj[1] - cand.y), -s * (obj[0] - cand.x) + c * (obj[1] - cand.y)])
+        assert local[1] < -0.18  # beyond the base's right side
+        assert local[0] == pytest.approx(arm.offset_y, abs=1e-9)  # in the gripper's plane
+        assert -local[1] <= reach
+        assert t.margin > 0 and t.grasp in ("top", "side")
+    for d in plan.directions:
+        for t in d.tries:
+            pose = Pose2D(t.x, t.y, t.yaw)
+            assert ("map" in t.reasons) >= (not brute_force_free(grid, pose, params.base_footprint))

@@ -38,7 +38,7 @@ def bench_command(
 
     if strategy not in STRATEGIES:
         raise InvalidParameterError(f"--strategy must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
-    profile = load_robot(robot)
+    profile = load_robot(robot, "--robot")
     reach_map = load_reach_model(profile) if strategy == "reach" else None
     with err.status("benchmarking") as status:
         result = run_benchmark(repeats=repeats, reference_repeats=reference_repeats, seed=seed,

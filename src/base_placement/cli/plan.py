@@ -163,7 +163,7 @@ def plan_command(
 
     from base_placement.robots import load_reach_model, load_robot
 
-    profile = load_robot(robot)
+    profile = load_robot(robot, "--robot")
     params = params_with_overrides(config, {
         "robot_radius": robot_radius, "footprint_padding": footprint_padding,
         "robot_height": robot_height, "d_min": d_min,

@@ -26,7 +26,7 @@ def reach_command(
     from base_placement.io.validate import FIGURE_SUFFIXES, output_file
     from base_placement.robots import load_robot, reach_computer
 
-    profile = load_robot(robot)
+    profile = load_robot(robot, "--robot")
     output_file(out_path, "--out", (".npz",))
     if figure is not None:
         output_file(figure, "--figure", FIGURE_SUFFIXES)

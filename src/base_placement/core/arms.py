@@ -1,26 +1,66 @@
-"""The arm kinds a reachability model can hold, by ``kind``, as ``.npz`` arrays and back.
+"""The arm kinds a reachability model can hold, by ``kind``: their swept-volume builders, and
+their fields as ``.npz`` arrays and back.
+
+The kinds: the planar lift-and-flex chain (``"planar"``, the HSR's:
+:class:`~base_placement.core.planar_arm.ArmGeometry`, boxes in :mod:`base_placement.core.swept`)
+and a lift with a telescoping arm (``"telescoping"``, Stretch's:
+:class:`~base_placement.core.telescoping.TelescopingArm`, boxes in
+:mod:`base_placement.core.telescoping`). Each kind's three builders share one signature
+(:class:`ArmBoxes`), so the ``reach`` strategy names no kind. They work in the arm's frame,
+whatever the arm's direction in the base: the arm plane passes through the object at the plane's
+lateral offset, and the stowed arm's ``heading`` is the map heading of the arm's reach direction
+(the base's yaw plus the arm's ``direction``).
 
 :meth:`~base_placement.core.reachability.ReachabilityMap.save` writes the arm's kind
 (``arm_kind``), its scalar fields (``arm_names``, ``arm_values``; tuples as NaN there), its
 ``lift_range`` and every other tuple field ``<name>`` as ``arm_<name>``. A file without
 ``arm_kind`` holds a planar arm (models written before other kinds existed); fields missing from
-a file take their defaults. This module imports both arm kinds (and so, through
-:mod:`~base_placement.core.swept`, :mod:`~base_placement.core.reachability`), so the latter imports
-it only inside ``save`` and ``load``.
+a file take their defaults.
 """
 
 from __future__ import annotations
 
-from dataclasses import MISSING, asdict, fields
+from collections.abc import Callable
+from dataclasses import MISSING, asdict, dataclass, fields
 
 import numpy as np
 
-from base_placement.core.errors import FileFormatError
-from base_placement.core.reachability import ArmGeometry
+from base_placement.core import swept, telescoping
+from base_placement.core.errors import FileFormatError, InvalidParameterError
+from base_placement.core.planar_arm import ArmGeometry
 from base_placement.core.telescoping import TelescopingArm
 
 #: Arm classes by their ``kind``.
 ARMS = {cls.kind: cls for cls in (ArmGeometry, TelescopingArm)}
+
+
+@dataclass(frozen=True)
+class ArmBoxes:
+    """One arm kind's builders: ``approach`` and ``lift_retract`` take ``(arm, base_xy (T, 2),
+    object_position (3,), object_height, pitch (T,), branch (T,), top (T,))``, ``stowed`` takes
+    ``(arm, base_xy (T, 2), heading (T,))``; each returns
+    :class:`~base_placement.core.swept.SweptBoxes` of shape (T, B, ...) in ``map``."""
+
+    approach: Callable
+    lift_retract: Callable
+    stowed: Callable
+
+
+#: Each kind's builders.
+BOXES = {
+    ArmGeometry.kind: ArmBoxes(swept.approach_boxes, swept.lift_retract_boxes, swept.stowed_hand_box),
+    TelescopingArm.kind: ArmBoxes(telescoping.approach_boxes, telescoping.lift_retract_boxes,
+                                  telescoping.stowed_hand_box),
+}
+
+
+def arm_boxes(arm: ArmGeometry | TelescopingArm) -> ArmBoxes:
+    """The swept-volume builders of ``arm``'s kind."""
+    try:
+        return BOXES[arm.kind]
+    except (AttributeError, KeyError):
+        raise InvalidParameterError(
+            f"unknown arm kind {getattr(arm, 'kind', None)!r} (known: {', '.join(BOXES)})") from None
 
 
 def arm_arrays(arm: ArmGeometry | TelescopingArm) -> dict[str, np.ndarray]:

@@ -30,7 +30,8 @@ from base_placement.core.grid import OccupancyGrid
 from base_placement.core.params import MAX_LENGTH, MAX_TRIES, PlannerParams
 from base_placement.core.pose import Pose2D
 from base_placement.core.reach_planner import reach_checks, reach_distances
-from base_placement.core.reachability import ArmGeometry, ReachabilityMap, shipped_map
+from base_placement.core.planar_arm import ArmGeometry
+from base_placement.core.reachability import ReachabilityMap, shipped_map
 from base_placement.core.regions import arm_z_band, own_radius, points_reach
 from base_placement.core.travel import DistanceField, distance_field
 

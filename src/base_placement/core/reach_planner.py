@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from base_placement.core.arm_boxes import arm_boxes
+from base_placement.core.arms import arm_boxes
 from base_placement.core.params import PlannerParams
 from base_placement.core.reachability import ReachabilityMap
 from base_placement.core.swept import (

@@ -34,76 +34,21 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import TYPE_CHECKING
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
+from base_placement.core.arms import arm_arrays, arm_from_arrays
 from base_placement.core.errors import FileFormatError, InvalidParameterError
-
-if TYPE_CHECKING:
-    from base_placement.core.telescoping import TelescopingArm
+from base_placement.core.planar_arm import ArmGeometry
+from base_placement.core.telescoping import TelescopingArm
 
 KINDS = ("top", "side")
 AXES = ("surface_height", "object_height", "gap", "distance")
 #: Robots whose model ships with the package: name -> file under ``base_placement/robots``.
 SHIPPED = {"hsr": "hsr/reach.npz", "stretch3": "stretch3/reach.npz"}
 FORMAT_VERSION = 1
-
-
-@dataclass(frozen=True)
-class ArmGeometry:
-    """The planar arm chain and the pickup's grasp rules that the model was computed with.
-
-    Lengths in metres, angles in radians. The chain: a lift carrying the shoulder (``arm_flex``
-    axis) at ``s = flex_x``, ``z = lift_base_height + lift``; a link of ``arm_length`` to the
-    wrist; a hand of ``hand_length`` from the wrist to the grasp site, whose fingertips reach
-    ``tip_beyond_site`` further. The hand is ``2 hand_half_width`` wide across the arm plane
-    (open fingers) and ``2 hand_half_thickness`` thick within it; links are ``arm_radius`` thick.
-    Grasp rules (as in the pickup): top grasps put the site ``top_grasp_depth`` below the object's
-    top but at least ``top_min_height`` above the surface; side grasps at ``side_grasp_height``
-    of the object's height; the approach starts ``pregrasp_distance`` back along the pitch.
-    After the grasp the pickup lifts ``lift_distance`` straight up and retracts to a carry pose
-    (the arm as upright as the wrist's lower limit ``wrist_flex_min`` allows with the hand
-    keeping its pitch). The stowed arm is upright at the bottom of the lift with the hand rolled
-    across the arm plane towards the base centre (the HSR's "go" pose). Models written before
-    these last two fields existed load with their defaults (the HSR's).
-    """
-
-    flex_x: float
-    offset_y: float
-    lift_base_height: float
-    lift_range: tuple[float, float]
-    arm_length: float
-    hand_length: float
-    tip_beyond_site: float
-    hand_half_width: float
-    hand_half_thickness: float
-    arm_radius: float
-    pregrasp_distance: float
-    top_grasp_depth: float
-    top_min_height: float
-    side_grasp_height: float
-    max_turn: float
-    lift_distance: float = 0.10
-    wrist_flex_min: float = -1.92
-    direction: float = 0.0
-
-    #: The arm kind (a planar lift-and-flex chain); see :mod:`base_placement.core.arms`.
-    kind = "planar"
-
-    def top_height(self) -> float:
-        """The highest the arm can reach (m above the floor): lift at the top, arm and hand upright."""
-        return self.lift_base_height + self.lift_range[1] + self.arm_length + self.hand_length
-
-    def grasp_height(self, kind: str, support: np.ndarray, object_height: np.ndarray) -> np.ndarray:
-        """Height (m above the floor) of the grasp site for objects on ``support`` (arrays broadcast)."""
-        support = np.asarray(support, float)
-        h = np.asarray(object_height, float)
-        if kind == "top":
-            return np.maximum(support + h - self.top_grasp_depth, support + self.top_min_height)
-        return support + self.side_grasp_height * h
 
 
 @dataclass(frozen=True)
@@ -262,7 +207,6 @@ class ReachabilityMap:
             arrays[f"margin_{kind}"] = self.margin[kind].astype(np.float32)
             arrays[f"pitch_{kind}"] = self.pitch[kind].astype(np.float32)
             arrays[f"branch_{kind}"] = self.branch[kind].astype(np.int8)
-        from base_placement.core.arms import arm_arrays  # imports this module: not at load time
 
         arrays.update(arm_arrays(self.arm))
         arrays["meta"] = np.array([self.robot, str(FORMAT_VERSION), repr(self.object_width), self.source])
@@ -281,7 +225,6 @@ class ReachabilityMap:
             robot, version, width, source = (str(v) for v in data["meta"])
             if int(version) != FORMAT_VERSION:
                 raise FileFormatError(f"reachability model {path} has format {version}, expected {FORMAT_VERSION}")
-            from base_placement.core.arms import arm_from_arrays
 
             arm = arm_from_arrays(data)
             return cls(robot, tuple(np.asarray(data[f"axis_{n}"], np.float64) for n in AXES),

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from base_placement.core.reachability import ArmGeometry
+from base_placement.core.planar_arm import ArmGeometry
 
 #: Arm-link samples along the approach (fractions from pre-grasp to grasp).
 LINK_SAMPLES = (0.0, 0.5, 1.0)

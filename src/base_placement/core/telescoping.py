@@ -56,7 +56,7 @@ class TelescopingArm:
     the module docstring). ``lift_range`` and ``max_extension`` are the joints' strokes;
     ``pregrasp_distance``, ``lift_distance``, ``top_grasp_depth``, ``top_min_height`` and
     ``side_grasp_height`` are the pickup's grasp rules, as in
-    :class:`~base_placement.core.reachability.ArmGeometry`; ``max_turn`` the pickup's turn limit."""
+    :class:`~base_placement.core.planar_arm.ArmGeometry`; ``max_turn`` the pickup's turn limit."""
 
     direction: float
     offset_y: float

@@ -258,7 +258,7 @@ class Recorder:
         """The footprints (4, 2) of the arm's swept volume of a ``reach`` try (none otherwise)."""
         if getattr(plan, "arm", None) is None or tr.pitch is None:
             return []
-        from base_placement.core.arm_boxes import arm_boxes
+        from base_placement.core.arms import arm_boxes
 
         boxes = arm_boxes(plan.arm).approach(plan.arm, np.array([[tr.x, tr.y]]), np.array(plan.object_position),
                                plan.object_size[1], np.array([tr.pitch]), np.array([tr.branch]),

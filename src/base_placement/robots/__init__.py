@@ -33,8 +33,9 @@ def robot_names() -> tuple[str, ...]:
     return SHIPPED_ROBOTS
 
 
-def load_robot(robot: str | Path = DEFAULT_ROBOT) -> RobotProfile:
-    """The profile of a shipped robot (by name) or of the profile YAML file at ``robot``."""
+def load_robot(robot: str | Path = DEFAULT_ROBOT, what: str = "robot") -> RobotProfile:
+    """The profile of a shipped robot (by name) or of the profile YAML file at ``robot``
+    (``what`` names the setting in errors, e.g. ``--robot``)."""
     name = str(robot)
     if name in SHIPPED_ROBOTS:
         with resources.as_file(resources.files(__package__) / name / "profile.yaml") as path:
@@ -42,7 +43,7 @@ def load_robot(robot: str | Path = DEFAULT_ROBOT) -> RobotProfile:
     path = Path(name)
     if path.suffix.lower() not in (".yaml", ".yml") and not path.exists():
         raise InvalidParameterError(
-            f"unknown robot {name!r}: give a shipped robot ({', '.join(SHIPPED_ROBOTS)}) or a profile YAML file")
+            f"{what}: unknown robot {name!r}: give a shipped robot ({', '.join(SHIPPED_ROBOTS)}) or a profile YAML file")
     return load_profile(path)
 
 

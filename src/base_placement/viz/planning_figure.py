@@ -26,7 +26,7 @@ from base_placement.core.grid import OccupancyGrid
 from base_placement.core.planner import PlacementPlan
 from base_placement.core.pose import Pose2D
 from base_placement.core.regions import arm_rectangle, body_rectangle
-from base_placement.core.arm_boxes import arm_boxes
+from base_placement.core.arms import arm_boxes
 from base_placement.core.footprint import Footprint
 
 MAX_CLOUD_POINTS = 40_000

@@ -22,7 +22,8 @@ import mujoco
 import numpy as np
 
 from base_placement.core.pose import Pose2D
-from base_placement.core.reachability import AXES, KINDS, ArmGeometry, ReachabilityMap, signed_margin
+from base_placement.core.planar_arm import ArmGeometry
+from base_placement.core.reachability import AXES, KINDS, ReachabilityMap, signed_margin
 from base_placement.sim import hsr
 from base_placement.sim.pickup import PickupParams, static_grasp
 

@@ -1,7 +1,8 @@
 # Hello Robot Stretch 3 (SE3, DexWrist 3, standard gripper), from the URDF of the PyPI package
 # hello-robot-stretch-urdf 0.1.2: the base_link mesh spans x -0.276..0.048, y -0.170..0.171 m
 # (base_link's origin is near the front, between the drive wheels); the lift and the telescoping
-# arm reach along base -y, the gripper working in the vertical plane x = -0.021 m.
+# arm reach along base -y, the gripper working in the vertical plane x = -0.0213 m. The paper
+# strategy's band: the reach model's top grasps reach 0.20-0.64 m, side grasps 0.50-0.93 m.
 name: stretch3
 description: Hello Robot Stretch 3 (box base, telescoping arm reaching to the base's right)
 footprint: [[0.048, 0.171], [0.048, -0.170], [-0.276, -0.170], [-0.276, 0.171]]
@@ -10,8 +11,8 @@ drive: differential
 body_height: 1.41
 arm:
   direction: -1.5707963267948966
-  mount: [-0.021, -0.30]
+  mount: [-0.0213, -0.30]
 reach_model: reach.npz
 head_camera_frame: camera_color_optical_frame
-d_min: 0.45
+d_min: 0.30
 d_max: 0.90

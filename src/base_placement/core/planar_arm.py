@@ -1,0 +1,68 @@
+"""The planar lift-and-flex arm (the HSR's) as data: the chain and the pickup's grasp rules a
+reachability model was computed with.
+
+Arm frame: ``s`` (m) forward along the arm's reach direction from the base origin, the arm's
+vertical plane ``offset_y`` (m) to the left of it, ``z`` (m) up from the floor; angles in radians.
+The volume this arm sweeps is built in :mod:`base_placement.core.swept`; the other arm kind, a
+lift with a telescoping arm, is :mod:`base_placement.core.telescoping`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ArmGeometry:
+    """The planar arm chain and the pickup's grasp rules that the model was computed with.
+
+    Lengths in metres, angles in radians. The chain: a lift carrying the shoulder (``arm_flex``
+    axis) at ``s = flex_x``, ``z = lift_base_height + lift``; a link of ``arm_length`` to the
+    wrist; a hand of ``hand_length`` from the wrist to the grasp site, whose fingertips reach
+    ``tip_beyond_site`` further. The hand is ``2 hand_half_width`` wide across the arm plane
+    (open fingers) and ``2 hand_half_thickness`` thick within it; links are ``arm_radius`` thick.
+    Grasp rules (as in the pickup): top grasps put the site ``top_grasp_depth`` below the object's
+    top but at least ``top_min_height`` above the surface; side grasps at ``side_grasp_height``
+    of the object's height; the approach starts ``pregrasp_distance`` back along the pitch.
+    After the grasp the pickup lifts ``lift_distance`` straight up and retracts to a carry pose
+    (the arm as upright as the wrist's lower limit ``wrist_flex_min`` allows with the hand
+    keeping its pitch). The stowed arm is upright at the bottom of the lift with the hand rolled
+    across the arm plane towards the base centre (the HSR's "go" pose). Models written before
+    these last two fields existed load with their defaults (the HSR's).
+    """
+
+    flex_x: float
+    offset_y: float
+    lift_base_height: float
+    lift_range: tuple[float, float]
+    arm_length: float
+    hand_length: float
+    tip_beyond_site: float
+    hand_half_width: float
+    hand_half_thickness: float
+    arm_radius: float
+    pregrasp_distance: float
+    top_grasp_depth: float
+    top_min_height: float
+    side_grasp_height: float
+    max_turn: float
+    lift_distance: float = 0.10
+    wrist_flex_min: float = -1.92
+    direction: float = 0.0
+
+    #: The arm kind; see :mod:`base_placement.core.arms`.
+    kind = "planar"
+
+    def top_height(self) -> float:
+        """The highest the arm can reach (m above the floor): lift at the top, arm and hand upright."""
+        return self.lift_base_height + self.lift_range[1] + self.arm_length + self.hand_length
+
+    def grasp_height(self, kind: str, support: np.ndarray, object_height: np.ndarray) -> np.ndarray:
+        """Height (m above the floor) of the grasp site for objects on ``support`` (arrays broadcast)."""
+        support = np.asarray(support, float)
+        h = np.asarray(object_height, float)
+        if kind == "top":
+            return np.maximum(support + h - self.top_grasp_depth, support + self.top_min_height)
+        return support + self.side_grasp_height * h
