@@ -124,7 +124,8 @@ def test_box_base_is_turned_not_a_disc():
     towards_wall = plan.directions[2]  # the try at -x: between the object and the wall
     assert towards_wall.angle == pytest.approx(math.pi)
     assert towards_wall.tries[0].accepted  # 0.40 m: the box reaches only 0.171 m towards the wall
-    disc = grid.discs_free(np.array([[towards_wall.tries[0].x, towards_wall.tries[0].y]]), params.robot_radius)
+    disc = grid.discs_free(np.array([[towards_wall.tries[0].x, towards_wall.tries[0].y]]),
+                           params.base_footprint.circumscribed_radius())
     assert not disc[0]  # its circumscribed disc (0.32 m) would reach the wall
 
 

@@ -32,7 +32,7 @@ def test_polygon_profile_gives_the_planner_its_footprint_and_arm():
     p = profile().planner_params()
     assert p.footprint == BOX
     assert p.arm_direction == -math.pi / 2
-    assert p.robot_radius == pytest.approx(math.hypot(0.276, 0.171))  # circumscribed, unpadded
+    assert p.robot_radius == pytest.approx(0.1705)  # half the box's longer side (0.341 m)
     assert p.navigation_radius == pytest.approx(0.048 + 0.02)  # Nav2's inscribed radius, padded
     assert p.robot_height == 1.4 and (p.d_min, p.d_max) == (0.45, 0.9)
     assert profile().planner_params(d_max=1.0, strategy="paper").d_max == 1.0

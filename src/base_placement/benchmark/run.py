@@ -36,9 +36,9 @@ class BenchResult:
     directions: int
     tries: int
     planner_s: float
-    reference_s: float
+    reference_s: float | None
     one_pass_s: float
-    speedup_vs_reference: float
+    speedup_vs_reference: float | None
     ratio_vs_one_pass: float
     equal: bool | None
     reach_s: float | None = None
@@ -47,7 +47,8 @@ class BenchResult:
 
     @property
     def goals_met(self) -> bool:
-        return (self.equal is not False and self.speedup_vs_reference >= GOAL_SPEEDUP_VS_REFERENCE
+        return (self.equal is not False
+                and (self.speedup_vs_reference is None or self.speedup_vs_reference >= GOAL_SPEEDUP_VS_REFERENCE)
                 and self.ratio_vs_one_pass <= GOAL_MAX_RATIO_VS_ONE_PASS
                 and (self.reach_ratio is None or self.reach_ratio <= GOAL_MAX_REACH_RATIO))
 
@@ -64,8 +65,8 @@ def run_benchmark(*, repeats: int = 21, reference_repeats: int = 5, seed: int = 
     """Build the scene, check the planner against the reference, then time all three (and the
     ``reach`` strategy against the paper's, if ``reach``), for ``robot`` (default: the planner's
     HSR-like defaults) and its ``reach_map``. The reference is the paper's Algorithm 1 for a
-    round base; for a polygon footprint it is still timed, but the plans are not compared
-    (``equal`` is None)."""
+    round base: for a polygon footprint it is neither compared nor timed (``equal``,
+    ``reference_s`` and ``speedup_vs_reference`` are None)."""
     say = progress or (lambda _msg: None)
     say("building the 640 x 480 scene")
     scene = dining_scene(seed=seed)
@@ -76,9 +77,12 @@ def run_benchmark(*, repeats: int = 21, reference_repeats: int = 5, seed: int = 
     kwargs = dict(object_position=scene.object_position, object_size=scene.object_size,
                   cloud=cloud, grid=grid, params=params)
     plan = plan_placements(**kwargs)
-    say("checking against the reference")
-    ref = reference_plan(scene.object_position, scene.object_size, cloud, grid, params)
-    equal = plan_as_records(plan) == ref if params.footprint is None else None
+    round_base = params.footprint is None
+    equal = None
+    if round_base:
+        say("checking against the reference")
+        ref = reference_plan(scene.object_position, scene.object_size, cloud, grid, params)
+        equal = plan_as_records(plan) == ref
     T = np.eye(4)
     T[:3, :3] = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
     T[:3, 3] = (0.1, -0.2, 0.3)
@@ -95,14 +99,17 @@ def run_benchmark(*, repeats: int = 21, reference_repeats: int = 5, seed: int = 
     else:
         say("timing the planner")
         planner = median_time(lambda: plan_placements(**kwargs), repeats)
-    say("timing the reference")
-    reference = median_time(
-        lambda: reference_plan(scene.object_position, scene.object_size, cloud, grid, params),
-        reference_repeats)
+    reference = None
+    if round_base:
+        say("timing the reference")
+        reference = median_time(
+            lambda: reference_plan(scene.object_position, scene.object_size, cloud, grid, params),
+            reference_repeats)
     return BenchResult(
         points=len(cloud), directions=len(plan.directions),
         tries=sum(len(d.tries) for d in plan.directions), planner_s=planner,
-        reference_s=reference, one_pass_s=one_pass, speedup_vs_reference=reference / planner,
+        reference_s=reference, one_pass_s=one_pass,
+        speedup_vs_reference=None if reference is None else reference / planner,
         ratio_vs_one_pass=planner / one_pass, equal=equal, reach_s=reach_s, reach_tries=reach_tries,
         reach_ratio=None if reach_s is None else reach_s / planner,
     )

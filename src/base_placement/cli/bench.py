@@ -55,14 +55,15 @@ def bench_command(
         table.add_row("one pass (rigid transform of all points)", f"{result.one_pass_s * 1e3:.2f} ms", "1.0x")
         table.add_row("plan_placements", f"{result.planner_s * 1e3:.2f} ms",
                       f"{result.ratio_vs_one_pass:.1f}x one pass (goal <= {GOAL_MAX_RATIO_VS_ONE_PASS:g}x)")
-        table.add_row("reference (per try, full-cloud masks)", f"{result.reference_s * 1e3:.1f} ms",
-                      f"planner {result.speedup_vs_reference:.1f}x faster (goal >= {GOAL_SPEEDUP_VS_REFERENCE:g}x)")
+        if result.reference_s is not None:
+            table.add_row("reference (per try, full-cloud masks)", f"{result.reference_s * 1e3:.1f} ms",
+                          f"planner {result.speedup_vs_reference:.1f}x faster (goal >= {GOAL_SPEEDUP_VS_REFERENCE:g}x)")
         if result.reach_s is not None:
             table.add_row(f"plan_placements, reach strategy ({result.reach_tries} tries)",
                           f"{result.reach_s * 1e3:.2f} ms",
                           f"{result.reach_ratio:.2f}x the paper's strategy (goal <= {GOAL_MAX_REACH_RATIO:g}x)")
         out.print(table)
-        same = {True: "yes", False: "NO", None: "not compared (the reference is for a round base)"}[result.equal]
+        same = {True: "yes", False: "NO", None: "none (the reference is for a round base)"}[result.equal]
         out.print(f"robot {profile.name}; results equal to the reference: {same}; "
                   f"goals met: {'yes' if result.goals_met else 'no'}")
     if result.equal is False:

@@ -201,8 +201,9 @@ def points_in_footprints(points_xy: np.ndarray, xy: np.ndarray, yaw: np.ndarray,
     """How many points (M, 2) lie inside (or on) the footprint at each pose? Shape (N,), int64.
 
     ``points_xy`` and the poses (``xy`` (N, 2), ``yaw`` (N,)) are in one frame (``map``), metres
-    and radians; the outline is unpadded unless ``padded``. Only the pairs within the circumscribed
-    radius (a KD-tree query) are taken into each pose's ``base_link`` and tested.
+    and radians; the outline is unpadded unless ``padded``. Only the pairs within the outline's
+    bounding circle (a KD-tree query about its bounding box's centre) are taken into each pose's
+    ``base_link`` and tested.
     """
     from scipy.spatial import cKDTree  # imported on first use, as the grid does
 
@@ -215,13 +216,18 @@ def points_in_footprints(points_xy: np.ndarray, xy: np.ndarray, yaw: np.ndarray,
         return counts
     reach = footprint.circumscribed_radius(padded)
     outline = None if footprint.is_circle else footprint._outline(padded)
+    # neighbours are searched about the outline's bounding-box centre (for a base whose origin
+    # is off its middle, as Stretch's is, a disc half the area of the one about the origin)
+    centre = np.zeros(2) if outline is None else (outline.min(axis=0) + outline.max(axis=0)) / 2.0
+    search = reach if outline is None else float(np.hypot(*(outline - centre).T).max())
     tree = cKDTree(points)
     px, py = points[:, 0].copy(), points[:, 1].copy()
     c, s = np.cos(yaw), np.sin(yaw)
+    middle = xy + np.column_stack([c * centre[0] - s * centre[1], s * centre[0] + c * centre[1]])
     for start in range(0, len(valid), _POSE_CHUNK):
         chunk = valid[start:start + _POSE_CHUNK]
-        pairs = cKDTree(xy[chunk]).sparse_distance_matrix(tree, reach + ON_EDGE,
-                                                          output_type="ndarray")
+        pairs = cKDTree(middle[chunk]).sparse_distance_matrix(tree, search + ON_EDGE,
+                                                              output_type="ndarray")
         pose, point = chunk[pairs["i"].astype(np.int64)], pairs["j"].astype(np.int64)
         dx, dy = px[point] - xy[pose, 0], py[point] - xy[pose, 1]
         if outline is None:

@@ -35,13 +35,22 @@ def footprints_free(grid: OccupancyGrid, xy: np.ndarray, yaw: np.ndarray,
 
 
 def footprint_points(points: np.ndarray, xs: np.ndarray, ys: np.ndarray, yaw: np.ndarray,
-                     params: PlannerParams) -> np.ndarray:
+                     params: PlannerParams, around: np.ndarray) -> np.ndarray:
     """Body check of a polygon base: how many cloud points (``points`` (N, 3), map) between
     ``floor_clearance`` (exclusive) and ``robot_height`` lie in the unpadded footprint at each
-    stand point ``(xs, ys)`` turned to ``yaw`` (same shape). Returns counts of that shape."""
-    z = points[:, 2]
-    body = points[(z > params.floor_clearance) & (z <= params.robot_height), :2]
-    xy = np.stack([np.ravel(xs), np.ravel(ys)], axis=1)
+    stand point ``(xs, ys)`` turned to ``yaw`` (same shape). Returns counts of that shape.
+
+    Only the points in the ring about ``around`` (the object's xy) that holds every try's
+    circumscribed disc are looked at (one pass over the cloud; a frame's points shrink ~3x)."""
     shape = Footprint(polygon=params.footprint)
-    counts = points_in_footprints(body, xy, np.ravel(yaw), shape)
+    reach = shape.circumscribed_radius(padded=False)
+    xy = np.stack([np.ravel(xs), np.ravel(ys)], axis=1)
+    rho = np.hypot(xy[:, 0] - around[0], xy[:, 1] - around[1])
+    outer = (float(rho.max()) + reach) ** 2 + 1e-9 if len(rho) else 0.0
+    inner = max(float(rho.min()) - reach, 0.0) ** 2 - 1e-9 if len(rho) else 0.0
+    z = points[:, 2]
+    dx, dy = points[:, 0] - around[0], points[:, 1] - around[1]
+    r2 = dx * dx + dy * dy
+    keep = (z > params.floor_clearance) & (z <= params.robot_height) & (r2 <= outer) & (r2 >= inner)
+    counts = points_in_footprints(points[keep, :2], xy, np.ravel(yaw), shape)
     return np.asarray(counts, dtype=np.int64).reshape(np.shape(xs))

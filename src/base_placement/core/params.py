@@ -96,8 +96,9 @@ class PlannerParams:
             ``footprint_padding`` (as Nav2 pads its footprint) turned to each stand point's
             heading to be free, the body check counts the cloud points in the turned polygon,
             and routes are planned for the padded polygon's inscribed radius, as Nav2's planners
-            do; ``robot_radius`` is then the polygon's circumscribed radius (it spaces the
-            paper's directions and tries). See :class:`~base_placement.core.footprint.Footprint`.
+            do; ``robot_radius`` is then the polygon's half-size, half the longer side of its
+            bounding box (it spaces the paper's directions and tries, as ``r_r`` does for a
+            disc). See :class:`~base_placement.core.footprint.Footprint`.
         arm_direction: the direction the arm reaches in, in ``base_link`` (rad: 0 forward, as
             the HSR's; ``-pi/2`` to the base's right, as Stretch's telescoping arm). Stand points
             are turned so that this direction points at the object; the ``reach`` strategy's
@@ -127,8 +128,7 @@ class PlannerParams:
         if self.footprint is not None:
             shape = Footprint(polygon=self.footprint)
             object.__setattr__(self, "footprint", shape.polygon)
-            if self.robot_radius != shape.circumscribed_radius(padded=False):
-                object.__setattr__(self, "robot_radius", shape.circumscribed_radius(padded=False))
+            object.__setattr__(self, "robot_radius", half_size(shape.polygon))
         object.__setattr__(self, "arm_direction", validate.real(
             self.arm_direction, "arm_direction", minimum=-math.pi, maximum=math.pi))
         for name in _LENGTHS:
@@ -270,6 +270,12 @@ class PlannerParams:
         (``step`` default: ``angle_step``)."""
         step = self.angle_step if step is None else step
         return np.arange(_direction_count(step), dtype=np.float64) * step
+
+
+def half_size(polygon) -> float:
+    """Half the longer side (m) of a polygon's bounding box: the ``r_r`` of a polygon base."""
+    vertices = np.asarray(polygon, dtype=float)
+    return float((vertices.max(axis=0) - vertices.min(axis=0)).max() / 2.0)
 
 
 def _direction_count(angle_step: float) -> int:

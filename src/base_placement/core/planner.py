@@ -272,7 +272,7 @@ def plan_placements(
     body_counts, arm_counts = _count_region_points(points, pos, width, height, own_r, cos_a, sin_a,
                                                    dists, params)
     if yaw is not None:  # the turned polygon, not the paper's body box
-        body_counts = footprint_points(points, xs, ys, yaw, params)
+        body_counts = footprint_points(points, xs, ys, yaw, params, pos[:2])
 
     directions = []
     for i, angle in enumerate(angles):
@@ -356,7 +356,7 @@ def _plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height:
     if params.footprint is None:
         body_counts = _count_body_discs(points, pos, cos_a, sin_a, dists, params, columns)
     else:
-        body_counts = footprint_points(points, xs, ys, checks.yaw, params)
+        body_counts = footprint_points(points, xs, ys, checks.yaw, params, pos[:2])
     arm_blocked = checks.arm_blocked(params.k_obs)
     directions = []
     for i, angle in enumerate(angles):

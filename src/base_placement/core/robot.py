@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from base_placement.core import validate
 from base_placement.core.errors import InvalidParameterError
 from base_placement.core.footprint import Footprint
-from base_placement.core.params import PlannerParams
+from base_placement.core.params import PlannerParams, half_size
 
 #: How a base drives: sideways too (``holonomic``) or only along its heading (``differential``).
 DRIVES = ("holonomic", "differential")
@@ -97,7 +97,7 @@ class RobotProfile:
     def planner_values(self) -> dict:
         """The :class:`~base_placement.core.params.PlannerParams` fields this robot sets."""
         fp = self.footprint
-        return {"robot_radius": fp.radius if fp.is_circle else fp.circumscribed_radius(padded=False),
+        return {"robot_radius": fp.radius if fp.is_circle else half_size(fp.polygon),
                 "footprint_padding": fp.padding, "robot_height": self.body_height,
                 "d_min": self.d_min, "d_max": self.d_max,
                 "footprint": None if fp.is_circle else fp.polygon, "arm_direction": self.arm.direction}

@@ -46,7 +46,7 @@ def plot_plan(
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     o = np.array(plan.object_position[:2])
-    reach = plan.params.d_max + plan.params.robot_radius + margin
+    reach = plan.params.d_max + plan.params.base_footprint.circumscribed_radius() + margin
     lo, hi = o - reach, o + reach
     for extra in ([robot_pose.xy] if robot_pose is not None else []) + [a.goal.xy for a in attempts]:
         lo = np.minimum(lo, extra - 0.4)
