@@ -161,3 +161,26 @@ def test_the_hsr_model_still_loads_as_a_planar_arm(tmp_path, rng):
     old = tmp_path / "old.npz"
     np.savez_compressed(old, **arrays)
     assert ReachabilityMap.load(old).arm == hsr.arm
+
+
+def test_the_lane_holds_every_box_corner():
+    """The reach strategy tests obstacle points only inside the lane: it must hold every box of
+    every phase (the unfolding wrist sweeps well to the side of the gripper's plane)."""
+    from base_placement.core.telescoping import lane
+
+    rng = np.random.default_rng(4)
+    signs = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], float)
+    for _ in range(40):
+        s, yaw = rng.uniform(0.25, 0.9), rng.uniform(-math.pi, math.pi)
+        base, obj_xy = _stand(STRETCH, s, yaw)
+        obj = np.array([*obj_xy, rng.uniform(0.5, 1.0)])
+        top = np.array([rng.random() < 0.5])
+        grasp = (STRETCH, base, obj, 0.1, np.array([math.pi / 2 if top[0] else 0.0]), np.array([0]), top)
+        boxes = [approach_boxes(*grasp), lift_retract_boxes(*grasp), stowed_hand_box(STRETCH, base, np.array([yaw]))]
+        direction = (base[0] - obj_xy) / np.linalg.norm(base[0] - obj_xy)
+        for b in boxes:
+            s_lo, t_lo, t_hi = lane(STRETCH, b, obj, *direction)
+            corners = (b.centre[..., None, :] + np.einsum("tbkc,tbk,nk->tbnc", b.axes, b.half, signs))[..., :2] - obj_xy
+            along = corners @ direction
+            across = corners @ np.array([-direction[1], direction[0]])
+            assert along.min() >= s_lo and t_lo <= across.min() and across.max() <= t_hi

@@ -39,18 +39,22 @@ class ArmBoxes:
     """One arm kind's builders: ``approach`` and ``lift_retract`` take ``(arm, base_xy (T, 2),
     object_position (3,), object_height, pitch (T,), branch (T,), top (T,))``, ``stowed`` takes
     ``(arm, base_xy (T, 2), heading (T,))``; each returns
-    :class:`~base_placement.core.swept.SweptBoxes` of shape (T, B, ...) in ``map``."""
+    :class:`~base_placement.core.swept.SweptBoxes` of shape (T, B, ...) in ``map``. ``lane``
+    takes ``(arm, boxes, object_position, c, sn)`` and returns the lane ``(s_min, t_min, t_max)``
+    (m) about the direction ``(c, sn)`` from the object outside which no obstacle point is tested."""
 
     approach: Callable
     lift_retract: Callable
     stowed: Callable
+    lane: Callable
 
 
 #: Each kind's builders.
 BOXES = {
-    ArmGeometry.kind: ArmBoxes(swept.approach_boxes, swept.lift_retract_boxes, swept.stowed_hand_box),
+    ArmGeometry.kind: ArmBoxes(swept.approach_boxes, swept.lift_retract_boxes, swept.stowed_hand_box,
+                               swept.lane),
     TelescopingArm.kind: ArmBoxes(telescoping.approach_boxes, telescoping.lift_retract_boxes,
-                                  telescoping.stowed_hand_box),
+                                  telescoping.stowed_hand_box, telescoping.lane),
 }
 
 

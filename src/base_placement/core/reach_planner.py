@@ -125,8 +125,7 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
     support = pos[2] - object_height / 2.0
     n_dir, n_try = len(cos_a), len(dists)
     arm = model.arm
-    offset = abs(arm.offset_y)
-    reach_r = float(dists[-1]) + arm.hand_half_width + offset
+    reach_r = float(dists[-1]) + arm.hand_half_width + abs(arm.offset_y)
     z_top = arm.top_height()
     z, _, _, rho2 = columns
     near = points[np.flatnonzero((z > params.floor_clearance) & (z <= z_top) & (rho2 <= reach_r * reach_r))]
@@ -162,12 +161,13 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
         counts = np.zeros(int(feasible.sum()), dtype=np.int64)
         first = np.concatenate([[0], np.cumsum(feasible.sum(axis=1))])
         ox, oy = obstacles[:, 0] - pos[0], obstacles[:, 1] - pos[1]
-        lane_half = offset + arm.hand_half_width + arm.arm_radius
         for i in np.flatnonzero(feasible.any(axis=1)):
+            part = slice(first[i], first[i + 1])
+            s_lo, t_lo, t_hi = boxes_of.lane(arm, SweptBoxes(boxes.centre[part], boxes.axes[part], boxes.half[part]),
+                                             pos, cos_a[i], sin_a[i])
             s = ox * cos_a[i] + oy * sin_a[i]
             t = oy * cos_a[i] - ox * sin_a[i]
-            lane = (np.abs(t) <= lane_half) & (s >= -arm.hand_half_width)
-            part = slice(first[i], first[i + 1])
+            lane = (t >= t_lo) & (t <= t_hi) & (s >= s_lo)
             counts[part] = points_in_boxes(obstacles[lane], SweptBoxes(
                 boxes.centre[part], boxes.axes[part], boxes.half[part]), weight[lane])
         arm_points[feasible] = counts

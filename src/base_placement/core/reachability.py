@@ -11,7 +11,8 @@ kinematics and collision model with the pickup's own static check):
 * ``distance``: horizontal distance (m) from the base centre to the object's centre.
 
 The bearing needs no axis: the base turns in place to put its arm plane through the object
-(yaw ``bearing - asin(arm_offset / distance)``), after which the arm's geometry no longer depends
+(the arm's reach heading ``bearing - asin(arm_offset / distance)``, the base's yaw that less the
+arm's ``direction`` in the base frame), after which the arm's geometry no longer depends
 on the bearing; the only bearing rule is the pickup's turn limit ``max_turn`` (stored with the arm),
 which a stand point posed at :meth:`ReachabilityMap.arm_plane_yaw` never needs.
 
@@ -22,11 +23,13 @@ the nearest feasible one, less half a step. A margin is positive exactly where t
 feasible. Between cells it is interpolated linearly along the distance and conservatively
 across the other axes (the smaller of the two bracketing heights' values, the smaller gap), so
 the model never claims a reach that a neighbouring modelled case does not have. It also holds
-the approach pitch and arm branch of the grasp the pickup chose there, from which
-:mod:`base_placement.core.swept` builds the arm's swept volume.
+the approach pitch and arm branch of the grasp the pickup chose there, from which the arm's
+kind builds its swept volume (:mod:`base_placement.core.arms`). The arm is one of the kinds
+there: a planar lift-and-flex chain (the HSR's) or a lift with a telescoping arm (Stretch's).
 
-Frames: the arm plane is vertical, ``arm_offset`` to the left of the base centre; plane coordinates
-are ``s`` forward from the base centre and ``z`` up from the floor (metres); pitch ``beta`` is the
+Frames: the arm plane is vertical, ``arm_offset`` to the left of the arm's reach direction
+(``direction`` rad in ``base_link``: 0 forward); plane coordinates are ``s`` along the reach
+direction from the base origin and ``z`` up from the floor (metres); pitch ``beta`` is the
 approach direction below horizontal (radians). Everything here is pure NumPy/SciPy.
 """
 
@@ -207,7 +210,6 @@ class ReachabilityMap:
             arrays[f"margin_{kind}"] = self.margin[kind].astype(np.float32)
             arrays[f"pitch_{kind}"] = self.pitch[kind].astype(np.float32)
             arrays[f"branch_{kind}"] = self.branch[kind].astype(np.int8)
-
         arrays.update(arm_arrays(self.arm))
         arrays["meta"] = np.array([self.robot, str(FORMAT_VERSION), repr(self.object_width), self.source])
         with open(path, "wb") as fh:
@@ -225,7 +227,6 @@ class ReachabilityMap:
             robot, version, width, source = (str(v) for v in data["meta"])
             if int(version) != FORMAT_VERSION:
                 raise FileFormatError(f"reachability model {path} has format {version}, expected {FORMAT_VERSION}")
-
             arm = arm_from_arrays(data)
             return cls(robot, tuple(np.asarray(data[f"axis_{n}"], np.float64) for n in AXES),
                        {k: data[f"margin_{k}"] for k in KINDS}, {k: data[f"pitch_{k}"] for k in KINDS},

@@ -233,6 +233,19 @@ def lift_retract_boxes(arm: ArmGeometry, base_xy: np.ndarray, object_position: n
     return _stack(boxes)
 
 
+def lane(arm: ArmGeometry, boxes: SweptBoxes, object_position: np.ndarray, c: float, sn: float
+         ) -> tuple[float, float, float]:
+    """The lane about a direction (unit ``(c, sn)``, map, from the object at ``object_position``)
+    in which obstacle points are tested against the planar arm's swept ``boxes``:
+    ``(s_min, t_min, t_max)`` (m; along the direction from the object, across it), the arm plane's
+    offset plus the open hand's half-width plus the link's radius either side, from
+    ``hand_half_width`` beyond the object. ``boxes`` are not looked at. (The stowed hand's tips,
+    across the plane, can reach a few millimetres past this lane; the shipped model and the
+    experiments were made with it.)"""
+    half = abs(arm.offset_y) + arm.hand_half_width + arm.arm_radius
+    return -arm.hand_half_width, -half, half
+
+
 def stowed_hand_box(arm: ArmGeometry, base_xy: np.ndarray, yaw: np.ndarray) -> SweptBoxes:
     """The stowed hand of stand points ``base_xy`` (T, 2) at headings ``yaw`` (T,) (map frame),
     where it rests while the base drives, parks and turns: the arm upright at the bottom of the

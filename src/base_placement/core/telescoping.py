@@ -267,3 +267,18 @@ def stowed_hand_box(arm: TelescopingArm, base_xy: np.ndarray, arm_yaw: np.ndarra
     up = np.broadcast_to(np.array([0.0, 0.0, 1.0]), f.shape)
     half = np.broadcast_to(np.array([(s1 - s0) / 2.0, (y1 - y0) / 2.0, (z1 - z0) / 2.0]) + CLEARANCE, f.shape)
     return SweptBoxes(centre[:, None], np.stack([f, lateral, up], axis=-2)[:, None], half[:, None].copy())
+
+
+def lane(arm: TelescopingArm, boxes: SweptBoxes, object_position: np.ndarray, c: float, sn: float
+         ) -> tuple[float, float, float]:
+    """The lane about a direction (unit ``(c, sn)``, map, from the object at ``object_position``)
+    that holds every one of ``boxes`` (T, B, ...): ``(s_min, t_min, t_max)`` (m; along the
+    direction from the object, across it), from the boxes' own corners, so that a point outside
+    it lies in none of them (the wrist unfolds well to the side of the arm's plane)."""
+    centre = boxes.centre[..., :2] - np.asarray(object_position, float)[:2]
+    bounds = []
+    for u in (np.array([c, sn]), np.array([-sn, c])):
+        mid = centre @ u
+        reach = (boxes.half * np.abs(boxes.axes[..., :2] @ u)).sum(axis=-1)
+        bounds.append((float((mid - reach).min()) - 1e-6, float((mid + reach).max()) + 1e-6))
+    return bounds[0][0], bounds[1][0], bounds[1][1]
