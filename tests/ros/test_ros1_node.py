@@ -371,3 +371,15 @@ def test_invalid_private_parameter_exits_2_with_one_line(ros):
     assert proc.returncode == 2
     lines = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
     assert len(lines) == 1 and "d_min (0.9) must be smaller than d_max (0.8)" in lines[0]
+
+
+def test_a_bad_robot_profile_exits_2_with_one_line(ros, tmp_path):
+    profile = tmp_path / "robot.yaml"
+    profile.write_text("name: x\n")
+    proc = subprocess.run([sys.executable, "-m", "base_placement.cli.main", "ros1", "node",
+                           "__name:=bad_robot", f"_robot:={profile}"],
+                          env=os.environ, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    lines = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
+    assert len(lines) == 1 and "missing field" in lines[0] and str(profile) in lines[0]
+

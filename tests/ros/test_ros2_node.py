@@ -326,6 +326,9 @@ BAD_ARGUMENTS = [
     (["--ros-args", "-p", "cloud_reliability:=fast"],
      "cloud_reliability must be one of auto, best_effort, reliable, got 'fast'"),
     (["extra"], "unexpected argument(s) extra: ROS arguments go after --ros-args"),
+    (["--ros-args", "-p", "robot:=r2d2"], "unknown robot 'r2d2'"),
+    (["--ros-args", "-p", "robot:=stretch3", "-p", 'footprint:="[[0.1, 0.2], [0.3, 0.4]]"'],
+     "at least three points"),  # Nav2's string form, quoted as in a params file
 ]
 
 
