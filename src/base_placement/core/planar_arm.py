@@ -61,8 +61,17 @@ class ArmGeometry:
 
     def grasp_height(self, kind: str, support: np.ndarray, object_height: np.ndarray) -> np.ndarray:
         """Height (m above the floor) of the grasp site for objects on ``support`` (arrays broadcast)."""
-        support = np.asarray(support, float)
-        h = np.asarray(object_height, float)
-        if kind == "top":
-            return np.maximum(support + h - self.top_grasp_depth, support + self.top_min_height)
-        return support + self.side_grasp_height * h
+        return grasp_height(self, kind, support, object_height)
+
+
+def grasp_height(arm, kind: str, support: np.ndarray, object_height: np.ndarray) -> np.ndarray:
+    """The pickup's grasp rule, for any arm kind with ``top_grasp_depth``, ``top_min_height``
+    and ``side_grasp_height``: the grasp site's height (m above the floor) for objects of
+    ``object_height`` on ``support`` (arrays broadcast); top grasps ``top_grasp_depth`` below the
+    object's top but ``top_min_height`` above the surface, side grasps at ``side_grasp_height``
+    of the object's height."""
+    support = np.asarray(support, float)
+    h = np.asarray(object_height, float)
+    if kind == "top":
+        return np.maximum(support + h - arm.top_grasp_depth, support + arm.top_min_height)
+    return support + arm.side_grasp_height * h

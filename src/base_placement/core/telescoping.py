@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from base_placement.core.planar_arm import grasp_height
 from base_placement.core.swept import CLEARANCE, SweptBoxes, _arm_plane, _ArmPlane, _box
 
 #: Boxes of :func:`approach_boxes`: raise, unfold, pitch, extend, approach, tube.
@@ -98,11 +99,7 @@ class TelescopingArm:
 
     def grasp_height(self, kind: str, support: np.ndarray, object_height: np.ndarray) -> np.ndarray:
         """Height (m above the floor) of the grasp centre for objects on ``support`` (arrays broadcast)."""
-        support = np.asarray(support, float)
-        h = np.asarray(object_height, float)
-        if kind == "top":
-            return np.maximum(support + h - self.top_grasp_depth, support + self.top_min_height)
-        return support + self.side_grasp_height * h
+        return grasp_height(self, kind, support, object_height)
 
     def wrist_at(self, s: np.ndarray, z: np.ndarray, pitch: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The pitch axis (s, z) that puts the grasp centre at (``s``, ``z``) with ``pitch``."""
