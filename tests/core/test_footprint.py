@@ -126,7 +126,6 @@ def test_polygons_free_matches_brute_force(shape):
         fast = polygons_free(grid, xy, yaw, fp, unknown_is_free)
         slow = [ref_polygon_free(grid, x, y, t, fp, unknown_is_free) for (x, y), t in zip(xy, yaw)]
         assert fast.dtype == bool and fast.tolist() == slow
-        assert np.array_equal(grid.polygons_free(xy, yaw, fp, unknown_is_free), fast)
         outcomes["free"] += int(fast.sum())
         outcomes["blocked"] += int((~fast).sum())
         # the poses neither radius decides reached the exact test
@@ -203,7 +202,6 @@ def test_circle_footprint_is_discs_free_bit_for_bit():
         for unknown_is_free in (False, True):
             expected = grid.discs_free(xy, r + pad, unknown_is_free)
             assert np.array_equal(polygons_free(grid, xy, yaw, fp, unknown_is_free), expected)
-            assert np.array_equal(grid.polygons_free(xy, yaw, fp, unknown_is_free), expected)
 
 
 # -- hand-made cases -----------------------------------------------------------------------

@@ -179,17 +179,6 @@ class OccupancyGrid:
             hit[s:s + step] = (near & (dist <= radius)).any(axis=1)
         return hit
 
-    def polygons_free(self, xy: np.ndarray, yaw: np.ndarray, footprint,
-                      unknown_is_free: bool = False) -> np.ndarray:
-        """For each pose (``xy`` (N, 2) metres, ``yaw`` (N,) radians), is the padded
-        :class:`~base_placement.core.footprint.Footprint` there free? Shape (N,), bool.
-
-        See :func:`base_placement.core.footprint.polygons_free` (a circle gives :meth:`discs_free`).
-        """
-        from base_placement.core.footprint import polygons_free  # footprint.py uses the grid
-
-        return polygons_free(self, xy, yaw, footprint, unknown_is_free)
-
     def free_cells(self, radius: float, unknown_is_free: bool = False) -> np.ndarray:
         """Boolean (height, width): True where a disc of ``radius`` at the cell centre is free.
 
