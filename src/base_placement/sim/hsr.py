@@ -593,3 +593,12 @@ def bench_world_xml(
     {extra_worldbody}
     """
     return standalone_robot_xml(spec, worldbody=world)
+
+
+def sim_robot_model():
+    """The HSR-like robot for the simulator (:class:`~base_placement.sim.robot_models.SimRobotModel`)."""
+    from base_placement.sim.pickup import pickup  # the pickup builds on this module
+    from base_placement.sim.robot_models import SimRobotModel
+
+    return SimRobotModel("hsr", "hsr_", PHYSICS_VALUES, HSRSpec, robot_mjcf, reset_robot, pickup)
+

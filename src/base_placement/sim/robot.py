@@ -192,8 +192,9 @@ class SimRobot:
         """Pick up the object at ``object_position`` (3,) (believed map frame, its centre) with the
         robot owner's behaviour from where the base stands; returns its ``PickupResult``
         (truthy on success). ``object_size`` (w, d, h) m is passed on when given."""
-        from base_placement.sim.pickup import pickup as sim_pickup
+        from base_placement.sim.robot_models import sim_robot
 
+        sim_pickup = sim_robot(self.world.robot).pickup
         p = np.asarray(object_position, dtype=float).reshape(-1)
         if p.shape != (3,) or not np.all(np.isfinite(p)):
             raise InvalidParameterError(f"object_position must be 3 finite numbers, got {object_position!r}")

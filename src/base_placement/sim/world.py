@@ -22,6 +22,7 @@ import numpy as np
 
 from base_placement.core.errors import InvalidParameterError
 from base_placement.core.pose import Pose2D, wrap_angle
+from base_placement.sim.robot_models import sim_robot
 from base_placement.sim.scene import Scene, scene_mjcf
 
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")
@@ -79,12 +80,12 @@ def compile_scene(scene: Scene) -> tuple[mujoco.MjModel, mujoco.MjData]:
     return model, data
 
 
-def _robot_body_mask(model: mujoco.MjModel) -> np.ndarray:
-    """Bool (nbody,): bodies named ``hsr_*`` or descending from such a body (the robot)."""
+def _robot_body_mask(model: mujoco.MjModel, prefix: str = "hsr_") -> np.ndarray:
+    """Bool (nbody,): bodies named ``<prefix>*`` or descending from such a body (the robot)."""
     names = [model.body(i).name for i in range(model.nbody)]
     mask = np.zeros(model.nbody, dtype=bool)
     for i in range(1, model.nbody):  # parents precede children in MuJoCo's body order
-        mask[i] = names[i].startswith("hsr_") or bool(mask[model.body_parentid[i]])
+        mask[i] = names[i].startswith(prefix) or bool(mask[model.body_parentid[i]])
     return mask
 
 
@@ -96,8 +97,11 @@ class World:
         model, data: the MuJoCo model and its (mutable) state.
         scene: the :class:`Scene` it was built from.
         seed: the seed the world (and anything seeded that drives it) was made with.
-        spec: the robot's :class:`~base_placement.sim.hsr.HSRSpec` (None for a robot-less world).
-        robot_geom_ids: geoms of bodies named ``hsr_*`` or below them (sorted int array).
+        spec: the robot's spec (:class:`~base_placement.sim.hsr.HSRSpec` for the HSR-like
+            robot; None for a robot-less world).
+        robot: the simulated robot's name (:mod:`base_placement.sim.robot_models`).
+        robot_geom_ids: geoms of the robot's bodies (named with its prefix, or below them;
+            sorted int array).
         table_geom_ids: ``table_top`` and ``table_leg_*``.
         object_body_ids / object_geom_ids: object name (e.g. ``"target"``) -> id of ``object_<name>``.
         clutter_body_ids: ``clutter_<i>`` body ids, in order.
@@ -110,6 +114,7 @@ class World:
     scene: Scene
     seed: int = 0
     spec: object = None
+    robot: str = "hsr"
     robot_geom_ids: np.ndarray = field(init=False)
     table_geom_ids: np.ndarray = field(init=False)
     object_body_ids: dict[str, int] = field(init=False)
@@ -121,7 +126,7 @@ class World:
 
     def __post_init__(self) -> None:
         m = self.model
-        robot_bodies = _robot_body_mask(m)
+        robot_bodies = _robot_body_mask(m, sim_robot(self.robot).body_prefix)
         self.robot_geom_ids = np.nonzero(robot_bodies[m.geom_bodyid])[0]
         geom_names = [m.geom(i).name for i in range(m.ngeom)]
         self.table_geom_ids = np.array(
@@ -206,28 +211,29 @@ class World:
 
 
 def build_world(scene: Scene | None = None, spec=None, robot_start: Pose2D | None = None,
-                seed: int = 0, settle_s: float = 0.3, extra_worldbody: str = "") -> World:
-    """Compile ``scene`` (default :func:`~base_placement.sim.scene.default_scene`) with the HSR-like
-    robot of ``spec`` (default ``HSRSpec()``) into a :class:`World`.
+                seed: int = 0, settle_s: float = 0.3, extra_worldbody: str = "", robot: str = "hsr") -> World:
+    """Compile ``scene`` (default :func:`~base_placement.sim.scene.default_scene`) with the
+    simulated ``robot`` (:mod:`base_placement.sim.robot_models`; default the HSR-like robot) of
+    ``spec`` (default: the robot's own) into a :class:`World`.
 
     The robot starts at ``robot_start`` (default :func:`~base_placement.sim.scene.start_pose` of
-    ``seed``) with the arm stowed (:func:`base_placement.sim.hsr.reset_robot`); the physics then
-    settles ``settle_s`` seconds so the objects rest on the table. Physics options are the robot
-    owner's (:data:`base_placement.sim.hsr.PHYSICS_VALUES`). ``extra_worldbody`` is raw MJCF
-    appended to the world body (e.g. a marker geom). Same arguments -> same world.
+    ``seed``) with the arm stowed (the robot's ``reset_robot``); the physics then settles
+    ``settle_s`` seconds so the objects rest on the table. Physics options are the robot
+    owner's. ``extra_worldbody`` is raw MJCF appended to the world body (e.g. a marker geom).
+    Same arguments -> same world.
     """
-    from base_placement.sim import hsr
     from base_placement.sim.scene import default_scene, start_pose
 
+    model_of = sim_robot(robot)
     scene = scene if scene is not None else default_scene(seed=seed)
-    spec = spec if spec is not None else hsr.HSRSpec()
+    spec = spec if spec is not None else model_of.default_spec()
     robot_start = robot_start if robot_start is not None else start_pose(seed, scene)
-    v = hsr.PHYSICS_VALUES
+    v = model_of.physics
     options = PhysicsOptions(float(v["timestep"]), str(v["integrator"]), str(v["cone"]), float(v["impratio"]))
-    model = mujoco.MjModel.from_xml_string(world_xml(scene, hsr.robot_mjcf(spec), options, extra_worldbody))
+    model = mujoco.MjModel.from_xml_string(world_xml(scene, model_of.robot_mjcf(spec), options, extra_worldbody))
     data = mujoco.MjData(model)
-    world = World(model, data, scene, seed=seed, spec=spec)
-    hsr.reset_robot(model, data, robot_start)
+    world = World(model, data, scene, seed=seed, spec=spec, robot=robot)
+    model_of.reset_robot(model, data, robot_start)
     if settle_s > 0:
         world.settle(settle_s)
     return world

@@ -1,0 +1,66 @@
+"""The simulated robots, by name: what the simulator needs of one robot's own model.
+
+The world, the scene, the sensors and the navigation are shared; each robot brings its MuJoCo
+model (MJCF fragments and its reset), its physics options and its pickup
+(:class:`SimRobotModel`). The HSR-like robot's are :mod:`base_placement.sim.hsr` and
+:mod:`base_placement.sim.pickup`; Stretch 3's live with its profile in
+:mod:`base_placement.robots.stretch3` (built from Hello Robot's published URDF). A robot module
+is imported when the robot is first asked for (Stretch's loads its URDF package).
+
+Conventions every robot model keeps, so the shared parts need no robot's name: its bodies are
+named ``<body_prefix>*`` (or descend from such a body); its base has world-axis slide joints
+``base_x``, ``base_y`` and a hinge ``base_yaw`` with velocity actuators ``base_x_vel``,
+``base_y_vel``, ``base_yaw_vel`` (world frame); its head camera is ``head_rgbd`` on joints
+``head_pan_joint`` and ``head_tilt_joint`` (position actuators); its geoms have ``contype=2
+conaffinity=1``.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from functools import lru_cache
+
+from base_placement.core.errors import InvalidParameterError
+
+#: Robot name -> the module that provides its simulated model (see :func:`sim_robot`).
+MODULES = {"hsr": "base_placement.sim.hsr", "stretch3": "base_placement.robots.stretch3.sim_model"}
+
+
+@dataclass(frozen=True)
+class SimRobotModel:
+    """One simulated robot.
+
+    Attributes:
+        name: the robot's name (its profile's).
+        body_prefix: every robot body is named with it or descends from such a body.
+        physics: MuJoCo ``<option>`` values (timestep, integrator, cone, impratio).
+        default_spec: makes the robot's default spec (its dimensions and tunables).
+        robot_mjcf: ``spec -> fragments`` with string attributes ``assets``, ``defaults``,
+            ``worldbody``, ``actuators``, ``equality``, ``contact``, ``sensors``.
+        reset_robot: ``(model, data, pose)``: base at the pose, arm stowed, ctrl on the joints.
+        pickup: ``(world, object_position, **options) -> PickupResult``: the robot's pickup from
+            where its base stands (:class:`~base_placement.sim.pickup.PickupResult`).
+    """
+
+    name: str
+    body_prefix: str
+    physics: Mapping[str, object]
+    default_spec: Callable[[], object]
+    robot_mjcf: Callable[[object], object]
+    reset_robot: Callable
+    pickup: Callable
+
+
+def sim_robot_names() -> tuple[str, ...]:
+    """The robots the simulator can build."""
+    return tuple(MODULES)
+
+
+@lru_cache(maxsize=None)
+def sim_robot(name: str = "hsr") -> SimRobotModel:
+    """The simulated model of robot ``name`` (its module's ``SIM_ROBOT``)."""
+    if name not in MODULES:
+        raise InvalidParameterError(f"no simulated robot {name!r} (simulated: {', '.join(MODULES)})")
+    return importlib.import_module(MODULES[name]).sim_robot_model()
