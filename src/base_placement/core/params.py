@@ -38,6 +38,11 @@ MAX_TRIES = 50_000
 MAX_LENGTH = 1000.0
 #: Placement strategies: the paper's Algorithm 1, and the reachability-aware extension.
 STRATEGIES = ("paper", "reach")
+#: What the grid is: an occupancy map (values 0..100, -1 unknown), or a navigation costmap
+#: (Nav2's global costmap as nav_msgs/OccupancyGrid: costs 0..100, 99 inscribed, 100 lethal).
+MAP_KINDS = ("occupancy", "costmap")
+#: A costmap cell at or above this cost is within the robot's inscribed radius of an obstacle.
+COSTMAP_INSCRIBED = 99
 #: The finest spacing (rad) of the ``reach`` strategy's refined directions: 1 degree.
 MIN_REFINE_STEP = math.radians(1.0)
 #: The finest spacing of the ``reach`` strategy's tries (m): finer than a base can be placed.
@@ -99,6 +104,11 @@ class PlannerParams:
             do; ``robot_radius`` is then the polygon's half-size, half the longer side of its
             bounding box (it spaces the paper's directions and tries, as ``r_r`` does for a
             disc). See :class:`~base_placement.core.footprint.Footprint`.
+        map_kind: ``"occupancy"`` (the default: a map, checked with the base's footprint
+            and padding) or ``"costmap"`` (a navigation costmap, already inflated by the
+            navigation's footprint: a stand point's centre must lie in a known cell of cost below
+            :data:`COSTMAP_INSCRIBED`, and routes run over such cells; the body and arm checks
+            on the cloud are unchanged).
         arm_direction: the direction the arm reaches in, in ``base_link`` (rad: 0 forward, as
             the HSR's; ``-pi/2`` to the base's right, as Stretch's telescoping arm). Stand points
             are turned so that this direction points at the object; the ``reach`` strategy's
@@ -123,8 +133,12 @@ class PlannerParams:
     reach_refine_step: float = math.radians(10.0)
     footprint: tuple[tuple[float, float], ...] | None = None
     arm_direction: float = 0.0
+    map_kind: str = "occupancy"
 
     def __post_init__(self) -> None:
+        if self.map_kind not in MAP_KINDS:
+            raise InvalidParameterError(
+                f"map_kind must be one of {', '.join(MAP_KINDS)}, got {validate.describe(self.map_kind)}")
         if self.footprint is not None:
             shape = Footprint(polygon=self.footprint)
             object.__setattr__(self, "footprint", shape.polygon)

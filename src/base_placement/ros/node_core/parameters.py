@@ -20,7 +20,14 @@ from typing import Any
 from base_placement.core import validate
 from base_placement.core.errors import InvalidInputError, InvalidParameterError
 from base_placement.core.footprint import Footprint
-from base_placement.core.params import MAX_LENGTH, MAX_TRIES_PER_DIRECTION, MIN_REACH_STEP, STRATEGIES, PlannerParams
+from base_placement.core.params import (
+    MAP_KINDS,
+    MAX_LENGTH,
+    MAX_TRIES_PER_DIRECTION,
+    MIN_REACH_STEP,
+    STRATEGIES,
+    PlannerParams,
+)
 from base_placement.core.reachability import ReachabilityMap
 from base_placement.core.robot import RobotProfile
 from base_placement.robots import DEFAULT_ROBOT, load_reach_model, load_robot
@@ -100,6 +107,8 @@ PLANNER_DOCS: dict[str, tuple[str, tuple]] = {
                   "\"[[x, y], ...]\" (m); \"[]\": the disc of robot_radius; empty: the robot profile's", ()),
     "arm_direction": ("the direction the arm reaches in, in the base frame (rad): 0 forward, "
                       "-pi/2 to the right", (-math.pi, math.pi)),
+    "map_kind": ("what map_topic carries: occupancy (a map) or costmap (Nav2's global costmap: a "
+                 "stand point's centre must have a known cost below inscribed, 99)", MAP_KINDS),
 }
 #: The planner parameter given as text (Nav2's footprint string), parsed by :func:`configure`.
 TEXT_PLANNER_PARAMS = ("footprint",)

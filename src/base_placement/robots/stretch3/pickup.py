@@ -1,0 +1,2 @@
+def pickup(*a, **k):
+    raise NotImplementedError
