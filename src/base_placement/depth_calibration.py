@@ -137,3 +137,199 @@ def measure_frames(folders: Iterable[str | Path]) -> list[NoiseBin]:
                                  (ab * ANGLE_BIN_DEG, (ab + 1) * ANGLE_BIN_DEG), int(sel.sum()),
                                  measured, predicted, float(np.sqrt(np.mean(raw[sel] ** 2)))))
     return bins
+
+
+# -- the active-stereo model (RealSense D400 class): correlated error and occlusion holes -------
+#: Horizontal pixel lags of the plane-residual variogram (:func:`stereo_plane_variogram`).
+LAGS_PX = (1, 2, 4, 8, 16, 32)
+#: Range bins (m) of the variogram; a bin needs ``MIN_VARIOGRAM_PIXELS`` plane pixels.
+VARIOGRAM_BIN_M = 0.2
+MIN_VARIOGRAM_PIXELS = 3000
+#: A depth step between two valid pixels of a row (at most ``MAX_GAP_PX`` apart) above
+#: ``max(EDGE_JUMP_M, EDGE_JUMP_REL * z)`` is an edge (:func:`edge_hole_samples`).
+EDGE_JUMP_M = 0.03
+EDGE_JUMP_REL = 0.03
+MAX_GAP_PX = 40
+MAX_EDGE_STEP_M = 1.5
+
+
+@dataclass(frozen=True)
+class VariogramBin:
+    """One frame's plane pixels in one range bin: their median range (m), count, and
+    ``sqrt(gamma(lag))`` (m) of the axial residual about the plane for each of ``LAGS_PX``
+    (``gamma(l) = E[(r(u + l) - r(u))^2] / 2`` along rows: its square root tends to the
+    residual's std when ``l`` exceeds the error's correlation length)."""
+
+    frame: str
+    range_m: float
+    pixels: int
+    root_gamma: tuple[float, ...]
+
+    def scaled(self) -> np.ndarray:
+        """``sqrt(gamma) / z^2`` (m per m^2): constant over range for a stereo error."""
+        return np.asarray(self.root_gamma) / self.range_m**2
+
+
+def stereo_plane_variogram(depth: np.ndarray, camera, frame: str = "") -> list[VariogramBin]:
+    """Variogram bins (:class:`VariogramBin`) of one frame's supporting plane: the residual of
+    each plane inlier about the plane, along the normal, divided by ``cos(incidence)`` (axial),
+    paired with the pixel ``lag`` columns to its right in the same range bin."""
+    from base_placement.core.camera import depth_to_points
+    from base_placement.perception.params import DetectionParams
+    from base_placement.perception.plane import find_support_plane
+
+    depth = np.asarray(depth, dtype=np.float64)
+    valid = np.isfinite(depth) & (depth > 0)
+    clean = np.where(valid, depth, 0.0)
+    points, _ = depth_to_points(clean, camera.intrinsics, camera.T_map_camera)
+    pixels = np.flatnonzero(valid.ravel())
+    plane, inlier = find_support_plane(points, pixels, camera.shape, DetectionParams())
+    ray = points[inlier] - camera.position
+    cos_t = np.abs(ray @ plane.normal) / np.linalg.norm(ray, axis=1)
+    axial = np.full(camera.shape, np.nan)
+    axial.flat[pixels[inlier]] = plane.heights(points[inlier]) / np.maximum(cos_t, 0.2)
+    out = []
+    ok = np.isfinite(axial)
+    for lo in np.arange(0.0, 10.0, VARIOGRAM_BIN_M):
+        sel = ok & (clean >= lo) & (clean < lo + VARIOGRAM_BIN_M)
+        if sel.sum() < MIN_VARIOGRAM_PIXELS:
+            continue
+        roots = []
+        for lag in LAGS_PX:
+            pair = sel[:, :-lag] & sel[:, lag:]
+            d = (axial[:, :-lag] - axial[:, lag:])[pair]
+            roots.append(float(np.sqrt(0.5 * np.mean(d**2))) if d.size > 500 else float("nan"))
+        out.append(VariogramBin(frame, float(np.median(clean[sel])), int(sel.sum()), tuple(roots)))
+    return out
+
+
+@dataclass(frozen=True)
+class EdgeSamples:
+    """The depth edges of one frame along its rows, split by side. ``left``: the nearer surface
+    is on the right of the step (where a right-hand stereo imager's occlusion shadow falls);
+    ``right``: the nearer surface is on the left. For each edge: the number of invalid pixels
+    between the two surfaces (``gap``) and the shadow width ``f b (1/z_near - 1/z_far)`` pixels
+    expected for ``baseline_m`` (``expected``)."""
+
+    left_gap: np.ndarray
+    left_expected: np.ndarray
+    right_gap: np.ndarray
+    right_expected: np.ndarray
+
+    def summary(self, min_expected_px: float = 2.0) -> dict:
+        """``left_ratio``: median gap / expected width at left edges (whose expected width is at
+        least ``min_expected_px``); ``left_holed`` / ``right_holed``: share of those edges with
+        at least one invalid pixel; ``right_gap``: the mean gap at right edges (pixels)."""
+        le = self.left_expected >= min_expected_px
+        re = self.right_expected >= min_expected_px
+        return {"left_edges": int(le.sum()), "right_edges": int(re.sum()),
+                "left_ratio": float(np.median(self.left_gap[le] / self.left_expected[le])) if le.any() else float("nan"),
+                "left_holed": float((self.left_gap[le] > 0).mean()) if le.any() else float("nan"),
+                "right_holed": float((self.right_gap[re] > 0).mean()) if re.any() else float("nan"),
+                "right_gap": float(self.right_gap[re].mean()) if re.any() else float("nan")}
+
+
+def edge_hole_samples(depth: np.ndarray, fx: float, baseline_m: float = 0.05) -> EdgeSamples:
+    """The row-wise depth edges of ``depth`` (H, W metres, invalid 0/NaN): consecutive valid
+    pixels of a row at most ``MAX_GAP_PX`` apart whose depths differ by more than
+    ``max(EDGE_JUMP_M, EDGE_JUMP_REL * z)`` (and less than ``MAX_EDGE_STEP_M``)."""
+    depth = np.asarray(depth, dtype=np.float64)
+    valid = np.isfinite(depth) & (depth > 0)
+    parts: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {"left": [], "right": []}
+    for v in range(depth.shape[0]):
+        u = np.flatnonzero(valid[v])
+        if u.size < 2:
+            continue
+        z = depth[v, u]
+        za, zb, gap = z[:-1], z[1:], np.diff(u) - 1
+        step = za - zb
+        near = np.minimum(za, zb)
+        edge = ((np.abs(step) > np.maximum(EDGE_JUMP_M, EDGE_JUMP_REL * near)) & (gap <= MAX_GAP_PX)
+                & (np.abs(step) < MAX_EDGE_STEP_M))
+        expected = fx * baseline_m * np.abs(1.0 / za - 1.0 / zb)
+        for side, sel in (("left", edge & (step > 0)), ("right", edge & (step < 0))):
+            parts[side].append((gap[sel].astype(np.float64), expected[sel]))
+
+    def cat(side, i):
+        return np.concatenate([p[i] for p in parts[side]]) if parts[side] else np.zeros(0)
+
+    return EdgeSamples(cat("left", 0), cat("left", 1), cat("right", 0), cat("right", 1))
+
+
+def frame_source(folder: str | Path) -> str:
+    """The recording a frame folder comes from: its ``truth.json``'s ``source.repo`` (the
+    shared frames), else the folder name up to its last ``-`` (``uoc-7`` -> ``uoc``)."""
+    import json
+
+    folder = Path(folder)
+    try:
+        src = json.loads((folder / "truth.json").read_text()).get("source", {})
+        if isinstance(src, dict) and src.get("repo"):
+            return str(src["repo"])
+    except (OSError, ValueError, AttributeError):
+        pass
+    return folder.name.rsplit("-", 1)[0]
+
+
+def measure_stereo_frames(folders: Iterable[str | Path], baseline_m: float = 0.05) -> dict[str, dict]:
+    """Per source (:func:`frame_source`): the plane variogram bins of every frame, their
+    ``sqrt(gamma) / z^2`` per lag (median over bins, m per m^2; ``scaled``, and per frame
+    ``per_frame``), the edge-hole summary (:meth:`EdgeSamples.summary`, all frames pooled;
+    ``fx`` the frame's) and the share of the image without a return (``invalid``)."""
+    from base_placement.io.camerafile import load_camera, load_depth
+
+    out: dict[str, dict] = {}
+    for folder in folders:
+        folder = Path(folder)
+        depth_path = folder / "depth.png" if (folder / "depth.png").is_file() else folder / "depth.npy"
+        camera = load_camera(folder / "camera.json")
+        depth = np.asarray(load_depth(depth_path), dtype=np.float64)
+        entry = out.setdefault(frame_source(folder), {"bins": [], "edges": [], "invalid": [], "frames": []})
+        entry["frames"].append(folder.name)
+        entry["bins"].extend(stereo_plane_variogram(depth, camera, folder.name))
+        entry["edges"].append(edge_hole_samples(depth, camera.intrinsics.fx, baseline_m))
+        entry["invalid"].append(float(1.0 - (np.isfinite(depth) & (depth > 0)).mean()))
+    for entry in out.values():
+        bins = entry["bins"]
+        entry["scaled"] = (np.nanmedian(np.stack([b.scaled() for b in bins]), axis=0) if bins
+                           else np.full(len(LAGS_PX), np.nan))
+        entry["per_frame"] = {f: np.nanmedian(np.stack([b.scaled() for b in bins if b.frame == f]), axis=0)
+                              for f in entry["frames"] if any(b.frame == f for b in bins)}
+        e = entry["edges"]
+        entry["edge"] = EdgeSamples(*(np.concatenate([getattr(s, k) for s in e]) for k in
+                                      ("left_gap", "left_expected", "right_gap", "right_expected"))).summary()
+    return out
+
+
+def fit_stereo_variogram(bins: Iterable[VariogramBin], fine_px: float, coarse_px: float,
+                         quantization_m: float = 0.001, seed: int = 0) -> tuple[float, float, float]:
+    """``(k, white_share, fine_share)`` of the active-stereo error that best explains the bins:
+    a weighted (1 / gamma) non-negative least-squares fit of
+    ``gamma(lag) = q^2 / 12 + z^4 k^2 (white + fine (1 - rho_fine(lag)) + coarse (1 - rho_coarse(lag)))``,
+    with ``rho`` the correlation of :func:`~base_placement.depth_noise.smooth_field` on the given
+    grids (estimated on seeded 640 x 480 fields) and ``k`` in metres per m^2."""
+    from scipy.optimize import nnls
+
+    from base_placement.depth_noise import smooth_field
+
+    rng = np.random.default_rng(seed)
+
+    def one_minus_rho(spacing: float) -> np.ndarray:
+        g = np.zeros(len(LAGS_PX))
+        for _ in range(6):
+            f = smooth_field((480, 640), spacing, rng)
+            g += [0.5 * np.mean((f[:, :-lag] - f[:, lag:]) ** 2) for lag in LAGS_PX]
+        return g / 6
+
+    gf, gc = one_minus_rho(fine_px), one_minus_rho(coarse_px)
+    rows, rhs = [], []
+    for b in bins:
+        for i in range(len(LAGS_PX)):
+            gamma = b.root_gamma[i] ** 2
+            if not np.isfinite(gamma) or gamma <= 0:
+                continue
+            rows.append(np.array([1.0, gf[i], gc[i]]) * b.range_m**4 / gamma)
+            rhs.append((gamma - quantization_m**2 / 12.0) / gamma)
+    x, _ = nnls(np.array(rows), np.array(rhs))
+    total = float(x.sum())
+    return math.sqrt(total), float(x[0] / total), float(x[1] / total)

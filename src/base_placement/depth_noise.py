@@ -19,6 +19,8 @@ camera is an Xtion) does not deliver that. :class:`DepthNoise` turns an exact de
   and on very dark surfaces (when an RGB image is given; a proxy for low IR reflectivity).
 * **Random dropouts** of a few per cent, the **working range** and the **16-bit millimetre
   quantisation** of the published image (16UC1).
+* The active-stereo sensor (RealSense D435, Stretch's head camera) is modelled beside this one,
+  in :mod:`base_placement.depth_noise_stereo` (profile ``active-stereo``).
 * Optionally (``bend_ratio`` > 0; the ``structured-light-measured`` profile) a **slow, correlated
   error**: a smooth random field (white noise on a grid ``bend_px`` pixels apart, interpolated
   bicubically, unit variance) times ``bend_ratio`` x the axial sigma, as a real sensor's depth
@@ -32,6 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -39,8 +42,11 @@ from base_placement.core import validate
 from base_placement.core.camera import CameraIntrinsics
 from base_placement.core.errors import InvalidParameterError
 
+if TYPE_CHECKING:
+    from base_placement.depth_noise_stereo import ActiveStereoNoise
+
 #: Names accepted by ``--depth-noise``.
-DEPTH_NOISE_PROFILES = ("none", "structured-light", "structured-light-measured")
+DEPTH_NOISE_PROFILES = ("none", "structured-light", "structured-light-measured", "active-stereo")
 #: What ``eval depth-noise`` measured on a Kinect v1's frames at 1-2 m (README): pixel-to-pixel
 #: noise 0.65-0.75 of the default sigma, the whole residual about a plane 1.7-2.4 times it, most
 #: of it a slow error correlated over tens of pixels.
@@ -116,12 +122,18 @@ class DepthNoise:
                 f"DepthNoise.max_range_m must exceed min_range_m, got {self.max_range_m!r}")
 
     @classmethod
-    def profile(cls, name: str) -> DepthNoise | None:
+    def profile(cls, name: str) -> DepthNoise | ActiveStereoNoise | None:
         """The model named by ``--depth-noise``: ``none`` (perfect depth), ``structured-light``
-        (the defaults) or ``structured-light-measured`` (the level and structure measured on a
-        Kinect v1's frames: less pixel noise, a slow correlated error)."""
+        (the defaults), ``structured-light-measured`` (the level and structure measured on a
+        Kinect v1's frames: less pixel noise, a slow correlated error) or ``active-stereo`` (a
+        RealSense D435 class sensor calibrated on real frames:
+        :class:`~base_placement.depth_noise_stereo.ActiveStereoNoise`, same ``apply``)."""
         if name == "none":
             return None
+        if name == "active-stereo":
+            from base_placement.depth_noise_stereo import ActiveStereoNoise
+
+            return ActiveStereoNoise()
         if name == "structured-light":
             return cls()
         if name == "structured-light-measured":
@@ -296,3 +308,13 @@ def smooth_field(shape: tuple[int, int], spacing_px: float, rng: np.random.Gener
     field -= field.mean()
     return field / max(float(field.std()), 1e-12)
 
+
+
+def __getattr__(name: str):
+    """``ActiveStereoNoise`` (the active-stereo model, defined in ``depth_noise_stereo``) is
+    importable from here too, without an import circle."""
+    if name == "ActiveStereoNoise":
+        from base_placement.depth_noise_stereo import ActiveStereoNoise
+
+        return ActiveStereoNoise
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

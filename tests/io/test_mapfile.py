@@ -53,7 +53,6 @@ def test_round_trip(tmp_path, rng):
     ({"resolution": None}, "missing key.*resolution"),
     ({"image": "nope.pgm"}, "map image not found"),
     ({"origin": [0, 0]}, "origin must be"),
-    ({"origin": [0, 0, 0.5]}, "rotated maps"),
     ({"resolution": "fine"}, "resolution must be a number"),
     ({"free_thresh": 0.9}, "free_thresh <= occupied_thresh"),
     ({"mode": "fancy"}, "unknown mode"),
@@ -72,3 +71,30 @@ def test_not_yaml_and_missing_file(tmp_path):
     (tmp_path / "list.yaml").write_text("- 1\n- 2\n")
     with pytest.raises(FileFormatError, match="mapping"):
         load_map(tmp_path / "list.yaml")
+
+
+def test_a_turned_map_decodes_as_map_server_places_it(tmp_path):
+    """The parameters of map_server's turned test map (origin [-2, -3, -1.0], negate 1,
+    thresholds 0.5 / 0.2), with an image made here: every cell lands where an independent
+    decode (pixel -> turned offset from the origin) puts it."""
+    rng = np.random.default_rng(7)
+    pixels = rng.choice([0, 128, 255], size=(6, 9)).astype(np.uint8)
+    path = write_map(tmp_path, pixels, resolution=0.1, origin=[-2.0, -3.0, -1.0], negate=1,
+                     occupied_thresh=0.5, free_thresh=0.2)
+    g = load_map(path)
+    assert g.origin_yaw == pytest.approx(-1.0) and g.origin == (-2.0, -3.0)
+    c, s = np.cos(-1.0), np.sin(-1.0)
+    for r in range(6):
+        for q in range(9):
+            # pixel (r, q): image row 0 is the map's top; negate 1: p = value / 255
+            p = pixels[r, q] / 255.0
+            expected = 100 if p > 0.5 else 0 if p < 0.2 else -1
+            u, v = (q + 0.5) * 0.1, (6 - 1 - r + 0.5) * 0.1
+            centre = np.array([-2.0 + c * u - s * v, -3.0 + s * u + c * v])
+            cell = g.world_to_cell(centre)
+            assert g.data[cell[0], cell[1]] == expected
+            assert g.cell_to_world(cell) == pytest.approx(centre)
+    save_map(g, tmp_path / "out" / "map.yaml")
+    back = load_map(tmp_path / "out" / "map.yaml")
+    assert back.origin_yaw == pytest.approx(-1.0) and np.array_equal(back.blocked(), g.blocked())
+

@@ -69,7 +69,6 @@ def test_grid_from_rospy_style_tuple_data_is_row_major_from_origin():
 
 
 @pytest.mark.parametrize("bad, error, words", [
-    (dict(yaw=0.3), MapError, "rotated"),
     (dict(data=(0, 0, 0)), MessageError, "holds 3 values"),
     (dict(data=(0, 0, 0, 0, 0, 101)), MapError, "0..100"),
     (dict(resolution=float("nan")), MessageError, "resolution"),
@@ -214,3 +213,39 @@ def test_stamps_of_both_flavours():
     assert stamp_to_ns(FACTORIES["ros2"].time(7_000_000_001)) == 7_000_000_001
     with pytest.raises(MessageError):
         stamp_to_ns(NS(seconds=1.5))
+
+
+def test_a_turned_map_keeps_its_origin_yaw_both_ways():
+    """map_server and Nav2 turn the grid by info.origin's yaw: cell (0, 0)'s centre lies half a
+    cell along the turned x and y axes from the origin."""
+    from base_placement.ros.convert import grid_to_msg
+
+    g = grid_from_msg(grid_msg(tuple([0, 0, 100, -1, 0, 0]), width=3, height=2, yaw=math.pi / 2))
+    assert g.origin_yaw == pytest.approx(math.pi / 2)
+    # the column axis points along map +y, the row axis along map -x
+    assert g.cell_to_world(np.array([0, 2])).tolist() == pytest.approx([1.0 - 0.025, -2.0 + 0.125])
+    assert g.world_to_cell(np.array([0.975, -1.875])).tolist() == [0, 2]
+
+    class Factory:
+        def new(self, _type, **fields):
+            return NS(**fields)
+
+        def time(self, ns):
+            return NS(sec=0, nanosec=0)
+
+        def header(self, frame, ns):
+            return NS(frame_id=frame, stamp=NS(sec=0, nanosec=0))
+
+        def int8s(self, data):
+            return tuple(int(v) for v in data)
+
+    back = grid_from_msg(grid_to_msg(g, Factory()))
+    assert back.origin_yaw == pytest.approx(g.origin_yaw) and np.array_equal(back.data, g.data)
+
+
+def test_a_grid_out_of_the_floor_plane_is_refused():
+    tilted = grid_msg((0,) * 6, width=3, height=2)
+    tilted.info.origin.orientation = NS(x=math.sin(0.2), y=0.0, z=0.0, w=math.cos(0.2))
+    with pytest.raises(MapError, match="rolls or pitches"):
+        grid_from_msg(tilted)
+

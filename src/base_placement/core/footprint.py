@@ -167,7 +167,7 @@ def polygons_free(grid: OccupancyGrid, xy: np.ndarray, yaw: np.ndarray, footprin
     """For each pose (``xy`` (N, 2) metres in ``map``, ``yaw`` (N,) radians), is the padded
     footprint there free? Shape (N,), bool.
 
-    Free means wholly inside the map's extent and no blocked cell's centre inside the polygon or
+    Free means wholly inside the mapped area and no blocked cell's centre inside the polygon or
     on its boundary. A circle is exactly :meth:`OccupancyGrid.discs_free` of the padded radius. For
     a polygon, as Nav2 does, poses whose circumscribed disc is free are free; poses whose inscribed
     disc (inside the polygon when the origin is) is not free are not; only the rest are tested
@@ -177,10 +177,10 @@ def polygons_free(grid: OccupancyGrid, xy: np.ndarray, yaw: np.ndarray, footprin
     if footprint.is_circle:
         return grid.discs_free(xy, footprint.padded_radius, unknown_is_free)
     polygon = footprint.padded_polygon()
-    x_min, x_max, y_min, y_max = grid.extent
     vertices = _turn(polygon, xy, yaw)
-    inside = ((vertices[..., 0] >= x_min) & (vertices[..., 0] <= x_max)
-              & (vertices[..., 1] >= y_min) & (vertices[..., 1] <= y_max)).all(axis=1)
+    uv = grid.to_grid_frame(vertices)  # the map's own frame (a turned map's too)
+    inside = ((uv[..., 0] >= 0.0) & (uv[..., 0] <= grid.width * grid.resolution)
+              & (uv[..., 1] >= 0.0) & (uv[..., 1] <= grid.height * grid.resolution)).all(axis=1)
     free = np.zeros(len(xy), dtype=bool)
     todo = np.flatnonzero(inside)
     if len(todo) == 0:
@@ -244,8 +244,9 @@ def _polygon_hits(grid: OccupancyGrid, xy: np.ndarray, yaw: np.ndarray, polygon:
                   vertices: np.ndarray, unknown_is_free: bool) -> np.ndarray:
     """For each pose inside the map, does a blocked cell centre lie in (or on) the polygon?"""
     blocked = grid.blocked(unknown_is_free)
-    low = grid.world_to_cell(vertices.min(axis=1))
-    size = (grid.world_to_cell(vertices.max(axis=1)) - low).max(axis=0) + 1
+    cells = grid.world_to_cell(vertices)  # (N, K, 2): the polygon's cells span their box
+    low = cells.min(axis=1)
+    size = (cells.max(axis=1) - low).max(axis=0) + 1
     d_row, d_col = (a.ravel() for a in np.meshgrid(np.arange(size[0]), np.arange(size[1]),
                                                    indexing="ij"))
     hit = np.zeros(len(xy), dtype=bool)

@@ -1,8 +1,10 @@
 """Occupancy grids with nav_msgs/OccupancyGrid semantics.
 
 ``data`` is an int8 array of shape (height, width), row-major from cell (0, 0) whose lower-left
-corner sits at ``origin`` (metres, ``map`` frame, yaw 0). Row index grows with y, column index
-with x. Values: -1 unknown, 0 (free) .. 100 (occupied). A cell is *blocked* when its value is at
+corner sits at ``origin`` (metres, ``map`` frame). The grid is turned by ``origin_yaw`` (rad)
+about that corner, as map_server and Nav2 place a map whose origin has a yaw: the column index
+grows along the grid's x axis ``(cos yaw, sin yaw)``, the row index along its y axis ``(-sin yaw,
+cos yaw)`` (yaw 0: with ``map``'s x and y). Values: -1 unknown, 0 (free) .. 100 (occupied). A cell is *blocked* when its value is at
 least ``occupied_threshold`` (default 50), or when it is unknown and ``unknown_is_free`` is False.
 
 A disc of radius r centred at (x, y) is *free* when it lies wholly inside the map and no blocked
@@ -37,6 +39,7 @@ class OccupancyGrid:
         resolution: cell edge length in metres.
         origin: (x, y) of the lower-left corner of cell (0, 0), metres.
         occupied_threshold: values >= this count as obstacles.
+        origin_yaw: the grid's turn (rad) about ``origin`` (the origin pose's yaw).
     """
 
     data: np.ndarray
@@ -44,6 +47,7 @@ class OccupancyGrid:
     origin: tuple[float, float] = (0.0, 0.0)
     occupied_threshold: int = 50
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
+    origin_yaw: float = 0.0
 
     def __post_init__(self) -> None:
         data = np.asarray(self.data)
@@ -62,6 +66,53 @@ class OccupancyGrid:
         object.__setattr__(self, "data", data)
         object.__setattr__(self, "resolution", float(self.resolution))
         object.__setattr__(self, "origin", (float(self.origin[0]), float(self.origin[1])))
+        if not np.isfinite(self.origin_yaw):
+            raise MapError(f"origin yaw must be a finite angle in radians, got {self.origin_yaw!r}")
+        yaw = float(np.arctan2(np.sin(self.origin_yaw), np.cos(self.origin_yaw)))
+        object.__setattr__(self, "origin_yaw", 0.0 if yaw == 0.0 else yaw)
+
+    @property
+    def turned(self) -> bool:
+        """True when the grid is turned (its origin has a yaw)."""
+        return self.origin_yaw != 0.0
+
+    def with_threshold(self, occupied_threshold: int) -> OccupancyGrid:
+        """The same grid with another ``occupied_threshold`` (a costmap's inscribed cost)."""
+        return OccupancyGrid(self.data, self.resolution, self.origin, int(occupied_threshold),
+                             origin_yaw=self.origin_yaw)
+
+    def to_grid_frame(self, xy: np.ndarray) -> np.ndarray:
+        """Map-frame points (..., 2) in the grid's own frame (metres from ``origin`` along its
+        turned x and y axes)."""
+        xy = np.asarray(xy, dtype=float)
+        dx, dy = xy[..., 0] - self.origin[0], xy[..., 1] - self.origin[1]
+        if not self.turned:
+            return np.stack([dx, dy], axis=-1)
+        c, s = np.cos(self.origin_yaw), np.sin(self.origin_yaw)
+        return np.stack([c * dx + s * dy, -s * dx + c * dy], axis=-1)
+
+    def from_grid_frame(self, uv: np.ndarray) -> np.ndarray:
+        """Grid-frame points (..., 2) (see :meth:`to_grid_frame`) in ``map``."""
+        uv = np.asarray(uv, dtype=float)
+        c, s = np.cos(self.origin_yaw), np.sin(self.origin_yaw)
+        return np.stack([self.origin[0] + c * uv[..., 0] - s * uv[..., 1],
+                         self.origin[1] + s * uv[..., 0] + c * uv[..., 1]], axis=-1)
+
+    def corners(self) -> np.ndarray:
+        """The mapped area's four corners (4, 2) in ``map``, counter-clockwise from ``origin``."""
+        w, h = self.width * self.resolution, self.height * self.resolution
+        return self.from_grid_frame(np.array([[0.0, 0.0], [w, 0.0], [w, h], [0.0, h]]))
+
+    def _discs_inside(self, xy: np.ndarray, radius: float) -> np.ndarray:
+        """For each centre (N, 2), does the disc of ``radius`` lie wholly inside the mapped area?"""
+        if not self.turned:
+            x_min, x_max, y_min, y_max = self.extent
+            return ((xy[..., 0] - radius >= x_min) & (xy[..., 0] + radius <= x_max)
+                    & (xy[..., 1] - radius >= y_min) & (xy[..., 1] + radius <= y_max))
+        uv = self.to_grid_frame(xy)
+        w, h = self.width * self.resolution, self.height * self.resolution
+        return ((uv[..., 0] - radius >= 0.0) & (uv[..., 0] + radius <= w)
+                & (uv[..., 1] - radius >= 0.0) & (uv[..., 1] + radius <= h))
 
     # -- geometry ---------------------------------------------------------------------------
     @property
@@ -76,13 +127,22 @@ class OccupancyGrid:
 
     @property
     def extent(self) -> tuple[float, float, float, float]:
-        """``(x_min, x_max, y_min, y_max)`` of the mapped area, metres."""
+        """``(x_min, x_max, y_min, y_max)`` of the mapped area, metres (of a turned grid: the
+        bounding box of its corners)."""
+        if self.turned:
+            c = self.corners()
+            return (float(c[:, 0].min()), float(c[:, 0].max()), float(c[:, 1].min()), float(c[:, 1].max()))
         x0, y0 = self.origin
         return (x0, x0 + self.width * self.resolution, y0, y0 + self.height * self.resolution)
 
     def contains(self, xy: np.ndarray) -> np.ndarray:
-        """True for each point (..., 2) that lies inside the map's extent."""
+        """True for each point (..., 2) that lies inside the mapped area."""
         xy = np.asarray(xy, dtype=float)
+        if self.turned:
+            uv = self.to_grid_frame(xy)
+            u, v = uv[..., 0], uv[..., 1]
+            return ((u >= 0.0) & (u < self.width * self.resolution) & (v >= 0.0)
+                    & (v < self.height * self.resolution))
         x_min, x_max, y_min, y_max = self.extent
         x, y = xy[..., 0], xy[..., 1]
         return (x >= x_min) & (x < x_max) & (y >= y_min) & (y < y_max)
@@ -90,6 +150,11 @@ class OccupancyGrid:
     def world_to_cell(self, xy: np.ndarray) -> np.ndarray:
         """Map-frame points (..., 2) to integer cells (..., 2) as ``(row, col)``; may fall outside."""
         xy = np.asarray(xy, dtype=float)
+        if self.turned:
+            uv = self.to_grid_frame(xy)
+            col = np.floor(uv[..., 0] / self.resolution).astype(np.int64)
+            row = np.floor(uv[..., 1] / self.resolution).astype(np.int64)
+            return np.stack([row, col], axis=-1)
         col = np.floor((xy[..., 0] - self.origin[0]) / self.resolution).astype(np.int64)
         row = np.floor((xy[..., 1] - self.origin[1]) / self.resolution).astype(np.int64)
         return np.stack([row, col], axis=-1)
@@ -97,6 +162,9 @@ class OccupancyGrid:
     def cell_to_world(self, cells: np.ndarray) -> np.ndarray:
         """Cells (..., 2) as ``(row, col)`` to the map-frame coordinates (..., 2) of their centres."""
         cells = np.asarray(cells)
+        if self.turned:
+            return self.from_grid_frame(np.stack([(cells[..., 1] + 0.5) * self.resolution,
+                                                  (cells[..., 0] + 0.5) * self.resolution], axis=-1))
         x = self.origin[0] + (cells[..., 1] + 0.5) * self.resolution
         y = self.origin[1] + (cells[..., 0] + 0.5) * self.resolution
         return np.stack([x, y], axis=-1)
@@ -144,11 +212,7 @@ class OccupancyGrid:
         same distance to the cell centres as :meth:`clearance` takes.
         """
         xy = np.atleast_2d(np.asarray(xy, dtype=float))
-        x_min, x_max, y_min, y_max = self.extent
-        inside = (
-            (xy[:, 0] - radius >= x_min) & (xy[:, 0] + radius <= x_max)
-            & (xy[:, 1] - radius >= y_min) & (xy[:, 1] + radius <= y_max)
-        )
+        inside = self._discs_inside(xy, radius)
         if not inside.any():
             return inside
         free = inside.copy()
@@ -194,9 +258,4 @@ class OccupancyGrid:
             dist = np.full(blocked.shape, np.inf)
         rows, cols = np.indices(blocked.shape)
         centres = self.cell_to_world(np.stack([rows, cols], axis=-1))
-        x_min, x_max, y_min, y_max = self.extent
-        inside = (
-            (centres[..., 0] - radius >= x_min) & (centres[..., 0] + radius <= x_max)
-            & (centres[..., 1] - radius >= y_min) & (centres[..., 1] + radius <= y_max)
-        )
-        return inside & (dist > radius)
+        return self._discs_inside(centres, radius) & (dist > radius)

@@ -1,7 +1,8 @@
 """map_server map files: a YAML description plus a PGM/PNG image.
 
 YAML keys (ROS map_server): ``image`` (path, relative to the YAML file), ``resolution``
-(m/cell), ``origin`` ([x, y, yaw], the lower-left pixel of the image; yaw must be 0),
+(m/cell), ``origin`` ([x, y, yaw]: the lower-left pixel of the image, the image turned by
+yaw about it as map_server and Nav2 place it),
 ``occupied_thresh``, ``free_thresh``, ``negate`` (0/1) and optional ``mode``
 (``trinary`` (default), ``scale`` or ``raw``). Image row 0 is the *top* of the map, so rows are
 flipped into nav_msgs order (row 0 = lowest y).
@@ -116,8 +117,6 @@ def load_map(yaml_path: str | Path) -> OccupancyGrid:
         negate = validate.boolean(meta.get("negate", 0), "negate", allow_01=True)
     except InvalidParameterError as exc:
         raise FileFormatError(f"map file {path}: {exc}") from None
-    if abs(oyaw) > 1e-9:
-        raise MapError(f"map file {path}: rotated maps (origin yaw {oyaw}) are not supported")
     mode = meta.get("mode", "trinary")
     if mode not in ("trinary", "scale", "raw"):
         raise FileFormatError(f"map file {path}: unknown mode (trinary, scale or raw), "
@@ -133,7 +132,7 @@ def load_map(yaml_path: str | Path) -> OccupancyGrid:
         pixels, occupied_thresh=occ, free_thresh=free, negate=negate, mode=mode,
     )
     try:
-        return OccupancyGrid(values[::-1], resolution, (ox, oy))
+        return OccupancyGrid(values[::-1], resolution, (ox, oy), origin_yaw=oyaw)
     except MapError as exc:
         raise MapError(f"map file {path}: {exc}") from None
 
@@ -155,7 +154,7 @@ def save_map(grid: OccupancyGrid, yaml_path: str | Path, image_name: str | None 
     meta = {
         "image": image_path.name,
         "resolution": grid.resolution,
-        "origin": [grid.origin[0], grid.origin[1], 0.0],
+        "origin": [grid.origin[0], grid.origin[1], grid.origin_yaw],
         "negate": 0,
         "occupied_thresh": 0.65,
         "free_thresh": 0.196,

@@ -73,9 +73,9 @@ def camera_transform(t: float, T_map_camera: np.ndarray) -> fm.FrameTransform:
 
 def grid(t: float, g: OccupancyGrid) -> fm.Grid:
     """The occupancy grid as a ``Grid`` of one uint8 field ``occupancy`` (0..100, 255 unknown):
-    row-major from cell (0, 0) at the origin, as nav_msgs/OccupancyGrid."""
+    row-major from cell (0, 0) at the origin, turned by the origin's yaw, as nav_msgs/OccupancyGrid."""
     data = np.where(g.data < 0, 255, np.clip(g.data, 0, 100)).astype(np.uint8)
-    return fm.Grid(timestamp=stamp(t), frame_id=MAP, pose=pose(g.origin[0], g.origin[1]),
+    return fm.Grid(timestamp=stamp(t), frame_id=MAP, pose=pose(g.origin[0], g.origin[1], yaw=g.origin_yaw),
                    column_count=int(g.width), cell_size=fm.Vector2(x=g.resolution, y=g.resolution),
                    row_stride=int(g.width), cell_stride=1,
                    fields=[fm.PackedElementField(name="occupancy", offset=0,

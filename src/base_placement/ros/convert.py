@@ -6,8 +6,9 @@ ROS 1 and ROS 2 messages (``sec``/``nanosec`` stamps, NumPy arrays). Building me
 through a small :class:`MessageFactory` that each side implements.
 
 * ``nav_msgs/OccupancyGrid`` <-> :class:`~base_placement.core.grid.OccupancyGrid` (same row-major
-  layout, cell (0, 0) at ``info.origin``). The grid has no rotation: an origin with non-zero
-  yaw (or any roll/pitch) is refused with a :class:`~base_placement.core.errors.MapError`.
+  layout, cell (0, 0) at ``info.origin``, the grid turned by the origin's yaw as map_server and
+  Nav2 place it). An origin with roll or pitch (a grid not in the floor plane) is refused with a
+  :class:`~base_placement.core.errors.MapError`.
 * ``sensor_msgs/PointCloud2`` -> (N, 3) points, for any field layout: x/y/z float32 or float64 at
   any offsets, any ``point_step`` and ``row_step`` padding, either endianness. The points are read
   through a NumPy structured dtype laid over the message's buffer (no copy); when x, y, z are
@@ -217,7 +218,7 @@ def matrix_to_transform(T: np.ndarray, factory: MessageFactory) -> Any:
 def grid_from_msg(msg: Any) -> OccupancyGrid:
     """An :class:`OccupancyGrid` from a ``nav_msgs/OccupancyGrid`` (row-major, row 0 lowest y).
 
-    The origin's yaw must be zero (the core's grids are axis-aligned); its z is ignored.
+    The grid is turned by the origin's yaw; the origin must not roll or pitch; its z is ignored.
     """
     what = "OccupancyGrid"
     info = _field(msg, "info", what)
@@ -226,12 +227,10 @@ def grid_from_msg(msg: Any) -> OccupancyGrid:
     resolution = _number(info, "resolution", f"{what}.info")
     origin = pose_to_matrix(_field(info, "origin", f"{what}.info"), f"{what}.info.origin")
     R = origin[:3, :3]
-    if not np.allclose(R, np.eye(3), atol=1e-6):
-        yaw = math.atan2(R[1, 0], R[0, 0])
-        raise MapError(
-            f"{what}.info.origin is rotated (yaw {yaw:.4f} rad); only axis-aligned maps are "
-            "supported (republish the map with a zero-yaw origin)"
-        )
+    if not np.allclose(R[2], [0.0, 0.0, 1.0], atol=1e-6):
+        raise MapError(f"{what}.info.origin rolls or pitches the grid out of the floor plane "
+                       "(only a yaw about z is a map's rotation)")
+    yaw = math.atan2(R[1, 0], R[0, 0]) if not np.allclose(R, np.eye(3), atol=1e-12) else 0.0
     if width * height == 0:
         raise MapError(f"{what} is empty ({width} x {height} cells)")
     if width * height > MAX_POINTS:
@@ -252,17 +251,18 @@ def grid_from_msg(msg: Any) -> OccupancyGrid:
     if values.size and (values.min() < -1 or values.max() > 100):
         bad = values[(values < -1) | (values > 100)][0]
         raise MapError(f"{what}.data values must be -1 (unknown) or 0..100, got {bad}")
-    return OccupancyGrid(values.reshape(height, width), resolution, (origin[0, 3], origin[1, 3]))
+    return OccupancyGrid(values.reshape(height, width), resolution, (origin[0, 3], origin[1, 3]),
+                         origin_yaw=yaw)
 
 
 def grid_to_msg(grid: OccupancyGrid, factory: MessageFactory, *, frame: str = "map",
                 stamp_ns: int = 0) -> Any:
-    """A ``nav_msgs/OccupancyGrid`` of ``grid`` (frame ``frame``, origin yaw 0)."""
+    """A ``nav_msgs/OccupancyGrid`` of ``grid`` (frame ``frame``; the origin's yaw the grid's turn)."""
     info = factory.new(
         "nav_msgs/MapMetaData",
         map_load_time=factory.time(stamp_ns), resolution=float(grid.resolution),
         width=grid.width, height=grid.height,
-        origin=pose2d_to_pose(Pose2D(*grid.origin, 0.0), factory),
+        origin=pose2d_to_pose(Pose2D(*grid.origin, grid.origin_yaw), factory),
     )
     return factory.new("nav_msgs/OccupancyGrid", header=factory.header(frame, stamp_ns), info=info,
                        data=factory.int8s(np.ascontiguousarray(grid.data, dtype=np.int8).ravel()))

@@ -20,6 +20,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.collections import PolyCollection
 from matplotlib.patches import Polygon
+from matplotlib.transforms import Affine2D
 
 from base_placement.core.executor import Attempt
 from base_placement.core.grid import OccupancyGrid
@@ -55,8 +56,11 @@ def plot_plan(
     aspect = float(np.clip((hi[1] - lo[1]) / (hi[0] - lo[0]), 0.25, 4.0))  # a far robot pose stays drawable
     fig, ax = plt.subplots(figsize=(8, 8 * aspect), dpi=110)
     shade = np.where(grid.data < 0, 0.75, 1.0 - grid.data / 100.0 * 0.85)
-    ax.imshow(shade, cmap="gray", vmin=0, vmax=1, origin="lower", extent=grid.extent,
-              interpolation="nearest", zorder=0)
+    # the map's image in its own frame, turned by the origin's yaw about the origin
+    placed = Affine2D().rotate(grid.origin_yaw).translate(*grid.origin) + ax.transData
+    ax.imshow(shade, cmap="gray", vmin=0, vmax=1, origin="lower", interpolation="nearest", zorder=0,
+              extent=(0.0, grid.width * grid.resolution, 0.0, grid.height * grid.resolution),
+              transform=placed)
 
     pts = np.asarray(cloud, dtype=float)
     pts = pts[np.isfinite(pts).all(axis=1)]

@@ -69,6 +69,8 @@ STOW: Mapping[str, float] = {stretch.LIFT: 0.23, stretch.WRIST_YAW: 3.4, stretch
                              **{j: 0.0 for j in stretch.ARM_SEGMENTS}, **{j: 0.0 for j in stretch.FINGERS}}
 #: Bodies (and their subtrees) that are gravity compensated.
 GRAVCOMP_ROOTS = ("link_lift", "link_head")
+#: Bodies whose geoms enclose the head camera: geom group 3 (not rendered, still colliding).
+HIDDEN_BODIES = ("link_head_tilt", "camera_link")
 FINGER_BODIES = ("link_gripper_finger_left", "link_gripper_fingertip_left",
                  "link_gripper_finger_right", "link_gripper_fingertip_right")
 
@@ -155,7 +157,8 @@ def _edit_assets_geoms(spec: mujoco.MjSpec, s: StretchSimSpec) -> None:
         geom.name = f"{PREFIX}{body}_{k}"
         if geom.type == mujoco.mjtGeom.mjGEOM_MESH:
             geom.meshname = PREFIX + geom.meshname
-        geom.contype, geom.conaffinity, geom.group = 2, 1, 1
+        geom.contype, geom.conaffinity = 2, 1
+        geom.group = 3 if body in HIDDEN_BODIES else 1
         geom.mass = 0.0  # masses come from the URDF's inertials only
         if body in fingers:
             geom.condim, geom.friction = 4, list(s.finger_friction)
@@ -170,7 +173,7 @@ def _edit_joints_bodies(spec: mujoco.MjSpec, s: StretchSimSpec) -> None:
         if joint.name in stretch.FINGERS:
             joint.range, joint.limited = list(FINGER_RANGE), mujoco.mjtLimited.mjLIMITED_TRUE
         if joint.name not in stretch.WHEELS:
-            joint.armature, joint.damping = armature, damping
+            joint.armature, joint.damping = armature, [damping, 0.0, 0.0]
     for name in _subtree_names(spec, GRAVCOMP_ROOTS):
         spec.body(name).gravcomp = 1.0
     spec.body(stretch.BASE).name = BASE_BODY
@@ -222,7 +225,7 @@ def robot_mjcf(spec: StretchSimSpec | None = None) -> RobotMJCF:
     _edit_assets_geoms(ms, s)
     _edit_joints_bodies(ms, s)
     ms.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name="stretch_finger_coupling", name1=stretch.FINGERS[0],
-                    name2=stretch.FINGERS[1], data=[0, 1, 0, 0, 0] + [0] * 6, solref=[0.005, 1.0])
+                    name2=stretch.FINGERS[1], data=[0, 1, 0, 0, 0] + [0] * 7, solref=[0.005, 1.0])
     root = ET.fromstring(ms.to_xml())
     _wrap_base(root.find("worldbody"), s.base_clearance)
     return RobotMJCF(assets=_children(root, "asset"), defaults="", worldbody=_children(root, "worldbody"),

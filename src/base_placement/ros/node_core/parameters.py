@@ -145,6 +145,10 @@ class NodeSettings:
     look_timeout: float = setting("how long (s) the look from the stand point waits for a cloud taken "
                                   "after the arrival (none: the pickup gets the requested position)", 1.0,
                                   minimum=0.0, maximum=MAX_SECONDS)
+    nav2_params_file: str = setting(
+        "a Nav2 parameters YAML: its global costmap's footprint (or robot_radius) and "
+        "footprint_padding replace the robot profile's and the footprint, robot_radius and "
+        "footprint_padding parameters (nav2_planner_values); empty: none", "")
 
     def __post_init__(self) -> None:
         for spec in settings_specs(type(self)):
@@ -219,6 +223,22 @@ def robot_profile(values: Mapping[str, Any]) -> RobotProfile:
     return load_robot(check_value(spec, values.get("robot", DEFAULT_ROBOT)))
 
 
+def nav2_planner_values(path: str) -> dict[str, Any]:
+    """The planner values the ``nav2_params_file`` at ``path`` gives ({} for ``""``): ``footprint``
+    (the global costmap's polygon, or None for its ``robot_radius`` disc), ``robot_radius`` (for
+    a disc; a polygon derives its own) and ``footprint_padding``. A bad file is one
+    :class:`~base_placement.core.errors.FileFormatError` naming it."""
+    if not path:
+        return {}
+    from base_placement.io.nav2params import nav2_footprint
+
+    shape = nav2_footprint(path)
+    values: dict[str, Any] = {"footprint": shape.polygon, "footprint_padding": shape.padding}
+    if shape.polygon is None:
+        values["robot_radius"] = shape.radius
+    return values
+
+
 def reach_model(settings: NodeSettings, params: PlannerParams) -> ReachabilityMap | None:
     """The reach model the ``reach`` strategy plans with: the ``robot`` profile's (checked
     against it); None for the paper's strategy."""
@@ -276,7 +296,9 @@ def configure(values: Mapping[str, Any], settings_cls: type[NodeSettings] = Node
         if spec.optional and (value is None or (not isinstance(value, bool) and value == 0)):
             continue
         given[name] = check_value(spec, value) if spec.kind in (bool, str) else value
-    params = PlannerParams.from_dict({**profile.planner_values(), **given})
+    nav2 = nav2_planner_values(  # the Nav2 file's footprint wins
+        check_value(settings["nav2_params_file"], values.get("nav2_params_file", "")))
+    params = PlannerParams.from_dict({**profile.planner_values(), **given, **nav2})
     return params, settings_cls(**{n: v for n, v in values.items() if n in settings})
 
 

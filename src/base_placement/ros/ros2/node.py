@@ -125,17 +125,45 @@ def _initial(spec: ParamSpec):
     return spec.default
 
 
+#: The lifecycle states a request may be refused in, as ``lifecycle_msgs`` labels them.
+ACTIVE = "active"
+#: How long (s) deactivating waits for a running pick to end after cancelling it.
+DEACTIVATE_WAIT_S = 10.0
+
+
+def _managed(planner_node: PlannerNode):
+    """A :class:`rclpy.lifecycle.ManagedEntity` whose transitions are ``planner_node``'s."""
+    from rclpy.lifecycle import ManagedEntity
+
+    class Managed(ManagedEntity):
+        def on_configure(self, state):
+            return planner_node.on_configure(state)
+
+        def on_activate(self, state):
+            return planner_node.on_activate(state)
+
+        def on_deactivate(self, state):
+            return planner_node.on_deactivate(state)
+
+        def on_cleanup(self, state):
+            return planner_node.on_cleanup(state)
+
+        def on_shutdown(self, state):
+            return planner_node.on_shutdown(state)
+
+        def on_error(self, state):
+            return planner_node.on_error(state)
+
+    return Managed()
+
+
 class PlannerNode:
-    """The rclpy node: parameters, subscriptions, service, pick action, markers."""
+    """The planner as a managed (lifecycle) rclpy node: parameters declared at construction;
+    *configure* checks them and subscribes; *activate* serves; *deactivate* cancels a running
+    pick and refuses requests; *cleanup* and *shutdown* release everything."""
 
     def __init__(self, node) -> None:
         import rclpy
-        from nav_msgs.msg import OccupancyGrid
-        from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
-        from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-        from tf2_msgs.msg import TFMessage
-        from visualization_msgs.msg import MarkerArray
 
         from base_placement_msgs.action import PickObject, Pickup
         from base_placement_msgs.srv import PlanStandPoints
@@ -145,39 +173,192 @@ class PlannerNode:
         self.PickObject, self.Pickup, self.NavigateToPose = PickObject, Pickup, NavigateToPose
         self.PlanStandPoints = PlanStandPoints
         self.factory = RclpyFactory()
-        self.specs = parameters.all_specs(Ros2Settings, self._declare_robot())
-        self.params, self.settings = self._declare_parameters()
-        reach_map = parameters.reach_model(self.settings, self.params)
-        self.tf = TransformBuffer(tolerance_s=self.settings.tf_tolerance, max_age_s=self.settings.tf_cache)
+        self.state = "unconfigured"
+        self.planner: Planner | None = None
+        self.tf: TransformBuffer | None = None
+        self._entities: list[tuple[str, Any]] = []  # what configure created: (kind, entity)
         self._busy = threading.Lock()
+        self._preempt = threading.Event()  # set while deactivating: a running pick ends preempted
+        self._failure: BaseException | None = None  # why the last configure failed
+        self._quiet = False  # autostart: a failed configure is the exit's one line, not a log line
+        spec = next(s for s in parameters.settings_specs(Ros2Settings) if s.name == "autostart")
+        node.declare_parameter(spec.name, spec.default, _descriptor(spec))
+        self.autostart = bool(node.get_parameter(spec.name).value)
+        self._declare_error: BasePlacementError | None = None
+        try:
+            self.specs = parameters.all_specs(Ros2Settings, self._declare_robot())
+            self._declare_parameters()
+        except BasePlacementError as exc:
+            if self.autostart:
+                raise
+            self._declare_error = exc  # configure fails with it
+        node.add_on_set_parameters_callback(self._on_set_parameters)
+        node.add_managed_entity(_managed(self))
 
+    def start(self) -> None:
+        """``autostart``: configure and activate now; a failed configure raises its error."""
+        from rclpy.lifecycle import TransitionCallbackReturn
+
+        self._quiet = True
+        try:
+            if self.node.trigger_configure() != TransitionCallbackReturn.SUCCESS:
+                raise self._failure or RequestFailed("configure failed")
+        finally:
+            self._quiet = False
+        self.node.trigger_activate()
+
+    def refusal(self) -> str | None:
+        """Why a request is refused now (None when active)."""
+        if self.state == ACTIVE and not self._preempt.is_set():
+            return None
+        return f"node is inactive (lifecycle state: {self.state})"
+
+    # -- lifecycle ------------------------------------------------------------------------------
+    def on_configure(self, _state):
+        from rclpy.lifecycle import TransitionCallbackReturn
+
+        self._failure = None
+        try:
+            self._configure()
+        except Exception as exc:  # a bad parameter or file: one line, the node stays unconfigured
+            self._release()
+            self._failure = exc
+            if not self._quiet:
+                text = str(exc) if isinstance(exc, BasePlacementError) else f"{type(exc).__name__}: {exc}"
+                self.node.get_logger().error(f"configure failed: {text}")
+            return TransitionCallbackReturn.FAILURE
+        self.state = "inactive"
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, _state):
+        from rclpy.lifecycle import TransitionCallbackReturn
+
+        self._preempt.clear()
+        self.state = ACTIVE
+        name = self.node.get_fully_qualified_name()
+        self.node.get_logger().info(
+            f"active: map {self.settings.map_topic}, cloud {self.settings.cloud_topic}, "
+            f"service {name}/plan_stand_points, action {name}/pick_object")
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_deactivate(self, _state):
+        from rclpy.lifecycle import TransitionCallbackReturn
+
+        self._stop_serving()
+        self.state = "inactive"
+        self.node.get_logger().info("inactive: requests are refused until activated again")
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_cleanup(self, _state):
+        from rclpy.lifecycle import TransitionCallbackReturn
+
+        self._release()
+        self.state = "unconfigured"
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, _state):
+        from rclpy.lifecycle import TransitionCallbackReturn
+
+        self._stop_serving()
+        self._release()
+        self.state = "finalized"
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_error(self, _state):
+        from rclpy.lifecycle import TransitionCallbackReturn
+
+        self._stop_serving()
+        self._release()
+        self.state = "unconfigured"
+        return TransitionCallbackReturn.SUCCESS
+
+    def _stop_serving(self) -> None:
+        """Refuse new requests; a running pick is cancelled (its Nav2 goal too) and waited for."""
+        self._preempt.set()
+        if self._busy.acquire(timeout=DEACTIVATE_WAIT_S):
+            self._busy.release()
+        else:
+            self.node.get_logger().warning(f"the running pick did not end within {DEACTIVATE_WAIT_S:g} s")
+
+    def _configure(self) -> None:
+        """Check the parameters, then subscribe and open the service and the action."""
+        from nav_msgs.msg import OccupancyGrid
+        from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
+        from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from tf2_msgs.msg import TFMessage
+        from visualization_msgs.msg import MarkerArray
+
+        if self._declare_error is not None:
+            raise self._declare_error
+        node = self.node
+        self.params, self.settings = parameters.configure(self._raw_values(), Ros2Settings)
+        reach_map = parameters.reach_model(self.settings, self.params)
+        s = self.settings
+        if s.nav2_params_file:
+            p = self.params
+            shape = (f"polygon {parameters.nav2_footprint(p.footprint)}" if p.footprint is not None
+                     else f"radius {p.robot_radius:g} m")
+            node.get_logger().info(f"footprint from {s.nav2_params_file}: {shape}, footprint_padding "
+                                   f"{p.footprint_padding:g} m (instead of the robot profile's)")
+        self.tf = TransformBuffer(tolerance_s=s.tf_tolerance, max_age_s=s.tf_cache)
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              reliability=ReliabilityPolicy.RELIABLE)
         tf_static = QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                                reliability=ReliabilityPolicy.RELIABLE)
         inputs, calls = MutuallyExclusiveCallbackGroup(), ReentrantCallbackGroup()
-        s = self.settings
+        keep = self._entities.append
         self.markers = node.create_publisher(MarkerArray, "~/markers", latched)
+        keep(("publisher", self.markers))
         self.planner = Planner(self.params, self.lookup, base_frame=s.base_frame, map_topic=s.map_topic,
                                cloud_topic=s.cloud_topic, input_timeout=s.input_timeout,
                                on_plan=self._publish_markers, reach_map=reach_map)
-        node.create_subscription(OccupancyGrid, s.map_topic, self._on_map, latched, callback_group=inputs)
+        keep(("subscription", node.create_subscription(OccupancyGrid, s.map_topic, self._on_map, latched,
+                                                       callback_group=inputs)))
         self._cloud_sub, self._cloud_reliability, self._inputs = None, None, inputs
         self._subscribe_cloud()
         if s.cloud_reliability == "auto":  # publishers come and go: look again every second
-            node.create_timer(1.0, self._subscribe_cloud, callback_group=inputs)
-        node.create_subscription(TFMessage, "/tf", self._on_tf, QoSProfile(depth=100), callback_group=inputs)
-        node.create_subscription(TFMessage, "/tf_static", self._on_tf_static, tf_static, callback_group=inputs)
-        self.navigation = ActionClient(node, NavigateToPose, s.navigation_action, callback_group=calls)
-        self.pickup = ActionClient(node, Pickup, s.pickup_action, callback_group=calls)
-        self.service = node.create_service(PlanStandPoints, "~/plan_stand_points", self._on_plan,
-                                           callback_group=calls)
-        self.server = ActionServer(
-            node, PickObject, "~/pick_object", execute_callback=self._on_pick, callback_group=calls,
-            goal_callback=lambda _: GoalResponse.REJECT if self._busy.locked() else GoalResponse.ACCEPT,
-            cancel_callback=lambda _: CancelResponse.ACCEPT)
-        node.add_on_set_parameters_callback(self._on_set_parameters)
-        node.create_timer(1.0, self._compact_tf, callback_group=inputs)
+            keep(("timer", node.create_timer(1.0, self._subscribe_cloud, callback_group=inputs)))
+        keep(("subscription", node.create_subscription(TFMessage, "/tf", self._on_tf, QoSProfile(depth=100),
+                                                       callback_group=inputs)))
+        keep(("subscription", node.create_subscription(TFMessage, "/tf_static", self._on_tf_static, tf_static,
+                                                       callback_group=inputs)))
+        keep(("timer", node.create_timer(1.0, self._compact_tf, callback_group=inputs)))
+        self.navigation = ActionClient(node, self.NavigateToPose, s.navigation_action, callback_group=calls)
+        self.pickup = ActionClient(node, self.Pickup, s.pickup_action, callback_group=calls)
+        keep(("action", self.navigation))
+        keep(("action", self.pickup))
+        keep(("service", node.create_service(self.PlanStandPoints, "~/plan_stand_points", self._on_plan,
+                                             callback_group=calls)))
+        keep(("action", ActionServer(node, self.PickObject, "~/pick_object", execute_callback=self._on_pick,
+                                     callback_group=calls, goal_callback=self._on_goal,
+                                     cancel_callback=lambda _: CancelResponse.ACCEPT)))
+        self._goal_response = GoalResponse
+
+    def _release(self) -> None:
+        """Destroy what configure created (subscriptions, timers, service, action server and
+        clients, publisher) and drop the map, cloud and tf."""
+        node = self.node
+        if self._cloud_sub_alive():
+            node.destroy_subscription(self._cloud_sub)
+        self._cloud_sub = None
+        for kind, entity in reversed(self._entities):
+            if kind == "action":
+                entity.destroy()
+            else:
+                getattr(node, f"destroy_{kind}")(entity)
+        self._entities.clear()
+        self.planner, self.tf = None, None
+
+    def _cloud_sub_alive(self) -> bool:
+        return getattr(self, "_cloud_sub", None) is not None
+
+    def _on_goal(self, _goal):
+        refused = self.refusal()
+        if refused is not None:
+            self.node.get_logger().warning(f"pick_object refused: {refused}")
+            return self._goal_response.REJECT
+        return self._goal_response.REJECT if self._busy.locked() else self._goal_response.ACCEPT
 
     # -- parameters ---------------------------------------------------------------------------
     def _raw_values(self) -> dict[str, Any]:
