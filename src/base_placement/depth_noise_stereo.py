@@ -43,9 +43,13 @@ supporting plane along image rows, ``sqrt(gamma(lag)) / z^2`` (mm per m^2), at l
   is 4.3 (uoc-0), 12.5 (uoc-4), 7.3, 9.0, 6.9 (a factor ~1.7 either way). The ``/ z^2``
   normalisation holds within a frame (uoc-7, 0.48 -> 1.28 m: lag 1 1.50 -> 1.17). A weighted
   non-negative fit of ``quantisation + z^4 k^2 (white + fine (1 - rho_8) + coarse (1 - rho_24))``
-  gives ``k`` = 4.76 mm/m^2 with variance shares 0.7 % / 33.8 % / 65.5 %, i.e. **subpixel
-  0.080 px** at 640 px (other grid pairs fit as well and give ``k`` 4.2-6.7 mm/m^2, subpixel
-  0.07-0.11: the long-range part is not pinned down by 640-px frames with a warped table).
+  gives ``k`` = 4.72 mm/m^2 with variance shares 0.7 % / 34 % / 65 %, i.e. subpixel 0.080 px
+  at 640 px (other grid pairs fit as well and give ``k`` 4.2-6.7 mm/m^2, subpixel 0.07-0.11: the
+  long-range part is not pinned down by 640-px frames with a warped table). Rendered through
+  the model (a table seen from 0.45-0.6 m above, 0.5-1.3 m away) and measured the same way, that
+  level comes out 1.33 x below the real frames at every lag (median of the matched range bins:
+  the per-frame plane fit absorbs part of the coarse field), so **subpixel = 0.080 x 1.33 =
+  0.106 px** (``tests/test_depth_noise_active_stereo.py`` checks the match, bin by bin).
   Occlusion holes: 99.1 % of 2116 left edges (nearer surface on the right) have a hole, of median
   width **1.30** x ``f b (1/z_near - 1/z_far)`` with ``b`` = 50 mm (the colour camera, 15 mm further
   left, adds its own shadow to colour-aligned depth: 65/50 = 1.3); 23.8 % of 2408 right edges
@@ -78,7 +82,7 @@ from base_placement.core.errors import InvalidParameterError
 from base_placement.depth_noise import _neighbour_range, discontinuities, projector_shadow, smooth_field
 
 #: Calibrated on the UnseenObjectClustering RealSense frames (module docstring).
-STEREO_SUBPIXEL_PX = 0.080
+STEREO_SUBPIXEL_PX = 0.106
 STEREO_WHITE_SHARE = 0.007
 STEREO_FINE_SHARE = 0.338
 STEREO_FINE_PX = 8.0
@@ -193,7 +197,10 @@ class ActiveStereoNoise:
         # a flying pixel mixes the surfaces both imagers see: not the shadowed one beside it
         lo, hi = _neighbour_range(z, valid & ~shadow)
         flying = edge & (rng.random((h, w)) >= self.edge_drop)
-        out = np.where(flying, lo + rng.random((h, w)) * (hi - lo), out)
+        # on the nearer surface's side of the jump the mix is nearer, on the farther side farther:
+        # a row across an edge stays monotonic, as real frames show
+        mix = 0.5 * rng.random((h, w)) + np.where(z - lo < hi - z, 0.0, 0.5)
+        out = np.where(flying, lo + mix * (hi - lo), out)
 
         keep = valid & ~shadow & (~edge | flying)
         if rgb is not None:
@@ -201,7 +208,7 @@ class ActiveStereoNoise:
             keep &= ~((lum < self.dark_threshold) & (rng.random((h, w)) < self.dark_drop))
             keep &= ~((lum > self.bright_threshold) & (rng.random((h, w)) < self.bright_drop))
         keep &= rng.random((h, w)) >= self.dropout
-        keep &= (z >= self.min_range(w)) & (out <= self.max_range_m) & (out > 0)
+        keep &= (z >= self.min_range(w)) & (z <= self.max_range_m) & (out > 0)
         if self.quantization_m > 0:
             out = np.rint(out / self.quantization_m) * self.quantization_m
         return np.where(keep, out, 0.0).astype(np.float32)

@@ -199,3 +199,81 @@ def test_bad_robot_profile_is_one_line_and_exit_2(tmp_path, capsys, text, words)
 def test_unknown_robot_name_is_exit_2(capsys):
     code, _, err = run(BASE + ["--robot", "r2d2"], capsys)
     assert code == 2 and "hsr, stretch3" in err and err.count("\n") == 1
+
+
+NAV2 = """\
+bt_navigator:
+  ros__parameters:
+    use_sim_time: false
+global_costmap:
+  global_costmap:
+    ros__parameters:
+      update_frequency: 1.0
+      footprint: "{footprint}"
+      footprint_padding: 0.02
+local_costmap:
+  local_costmap:
+    ros__parameters:
+      robot_radius: 0.5
+"""
+STRETCH_FOOTPRINT = "[[0.048, 0.171], [0.048, -0.170], [-0.276, -0.170], [-0.276, 0.171]]"
+
+
+def test_nav2_params_footprint_gives_the_profiles_stand_points(tmp_path, capsys):
+    params = tmp_path / "nav2_params.yaml"
+    params.write_text(NAV2.format(footprint=STRETCH_FOOTPRINT))
+    # the HSR profile with Stretch's footprint from Nav2 vs the Stretch profile: same footprint
+    code, out, err = run(BASE + ["--json", "--robot", "stretch3", "--nav2-params", str(params)], capsys)
+    assert code == 0, err
+    from_nav2 = json.loads(out)
+    code, out, _ = run(BASE + ["--json", "--robot", "stretch3"], capsys)
+    from_profile = json.loads(out)
+    assert from_nav2["robot"]["footprint_source"] == f"--nav2-params {params}"
+    assert from_nav2["robot"]["footprint"] == from_profile["robot"]["footprint"]
+    assert from_nav2["candidates"] == from_profile["candidates"] and from_nav2["candidates"]
+    # a round base from Nav2's robot_radius replaces the polygon
+    params.write_text(NAV2.replace('footprint: "{footprint}"', "robot_radius: 0.3"))
+    code, out, _ = run(BASE + ["--json", "--robot", "stretch3", "--nav2-params", str(params), "--strategy", "paper"],
+                       capsys)
+    assert json.loads(out)["robot"]["footprint"]["radius"] == 0.3
+
+
+@pytest.mark.parametrize("footprint, words", [("[[0.1, 0.2], [0.3, 0.4]]", "three points"),
+                                              ("[[0.1, 0.2, 0.3], [1, 2], [3, 4]]", "footprint")])
+def test_a_footprint_nav2_would_reject_is_one_line_and_exit_2(tmp_path, capsys, footprint, words):
+    params = tmp_path / "nav2_params.yaml"
+    params.write_text(NAV2.format(footprint=footprint))
+    code, out, err = run(BASE + ["--nav2-params", str(params)], capsys)
+    assert code == 2 and out == "" and err.count("\n") == 1 and words in err and str(params) in err
+
+
+def test_a_turned_map_file_plans_the_turned_stand_points(tmp_path, capsys):
+    """The example scene's map, cloud and object turned by 90 degrees about the map origin: the
+    stand points come out turned (the paper strategy's directions, 90 degrees apart, map onto
+    each other)."""
+    import yaml
+
+    from base_placement.io.cloudfile import load_cloud, save_cloud
+
+    meta = yaml.safe_load((EXAMPLE / "map.yaml").read_text())
+    ox, oy, _ = meta["origin"]
+    meta["origin"] = [-oy, ox, math.pi / 2]
+    meta["image"] = str(EXAMPLE / meta["image"])
+    (tmp_path / "turned.yaml").write_text(yaml.safe_dump(meta))
+    cloud = load_cloud(EXAMPLE / "cloud.ply")
+    save_cloud(np.column_stack([-cloud[:, 1], cloud[:, 0], cloud[:, 2]]), tmp_path / "turned.npy")
+    step = ["--strategy", "paper", "--angle-step", str(math.pi / 2), "--json"]
+    code, out, err = run(BASE + step, capsys)
+    assert code == 0, err
+    flat = json.loads(out)["candidates"]
+    code, out, err = run(["plan", "--map", str(tmp_path / "turned.yaml"), "--cloud", str(tmp_path / "turned.npy"),
+                          "--object", "0.2", "0.2", "0.79", "--object-size", "0.05", "0.1"] + step, capsys)
+    assert code == 0, err
+    turned = json.loads(out)["candidates"]
+    expected = sorted((round(-c["y"], 6), round(c["x"], 6)) for c in flat)
+    assert flat and sorted((round(c["x"], 6), round(c["y"], 6)) for c in turned) == expected
+
+
+def test_map_kind_is_checked(capsys):
+    code, _, err = run(BASE + ["--map-kind", "lidar"], capsys)
+    assert code == 2 and "map_kind must be one of occupancy, costmap" in err

@@ -283,6 +283,88 @@ class World:
         return ["reliable" if i.qos_profile.reliability == ReliabilityPolicy.RELIABLE else "best_effort"
                 for i in self.node.get_subscriptions_info_by_topic("/points")]
 
+    # -- lifecycle (tests/ros/test_ros2_lifecycle.py) -------------------------------------------
+    def _lifecycle_clients(self, node: str):
+        """ChangeState and GetState clients of ``node`` (a name in our namespace)."""
+        from lifecycle_msgs.srv import ChangeState, GetState
+
+        clients = getattr(self, "_lifecycle", None)
+        if clients is None:
+            clients = self._lifecycle = {}
+        if node not in clients:
+            group = ReentrantCallbackGroup()
+            clients[node] = (self.node.create_client(ChangeState, f"{self.ns}/{node}/change_state", callback_group=group),
+                             self.node.create_client(GetState, f"{self.ns}/{node}/get_state", callback_group=group))
+        return clients[node]
+
+    def lifecycle(self, transition, node="base_placement", timeout=60.0):
+        """Ask ``node`` for a transition by its label (configure, activate, deactivate, cleanup,
+        shutdown), as nav2_lifecycle_manager does; whether it succeeded."""
+        from lifecycle_msgs.msg import Transition
+        from lifecycle_msgs.srv import ChangeState
+
+        change, _ = self._lifecycle_clients(node)
+        if not change.wait_for_service(timeout_sec=timeout):
+            raise TimeoutError(f"{node}/change_state did not appear in {timeout:g} s")
+        resp = wait_future(change.call_async(ChangeState.Request(transition=Transition(label=transition))),
+                           timeout, f"{node}/change_state {transition}")
+        return resp.success
+
+    def lifecycle_state(self, node="base_placement", timeout=60.0):
+        """The label of ``node``'s lifecycle state (unconfigured, inactive, active, finalized)."""
+        from lifecycle_msgs.srv import GetState
+
+        _, get = self._lifecycle_clients(node)
+        if not get.wait_for_service(timeout_sec=timeout):
+            raise TimeoutError(f"{node}/get_state did not appear in {timeout:g} s")
+        return wait_future(get.call_async(GetState.Request()), timeout, f"{node}/get_state").current_state.label
+
+    def plan_with(self, node, timeout=60.0, **args):
+        """:meth:`plan` through another node's ``plan_stand_points`` (a name in our namespace)."""
+        clients = getattr(self, "_plan_clients", None)
+        if clients is None:
+            clients = self._plan_clients = {}
+        if node not in clients:
+            clients[node] = self.node.create_client(PlanStandPoints, f"{self.ns}/{node}/plan_stand_points")
+        if not clients[node].wait_for_service(timeout_sec=timeout):
+            raise TimeoutError(f"{node}/plan_stand_points did not appear in {timeout:g} s")
+        saved, self.plan_client = self.plan_client, clients[node]
+        try:
+            return self.plan(**args)
+        finally:
+            self.plan_client = saved
+
+    def pick_then(self, transition, timeout=60.0):
+        """Send a pick, wait for its first Nav2 goal, then ask the node for ``transition``
+        (while the goal runs: ``configure_nav(nav_delay=...)``); the pick's outcome."""
+        goal = PickObject.Goal(object=self.point("map"), width=float(self.size[0]), height=float(self.size[1]))
+        handle = wait_future(self.pick_client.send_goal_async(goal), 30, "the pick goal")
+        if not handle.accepted:
+            return {"accepted": False}
+        deadline = time.monotonic() + 30
+        while not self.nav_goals and time.monotonic() < deadline:
+            time.sleep(0.02)
+        if not self.nav_goals:
+            raise TimeoutError("the pick sent no Nav2 goal in 30 s")
+        transitioned = self.lifecycle(transition, timeout=timeout)
+        result = wait_future(handle.get_result_async(), timeout, "the pick's result")
+        deadline = time.monotonic() + 15  # the Nav2 goal's cancel travels on its own connection
+        while not self.nav_cancelled and time.monotonic() < deadline:
+            time.sleep(0.02)
+        return {"accepted": True, "transitioned": transitioned,
+                "status": {GoalStatus.STATUS_SUCCEEDED: "succeeded", GoalStatus.STATUS_ABORTED: "aborted",
+                           GoalStatus.STATUS_CANCELED: "canceled"}.get(result.status, str(result.status)),
+                "success": result.result.success, "failure_reason": result.result.failure_reason,
+                "nav_goals": len(self.nav_goals), "nav_cancelled": self.nav_cancelled}
+
+    def pick_accepted(self):
+        """Whether the node accepts a pick goal now (the goal is cancelled again if it does)."""
+        goal = PickObject.Goal(object=self.point("map"), width=float(self.size[0]), height=float(self.size[1]))
+        handle = wait_future(self.pick_client.send_goal_async(goal), 30, "the pick goal")
+        if handle.accepted:
+            wait_future(handle.cancel_goal_async(), 30, "the pick's cancel")
+        return handle.accepted
+
     def stale_cloud(self):
         T = self.f.new("geometry_msgs/TransformStamped", header=self.f.header("map", self.now() - 30 * 10**9),
                        child_frame_id="drifting_camera",
@@ -306,6 +388,8 @@ def main() -> int:
         "stale_cloud": world.stale_cloud, "cloud_subscriptions": world.cloud_subscriptions, "stream_camera_cloud": lambda: world.stream_cloud() or True,
         "set_base": lambda x, y, yaw: world.set_base(x, y, yaw) or True,
         "configure_nav": world.configure_nav, "set_object": world.set_object,
+        "lifecycle": world.lifecycle, "lifecycle_state": world.lifecycle_state, "plan_with": world.plan_with,
+        "pick_then": world.pick_then, "pick_accepted": world.pick_accepted,
     }
     print(json.dumps({"ok": "started"}), flush=True)
     for line in sys.stdin:

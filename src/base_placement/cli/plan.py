@@ -60,6 +60,14 @@ def plan_to_dict(plan: PlacementPlan, robot_pose: Pose2D | None,
     }
 
 
+def footprint_values(footprint) -> dict:
+    """The planner parameters a :class:`~base_placement.core.footprint.Footprint` sets (a
+    polygon, or the disc of its radius, and the padding)."""
+    if footprint.is_circle:
+        return {"footprint": None, "robot_radius": footprint.radius, "footprint_padding": footprint.padding}
+    return {"footprint": footprint.polygon, "footprint_padding": footprint.padding}
+
+
 def robot_used(profile, params) -> dict:
     """Which robot and which footprint a plan used (``--json``'s ``robot``): the profile, and the
     footprint as planned (the profile's, or flags' and configs' replacements)."""
@@ -149,6 +157,13 @@ def plan_command(
     tf_tolerance: float = typer.Option(0.5, "--tf-tolerance", help="With --bag: how far (s) a transform may be from the cloud's stamp."),
     record: Path | None = typer.Option(None, "--record", help="Write a Foxglove recording (.mcap): map, cloud, every try, the ranking."),
     robot: str = ROBOT_OPTION,
+    nav2_params: Path | None = typer.Option(
+        None, "--nav2-params", help="Nav2 parameters YAML: its global costmap's footprint (or robot_radius) "
+                                    "and footprint_padding replace the robot profile's."),
+    map_kind: str | None = typer.Option(
+        None, "--map-kind", help="What the map is: occupancy (default) or costmap (Nav2's global costmap, "
+                                 "e.g. --bag B --map-topic /global_costmap/costmap: a stand point's cell "
+                                 "must be known and below the inscribed cost, 99)."),
 ) -> None:
     """Generate collision-free stand points around an object (Algorithm 1) and rank them."""
     import numpy as np
@@ -164,13 +179,20 @@ def plan_command(
     from base_placement.robots import load_reach_model, load_robot
 
     profile = load_robot(robot, "--robot")
+    base, footprint_source = profile.planner_values(), f"robot {profile.name}"
+    if nav2_params is not None:
+        from base_placement.io.nav2params import nav2_footprint
+
+        base = {**base, **footprint_values(nav2_footprint(nav2_params))}
+        footprint_source = f"--nav2-params {nav2_params}"
     params = params_with_overrides(config, {
         "robot_radius": robot_radius, "footprint_padding": footprint_padding,
         "robot_height": robot_height, "d_min": d_min,
         "d_max": d_max, "k_obs": k_obs, "angle_step": angle_step,
         "floor_clearance": floor_clearance, "surface_clearance": surface_clearance,
         "unknown_is_free": unknown_is_free, "distance_step": distance_step, "strategy": strategy,
-    }, base=profile.planner_values())
+        "map_kind": map_kind,
+    }, base=base)
     reach_map = load_reach_model(profile) if params.strategy == "reach" else None
     pose = Pose2D(*robot_pose) if robot_pose is not None else None
     size = tuple(validate.positive(v, f"--object-size {name}", maximum=MAX_LENGTH)
@@ -191,7 +213,7 @@ def plan_command(
     if plan.dropped_points:
         warn(f"dropped {plan.dropped_points} non-finite (NaN/inf) cloud point(s) of {len(cloud)}")
     doc = plan_to_dict(plan, pose, grid)
-    doc["robot"] = robot_used(profile, params)
+    doc["robot"] = {**robot_used(profile, params), "footprint_source": footprint_source}
     doc["timing_s"] = {"plan": planning_s}
     if source is not None:
         doc["bag"] = source
@@ -241,7 +263,8 @@ def _print_human(doc: dict, plan: PlacementPlan) -> None:
     r = doc["robot"]
     shape = (f"radius {r['footprint']['radius']:.3f} m" if "radius" in r["footprint"]
              else f"{len(r['footprint']['polygon'])}-point polygon")
-    out.print(f"robot {r['name']} ({shape} footprint, padding {r['footprint']['padding']:.3f} m)")
+    out.print(f"robot {r['name']} ({shape} footprint, padding {r['footprint']['padding']:.3f} m, "
+              f"from {r['footprint_source']})")
     out.print(f"object at ({o['x']:.3f}, {o['y']:.3f}, {o['z']:.3f}) m, "
               f"size {o['width']:.3f} x {o['height']:.3f} m; cloud {doc['cloud']['points']} points")
     if doc.get("bag"):

@@ -25,15 +25,16 @@ import numpy as np
 
 from base_placement.core.cloud import as_cloud, count_non_finite_rows
 from base_placement.core.errors import InvalidInputError, InvalidParameterError, MapError
-from base_placement.core.footprint_checks import facing_yaw, footprint_points, footprints_free
+from base_placement.core.footprint_checks import facing_yaw, footprint_points
 from base_placement.core.grid import OccupancyGrid
+from base_placement.core.map_checks import route_field, stand_points_free
 from base_placement.core.params import MAX_LENGTH, MAX_TRIES, PlannerParams
 from base_placement.core.pose import Pose2D
 from base_placement.core.reach_planner import reach_checks, reach_distances
 from base_placement.core.planar_arm import ArmGeometry
 from base_placement.core.reachability import ReachabilityMap, shipped_map
 from base_placement.core.regions import arm_z_band, own_radius, points_reach
-from base_placement.core.travel import DistanceField, distance_field
+from base_placement.core.travel import DistanceField
 
 REASONS = ("map", "body", "arm")
 #: The ``reach`` strategy's checks, in the order a try lists them.
@@ -260,15 +261,14 @@ def plan_placements(
     if params.strategy == "reach":
         model = reach_map or shipped_map("hsr")
         check_arm_direction(model, params)
-        routes = None if start is None or not grid.contains(start.xy) else distance_field(
-            grid, start.xy, params.navigation_radius, params.unknown_is_free)
+        routes = None if start is None or not grid.contains(start.xy) else route_field(grid, start.xy, params)
         return _plan_reach(pos, width, height, points, dropped, own_r, grid, params, model, routes)
 
     angles = np.array(params.direction_angles())
     dists = np.array(params.try_distances())
     cos_a, sin_a, xs, ys = _try_places(pos, angles, dists)
     yaw = None if params.footprint is None else facing_yaw(pos, xs, ys, params.arm_direction)
-    map_ok = _map_ok(xs, ys, yaw, grid, params)
+    map_ok = stand_points_free(xs, ys, yaw, grid, params)
     body_counts, arm_counts = _count_region_points(points, pos, width, height, own_r, cos_a, sin_a,
                                                    dists, params)
     if yaw is not None:  # the turned polygon, not the paper's body box
@@ -307,16 +307,6 @@ def _try_places(pos: np.ndarray, angles: np.ndarray, dists: np.ndarray) -> tuple
     return cos_a, sin_a, xs, ys
 
 
-def _map_ok(xs: np.ndarray, ys: np.ndarray, yaw: np.ndarray | None, grid: OccupancyGrid,
-            params: PlannerParams) -> np.ndarray:
-    """The map check of every try (directions, tries): the disc of ``navigation_radius`` free,
-    or, for a polygon footprint, the padded polygon turned to the try's ``yaw`` (rad, map)."""
-    xy = np.stack([xs.ravel(), ys.ravel()], axis=1)
-    if params.footprint is None:
-        return grid.discs_free(xy, params.navigation_radius, params.unknown_is_free).reshape(xs.shape)
-    return footprints_free(grid, xy, yaw.ravel(), params).reshape(xs.shape)
-
-
 def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray, dropped: int,
                 own_r: float, grid: OccupancyGrid, params: PlannerParams,
                 model: ReachabilityMap, routes: DistanceField | None = None) -> PlacementPlan:
@@ -349,7 +339,7 @@ def _plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height:
     cos_a, sin_a, xs, ys = _try_places(pos, angles, dists)
     columns = relative_columns(points, pos)
     checks = reach_checks(points, pos, height, own_r, params, model, cos_a, sin_a, dists, columns)
-    map_ok = _map_ok(xs, ys, checks.yaw, grid, params)
+    map_ok = stand_points_free(xs, ys, checks.yaw, grid, params)
     if routes is not None:
         routed = np.isfinite(routes.path_length(np.stack([xs.ravel(), ys.ravel()], axis=1)))
         map_ok = map_ok & routed.reshape(xs.shape)

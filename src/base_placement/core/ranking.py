@@ -22,6 +22,7 @@ from typing import Protocol
 import numpy as np
 
 from base_placement.core.grid import OccupancyGrid
+from base_placement.core.params import COSTMAP_INSCRIBED
 from base_placement.core.pose import Pose2D
 from base_placement.core.travel import DistanceField, distance_field, turn_at_goal
 
@@ -98,7 +99,10 @@ def motion_cost(plan, grid: OccupancyGrid) -> CostFunction:
     the navigation's path length and the turn at the goal, plus the reach-margin shortfall)."""
     if plan.params.strategy != "reach":
         return travel_and_reach_cost
-    travel = PathLengthCost(grid, plan.params.navigation_radius, plan.params.unknown_is_free)
+    if plan.params.map_kind == "costmap":  # already inflated: its known cells below inscribed
+        travel = PathLengthCost(grid.with_threshold(COSTMAP_INSCRIBED), 0.0, False)
+    else:
+        travel = PathLengthCost(grid, plan.params.navigation_radius, plan.params.unknown_is_free)
     return ReachAwareCost(plan.candidate_margins, travel=travel)
 
 

@@ -69,6 +69,8 @@ STOW: Mapping[str, float] = {stretch.LIFT: 0.23, stretch.WRIST_YAW: 3.4, stretch
                              **{j: 0.0 for j in stretch.ARM_SEGMENTS}, **{j: 0.0 for j in stretch.FINGERS}}
 #: Bodies (and their subtrees) that are gravity compensated.
 GRAVCOMP_ROOTS = ("link_lift", "link_head")
+#: The upright camera in the optical frame (columns x = (0, -1, 0), y = (-1, 0, 0), z = (0, 0, -1)).
+UPRIGHT_QUAT = [0.0, 0.7071067811865476, -0.7071067811865476, 0.0]
 #: Bodies whose geoms enclose the head camera: geom group 3 (not rendered, still colliding).
 HIDDEN_BODIES = ("link_head_tilt", "camera_link")
 FINGER_BODIES = ("link_gripper_finger_left", "link_gripper_fingertip_left",
@@ -89,6 +91,7 @@ class StretchSimSpec:
     camera_fovy_deg: float = 42.0
     camera_width: int = 640
     camera_height: int = 480
+    camera_upright: bool = False  # True: the image turned upright (no longer the optical frame)
     grip_force_n: float = 15.0
     finger_lever_m: float = 0.18  # finger hinge to fingertip pad
     finger_friction: tuple[float, float, float] = (1.5, 0.02, 0.001)
@@ -177,9 +180,11 @@ def _edit_joints_bodies(spec: mujoco.MjSpec, s: StretchSimSpec) -> None:
     for name in _subtree_names(spec, GRAVCOMP_ROOTS):
         spec.body(name).gravcomp = 1.0
     spec.body(stretch.BASE).name = BASE_BODY
-    spec.body("camera_color_optical_frame").add_camera(
-        name=CAMERA, quat=[0.0, 1.0, 0.0, 0.0], fovy=s.camera_fovy_deg,
-        resolution=[s.camera_width, s.camera_height])
+    frame = spec.body("camera_color_optical_frame")
+    cam = frame.add_camera(name=CAMERA, fovy=s.camera_fovy_deg, resolution=[s.camera_width, s.camera_height])
+    # MuJoCo camera = optical frame rotated by pi about x (Stretch's portrait-mounted D435i); upright:
+    # image right = optical -y, image up = optical -x, still looking along optical +z
+    cam.quat = UPRIGHT_QUAT if s.camera_upright else [0.0, 1.0, 0.0, 0.0]
 
 
 def _actuator_xml(s: StretchSimSpec) -> str:

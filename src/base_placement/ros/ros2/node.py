@@ -47,14 +47,15 @@ from base_placement.ros.convert import pose2d_to_pose
 from base_placement.ros.node_core import parameters
 from base_placement.ros.node_core.markers import plan_markers
 from base_placement.ros.node_core.parameters import MAX_SECONDS, ParamSpec, setting
-from base_placement.ros.node_core.pick import PickFeedback, pick_object
+from base_placement.ros.node_core.pick import PickFeedback, PickReply, pick_object
 from base_placement.ros.node_core.planning import Planner, PlanReply, RequestFailed
 from base_placement.ros.ros2 import qos
 from base_placement.ros.tf import TransformBuffer, TransformLookupError
 
 NODE_NAME = "base_placement"
 #: Settings wired at start-up: read-only parameters.
-READ_ONLY = frozenset({"robot", "map_topic", "cloud_topic", "cloud_reliability", "navigation_action", "pickup_action"})
+READ_ONLY = frozenset({"robot", "map_topic", "cloud_topic", "cloud_reliability", "navigation_action", "pickup_action",
+                       "autostart", "nav2_params_file"})
 #: How often (s) a transform lookup retries while it waits for tf.
 TF_POLL_S = 0.02
 
@@ -71,6 +72,8 @@ class Ros2Settings(parameters.NodeSettings):
         "QoS reliability of the cloud subscription: auto takes reliable when every publisher offers "
         "it (large clouds arrive far more often) and best effort otherwise (it matches any publisher)",
         "auto", choices=qos.CHOICES)
+    autostart: bool = setting("configure and activate at start-up (false: wait in the unconfigured "
+                              "lifecycle state for a lifecycle manager, e.g. nav2_lifecycle_manager)", True)
 
 
 class RclpyFactory:
@@ -178,6 +181,7 @@ class PlannerNode:
         self.tf: TransformBuffer | None = None
         self._entities: list[tuple[str, Any]] = []  # what configure created: (kind, entity)
         self._busy = threading.Lock()
+        self._wiring = threading.RLock()  # the cloud's re-subscription against cleanup
         self._preempt = threading.Event()  # set while deactivating: a running pick ends preempted
         self._failure: BaseException | None = None  # why the last configure failed
         self._quiet = False  # autostart: a failed configure is the exit's one line, not a log line
@@ -339,19 +343,17 @@ class PlannerNode:
         """Destroy what configure created (subscriptions, timers, service, action server and
         clients, publisher) and drop the map, cloud and tf."""
         node = self.node
-        if self._cloud_sub_alive():
-            node.destroy_subscription(self._cloud_sub)
-        self._cloud_sub = None
-        for kind, entity in reversed(self._entities):
-            if kind == "action":
-                entity.destroy()
-            else:
-                getattr(node, f"destroy_{kind}")(entity)
-        self._entities.clear()
-        self.planner, self.tf = None, None
-
-    def _cloud_sub_alive(self) -> bool:
-        return getattr(self, "_cloud_sub", None) is not None
+        with self._wiring:
+            for kind, entity in reversed(self._entities):
+                if kind == "action":
+                    entity.destroy()
+                else:
+                    getattr(node, f"destroy_{kind}")(entity)
+            self._entities.clear()
+            if getattr(self, "_cloud_sub", None) is not None:
+                node.destroy_subscription(self._cloud_sub)
+            self._cloud_sub = None
+            self.planner, self.tf = None, None
 
     def _on_goal(self, _goal):
         refused = self.refusal()
@@ -392,7 +394,6 @@ class PlannerNode:
                 self.node.declare_parameter(spec.name, _initial(spec), _descriptor(spec))
             except ParameterException as exc:
                 raise InvalidParameterError(f"parameter {spec.name}: {str(exc).split(': ' + spec.name)[0]}") from None
-        return parameters.configure(self._raw_values(), Ros2Settings)
 
     def _on_set_parameters(self, changed):
         from rcl_interfaces.msg import SetParametersResult
@@ -400,6 +401,8 @@ class PlannerNode:
         values = self._raw_values()
         values.update({p.name: list(p.value) if isinstance(p.value, (list, tuple)) else p.value
                        for p in changed})
+        if self._declare_error is not None or self.planner is None:  # unconfigured: configure checks them
+            return SetParametersResult(successful=True)
         try:
             params, settings = parameters.configure(values, Ros2Settings)
         except BasePlacementError as exc:
@@ -421,23 +424,36 @@ class PlannerNode:
         return self.node.get_clock().now().nanoseconds
 
     def _on_map(self, msg) -> None:
+        planner = self.planner
+        if planner is None:  # a message that was on its way at cleanup
+            return
         try:
-            self.planner.set_map(msg)
+            planner.set_map(msg)
         except BasePlacementError as exc:
             self.node.get_logger().warning(f"ignoring the map on {self.settings.map_topic}: {exc}")
 
     def _add_tf(self, msg, static: bool) -> None:
+        buffer = self.tf
+        if buffer is None:
+            return
         try:
-            self.tf.add_message(msg, static=static)
+            buffer.add_message(msg, static=static)
         except BasePlacementError as exc:
             self.node.get_logger().warning(f"ignoring a bad transform: {exc}")
 
     def _subscribe_cloud(self) -> None:
         """(Re-)subscribe to the cloud with the reliability :func:`qos.cloud_reliability` picks
         for the current publishers (sensor-data QoS otherwise: keep last 5, volatile)."""
+        with self._wiring:
+            self._resubscribe_cloud()
+
+    def _resubscribe_cloud(self) -> None:
         from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
         from sensor_msgs.msg import PointCloud2
 
+        planner = self.planner
+        if planner is None:
+            return
         topic = self.node.resolve_topic_name(self.settings.cloud_topic)
         offered = ["reliable" if info.qos_profile.reliability == ReliabilityPolicy.RELIABLE else "best_effort"
                    for info in self.node.get_publishers_info_by_topic(topic)]
@@ -450,7 +466,7 @@ class PlannerNode:
                              durability=qos_profile_sensor_data.durability,
                              reliability=ReliabilityPolicy.RELIABLE if want == "reliable"
                              else ReliabilityPolicy.BEST_EFFORT)
-        self._cloud_sub = self.node.create_subscription(PointCloud2, topic, self.planner.set_cloud, profile,
+        self._cloud_sub = self.node.create_subscription(PointCloud2, topic, planner.set_cloud, profile,
                                                         callback_group=self._inputs)
         if self._cloud_reliability is not None or offered:
             self.node.get_logger().info(f"subscribed to {topic} with {want} QoS (its publishers offer "
@@ -458,7 +474,8 @@ class PlannerNode:
         self._cloud_reliability = want
 
     def _compact_tf(self) -> None:
-        self.tf.compact()  # keeps the buffer at tf_cache seconds even when nobody asks
+        if self.tf is not None:
+            self.tf.compact()  # keeps the buffer at tf_cache seconds even when nobody asks
 
     def _on_tf(self, msg) -> None:
         self._add_tf(msg, False)
@@ -500,7 +517,12 @@ class PlannerNode:
 
     # -- service --------------------------------------------------------------------------------
     def _on_plan(self, request, response):
-        reply = self.planner.request(request.object, request.width, request.height)
+        refused = self.refusal()
+        planner = self.planner
+        if refused is not None or planner is None:
+            response.success, response.message = False, refused or "node is not configured"
+            return response
+        reply = planner.request(request.object, request.width, request.height)
         if not reply.success:
             self.node.get_logger().warning(f"plan_stand_points failed: {reply.message}")
         return self._fill_response(reply, response)
@@ -525,22 +547,29 @@ class PlannerNode:
 
     # -- action ---------------------------------------------------------------------------------
     def _on_pick(self, goal_handle):
-        with self._busy:
+        with self._busy:  # held until the result is set: deactivating waits for it
             goal = goal_handle.request
-            reply = pick_object(self.planner, RclpyClients(self, goal_handle), self.settings, goal.object,
-                                goal.width, goal.height)
-        result = self.PickObject.Result(success=reply.success, failure_reason=reply.failure_reason,
-                                        attempts=reply.attempts)
-        if reply.stand_point is not None:
-            result.stand_point = self.pose_stamped(reply.stand_point, reply.frame)
-        if reply.status == "succeeded":
-            goal_handle.succeed()
-        elif reply.status == "preempted" and goal_handle.is_cancel_requested:
-            goal_handle.canceled()
-        else:
-            self.node.get_logger().warning(f"pick_object failed: {reply.message}")
-            goal_handle.abort()
-        return result
+            planner, settings = self.planner, self.settings
+            if self.refusal() is not None or planner is None:  # deactivated since it was accepted
+                reply = PickReply("preempted", False, "preempted", 0, "preempted")
+            else:
+                reply = pick_object(planner, RclpyClients(self, goal_handle), settings, goal.object,
+                                    goal.width, goal.height)
+            result = self.PickObject.Result(success=reply.success, failure_reason=reply.failure_reason,
+                                            attempts=reply.attempts)
+            if reply.stand_point is not None:
+                result.stand_point = self.pose_stamped(reply.stand_point, reply.frame)
+            if reply.status == "succeeded":
+                goal_handle.succeed()
+            elif reply.status == "preempted" and goal_handle.is_cancel_requested:
+                goal_handle.canceled()
+            elif reply.status == "preempted":  # the node is deactivating: aborted, as Nav2's servers do
+                self.node.get_logger().warning(f"pick_object preempted: the node is leaving the active state")
+                goal_handle.abort()
+            else:
+                self.node.get_logger().warning(f"pick_object failed: {reply.message}")
+                goal_handle.abort()
+            return result
 
 
 class RclpyGoal:
@@ -624,7 +653,8 @@ class RclpyClients:
             cost=float(fb.cost), state=fb.state))
 
     def cancel_requested(self) -> bool:
-        return self.goal_handle.is_cancel_requested or not self.node.rclpy.ok()
+        return (self.goal_handle.is_cancel_requested or self.node._preempt.is_set()
+                or not self.node.rclpy.ok())
 
 
 def run(argv: list[str]) -> None:
@@ -634,6 +664,7 @@ def run(argv: list[str]) -> None:
     try:
         import rclpy
         from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+        from rclpy.lifecycle import LifecycleNode
     except ImportError as exc:
         raise RequestFailed(f"the ROS 2 node needs rclpy ({exc}): run `make setup`") from None
     rclpy.init(args=argv)
@@ -642,18 +673,18 @@ def run(argv: list[str]) -> None:
         if extra:
             raise InvalidParameterError(f"unexpected argument(s) {' '.join(extra)}: ROS arguments go "
                                         "after --ros-args (-p name:=value, --params-file FILE, -r __ns:=/ns)")
-        node = rclpy.create_node(NODE_NAME)
+        node = LifecycleNode(NODE_NAME)
         try:
             planner_node = PlannerNode(node)
+            if planner_node.autostart:
+                planner_node.start()
+            else:
+                node.get_logger().info("unconfigured: waiting for a lifecycle manager (autostart is false)")
         except BaseException:
             node.destroy_node()
             raise
         executor = MultiThreadedExecutor(num_threads=4)
         executor.add_node(node)
-        node.get_logger().info(
-            f"ready: map {planner_node.settings.map_topic}, cloud {planner_node.settings.cloud_topic}, "
-            f"service {node.get_fully_qualified_name()}/plan_stand_points, action "
-            f"{node.get_fully_qualified_name()}/pick_object")
         try:
             executor.spin()
         except (KeyboardInterrupt, ExternalShutdownException):
