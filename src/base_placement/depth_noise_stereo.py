@@ -53,7 +53,8 @@ supporting plane along image rows, ``sqrt(gamma(lag)) / z^2`` (mm per m^2), at l
   Occlusion holes: 99.1 % of 2116 left edges (nearer surface on the right) have a hole, of median
   width **1.30** x ``f b (1/z_near - 1/z_far)`` with ``b`` = 50 mm (the colour camera, 15 mm further
   left, adds its own shadow to colour-aligned depth: 65/50 = 1.3); 23.8 % of 2408 right edges
-  have one, mean 1.2 px. 2-8 % of each image has no depth.
+  have one, mean 1.2 px (``edge_drop`` 0.2 gives 13-20 % on a box before a wall, measured the
+  same way; the test accepts 10-45 %). 2-8 % of each image has no depth.
 * NVlabs/6dof-graspnet (``6dof-*``; RealSense-class, float metres, 0.36-0.9 m): a *filtered*
   depth (0.1 mm steps, lag-1 residual 0.2 mm at every range: not ``/ z^2``), pooled 0.39, 0.65,
   1.06, 1.69, 2.50, 3.05 mm/m^2: not used for the noise level. Its holes are used as a check:
@@ -88,7 +89,7 @@ STEREO_FINE_SHARE = 0.338
 STEREO_FINE_PX = 8.0
 STEREO_COARSE_PX = 24.0
 STEREO_SHADOW_SCALE = 1.30
-STEREO_EDGE_DROP = 0.15
+STEREO_EDGE_DROP = 0.2
 
 
 @dataclass(frozen=True)

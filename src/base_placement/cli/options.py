@@ -17,7 +17,9 @@ DEPTH_NOISE_OPTION = typer.Option(
     "structured-light", "--depth-noise",
     help="Head camera depth model: structured-light (an Xtion-class sensor: range-dependent noise, "
          "jitter, holes, 1 mm steps), structured-light-measured (the same with the noise level and "
-         "the slow correlated error measured on real Kinect frames) or none (perfect depth).")
+         "the slow correlated error measured on real Kinect frames), active-stereo (a RealSense "
+         "D435-class sensor, Stretch's: noise growing with the square of the range, stereo "
+         "occlusion shadows, calibrated on real RealSense frames) or none (perfect depth).")
 BASE_SLACK_OPTION = typer.Option(
     0.0, "--base-slack", min=0.0, max=0.5,
     help="How far (m) the pickup may move the base towards or away from the object when no grasp "
