@@ -40,6 +40,8 @@ APPROACH_STEP = 0.05
 APPROACH_MAX = 3.0
 #: Heading error (rad) beyond which the base turns in place before it drives on.
 TURN_FIRST = math.radians(8.0)
+#: A straight drive ends this close (m) to its target, along the heading.
+ARRIVE_ALONG = 0.01
 
 
 def footprint_free(grid: OccupancyGrid, pose: Pose2D, footprint: Footprint, unknown_is_free: bool = False,
@@ -51,12 +53,14 @@ def footprint_free(grid: OccupancyGrid, pose: Pose2D, footprint: Footprint, unkn
     return free and goal_free(grid, pose, 1e-6, True, overhead, overhead_footprint)
 
 
-def approach_point(grid: OccupancyGrid, goal: Pose2D, footprint: Footprint,
-                   unknown_is_free: bool = False) -> tuple[Pose2D, bool] | None:
+def approach_point(grid: OccupancyGrid, goal: Pose2D, footprint: Footprint, unknown_is_free: bool = False,
+                   overhead: OccupancyGrid | None = None,
+                   overhead_footprint: tuple[float, float, float] | None = None) -> tuple[Pose2D, bool] | None:
     """The nearest pose on the goal's heading line, behind or ahead of it, that the base can
-    turn at (its circumscribed disc free) and from which it drives straight into the goal with
-    its footprint free all the way: ``(pose, reverse)`` (``reverse``: the pose lies ahead, the
-    base backs into the goal), or None."""
+    turn at (its circumscribed disc free, and the circle the ``overhead_footprint`` disc sweeps
+    clear of ``overhead`` obstacles) and from which it drives straight into the goal with its
+    footprint free all the way: ``(pose, reverse)`` (``reverse``: the pose lies ahead, the base
+    backs into the goal), or None."""
     turn_radius = footprint.circumscribed_radius()
     heading = np.array([math.cos(goal.yaw), math.sin(goal.yaw)])
     runs = np.arange(0.0, APPROACH_MAX + 1e-9, APPROACH_STEP)
@@ -65,6 +69,9 @@ def approach_point(grid: OccupancyGrid, goal: Pose2D, footprint: Footprint,
         xy = goal.xy[None, :] + sign * runs[:, None] * heading
         free = polygons_free(grid, xy, np.full(len(xy), goal.yaw), footprint, unknown_is_free)
         turn = grid.discs_free(xy, turn_radius, unknown_is_free)
+        if overhead is not None and overhead_footprint is not None:
+            fx, fy, fr = overhead_footprint
+            turn &= overhead.discs_free(xy, math.hypot(fx, fy) + fr, unknown_is_free=True)
         blocked = np.flatnonzero(~free)
         end = int(blocked[0]) if len(blocked) else len(runs)
         ok = np.flatnonzero(turn[:end])
@@ -85,7 +92,7 @@ def navigate_differential(world, grid: OccupancyGrid, goal: Pose2D, footprint: F
     if not footprint_free(grid, goal, footprint, unknown_is_free, overhead, overhead_footprint):
         return NavResult(False, "goal_not_free", start, 0.0, 0.0,
                          detail=f"the footprint at goal ({goal.x:.2f}, {goal.y:.2f}) is not free")
-    approach = approach_point(grid, goal, footprint, unknown_is_free)
+    approach = approach_point(grid, goal, footprint, unknown_is_free, overhead, overhead_footprint)
     if approach is None:
         return NavResult(False, "no_path", start, 0.0, 0.0, wall_s=time.perf_counter() - wall0,
                          detail=f"no straight approach to ({goal.x:.2f}, {goal.y:.2f}) from a place to turn")
@@ -198,7 +205,7 @@ class _Drive:
             pose = self.world.base_pose()
             offset = target - pose.xy
             along = float(offset @ np.array([math.cos(pose.yaw), math.sin(pose.yaw)])) * sign
-            if along <= lim.position_tolerance:
+            if along <= ARRIVE_ALONG:
                 return True
             err = wrap_angle(bearing(pose) - pose.yaw) if float(np.linalg.norm(offset)) > 0.05 else 0.0
             speed = min(lim.max_speed, math.sqrt(2.0 * 0.8 * lim.max_accel * along), 2.5 * along)

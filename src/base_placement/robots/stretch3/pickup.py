@@ -375,8 +375,8 @@ def _held(ctx: _Ctx, body: int) -> tuple[bool, str]:
 def _judge(ctx: _Ctx, grasp: StretchPlan, body: int | None, rest_z: float, turn: float) -> PickupResult:
     head = f"{grasp.kind} grasp (pitch {math.degrees(-grasp.pitch):.0f} deg, turned {math.degrees(turn):+.1f} deg)"
     if body is None:
-        return PickupResult(False, "dropped", grasp.kind, 0.0, ctx.elapsed(),
-                            f"{head}: no object within {ctx.params.object_match_radius:.2f} m of the given position", turn)
+        why = f"{head}: no object within {ctx.params.object_match_radius:.2f} m of the given position"
+        return PickupResult(False, "dropped", grasp.kind, 0.0, ctx.elapsed(), why, turn)
     lift = float(ctx.data.xpos[body][2] - rest_z)
     held, how = _held(ctx, body)
     ok = held and lift >= ctx.params.success_lift_m

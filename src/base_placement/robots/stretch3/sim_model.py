@@ -16,18 +16,27 @@ never copied), edits the spec and cuts ``spec.to_xml()`` into the fragments that
 - Head joints ``head_pan_joint``, ``head_tilt_joint`` (URDF ``joint_head_pan``/``tilt``) with
   position actuators ``head_pan``, ``head_tilt``; camera ``head_rgbd`` on
   ``camera_color_optical_frame`` (MuJoCo camera = optical frame rotated by pi about x), the
-  D435i colour camera's 42 deg vertical field of view at 640x480.
+  D435i colour camera's 42 deg vertical field of view at 640x480. Stretch's D435i is mounted in
+  portrait, so at pan = tilt = 0 the image's right is world down and its up the robot's right
+  (-y). The simulator's camera is turned 90 deg about its view axis for an upright image, as
+  Stretch's software turns the head image before it uses it (``StretchSimSpec.camera_upright``,
+  default True; False: the URDF's optical frame itself). The geoms of ``link_head_tilt`` and
+  ``camera_link`` enclose the camera: they are in geom group 3 (not rendered, still colliding).
 - Position actuators: ``lift`` (``joint_lift``), ``arm_l3`` .. ``arm_l0`` (the four telescoping
-  segments, commanded alike: extension / 4 each), ``wrist_yaw``, ``wrist_pitch``, ``wrist_roll``
-  and ``gripper`` (left finger; the right follows by a joint equality). The arm, wrist, gripper
-  and head bodies are gravity compensated. Geoms have ``contype=2 conaffinity=1``; finger geoms
-  ``condim="4"`` and high friction; the gripper squeezes with about ``grip_force_n`` at the
-  fingertips.
+  segments, commanded alike: extension / 4 each), ``wrist_yaw``, ``wrist_pitch``, ``wrist_roll``,
+  ``gripper`` (the right finger; the left follows by the joint equality
+  ``stretch_finger_coupling``). The lift's subtree (arm, wrist, gripper) and the head are
+  gravity compensated. Geoms have ``contype=2 conaffinity=1``; finger geoms ``condim="4"``,
+  friction ``finger_friction``; the gripper's torque limit gives about ``grip_force_n`` per
+  fingertip (measured: 16.5 N on a held 5 cm box).
 
-Measured (MuJoCo 4.0.1, robot at the origin, base frame, metres): the base body 5 mm above the
-floor; ``head_rgbd`` at about (0.02, 0.03, 1.29) with the head level, looking along +x (pan 0,
-tilt 0); ``link_grasp_center`` as in :mod:`.model` plus the 5 mm clearance. Finger joints close
-with negative angles towards 0 (touching) and open with positive ones.
+Measured (MuJoCo 4.0.1, ``base_link`` = ``stretch_base`` frame, metres): the base 5 mm above the
+floor; ``head_rgbd`` at (0.045, -0.003, 1.322) looking along +x with the head level;
+stowed (lift 0.23, wrist yaw 3.4) ``link_grasp_center`` at (-0.090, 0.116, 0.340) over the base;
+wrist unfolded (yaw 0), arm in, pitch 0: at (-0.0213, -0.415, 0.340), so the gripper works in
+the plane x = -0.0213 and reaches along -y (as :mod:`.model` and :mod:`.reach_model` measured).
+Finger joints touch at 0 and open with positive angles (range -0.3..0.6 here; squeezing commands
+-0.3).
 """
 
 from __future__ import annotations
@@ -91,7 +100,7 @@ class StretchSimSpec:
     camera_fovy_deg: float = 42.0
     camera_width: int = 640
     camera_height: int = 480
-    camera_upright: bool = False  # True: the image turned upright (no longer the optical frame)
+    camera_upright: bool = True  # the image turned upright (False: the URDF's optical frame)
     grip_force_n: float = 15.0
     finger_lever_m: float = 0.18  # finger hinge to fingertip pad
     finger_friction: tuple[float, float, float] = (1.5, 0.02, 0.001)
@@ -187,15 +196,16 @@ def _edit_joints_bodies(spec: mujoco.MjSpec, s: StretchSimSpec) -> None:
     cam.quat = UPRIGHT_QUAT if s.camera_upright else [0.0, 1.0, 0.0, 0.0]
 
 
+def _velocity(name: str, joint: str, kv: float, speed: float, force: float) -> str:
+    return (f'<velocity name="{name}" joint="{joint}" kv="{kv:g}" ctrlrange="{-speed:g} {speed:g}" '
+            f'forcerange="{-force:g} {force:g}"/>')
+
+
 def _actuator_xml(s: StretchSimSpec) -> str:
-    v = (f'<velocity name="base_x_vel" joint="base_x" kv="{s.base_kv:g}" ctrlrange="{-s.base_max_speed:g} {s.base_max_speed:g}" '
-         f'forcerange="{-s.base_force_limit:g} {s.base_force_limit:g}"/>'
-         f'<velocity name="base_y_vel" joint="base_y" kv="{s.base_kv:g}" ctrlrange="{-s.base_max_speed:g} {s.base_max_speed:g}" '
-         f'forcerange="{-s.base_force_limit:g} {s.base_force_limit:g}"/>'
-         f'<velocity name="base_yaw_vel" joint="base_yaw" kv="{s.base_yaw_kv:g}" '
-         f'ctrlrange="{-s.base_max_yaw_rate:g} {s.base_max_yaw_rate:g}" '
-         f'forcerange="{-s.base_torque_limit:g} {s.base_torque_limit:g}"/>')
-    parts = [v]
+    """The base's world-frame velocity actuators and the position actuators (ranges = the joints')."""
+    parts = [_velocity("base_x_vel", "base_x", s.base_kv, s.base_max_speed, s.base_force_limit),
+             _velocity("base_y_vel", "base_y", s.base_kv, s.base_max_speed, s.base_force_limit),
+             _velocity("base_yaw_vel", "base_yaw", s.base_yaw_kv, s.base_max_yaw_rate, s.base_torque_limit)]
     for name, joint in POSITION_ACTUATORS.items():
         kp, kv = s.gains["arm" if name in ARM_ACTUATORS else name]
         extra = f' forcerange="{-s.grip_torque:g} {s.grip_torque:g}"' if name == "gripper" else ""
@@ -203,14 +213,15 @@ def _actuator_xml(s: StretchSimSpec) -> str:
     return "".join(parts)
 
 
-def _wrap_base(worldbody: ET.Element, clearance: float) -> None:
-    """Raise ``stretch_base`` by the clearance and give it the planar joints (first, in order)."""
+def _add_base_joints(worldbody: ET.Element, clearance: float) -> None:
+    """Raise ``stretch_base`` by the clearance and give it the planar joints (first, in order:
+    the slides come before the hinge, so their axes are never rotated)."""
     base = worldbody.find(f"body[@name='{BASE_BODY}']")
     base.set("pos", f"0 0 {clearance:g}")
     for i, (name, kind, axis) in enumerate((("base_x", "slide", "1 0 0"), ("base_y", "slide", "0 1 0"),
                                             ("base_yaw", "hinge", "0 0 1"))):
         base.insert(i, ET.Element("joint", name=name, type=kind, axis=axis, pos="0 0 0"))
-    # the inertial must stay first among the body's children: MJCF does not care, but keep it tidy
+    # keep the inertial the body's first child, as the exporter wrote it
     inertial = base.find("inertial")
     if inertial is not None:
         base.remove(inertial)
@@ -232,7 +243,7 @@ def robot_mjcf(spec: StretchSimSpec | None = None) -> RobotMJCF:
     ms.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name="stretch_finger_coupling", name1=stretch.FINGERS[0],
                     name2=stretch.FINGERS[1], data=[0, 1, 0, 0, 0] + [0] * 7, solref=[0.005, 1.0])
     root = ET.fromstring(ms.to_xml())
-    _wrap_base(root.find("worldbody"), s.base_clearance)
+    _add_base_joints(root.find("worldbody"), s.base_clearance)
     return RobotMJCF(assets=_children(root, "asset"), defaults="", worldbody=_children(root, "worldbody"),
                      actuators=_actuator_xml(s), equality=_children(root, "equality"), contact="",
                      sensors="")
