@@ -36,6 +36,7 @@ from base_placement.core.grid import OccupancyGrid
 from base_placement.core.params import PlannerParams
 from base_placement.core.planner import REASONS, PlacementPlan, plan_placements
 from base_placement.core.pose import Pose2D
+from base_placement.core.reachability import ReachabilityMap
 from base_placement.core.ranking import motion_cost
 from base_placement.core.regions import influence_radius
 from base_placement.perception import DetectedObject, DetectionParams, Detections, detect_objects
@@ -173,6 +174,7 @@ def run_pipeline(
     closed_loop: bool = True,
     on_planned: Callable[[Planned], None] | None = None,
     on_look: Callable[[Frame, LookRecord], None] | None = None,
+    reach_map: ReachabilityMap | None = None,
 ) -> PipelineResult:
     """Capture, localise the target, plan stand points around it and pick it up.
 
@@ -183,7 +185,8 @@ def run_pipeline(
     ``closed_loop`` looks at the target again from every stand point before the pickup (see the
     module; False: the paper's open loop). Each step runs inside ``stage(name)`` (``capture``,
     ``perception``, ``plan``, ``execute``, and ``reobserve`` for each look, within ``execute``)
-    for timing. ``on_planned`` gets a :class:`Planned` once the plan is made (or perception
+    for timing. ``reach_map`` is the robot's reachability model for the ``reach`` strategy
+    (default: the HSR-like robot's). ``on_planned`` gets a :class:`Planned` once the plan is made (or perception
     found no target), before the robot moves; ``on_look`` each look's last frame and record;
     ``on_attempt`` each attempt as it ends.
     """
@@ -215,7 +218,7 @@ def run_pipeline(
                                              keep_within=influence_radius(params) + SPARSE_RADIUS)
         plan = plan_placements(object_position=target.position, object_size=target.planner_size,
                                cloud=cloud, grid=grid, params=params, object_points=target.points,
-                               start=robot.current_pose())
+                               start=robot.current_pose(), reach_map=reach_map)
         if tuple(checks) != REASONS:
             plan = plan.with_checks(tuple(checks))
     if on_planned is not None:

@@ -19,7 +19,7 @@ def perception_command(
     clutter: list[int] = typer.Option([0, 4], "--clutter", min=0, max=8,
                                       help="Clutter counts to evaluate (repeat the flag; default 0 and 4)."),
     seed: int = typer.Option(0, "--seed", help="First seed; scene i uses seed + i."),
-    depth_noise: str = DEPTH_NOISE_OPTION,
+    depth_noise: str | None = DEPTH_NOISE_OPTION,
     frames: list[Path] | None = typer.Option(
         None, "--frames", help="Recorded frame folders with a truth.json (or folders of them; repeat "
                                "the flag): evaluate on these instead of the simulator's frames."),
@@ -40,6 +40,7 @@ def perception_command(
     from base_placement.sim.scene import CELLS
     from base_placement.sim.perception_eval import KINDS, run_perception_eval
 
+    depth_noise = depth_noise or "structured-light"  # the simulated HSR-like robot's camera
     DepthNoise.profile(depth_noise)
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                   TimeRemainingColumn(), console=err, transient=True) as progress:

@@ -14,8 +14,9 @@ CLUTTER_OPTION = typer.Option(0, "--clutter", min=0, max=MAX_CLUTTER,
                               help=f"Seeded clutter items on the table (0..{MAX_CLUTTER}; only the camera sees them).")
 JSON_OPTION = typer.Option(False, "--json", help="Print one JSON object on stdout.")
 DEPTH_NOISE_OPTION = typer.Option(
-    "structured-light", "--depth-noise",
-    help="Head camera depth model: structured-light (an Xtion-class sensor: range-dependent noise, "
+    None, "--depth-noise",
+    help="Head camera depth model (default: the robot's camera: structured-light for hsr, "
+         "active-stereo for stretch3): structured-light (an Xtion-class sensor: range-dependent noise, "
          "jitter, holes, 1 mm steps), structured-light-measured (the same with the noise level and "
          "the slow correlated error measured on real Kinect frames), active-stereo (a RealSense "
          "D435-class sensor, Stretch's: noise growing with the square of the range, stereo "
@@ -47,3 +48,7 @@ ROBOT_OPTION = typer.Option(
     "hsr", "--robot",
     help="Robot profile: a shipped robot (hsr, stretch3) or a profile YAML file (its footprint, "
          "arm direction and reach model; see the docs' Your robot page).")
+SIM_ROBOT_OPTION = typer.Option(
+    "hsr", "--robot",
+    help="Simulated robot: hsr (the HSR-like robot) or stretch3 (Hello Robot's Stretch 3 from its "
+         "published URDF); its profile gives the planner's footprint, arm and reach model.")

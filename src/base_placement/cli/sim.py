@@ -15,6 +15,7 @@ from base_placement.cli.options import (
     CLUTTER_OPTION,
     CONFIG_OPTION,
     DEPTH_NOISE_OPTION,
+    SIM_ROBOT_OPTION,
     PERCEPTION_OPTION,
     SELECT_OPTION,
     JSON_OPTION,
@@ -53,6 +54,21 @@ def _check_cell(cell: tuple[int, int]) -> tuple[int, int]:
     return (int(cell[0]), int(cell[1]))
 
 
+def sim_robot_profile(robot: str, depth_noise: str | None):
+    """The simulated ``robot``'s profile, and the depth model (``depth_noise``, or the robot's
+    camera's); a robot the simulator cannot build or an unknown model is a named error."""
+    from base_placement.core.errors import InvalidParameterError
+    from base_placement.depth_noise import DepthNoise
+    from base_placement.robots import load_robot
+    from base_placement.sim.robot_models import sim_robot, sim_robot_names
+
+    if robot not in sim_robot_names():
+        raise InvalidParameterError(f"--robot must be a simulated robot ({', '.join(sim_robot_names())}), got {robot!r}")
+    depth_noise = depth_noise or sim_robot(robot).depth_noise
+    DepthNoise.profile(depth_noise)
+    return load_robot(robot, "--robot"), depth_noise
+
+
 def demo_command(
     cell: tuple[int, int] = typer.Option((1, 0), "--cell", help="Paper grid cell X Y (x 0..2 across, y 0..3 along the table)."),
     approach: str = typer.Option("proposed", "--approach", help="proposed (Algorithms 1+2) or baseline (fixed goal by the short edge)."),
@@ -65,9 +81,10 @@ def demo_command(
     object_kind: str = OBJECT_OPTION,
     chairs: int = CHAIRS_OPTION,
     clutter: int = CLUTTER_OPTION,
-    depth_noise: str = DEPTH_NOISE_OPTION,
+    depth_noise: str | None = DEPTH_NOISE_OPTION,
     base_slack: float = BASE_SLACK_OPTION,
     strategy: str | None = STRATEGY_OPTION,
+    robot: str = SIM_ROBOT_OPTION,
     perception: str = PERCEPTION_OPTION,
     select: str = SELECT_OPTION,
     open_loop: bool = OPEN_LOOP_OPTION,
@@ -77,17 +94,18 @@ def demo_command(
     as_json: bool = JSON_OPTION,
 ) -> None:
     """Run the whole workflow in simulation: sense, select the target, plan stand points, drive, pick up."""
-    from base_placement.depth_noise import DepthNoise
     from base_placement.io import validate as files
     from base_placement.io.config import params_with_overrides
     from base_placement.sim.workflow import DemoConfig, run_demo
 
     # Everything is checked before anything is created; the figures' folder is made when written.
     with flag_names(SIM_FLAGS):
-        DepthNoise.profile(depth_noise)
+        profile, depth_noise = sim_robot_profile(robot, depth_noise)
         config = DemoConfig(cell=_check_cell(cell), approach=approach, seed=seed,
                             out=files.output_dir(out_dir, "--out") if out_dir is not None else None,
-                            params=params_with_overrides(config_path, {"strategy": strategy}),
+                            params=params_with_overrides(config_path, {"strategy": strategy},
+                                                         base=profile.planner_values()),
+                            robot=profile.name,
                             retry_unreachable=retry_unreachable,
                             localization_noise=localization_noise, object_jitter=jitter,
                             object_kind=object_kind, chairs=chairs, clutter=clutter,
@@ -224,7 +242,7 @@ def export_command(
     out_dir: Path = typer.Option(..., "--out", help="Directory to write the files to."),
     cell: tuple[int, int] = typer.Option((1, 0), "--cell", help="Paper grid cell X Y."),
     seed: int = typer.Option(0, "--seed", help="Seed of the start pose and of the sensor noise."),
-    depth_noise: str = DEPTH_NOISE_OPTION,
+    depth_noise: str | None = DEPTH_NOISE_OPTION,
     as_json: bool = JSON_OPTION,
 ) -> None:
     """Write map, RGB-D frame, camera, cloud and ground truth for `base-placement plan`."""
@@ -233,6 +251,7 @@ def export_command(
     from base_placement.io.outdir import ensure_output_dir
     from base_placement.sim.export import export_scene
 
+    depth_noise = depth_noise or "structured-light"  # the simulated HSR-like robot's camera
     with flag_names(SIM_FLAGS):
         DepthNoise.profile(depth_noise)
         checked_cell = _check_cell(cell)

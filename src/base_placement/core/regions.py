@@ -73,7 +73,11 @@ def arm_rectangle(object_xy: np.ndarray, phi: float, d: float, object_width: flo
 
 def influence_radius(params: PlannerParams) -> float:
     """Horizontal distance (metres) from the object beyond which no cloud point can fall in any
-    try's body box or arm corridor: the far corner of the farthest body box."""
+    try's body box or arm corridor: the far corner of the farthest body box. For a polygon
+    base, the farthest try (at least ``d_max``) plus the polygon's circumscribed radius, the
+    most its footprint reaches from the stand point at any heading."""
     d_far = params.try_distances()[-1]
+    if params.footprint is not None:
+        return max(d_far, params.d_max) + params.base_footprint.circumscribed_radius(padded=False)
     r = params.robot_radius
     return math.hypot(d_far + r, r)

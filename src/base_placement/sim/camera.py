@@ -251,35 +251,70 @@ def _view_error(world: World, camera: str, point: np.ndarray) -> np.ndarray:
     return np.array([math.atan2(p[0], p[2]), math.atan2(p[1], p[2])])
 
 
+#: Pan and tilt samples of the coarse search that starts the head's Newton steps afresh when
+#: they do not converge from where the head is (a point far to the side or behind).
+COARSE_PAN, COARSE_TILT = 24, 7
+
+
 def head_angles_for(world: World, point: np.ndarray, camera: str = HEAD_CAMERA,
                     iterations: int = 12) -> np.ndarray:
     """Head (pan, tilt) joint angles (radians, clipped to the joint ranges) that put the map-frame
     ``point`` on the camera's optical axis, by Newton steps with a finite-difference Jacobian on
-    the model's kinematics. The physics state is left unchanged."""
+    the model's kinematics, from the head's current angles; when those do not converge (the
+    point far off the axis, e.g. beside a robot whose arm works to its side), once more from
+    the best of a coarse grid over the joints' ranges. The physics state is left unchanged."""
     m, d = world.model, world.data
     adr = [world.qpos_adr[j] for j in HEAD_JOINTS]
     ranges = np.array([m.jnt_range[m.joint(j).id] for j in HEAD_JOINTS])
     limited = np.array([bool(m.jnt_limited[m.joint(j).id]) for j in HEAD_JOINTS])
     saved = d.qpos.copy()
-    q = d.qpos[adr].copy()
     try:
-        for _ in range(iterations):
-            d.qpos[adr] = q
-            e = _view_error(world, camera, point)
-            if np.max(np.abs(e)) < 1e-5:
-                break
-            J = np.empty((2, 2))
-            for k in range(2):
-                dq = np.zeros(2)
-                dq[k] = 1e-4
-                d.qpos[adr] = q + dq
-                J[:, k] = (_view_error(world, camera, point) - e) / 1e-4
-            q = q - np.linalg.lstsq(J, e, rcond=None)[0]
-            q = np.where(limited, np.clip(q, ranges[:, 0], ranges[:, 1]), q)
+        q, err = _newton(world, camera, point, adr, d.qpos[adr].copy(), ranges, limited, iterations)
+        if err > 1e-3:
+            q, err = _newton(world, camera, point, adr, _coarse_start(world, camera, point, adr, ranges, limited),
+                             ranges, limited, iterations)
     finally:
         d.qpos[:] = saved
         _sync(world)
     return q
+
+
+def _newton(world: World, camera: str, point: np.ndarray, adr: list[int], q: np.ndarray,
+            ranges: np.ndarray, limited: np.ndarray, iterations: int) -> tuple[np.ndarray, float]:
+    """Newton steps on the view error from head angles ``q``: (angles, the error left, rad)."""
+    d = world.data
+    e = np.full(2, np.inf)
+    for _ in range(iterations):
+        d.qpos[adr] = q
+        e = _view_error(world, camera, point)
+        if np.max(np.abs(e)) < 1e-5:
+            break
+        J = np.empty((2, 2))
+        for k in range(2):
+            dq = np.zeros(2)
+            dq[k] = 1e-4
+            d.qpos[adr] = q + dq
+            J[:, k] = (_view_error(world, camera, point) - e) / 1e-4
+        q = q - np.linalg.lstsq(J, e, rcond=None)[0]
+        q = np.where(limited, np.clip(q, ranges[:, 0], ranges[:, 1]), q)
+    d.qpos[adr] = q
+    return q, float(np.max(np.abs(_view_error(world, camera, point))))
+
+
+def _coarse_start(world: World, camera: str, point: np.ndarray, adr: list[int], ranges: np.ndarray,
+                  limited: np.ndarray) -> np.ndarray:
+    """The head angles of a coarse grid (:data:`COARSE_PAN` x :data:`COARSE_TILT` over the
+    joints' ranges, a full turn where unlimited) that put ``point`` nearest the optical axis."""
+    spans = [np.linspace(lo, hi, n) if lim else np.linspace(-math.pi, math.pi, n, endpoint=False)
+             for (lo, hi), lim, n in zip(ranges, limited, (COARSE_PAN, COARSE_TILT))]
+    best, best_err = None, np.inf
+    for pan in spans[0]:
+        for tilt in spans[1]:
+            world.data.qpos[adr] = (pan, tilt)
+            err = float(np.max(np.abs(_view_error(world, camera, point))))
+            if err < best_err:
+                best, best_err = np.array([pan, tilt]), err
+    return best
 
 
 def _joint_actuator(world: World, joint: str) -> int:

@@ -26,13 +26,16 @@ from typing import Any
 import numpy as np
 
 from base_placement.core.errors import InvalidParameterError
+from base_placement.core.footprint import Footprint
 from base_placement.core.grid import OccupancyGrid
 from base_placement.core.params import DEFAULT_FOOTPRINT_PADDING, DEFAULT_ROBOT_RADIUS
 from base_placement.core.pose import Pose2D, wrap_angle
 from base_placement.sim import camera as sim_camera
 from base_placement.depth_noise import DepthNoise
+from base_placement.sim.diff_drive import footprint_free, navigate_differential
 from base_placement.sim.mapping import occupancy_grid, overhead_grid
 from base_placement.sim.navigation import DriveLimits, NavResult, goal_free, navigate
+from base_placement.sim.robot_models import sim_robot
 from base_placement.sim.world import World
 
 
@@ -63,7 +66,8 @@ class TraceEvent:
 
 @dataclass(eq=False)
 class SimRobot:
-    """The simulated HSR-like robot behind the executor's protocol.
+    """A simulated robot (the HSR-like one, or another of :mod:`base_placement.sim.robot_models`)
+    behind the executor's protocol.
 
     Args:
         world: the :class:`World` to act in.
@@ -90,6 +94,11 @@ class SimRobot:
         nav_failure_rate: probability that a navigation goal fails outright (reason
             ``injected``, the base does not move), drawn from its own stream of ``seed`` per
             navigation, so that runs with the same seed see the same faults.
+        footprint: the base's padded polygon footprint (a
+            :class:`~base_placement.core.footprint.Footprint`) for a differential-drive base:
+            its navigation is :func:`~base_placement.sim.diff_drive.navigate_differential`
+            (goals checked with the turned footprint, turns only where the base may turn);
+            None: the round base's disc of ``robot_radius`` and the omnidirectional drive.
     """
 
     world: World
@@ -104,6 +113,7 @@ class SimRobot:
     pickup_kwargs: dict = field(default_factory=dict)
     depth_noise: DepthNoise | None = None
     nav_failure_rate: float = 0.0
+    footprint: Footprint | None = None
     last_nav: NavResult | None = field(default=None, init=False)
     last_pickup: Any = field(default=None, init=False)
     trace: list[TraceEvent] = field(default_factory=list, init=False)
@@ -127,6 +137,8 @@ class SimRobot:
             self.overhead = overhead_grid(self.world, like=self.grid)
         elif self.overhead is False:
             self.overhead = None
+        if self.overhead_footprint is None:
+            self.overhead_footprint = sim_robot(self.world.robot).overhead_footprint
         if self.overhead_footprint is None:
             spec = self.world.spec
             self.overhead_footprint = (float(getattr(spec, "torso_x", -0.05)), 0.0,
@@ -170,7 +182,7 @@ class SimRobot:
         if self._faults.random() < self.nav_failure_rate:
             result = NavResult(False, "injected", self.current_pose(), 0.0, 0.0,
                                detail=f"injected navigation failure (rate {self.nav_failure_rate:g})")
-        elif not goal_free(self.grid, goal, self.robot_radius, False, self.overhead, self.overhead_footprint):
+        elif not self._goal_free(goal):
             result = NavResult(False, "goal_not_free", self.current_pose(), 0.0, 0.0,
                                detail=f"goal ({goal.x:.2f}, {goal.y:.2f}) is not free in the map")
         else:
@@ -179,8 +191,13 @@ class SimRobot:
             belief_error = Pose2D(*noise) if (sx > 0 or syaw > 0) else Pose2D(0.0, 0.0, 0.0)
             true_goal = Pose2D(goal.x + belief_error.x, goal.y + belief_error.y,
                                wrap_angle(goal.yaw + belief_error.yaw))
-            result = navigate(self.world, self.grid, true_goal, self.robot_radius, overhead=self.overhead,
-                              limits=self.limits, timeout_s=self.nav_timeout_s)
+            if self.footprint is not None:
+                result = navigate_differential(self.world, self.grid, true_goal, self.footprint,
+                                               overhead=self.overhead, overhead_footprint=self.overhead_footprint,
+                                               limits=self.limits, timeout_s=self.nav_timeout_s)
+            else:
+                result = navigate(self.world, self.grid, true_goal, self.robot_radius, overhead=self.overhead,
+                                  limits=self.limits, timeout_s=self.nav_timeout_s)
             if result.success:
                 self._error = belief_error
         self.last_nav = result
@@ -188,12 +205,17 @@ class SimRobot:
                                      {"goal": goal.as_dict()}, result))
         return result.success
 
+    def _goal_free(self, goal: Pose2D) -> bool:
+        """Is the base's footprint (the polygon turned to the goal's heading, or the disc) free
+        at ``goal``, its overhead disc clear of overhead obstacles?"""
+        if self.footprint is not None:
+            return footprint_free(self.grid, goal, self.footprint, False, self.overhead, self.overhead_footprint)
+        return goal_free(self.grid, goal, self.robot_radius, False, self.overhead, self.overhead_footprint)
+
     def pickup(self, object_position: np.ndarray, object_size=None, **kwargs):
         """Pick up the object at ``object_position`` (3,) (believed map frame, its centre) with the
         robot owner's behaviour from where the base stands; returns its ``PickupResult``
         (truthy on success). ``object_size`` (w, d, h) m is passed on when given."""
-        from base_placement.sim.robot_models import sim_robot
-
         sim_pickup = sim_robot(self.world.robot).pickup
         p = np.asarray(object_position, dtype=float).reshape(-1)
         if p.shape != (3,) or not np.all(np.isfinite(p)):

@@ -42,6 +42,14 @@ class SimRobotModel:
         reset_robot: ``(model, data, pose)``: base at the pose, arm stowed, ctrl on the joints.
         pickup: ``(world, object_position, **options) -> PickupResult``: the robot's pickup from
             where its base stands (:class:`~base_placement.sim.pickup.PickupResult`).
+        baseline_standoff: how far (m) beyond the table's short edge the paper's fixed-goal
+            baseline puts the base origin (the goal an engineer would fix for this robot).
+        overhead_footprint: ``(x, y, r)`` disc in the base frame (m) that must stay clear of
+            overhead obstacles (a table top) at a goal: the HSR's torso, Stretch's mast; None:
+            the spec's torso.
+        depth_noise: the head camera's depth model
+            (:data:`~base_placement.depth_noise.DEPTH_NOISE_PROFILES`): the HSR's Xtion is
+            structured light, Stretch's D435i active stereo.
     """
 
     name: str
@@ -51,6 +59,9 @@ class SimRobotModel:
     robot_mjcf: Callable[[object], object]
     reset_robot: Callable
     pickup: Callable
+    baseline_standoff: float = 0.45
+    overhead_footprint: tuple[float, float, float] | None = None
+    depth_noise: str = "structured-light"
 
 
 def sim_robot_names() -> tuple[str, ...]:

@@ -420,15 +420,24 @@ def cell_position(cx: int, cy: int, table: Table | None = None) -> np.ndarray:
     return np.array([*table.to_map(local), table.height])
 
 
-def baseline_goal(table: Table | None = None) -> Pose2D:
+def baseline_goal(table: Table | None = None, *, arm_direction: float = 0.0,
+                  arm_offset: float = BASELINE_OFFSET[0], standoff: float = BASELINE_OFFSET[1]) -> Pose2D:
     """The paper's baseline goal for ``table``: beyond its short edge at local y = -length/2,
-    :data:`BASELINE_OFFSET` away, facing along the table (for the paper's table:
-    :data:`BASELINE_GOAL`)."""
+    ``standoff`` away, the arm reaching along the table with its plane through the grid's middle
+    column (for the HSR-like robot on the paper's table: :data:`BASELINE_GOAL`). For another
+    robot, ``arm_direction`` (rad, base frame) and ``arm_offset`` (m, the plane left of it) are
+    its arm's (Stretch: the arm to the right, so the base stands side-on)."""
     table = table or Table()
-    if table.yaw == 0.0 and table.length == Table().length and table.centre == (0.0, 0.0):
+    default = (arm_direction, arm_offset, standoff) == (0.0, BASELINE_OFFSET[0], BASELINE_OFFSET[1])
+    if default and table.yaw == 0.0 and table.length == Table().length and table.centre == (0.0, 0.0):
         return BASELINE_GOAL
-    x, y = table.to_map(np.array([BASELINE_OFFSET[0], -table.length / 2 - BASELINE_OFFSET[1]]))
-    yaw = table.yaw + math.pi / 2.0
+    if default:
+        x, y = table.to_map(np.array([BASELINE_OFFSET[0], -table.length / 2 - BASELINE_OFFSET[1]]))
+        yaw = table.yaw + math.pi / 2.0
+        return Pose2D(float(x), float(y), math.atan2(math.sin(yaw), math.cos(yaw)))
+    # the arm reaches along local +y; its plane, arm_offset to the left (local -x), on local x = 0
+    x, y = table.to_map(np.array([arm_offset, -table.length / 2 - standoff]))
+    yaw = table.yaw + math.pi / 2.0 - arm_direction
     return Pose2D(float(x), float(y), math.atan2(math.sin(yaw), math.cos(yaw)))
 
 

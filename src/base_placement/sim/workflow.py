@@ -29,6 +29,8 @@ from base_placement.core.planner import REASONS, PlacementPlan
 from base_placement.core.pose import Pose2D
 from base_placement.depth_noise import DepthNoise
 from base_placement.pipeline import PERCEPTION_MODES, Target, nearest_to, run_pipeline
+from base_placement.robots import load_reach_model, load_robot
+from base_placement.sim.robot_models import sim_robot, sim_robot_names
 
 if TYPE_CHECKING:
     from base_placement.sim.scene import Scene
@@ -73,7 +75,10 @@ class DemoConfig:
     each navigation goal fail with that probability (seeded); ``base_slack`` (m, default 0) lets
     the pickup move the base that far towards or away from the object when no grasp is clear from
     where it stands (:class:`~base_placement.sim.pickup.PickupParams`), as the real HSR's
-    whole-body control does; every approach gets the same pickup. ``open_loop=True`` is the
+    whole-body control does; every approach gets the same pickup. ``robot`` names the simulated
+    robot (:mod:`base_placement.sim.robot_models`: ``hsr``, the default, or ``stretch3``); its
+    profile gives its footprint, drive and reach model, and ``params`` must be planned for it
+    (:meth:`~base_placement.core.robot.RobotProfile.planner_params`). ``open_loop=True`` is the
     paper's pipeline: the pickup gets the object as measured from the start pose; by default
     (closed loop) the robot looks at it again from every stand point
     (:mod:`base_placement.reobserve`), for every approach.
@@ -99,9 +104,13 @@ class DemoConfig:
     perception: str = "detect"
     select: str = "gesture"
     open_loop: bool = False
+    robot: str = "hsr"
 
     def __post_init__(self) -> None:
         DepthNoise.profile(self.depth_noise)  # raises a named error for an unknown model
+        if self.robot not in sim_robot_names():
+            raise InvalidParameterError(
+                f"--robot must be a simulated robot ({', '.join(sim_robot_names())}), got {self.robot!r}")
         if self.perception not in PERCEPTION_MODES:
             raise InvalidParameterError(
                 f"--perception must be one of {', '.join(PERCEPTION_MODES)}, got {self.perception!r}")
@@ -276,10 +285,11 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
     from base_placement.sim.world import build_world
 
     stage = _Stages(on_stage)
+    profile = load_robot(config.robot)
     with stage("scene"):
         scene = config.build_scene()
         start = start_pose(config.seed, scene)
-        world = build_world(scene, robot_start=start, seed=config.seed)
+        world = build_world(scene, robot_start=start, seed=config.seed, robot=config.robot)
     truth = Target(world.object_position(scene.target.name),
                    tuple(float(v) for v in scene.target.size), source="truth")
     with stage("map"):
@@ -289,7 +299,8 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
                          pickup_kwargs={"object_size": truth.size,
                                         "params": PickupParams(base_slack_m=config.base_slack)},
                          depth_noise=DepthNoise.profile(config.depth_noise),
-                         nav_failure_rate=config.nav_failure_rate)
+                         nav_failure_rate=config.nav_failure_rate,
+                         footprint=driven_footprint(profile, config.params))
     tape = None
     if recorder is not None:  # the map and the start now, the plan when made, each drive after its attempt
         from base_placement.sim.recording import DemoRecording
@@ -298,7 +309,7 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
         on_attempt = _also(on_attempt, lambda attempt: tape.trace(robot.trace))
     with stage("look"):
         robot.look_at(_table_centre(scene))
-    goal = baseline_goal(scene.table)
+    goal = baseline_goal(scene.table, **baseline_arm(profile))
     gesture = None
     if config.select == "gesture" and config.perception == "detect":
         from base_placement.sim.operator import OperatorSelector
@@ -317,7 +328,7 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
         checks=config.checks, fallback=config.fallback,
         retry_pickup_reasons=frozenset({"unreachable"}) if config.retry_unreachable else frozenset(),
         stage=stage, on_attempt=on_attempt, closed_loop=not config.open_loop, on_planned=on_planned,
-        on_look=on_look)
+        on_look=on_look, reach_map=load_reach_model(profile) if config.params.strategy == "reach" else None)
     frame, plan, outcome, cloud = run.frame, run.plan, run.outcome, run.cloud
     selection, perception_error = _selection_doc(config, gesture, run), run.perception_error
     if gesture is not None and gesture.last is not None and gesture.last.failure is not None:
@@ -345,6 +356,20 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
                       bool(frame.raycast), figure_error, run.sparse_removed, truth.position,
                       None if run.detections is None else len(run.detections.objects),
                       perception_error, selection, run.looks)
+
+
+def driven_footprint(profile, params: PlannerParams):
+    """The padded polygon a differential-drive robot navigates with (None: a round base's disc)."""
+    if profile.drive != "differential" or params.footprint is None:
+        return None
+    return params.base_footprint
+
+
+def baseline_arm(profile) -> dict:
+    """:func:`~base_placement.sim.scene.baseline_goal`'s arguments for ``profile``'s robot: its
+    arm's direction and plane, its simulated model's standoff."""
+    return {"arm_direction": profile.arm.direction, "arm_offset": profile.arm.offset,
+            "standoff": sim_robot(profile.name).baseline_standoff}
 
 
 def _also(first: Callable[[Attempt], None] | None, then: Callable[[Attempt], None]) -> Callable[[Attempt], None]:

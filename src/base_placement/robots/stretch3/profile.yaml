@@ -15,4 +15,4 @@ arm:
 reach_model: reach.npz
 head_camera_frame: camera_color_optical_frame
 d_min: 0.30
-d_max: 0.90
+d_max: 0.95

@@ -272,12 +272,23 @@ def reset_robot(model: mujoco.MjModel, data: mujoco.MjData, pose: Pose2D | None 
     mujoco.mj_forward(model, data)
 
 
+#: The baseline's fixed goal: base origin this far (m) beyond the table's short edge, its right
+#: side (the arm's) 0.18 m from the edge, the arm reaching along the table (the cells lie
+#: 0.45-1.05 m from the origin: top grasps to 0.64 m, side grasps 0.50-0.93 m).
+BASELINE_STANDOFF = 0.35
+#: The mast (base_link (-0.067, 0.135), the lift carriage and the head above it) with 2 cm to
+#: spare: it must not stand under a table top.
+MAST_FOOTPRINT = (-0.067, 0.135, 0.10)
+
+
 def sim_robot_model():
     """Stretch 3 for the simulator (:class:`~base_placement.sim.robot_models.SimRobotModel`)."""
     from base_placement.robots.stretch3.pickup import pickup
     from base_placement.sim.robot_models import SimRobotModel
 
-    return SimRobotModel("stretch3", PREFIX, PHYSICS_VALUES, StretchSimSpec, robot_mjcf, reset_robot, pickup)
+    return SimRobotModel("stretch3", PREFIX, PHYSICS_VALUES, StretchSimSpec, robot_mjcf, reset_robot, pickup,
+                         baseline_standoff=BASELINE_STANDOFF, overhead_footprint=MAST_FOOTPRINT,
+                         depth_noise="active-stereo")
 
 
 __all__ = ["BASE_BODY", "CAMERA", "PHYSICS_VALUES", "POSITION_ACTUATORS", "RobotMJCF", "STOW", "StretchSimSpec",
