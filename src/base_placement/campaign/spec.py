@@ -45,7 +45,8 @@ class CampaignSpec:
     ``base_slack`` (m), ``object_kind``
     (paper, clutter); ``params``: planner parameters as a dict (``PlannerParams`` fields);
     ``demo``: further :class:`~base_placement.sim.workflow.DemoConfig` fields, as a sorted tuple
-    of (name, value) pairs, passed to every trial.
+    of (name, value) pairs, passed to every trial; ``robot``: the simulated robot (its profile's
+    planner parameters under ``params``).
     """
 
     approaches: tuple[str, ...] = ("proposed", "baseline")
@@ -62,8 +63,14 @@ class CampaignSpec:
     object_kind: str = "box"
     params: dict = field(default_factory=dict)
     demo: tuple[tuple[str, object], ...] = ()
+    robot: str = "hsr"
 
     def __post_init__(self) -> None:
+        from base_placement.sim.robot_models import sim_robot_names
+
+        if self.robot not in sim_robot_names():
+            raise InvalidParameterError(
+                f"--robot must be a simulated robot ({', '.join(sim_robot_names())}), got {self.robot!r}")
         object.__setattr__(self, "approaches", tuple(self.approaches))
         object.__setattr__(self, "cells", tuple(tuple(int(v) for v in c) for c in self.cells))
         object.__setattr__(self, "demo", tuple(sorted((str(k), v) for k, v in dict(self.demo).items())))
@@ -109,6 +116,8 @@ class CampaignSpec:
         doc["cells"] = [cell_unit(c) for c in self.cells] if self.scenario != "random" else []
         doc["localization_noise"] = list(self.localization_noise)
         doc["demo"] = {k: v for k, v in self.demo}
+        if self.robot == "hsr":  # the default robot: the fingerprints of campaigns made before robots existed
+            del doc["robot"]
         return json.loads(json.dumps(doc, sort_keys=True, default=_jsonable))
 
     def fingerprint(self) -> str:

@@ -13,15 +13,19 @@ from base_placement.campaign.spec import CampaignSpec, TrialKey
 TIMING_FIELDS = ("timings_s", "wall_s")
 
 
-def ask_oracle(scene, seed: int, navigation_radius: float | None = None):
+def ask_oracle(scene, seed: int, navigation_radius: float | None = None, robot: str = "hsr"):
     """Whether a feasible stand point existed for the scene's target: the oracle's dense search
     in a fresh copy of the trial's world (the true scene, the robot's own map and goal checks,
-    with the navigation's radius ``navigation_radius``, m: the trial's, default the robot's)."""
-    from base_placement.sim.oracle import find_stand_point
+    with the navigation's radius ``navigation_radius``, m: the trial's, default the robot's).
+    None for a robot without an oracle (:attr:`~base_placement.sim.robot_models.SimRobotModel.oracle`)."""
     from base_placement.sim.robot import SimRobot
+    from base_placement.sim.robot_models import sim_robot
     from base_placement.sim.world import build_world
 
-    world = build_world(scene, seed=seed)
+    find_stand_point = sim_robot(robot).oracle
+    if find_stand_point is None:
+        return None
+    world = build_world(scene, seed=seed, robot=robot)
     robot = SimRobot(world, seed=seed, robot_radius=navigation_radius)
     return find_stand_point(robot, world.object_position(scene.target.name),
                             tuple(float(v) for v in scene.target.size))
@@ -33,6 +37,7 @@ def run_trial(spec: CampaignSpec, key: TrialKey, recording: TrialRecording | Non
     ``recording`` (``--record-failures``/``--record-trials``) keeps a Foxglove recording of the
     trial when it asks for one (:mod:`base_placement.campaign.recording`); the record is the same."""
     from base_placement.core.params import PlannerParams
+    from base_placement.robots import load_robot
     from base_placement.sim.oracle import ASKED_AFTER
     from base_placement.sim.workflow import DemoConfig, run_demo
 
@@ -41,7 +46,7 @@ def run_trial(spec: CampaignSpec, key: TrialKey, recording: TrialRecording | Non
     scene = build_scene(spec.scenario, key.unit, key.seed, object_kind=spec.object_kind,
                         jitter=spec.object_jitter,
                         scene_seed=spec.scene_seed(key.unit) if spec.scenario == "random" else None)
-    params = dict(spec.params)
+    params = {**load_robot(spec.robot).planner_values(), **spec.params}
     if approach.distance_step is not None:
         params["distance_step"] = approach.distance_step
     if approach.strategy is not None:
@@ -51,7 +56,7 @@ def run_trial(spec: CampaignSpec, key: TrialKey, recording: TrialRecording | Non
                         localization_noise=tuple(spec.localization_noise), object_jitter=spec.object_jitter,
                         object_kind=scene.target.kind, depth_noise=spec.depth_noise,
                         nav_failure_rate=spec.nav_failure_rate, base_slack=spec.base_slack, scene=scene,
-                        **approach.demo_options(), **dict(spec.demo))
+                        robot=spec.robot, **approach.demo_options(), **dict(spec.demo))
     with (recording.session(key) if recording is not None else contextlib.nullcontext()) as session:
         report = run_demo(config, recorder=None if session is None else session.recorder)
         if session is not None:
@@ -60,7 +65,8 @@ def run_trial(spec: CampaignSpec, key: TrialKey, recording: TrialRecording | Non
     oracle, oracle_s = None, None
     if outcome.failure_reason in ASKED_AFTER:  # could the planner have found a stand point?
         t_oracle = time.perf_counter()
-        oracle = ask_oracle(scene, key.seed, config.params.navigation_radius).as_dict()
+        found = ask_oracle(scene, key.seed, config.params.navigation_radius, spec.robot)
+        oracle = None if found is None else found.as_dict()
         oracle_s = time.perf_counter() - t_oracle
     used = next((a for a in reversed(outcome.attempts) if a.navigated), None)
     pickup = outcome.pickup_result

@@ -13,6 +13,7 @@ from base_placement.cli.options import (
     BASE_SLACK_OPTION,
     CONFIG_OPTION,
     DEPTH_NOISE_OPTION,
+    SIM_ROBOT_OPTION,
     JSON_OPTION,
     OBJECT_OPTION,
     OPEN_LOOP_OPTION,
@@ -41,7 +42,8 @@ def experiment_command(
     localization_noise: tuple[float, float] = typer.Option((0.02, 0.02), "--localization-noise", help="Std of the final-pose error after navigation: metres, radians."),
     jitter: float = typer.Option(0.03, "--jitter", min=0.0, max=MAX_JITTER, help="Half-width (m) of the object's seeded offset within its cell."),
     object_kind: str = OBJECT_OPTION,
-    depth_noise: str = DEPTH_NOISE_OPTION,
+    depth_noise: str | None = DEPTH_NOISE_OPTION,
+    robot: str = SIM_ROBOT_OPTION,
     perception: str = PERCEPTION_OPTION,
     select: str = SELECT_OPTION,
     open_loop: bool = OPEN_LOOP_OPTION,
@@ -68,7 +70,6 @@ def experiment_command(
     from base_placement.campaign.spec import CampaignSpec
     from base_placement.campaign.trial import run_trial
     from base_placement.core.errors import InvalidParameterError
-    from base_placement.depth_noise import DepthNoise
     from base_placement.io import validate as files
     from base_placement.io.config import load_params_dict, params_with_overrides
 
@@ -78,7 +79,10 @@ def experiment_command(
         params = load_params_dict(config_path) if config_path else {}
         if strategy is not None:  # the proposed approach and its ablations (proposed+reach keeps reach)
             params["strategy"] = strategy
-        DepthNoise.profile(depth_noise)
+        from base_placement.cli.sim import sim_robot_profile
+
+        profile, depth_noise = sim_robot_profile(robot, depth_noise)
+        params_with_overrides(config_path, {"strategy": strategy}, base=profile.planner_values())
         from base_placement.pipeline import PERCEPTION_MODES
 
         if perception not in PERCEPTION_MODES:
@@ -90,14 +94,15 @@ def experiment_command(
         from base_placement.sim.workflow import DemoConfig
 
         DemoConfig(localization_noise=tuple(localization_noise), object_jitter=jitter,
-                   object_kind=object_kind, depth_noise=depth_noise, select=select)  # every trial's checks, now
+                   object_kind=object_kind, depth_noise=depth_noise, select=select,
+                   robot=profile.name)  # every trial's checks, now
         spec = CampaignSpec(approaches=tuple(a.name for a in chosen), scenario=scenario,
                             cells=parse_cells(cells) if scenario != "random" else (),
                             scenes=scenes if scenario == "random" else 0, trials=trials, seed=seed,
                             localization_noise=tuple(localization_noise), object_jitter=jitter,
                             depth_noise=depth_noise, nav_failure_rate=nav_failure_rate,
                             base_slack=base_slack,
-                            object_kind=object_kind, params=params,
+                            object_kind=object_kind, params=params, robot=profile.name,
                             demo={"perception": perception, "select": select,
                                   **({"open_loop": True} if open_loop else {})})
         check_engine(engine, address, workers)  # the address's form; the engine is reached later

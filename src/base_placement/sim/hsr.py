@@ -597,8 +597,10 @@ def bench_world_xml(
 
 def sim_robot_model():
     """The HSR-like robot for the simulator (:class:`~base_placement.sim.robot_models.SimRobotModel`)."""
-    from base_placement.sim.pickup import pickup  # the pickup builds on this module
+    from base_placement.sim.oracle import find_stand_point  # the pickup and the oracle build on this module
+    from base_placement.sim.pickup import pickup
     from base_placement.sim.robot_models import SimRobotModel
 
-    return SimRobotModel("hsr", "hsr_", PHYSICS_VALUES, HSRSpec, robot_mjcf, reset_robot, pickup)
+    return SimRobotModel("hsr", "hsr_", PHYSICS_VALUES, HSRSpec, robot_mjcf, reset_robot, pickup,
+                         oracle=find_stand_point)
 

@@ -50,6 +50,9 @@ class SimRobotModel:
         depth_noise: the head camera's depth model
             (:data:`~base_placement.depth_noise.DEPTH_NOISE_PROFILES`): the HSR's Xtion is
             structured light, Stretch's D435i active stereo.
+        oracle: ``(robot, object_position, object_size) -> result`` with ``as_dict()``: the dense
+            search for a feasible stand point (:func:`base_placement.sim.oracle.find_stand_point`
+            for the HSR-like robot); None where the robot has none.
     """
 
     name: str
@@ -62,6 +65,7 @@ class SimRobotModel:
     baseline_standoff: float = 0.45
     overhead_footprint: tuple[float, float, float] | None = None
     depth_noise: str = "structured-light"
+    oracle: Callable | None = None
 
 
 def sim_robot_names() -> tuple[str, ...]:
