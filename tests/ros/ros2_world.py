@@ -338,6 +338,8 @@ class World:
         """Send a pick, wait for its first Nav2 goal, then ask the node for ``transition``
         (while the goal runs: ``configure_nav(nav_delay=...)``); the pick's outcome."""
         goal = PickObject.Goal(object=self.point("map"), width=float(self.size[0]), height=float(self.size[1]))
+        if not self.pick_client.wait_for_server(timeout_sec=30):
+            raise TimeoutError("the node's pick_object action did not appear")
         handle = wait_future(self.pick_client.send_goal_async(goal), 30, "the pick goal")
         if not handle.accepted:
             return {"accepted": False}
@@ -360,10 +362,21 @@ class World:
     def pick_accepted(self):
         """Whether the node accepts a pick goal now (the goal is cancelled again if it does)."""
         goal = PickObject.Goal(object=self.point("map"), width=float(self.size[0]), height=float(self.size[1]))
+        if not self.pick_client.wait_for_server(timeout_sec=30):
+            raise TimeoutError("the node's pick_object action did not appear")
         handle = wait_future(self.pick_client.send_goal_async(goal), 30, "the pick goal")
         if handle.accepted:
             wait_future(handle.cancel_goal_async(), 30, "the pick's cancel")
         return handle.accepted
+
+    def wait_gone(self, timeout=30.0):
+        """Wait until the node's plan_stand_points service has left the graph (after cleanup)."""
+        deadline = time.monotonic() + timeout
+        while self.plan_client.service_is_ready():
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"plan_stand_points was still there {timeout:g} s after cleanup")
+            time.sleep(0.05)
+        return True
 
     def stale_cloud(self):
         T = self.f.new("geometry_msgs/TransformStamped", header=self.f.header("map", self.now() - 30 * 10**9),
@@ -390,6 +403,7 @@ def main() -> int:
         "configure_nav": world.configure_nav, "set_object": world.set_object,
         "lifecycle": world.lifecycle, "lifecycle_state": world.lifecycle_state, "plan_with": world.plan_with,
         "pick_then": world.pick_then, "pick_accepted": world.pick_accepted,
+        "wait_gone": world.wait_gone,
     }
     print(json.dumps({"ok": "started"}), flush=True)
     for line in sys.stdin:

@@ -63,3 +63,15 @@ def test_node_settings_and_bad_values():
         read_parameters(FakeRospy(tf_timeout=-1))
     with pytest.raises(BasePlacementError, match="k_obs"):
         read_parameters(FakeRospy(k_obs=-2))
+
+
+def test_a_nav2_params_file_gives_the_footprint(tmp_path):
+    (tmp_path / "nav2.yaml").write_text(
+        "global_costmap:\n  global_costmap:\n    ros__parameters:\n"
+        "      footprint: \"[[0.2, 0.15], [0.2, -0.15], [-0.2, -0.15], [-0.2, 0.15]]\"\n"
+        "      footprint_padding: 0.04\n")
+    params, _ = read_parameters(FakeRospy(nav2_params_file=str(tmp_path / "nav2.yaml"), footprint_padding=0.01))
+    assert params.footprint == ((0.2, 0.15), (0.2, -0.15), (-0.2, -0.15), (-0.2, 0.15))
+    assert params.footprint_padding == 0.04  # the file wins over the single parameter
+    with pytest.raises(BasePlacementError, match="Nav2 params file not found"):
+        read_parameters(FakeRospy(nav2_params_file=str(tmp_path / "absent.yaml")))

@@ -60,14 +60,6 @@ def plan_to_dict(plan: PlacementPlan, robot_pose: Pose2D | None,
     }
 
 
-def footprint_values(footprint) -> dict:
-    """The planner parameters a :class:`~base_placement.core.footprint.Footprint` sets (a
-    polygon, or the disc of its radius, and the padding)."""
-    if footprint.is_circle:
-        return {"footprint": None, "robot_radius": footprint.radius, "footprint_padding": footprint.padding}
-    return {"footprint": footprint.polygon, "footprint_padding": footprint.padding}
-
-
 def robot_used(profile, params) -> dict:
     """Which robot and which footprint a plan used (``--json``'s ``robot``): the profile, and the
     footprint as planned (the profile's, or flags' and configs' replacements)."""
@@ -181,9 +173,9 @@ def plan_command(
     profile = load_robot(robot, "--robot")
     base, footprint_source = profile.planner_values(), f"robot {profile.name}"
     if nav2_params is not None:
-        from base_placement.io.nav2params import nav2_footprint
+        from base_placement.io.nav2params import nav2_footprint, planner_values
 
-        base = {**base, **footprint_values(nav2_footprint(nav2_params))}
+        base = {**base, **planner_values(nav2_footprint(nav2_params))}
         footprint_source = f"--nav2-params {nav2_params}"
     params = params_with_overrides(config, {
         "robot_radius": robot_radius, "footprint_padding": footprint_padding,

@@ -64,3 +64,13 @@ def _costmap_parameters(data: dict, trail: tuple[str, ...] = ()) -> dict | None:
         if found is not None:
             return found
     return None
+
+
+def planner_values(footprint: Footprint) -> dict:
+    """The planner parameters a footprint sets: ``footprint`` (the polygon, or None for a disc),
+    ``robot_radius`` (a disc's radius; a polygon derives its own) and ``footprint_padding``."""
+    values = {"footprint": footprint.polygon, "footprint_padding": footprint.padding}
+    if footprint.is_circle:
+        values["robot_radius"] = footprint.radius
+    return values
+

@@ -30,6 +30,7 @@ from base_placement.core.params import (
 )
 from base_placement.core.reachability import ReachabilityMap
 from base_placement.core.robot import RobotProfile
+from base_placement.io.nav2params import nav2_footprint, planner_values
 from base_placement.robots import DEFAULT_ROBOT, load_reach_model, load_robot
 
 #: The longest time (s) a timeout may be: a day.
@@ -230,13 +231,7 @@ def nav2_planner_values(path: str) -> dict[str, Any]:
     :class:`~base_placement.core.errors.FileFormatError` naming it."""
     if not path:
         return {}
-    from base_placement.io.nav2params import nav2_footprint
-
-    shape = nav2_footprint(path)
-    values: dict[str, Any] = {"footprint": shape.polygon, "footprint_padding": shape.padding}
-    if shape.polygon is None:
-        values["robot_radius"] = shape.radius
-    return values
+    return planner_values(nav2_footprint(path))
 
 
 def reach_model(settings: NodeSettings, params: PlannerParams) -> ReachabilityMap | None:

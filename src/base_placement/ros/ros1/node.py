@@ -106,6 +106,7 @@ def read_parameters(rospy) -> tuple[PlannerParams, NodeSettings]:
                  if rospy.has_param("~" + f.name)}
     if "footprint" in overrides:  # Nav2's string form, as the ROS 2 node takes it
         overrides["footprint"] = parameters.footprint_value(overrides["footprint"], profile)
+    overrides.update(parameters.nav2_planner_values(settings.nav2_params_file))  # wins over the rest
     config = rospy.get_param("~config", None)
     params = params_with_overrides(config or None, overrides, base=profile.planner_values())
     return params, settings

@@ -22,9 +22,19 @@ Publishes
   ``~/markers`` (visualization_msgs/MarkerArray, transient-local: latched) for every plan.
 Parameters
   the table of :mod:`base_placement.ros.node_core.parameters`, each declared with a descriptor
-  (description, range); checked at start-up (a bad value: one line, exit 2) and on every set
-  (a bad set is refused with the reason and the node keeps its old values). Topic and action
-  names are read-only (they are wired at start-up).
+  (description, range); checked at configure (a bad value: one line, and the transition fails;
+  at an ``autostart``, exit 2) and on every set once configured (a bad set is refused with the
+  reason and the node keeps its old values). Topic and action names are read-only (they are
+  wired at configure), and so are ``autostart`` and ``nav2_params_file`` (the global costmap's
+  footprint and padding replace the robot profile's; ``nav2_planner_values`` of the table).
+Lifecycle
+  a managed node (:class:`rclpy.lifecycle.LifecycleNode`: ``~/change_state``, ``~/get_state``,
+  ...). *configure* checks the parameters, subscribes and opens the service and the action;
+  requests are answered only while *active* (otherwise: "node is inactive (lifecycle state:
+  inactive)", a pick goal is rejected); *deactivate* cancels a running pick (aborted,
+  ``failure_reason: preempted``; its Nav2 goal is cancelled); *cleanup* and *shutdown* release
+  everything configure made. ``autostart`` (default true) configures and activates at start-up;
+  false waits for a lifecycle manager (``nav2_lifecycle_manager``).
 
 The node logic is :mod:`base_placement.ros.node_core`'s (shared with the ROS 1 node); this module
 is the rclpy adapter. It needs the ROS 2 overlay (:mod:`base_placement.ros.ros2.overlay`).
@@ -128,7 +138,7 @@ def _initial(spec: ParamSpec):
     return spec.default
 
 
-#: The lifecycle states a request may be refused in, as ``lifecycle_msgs`` labels them.
+#: The lifecycle state (``lifecycle_msgs`` label) requests are served in; refused in any other.
 ACTIVE = "active"
 #: How long (s) deactivating waits for a running pick to end after cancelling it.
 DEACTIVATE_WAIT_S = 10.0
@@ -213,7 +223,7 @@ class PlannerNode:
 
     def refusal(self) -> str | None:
         """Why a request is refused now (None when active)."""
-        if self.state == ACTIVE and not self._preempt.is_set():
+        if self.state == ACTIVE:
             return None
         return f"node is inactive (lifecycle state: {self.state})"
 
@@ -221,12 +231,12 @@ class PlannerNode:
     def on_configure(self, _state):
         from rclpy.lifecycle import TransitionCallbackReturn
 
-        self._failure = None
+        self._failure, self.state = None, "configuring"
         try:
             self._configure()
         except Exception as exc:  # a bad parameter or file: one line, the node stays unconfigured
             self._release()
-            self._failure = exc
+            self._failure, self.state = exc, "unconfigured"
             if not self._quiet:
                 text = str(exc) if isinstance(exc, BasePlacementError) else f"{type(exc).__name__}: {exc}"
                 self.node.get_logger().error(f"configure failed: {text}")
@@ -248,6 +258,7 @@ class PlannerNode:
     def on_deactivate(self, _state):
         from rclpy.lifecycle import TransitionCallbackReturn
 
+        self.state = "deactivating"
         self._stop_serving()
         self.state = "inactive"
         self.node.get_logger().info("inactive: requests are refused until activated again")
@@ -258,19 +269,23 @@ class PlannerNode:
 
         self._release()
         self.state = "unconfigured"
+        self.node.get_logger().info("unconfigured: subscriptions, service and action released")
         return TransitionCallbackReturn.SUCCESS
 
     def on_shutdown(self, _state):
         from rclpy.lifecycle import TransitionCallbackReturn
 
+        self.state = "shuttingdown"
         self._stop_serving()
         self._release()
         self.state = "finalized"
+        self.node.get_logger().info("finalized: everything released")
         return TransitionCallbackReturn.SUCCESS
 
     def on_error(self, _state):
         from rclpy.lifecycle import TransitionCallbackReturn
 
+        self.state = "errorprocessing"
         self._stop_serving()
         self._release()
         self.state = "unconfigured"
