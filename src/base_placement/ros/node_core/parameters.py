@@ -183,7 +183,7 @@ def planner_specs(profile: RobotProfile | None = None) -> tuple[ParamSpec, ...]:
     for f in fields(PlannerParams):
         description, bounds = PLANNER_DOCS[f.name]
         if f.name in TEXT_PLANNER_PARAMS:
-            specs.append(ParamSpec(f.name, str, nav2_footprint(defaults.footprint), description, planner=True))
+            specs.append(ParamSpec(f.name, str, footprint_text(defaults.footprint), description, planner=True))
             continue
         hint = hints[f.name]
         optional = type(None) in typing.get_args(hint)
@@ -200,7 +200,7 @@ def all_specs(cls: type[NodeSettings] = NodeSettings, profile: RobotProfile | No
     return planner_specs(profile) + settings_specs(cls)
 
 
-def nav2_footprint(polygon: tuple[tuple[float, float], ...] | None) -> str:
+def footprint_text(polygon: tuple[tuple[float, float], ...] | None) -> str:
     """A footprint polygon in Nav2's string form (``""`` for none)."""
     return "" if polygon is None else "[" + ", ".join(f"[{x:.12g}, {y:.12g}]" for x, y in polygon) + "]"
 
@@ -306,5 +306,5 @@ def replace_settings(current: NodeSettings, changes: Mapping[str, Any]) -> NodeS
 
 def as_values(params: PlannerParams, settings: NodeSettings) -> dict[str, Any]:
     """The whole table's current values (derived planner values included)."""
-    return {**params.as_dict(), "footprint": nav2_footprint(params.footprint),
+    return {**params.as_dict(), "footprint": footprint_text(params.footprint),
             **{f.name: getattr(settings, f.name) for f in fields(settings)}}

@@ -316,7 +316,7 @@ class PlannerNode:
         s = self.settings
         if s.nav2_params_file:
             p = self.params
-            shape = (f"polygon {parameters.nav2_footprint(p.footprint)}" if p.footprint is not None
+            shape = (f"polygon {parameters.footprint_text(p.footprint)}" if p.footprint is not None
                      else f"radius {p.robot_radius:g} m")
             node.get_logger().info(f"footprint from {s.nav2_params_file}: {shape}, footprint_padding "
                                    f"{p.footprint_padding:g} m (instead of the robot profile's)")
