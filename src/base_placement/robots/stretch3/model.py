@@ -24,9 +24,12 @@ from __future__ import annotations
 
 import os
 import re
+import sys
 from functools import lru_cache
 
 import mujoco
+
+from base_placement.io.quiet import captured_c_output
 
 URDF = "stretch_description_SE3_eoa_wrist_dw3_tool_sg3.urdf"
 LIFT = "joint_lift"
@@ -48,12 +51,29 @@ def urdf_dir() -> str:
     return os.path.join(os.path.dirname(stretch_urdf.__file__), "SE3")
 
 
+#: What MuJoCo says of the URDF that is known and harmless: the gripper's finger joints have
+#: no range in the URDF (lower = upper = 0), so MuJoCo ignores their limits; the simulated
+#: model gives them their own.
+KNOWN_WARNING = "has equal lower and upper limits, limit ignored"
+
+
+def urdf_spec() -> mujoco.MjSpec:
+    """The URDF parsed by MuJoCo (static links kept); MuJoCo's known warning about the finger
+    joints is dropped, anything else it prints goes on to stderr."""
+    with captured_c_output() as lines:
+        spec = mujoco.MjSpec.from_file(os.path.join(urdf_dir(), URDF))
+    for line in lines:
+        if line.strip() and KNOWN_WARNING not in line:
+            print(line, file=sys.stderr)
+    spec.compiler.fusestatic = False
+    return spec
+
+
 @lru_cache(maxsize=1)
 def robot_xml() -> str:
     """The robot as MJCF text (absolute ``meshdir``, static links kept, robot geoms
     colliding with world geoms only)."""
-    spec = mujoco.MjSpec.from_file(os.path.join(urdf_dir(), URDF))
-    spec.compiler.fusestatic = False
+    spec = urdf_spec()
     spec.meshdir = urdf_dir()
     for geom in spec.geoms:
         geom.contype, geom.conaffinity = 1, 0

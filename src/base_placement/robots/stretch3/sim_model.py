@@ -236,8 +236,7 @@ def _children(root: ET.Element, tag: str) -> str:
 def robot_mjcf(spec: StretchSimSpec | None = None) -> RobotMJCF:
     """The simulated Stretch 3 as MJCF fragments (see the module docstring)."""
     s = spec or StretchSimSpec()
-    ms = mujoco.MjSpec.from_file(os.path.join(stretch.urdf_dir(), stretch.URDF))
-    ms.compiler.fusestatic = False
+    ms = stretch.urdf_spec()
     _edit_assets_geoms(ms, s)
     _edit_joints_bodies(ms, s)
     ms.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name="stretch_finger_coupling", name1=stretch.FINGERS[0],
