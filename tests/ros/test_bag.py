@@ -295,3 +295,41 @@ def test_plan_on_a_bag_records_on_the_bags_clock(exported, tmp_path, capsys):
     assert got["/cloud"][0] == got["/plan/tries"][0] == 5_000_000_000  # the cloud's stamp, 5 s
     cloud = got["/cloud"][1]
     assert len(cloud.data) // cloud.point_stride == doc["cloud"]["points"]
+
+
+@pytest.mark.parametrize("storage", ["bag", "mcap"])
+def test_a_recorded_turned_costmap_plans_with_map_kind_costmap(storage, exported, tmp_path, capsys):
+    """Nav2's global costmap recorded beside the map, turned (its origin has a yaw): with
+    --map-kind costmap every stand point's cell is known and cheaper than inscribed."""
+    from scipy import ndimage
+
+    from base_placement.core.grid import OccupancyGrid
+    from base_placement.core.map_checks import costmap_free
+
+    g = exported.grid
+    lethal = g.blocked(False)
+    dist = ndimage.distance_transform_edt(~lethal) * g.resolution
+    cost = np.where(lethal, 100, np.where(dist <= 0.25, 99, np.clip(98 * np.exp(-4 * (dist - 0.25)), 0, 98)))
+    # the same cells, turned by 90 degrees about the map's origin, and the cloud with them
+    theta = math.pi / 2
+    ox, oy = g.origin
+    costmap = OccupancyGrid(cost.astype(np.int8), g.resolution, (-oy, ox), origin_yaw=theta)
+    f = RosbagsFactory(get_typestore(STORES[storage]))
+    turned_cloud = np.column_stack([-exported.cloud[:, 1], exported.cloud[:, 0], exported.cloud[:, 2]])
+    bag = write_bag(tmp_path / ("costmap.bag" if storage == "bag" else f"costmap_{storage}"), [
+        ("/global_costmap/costmap", 1 * S, grid_to_msg(costmap, f, frame="map", stamp_ns=1 * S)),
+        ("/points", 5 * S, cloud_to_msg(turned_cloud, f, frame="map", stamp_ns=5 * S, float64=True))],
+        storage=storage, factory=f)
+    x, y, z = (float(v) for v in exported.plan_args()[1:4])
+    args = ["--object", str(-y), str(x), str(z), *exported.plan_args()[4:]]
+    code = main(["plan", "--bag", str(bag), "--map-topic", "/global_costmap/costmap", "--map-kind", "costmap",
+                 *args, "--json"])
+    out = capsys.readouterr()
+    assert code == 0, out.err
+    doc = json.loads(out.out)
+    assert doc["params"]["map_kind"] == "costmap" and doc["candidates"]
+    xy = np.array([[c["x"], c["y"]] for c in doc["candidates"]])
+    assert costmap_free(costmap, xy).all()
+    tries = [t for d in doc["directions"] for t in d["tries"]]
+    free = costmap_free(costmap, np.array([[t["x"], t["y"]] for t in tries]))
+    assert all(("map" in t["reasons"]) == (not ok) for t, ok in zip(tries, free))
