@@ -40,6 +40,7 @@ from base_placement.core.reachability import ReachabilityMap
 from base_placement.core.ranking import motion_cost
 from base_placement.core.regions import influence_radius
 from base_placement.perception import DetectedObject, DetectionParams, Detections, detect_objects
+from base_placement.perception.phantoms import flying_pixels
 from base_placement.core.cloud import remove_sparse_points
 from base_placement.observation import Frame, Target
 from base_placement.reobserve import MOVE_ON, LookRecord, StandPointLook
@@ -200,7 +201,13 @@ def run_pipeline(
     params = params or PlannerParams()
     with stage("capture"):
         frame = camera.capture()
-        raw_cloud, dropped = depth_to_points(frame.depth, frame.intrinsics, frame.T_map_camera)
+        # mixed pixels at depth edges (a curtain between a table's edge and the floor behind it)
+        # are not in the planner's cloud: they are not dense enough to be surfaces, but too dense
+        # along an edge for the sparse-point filter
+        flying = flying_pixels(frame.depth)
+        raw_cloud, dropped = depth_to_points(np.where(flying, 0.0, frame.depth), frame.intrinsics,
+                                             frame.T_map_camera)
+        dropped -= int(flying.sum())
     detections, error = None, None
     with stage("perception"):
         if perception == "detect":
@@ -216,6 +223,7 @@ def run_pipeline(
         # flying pixels and stray returns out; only the planner's neighbourhood of the object
         cloud, sparse = remove_sparse_points(raw_cloud, centre=target.position,
                                              keep_within=influence_radius(params) + SPARSE_RADIUS)
+        sparse += int(flying.sum())
         plan = plan_placements(object_position=target.position, object_size=target.planner_size,
                                cloud=cloud, grid=grid, params=params, object_points=target.points,
                                start=robot.current_pose(), reach_map=reach_map)
