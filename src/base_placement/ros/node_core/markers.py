@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from base_placement.core.planner import PlacementPlan
 from base_placement.core.pose import Pose2D
 from base_placement.core.regions import arm_z_band
@@ -47,10 +49,17 @@ def plan_markers(plan: PlacementPlan, factory, *, frame: str, stamp_ns: int):
             if id(t) not in kept:  # accepted, but the reach strategy kept tries with more margin
                 continue
             phi = direction.angle
-            facing = math.atan2(oy - t.y, ox - t.x)
+            facing = math.atan2(oy - t.y, ox - t.x) - p.arm_direction  # the base's heading
             add("stand_points", ARROW, Pose2D(t.x, t.y, facing), 0.05, (0.3, 0.04, 0.04), GREEN, 1.0)
-            add("body", CUBE, Pose2D(t.x, t.y, phi), p.robot_height / 2.0,
-                (2 * p.robot_radius, 2 * p.robot_radius, p.robot_height), GREEN, 0.2)
+            if p.footprint is not None and t.yaw is not None:  # the polygon's box, turned
+                lo, hi = np.min(p.footprint, axis=0), np.max(p.footprint, axis=0)
+                c, sn = math.cos(t.yaw), math.sin(t.yaw)
+                mx, my = (lo + hi) / 2.0
+                add("body", CUBE, Pose2D(t.x + c * mx - sn * my, t.y + sn * mx + c * my, t.yaw),
+                    p.robot_height / 2.0, (hi[0] - lo[0], hi[1] - lo[1], p.robot_height), GREEN, 0.2)
+            else:
+                add("body", CUBE, Pose2D(t.x, t.y, phi), p.robot_height / 2.0,
+                    (2 * p.robot_radius, 2 * p.robot_radius, p.robot_height), GREEN, 0.2)
             mid = t.distance / 2.0
             add("arm", CUBE, Pose2D(ox + mid * math.cos(phi), oy + mid * math.sin(phi), phi),
                 (z_low + z_high) / 2.0, (t.distance, width, max(z_high - z_low, 1e-3)), GREEN, 0.4)
