@@ -171,7 +171,7 @@ def test_robot_profile_and_its_footprint_in_the_json(capsys):
     assert code == 0, err
     doc = json.loads(out)
     assert doc["robot"]["name"] == "stretch3"
-    assert len(doc["robot"]["footprint"]["polygon"]) == 4 and doc["robot"]["footprint"]["padding"] == 0.02
+    assert len(doc["robot"]["footprint"]["polygon"]) == 4 and doc["robot"]["footprint"]["padding"] == 0.03
     assert doc["params"]["arm_direction"] == pytest.approx(-math.pi / 2)
     assert doc["candidates"]
     for c in doc["candidates"]:  # the arm (base yaw - 90 deg) points at the object
@@ -210,13 +210,13 @@ global_costmap:
     ros__parameters:
       update_frequency: 1.0
       footprint: "{footprint}"
-      footprint_padding: 0.02
+      footprint_padding: 0.03
 local_costmap:
   local_costmap:
     ros__parameters:
       robot_radius: 0.5
 """
-STRETCH_FOOTPRINT = "[[0.048, 0.171], [0.048, -0.170], [-0.276, -0.170], [-0.276, 0.171]]"
+STRETCH_FOOTPRINT = "[[0.07, 0.171], [0.07, -0.195], [-0.276, -0.195], [-0.276, 0.171]]"
 
 
 def test_nav2_params_footprint_gives_the_profiles_stand_points(tmp_path, capsys):

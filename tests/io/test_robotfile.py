@@ -35,7 +35,7 @@ def test_shipped_profiles_load_and_name_their_reach_models():
     stretch = load_robot("stretch3")
     assert not stretch.footprint.is_circle and stretch.drive == "differential"
     assert stretch.arm.direction == pytest.approx(-math.pi / 2)
-    assert stretch.footprint.circumscribed_radius(padded=False) == pytest.approx(math.hypot(0.276, 0.171))
+    assert stretch.footprint.circumscribed_radius(padded=False) == pytest.approx(math.hypot(0.276, 0.195))
     assert Path(hsr.reach_model).is_file()
     assert load_reach_model(hsr).robot == "hsr"
 

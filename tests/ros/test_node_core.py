@@ -366,7 +366,7 @@ def test_the_robot_parameter_sets_the_planner_defaults_and_the_reach_model():
     assert params.arm_direction == -math.pi / 2 and len(params.footprint) == 4
     assert reach_model(settings, params).robot == "stretch3"
     specs = {s.name: s for s in all_specs(profile=load_robot("stretch3"))}
-    assert specs["footprint"].kind is str and specs["footprint"].default.startswith("[[0.048, 0.171]")
+    assert specs["footprint"].kind is str and specs["footprint"].default.startswith("[[0.07, 0.171]")
     assert specs["robot_height"].default == 1.41
     # the declared defaults, read back as a node would, give the same parameters
     again, _ = configure({"robot": "stretch3", **{n: s.default for n, s in specs.items()

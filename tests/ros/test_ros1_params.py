@@ -37,7 +37,7 @@ def test_robot_profile_gives_the_defaults_and_nav2_footprints_override_it(tmp_pa
 
     params, settings = read_parameters(FakeRospy(robot="stretch3"))
     assert settings.robot == "stretch3" and params.arm_direction == -math.pi / 2
-    assert params.footprint == ((0.048, 0.171), (0.048, -0.17), (-0.276, -0.17), (-0.276, 0.171))
+    assert params.footprint == ((0.07, 0.171), (0.07, -0.195), (-0.276, -0.195), (-0.276, 0.171))
     params, _ = read_parameters(FakeRospy(robot="stretch3", footprint="[[0.1, 0.2], [0.1, -0.2], [-0.3, -0.2], [-0.3, 0.2]]",
                                           footprint_padding=0.05))
     assert params.footprint[0] == (0.1, 0.2) and params.footprint_padding == 0.05

@@ -1,7 +1,8 @@
 """Does a robot's reach model agree with what its pickup can do? Measured over the paper's grid.
 
 For every cell of the paper's grid (the object at the cell's centre, the true position and
-size), the ``reach`` strategy plans with the robot's profile and shipped model; the robot is
+size; the cloud of one head-camera frame from the start pose, perfect depth, the head aimed at
+the object), the ``reach`` strategy plans with the robot's profile and shipped model; the robot is
 then put at each accepted stand point in turn (at most ``per_cell``, best margin first: the
 base teleported there, the arm stowed, the physics settled) and runs its own pickup in physics.
 A stand point the model calls reachable where the pickup fails is a defect of the model (or of
@@ -23,7 +24,7 @@ import numpy as np
 
 from base_placement.core.planner import plan_placements
 from base_placement.robots import load_reach_model, load_robot
-from base_placement.sim.camera import capture
+from base_placement.sim.camera import capture, look_at
 from base_placement.sim.robot_models import sim_robot
 from base_placement.sim.scene import CELLS, default_scene
 from base_placement.sim.world import build_world
@@ -48,6 +49,7 @@ def cell_agreement(robot: str, cell: tuple[int, int], per_cell: int = 6) -> Cell
     world = build_world(scene, seed=0, robot=robot)
     size = tuple(float(v) for v in scene.target.size)
     obj = world.object_position(scene.target.name)
+    look_at(world, obj)  # the head aimed at the object from where the robot starts, as the demo looks
     frame = capture(world)
     cloud, _ = frame.point_cloud()
     from base_placement.sim.mapping import occupancy_grid

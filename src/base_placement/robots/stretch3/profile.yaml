@@ -5,8 +5,11 @@
 # strategy's band: the reach model's top grasps reach 0.20-0.64 m, side grasps 0.50-0.93 m.
 name: stretch3
 description: Hello Robot Stretch 3 (box base, telescoping arm reaching to the base's right)
-footprint: [[0.048, 0.171], [0.048, -0.170], [-0.276, -0.170], [-0.276, 0.171]]
-footprint_padding: 0.02
+# The footprint: the base mesh and the stowed wrist, which overhangs it at the front right
+# (x to 0.067, y to -0.194 m in base_link); padded by 3 cm, as the HSR's, since the map check
+# looks at the centres of 5 cm cells.
+footprint: [[0.07, 0.171], [0.07, -0.195], [-0.276, -0.195], [-0.276, 0.171]]
+footprint_padding: 0.03
 drive: differential
 body_height: 1.41
 arm:
