@@ -163,6 +163,33 @@ def localise(frame: Frame, select: Selector, params: DetectionParams | None = No
     return detections, Target.from_detection(chosen), None
 
 
+#: Mixed pixels this far (m) or more below the target's supporting surface are its curtain.
+CURTAIN_BELOW = 0.02
+
+
+def without_curtain(frame: Frame, cloud: np.ndarray, target: Target) -> tuple[np.ndarray, int]:
+    """``cloud`` (the frame's points, map) without the curtain of mixed pixels below the target's
+    supporting surface: depth-edge pixels (perception's
+    :func:`~base_placement.perception.phantoms.flying_pixels`) more than :data:`CURTAIN_BELOW`
+    below the surface, between its edge and the floor behind it. They are not dense enough to
+    be a surface, too dense along an edge for the sparse-point filter, and they stand where a
+    robot's arm rises beside the table. Mixed pixels at the surface's height or above (the rims
+    of things on it) stay. Returns the cloud and how many points went."""
+    v, u = np.nonzero(flying_pixels(frame.depth))
+    if len(v) == 0:
+        return cloud, 0
+    k, T, d = frame.intrinsics, frame.T_map_camera, frame.depth[v, u]
+    z_map = T[2, 0] * (u - k.cx) / k.fx * d + T[2, 1] * (v - k.cy) / k.fy * d + T[2, 2] * d + T[2, 3]
+    support = float(target.position[2]) - float(target.planner_size[1]) / 2.0
+    low = z_map < support - CURTAIN_BELOW
+    if not low.any():
+        return cloud, 0
+    depth = frame.depth.copy()
+    depth[v[low], u[low]] = 0.0
+    kept, _ = depth_to_points(depth, frame.intrinsics, T)
+    return kept, int(low.sum())
+
+
 def run_pipeline(
     camera: RGBDCamera, robot: PickRobot, grid: OccupancyGrid, *,
     perception: Perception = "detect", select: Selector | None = None, truth: Target | None = None,
@@ -201,13 +228,7 @@ def run_pipeline(
     params = params or PlannerParams()
     with stage("capture"):
         frame = camera.capture()
-        # mixed pixels at depth edges (a curtain between a table's edge and the floor behind it)
-        # are not in the planner's cloud: they are not dense enough to be surfaces, but too dense
-        # along an edge for the sparse-point filter
-        flying = flying_pixels(frame.depth)
-        raw_cloud, dropped = depth_to_points(np.where(flying, 0.0, frame.depth), frame.intrinsics,
-                                             frame.T_map_camera)
-        dropped -= int(flying.sum())
+        raw_cloud, dropped = depth_to_points(frame.depth, frame.intrinsics, frame.T_map_camera)
     detections, error = None, None
     with stage("perception"):
         if perception == "detect":
@@ -221,9 +242,10 @@ def run_pipeline(
                               PickOutcome(False, (), NOT_DETECTED), error)
     with stage("plan"):
         # flying pixels and stray returns out; only the planner's neighbourhood of the object
-        cloud, sparse = remove_sparse_points(raw_cloud, centre=target.position,
+        planned_cloud, curtain = without_curtain(frame, raw_cloud, target)
+        cloud, sparse = remove_sparse_points(planned_cloud, centre=target.position,
                                              keep_within=influence_radius(params) + SPARSE_RADIUS)
-        sparse += int(flying.sum())
+        sparse += curtain
         plan = plan_placements(object_position=target.position, object_size=target.planner_size,
                                cloud=cloud, grid=grid, params=params, object_points=target.points,
                                start=robot.current_pose(), reach_map=reach_map)
