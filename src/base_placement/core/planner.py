@@ -9,6 +9,12 @@ and the arm corridor (each may hold at most ``k_obs`` cloud points; see
 three checks becomes a candidate facing the object. The plan keeps every try for figures and
 debugging; each try lists *all* checks it failed, not just the first.
 
+For a base that is not round (``footprint``, a polygon) each try is turned to the heading the
+stand point will have, the arm's reach direction (``arm_direction``) towards the object, and the
+map and body checks take the turned polygon (:mod:`base_placement.core.footprint_checks`); on a
+navigation costmap (``map_kind="costmap"``) the map check is the costmap's own
+(:mod:`base_placement.core.map_checks`). A round base on an occupancy map is checked as above.
+
 ``strategy="reach"`` in :class:`~base_placement.core.params.PlannerParams` selects the second
 code path, beyond the paper (:mod:`base_placement.core.reach_planner`): distances from the
 robot's reachability model, the arm's swept volume instead of the corridor (reasons ``map``,
