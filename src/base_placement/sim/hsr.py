@@ -75,6 +75,7 @@ import numpy as np
 
 from base_placement.core.errors import InvalidParameterError
 from base_placement.core.pose import Pose2D
+from base_placement.sim.robot_models import RobotMJCF, SimRobotModel
 
 #: Go into the world's ``<option>``: stable grasps need an elliptic cone and impratio 10;
 #: 2 ms implicitfast keeps the stiff position/velocity actuators stable.
@@ -231,19 +232,6 @@ class HSRSpec:
     def max_opening(self) -> float:
         """Distance between the pads' inner faces when fully open (m)."""
         return 2.0 * (self.pad_gap_closed + self.finger_stroke)
-
-
-@dataclass(frozen=True)
-class RobotMJCF:
-    """The robot as MJCF fragments: each string goes inside the top-level element of its name."""
-
-    assets: str
-    defaults: str
-    worldbody: str
-    actuators: str
-    equality: str
-    contact: str
-    sensors: str
 
 
 def _f(*values: float) -> str:
@@ -599,7 +587,6 @@ def sim_robot_model():
     """The HSR-like robot for the simulator (:class:`~base_placement.sim.robot_models.SimRobotModel`)."""
     from base_placement.sim.oracle import find_stand_point  # the pickup and the oracle build on this module
     from base_placement.sim.pickup import pickup
-    from base_placement.sim.robot_models import SimRobotModel
 
     return SimRobotModel("hsr", "hsr_", PHYSICS_VALUES, HSRSpec, robot_mjcf, reset_robot, pickup,
                          oracle=find_stand_point)

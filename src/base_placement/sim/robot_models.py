@@ -68,6 +68,20 @@ class SimRobotModel:
     oracle: Callable | None = None
 
 
+@dataclass(frozen=True)
+class RobotMJCF:
+    """A robot as MJCF fragments: each string goes inside the world's top-level element of its
+    name (:func:`base_placement.sim.world.world_xml`)."""
+
+    assets: str
+    defaults: str
+    worldbody: str
+    actuators: str
+    equality: str
+    contact: str
+    sensors: str
+
+
 def sim_robot_names() -> tuple[str, ...]:
     """The robots the simulator can build."""
     return tuple(MODULES)

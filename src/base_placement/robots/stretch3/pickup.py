@@ -51,6 +51,7 @@ from base_placement.sim.pickup.contract import (
     PickupAbort,
     PickupParams,
     PickupResult,
+    step_watched,
     validated_position,
     validated_size,
 )
@@ -237,16 +238,7 @@ def _check_contacts(ctx: _Ctx) -> None:
 
 def _step(ctx: _Ctx, ticks: int = 1) -> None:
     """Advance ``ticks`` control ticks, checking contacts after every physics step."""
-    substeps = max(1, int(round(ctx.params.control_dt / ctx.model.opt.timestep)))
-    for _ in range(ticks):
-        for _ in range(substeps):
-            mujoco.mj_step(ctx.model, ctx.data)
-            if ctx.data.ncon:
-                _check_contacts(ctx)
-        if ctx.on_step is not None:
-            ctx.on_step(ctx.data)
-        if ctx.elapsed() > ctx.params.time_budget_s:
-            raise PickupAbort("timeout", f"pickup exceeded its {ctx.params.time_budget_s:.0f} s budget")
+    step_watched(ctx.model, ctx.data, ctx.params, ticks, lambda: _check_contacts(ctx), ctx.on_step, ctx.elapsed)
 
 
 def _command(ctx: _Ctx, row: np.ndarray) -> None:

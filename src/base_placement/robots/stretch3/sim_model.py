@@ -47,8 +47,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import mujoco
+
 from base_placement.core.pose import Pose2D
 from base_placement.robots.stretch3 import model as stretch
+from base_placement.sim.robot_models import RobotMJCF, SimRobotModel
 
 PREFIX = "stretch_"
 BASE_BODY = "stretch_base"
@@ -121,19 +123,6 @@ class StretchSimSpec:
 
 def default_spec() -> StretchSimSpec:
     return StretchSimSpec()
-
-
-@dataclass(frozen=True)
-class RobotMJCF:
-    """MJCF fragments (children of the world's sections of the same names)."""
-
-    assets: str
-    defaults: str
-    worldbody: str
-    actuators: str
-    equality: str
-    contact: str
-    sensors: str
 
 
 def _kind(joint: str) -> str:
@@ -282,8 +271,7 @@ MAST_FOOTPRINT = (-0.067, 0.135, 0.10)
 
 def sim_robot_model():
     """Stretch 3 for the simulator (:class:`~base_placement.sim.robot_models.SimRobotModel`)."""
-    from base_placement.robots.stretch3.pickup import pickup
-    from base_placement.sim.robot_models import SimRobotModel
+    from base_placement.robots.stretch3.pickup import pickup  # the pickup builds on this module
 
     return SimRobotModel("stretch3", PREFIX, PHYSICS_VALUES, StretchSimSpec, robot_mjcf, reset_robot, pickup,
                          baseline_standoff=BASELINE_STANDOFF, overhead_footprint=MAST_FOOTPRINT,

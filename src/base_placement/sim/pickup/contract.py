@@ -140,6 +140,25 @@ class PickupAbort(Exception):
         self.reason, self.detail, self.contact = reason, detail, contact
 
 
+def step_watched(model: mujoco.MjModel, data: mujoco.MjData, params: PickupParams, ticks: int,
+                 check_contacts: Callable[[], None], on_step: Callable[[mujoco.MjData], Any] | None,
+                 elapsed: Callable[[], float]) -> None:
+    """Advance ``ticks`` control ticks (``params.control_dt`` each) through physics, calling
+    ``check_contacts`` after every physics step that has contacts (it raises ``collision``) and
+    ``on_step`` after every tick; past ``params.time_budget_s`` of ``elapsed()`` simulated
+    seconds: ``timeout``. Every robot's pickup moves its arm through this one watch."""
+    substeps = max(1, int(round(params.control_dt / model.opt.timestep)))
+    for _ in range(ticks):
+        for _ in range(substeps):
+            mujoco.mj_step(model, data)
+            if data.ncon:
+                check_contacts()
+        if on_step is not None:
+            on_step(data)
+        if elapsed() > params.time_budget_s:
+            raise PickupAbort("timeout", f"pickup exceeded its {params.time_budget_s:.0f} s budget")
+
+
 def prepare(world: PickupWorld, object_position, object_size, params: PickupParams, grasp: str,
              spec: hsr.HSRSpec | None, offsets: np.ndarray,
              on_step: Callable[[mujoco.MjData], Any] | None,

@@ -28,6 +28,7 @@ from base_placement.sim.pickup.contract import (
     PickupResult,
     PickupWorld,
     prepare,
+    step_watched,
 )
 from base_placement.sim.pickup.planning import plan_grasp
 
@@ -174,16 +175,8 @@ def _check_contacts(ctx: PickupContext) -> None:
 
 def _step(ctx: PickupContext, ticks: int = 1) -> None:
     """Advance ``ticks`` control ticks, checking contacts after every physics step."""
-    substeps = max(1, int(round(ctx.params.control_dt / ctx.model.opt.timestep)))
-    for _ in range(ticks):
-        for _ in range(substeps):
-            mujoco.mj_step(ctx.model, ctx.data)
-            if ctx.data.ncon:
-                _check_contacts(ctx)
-        if ctx.on_step is not None:
-            ctx.on_step(ctx.data)
-        if _elapsed(ctx) > ctx.params.time_budget_s:
-            raise PickupAbort("timeout", f"pickup exceeded its {ctx.params.time_budget_s:.0f} s budget")
+    step_watched(ctx.model, ctx.data, ctx.params, ticks, lambda: _check_contacts(ctx), ctx.on_step,
+                 lambda: _elapsed(ctx))
 
 
 def _command(ctx: PickupContext, row: np.ndarray) -> None:
