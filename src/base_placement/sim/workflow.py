@@ -213,6 +213,7 @@ class DemoReport:
         pickup = self.outcome.pickup_result
         return {
             "success": self.success,
+            "robot": self.config.robot,
             "approach": self.config.approach,
             "cell": list(self.config.cell),
             "seed": self.config.seed,
