@@ -306,11 +306,11 @@ def fit_stereo_variogram(bins: Iterable[VariogramBin], fine_px: float, coarse_px
     """``(k, white_share, fine_share)`` of the active-stereo error that best explains the bins:
     a weighted (1 / gamma) non-negative least-squares fit of
     ``gamma(lag) = q^2 / 12 + z^4 k^2 (white + fine (1 - rho_fine(lag)) + coarse (1 - rho_coarse(lag)))``,
-    with ``rho`` the correlation of :func:`~base_placement.depth_noise.smooth_field` on the given
+    with ``rho`` the correlation of :func:`~base_placement.depth_fields.smooth_field` on the given
     grids (estimated on seeded 640 x 480 fields) and ``k`` in metres per m^2."""
     from scipy.optimize import nnls
 
-    from base_placement.depth_noise import smooth_field
+    from base_placement.depth_fields import smooth_field
 
     rng = np.random.default_rng(seed)
 

@@ -13,7 +13,7 @@ evaluation of ten depth cameras"):
   stereo matcher's subpixel accuracy. ``sigma_z`` is the *total* std of a pixel's error.
 * **Spatially correlated**: stereo matching over a window gives neighbouring pixels nearly the
   same error. The error is ``sigma_z`` times a unit-variance mix of white noise (``white_share``
-  of the variance) and two smooth random fields (:func:`~base_placement.depth_noise.smooth_field`)
+  of the variance) and two smooth random fields (:func:`~base_placement.depth_fields.smooth_field`)
   on grids ``fine_px`` and ``coarse_px`` apart (``fine_share`` and the rest).
 * **Occlusion shadows**: the left imager is the reference and the right imager sits ``b`` to its
   right (+x of the optical frame), so background just left of a nearer surface, seen by one
@@ -80,7 +80,7 @@ import numpy as np
 from base_placement.core import validate
 from base_placement.core.camera import CameraIntrinsics
 from base_placement.core.errors import InvalidParameterError
-from base_placement.depth_noise import _neighbour_range, discontinuities, projector_shadow, smooth_field
+from base_placement.depth_fields import _neighbour_range, discontinuities, projector_shadow, smooth_field
 
 #: Calibrated on the UnseenObjectClustering RealSense frames (module docstring).
 STEREO_SUBPIXEL_PX = 0.106

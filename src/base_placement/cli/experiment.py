@@ -79,7 +79,7 @@ def experiment_command(
         params = load_params_dict(config_path) if config_path else {}
         if strategy is not None:  # the proposed approach and its ablations (proposed+reach keeps reach)
             params["strategy"] = strategy
-        from base_placement.cli.sim import sim_robot_profile
+        from base_placement.cli.robots import sim_robot_profile
 
         profile, depth_noise = sim_robot_profile(robot, depth_noise)
         params_with_overrides(config_path, {"strategy": strategy}, base=profile.planner_values())

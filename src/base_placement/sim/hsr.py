@@ -75,7 +75,7 @@ import numpy as np
 
 from base_placement.core.errors import InvalidParameterError
 from base_placement.core.pose import Pose2D
-from base_placement.sim.robot_models import RobotMJCF, SimRobotModel
+from base_placement.sim.robot_models import RobotMJCF
 
 #: Go into the world's ``<option>``: stable grasps need an elliptic cone and impratio 10;
 #: 2 ms implicitfast keeps the stiff position/velocity actuators stable.
@@ -581,13 +581,3 @@ def bench_world_xml(
     {extra_worldbody}
     """
     return standalone_robot_xml(spec, worldbody=world)
-
-
-def sim_robot_model():
-    """The HSR-like robot for the simulator (:class:`~base_placement.sim.robot_models.SimRobotModel`)."""
-    from base_placement.sim.oracle import find_stand_point  # the pickup and the oracle build on this module
-    from base_placement.sim.pickup import pickup
-
-    return SimRobotModel("hsr", "hsr_", PHYSICS_VALUES, HSRSpec, robot_mjcf, reset_robot, pickup,
-                         oracle=find_stand_point)
-

@@ -2,9 +2,9 @@
 
 The world, the scene, the sensors and the navigation are shared; each robot brings its MuJoCo
 model (MJCF fragments and its reset), its physics options and its pickup
-(:class:`SimRobotModel`). The HSR-like robot's are :mod:`base_placement.sim.hsr` and
-:mod:`base_placement.sim.pickup`; Stretch 3's live with its profile in
-:mod:`base_placement.robots.stretch3` (built from Hello Robot's published URDF). A robot module
+(:class:`SimRobotModel`), named in ``robots/<name>/simulated.py``. The HSR-like robot's are
+:mod:`base_placement.sim.hsr` and :mod:`base_placement.sim.pickup`; Stretch 3's live with its
+profile in :mod:`base_placement.robots.stretch3` (built from Hello Robot's published URDF). A robot module
 is imported when the robot is first asked for (Stretch's loads its URDF package).
 
 Conventions every robot model keeps, so the shared parts need no robot's name: its bodies are
@@ -25,7 +25,7 @@ from functools import lru_cache
 from base_placement.core.errors import InvalidParameterError
 
 #: Robot name -> the module that provides its simulated model (see :func:`sim_robot`).
-MODULES = {"hsr": "base_placement.sim.hsr", "stretch3": "base_placement.robots.stretch3.sim_model"}
+MODULES = {"hsr": "base_placement.robots.hsr.simulated", "stretch3": "base_placement.robots.stretch3.simulated"}
 
 
 @dataclass(frozen=True)
@@ -89,7 +89,7 @@ def sim_robot_names() -> tuple[str, ...]:
 
 @lru_cache(maxsize=None)
 def sim_robot(name: str = "hsr") -> SimRobotModel:
-    """The simulated model of robot ``name`` (its module's ``SIM_ROBOT``)."""
+    """The simulated model of robot ``name`` (its ``simulated`` module's ``sim_robot_model()``)."""
     if name not in MODULES:
         raise InvalidParameterError(f"no simulated robot {name!r} (simulated: {', '.join(MODULES)})")
     return importlib.import_module(MODULES[name]).sim_robot_model()

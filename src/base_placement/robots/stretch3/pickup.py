@@ -51,6 +51,7 @@ from base_placement.sim.pickup.contract import (
     PickupAbort,
     PickupParams,
     PickupResult,
+    match_object,
     step_watched,
     validated_position,
     validated_size,
@@ -337,15 +338,8 @@ def _freeze(ctx: _Ctx) -> None:
 
 # -- step 4: the verdict --------------------------------------------------------------------------
 def _match_object(ctx: _Ctx, target: np.ndarray) -> tuple[int | None, float]:
-    ids = np.flatnonzero(ctx.ignore)
-    if ids.size == 0:
-        return None, 0.0
-    dist = np.linalg.norm(ctx.data.geom_xpos[ids] - target, axis=1)
-    best = int(np.argmin(dist))
-    if dist[best] > ctx.params.object_match_radius:
-        return None, 0.0
-    body = int(ctx.model.geom_bodyid[ids[best]])
-    return body, float(ctx.data.xpos[body][2])
+    """The body of the ``object_*`` geom nearest ``target`` (within the match radius) and its z."""
+    return match_object(ctx.model, ctx.data, ctx.ignore, target, ctx.params.object_match_radius)
 
 
 def _held(ctx: _Ctx, body: int) -> tuple[bool, str]:

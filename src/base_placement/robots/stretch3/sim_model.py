@@ -50,7 +50,7 @@ import mujoco
 
 from base_placement.core.pose import Pose2D
 from base_placement.robots.stretch3 import model as stretch
-from base_placement.sim.robot_models import RobotMJCF, SimRobotModel
+from base_placement.sim.robot_models import RobotMJCF
 
 PREFIX = "stretch_"
 BASE_BODY = "stretch_base"
@@ -269,14 +269,5 @@ BASELINE_STANDOFF = 0.35
 MAST_FOOTPRINT = (-0.067, 0.135, 0.10)
 
 
-def sim_robot_model():
-    """Stretch 3 for the simulator (:class:`~base_placement.sim.robot_models.SimRobotModel`)."""
-    from base_placement.robots.stretch3.pickup import pickup  # the pickup builds on this module
-
-    return SimRobotModel("stretch3", PREFIX, PHYSICS_VALUES, StretchSimSpec, robot_mjcf, reset_robot, pickup,
-                         baseline_standoff=BASELINE_STANDOFF, overhead_footprint=MAST_FOOTPRINT,
-                         depth_noise="active-stereo")
-
-
 __all__ = ["BASE_BODY", "CAMERA", "PHYSICS_VALUES", "POSITION_ACTUATORS", "RobotMJCF", "STOW", "StretchSimSpec",
-           "default_spec", "reset_robot", "robot_mjcf", "sim_robot_model"]
+           "default_spec", "reset_robot", "robot_mjcf"]

@@ -5,15 +5,11 @@ feedback."""
 from __future__ import annotations
 
 import threading
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from base_placement.core.pose import Pose2D
 from base_placement.ros.node_core.pick import PickFeedback
-
-if TYPE_CHECKING:
-    from base_placement.ros.ros2.node import PlannerNode
 
 
 class RclpyGoal:
@@ -69,7 +65,9 @@ class RclpyClients:
     """Nav2's navigate_to_pose, our pickup action and the pick's feedback for one pick
     (:class:`~base_placement.ros.node_core.pick.PickClients`)."""
 
-    def __init__(self, node: PlannerNode, goal_handle) -> None:
+    def __init__(self, node, goal_handle) -> None:
+        """``node``: the ROS 2 node's :class:`~base_placement.ros.ros2.node.PlannerNode`
+        (its action clients, settings, factory and planner); ``goal_handle`` the pick's."""
         self.node, self.goal_handle = node, goal_handle
 
     def wait_for_servers(self, timeout: float) -> str | None:

@@ -140,6 +140,21 @@ class PickupAbort(Exception):
         self.reason, self.detail, self.contact = reason, detail, contact
 
 
+def match_object(model: mujoco.MjModel, data: mujoco.MjData, objects: np.ndarray, target: np.ndarray,
+                 radius: float) -> tuple[int | None, float]:
+    """The body of the object geom (``objects``: (ngeom,) bool) nearest ``target`` (3,), map,
+    within ``radius`` (m), and its body's height (m); ``(None, 0.0)`` if none is that near."""
+    ids = np.flatnonzero(objects)
+    if ids.size == 0:
+        return None, 0.0
+    dist = np.linalg.norm(data.geom_xpos[ids] - target, axis=1)
+    best = int(np.argmin(dist))
+    if dist[best] > radius:
+        return None, 0.0
+    body = int(model.geom_bodyid[ids[best]])
+    return body, float(data.xpos[body][2])
+
+
 def step_watched(model: mujoco.MjModel, data: mujoco.MjData, params: PickupParams, ticks: int,
                  check_contacts: Callable[[], None], on_step: Callable[[mujoco.MjData], Any] | None,
                  elapsed: Callable[[], float]) -> None:

@@ -27,6 +27,7 @@ from base_placement.sim.pickup.contract import (
     PickupParams,
     PickupResult,
     PickupWorld,
+    match_object,
     prepare,
     step_watched,
 )
@@ -148,15 +149,7 @@ def _shift_base(ctx: PickupContext, goal: Pose2D) -> None:
 
 def _match_object(ctx: PickupContext, target: np.ndarray) -> tuple[int | None, float]:
     """The body of the ``object_*`` geom nearest ``target`` (within the match radius) and its z."""
-    ids = np.nonzero(ctx.ignore)[0]
-    if ids.size == 0:
-        return None, 0.0
-    dist = np.linalg.norm(ctx.data.geom_xpos[ids] - target, axis=1)
-    best = int(np.argmin(dist))
-    if dist[best] > ctx.params.object_match_radius:
-        return None, 0.0
-    body = int(ctx.model.geom_bodyid[ids[best]])
-    return body, float(ctx.data.xpos[body][2])
+    return match_object(ctx.model, ctx.data, ctx.ignore, target, ctx.params.object_match_radius)
 
 
 def _elapsed(ctx: PickupContext) -> float:
