@@ -434,8 +434,8 @@ def _count_body_discs(points: np.ndarray, pos: np.ndarray, cos_a: np.ndarray, si
     beside its edge holds the table where the round base does not reach; what sticks out of the
     disc, the stowed hand, is in the swept volume). Per direction only the points in its lane
     count: a point at lateral offset ``t`` lies in the disc of a try at ``d`` when ``|s - d|`` is
-    at most its half-chord ``sqrt(r^2 - t^2)``, so two sorted arrays and a bisection per try
-    count them."""
+    at most its half-chord ``sqrt(r^2 - t^2)``, so placing each chord's two ends among the
+    (few, ascending) try distances and counting the places up counts them (no sort of points)."""
     r = params.robot_radius
     z, dx, dy, rho2 = columns
     d_far = dists[-1]
@@ -452,10 +452,22 @@ def _count_body_discs(points: np.ndarray, pos: np.ndarray, cos_a: np.ndarray, si
         lane = np.abs(t) <= r
         s = bx[lane] * c + by[lane] * sn
         half = np.sqrt(np.maximum(r * r - t[lane] * t[lane], 0.0))
-        lo, hi = np.sort(s - half), np.sort(s + half)
         # in the disc: s - half <= d <= s + half (and s + half < d implies s - half < d)
-        body[i] = np.searchsorted(lo, dists, "right") - np.searchsorted(hi, dists, "left")
+        body[i] = _at_most(s - half, dists) - _below(s + half, dists)
     return body
+
+
+def _at_most(values: np.ndarray, dists: np.ndarray) -> np.ndarray:
+    """How many ``values`` are ``<= d`` for each of the ascending ``dists``: each value is placed
+    among the few distances (no sort of the values) and the places are counted up."""
+    first = np.searchsorted(dists, values, "left")  # values <= dists[k] exactly for k >= first
+    return np.cumsum(np.bincount(first, minlength=len(dists) + 1))[:len(dists)]
+
+
+def _below(values: np.ndarray, dists: np.ndarray) -> np.ndarray:
+    """How many ``values`` are ``< d`` for each of the ascending ``dists`` (see :func:`_at_most`)."""
+    first = np.searchsorted(dists, values, "right")  # values < dists[k] exactly for k >= first
+    return np.cumsum(np.bincount(first, minlength=len(dists) + 1))[:len(dists)]
 
 
 def relative_columns(points: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, ...]:

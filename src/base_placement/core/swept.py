@@ -55,6 +55,9 @@ CARRY_WRIST_MARGIN = 0.05
 #: Every box is this much (m) larger than the part it stands for: the clearance the pickup's
 #: static check keeps between the robot and the world (``PickupParams.clearance_m``).
 CLEARANCE = 0.005
+#: :func:`voxel_centroids` counts points in a dense array of cubes (one linear index per point,
+#: no sort) while the points' bounding box holds at most this many cubes.
+MAX_DENSE_CUBES = 1 << 21
 
 
 @dataclass(frozen=True)
@@ -309,9 +312,19 @@ def voxel_centroids(points: np.ndarray, size: float) -> tuple[np.ndarray, np.nda
         return pts, np.zeros(0, dtype=np.int64)
     low = pts.min(axis=0)
     cols = [((pts[:, c] - low[c]) * (1.0 / size)).astype(np.int64) for c in range(3)]
-    key = (cols[0] * (int(cols[1].max()) + 1) + cols[1]) * (int(cols[2].max()) + 1) + cols[2]
-    _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
-    centroids = np.stack([np.bincount(inverse, weights=pts[:, c]) for c in range(3)], axis=1)
+    spans = [int(c.max()) + 1 for c in cols]
+    key = (cols[0] * spans[1] + cols[1]) * spans[2] + cols[2]
+    cubes = spans[0] * spans[1] * spans[2]
+    if cubes > MAX_DENSE_CUBES:  # a sparse spread of points: sort the keys instead
+        _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
+        centroids = np.stack([np.bincount(inverse, weights=pts[:, c]) for c in range(3)], axis=1)
+        return centroids / counts[:, None], counts
+    # cubes in ascending key order (as np.unique orders them); each sum adds in the points' order
+    counts = np.bincount(key, minlength=cubes)
+    occupied = np.flatnonzero(counts)
+    centroids = np.stack([np.bincount(key, weights=pts[:, c], minlength=cubes)[occupied]
+                          for c in range(3)], axis=1)
+    counts = counts[occupied]
     return centroids / counts[:, None], counts
 
 
