@@ -39,7 +39,7 @@ def new_command(monkeypatch):
     (["--seed", str(2**40)], "seeds are integers in 0..4294967295"),
     (["--speed", "fast"], "'--speed'"),
     (["--nope"], "No such option: --nope"),
-    (["--pose", "1"], "'--pose' requires 2 arguments"),
+    (["--pose", "1"], "--pose needs 2 values (VALUE VALUE, or VALUE,VALUE) but got 1 (1)"),
 ])
 def test_a_new_command_inherits_the_checks(new_command, capsys, argv, needle):
     assert cli_main.main(["future", *argv]) == 2

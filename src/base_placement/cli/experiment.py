@@ -33,13 +33,13 @@ EXPERIMENT_FLAGS = {"localization_noise": "--localization-noise", "jitter": "--j
 
 
 def experiment_command(
-    scenario: str = typer.Option("paper", "--scenario", help="paper (the paper's empty table), clutter (items around the target, chairs) or random (a new table and room per scene)."),
-    approaches: str = typer.Option("proposed,baseline", "--approaches", help="Comma list: proposed, baseline, proposed-nocloud, proposed-nomap, proposed-nofallback, proposed+retry, proposed+fine, proposed+reach."),
-    cells: str = typer.Option("all", "--cells", help="Cells of the paper and clutter scenarios: all or 'x,y;x,y'."),
+    scenario: str = typer.Option("paper", "--scenario", metavar="paper|clutter|random", help="paper (the paper's empty table), clutter (items around the target, chairs) or random (a new table and room per scene)."),
+    approaches: str = typer.Option("proposed,baseline", "--approaches", metavar="A,B,...", help="Comma list: proposed, baseline, proposed-nocloud, proposed-nomap, proposed-nofallback, proposed+retry, proposed+fine, proposed+reach."),
+    cells: str = typer.Option("all", "--cells", metavar="all|X,Y;X,Y", help="Cells of the paper and clutter scenarios: all, or cells as X,Y separated by ';' (one cell: 0,3)."),
     scenes: int = typer.Option(100, "--scenes", min=1, help="Scenes of the random scenario."),
     trials: int = typer.Option(5, "--trials", min=1, max=10_000, help="Trials per cell (or scene) and approach (the paper: 5)."),
     seed: int = typer.Option(0, "--seed", help="Campaign seed; each trial's seed derives from it, the scenario, the cell or scene and the trial index (shared by the approaches: paired)."),
-    localization_noise: tuple[float, float] = typer.Option((0.02, 0.02), "--localization-noise", help="Std of the final-pose error after navigation: metres, radians."),
+    localization_noise: tuple[float, float] = typer.Option((0.02, 0.02), "--localization-noise", metavar="M RAD", help="Std of the final-pose error after navigation: metres, radians."),
     jitter: float = typer.Option(0.03, "--jitter", min=0.0, max=MAX_JITTER, help="Half-width (m) of the object's seeded offset within its cell."),
     object_kind: str = OBJECT_OPTION,
     depth_noise: str | None = DEPTH_NOISE_OPTION,
@@ -52,7 +52,7 @@ def experiment_command(
     config_path: Path | None = CONFIG_OPTION,
     strategy: str | None = STRATEGY_OPTION,
     workers: int = typer.Option(os.cpu_count() or 1, "--workers", min=1, max=256, help="Parallel worker processes (default: the CPU count); results do not depend on it."),
-    engine: str = typer.Option("local", "--engine", help="local (processes on this machine) or ray (Ray tasks; pip install 'base-placement[ray]')."),
+    engine: str = typer.Option("local", "--engine", metavar="local|ray", help="local (processes on this machine) or ray (Ray tasks; pip install 'base-placement[ray]')."),
     address: str | None = typer.Option(None, "--address", help="Ray cluster for --engine ray: host:port, ray://host:port, auto or local (default: a local Ray instance started here)."),
     resume: bool = typer.Option(False, "--resume", help="Continue an interrupted run in the same --out: finished trials are kept."),
     out_dir: Path = typer.Option(Path("out/experiment"), "--out", help="Directory for results.jsonl, summary.json, table.md, heatmap.png."),

@@ -9,7 +9,15 @@ from typing import TYPE_CHECKING
 
 import typer
 
-from base_placement.cli.options import JSON_OPTION, ROBOT_OPTION, STRATEGY_OPTION
+from base_placement.cli.options import (
+    JSON_OPTION,
+    PLANNER_DEFAULTS,
+    default_help,
+    POINT,
+    POSE,
+    ROBOT_OPTION,
+    STRATEGY_OPTION,
+)
 from base_placement.cli.output import EXIT_USAGE, fail, out, print_json, styled, warn
 from base_placement.cli.usage import flag_names
 
@@ -123,22 +131,23 @@ def load_inputs(map_path: Path | None, cloud_path: Path | None, bag: Path | None
 def plan_command(
     map_path: Path | None = typer.Option(None, "--map", help="map_server YAML (with its PGM/PNG image)."),
     cloud_path: Path | None = typer.Option(None, "--cloud", help="Point cloud in map frame: .ply, .pcd or .npy (N x 3)."),
-    object_xyz: tuple[float, float, float] = typer.Option(..., "--object", help="Object centre X Y Z (m, map)."),
-    object_size: tuple[float, float] = typer.Option(..., "--object-size", help="Object width and height W H (m)."),
-    robot_pose: tuple[float, float, float] | None = typer.Option(None, "--robot-pose", help="Robot pose X Y YAW (m, m, rad) to rank by cost (and, for the reach strategy, to ask for a route to each stand point)."),
-    robot_radius: float | None = typer.Option(None, help="r_r (m)."),
+    object_xyz: tuple[float, float, float] = typer.Option(..., "--object", metavar=POINT, help="Object centre (m, map)."),
+    object_size: tuple[float, float] = typer.Option(..., "--object-size", metavar="W H", help="Object width and height (m)."),
+    robot_pose: tuple[float, float, float] | None = typer.Option(None, "--robot-pose", metavar=POSE, help="Robot pose (m, m, rad) to rank by cost (and, for the reach strategy, to ask for a route to each stand point)."),
+    robot_radius: float | None = typer.Option(None, metavar="M", help=default_help("r_r, the base's radius (m).", PLANNER_DEFAULTS["robot_radius"])),
     footprint_padding: float | None = typer.Option(
-        None, help="Margin (m) the navigation keeps beyond r_r: the map check's disc is r_r + this (default 0.03)."),
-    robot_height: float | None = typer.Option(None, help="h_r (m)."),
-    d_min: float | None = typer.Option(None, help="Minimum reach (m)."),
-    d_max: float | None = typer.Option(None, help="Maximum reach (m)."),
-    k_obs: int | None = typer.Option(None, help="Points tolerated in a checked region."),
-    angle_step: float | None = typer.Option(None, help="Direction spacing (rad); default 2 asin(r_r / 2 d_min)."),
-    floor_clearance: float | None = typer.Option(None, help="Points at or below this z are floor (m)."),
-    surface_clearance: float | None = typer.Option(None, help="Arm corridor starts this far above the object's bottom (m)."),
-    distance_step: float | None = typer.Option(None, help="Spacing of tries along a direction (m); default r_r as in the paper."),
-    unknown_is_free: bool | None = typer.Option(None, "--unknown-is-free/--unknown-is-occupied", help="How unknown map cells count (default occupied)."),
-    config: Path | None = typer.Option(None, "--config", help="YAML file of planner parameters (flags override it)."),
+        None, metavar="M", help=default_help("Margin (m) the navigation keeps beyond r_r: the map check's disc is r_r + this.", PLANNER_DEFAULTS["footprint_padding"])),
+    robot_height: float | None = typer.Option(None, metavar="M", help=default_help("h_r, the robot's height (m).", PLANNER_DEFAULTS["robot_height"])),
+    d_min: float | None = typer.Option(None, metavar="M", help=default_help("Minimum reach (m).", PLANNER_DEFAULTS["d_min"])),
+    d_max: float | None = typer.Option(None, metavar="M", help=default_help("Maximum reach (m).", PLANNER_DEFAULTS["d_max"])),
+    k_obs: int | None = typer.Option(None, metavar="N", help=default_help("Points tolerated in a checked region.", PLANNER_DEFAULTS["k_obs"])),
+    angle_step: float | None = typer.Option(None, metavar="RAD", help=default_help("Direction spacing (rad).", PLANNER_DEFAULTS["angle_step"])),
+    floor_clearance: float | None = typer.Option(None, metavar="M", help=default_help("Points at or below this z are floor (m).", PLANNER_DEFAULTS["floor_clearance"])),
+    surface_clearance: float | None = typer.Option(None, metavar="M", help=default_help("Arm corridor starts this far above the object's bottom (m).", PLANNER_DEFAULTS["surface_clearance"])),
+    distance_step: float | None = typer.Option(None, metavar="M", help=default_help("paper strategy: spacing of tries along a direction (m).", PLANNER_DEFAULTS["distance_step"])),
+    reach_step: float | None = typer.Option(None, metavar="M", help=default_help("reach strategy: spacing of tries along a direction (m).", PLANNER_DEFAULTS["reach_step"])),
+    unknown_is_free: bool | None = typer.Option(None, "--unknown-is-free/--unknown-is-occupied", help=default_help("How unknown map cells count.", "occupied")),
+    config: Path | None = typer.Option(None, "--config", metavar="PARAMS.yaml", help="YAML file of planner parameters (flags override it)."),
     strategy: str | None = STRATEGY_OPTION,
     as_json: bool = JSON_OPTION,
     figure: Path | None = typer.Option(None, "--figure", help="Write a top-down planning figure (PNG)."),
@@ -153,7 +162,8 @@ def plan_command(
         None, "--nav2-params", help="Nav2 parameters YAML: its global costmap's footprint (or robot_radius) "
                                     "and footprint_padding replace the robot profile's."),
     map_kind: str | None = typer.Option(
-        None, "--map-kind", help="What the map is: occupancy (default) or costmap (Nav2's global costmap, "
+        None, "--map-kind", metavar="occupancy|costmap",
+        help="What the map is (default occupancy): occupancy or costmap (Nav2's global costmap, "
                                  "e.g. --bag B --map-topic /global_costmap/costmap: a stand point's cell "
                                  "must be known and below the inscribed cost, 99)."),
 ) -> None:
@@ -182,7 +192,8 @@ def plan_command(
         "robot_height": robot_height, "d_min": d_min,
         "d_max": d_max, "k_obs": k_obs, "angle_step": angle_step,
         "floor_clearance": floor_clearance, "surface_clearance": surface_clearance,
-        "unknown_is_free": unknown_is_free, "distance_step": distance_step, "strategy": strategy,
+        "unknown_is_free": unknown_is_free, "distance_step": distance_step, "reach_step": reach_step,
+        "strategy": strategy,
         "map_kind": map_kind,
     }, base=base)
     reach_map = load_reach_model(profile) if params.strategy == "reach" else None

@@ -10,6 +10,7 @@ import typer
 from rich.table import Table
 
 from base_placement.cli.options import (
+    CELL,
     BASE_SLACK_OPTION,
     CHAIRS_OPTION,
     CLUTTER_OPTION,
@@ -56,13 +57,13 @@ def _check_cell(cell: tuple[int, int]) -> tuple[int, int]:
 
 
 def demo_command(
-    cell: tuple[int, int] = typer.Option((1, 0), "--cell", help="Paper grid cell X Y (x 0..2 across, y 0..3 along the table)."),
-    approach: str = typer.Option("proposed", "--approach", help="proposed (Algorithms 1+2) or baseline (fixed goal by the short edge)."),
+    cell: tuple[int, int] = typer.Option((1, 0), "--cell", metavar=CELL, help="Paper grid cell (x 0..2 across, y 0..3 along the table)."),
+    approach: str = typer.Option("proposed", "--approach", metavar="proposed|baseline", help="proposed (Algorithms 1+2) or baseline (fixed goal by the short edge)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the start pose and everything random."),
     out_dir: Path | None = typer.Option(Path("out/demo"), "--out", help="Directory for figures."),
     config_path: Path | None = CONFIG_OPTION,
     retry_unreachable: bool = RETRY_OPTION,
-    localization_noise: tuple[float, float] = typer.Option((0.0, 0.0), "--localization-noise", help="Std of the final-pose error after navigation: metres, radians."),
+    localization_noise: tuple[float, float] = typer.Option((0.0, 0.0), "--localization-noise", metavar="M RAD", help="Std of the final-pose error after navigation: metres, radians."),
     jitter: float = typer.Option(0.0, "--jitter", min=0.0, max=MAX_JITTER, help="Half-width (m) of the object's seeded offset within its cell."),
     object_kind: str = OBJECT_OPTION,
     chairs: int = CHAIRS_OPTION,
@@ -226,7 +227,7 @@ def _look_cell(look: dict | None) -> str:
 @sim_app.command("export")
 def export_command(
     out_dir: Path = typer.Option(..., "--out", help="Directory to write the files to."),
-    cell: tuple[int, int] = typer.Option((1, 0), "--cell", help="Paper grid cell X Y."),
+    cell: tuple[int, int] = typer.Option((1, 0), "--cell", metavar=CELL, help="Paper grid cell (x 0..2 across, y 0..3 along the table)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the start pose and of the sensor noise."),
     depth_noise: str | None = DEPTH_NOISE_OPTION,
     as_json: bool = JSON_OPTION,

@@ -10,6 +10,16 @@ parsed value, whatever command declared it:
 * paths must not hold NUL bytes;
 * plain path and string values are coerced without pydantic (:mod:`base_placement.cli.coercion`).
 
+It also gives every command one set of conventions:
+
+* help in Click's plain layout (``--help`` at any width and in a pipe shows every option name,
+  metavar and default whole; Rich's boxed table cuts them at 80 columns), flags shown without a
+  value;
+* a multi-value option (``--object X Y Z``, ``--cell X Y``) takes its values as separate words or
+  as one comma-separated word (``--object 0.2,-0.2,0.8``, ``--cell 0,3``, ``--object=0.2,-0.2,0.8``),
+  and given too few values it says how many it needs and which word it would have read instead
+  (:func:`split_multi_values`).
+
 :func:`usage_message` turns a Click usage error (bad value, missing or unknown option, wrong
 number of values) into one line naming the flag, with a pointer to the command's ``--help``.
 A command registered on the Typer app in :mod:`base_placement.cli.main` inherits all of this.
@@ -94,11 +104,124 @@ def _harden_help(command: Any) -> None:
     command.get_help_option = types.MethodType(get_help_option, command)
 
 
+def _is_option_word(token: str, names: set[str]) -> bool:
+    """Whether ``token`` on a command line is an option name rather than a value (``-0.2`` is a
+    value; ``--object-size`` and ``--object-size=0.1`` are names)."""
+    name = token.split("=", 1)[0]
+    if name in names:
+        return True
+    if not token.startswith("--") or len(token) < 3:
+        return False
+    try:
+        float(token)
+    except ValueError:
+        return True
+    return False
+
+
+def _values_word(param: Any) -> str:
+    """``X Y Z, or X,Y,Z``: how to type a multi-value option's values."""
+    spaced = param.metavar or " ".join(["VALUE"] * param.nargs)
+    return f"{spaced}, or {spaced.replace(' ', ',')}"
+
+
+_ORDINALS = ("first", "second", "third", "fourth", "fifth", "sixth")
+
+
+def split_multi_values(command: Any, args: list[str]) -> list[str]:
+    """``args`` with each multi-value option of ``command`` given as separate words: one
+    comma-separated word (``--cell 0,3``, ``--object=0.2,-0.2,0.8``) is split into its values.
+
+    Raises a usage error naming the option, how many values it needs and the word it would read
+    in their place when fewer values follow it (``--object 0.2 -0.2 --object-size 0.05 0.1``).
+    """
+    multi = {opt: p for p in command.params
+             if getattr(p, "param_type_name", "") == "option" and (p.nargs or 1) > 1 for opt in p.opts}
+    if not multi:
+        return args
+    names = {o for p in command.params for o in (*getattr(p, "opts", ()), *getattr(p, "secondary_opts", ()))}
+    names |= {"--help"}
+    out: list[str] = []
+    i = 0
+    while i < len(args):
+        token = args[i]
+        if token == "--":
+            return out + list(args[i:])
+        name, eq, inline = token.partition("=")
+        param = multi.get(name if token.startswith("--") else token)
+        if param is None:
+            out.append(token)
+            i += 1
+            continue
+        n = param.nargs
+        following = ([inline] if eq else []) + list(args[i + 1:])
+        used = 1 if eq else 0  # words of args[i + 1:] taken below, beyond an inline value
+        if following and "," in following[0] and not _is_option_word(following[0], names):
+            values = [v.strip() for v in following[0].split(",")]
+            if len(values) != n:
+                raise UsageError(f"{name} needs {n} values ({_values_word(param)}); "
+                                 f"{following[0]!r} has {len(values)}")
+            out += [name, *values]
+            i += 1 + (0 if eq else 1)
+            continue
+        values = following[:n]
+        short = next((k for k, v in enumerate(values) if _is_option_word(v, names)), None)
+        if short is not None or len(values) < n:
+            got = values[:short] if short is not None else values
+            message = (f"{name} needs {n} values ({_values_word(param)}) but got {len(got)}"
+                       + (f" ({' '.join(got)})" if got else ""))
+            if short is not None:
+                ordinal = _ORDINALS[short] if short < len(_ORDINALS) else f"value #{short + 1}"
+                message += f": '{values[short]}' was read as the {ordinal}"
+            raise UsageError(message)
+        out += [name, *values]
+        i += 1 + n - used
+    return out
+
+
+def _harden_parse(command: Any) -> None:
+    """Split ``command``'s comma-separated multi-value words before Click parses them."""
+    original = command.parse_args
+
+    def parse_args(self: Any, ctx: Any, args: list[str]) -> list[str]:
+        try:
+            args = split_multi_values(self, list(args))
+        except UsageError as exc:
+            exc.ctx = ctx
+            raise
+        return original(ctx, args)
+
+    command.parse_args = types.MethodType(parse_args, command)
+
+
+def _plain_layout(command: Any) -> None:
+    """Click's plain help layout for ``command``, and flags shown without a value (Typer's Rich
+    table cuts option names and metavars at 80 columns and shows ``--json <bool>``)."""
+    if hasattr(command, "rich_markup_mode"):
+        command.rich_markup_mode = None
+    for param in command.params:
+        if getattr(param, "is_flag", False) and hasattr(param, "display_type_rich"):
+            param.display_type_rich = types.MethodType(lambda self, ctx: None, param)
+        if getattr(param, "param_type_name", "") == "option" and (param.nargs or 1) > 1 and not param.metavar:
+            param.metavar = " ".join(["VALUE"] * param.nargs)
+    short_help = command.get_short_help_str
+
+    def get_short_help_str(self: Any, limit: int = 45) -> str:
+        return short_help(limit=1000)  # the commands list wraps a long first sentence, never cuts it
+
+    command.get_short_help_str = types.MethodType(get_short_help_str, command)
+
+
 def harden(command: Any) -> Any:
     """Add the checks above to every parameter of ``command`` and its subcommands, in place."""
+    if getattr(command, "_base_placement_hardened", False):
+        return command
     for param in command.params:
         _harden_param(param)
     _harden_help(command)
+    _harden_parse(command)
+    _plain_layout(command)
+    command._base_placement_hardened = True
     for sub in (getattr(command, "commands", None) or {}).values():
         harden(sub)
     return command
