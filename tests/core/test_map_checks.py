@@ -5,7 +5,7 @@ import math
 import numpy as np
 
 from base_placement import OccupancyGrid, PlannerParams, Pose2D, plan_placements
-from base_placement.core.map_checks import costmap_free, route_field
+from base_placement.core.map_checks import costmap_free, route_field, routes_from
 
 
 def costmap():
@@ -49,3 +49,41 @@ def test_costmap_kind_plans_on_the_costmap_and_routes_around_its_inscribed_cells
     field = route_field(grid, np.array([1.5, -1.5]), params)
     assert math.isfinite(field.path_length(np.array([[0.0, -0.5]]))[0])  # beside the table
     assert not math.isfinite(field.path_length(np.array([[0.0, 0.0]]))[0])  # on it
+
+
+def _rooms(seed: int, turned: float = 0.0) -> OccupancyGrid:
+    """A 3 x 3 m map of random walls and blobs, some unknown cells: several closed pockets."""
+    rng = np.random.default_rng(seed)
+    data = np.where(rng.random((60, 60)) < 0.04, 100, 0).astype(np.int8)
+    data[rng.integers(0, 60, 3), :] = 100
+    data[:, rng.integers(0, 60, 3)] = 100
+    data[rng.integers(0, 60, 40), rng.integers(0, 60, 40)] = -1
+    return OccupancyGrid(data, 0.05, (-1.5, -1.5), origin_yaw=turned)
+
+
+def test_routes_reach_exactly_the_goals_the_navigations_distance_field_reaches():
+    # the labelled regions against one Dijkstra pass per start: starts in free cells, in inflated
+    # cells beside a wall (moved to the nearest free cell), goals in free, snapped and far cells
+    for seed, turned, kind, unknown_free in ((0, 0.0, "occupancy", False), (1, 0.7, "occupancy", True),
+                                              (2, 0.0, "costmap", False), (3, -2.0, "occupancy", False)):
+        grid = _rooms(seed, turned)
+        params = PlannerParams(map_kind=kind, unknown_is_free=unknown_free, footprint_padding=0.0, robot_radius=0.12)
+        rng = np.random.default_rng(seed)
+        centre = grid.corners().mean(axis=0)
+        goals = centre + rng.uniform(-1.7, 1.7, (400, 2))
+        reached = 0
+        for start in centre + rng.uniform(-1.4, 1.4, (6, 2)):
+            want = np.isfinite(route_field(grid, start, params).path_length(goals))
+            got = routes_from(grid, start, params).reachable(goals)
+            assert got.tolist() == want.tolist()
+            reached += int(want.sum())
+        assert 0 < reached < 6 * len(goals)  # both kinds of goal were looked at
+
+
+def test_routes_keep_one_labelling_per_map_and_settings():
+    grid = _rooms(4)
+    params = PlannerParams()
+    first = routes_from(grid, np.zeros(2), params).regions
+    assert routes_from(grid, np.array([0.5, 0.5]), params).regions is first
+    other = routes_from(grid, np.zeros(2), PlannerParams(footprint_padding=0.1)).regions
+    assert other is not first and not np.array_equal(other.free, first.free)

@@ -71,6 +71,14 @@ class OccupancyGrid:
         yaw = float(np.arctan2(np.sin(self.origin_yaw), np.cos(self.origin_yaw)))
         object.__setattr__(self, "origin_yaw", 0.0 if yaw == 0.0 else yaw)
 
+    def memo(self, key: tuple, make):
+        """``make()``, computed once per grid and ``key`` and kept for the grid's life (the data
+        are read-only, so what is derived from them stays valid): the planner's rasters and
+        route labels of one map, as a navigation keeps its costmap between requests."""
+        if key not in self._cache:
+            self._cache[key] = make()
+        return self._cache[key]
+
     @property
     def turned(self) -> bool:
         """True when the grid is turned (its origin has a yaw)."""

@@ -33,14 +33,13 @@ from base_placement.core.cloud import as_cloud, count_non_finite_rows
 from base_placement.core.errors import InvalidInputError, InvalidParameterError, MapError
 from base_placement.core.footprint_checks import facing_yaw, footprint_points
 from base_placement.core.grid import OccupancyGrid
-from base_placement.core.map_checks import route_field, stand_points_free
+from base_placement.core.map_checks import Routes, routes_from, stand_points_free
 from base_placement.core.params import MAX_LENGTH, MAX_TRIES, PlannerParams
 from base_placement.core.pose import Pose2D
 from base_placement.core.reach_planner import reach_checks, reach_distances
 from base_placement.core.planar_arm import ArmGeometry
 from base_placement.core.reachability import ReachabilityMap, shipped_map
 from base_placement.core.regions import arm_z_band, own_radius, points_reach
-from base_placement.core.travel import DistanceField
 
 REASONS = ("map", "body", "arm")
 #: The ``reach`` strategy's checks, in the order a try lists them.
@@ -267,7 +266,7 @@ def plan_placements(
     if params.strategy == "reach":
         model = reach_map or shipped_map("hsr")
         check_arm_direction(model, params)
-        routes = None if start is None or not grid.contains(start.xy) else route_field(grid, start.xy, params)
+        routes = None if start is None or not grid.contains(start.xy) else routes_from(grid, start.xy, params)
         return _plan_reach(pos, width, height, points, dropped, own_r, grid, params, model, routes)
 
     angles = np.array(params.direction_angles())
@@ -315,7 +314,7 @@ def _try_places(pos: np.ndarray, angles: np.ndarray, dists: np.ndarray) -> tuple
 
 def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray, dropped: int,
                 own_r: float, grid: OccupancyGrid, params: PlannerParams,
-                model: ReachabilityMap, routes: DistanceField | None = None) -> PlacementPlan:
+                model: ReachabilityMap, routes: Routes | None = None) -> PlacementPlan:
     """The ``reach`` strategy: every try at the model's distances is checked (map, with a route
     in ``routes`` if given; body, reach, swept arm); the accepted ones with the largest margins
     become candidates. With none, once more with directions ``reach_refine_step`` apart (if
@@ -332,9 +331,9 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
 def _plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height: float,
                       points: np.ndarray, dropped: int, own_r: float, grid: OccupancyGrid,
                       params: PlannerParams, model: ReachabilityMap,
-                      routes: DistanceField | None = None) -> PlacementPlan:
+                      routes: Routes | None = None) -> PlacementPlan:
     """The ``reach`` strategy along the directions ``angles`` (radians, map frame); a try with
-    no route in ``routes`` (the navigation's distance field from the robot) fails ``map``."""
+    no route in ``routes`` (the navigation's, from the robot) fails ``map``."""
     angles = np.asarray(angles, dtype=np.float64)
     dists = reach_distances(model, pos[2] - height / 2.0, height, params.reach_step)
     if len(angles) * len(dists) > MAX_TRIES:  # the paper's tries are bounded in PlannerParams
@@ -347,7 +346,7 @@ def _plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height:
     checks = reach_checks(points, pos, height, own_r, params, model, cos_a, sin_a, dists, columns)
     map_ok = stand_points_free(xs, ys, checks.yaw, grid, params)
     if routes is not None:
-        routed = np.isfinite(routes.path_length(np.stack([xs.ravel(), ys.ravel()], axis=1)))
+        routed = routes.reachable(np.stack([xs.ravel(), ys.ravel()], axis=1))
         map_ok = map_ok & routed.reshape(xs.shape)
     if params.footprint is None:
         body_counts = _count_body_discs(points, pos, cos_a, sin_a, dists, params, columns)
