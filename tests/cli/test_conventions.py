@@ -142,3 +142,10 @@ def test_a_table_on_a_wide_terminal_is_drawn_by_rich():
     buffer = io.StringIO()
     TableConsole(file=buffer, width=200, force_terminal=True, color_system=None).print(_table())
     assert "┃" in buffer.getvalue() and "circle 6.4" in buffer.getvalue()
+
+
+@pytest.mark.parametrize("sub", ["perception", "depth-noise"])
+def test_recorded_frames_that_are_not_there_say_where_they_come_from(sub, tmp_path, capsys):
+    assert main(["eval", sub, "--frames", str(tmp_path / "shared" / "data" / "rgbd")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no such folder" in err and "shared/data/rgbd/ beside the checkout" in err

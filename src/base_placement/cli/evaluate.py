@@ -14,6 +14,22 @@ from base_placement.cli.output import EXIT_FAILED, err, out, print_json, styled
 eval_app = typer.Typer(help="Evaluate a stage against ground truth: the simulator's, or recorded frames with a truth.json.", no_args_is_help=True)
 
 
+#: Where the recorded frames come from, for a ``--frames`` folder that is not there.
+RECORDED_FRAMES = ("recorded RGB-D frames are not part of the repository: they are the shared data set "
+                   "(shared/data/rgbd/ beside the checkout: twelve frames others published with NVlabs' "
+                   "UnseenObjectClustering and 6dof-graspnet and the TUM RGB-D benchmark, each with a "
+                   "truth.json; see the docs' Reproducing page)")
+
+
+def check_recorded(frames: list[Path]) -> None:
+    """Refuse a ``--frames`` folder that is not there, saying where recorded frames come from."""
+    from base_placement.core.errors import InvalidInputError
+
+    missing = [str(f) for f in frames if not f.exists()]
+    if missing:
+        raise InvalidInputError(f"--frames {missing[0]}: no such folder; {RECORDED_FRAMES}")
+
+
 @eval_app.command("perception")
 def perception_command(
     clutter: list[int] = typer.Option([0, 4], "--clutter", min=0, max=8,
@@ -33,6 +49,7 @@ def perception_command(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     if frames:
+        check_recorded(frames)
         _frames_command(frames, as_json)
         return
 
@@ -145,6 +162,7 @@ def depth_noise_command(
     from base_placement.depth_calibration import measure_frames
     from base_placement.perception.frame_eval import find_frames
 
+    check_recorded(frames)
     bins = measure_frames(find_frames(frames, marker="camera.json"))
     if as_json:
         print_json({"bins": [b.as_dict() for b in bins]})
