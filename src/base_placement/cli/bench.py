@@ -19,6 +19,8 @@ def bench_command(
     strategy: str = typer.Option("reach", "--strategy",
                                  help="paper: time the paper's strategy only; reach: also time the "
                                       "reach strategy on the same frame and report its ratio."),
+    first_call: bool = typer.Option(True, "--first-call/--no-first-call",
+                                    help="Also time each strategy's first plan in a fresh process."),
     as_json: bool = JSON_OPTION,
     robot: str = ROBOT_OPTION,
 ) -> None:
@@ -26,7 +28,9 @@ def bench_command(
     from rich.table import Table
 
     from base_placement.benchmark.run import (
+        GOAL_MAX_FIRST_EXTRA_S,
         GOAL_MAX_RATIO_VS_ONE_PASS,
+        GOAL_MAX_REACH_VS_ONE_PASS,
         GOAL_MAX_REACH_RATIO,
         GOAL_SPEEDUP_VS_REFERENCE,
         run_benchmark,
@@ -36,6 +40,9 @@ def bench_command(
 
     from base_placement.robots import load_reach_model, load_robot
 
+    GOAL_TEXT = {"reach_vs_paper": f"warm <= {GOAL_MAX_REACH_RATIO:g}x the paper's (640 x 480)",
+                 "reach_vs_one_pass": f"warm <= {GOAL_MAX_REACH_VS_ONE_PASS:g}x one pass (640 x 480)",
+                 "first_call": f"first plan of a process <= {GOAL_MAX_FIRST_EXTRA_S * 1e3:g} ms slower than warm"}
     if strategy not in STRATEGIES:
         raise InvalidParameterError(f"--strategy must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
     profile = load_robot(robot, "--robot")
@@ -43,7 +50,8 @@ def bench_command(
     with err.status("benchmarking") as status:
         result = run_benchmark(repeats=repeats, reference_repeats=reference_repeats, seed=seed,
                                progress=lambda msg: status.update(msg), reach=strategy == "reach",
-                               robot=profile, reach_map=reach_map)
+                               robot=profile, reach_map=reach_map, robot_source=str(robot),
+                               first_call=first_call)
     if as_json:
         print_json({**result.as_dict(), "robot": profile.as_dict()})
     else:
@@ -63,9 +71,32 @@ def bench_command(
                           f"{result.reach_s * 1e3:.2f} ms",
                           f"{result.reach_ratio:.2f}x the paper's strategy (goal <= {GOAL_MAX_REACH_RATIO:g}x)")
         out.print(table)
+        if result.scenes:
+            out.print(_scenes_table(result))
         same = {True: "yes", False: "NO", None: "none (the reference is for a round base)"}[result.equal]
         out.print(f"robot {profile.name}; results equal to the reference: {same}; "
                   f"goals met: {'yes' if result.goals_met else 'no'}")
+        for goal, met in result.reach_goals.items():
+            out.print(f"default strategy goal {GOAL_TEXT[goal]}: {'met' if met else 'NOT met'}")
     if result.equal is False:
         fail("the planner's result differs from the reference implementation")
         raise typer.Exit(EXIT_FAILED)
+
+
+def _scenes_table(result):
+    """The default strategy beside the paper's, per scene size: warm and first-call figures."""
+    from rich.table import Table
+
+    table = Table(title="default (reach) strategy beside the paper's, per scene size")
+    for col in ("scene", "points", "one pass", "paper warm", "reach warm", "reach / paper",
+                "reach / one pass", "paper first", "reach first", "reach first - warm"):
+        table.add_column(col, justify="right")
+    for t in result.scenes:
+        def first(doc):
+            return "-" if doc is None else f"{doc['first_s'] * 1e3:.1f} ms"
+        extra = t.first_extra_s
+        table.add_row(t.name, f"{t.points:,}", f"{t.one_pass_s * 1e3:.2f} ms", f"{t.paper_s * 1e3:.2f} ms",
+                      f"{t.reach_s * 1e3:.2f} ms", f"{t.reach_vs_paper:.2f}x", f"{t.reach_vs_one_pass:.1f}x",
+                      first(t.paper_first), first(t.reach_first),
+                      "-" if extra is None else f"{extra * 1e3:+.1f} ms")
+    return table

@@ -40,6 +40,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+# at import, not at the first plan: the reach strategy rasterises every plan's supporting
+# surface with it, and its import (~0.2 s) would otherwise be the first plan's
+from scipy import ndimage
 
 from base_placement.core.planar_arm import ArmGeometry
 
@@ -380,8 +383,6 @@ class SupportingSurface:
         their map xy (M, 2). The region is grown by a cell, so the true edge's points lie a
         cell inside its border; where the surface ends is then known to the points' spacing,
         not to the raster's cells."""
-        from scipy import ndimage
-
         pts = np.asarray(points, float).reshape(-1, 3)
         band = pts[np.abs(pts[:, 2] - support) <= tolerance, :2]
         inner = ndimage.binary_erosion(self.mask, structure=np.ones((3, 3), bool), iterations=depth,
@@ -443,8 +444,6 @@ def supporting_surface(points: np.ndarray, object_position: np.ndarray, support:
     """Rasterise the points within ``tolerance`` of the ``support`` height and ``radius`` of the
     object (map frame, metres) and keep the connected region under the object
     (see :class:`SupportingSurface`)."""
-    from scipy import ndimage
-
     pts = np.asarray(points, float)
     obj = np.asarray(object_position, float)[:2]
     origin = obj - radius
