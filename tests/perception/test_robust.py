@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from base_placement.perception.robust import mad_sigma, median, sorted_median, sorted_quantile
+from base_placement.perception.robust import mad_sigma, median, quantile, sorted_median, sorted_quantile
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 10, 199, 200, 2500, 10001])
@@ -17,6 +17,7 @@ def test_median_and_quantile_are_numpys(n):
         assert sorted_median(s) == np.median(values)
         for q in (0.0, 0.02, 0.1, 0.5, 0.75, 0.98, 0.995, 1.0, rng.random()):
             assert sorted_quantile(s, q) == np.quantile(values, q), (n, q)
+            assert quantile(values, q) == np.quantile(values, q), (n, q)
 
 
 def test_mad_sigma():

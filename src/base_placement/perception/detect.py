@@ -19,12 +19,15 @@ from base_placement.core.camera import PinholeCamera, depth_to_points
 from base_placement.core.errors import InvalidInputError, PerceptionError
 from base_placement.perception import merge, phantoms
 from base_placement.perception.components import dense_labels, grid_components
-from base_placement.perception.measure import edge_holes, measure_object, object_height_sorted
+from base_placement.perception.measure import edge_holes, measure_object, object_height
 from base_placement.perception.params import DetectionParams
-from base_placement.perception.robust import median, sorted_median
+from base_placement.perception.robust import median
 from base_placement.perception.types import DetectedObject, Detections, SupportPlane
 
 _GROW_STEPS = 3  # pixels a depth-edge pixel may lie from its object's core
+
+
+_BLAS: list = []  # threadpoolctl's controller, made once: finding the loaded libraries costs ~1 ms
 
 
 def one_blas_thread():  # noqa: ANN201 - threadpoolctl's context manager
@@ -33,10 +36,13 @@ def one_blas_thread():  # noqa: ANN201 - threadpoolctl's context manager
     Detection's matrix products are small (an (N, 3) cloud times a 3 x 3 rotation or a plane's
     normal, a thousand points times 200 plane hypotheses): OpenBLAS's threads, one per core,
     make them no faster but spin between calls, and doubled the CPU time of a detection (278
-    against 138 ms on a 640 x 480 frame, on 2 cores, for the same wall time)."""
-    from threadpoolctl import threadpool_limits
+    against 138 ms on a 640 x 480 frame, on 2 cores, for the same wall time). The controller
+    that knows the process's BLAS libraries is made on the first call and kept."""
+    if not _BLAS:
+        from threadpoolctl import ThreadpoolController
 
-    return threadpool_limits(limits=1, user_api="blas")
+        _BLAS.append(ThreadpoolController())
+    return _BLAS[0].limit(limits=1, user_api="blas")
 
 
 @dataclass(frozen=True, eq=False)
@@ -217,13 +223,12 @@ def _judge(frame: _Frame, sel: np.ndarray, plane: SupportPlane, params: Detectio
     pixel = median(frame.depth.flat[frame.pixels[sel]]) / frame.camera.intrinsics.fx
     ring, ring_h = _surface_near(frame, surface, rows, cols, pixel)
     sigma = phantoms.local_sigma(ring_h)
-    s = np.sort(h)
-    height = object_height_sorted(s, sigma)
+    height = object_height(h, sigma)
     if height < params.min_object_height:
         return None, sigma, height, "low"
     if height < params.clearance_sigmas * sigma:
         return None, sigma, height, "noise"
-    if sorted_median(s) < 0.5 * params.min_object_height:
+    if median(h) < 0.5 * params.min_object_height:
         return None, sigma, height, "smear"
     if (height < phantoms.FLAT_MAX_M and phantoms.bordered_by(rows, cols, surface.mask) >= phantoms.OPEN_SHARE
             and phantoms.vertical_extent(points[:, :2], h, frame.points[surface.point_of[ring], :2], ring_h)

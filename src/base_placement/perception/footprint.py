@@ -102,7 +102,7 @@ def trimmed_range(values: np.ndarray, axis: int = -1) -> np.ndarray:
     values = np.moveaxis(np.asarray(values, dtype=np.float64), axis, -1)
     n = values.shape[-1]
     k = (int(TRIM * (n - 1)), int(round((1.0 - TRIM) * (n - 1))))
-    part = np.sort(values, axis=-1)  # the two order statistics (NumPy's sort beats its partition here)
+    part = np.partition(values, k, axis=-1)  # the two order statistics, selected in linear time
     q = (part[..., k[0]], part[..., k[1]])
     mid, half = 0.5 * (q[0] + q[1]), 0.5 * (q[1] - q[0]) / (1.0 - 2.0 * TRIM)
     return np.stack([mid - half, mid + half], axis=-1)

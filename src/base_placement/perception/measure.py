@@ -35,7 +35,7 @@ import numpy as np
 from base_placement.core.camera import PinholeCamera
 from base_placement.perception.columns import row_norms
 from base_placement.perception.footprint import TRIM, Footprint, fit_footprint, trimmed_range
-from base_placement.perception.robust import median, sorted_median, sorted_quantile
+from base_placement.perception.robust import median, quantile
 from base_placement.perception.types import SupportPlane
 
 TOP_QUANTILE = 0.995
@@ -89,14 +89,9 @@ def edge_holes(valid: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> float:
 def object_height(h: np.ndarray, noise: float = 0.0) -> float:
     """The top (m) of an object from its points' heights ``h`` (N,) above the plane, where the
     depth noise spreads heights by ``noise`` (m, 1 sigma) (see the module docstring)."""
-    return object_height_sorted(np.sort(h), noise)
-
-
-def object_height_sorted(s: np.ndarray, noise: float = 0.0) -> float:
-    """:func:`object_height` of heights ``s`` (N,) already sorted."""
-    top = sorted_quantile(s, TOP_QUANTILE)
-    band = s[np.searchsorted(s, top - max(TOP_BAND_M, TOP_BAND_SIGMAS * noise), side="left"):]
-    return sorted_median(band)  # of the points at least that high: a tail of the sorted heights
+    h = np.asarray(h, dtype=np.float64).reshape(-1)
+    top = quantile(h, TOP_QUANTILE)
+    return median(h[h >= top - max(TOP_BAND_M, TOP_BAND_SIGMAS * noise)])  # the points at least that high
 
 
 def _on_plane(points: np.ndarray, plane: SupportPlane) -> np.ndarray:
