@@ -169,3 +169,34 @@ def test_the_round_base_stands_where_the_papers_square_body_box_meets_a_tables_e
     disc = _try(_plan(cloud, obj, "reach"), 0.6, direction=1)
     assert square.distance == pytest.approx(0.6) and square.body_points > 10 and "body" in square.reasons
     assert disc.body_points == 0 and disc.reasons == ("arm",) and disc.arm_points == 0
+
+
+def test_body_discs_count_exactly_the_points_in_each_round_footprint():
+    # the counts placed among the try distances against a point-by-point test of every disc,
+    # with points on and about the discs' rims (directions around the whole circle)
+    from base_placement.core.planner import _count_body_discs, relative_columns
+
+    rng = np.random.default_rng(7)
+    params = PlannerParams(strategy="reach")
+    pos = np.array([0.1, -0.2, 0.79])
+    angles = np.array(params.direction_angles())
+    cos_a, sin_a = np.cos(angles), np.sin(angles)
+    dists = 0.46 + 0.02 * np.arange(14)
+    ring = rng.uniform(0.0, 2.0 * math.pi, 3000)
+    onto = rng.integers(0, len(angles), 3000), rng.integers(0, len(dists), 3000)
+    centres = pos[:2] + dists[onto[1], None] * np.stack([cos_a[onto[0]], sin_a[onto[0]]], axis=-1)
+    rim = centres + params.robot_radius * np.stack([np.cos(ring), np.sin(ring)], axis=-1)
+    xy = np.vstack([rim, pos[:2] + rng.uniform(-1.2, 1.2, (6000, 2))])
+    cloud = np.column_stack([xy, rng.uniform(0.0, 1.5, len(xy))])
+    got = _count_body_discs(cloud, pos, cos_a, sin_a, dists, params, relative_columns(cloud, pos))
+    z, dx, dy, _ = relative_columns(cloud, pos)
+    height = (z > params.floor_clearance) & (z <= params.robot_height)
+    r = params.robot_radius
+    for i in range(len(angles)):
+        t = dy * cos_a[i] - dx * sin_a[i]
+        s = dx * cos_a[i] + dy * sin_a[i]
+        half = np.sqrt(np.maximum(r * r - t * t, 0.0))
+        for k, d in enumerate(dists):
+            inside = height & (np.abs(t) <= r) & (s - half <= d) & (d <= s + half)
+            assert got[i, k] == np.count_nonzero(inside), (i, k)
+    assert got.sum() > 0

@@ -157,3 +157,60 @@ def test_lane_gaps_shapes_and_no_rim():
     rim = np.array([[0.3, 0.078], [0.3, -0.3], [-0.2, 0.078], [0.9, 0.078]])  # in, beside, behind, beyond
     out = lane_gaps(rim, base, np.zeros((2, 3)), 0.078, 0.07, np.full((2, 3), 0.5))
     assert np.allclose(out, 0.3)
+
+
+def _under_surface_every_sample(boxes, surface, support, thickness, beyond=None):
+    """:func:`under_surface` written straight: every sample of every box looked up."""
+    t, b = boxes.centre.shape[:2]
+    level = ((boxes.centre[..., 2] + boxes.half[..., 2] >= support - thickness)
+             & (boxes.centre[..., 2] - boxes.half[..., 2] <= support))
+    step = surface.cell / 2.0
+    n0 = int(np.ceil(2.0 * boxes.half[..., 0].max() / step)) + 1
+    n1 = int(np.ceil(2.0 * boxes.half[..., 1].max() / step)) + 1
+    u, v = np.linspace(-1.0, 1.0, n0), np.linspace(-1.0, 1.0, n1)
+    a0 = boxes.axes[..., 0, :2] * boxes.half[..., 0:1]
+    a1 = boxes.axes[..., 1, :2] * boxes.half[..., 1:2]
+    xy = (boxes.centre[..., None, None, :2] + u[:, None, None] * a0[..., None, None, :]
+          + v[None, :, None] * a1[..., None, None, :])
+    over = surface.contains(xy)
+    if beyond is not None:
+        origin, direction, edge = (np.asarray(x, float) for x in beyond)
+        origin = np.broadcast_to(origin.reshape(-1, 2), (t, 2))[:, None, None, None, :]
+        along = np.einsum("tbuvc,tc->tbuv", xy - origin, direction.reshape(t, 2))
+        over &= along > edge.reshape(t, 1, 1, 1) + 2.0 * surface.cell
+    return (level & over.reshape(t, b, -1).any(axis=-1)).any(axis=1)
+
+
+def test_under_surface_samples_only_the_boxes_that_can_decide_and_agrees_with_every_sample():
+    rng = np.random.default_rng(3)
+    cloud = np.vstack([_lattice((-0.8, 0.0), (-0.5, 0.5), (TOP, TOP)),
+                       _lattice((0.0, 0.3), (0.2, 0.5), (TOP, TOP))])  # a wing
+    surface = supporting_surface(cloud, np.array([-0.3, 0.0, TOP + 0.05]), TOP, 0.9)
+    met = 0
+    for _ in range(5):
+        base = rng.uniform([-0.2, -0.8], [0.8, 0.8], (60, 2))
+        yaw = rng.uniform(-math.pi, math.pi, 60)
+        boxes = stowed_hand_box(ARM, base, yaw)
+        heading = np.stack([np.cos(yaw), np.sin(yaw)], axis=-1)
+        beyond = (base, -heading, -rng.uniform(0.0, 0.6, 60))
+        for support in (TOP, TOP + 0.2):
+            for extra in ({}, {"beyond": beyond}):
+                got = under_surface(boxes, surface, support, 0.05, **extra)
+                want = _under_surface_every_sample(boxes, surface, support, 0.05, **extra)
+                assert got.tolist() == want.tolist()
+                met += int(want.sum()) if support == TOP else 0
+    assert met > 0  # some boxes do meet the surface
+
+
+def test_voxel_centroids_by_linear_index_agree_with_unique_rows():
+    from base_placement.core import swept
+
+    rng = np.random.default_rng(4)
+    for pts in (rng.uniform(-1.0, 1.0, (5000, 3)), rng.normal(0.0, 0.05, (3000, 3)), np.zeros((1, 3)),
+                np.array([[0.0, 0.0, 0.0], [40.0, 40.0, 2.0]])):  # the last: too sparse for dense cubes
+        cube = ((pts - pts.min(axis=0)) * (1.0 / 0.02)).astype(np.int64)
+        keys, inverse, counts = np.unique(cube, axis=0, return_inverse=True, return_counts=True)
+        want = np.stack([np.bincount(inverse.ravel(), weights=pts[:, c]) for c in range(3)], axis=1) / counts[:, None]
+        got, got_counts = swept.voxel_centroids(pts, 0.02)
+        assert got_counts.tolist() == counts.tolist()
+        np.testing.assert_array_equal(got, want)

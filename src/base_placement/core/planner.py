@@ -44,6 +44,9 @@ from base_placement.core.regions import arm_z_band, own_radius, points_reach
 REASONS = ("map", "body", "arm")
 #: The ``reach`` strategy's checks, in the order a try lists them.
 REACH_REASONS = ("map", "body", "reach", "arm")
+#: The reasons of each combination of failed ``reach`` checks, indexed by its bits (bit j: REACH_REASONS[j]).
+_REASON_SETS = tuple(tuple(name for j, name in enumerate(REACH_REASONS) if bits >> j & 1)
+                     for bits in range(1 << len(REACH_REASONS)))
 
 
 @dataclass(frozen=True)
@@ -352,25 +355,25 @@ def _plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height:
         body_counts = _count_body_discs(points, pos, cos_a, sin_a, dists, params, columns)
     else:
         body_counts = footprint_points(points, xs, ys, checks.yaw, params, pos[:2])
-    arm_blocked = checks.arm_blocked(params.k_obs)
+    feasible = checks.margin > 0
+    failed = np.stack([~map_ok, body_counts > params.k_obs, ~feasible,
+                       feasible & checks.arm_blocked(params.k_obs)], axis=-1)
+    code = (failed * (1 << np.arange(len(REACH_REASONS)))).sum(axis=-1).tolist()  # failed checks' bits
+    margin = np.where(np.isfinite(checks.margin), checks.margin, -1.0).tolist()
+    grasp = np.where(checks.top, "top", "side").tolist()
+    columns_of = [a.tolist() for a in (xs, ys, body_counts, checks.arm_points, checks.yaw, checks.pitch,
+                                       checks.branch, checks.gap, feasible)]
+    dist_list = dists.tolist()
     directions = []
-    for i, angle in enumerate(angles):
-        tries = []
-        for k, d in enumerate(dists):
-            m = float(checks.margin[i, k])
-            feasible = m > 0
-            failed = (not map_ok[i, k], body_counts[i, k] > params.k_obs, not feasible,
-                      feasible and bool(arm_blocked[i, k]))
-            tries.append(PlacementTry(
-                float(xs[i, k]), float(ys[i, k]), float(d),
-                tuple(name for name, bad in zip(REACH_REASONS, failed) if bad),
-                int(body_counts[i, k]), int(checks.arm_points[i, k]), float(checks.yaw[i, k]),
-                m if math.isfinite(m) else -1.0, ("top" if checks.top[i, k] else "side") if feasible else None,
-                float(checks.pitch[i, k]) if feasible else None, int(checks.branch[i, k]) if feasible else None,
-                float(checks.gap[i, k])))
-        ok = [k for k, t in enumerate(tries) if t.accepted]
+    for i, angle in enumerate(angles.tolist()):
+        x, y, body, arm_pts, yaw, pitch, branch, gap, ok_reach = (c[i] for c in columns_of)
+        tries = [PlacementTry(x[k], y[k], d, _REASON_SETS[code[i][k]], body[k], arm_pts[k], yaw[k], margin[i][k],
+                              grasp[i][k] if ok_reach[k] else None, pitch[k] if ok_reach[k] else None,
+                              branch[k] if ok_reach[k] else None, gap[k])
+                 for k, d in enumerate(dist_list)]
+        ok = [k for k, c in enumerate(code[i]) if c == 0]
         kept = tuple(sorted(ok, key=lambda k: (-tries[k].margin, k))[:params.reach_keep])
-        directions.append(DirectionResult(float(angle), tuple(tries), kept, float(checks.edge[i])))
+        directions.append(DirectionResult(angle, tuple(tries), kept, float(checks.edge[i])))
     return PlacementPlan((float(pos[0]), float(pos[1]), float(pos[2])), (width, height), params,
                          tuple(directions), int(len(points) - dropped), dropped, own_r, model.arm)
 

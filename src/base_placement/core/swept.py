@@ -296,15 +296,37 @@ def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float,
     v = np.linspace(-1.0, 1.0, n1)
     a0 = boxes.axes[..., 0, :2] * boxes.half[..., 0:1]                         # (T, B, 2)
     a1 = boxes.axes[..., 1, :2] * boxes.half[..., 1:2]
-    xy = (boxes.centre[..., None, None, :2] + u[:, None, None] * a0[..., None, None, :]
-          + v[None, :, None] * a1[..., None, None, :])                          # (T, B, n0, n1, 2)
-    over = surface.contains(xy)
+    out = np.zeros(t, dtype=bool)
+    if not level.any() or not surface.mask.any():
+        return out
+    # Only the boxes that may decide are sampled: at the slab's level, their footprint's bounding
+    # box near the surface's cells and (with ``beyond``) reaching past the edge. The bounds keep
+    # a cell of slack, so that the pruning never drops a sample that would have counted.
+    centre = boxes.centre[..., :2]
+    spread = np.abs(a0) + np.abs(a1)                                           # (T, B, 2)
+    rows, cols = np.nonzero(surface.mask)
+    lo = surface.origin + (np.array([cols.min(), rows.min()]) - 1.0) * surface.cell
+    hi = surface.origin + (np.array([cols.max(), rows.max()]) + 2.0) * surface.cell
+    near = level & ((centre + spread >= lo) & (centre - spread <= hi)).all(axis=-1)
     if beyond is not None:
         origin, direction, edge = (np.asarray(v, float) for v in beyond)
-        origin = np.broadcast_to(origin.reshape(-1, 2)[..., :2], (t, 2))[:, None, None, None, :]
-        along = np.einsum("tbuvc,tc->tbuv", xy - origin, direction.reshape(t, 2))
-        over &= along > edge.reshape(t, 1, 1, 1) + 2.0 * surface.cell
-    return (level & over.reshape(t, b, -1).any(axis=-1)).any(axis=1)
+        origin = np.broadcast_to(origin.reshape(-1, 2)[..., :2], (t, 2))
+        direction = direction.reshape(t, 2)
+        threshold = edge.reshape(t) + 2.0 * surface.cell
+        ahead = np.einsum("tbc,tc->tb", centre - origin[:, None, :], direction)
+        reach = np.abs(np.einsum("tbc,tc->tb", a0, direction)) + np.abs(np.einsum("tbc,tc->tb", a1, direction))
+        near &= ahead + reach + surface.cell > threshold[:, None]
+    ti, bi = np.nonzero(near)
+    if len(ti) == 0:
+        return out
+    xy = (centre[ti, bi][:, None, None, :] + u[:, None, None] * a0[ti, bi][:, None, None, :]
+          + v[None, :, None] * a1[ti, bi][:, None, None, :])                  # (K, n0, n1, 2)
+    over = surface.contains(xy)
+    if beyond is not None:
+        along = np.einsum("kuvc,kc->kuv", xy - origin[ti][:, None, None, :], direction[ti])
+        over &= along > threshold[ti][:, None, None]
+    out[ti[over.reshape(len(ti), -1).any(axis=-1)]] = True
+    return out
 
 
 def voxel_centroids(points: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray]:
