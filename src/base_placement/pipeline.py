@@ -43,7 +43,10 @@ from base_placement.perception import DetectedObject, DetectionParams, Detection
 from base_placement.perception.phantoms import flying_pixels
 from base_placement.core.cloud import remove_sparse_points
 from base_placement.observation import Frame, Target
-from base_placement.reobserve import MOVE_ON, LookRecord, StandPointLook
+from base_placement.core.carving import CARVE_MARGIN, fuse_looks
+from base_placement.reobserve import MOVE_ON, LookParams, LookRecord, StandPointLook, find_again
+from base_placement.second_look import (CLOSER, HIDDEN, SEARCHING, SecondLookParams, ViewRecord, camera_range,
+                                        go_and_look, record)
 
 PERCEPTION_MODES = ("detect", "truth")
 Perception = Literal["detect", "truth"]
@@ -78,25 +81,30 @@ class PickRobot(Protocol):
 Selector = Callable[[Detections, Frame], DetectedObject | None]
 
 
-def nearest_to(point: Sequence[float], max_distance: float = 0.1) -> Selector:
+class nearest_to:  # noqa: N801 - a selector, used like the function it replaced
     """A selector taking the detection horizontally nearest ``point`` (map frame), if it lies
-    within ``max_distance`` metres."""
-    p = np.asarray(point, dtype=float).reshape(-1)[:2]
+    within ``max_distance`` metres. Its :attr:`expected` place (``point``, with its height if
+    given) is where the second look searches when no detection is near it."""
 
-    def select(detections: Detections, frame: Frame) -> DetectedObject | None:
-        best = detections.nearest(p)
-        if best is None or np.hypot(*(best.position[:2] - p)) > max_distance:
+    def __init__(self, point: Sequence[float], max_distance: float = 0.1) -> None:
+        p = np.asarray(point, dtype=float).reshape(-1)
+        self._xy, self.max_distance = p[:2], float(max_distance)
+        self.expected = p[:3] if len(p) >= 3 else None
+
+    def __call__(self, detections: Detections, frame: Frame) -> DetectedObject | None:
+        best = detections.nearest(self._xy)
+        if best is None or np.hypot(*(best.position[:2] - self._xy)) > self.max_distance:
             return None
         return best
-
-    return select
 
 
 @dataclass(frozen=True, eq=False)
 class PipelineResult:
     """What one run of the pipeline saw and did. ``plan`` is None when no target was found
     (then ``outcome.failure_reason`` is :data:`NOT_DETECTED` and ``perception_error`` says why).
-    ``looks`` are the looks from the stand points, in order (empty with ``closed_loop=False``)."""
+    ``looks`` are the looks from the stand points, in order (empty with ``closed_loop=False``);
+    ``views`` the second looks before the plan (:mod:`base_placement.second_look`); ``frame``
+    is the last frame the target was localised in."""
 
     perception: str
     frame: Frame
@@ -110,6 +118,7 @@ class PipelineResult:
     perception_error: str | None = None
     closed_loop: bool = False
     looks: tuple[LookRecord, ...] = ()
+    views: tuple[ViewRecord, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -203,6 +212,8 @@ def run_pipeline(
     on_planned: Callable[[Planned], None] | None = None,
     on_look: Callable[[Frame, LookRecord], None] | None = None,
     reach_map: ReachabilityMap | None = None,
+    second_look: SecondLookParams | None = SecondLookParams(),
+    on_view: Callable[[Frame | None, ViewRecord], None] | None = None,
 ) -> PipelineResult:
     """Capture, localise the target, plan stand points around it and pick it up.
 
@@ -211,12 +222,16 @@ def run_pipeline(
     candidates; the paper's baseline passes its fixed goal). ``checks`` restricts Algorithm 1's
     checks and ``fallback=False`` stops after the first failed navigation (ablations).
     ``closed_loop`` looks at the target again from every stand point before the pickup (see the
-    module; False: the paper's open loop). Each step runs inside ``stage(name)`` (``capture``,
-    ``perception``, ``plan``, ``execute``, and ``reobserve`` for each look, within ``execute``)
-    for timing. ``reach_map`` is the robot's reachability model for the ``reach`` strategy
-    (default: the HSR-like robot's). ``on_planned`` gets a :class:`Planned` once the plan is made (or perception
-    found no target), before the robot moves; ``on_look`` each look's last frame and record;
-    ``on_attempt`` each attempt as it ends.
+    module; False: the paper's open loop). ``second_look`` (None: never) drives to a viewpoint
+    and looks again when the target is not found (and ``select`` knows its ``expected`` place) or
+    no stand point is found for a target seen from afar (:mod:`base_placement.second_look`; only
+    when the goals are the plan's candidates). Each step runs inside ``stage(name)`` (``capture``,
+    ``perception``, ``search`` for a second look, ``plan``, ``execute``, and ``reobserve`` for
+    each look, within ``execute``) for timing. ``reach_map`` is the robot's reachability model for
+    the ``reach`` strategy (default: the HSR-like robot's). ``on_planned`` gets a :class:`Planned`
+    once the plan is made (or perception found no target), before the robot moves; ``on_view``
+    each second look's frame (None if no viewpoint was reached) and record; ``on_look`` each
+    look's last frame and record; ``on_attempt`` each attempt as it ends.
     """
     if perception not in PERCEPTION_MODES:
         raise InvalidParameterError(
@@ -229,28 +244,67 @@ def run_pipeline(
     with stage("capture"):
         frame = camera.capture()
         raw_cloud, dropped = depth_to_points(frame.depth, frame.intrinsics, frame.T_map_camera)
+    frames, raws, views = [frame], [raw_cloud], []
+    eye_height = float(np.asarray(frame.T_map_camera)[2, 3])
     detections, error = None, None
     with stage("perception"):
         if perception == "detect":
             detections, target, error = localise(frame, select, detection)
         else:
             target = truth
+    place = getattr(select, "expected", None)
+    if target is None and second_look is not None and second_look.hidden and place is not None:
+        place = np.asarray(place, dtype=float).reshape(3)
+        with stage(SEARCHING):
+            seen = go_and_look(camera, robot, grid, params, place, raw_cloud, eye_height, second_look.viewpoints)
+            found = None
+            if seen.frame is not None:
+                found = localise(seen.frame, select, detection)
+        views.append(record(HIDDEN, place, seen, camera_range(frame, place), found is not None and found[1] is not None))
+        if on_view is not None:
+            on_view(seen.frame, views[-1])
+        if found is not None and found[1] is not None:
+            frame, (detections, target, error) = seen.frame, found
+            frames.append(frame)
+            raws.append(depth_to_points(frame.depth, frame.intrinsics, frame.T_map_camera)[0])
     if target is None:
         if on_planned is not None:
             on_planned(Planned(frame, detections, None, raw_cloud, None))
         return PipelineResult(perception, frame, detections, None, raw_cloud, int(dropped), 0, None,
-                              PickOutcome(False, (), NOT_DETECTED), error)
-    with stage("plan"):
-        # flying pixels and stray returns out; only the planner's neighbourhood of the object
-        planned_cloud, curtain = without_curtain(frame, raw_cloud, target)
-        cloud, sparse = remove_sparse_points(planned_cloud, centre=target.position,
-                                             keep_within=influence_radius(params) + SPARSE_RADIUS)
-        sparse += curtain
+                              PickOutcome(False, (), NOT_DETECTED), error, views=tuple(views))
+
+    def plan_on(frames: list[Frame], target: Target) -> tuple[np.ndarray, int, PlacementPlan]:
+        margin = second_look.carve_margin if second_look is not None else CARVE_MARGIN
+        cloud, sparse = _planning_cloud(frames, raws, target, params, margin)
         plan = plan_placements(object_position=target.position, object_size=target.planner_size,
                                cloud=cloud, grid=grid, params=params, object_points=target.points,
                                start=robot.current_pose(), reach_map=reach_map)
-        if tuple(checks) != REASONS:
-            plan = plan.with_checks(tuple(checks))
+        return cloud, sparse, plan.with_checks(tuple(checks)) if tuple(checks) != REASONS else plan
+
+    with stage("plan"):
+        cloud, sparse, plan = plan_on(frames, target)
+    if (not plan.candidates and goals is None and second_look is not None and second_look.closer
+            and camera_range(frame, target.position) > second_look.closer_than):
+        with stage(SEARCHING):
+            seen = go_and_look(camera, robot, grid, params, target.position, cloud, eye_height,
+                               second_look.viewpoints)
+            again = None
+            if seen.frame is not None and perception == "truth":  # the true target; a better cloud
+                again = target
+            elif seen.frame is not None:
+                found, _ = find_again(seen.frame, target.position, target.size, _CLOSER_RADIUS, detection)
+                again = None if found is None else Target.from_detection(found)
+        view = record(CLOSER, target.position, seen, camera_range(frame, target.position), again is not None)
+        if again is not None:
+            frame, target = seen.frame, again
+            frames.append(frame)
+            raws.append(depth_to_points(frame.depth, frame.intrinsics, frame.T_map_camera)[0])
+            with stage("plan"):
+                cloud, sparse, plan = plan_on(frames, target)
+            view = view.with_candidates(len(plan.candidates))
+        views.append(view)
+        if on_view is not None:
+            on_view(seen.frame, view)
     if on_planned is not None:
         on_planned(Planned(frame, detections, target, cloud, plan))
     chosen = list(goals(plan)) if goals is not None else plan.candidates
@@ -265,4 +319,29 @@ def run_pipeline(
                                      on_attempt=on_attempt, cost=motion_cost(plan, grid), look=look)
     return PipelineResult(perception, frame, detections, target, cloud, int(dropped), int(sparse),
                           plan, outcome, closed_loop=closed_loop,
-                          looks=tuple(look.records) if look is not None else ())
+                          looks=tuple(look.records) if look is not None else (), views=tuple(views))
+
+
+#: How far (m, horizontally) from the far look's estimate the closer look accepts the target:
+#: the stand-point look's widened bound.
+_CLOSER_RADIUS = LookParams().match_radius * LookParams().reaim_factor
+
+
+def _planning_cloud(frames: list[Frame], raws: list[np.ndarray], target: Target, params: PlannerParams,
+                    margin: float) -> tuple[np.ndarray, int]:
+    """The cloud the planner gets from ``frames`` (in the order taken) and their points ``raws``
+    (map frame): each frame's points without the curtain below the target's support (:func:`without_curtain`), later
+    looks fused over earlier ones (:func:`~base_placement.core.carving.fuse_looks`), then the
+    sparse points out, within the planner's neighbourhood of the target. Returns the cloud and
+    how many points went (curtain and sparse)."""
+    cloud, removed = None, 0
+    for frame, points in zip(frames, raws):
+        points, curtain = without_curtain(frame, points, target)
+        removed += curtain
+        if cloud is None:
+            cloud = points
+        else:
+            cloud, _ = fuse_looks(cloud, points, frame.depth, frame.intrinsics, frame.T_map_camera, margin)
+    cloud, sparse = remove_sparse_points(cloud, centre=target.position,
+                                         keep_within=influence_radius(params) + SPARSE_RADIUS)
+    return cloud, sparse + removed

@@ -183,52 +183,64 @@ class StandPointLook:
 
     def _find(self, frame: Frame, expected: np.ndarray, radius: float
               ) -> tuple[DetectedObject | None, str | None]:
-        """The target in ``frame``: the detection nearest ``expected`` within ``radius``, else
-        the object measured inside the expected box's projection, if within ``radius``."""
-        camera = PinholeCamera(frame.intrinsics, frame.T_map_camera)
-        h, w = camera.shape
-        u0, v0, u1, v1 = self._projected_box(camera, expected, self.look.window + radius) or (0, 0, w - 1, h - 1)
-        depth = np.full(frame.depth.shape, np.nan)
-        depth[v0:v1 + 1, u0:u1 + 1] = frame.depth[v0:v1 + 1, u0:u1 + 1]
-        try:
-            near = detect_objects(frame.rgb, depth, camera, self.detection).nearest(expected)
-        except PerceptionError:
-            near = None
-        if near is not None and _horizontal(near.position, expected) <= radius:
-            return near, "detection"
-        bbox = self._projected_box(camera, expected, self.look.bbox_margin)
-        if bbox is None:
-            return None, None
-        try:
-            inside = localize_in_bbox(bbox, frame.rgb, depth, camera, self.detection)
-        except PerceptionError:
-            return None, None
-        if _horizontal(inside.position, expected) <= radius:
-            return inside, "bbox"
-        return None, None
-
-    def _projected_box(self, camera: PinholeCamera, expected: np.ndarray, margin: float
-                       ) -> tuple[int, int, int, int] | None:
-        """Pixel box (u0, v0, u1, v1) of the expected object box grown by ``margin`` (m)
-        horizontally and ``bbox_margin`` vertically, or None when part of it lies behind the
-        camera or all of it outside the image."""
-        half = np.array(self.target.size, float) / 2.0 + self.look.bbox_margin
-        half[:2] = max(half[0], half[1]) + margin - self.look.bbox_margin  # heading unknown: square
-        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
-        uv = camera.project(expected + signs * half)
-        if not np.isfinite(uv).all():
-            return None
-        h, w = camera.shape
-        u0, v0 = np.floor(uv.min(axis=0))
-        u1, v1 = np.ceil(uv.max(axis=0))
-        if u1 < 0 or v1 < 0 or u0 > w - 1 or v0 > h - 1:
-            return None
-        return (int(max(u0, 0)), int(max(v0, 0)), int(min(u1, w - 1)), int(min(v1, h - 1)))
+        """The target in ``frame`` near ``expected`` (:func:`find_again`)."""
+        return find_again(frame, expected, self.target.size, radius, self.detection, self.look)
 
     def _stand_problem(self, base: Pose2D, target: Target) -> str | None:
         """Why the stand point is no good for ``target``, if the robot can tell (None if it is)."""
         check = getattr(self.robot, "grasp_check", None)
         return None if check is None else check(target.position, target.size)
+
+
+def find_again(frame: Frame, expected: np.ndarray, size: Sequence[float], radius: float,
+               detection: DetectionParams | None = None, look: LookParams | None = None
+               ) -> tuple[DetectedObject | None, str | None]:
+    """An object of about ``size`` (w, d, h) expected at ``expected`` (3,), found in ``frame``:
+    the detection nearest ``expected`` within ``radius`` (m, horizontally), perception run on
+    the expected box's pixels grown by ``look.window`` plus ``radius``; else the object measured
+    inside the expected box's projection, if within ``radius``. Returns it and how it was found
+    (``detection`` | ``bbox``), or ``(None, None)``. Map frame, metres."""
+    look = look or LookParams()
+    camera = PinholeCamera(frame.intrinsics, frame.T_map_camera)
+    h, w = camera.shape
+    u0, v0, u1, v1 = projected_box(camera, expected, size, look.window + radius, look.bbox_margin) or (0, 0, w - 1, h - 1)
+    depth = np.full(frame.depth.shape, np.nan)
+    depth[v0:v1 + 1, u0:u1 + 1] = frame.depth[v0:v1 + 1, u0:u1 + 1]
+    try:
+        near = detect_objects(frame.rgb, depth, camera, detection).nearest(expected)
+    except PerceptionError:
+        near = None
+    if near is not None and _horizontal(near.position, expected) <= radius:
+        return near, "detection"
+    bbox = projected_box(camera, expected, size, look.bbox_margin, look.bbox_margin)
+    if bbox is None:
+        return None, None
+    try:
+        inside = localize_in_bbox(bbox, frame.rgb, depth, camera, detection)
+    except PerceptionError:
+        return None, None
+    if _horizontal(inside.position, expected) <= radius:
+        return inside, "bbox"
+    return None, None
+
+
+def projected_box(camera: PinholeCamera, expected: np.ndarray, size: Sequence[float], margin: float,
+                  bbox_margin: float) -> tuple[int, int, int, int] | None:
+    """Pixel box (u0, v0, u1, v1) of the box of ``size`` (w, d, h) at ``expected`` grown by
+    ``margin`` (m) horizontally and ``bbox_margin`` vertically, or None when part of it lies
+    behind the camera or all of it outside the image."""
+    half = np.array(size, float) / 2.0 + bbox_margin
+    half[:2] = max(half[0], half[1]) + margin - bbox_margin  # heading unknown: square
+    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+    uv = camera.project(expected + signs * half)
+    if not np.isfinite(uv).all():
+        return None
+    h, w = camera.shape
+    u0, v0 = np.floor(uv.min(axis=0))
+    u1, v1 = np.ceil(uv.max(axis=0))
+    if u1 < 0 or v1 < 0 or u0 > w - 1 or v0 > h - 1:
+        return None
+    return (int(max(u0, 0)), int(max(v0, 0)), int(min(u1, w - 1)), int(min(v1, h - 1)))
 
 
 def _horizontal(a: Sequence[float], b: Sequence[float]) -> float:

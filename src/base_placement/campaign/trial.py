@@ -91,7 +91,9 @@ def run_trial(spec: CampaignSpec, key: TrialKey, recording: TrialRecording | Non
                             "centre": list(scene.table.centre)},
                   "clutter": len(scene.clutter), "chairs": len(scene.chairs)},
         "reobservation": report.reobservation,
+        "second_looks": [v.as_dict() for v in report.views],
         "oracle": oracle,
+        "oracle_feasible": None if oracle is None else bool(oracle["feasible"]),
         "timings_s": {k: round(v, 4) for k, v in
                       {**report.timings_s, **({"oracle": oracle_s} if oracle_s is not None else {})}.items()},
         "wall_s": round(time.perf_counter() - t0, 4),

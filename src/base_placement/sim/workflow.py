@@ -30,6 +30,7 @@ from base_placement.core.pose import Pose2D
 from base_placement.depth_noise import DepthNoise
 from base_placement.pipeline import PERCEPTION_MODES, Target, nearest_to, run_pipeline
 from base_placement.robots import load_reach_model, load_robot
+from base_placement.second_look import SecondLookParams
 from base_placement.sim.robot_models import sim_robot, sim_robot_names
 
 if TYPE_CHECKING:
@@ -81,7 +82,9 @@ class DemoConfig:
     (:meth:`~base_placement.core.robot.RobotProfile.planner_params`). ``open_loop=True`` is the
     paper's pipeline: the pickup gets the object as measured from the start pose; by default
     (closed loop) the robot looks at it again from every stand point
-    (:mod:`base_placement.reobserve`), for every approach.
+    (:mod:`base_placement.reobserve`), for every approach. ``second_look=False`` gives up
+    where the robot would drive to a viewpoint and look again (a target not found from the start,
+    or no stand point for a target seen from afar: :mod:`base_placement.second_look`).
     """
 
     cell: tuple[int, int] = (1, 0)
@@ -105,6 +108,7 @@ class DemoConfig:
     select: str = "gesture"
     open_loop: bool = False
     robot: str = "hsr"
+    second_look: bool = True
 
     def __post_init__(self) -> None:
         DepthNoise.profile(self.depth_noise)  # raises a named error for an unknown model
@@ -176,6 +180,7 @@ class DemoReport:
     perception_error: str | None = None
     selection: dict | None = None
     looks: tuple = ()
+    views: tuple = ()
 
     @property
     def reobservation(self) -> dict:
@@ -225,6 +230,7 @@ class DemoReport:
                           else a.sighting.record.as_dict()}
                          for a in self.outcome.attempts],
             "reobservation": self.reobservation,
+            "second_looks": [v.as_dict() for v in self.views],
             "failure_reason": self.outcome.failure_reason,
             "pickup": None if pickup is None else {
                 "success": bool(pickup), "reason": getattr(pickup, "reason", None),
@@ -329,7 +335,8 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
         checks=config.checks, fallback=config.fallback,
         retry_pickup_reasons=frozenset({"unreachable"}) if config.retry_unreachable else frozenset(),
         stage=stage, on_attempt=on_attempt, closed_loop=not config.open_loop, on_planned=on_planned,
-        on_look=on_look, reach_map=load_reach_model(profile) if config.params.strategy == "reach" else None)
+        on_look=on_look, reach_map=load_reach_model(profile) if config.params.strategy == "reach" else None,
+        second_look=SecondLookParams() if config.second_look else None)
     frame, plan, outcome, cloud = run.frame, run.plan, run.outcome, run.cloud
     selection, perception_error = _selection_doc(config, gesture, run), run.perception_error
     if gesture is not None and gesture.last is not None and gesture.last.failure is not None:
@@ -356,7 +363,7 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
                       len(cloud), run.dropped_pixels, plan, outcome, stage.timings, tuple(figures),
                       bool(frame.raycast), figure_error, run.sparse_removed, truth.position,
                       None if run.detections is None else len(run.detections.objects),
-                      perception_error, selection, run.looks)
+                      perception_error, selection, run.looks, run.views)
 
 
 def driven_footprint(profile, params: PlannerParams):

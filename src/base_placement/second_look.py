@@ -1,0 +1,130 @@
+"""The second look: move to a viewpoint and look again before giving up, a step of the one pipeline.
+
+Two things end a pick before the robot has driven anywhere, and both may be the first view's
+fault rather than the scene's:
+
+* **the target is hidden** (``hidden``): perception did not find it from where the robot stands
+  (something in front of it, or too little of it in view). If the selector knows where the target
+  should be (its ``expected`` place: the cell's object, the pointed-at place), the robot drives
+  to a viewpoint that sees that place past everything seen so far, aims its head there, looks,
+  and selects again;
+* **no stand point was found** (``closer``): the target was seen from farther than
+  ``closer_than`` metres, where depth noise puts specks in the volume the arm sweeps. The robot
+  drives to a viewpoint nearer the target, finds it again there
+  (:func:`~base_placement.reobserve.find_again`), and the planner plans again on the two looks
+  fused (:func:`~base_placement.core.carving.fuse_looks`: what the near look sees through is
+  gone, what it does not see stays).
+
+Viewpoints are planned with the map and the cloud like stand points
+(:func:`~base_placement.core.viewpoints.plan_viewpoints`); up to ``max_views`` are driven to in
+turn until one is reached. The account of every second look is a :class:`ViewRecord`. Each runs
+inside the pipeline's ``stage("search")`` (a node's feedback state ``searching``). Map frame,
+metres, radians.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from base_placement.core.carving import CARVE_MARGIN
+from base_placement.core.grid import OccupancyGrid
+from base_placement.core.params import PlannerParams
+from base_placement.core.viewpoints import Viewpoint, ViewpointParams, plan_viewpoints
+from base_placement.observation import Frame
+
+#: The pipeline's stage (and a node's feedback state) while the robot looks for a better view.
+SEARCHING = "searching"
+HIDDEN, CLOSER = "hidden", "closer"
+
+
+@dataclass(frozen=True)
+class SecondLookParams:
+    """When and how the robot looks again (metres).
+
+    ``hidden``: look for a target perception did not find (needs a selector that knows where it
+    should be); ``closer``: look nearer when no stand point was found and the target was seen
+    from farther than ``closer_than`` (horizontally from the camera); ``viewpoints`` where to
+    look from; ``carve_margin`` the fusion's margin (:mod:`base_placement.core.carving`).
+    """
+
+    hidden: bool = True
+    closer: bool = True
+    closer_than: float = 1.3
+    viewpoints: ViewpointParams = field(default_factory=ViewpointParams)
+    carve_margin: float = CARVE_MARGIN
+
+
+@dataclass(frozen=True)
+class ViewRecord:
+    """One second look's account (plain data for reports): ``why`` (``hidden`` | ``closer``),
+    the ``place`` looked at (3,), how many viewpoints were planned and driven to, the pose looked
+    from (None if none was reached), the camera's horizontal range to the place before and after
+    (m), whether the target was found there, and (``closer``) how many stand points the plan on
+    the fused looks has."""
+
+    why: str
+    place: tuple[float, float, float]
+    planned: int
+    driven: int
+    pose: dict | None
+    range_before: float
+    range_after: float | None
+    found: bool
+    candidates: int | None = None
+
+    def as_dict(self) -> dict:
+        return {"why": self.why, "place": [round(v, 4) for v in self.place], "planned": self.planned,
+                "driven": self.driven, "pose": self.pose, "range_before_m": round(self.range_before, 4),
+                "range_after_m": None if self.range_after is None else round(self.range_after, 4),
+                "found": self.found, "candidates": self.candidates}
+
+    def with_candidates(self, n: int) -> ViewRecord:
+        return ViewRecord(self.why, self.place, self.planned, self.driven, self.pose, self.range_before,
+                          self.range_after, self.found, n)
+
+
+def camera_range(frame: Frame, place: np.ndarray) -> float:
+    """Horizontal distance (m) from ``frame``'s camera to ``place`` (map)."""
+    eye = np.asarray(frame.T_map_camera, float)[:3, 3]
+    return float(math.hypot(place[0] - eye[0], place[1] - eye[1]))
+
+
+@dataclass(frozen=True)
+class View:
+    """Where the robot went to look and what it saw: the ``frame`` captured there (None if no
+    viewpoint was reached), the viewpoints planned and how many were driven to."""
+
+    frame: Frame | None
+    viewpoint: Viewpoint | None
+    planned: int
+    driven: int
+
+
+def go_and_look(camera: Any, robot: Any, grid: OccupancyGrid, params: PlannerParams, place: np.ndarray,
+                cloud: np.ndarray, eye_height: float, view: ViewpointParams,
+                on_drive: Callable[[Viewpoint], None] | None = None) -> View:
+    """Drive to the best reachable viewpoint of ``place`` (see the module), aim the head there
+    (if the robot can: ``look_at``) and capture. ``robot`` reports its pose and navigates."""
+    points = plan_viewpoints(place, grid, params, robot.current_pose(), cloud, eye_height, view)
+    for k, vp in enumerate(points, start=1):
+        if on_drive is not None:
+            on_drive(vp)
+        if not robot.navigate(vp.pose):
+            continue
+        if hasattr(robot, "look_at"):
+            robot.look_at(place)
+        return View(camera.capture(), vp, len(points), k)
+    return View(None, None, len(points), len(points))
+
+
+def record(why: str, place: np.ndarray, seen: View, range_before: float, found: bool) -> ViewRecord:
+    """The :class:`ViewRecord` of a second look that went as ``seen`` says."""
+    pose = None if seen.viewpoint is None else {k: round(v, 4) for k, v in seen.viewpoint.pose.as_dict().items()}
+    after = None if seen.frame is None else camera_range(seen.frame, place)
+    return ViewRecord(why, tuple(float(v) for v in place), seen.planned, seen.driven, pose, range_before,
+                      after, found)

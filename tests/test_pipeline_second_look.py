@@ -1,0 +1,155 @@
+"""The second look over fakes: a camera rendered from wherever the robot stands (the perception
+tests' ray caster), a robot that drives where it is told. A target hidden from the start pose is
+found from a viewpoint; a target for which the far look's specks leave no stand point is planned
+again on the two looks fused, the specks carved away."""
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from base_placement.core.grid import OccupancyGrid
+from base_placement.core.pose import Pose2D
+from base_placement.pipeline import NOT_DETECTED, nearest_to, run_pipeline
+from base_placement.second_look import SecondLookParams
+from tests.perception.scenes import OBox, camera_at, render, room, sensor
+
+TOP = 0.74
+EYE = 1.1
+OBJECT = OBox((0.1, -0.2, TOP + 0.05), (0.05, 0.05, 0.10))
+#: In front of the object as seen from the start (0.3, -2.0): it hides the object.
+BLOCKER = OBox((0.15, -0.45, TOP + 0.175), (0.25, 0.08, 0.35))
+
+
+@dataclass
+class Frame:
+    rgb: np.ndarray
+    depth: np.ndarray
+    intrinsics: object
+    T_map_camera: np.ndarray
+
+
+class PoseCamera:
+    """Renders the scene from above the robot's pose at the point its head was aimed at;
+    ``far_only`` shapes are seen only from farther than ``far`` metres from the object (specks a
+    distant look makes up)."""
+
+    def __init__(self, robot, shapes, far_only=(), far=1.3):
+        self.robot, self.shapes, self.far_only, self.far = robot, list(shapes), list(far_only), far
+        self.frames = []
+
+    def capture(self):
+        p = self.robot.current_pose()
+        eye = (p.x, p.y, EYE)
+        shapes = self.shapes
+        if np.hypot(p.x - OBJECT.centre[0], p.y - OBJECT.centre[1]) > self.far:
+            shapes = shapes + self.far_only
+        cam = camera_at(eye, self.robot.aim)
+        depth = sensor(render(shapes, cam), np.random.default_rng(len(self.frames)))
+        frame = Frame(np.zeros((*depth.shape, 3), np.uint8), depth, cam.intrinsics, cam.T_map_camera)
+        self.frames.append(frame)
+        return frame
+
+
+class DrivingRobot:
+    def __init__(self, start=Pose2D(0.3, -2.0, 1.57)):
+        self.pose, self.aim, self.drives, self.pickups = start, np.array(OBJECT.centre), [], []
+
+    def current_pose(self):
+        return self.pose
+
+    def navigate(self, goal):
+        self.drives.append(goal)
+        self.pose = goal
+        return True
+
+    def look_at(self, point):
+        self.aim = np.asarray(point, float)
+
+    def pickup(self, object_position, object_size=None, object_yaw=None):
+        self.pickups.append(np.asarray(object_position))
+        return True
+
+
+def _grid():
+    """The room's map with the table's top occupied (5 cm cells)."""
+    data = np.zeros((120, 100), np.int8)
+    grid = OccupancyGrid(data, 0.05, (-2.5, -3.0))
+    cells = grid.world_to_cell(np.array([[-0.4, -0.7], [0.4, 0.7]]))
+    data[cells[0, 0]:cells[1, 0] + 1, cells[0, 1]:cells[1, 1] + 1] = 100
+    return OccupancyGrid(data, 0.05, (-2.5, -3.0))
+
+
+def test_a_target_hidden_from_the_start_is_found_from_a_viewpoint_and_picked():
+    robot = DrivingRobot()
+    camera = PoseCamera(robot, room() + [OBJECT, BLOCKER])
+    result = run_pipeline(camera, robot, _grid(), select=nearest_to(OBJECT.centre, 0.1), closed_loop=False)
+    (view,) = result.views
+    assert view.why == "hidden" and view.found and view.driven >= 1
+    assert view.range_before > 1.5 and view.range_after == pytest.approx(0.9, abs=0.25)
+    assert result.outcome.success and result.frame is camera.frames[1]
+    assert np.hypot(*(result.target.position[:2] - np.array(OBJECT.centre[:2]))) < 0.02
+    # the viewpoint looks past the blocker: the segment to the object clears it
+    first = robot.drives[0]
+    assert not _segment_hits_box((first.x, first.y, EYE), OBJECT.centre, BLOCKER)
+    # without the second look the same scene is a miss
+    robot = DrivingRobot()
+    result = run_pipeline(PoseCamera(robot, room() + [OBJECT, BLOCKER]), robot, _grid(),
+                          select=nearest_to(OBJECT.centre, 0.1), closed_loop=False, second_look=None)
+    assert result.outcome.failure_reason == NOT_DETECTED and result.views == () and robot.drives == []
+
+
+def test_a_hidden_target_not_found_again_is_still_not_detected():
+    robot = DrivingRobot()
+    result = run_pipeline(PoseCamera(robot, room() + [OBJECT]), robot, _grid(),
+                          select=nearest_to((-0.3, 0.5, TOP), 0.1))
+    (view,) = result.views
+    assert result.outcome.failure_reason == NOT_DETECTED and not view.found
+    assert robot.pickups == [] and "selected" in result.perception_error
+
+
+def _specks():
+    """A ring of small boxes about the object, 5-9 cm tall: what depth noise makes of a table
+    seen from afar, dense enough that no arm gets through."""
+    cx, cy, _ = OBJECT.centre
+    ring = []
+    for k in range(20):
+        a = 2 * np.pi * k / 20
+        for r in (0.10, 0.16):
+            ring.append(OBox((cx + r * np.cos(a), cy + r * np.sin(a), TOP + 0.035), (0.03, 0.03, 0.07)))
+    return ring
+
+
+def test_no_stand_point_from_afar_looks_closer_and_plans_on_the_fused_looks():
+    robot = DrivingRobot()
+    camera = PoseCamera(robot, room() + [OBJECT], far_only=_specks())
+    result = run_pipeline(camera, robot, _grid(), select=nearest_to(OBJECT.centre, 0.1), closed_loop=False)
+    (view,) = result.views
+    assert view.why == "closer" and view.found and view.candidates and view.range_before > 1.3
+    assert result.outcome.success and len(camera.frames) == 2
+    # the specks the near look sees through are gone from the planner's cloud
+    cx, cy, _ = OBJECT.centre
+    ring = np.hypot(result.cloud[:, 0] - cx, result.cloud[:, 1] - cy)
+    above = (result.cloud[:, 2] > TOP + 0.04) & (ring > 0.07) & (ring < 0.2)
+    assert above.sum() < 20
+    # without it, no stand point
+    robot = DrivingRobot()
+    result = run_pipeline(PoseCamera(robot, room() + [OBJECT], far_only=_specks()), robot, _grid(),
+                          select=nearest_to(OBJECT.centre, 0.1), closed_loop=False,
+                          second_look=SecondLookParams(closer=False))
+    assert result.outcome.failure_reason == "no_candidates" and result.views == ()
+
+
+def test_a_target_seen_from_near_enough_gets_no_closer_look():
+    robot = DrivingRobot(Pose2D(0.1, -1.1, 1.57))
+    result = run_pipeline(PoseCamera(robot, room() + [OBJECT], far_only=_specks(), far=0.5), robot, _grid(),
+                          select=nearest_to(OBJECT.centre, 0.1), closed_loop=False)
+    assert result.outcome.failure_reason == "no_candidates" and result.views == ()
+
+
+def _segment_hits_box(a, b, box: OBox, samples: int = 200) -> bool:
+    t = np.linspace(0.0, 1.0, samples)[:, None]
+    p = np.asarray(a) + t * (np.asarray(b) - np.asarray(a))
+    lo = np.asarray(box.centre) - np.asarray(box.size) / 2
+    hi = np.asarray(box.centre) + np.asarray(box.size) / 2
+    return bool(np.any(np.all((p >= lo) & (p <= hi), axis=1)))
