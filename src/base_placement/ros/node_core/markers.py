@@ -4,10 +4,16 @@ Namespaces: ``object`` (the target's box, blue), ``stand_points`` (the plan's ca
 arrows facing the object), ``body`` (their 2 r_r x 2 r_r x h_r body boxes, translucent green),
 ``arm`` (their arm corridors, from the object to the stand point, w_o wide, over the arm's height
 band) and ``rejected`` (rejected tries: red spheres). The first marker deletes the previous plan's.
+
+Each marker is a shallow copy of the first (a message built once through the factory) with its
+own id, namespace, type, action, pose, scale and colour set: the markers share their header,
+lifetime and empty lists, and every equal scale and colour is one message object. A plan's array
+is built to be published, not changed.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -24,19 +30,32 @@ GREEN, RED, BLUE = (0.1, 0.8, 0.2), (0.9, 0.1, 0.1), (0.2, 0.4, 1.0)
 
 def plan_markers(plan: PlacementPlan, factory, *, frame: str, stamp_ns: int):
     """A ``MarkerArray`` drawing ``plan`` in ``frame`` (the map frame)."""
-    markers = [factory.new("visualization_msgs/Marker", **_base(factory, frame, stamp_ns, "", 0),
-                           type=ARROW, action=DELETEALL, pose=pose2d_to_pose(Pose2D(0, 0, 0), factory),
-                           scale=_vec(factory, 1, 1, 1), color=_rgba(factory, GREEN, 0.0))]
+    header, lifetime = factory.header(frame, stamp_ns), factory.duration(0)
+    shared: dict[tuple, object] = {}
+
+    def once(key: tuple, make):
+        if key not in shared:
+            shared[key] = make()
+        return shared[key]
+
+    first = factory.new("visualization_msgs/Marker", header=header, ns="", id=0, lifetime=lifetime,
+                        frame_locked=False, points=[], colors=[], text="", mesh_resource="",
+                        mesh_use_embedded_materials=False, type=ARROW, action=DELETEALL,
+                        pose=pose2d_to_pose(Pose2D(0, 0, 0), factory), scale=_vec(factory, 1, 1, 1),
+                        color=_rgba(factory, GREEN, 0.0))
+    markers = [first]
     p = plan.params
     ox, oy, oz = plan.object_position
     width, height = plan.object_size
 
     def add(ns, kind, pose, z, scale, color, alpha):
         msg_pose = pose2d_to_pose(pose, factory, z=z)
-        markers.append(factory.new("visualization_msgs/Marker",
-                                   **_base(factory, frame, stamp_ns, ns, len(markers)),
-                                   type=kind, action=ADD, pose=msg_pose,
-                                   scale=_vec(factory, *scale), color=_rgba(factory, color, alpha)))
+        scale = tuple(float(v) for v in scale)
+        m = copy.copy(first)
+        m.ns, m.id, m.type, m.action, m.pose = ns, len(markers), kind, ADD, msg_pose
+        m.scale = once(("scale", scale), lambda: _vec(factory, *scale))
+        m.color = once(("color", color, alpha), lambda: _rgba(factory, color, alpha))
+        markers.append(m)
 
     add("object", CUBE, Pose2D(ox, oy, 0.0), oz, (width, width, height), BLUE, 0.9)
     z_low, z_high = arm_z_band(oz, height, p)
@@ -64,12 +83,6 @@ def plan_markers(plan: PlacementPlan, factory, *, frame: str, stamp_ns: int):
             add("arm", CUBE, Pose2D(ox + mid * math.cos(phi), oy + mid * math.sin(phi), phi),
                 (z_low + z_high) / 2.0, (t.distance, width, max(z_high - z_low, 1e-3)), GREEN, 0.4)
     return factory.new("visualization_msgs/MarkerArray", markers=markers)
-
-
-def _base(factory, frame: str, stamp_ns: int, ns: str, marker_id: int) -> dict:
-    return {"header": factory.header(frame, stamp_ns), "ns": ns, "id": marker_id,
-            "lifetime": factory.duration(0), "frame_locked": False, "points": [], "colors": [],
-            "text": "", "mesh_resource": "", "mesh_use_embedded_materials": False}
 
 
 def _vec(factory, x: float, y: float, z: float):

@@ -6,6 +6,13 @@ the requested object into the map frame through a ``lookup`` the adapter supplie
 the NumPy tf buffer in ROS 2), plans, and returns a :class:`PlanReply` of plain data that the
 adapter copies into its ``PlanStandPoints`` response. Frames: the map's ``header.frame_id``
 (default ``map``); lengths in metres, angles in radians.
+
+What a request needs from its inputs is kept between requests: the map is converted once per
+message, and a map message whose content equals the kept map's (a map or costmap republished
+with a new stamp) keeps the kept grid object, so the rasters and distance fields the planner
+caches on it stay (:class:`~base_placement.core.grid.OccupancyGrid`); the cloud is converted
+and brought into the map frame once per cloud message and transform (:class:`KeptCloud`: the
+message object, its stamp and frame, the map frame and the 4 x 4 transform tf gave).
 """
 
 from __future__ import annotations
@@ -19,6 +26,7 @@ import numpy as np
 
 from base_placement.core.cloud import transform_points
 from base_placement.core.errors import BasePlacementError
+from base_placement.core.grid import OccupancyGrid
 from base_placement.core.params import PlannerParams
 from base_placement.core.reachability import ReachabilityMap
 from base_placement.core.planner import PlacementPlan, plan_placements
@@ -62,6 +70,33 @@ class PlanReply:
     rejected: tuple[RejectedTry, ...] = ()
 
 
+@dataclass(frozen=True)
+class KeptCloud:
+    """A cloud message brought into the map frame, and what it was computed from: the message
+    object (held, so its identity stays its own), its ``header.stamp`` (ns) and frame, the map
+    frame and the transform ``T_map_cloud`` (4 x 4) tf gave at that stamp. Points (N, 3), m."""
+
+    msg: Any
+    stamp_ns: int
+    frame: str
+    map_frame: str
+    T: np.ndarray
+    points: np.ndarray
+
+    def matches(self, msg: Any, stamp_ns: int, frame: str, map_frame: str, T: np.ndarray) -> bool:
+        """Whether these points are ``msg``'s (the same object, stamp and frame) in ``map_frame``
+        under the same transform (bit for bit)."""
+        return (msg is self.msg and stamp_ns == self.stamp_ns and frame == self.frame
+                and map_frame == self.map_frame and np.array_equal(T, self.T))
+
+
+def same_grid(a: OccupancyGrid | None, b: OccupancyGrid) -> bool:
+    """Whether grid ``b`` has ``a``'s cells, resolution and placement (origin, its yaw)."""
+    return (a is not None and a.data.shape == b.data.shape and a.resolution == b.resolution
+            and tuple(a.origin) == tuple(b.origin) and a.origin_yaw == b.origin_yaw
+            and a.occupied_threshold == b.occupied_threshold and np.array_equal(a.data, b.data))
+
+
 def plan_reply(plan: PlacementPlan, frame: str, robot_pose: Pose2D | None) -> PlanReply:
     """The reply for ``plan``, ranked from ``robot_pose`` (map frame) when it is known."""
     candidates = plan.candidates
@@ -102,6 +137,7 @@ class Planner:
         self._map_frame = "map"
         self._cloud_msg: Any = None
         self._clouds = 0  # clouds received so far
+        self._kept: KeptCloud | None = None  # the latest cloud in the map frame, as last computed
 
     @property
     def map_frame(self) -> str:
@@ -113,11 +149,15 @@ class Planner:
         return self._grid
 
     def set_map(self, msg: Any) -> None:
-        """Keep ``msg`` (an OccupancyGrid) as the map; a bad one raises and the old one stays."""
+        """Keep ``msg`` (an OccupancyGrid) as the map; a bad one raises and the old one stays. A
+        map equal to the kept one (cells, resolution, placement) keeps the kept grid object, and
+        with it what the planner has cached on it."""
         grid = grid_from_msg(msg)
         frame = frame_id(msg, "OccupancyGrid") or "map"
         with self._lock:
-            self._grid, self._map_frame = grid, frame
+            if not same_grid(self._grid, grid):
+                self._grid = grid
+            self._map_frame = frame
             self._lock.notify_all()
 
     def set_cloud(self, msg: Any) -> None:
@@ -154,9 +194,11 @@ class Planner:
         except BasePlacementError:
             return None
 
-    def plan(self, obj: Any, width: float, height: float) -> tuple[PlacementPlan, str]:
+    def plan(self, obj: Any, width: float, height: float, start: Pose2D | None = None
+             ) -> tuple[PlacementPlan, str]:
         """Algorithm 1 for a ``geometry_msgs/PointStamped`` ``obj`` (any frame tf knows) of
-        ``width`` x ``height`` (m); returns the plan and the map frame it is in."""
+        ``width`` x ``height`` (m); returns the plan and the map frame it is in. ``start``: the
+        robot's pose in the map (None: looked up in tf now)."""
         with self._lock:
             self._lock.wait_for(lambda: self._grid is not None and self._cloud_msg is not None,
                                 timeout=self.input_timeout)
@@ -166,24 +208,38 @@ class Planner:
             raise RequestFailed(f"no map received on {self.map_topic} yet")
         if cloud_msg is None:
             raise RequestFailed(f"no point cloud received on {self.cloud_topic} yet")
-        cloud_frame = frame_id(cloud_msg, "PointCloud2") or map_frame
-        T_cloud = self.lookup(map_frame, cloud_frame, header_stamp_ns(cloud_msg, "PointCloud2"))
-        points = transform_points(cloud_from_msg(cloud_msg), T_cloud)
+        points = self.cloud_in_map(cloud_msg, map_frame)
         obj_frame = frame_id(obj, "object") or map_frame
         T_obj = self.lookup(map_frame, obj_frame, header_stamp_ns(obj, "object"))
         p = obj.point
         position = T_obj @ np.array([p.x, p.y, p.z, 1.0])
         plan = plan_placements(object_position=position[:3], object_size=(width, height),
-                               cloud=points, grid=grid, params=params, start=self.robot_pose(),
-                               reach_map=reach_map)
+                               cloud=points, grid=grid, params=params,
+                               start=start if start is not None else self.robot_pose(), reach_map=reach_map)
         if self.on_plan is not None:
             self.on_plan(plan, map_frame)
         return plan, map_frame
 
+    def cloud_in_map(self, msg: Any, map_frame: str) -> np.ndarray:
+        """``msg``'s points (N, 3) in ``map_frame`` at the cloud's stamp (tf looked up each time);
+        converted and transformed only when the message or the transform differs from the last
+        request's (:class:`KeptCloud`)."""
+        frame = frame_id(msg, "PointCloud2") or map_frame
+        stamp = header_stamp_ns(msg, "PointCloud2")
+        T = np.asarray(self.lookup(map_frame, frame, stamp), dtype=np.float64)
+        kept = self._kept
+        if kept is not None and kept.matches(msg, stamp, frame, map_frame, T):
+            return kept.points
+        points = transform_points(cloud_from_msg(msg), T)
+        points.setflags(write=False)  # shared by the requests that plan on it
+        self._kept = KeptCloud(msg, stamp, frame, map_frame, T.copy(), points)
+        return points
+
     def request(self, obj: Any, width: float, height: float) -> PlanReply:
         """A whole ``plan_stand_points`` request: a failure is a reply naming the reason."""
+        start = self.robot_pose()  # one tf lookup: the plan's route checks and the ranking
         try:
-            plan, frame = self.plan(obj, width, height)
+            plan, frame = self.plan(obj, width, height, start=start)
         except BasePlacementError as exc:
             return PlanReply(False, str(exc), self._map_frame)
-        return plan_reply(plan, frame, self.robot_pose())
+        return plan_reply(plan, frame, start)

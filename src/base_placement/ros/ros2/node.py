@@ -19,7 +19,9 @@ Offers
   feedback per step; cancelling the pick cancels the running Nav2 goal. One pick at a time: a
   second goal is rejected while one runs.
 Publishes
-  ``~/markers`` (visualization_msgs/MarkerArray, transient-local: latched) for every plan.
+  ``~/markers`` (visualization_msgs/MarkerArray, transient-local: latched) for the newest plan,
+  after its reply has gone (:mod:`base_placement.ros.node_core.after_reply`); while nobody
+  subscribes they are not drawn, and the newest plan's are drawn when a subscriber matches.
 Parameters
   the table of :mod:`base_placement.ros.node_core.parameters`, each declared with a descriptor
   (description, range); checked at configure (a bad value: one line, and the transition fails;
@@ -55,6 +57,7 @@ from base_placement.core.errors import BasePlacementError, InvalidParameterError
 from base_placement.core.pose import Pose2D
 from base_placement.ros.convert import pose2d_to_pose
 from base_placement.ros.node_core import parameters
+from base_placement.ros.node_core.after_reply import AfterReply
 from base_placement.ros.node_core.markers import plan_markers
 from base_placement.ros.node_core.parameters import MAX_SECONDS, ParamSpec, setting
 from base_placement.ros.node_core.pick import PickReply, pick_object
@@ -90,9 +93,15 @@ class Ros2Settings(parameters.NodeSettings):
 class RclpyFactory:
     """Builds rclpy messages for :mod:`base_placement.ros.convert` and the markers."""
 
+    def __init__(self) -> None:
+        self._classes: dict[str, type] = {}
+
     def new(self, msgtype: str, **values):
-        pkg, name = msgtype.split("/")[0], msgtype.split("/")[-1]
-        return getattr(importlib.import_module(f"{pkg}.msg"), name)(**values)
+        cls = self._classes.get(msgtype)
+        if cls is None:
+            pkg, name = msgtype.split("/")[0], msgtype.split("/")[-1]
+            cls = self._classes[msgtype] = getattr(importlib.import_module(f"{pkg}.msg"), name)
+        return cls(**values)
 
     def time(self, stamp_ns: int):
         sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
@@ -190,6 +199,8 @@ class PlannerNode:
         self.state = "unconfigured"
         self.planner: Planner | None = None
         self.tf: TransformBuffer | None = None
+        self._after: AfterReply | None = None  # draws and records the plans after their replies
+        self._unseen = None  # the newest plan's markers, not drawn: nobody subscribed yet
         self._entities: list[tuple[str, Any]] = []  # what configure created: (kind, entity)
         self._busy = threading.Lock()
         self._wiring = threading.RLock()  # the cloud's re-subscription against cleanup
@@ -305,6 +316,7 @@ class PlannerNode:
         from nav_msgs.msg import OccupancyGrid
         from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
         from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+        from rclpy.event_handler import PublisherEventCallbacks
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from tf2_msgs.msg import TFMessage
         from visualization_msgs.msg import MarkerArray
@@ -328,8 +340,12 @@ class PlannerNode:
                                reliability=ReliabilityPolicy.RELIABLE)
         inputs, calls = MutuallyExclusiveCallbackGroup(), ReentrantCallbackGroup()
         keep = self._entities.append
-        self.markers = node.create_publisher(MarkerArray, "~/markers", latched)
+        self.markers = node.create_publisher(MarkerArray, "~/markers", latched, callback_group=inputs,
+                                             event_callbacks=PublisherEventCallbacks(matched=self._on_matched))
         keep(("publisher", self.markers))
+        self._unseen = None
+        self._after = AfterReply(self._after_replies, name="base_placement-markers", on_error=lambda exc:
+                                 self.node.get_logger().warning(f"could not publish the markers: {exc}"))
         self.planner = Planner(self.params, self.lookup, base_frame=s.base_frame, map_topic=s.map_topic,
                                cloud_topic=s.cloud_topic, input_timeout=s.input_timeout,
                                on_plan=self._publish_markers, reach_map=reach_map)
@@ -359,6 +375,9 @@ class PlannerNode:
         """Destroy what configure created (subscriptions, timers, service, action server and
         clients, publisher) and drop the map, cloud and tf."""
         node = self.node
+        if self._after is not None:  # what is queued is drawn before the publisher goes
+            self._after.close()
+            self._after = None
         with self._wiring:
             for kind, entity in reversed(self._entities):
                 if kind == "action":
@@ -516,8 +535,9 @@ class PlannerNode:
             time.sleep(TF_POLL_S)
 
     def _publish_markers(self, plan, frame: str) -> None:
+        """Record the plan (``record``: before the reply, one file per request) and hand it to
+        the after-reply worker, which draws its markers."""
         stamp_ns = self.now_ns()
-        self.markers.publish(plan_markers(plan, self.factory, frame=frame, stamp_ns=stamp_ns))
         if self.settings.record:  # the plan as a Foxglove recording (node_core.recording)
             from base_placement.ros.node_core.recording import record_plan
 
@@ -525,6 +545,26 @@ class PlannerNode:
                 record_plan(self.settings.record, self.planner, plan, frame, stamp_ns)
             except (OSError, BasePlacementError) as exc:
                 self.node.get_logger().warning(f"could not write a recording into {self.settings.record}: {exc}")
+        after = self._after
+        if after is not None:
+            after.submit((plan, frame, stamp_ns))
+
+    def _after_replies(self, items: list) -> None:
+        """(Worker thread) draw the newest plan's markers when someone subscribes to them, else
+        keep it for the first subscriber."""
+        plan, frame, stamp_ns = items[-1]
+        if self.markers.get_subscription_count() == 0:
+            self._unseen = items[-1]
+            if self.markers.get_subscription_count() == 0:  # (one that matched meanwhile saw none)
+                return
+        self._unseen = None
+        self.markers.publish(plan_markers(plan, self.factory, frame=frame, stamp_ns=stamp_ns))
+
+    def _on_matched(self, info) -> None:
+        """A subscriber came to ``~/markers``: draw the newest plan if it was not drawn."""
+        unseen, after = self._unseen, self._after
+        if unseen is not None and after is not None and info.current_count_change > 0:
+            after.submit(unseen)
 
     def pose_stamped(self, pose: Pose2D, frame: str):
         f = self.factory

@@ -1,0 +1,322 @@
+"""The ROS 2 node's ``plan_stand_points`` latency against a real DDS graph (Fast DDS, loopback).
+
+``python -m base_placement.benchmark.ros2_latency [--points 17000 300000] [--requests 60]
+[--json]`` (``make bench-ros2``; needs the ROS 2 overlay: ``make setup``). It starts the planner
+node as ``base-placement ros2 node`` (default parameters: the HSR profile, the ``reach``
+strategy) and a client process with an rclpy node of its own, both with Fast DDS's default
+transports in a ROS domain of their own (a lock file per domain id under ``/tmp``). The client
+publishes the synthetic dining room's map (:mod:`base_placement.synthetic`, 5.6 x 6.6 m at
+5 cm, latched), ``/tf_static`` (map -> camera optical frame, map -> ``base_link``) and the head
+camera's cloud in the camera's optical frame (reliable QoS, as camera drivers publish), drawn
+from the 640 x 480 frame at each ``--points`` size. For each size it times ``--requests``
+identical requests, one after another, as the client sees them (send to response), in two
+cases:
+
+* ``still``: the cloud is published once (the node's kept state is reused: the request is the
+  plan and the reply);
+* ``streaming``: the camera publishes the cloud at ``--rate`` Hz (every new frame is converted
+  and transformed once, by the first request after it).
+
+After each request it times :func:`~base_placement.core.planner.plan_placements` alone in the
+client process on the same inputs (the part of the latency that is the planner's, not the
+node's; run for run, so that the machine's load weighs on both alike) and prints median and
+95th percentile (ms), p95 / median, the node's share (median minus the planner's) and the
+targets met or not.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import fcntl
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+#: Targets (ms) of the median per cloud size (the nearest size at most this many points) and
+#: the ratio p95 / median.
+TARGET_MEDIAN_MS = ((20_000, 25.0), (400_000, 60.0))
+TARGET_P95_RATIO = 2.0
+CAMERA = "head_rgbd_sensor_rgb_frame"
+START = (1.6, -1.9, 2.0)  # the robot's base in the map (x, y, yaw)
+CASES = ("still", "streaming")
+
+
+def target_median_ms(points: int) -> float | None:
+    """The median target (ms) for a cloud of ``points`` (None beyond the largest size)."""
+    return next((ms for limit, ms in TARGET_MEDIAN_MS if points <= limit), None)
+
+
+def percentile_row(points: int, case: str, seconds: list[float], plan_s: list[float]) -> dict:
+    """Median and p95 (ms) of the node's latencies and of ``plan_placements`` alone, with the
+    ratio p95 / median and whether the targets are met."""
+    ms = np.asarray(seconds) * 1e3
+    median, p95 = float(np.median(ms)), float(np.percentile(ms, 95))
+    target = target_median_ms(points)
+    plan_ms = float(np.median(np.asarray(plan_s) * 1e3)) if plan_s else None
+    return {"points": points, "case": case, "requests": len(ms), "median_ms": round(median, 2),
+            "p95_ms": round(p95, 2), "p95_over_median": round(p95 / median, 2),
+            "plan_placements_median_ms": None if plan_ms is None else round(plan_ms, 2),
+            "node_overhead_ms": None if plan_ms is None else round(median - plan_ms, 2),
+            "target_median_ms": target,
+            "met": bool((target is None or median <= target) and p95 / median <= TARGET_P95_RATIO)}
+
+
+# -- the client process (in the ROS 2 overlay) ----------------------------------------------------
+
+def _scene(points: int, seed: int = 0):
+    """The dining room's map, its camera pose, and ``points`` points of its 640 x 480 cloud (a
+    seeded subset) in the camera's optical frame; the object and its size."""
+    from base_placement.synthetic import dining_scene, scene_cloud, scene_grid
+
+    scene = dining_scene(seed=seed)
+    cloud = scene_cloud(scene)
+    if points < len(cloud):
+        cloud = cloud[np.sort(np.random.default_rng(seed).choice(len(cloud), points, replace=False))]
+    T_cam_map = np.linalg.inv(scene.T_map_camera)
+    local = cloud @ T_cam_map[:3, :3].T + T_cam_map[:3, 3]
+    return scene, scene_grid(scene), cloud, local
+
+
+def _planner_alone(scene, grid, cloud):
+    """A function that times one ``plan_placements`` on the node's inputs (its default
+    parameters, the same start), in seconds; called once here (the first call)."""
+    from base_placement.core.planner import plan_placements
+    from base_placement.core.pose import Pose2D
+    from base_placement.ros.node_core import parameters
+
+    params, settings = parameters.configure({})
+    reach_map = parameters.reach_model(settings, params)
+    kwargs = dict(object_position=np.array(scene.object_position), object_size=scene.object_size,
+                  cloud=cloud, grid=grid, params=params, start=Pose2D(*START), reach_map=reach_map)
+
+    def timed() -> float:
+        t0 = time.perf_counter()
+        plan_placements(**kwargs)
+        return time.perf_counter() - t0
+
+    timed()
+    return timed
+
+
+def _client(args) -> None:
+    """Publish the scene, time the requests, print one JSON row a line."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    from base_placement.core.pose import Pose2D
+    from base_placement.ros.convert import cloud_to_msg, grid_to_msg, matrix_to_transform, pose2d_to_matrix
+    from base_placement.ros.ros2.node import RclpyFactory
+    from base_placement_msgs.srv import PlanStandPoints
+    from nav_msgs.msg import OccupancyGrid
+    from sensor_msgs.msg import PointCloud2
+    from tf2_msgs.msg import TFMessage
+
+    rclpy.init()
+    node = rclpy.create_node("base_placement_latency_client")
+    f = RclpyFactory()
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
+    map_pub = node.create_publisher(OccupancyGrid, "/map", latched)
+    tf_pub = node.create_publisher(TFMessage, "/tf_static", QoSProfile(
+        depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE))
+    cloud_pub = node.create_publisher(PointCloud2, "/points", QoSProfile(depth=5))
+    client = node.create_client(PlanStandPoints, "/base_placement/plan_stand_points")
+    now = lambda: node.get_clock().now().nanoseconds  # noqa: E731
+    state = {"msg": None, "stream": False}
+
+    def publish_cloud():
+        if state["msg"] is not None and state["stream"]:
+            state["msg"].header.stamp = f.time(now())  # a camera's frames differ only in their stamp here
+            cloud_pub.publish(state["msg"])
+
+    node.create_timer(1.0 / args.rate, publish_cloud)
+
+    def call(request, timeout=60.0):
+        future = client.call_async(request)
+        executor.spin_until_future_complete(future, timeout_sec=timeout)
+        if not future.done():
+            raise TimeoutError("no answer to plan_stand_points in 60 s")
+        return future.result()
+
+    deadline = time.monotonic() + 120
+    while not client.wait_for_service(timeout_sec=0.2):
+        if time.monotonic() > deadline:
+            raise TimeoutError("the node's plan_stand_points service did not appear")
+    for points in args.points:
+        scene, grid, cloud, local = _scene(points)
+        map_pub.publish(grid_to_msg(grid, f, frame="map", stamp_ns=now()))
+        transforms = [f.new("geometry_msgs/TransformStamped", header=f.header("map", now()), child_frame_id=child,
+                            transform=matrix_to_transform(T, f))
+                      for child, T in ((CAMERA, scene.T_map_camera), ("base_link", pose2d_to_matrix(Pose2D(*START))))]
+        tf_pub.publish(TFMessage(transforms=transforms))
+        x, y, z = scene.object_position
+        request = PlanStandPoints.Request(
+            object=f.new("geometry_msgs/PointStamped", header=f.header("map", 0),
+                         point=f.new("geometry_msgs/Point", x=float(x), y=float(y), z=float(z))),
+            width=float(scene.object_size[0]), height=float(scene.object_size[1]))
+        planner_alone = _planner_alone(scene, grid, cloud)
+        for case in args.cases:
+            state["msg"] = cloud_to_msg(local, f, frame=CAMERA, stamp_ns=now())
+            state["stream"] = case == "streaming"
+            cloud_pub.publish(state["msg"])
+            # warm up until the node plans on this cloud (it came, tf came), then a few more
+            deadline, reply = time.monotonic() + 60, None
+            while time.monotonic() < deadline:
+                reply = call(request)
+                if reply.success and reply.costs:
+                    break
+                executor.spin_once(timeout_sec=0.1)
+            if reply is None or not reply.success:
+                raise RuntimeError(f"the node did not plan: {reply.message if reply else 'no reply'}")
+            for _ in range(args.warmup):
+                call(request)
+            seconds, plan_s = [], []
+            for _ in range(args.requests):  # each request, then the planner alone: the load weighs on both
+                t0 = time.perf_counter()
+                reply = call(request)
+                seconds.append(time.perf_counter() - t0)
+                if not reply.success:
+                    raise RuntimeError(f"a request failed: {reply.message}")
+                plan_s.append(planner_alone())
+                executor.spin_once(timeout_sec=0.0)  # let the streaming timer fire between requests
+            print(json.dumps(percentile_row(len(cloud), case, seconds, plan_s)), flush=True)
+    node.destroy_node()
+    rclpy.shutdown()
+
+
+# -- the parent process --------------------------------------------------------------------------
+
+@contextlib.contextmanager
+def own_domain():
+    """A ROS domain id (1-100) that no other run on this machine holds (the tests' lock files)."""
+    ids = list(range(1, 101))
+    random.SystemRandom().shuffle(ids)
+    for domain in ids:
+        with open(f"/tmp/base-placement-ros-domain-{domain}.lock", "w") as lock:
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                continue
+            yield domain
+            return
+    raise RuntimeError("every ROS domain id 1-100 is held by another run")
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(10)
+
+
+def run(points: list[int], requests: int, warmup: int, rate: float, cases: list[str],
+        node_args: list[str], progress=None, node_log: Path | None = None) -> list[dict]:
+    """Start the node and the client in a domain of their own; the client's rows. The node's
+    output goes to ``node_log`` (default: a temporary file)."""
+    from base_placement.ros.ros2.overlay import check_installed, ros2_environment
+
+    say = progress or (lambda _msg: None)
+    overlay = check_installed()
+    with own_domain() as domain, tempfile.TemporaryDirectory(prefix="bp-ros2-latency-") as tmp:
+        env = {k: v for k, v in os.environ.items() if k != "_ROS_WHEELS_BOOTSTRAP_COMPLETE"}
+        env.update({"ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+                    "ROS_LOG_DIR": str(Path(tmp) / "log"), "ROS_HOME": tmp})
+        log = node_log or Path(tmp) / "node.log"
+        say(f"starting the node (ROS domain {domain})")
+        node = subprocess.Popen([sys.executable, "-m", "base_placement.cli.main", "ros2", "node", "--ros-args",
+                                 *node_args], env=env, start_new_session=True, stdout=log.open("w"),
+                                stderr=subprocess.STDOUT)
+        try:
+            cmd = [sys.executable, "-m", "base_placement.benchmark.ros2_latency", "--role", "client",
+                   "--requests", str(requests), "--warmup", str(warmup), "--rate", str(rate),
+                   "--points", *map(str, points), "--cases", *cases]
+            client = subprocess.Popen(cmd, env=ros2_environment(overlay, env), stdout=subprocess.PIPE,
+                                      stderr=subprocess.PIPE, text=True, start_new_session=True)
+            rows = []
+            try:
+                for line in client.stdout:
+                    rows.append(json.loads(line))
+                    r = rows[-1]
+                    say(f"{r['points']} points, {r['case']}: median {r['median_ms']:.1f} ms")
+                _, err = client.communicate(timeout=60)
+            finally:
+                _stop(client)
+            if client.returncode != 0:
+                raise RuntimeError(f"the client failed: {err.strip().splitlines()[-1] if err.strip() else client.returncode}"
+                                   f"; node log: {log.read_text()[-800:]}")
+        finally:
+            _stop(node)
+    return rows
+
+
+def format_rows(rows: list[dict]) -> str:
+    """The figures as a table, with the targets."""
+    lines = [f"{'points':>8} {'cloud':>9} {'median':>8} {'p95':>8} {'p95/med':>7} {'planner':>8} "
+             f"{'node':>7}  target"]
+    for r in rows:
+        target = f"median <= {r['target_median_ms']:g} ms, " if r["target_median_ms"] else ""
+        lines.append(f"{r['points']:>8} {r['case']:>9} {r['median_ms']:>6.1f}ms {r['p95_ms']:>6.1f}ms "
+                     f"{r['p95_over_median']:>7.2f} {r['plan_placements_median_ms']:>6.1f}ms "
+                     f"{r['node_overhead_ms']:>5.1f}ms  {target}p95/median <= {TARGET_P95_RATIO:g}: "
+                     f"{'met' if r['met'] else 'NOT met'}")
+    lines.append("planner: plan_placements alone on the same inputs (median); node: median - planner "
+                 "(message conversion, tf, markers, the reply, DDS and the executors)")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--points", type=int, nargs="+", default=[17_000, 300_000], help="cloud sizes (points)")
+    ap.add_argument("--requests", type=int, default=60, help="timed requests per size and case")
+    ap.add_argument("--warmup", type=int, default=5, help="untimed requests before them")
+    ap.add_argument("--rate", type=float, default=5.0, help="the streaming camera's rate (Hz)")
+    ap.add_argument("--cases", nargs="+", choices=CASES, default=list(CASES), help="which cloud cases")
+    ap.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    ap.add_argument("--node-log", type=Path, help="keep the node's output in this file")
+    ap.add_argument("--role", choices=("client",), help=argparse.SUPPRESS)
+    args, node_args = ap.parse_known_args(argv)
+    bad = [n for n in args.points if not 1 <= n <= 307_200]
+    if bad or args.requests < 1 or args.warmup < 0 or not args.rate > 0:
+        what = (f"--points must be 1..307200 (the 640 x 480 frame), got {bad[0]}" if bad else
+                "--requests must be >= 1, --warmup >= 0 and --rate > 0")
+        print(f"error: {what}", file=sys.stderr)
+        return 2
+    if args.role == "client":
+        _client(args)
+        return 0
+    if node_args and node_args[0] == "--":
+        node_args = node_args[1:]
+    from base_placement.ros.ros2.overlay import Ros2Unavailable
+
+    try:
+        rows = run(args.points, args.requests, args.warmup, args.rate, args.cases, node_args,
+                   progress=None if args.json else (lambda m: print(m, file=sys.stderr, flush=True)),
+                   node_log=args.node_log)
+    except Ros2Unavailable as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps({"rows": rows, "targets": {"median_ms": dict((str(k), v) for k, v in TARGET_MEDIAN_MS),
+                                                     "p95_over_median_max": TARGET_P95_RATIO},
+                          "met": all(r["met"] for r in rows)}))
+    else:
+        print(format_rows(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
