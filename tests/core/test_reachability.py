@@ -72,3 +72,18 @@ def test_bad_files_and_names_are_named_errors(tmp_path):
         shipped_map("pr2")
     with pytest.raises(InvalidParameterError, match="grasp kind"):
         shipped_map("hsr").margins("overhand", 0.74, 0.1, 0.3, 0.6)
+
+
+def test_margins_of_many_tries_at_one_height_equal_each_try_looked_up_alone():
+    # a plan's tries share the surface and object heights: that lookup takes the bracketing rows
+    # once; one point alone takes the general path, point by point
+    model = shipped_map("hsr")
+    rng = np.random.default_rng(5)
+    s_axis, h_axis, g_axis, d_axis = model.axes
+    for surface, height in ((0.74, 0.10), (float(s_axis[1]), float(h_axis[0])), (0.6123, 0.0771)):
+        gap = rng.uniform(g_axis[0] - 0.05, g_axis[-1] + 0.1, 80)
+        dist = rng.uniform(d_axis[0] - 0.05, d_axis[-1] + 0.05, 80)
+        many = model.all_margins(surface, height, gap, dist)
+        alone = np.stack([model.all_margins(surface, height, g, d) for g, d in zip(gap, dist)])
+        np.testing.assert_array_equal(many, alone)
+        assert np.isfinite(many).any()

@@ -249,19 +249,39 @@ def _conservative(axes: tuple[np.ndarray, ...], table: np.ndarray, pts: np.ndarr
         i = np.clip(np.searchsorted(axis, v, side="right") - 1, 0, len(axis) - 2)
         return i, i + 1, (v - axis[i]) / (axis[i + 1] - axis[i])
 
-    s_lo, s_hi, s_f = bracket(axes[0], pts[:, 0])
-    h_lo, h_hi, h_f = bracket(axes[1], pts[:, 1])
     g_lo, g_hi, g_f = bracket(axes[2], pts[:, 2])
     g = np.where(g_f >= 1.0 - 1e-9, g_hi, g_lo)  # on a grid value: that one; between: the smaller
     d_lo, d_hi, d_f = bracket(axes[3], pts[:, 3])
+    heights = pts[:, :2]
+    if len(pts) > 1 and (heights == heights[0]).all():
+        # one surface and object height for every point (a plan's tries): the (at most four)
+        # bracketing rows once, each a (G, D, K) slice, and the smallest of their values
+        rows = []  # in the general path's order, each once (the minimum of a value with itself is it)
+        for si, hi in _height_rows(axes, heights[:1], bracket):
+            if (int(si[0]), int(hi[0])) not in rows:
+                rows.append((int(si[0]), int(hi[0])))
+        out = None
+        for si, hi in rows:
+            sub = table[si, hi]
+            along = (1.0 - d_f)[:, None] * sub[g, d_lo] + d_f[:, None] * sub[g, d_hi]
+            out = along if out is None else np.minimum(out, along)
+        return out
     out = np.full((len(pts), table.shape[-1]), np.inf)
+    for s_i, h_i in _height_rows(axes, heights, bracket):
+        along = ((1.0 - d_f)[:, None] * table[s_i, h_i, g, d_lo] + d_f[:, None] * table[s_i, h_i, g, d_hi])
+        out = np.minimum(out, along)
+    return out
+
+
+def _height_rows(axes: tuple[np.ndarray, ...], heights: np.ndarray, bracket):
+    """The (surface, object) height rows :func:`_conservative` takes the smaller value of, per
+    point of ``heights`` (N, 2): on a grid value that row, between two values both."""
+    s_lo, s_hi, s_f = bracket(axes[0], heights[:, 0])
+    h_lo, h_hi, h_f = bracket(axes[1], heights[:, 1])
     for s_i in (np.where(s_f <= 1e-9, s_lo, s_hi), s_lo):
         s_i = np.where(s_f >= 1.0 - 1e-9, s_hi, s_i)
         for h_i in (np.where(h_f <= 1e-9, h_lo, h_hi), h_lo):
-            h_i = np.where(h_f >= 1.0 - 1e-9, h_hi, h_i)
-            along = ((1.0 - d_f)[:, None] * table[s_i, h_i, g, d_lo] + d_f[:, None] * table[s_i, h_i, g, d_hi])
-            out = np.minimum(out, along)
-    return out
+            yield s_i, np.where(h_f >= 1.0 - 1e-9, h_hi, h_i)
 
 
 def signed_margin(feasible: np.ndarray, step: float) -> np.ndarray:

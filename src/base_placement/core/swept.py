@@ -59,8 +59,10 @@ CARRY_WRIST_MARGIN = 0.05
 #: static check keeps between the robot and the world (``PickupParams.clearance_m``).
 CLEARANCE = 0.005
 #: :func:`voxel_centroids` counts points in a dense array of cubes (one linear index per point,
-#: no sort) while the points' bounding box holds at most this many cubes.
+#: no sort) while the points' bounding box holds at most this many cubes ...
 MAX_DENSE_CUBES = 1 << 21
+#: ... and at most this many cubes per point (beyond, sorting the few points' keys is cheaper).
+DENSE_CUBES_PER_POINT = 8
 
 
 @dataclass(frozen=True)
@@ -340,7 +342,7 @@ def voxel_centroids(points: np.ndarray, size: float) -> tuple[np.ndarray, np.nda
     spans = [int(c.max()) + 1 for c in cols]
     key = (cols[0] * spans[1] + cols[1]) * spans[2] + cols[2]
     cubes = spans[0] * spans[1] * spans[2]
-    if cubes > MAX_DENSE_CUBES:  # a sparse spread of points: sort the keys instead
+    if cubes > min(MAX_DENSE_CUBES, DENSE_CUBES_PER_POINT * len(pts)):  # sparse: sort the keys
         _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
         centroids = np.stack([np.bincount(inverse, weights=pts[:, c]) for c in range(3)], axis=1)
         return centroids / counts[:, None], counts
