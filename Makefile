@@ -23,7 +23,7 @@ APT_PACKAGES := libegl1 libopengl0 libgl1-mesa-dri libglx-mesa0 libusb-1.0-0 lib
 ROS2_PREFIX := $(VENV)/ros2
 OUT ?= out
 
-.PHONY: setup ros2 demo test test-ros bench bench-tf experiment plan-example fuzz clean dist
+.PHONY: setup ros2 demo test test-ros bench bench-tf experiment plan-example fuzz clean dist docs-check
 
 setup: $(STAMP) ros2
 
@@ -101,6 +101,12 @@ clean:
 ## The documentation site (MkDocs Material, mkdocstrings; strict: a broken link fails) in site/.
 docs: setup
 	NO_MKDOCS_2_WARNING=1 $(BIN)/python -m mkdocs build --strict
+
+## The documentation's long-running commands (the two commands, the pages' campaigns; tens of
+## minutes): what `make test` checks by name only, run as the pages give them
+## (tests/test_doc_commands.py; blocks marked <!-- docs-check: long -->).
+docs-check: setup
+	DOCS_CHECK=long MUJOCO_GL=egl $(BIN)/python -m pytest -q tests/test_doc_commands.py
 
 ## The sdist and the wheel (offline: this venv's setuptools, no build isolation), in dist/.
 dist: setup
