@@ -369,12 +369,14 @@ def points_in_boxes(points: np.ndarray, boxes: SweptBoxes, weights: np.ndarray |
     t, b = boxes.centre.shape[:2]
     axes = boxes.axes.reshape(t * b * 3, 3)
     offset = np.einsum("tbkc,tbc->tbk", boxes.axes, boxes.centre).reshape(-1, 1)
-    local = axes @ pts.T - offset                                       # (T B 3, N), one GEMM
-    inside = np.abs(local) <= boxes.half.reshape(-1, 1)
-    inside = inside.reshape(t, b, 3, len(pts)).all(axis=2).any(axis=1)  # (T, N)
+    local = axes @ pts.T                                                # (T B 3, N), one GEMM
+    local -= offset
+    np.abs(local, out=local)
+    within = (local <= boxes.half.reshape(-1, 1)).reshape(t, b, 3, len(pts))
+    inside = np.logical_or.reduce(within[:, :, 0] & within[:, :, 1] & within[:, :, 2], axis=1)  # (T, N)
     if weights is None:
         return np.count_nonzero(inside, axis=-1)
-    return inside.astype(np.int64) @ np.asarray(weights, np.int64)
+    return np.where(inside, np.asarray(weights, np.int64), 0).sum(axis=1)
 
 
 @dataclass(frozen=True)
