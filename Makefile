@@ -23,7 +23,7 @@ APT_PACKAGES := libegl1 libopengl0 libgl1-mesa-dri libglx-mesa0 libusb-1.0-0 lib
 ROS2_PREFIX := $(VENV)/ros2
 OUT ?= out
 
-.PHONY: setup ros2 demo test test-ros bench bench-tf experiment plan-example fuzz clean dist docs-check
+.PHONY: setup ros2 demo test test-ros bench bench-tf bench-ros2 experiment plan-example fuzz clean dist docs-check
 
 setup: $(STAMP) ros2
 
@@ -66,6 +66,11 @@ bench: setup
 ## tf from a 100,000-sample bag: today's reader against the array buffer (about a minute).
 bench-tf: setup
 	$(BIN)/python -m base_placement.benchmark.tf_bench --storage bag --repeats 5
+
+## The ROS 2 node's plan_stand_points latency over a real DDS graph: median and p95 at 17,000 and
+## 300,000 points, the cloud still and streaming (about a minute).
+bench-ros2: setup
+	$(BIN)/python -m base_placement.benchmark.ros2_latency
 
 ## The paper's 12-cell grasping experiment in simulation, both approaches (about 2 minutes).
 experiment: setup
