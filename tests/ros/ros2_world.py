@@ -100,8 +100,9 @@ class World:
         self.pickups: list[list[float]] = []
         self.markers: list = []
         self._markers_before = 0
-        self.node.create_subscription(MarkerArray, f"{self.ns}/base_placement/markers",
-                                      self.markers.append, LATCHED, callback_group=group)
+        self._markers_topic, self._group = f"{self.ns}/base_placement/markers", group
+        self._markers_sub = self.node.create_subscription(MarkerArray, self._markers_topic, self.markers.append,
+                                                          LATCHED, callback_group=group)
         self.nav_server = ActionServer(self.node, NavigateToPose, "navigate_to_pose", self._navigate,
                                        cancel_callback=lambda _: CancelResponse.ACCEPT, callback_group=group)
         self.pickup_server = ActionServer(self.node, Pickup, "pickup", self._pickup, callback_group=group)
@@ -223,6 +224,42 @@ class World:
         for m in array.markers[1:]:
             by_ns[m.ns] = by_ns.get(m.ns, 0) + 1
         return {"by_ns": by_ns, "first_action": array.markers[0].action, "frame": array.markers[0].header.frame_id}
+
+    def late_markers(self, width: float, timeout: float = 20.0):
+        """Unsubscribe from the markers, plan for an object ``width`` wide while nobody
+        subscribes, then subscribe again: the markers the new subscription gets (the object
+        marker's width and the counts by namespace)."""
+        self.node.destroy_subscription(self._markers_sub)
+        deadline = time.monotonic() + timeout
+        while self.node.count_subscribers(self._markers_topic) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.5)  # the node's side of the graph learns it too
+        resp = self.plan(width=width)
+        if not resp["success"]:
+            raise RuntimeError(resp["message"])
+        time.sleep(0.5)  # (the node would have drawn by now, had anybody listened)
+        got: list = []
+
+        def arrived(array):
+            got.append(array)
+            self.markers.append(array)
+
+        self._markers_sub = self.node.create_subscription(MarkerArray, self._markers_topic, arrived, LATCHED,
+                                                          callback_group=self._group)
+        def width_of(array):
+            return next(m.scale.x for m in array.markers if m.ns == "object")
+
+        # the latched markers of the plan before come first; the newest plan's follow
+        while not (got and abs(width_of(got[-1]) - width) < 1e-9) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        if not got:
+            raise TimeoutError("a late subscriber got no markers")
+        by_ns: dict[str, int] = {}
+        for m in got[-1].markers[1:]:
+            by_ns[m.ns] = by_ns.get(m.ns, 0) + 1
+        obj = next(m for m in got[-1].markers if m.ns == "object")
+        return {"object_width": obj.scale.x, "by_ns": by_ns, "rejected": len(resp["rejected"]),
+                "poses": len(resp["poses"])}
 
     def pick(self, cancel_after_first_goal=False, timeout=90.0):
         feedback = []
@@ -403,7 +440,7 @@ def main() -> int:
         "configure_nav": world.configure_nav, "set_object": world.set_object,
         "lifecycle": world.lifecycle, "lifecycle_state": world.lifecycle_state, "plan_with": world.plan_with,
         "pick_then": world.pick_then, "pick_accepted": world.pick_accepted,
-        "wait_gone": world.wait_gone,
+        "wait_gone": world.wait_gone, "late_markers": world.late_markers,
     }
     print(json.dumps({"ok": "started"}), flush=True)
     for line in sys.stdin:

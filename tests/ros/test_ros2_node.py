@@ -214,6 +214,17 @@ def test_markers_show_accepted_and_rejected(ros2):
     assert markers["first_action"] == 3 and markers["frame"] == "map"  # DELETEALL first
 
 
+def test_a_late_subscriber_gets_the_newest_plans_markers(ros2):
+    """The markers are drawn after the reply, only while someone subscribes; one who comes later
+    gets the newest plan's (drawn when it matched, or latched)."""
+    world, exported = ros2
+    late = world("late_markers", width=0.07)
+    assert late["object_width"] == pytest.approx(0.07)
+    n = late["poses"]
+    assert late["by_ns"] == {"object": 1, "stand_points": n, "body": n, "arm": n, "rejected": late["rejected"]}
+    assert world("plan")["success"] and world("markers")["by_ns"]["object"] == 1  # drawn again
+
+
 def test_every_plan_is_recorded_for_foxglove(ros2):
     """The ``record`` parameter (issue 18): one MCAP file per request, the tries and ranking in it."""
     pytest.importorskip("mcap_protobuf")
