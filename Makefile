@@ -23,7 +23,7 @@ APT_PACKAGES := libegl1 libopengl0 libgl1-mesa-dri libglx-mesa0 libusb-1.0-0 lib
 ROS2_PREFIX := $(VENV)/ros2
 OUT ?= out
 
-.PHONY: setup ros2 demo test test-ros bench bench-tf bench-ros2 experiment plan-example fuzz clean dist docs-check
+.PHONY: setup ros2 demo test test-ros bench bench-tf bench-ros2 experiment plan-example fuzz clean dist docs-check figures
 
 setup: $(STAMP) ros2
 
@@ -112,6 +112,12 @@ docs: setup
 ## (tests/test_doc_commands.py; blocks marked <!-- docs-check: long -->).
 docs-check: setup
 	DOCS_CHECK=long MUJOCO_GL=egl $(BIN)/python -m pytest -q tests/test_doc_commands.py
+
+## The figures the pages quote: each command of docs/hooks/generate.py's FIGURES writes its file
+## in docs/figures/, then the pages' values are rewritten from them (make docs inserts them too).
+figures: setup
+	$(BIN)/base-placement bench --json > docs/figures/bench.json
+	$(BIN)/python docs/hooks/generate.py
 
 ## The sdist and the wheel (offline: this venv's setuptools, no build isolation), in dist/.
 dist: setup

@@ -226,3 +226,10 @@ def test_pending_entries_are_still_needed():
         for start in starts:
             blocks = [e for e in document.examples() if e.parsed.lstrip().startswith(start)]
             assert blocks and any(_marker(e) is None for e in blocks), f"{page}: {start!r} is marked now; drop it"
+
+
+def test_getting_started_lists_every_file_the_demo_writes():
+    written = set(re.findall(r'out / "([\w.-]+\.png)"', (ROOT / "src/base_placement/sim/workflow.py").read_text()))
+    assert len(written) >= 5
+    page = (ROOT / "docs" / "getting-started.md").read_text()
+    assert [name for name in sorted(written) if f"`{name}`" not in page] == []

@@ -4,22 +4,79 @@
   (Typer's Markdown generator over the Click tree).
 * ``<!-- api: PACKAGE -->`` becomes one mkdocstrings block (``::: module``) per module of the
   package, found in the source tree (``src/``), so a new module appears without editing the page.
+* ``<!-- figure: FILE KEY FORMAT -->VALUE<!-- /figure -->`` gets VALUE from ``docs/figures/FILE.json``,
+  the output of the command :data:`FIGURES` names for it (``make figures`` reruns them all): the
+  value at the dotted KEY, through the Python format FORMAT (``{:.1f}x``). The page carries the
+  value too, so it reads as it is; ``python docs/hooks/generate.py`` rewrites every page's values
+  from the files, and ``tests/test_doc_figures.py`` fails when a page's value and its file differ.
 """
 
 from __future__ import annotations
 
+import json
 import re
+import sys
 from pathlib import Path
 
-SRC = Path(__file__).resolve().parents[2] / "src"
+ROOT = Path(__file__).resolve().parents[2]
+SRC = ROOT / "src"
+FIGURE_DIR = ROOT / "docs" / "figures"
 CLI_MARKER = "<!-- cli-reference -->"
 API_MARKER = re.compile(r"<!-- api: ([\w.]+) -->")
+FIGURE = re.compile(r"<!-- figure: (?P<file>[\w-]+) (?P<key>[\w.]+(?:\*[\d.e+-]+)?) (?P<fmt>\S+) -->"
+                    r"(?P<value>.*?)<!-- /figure -->")
+
+#: The command that writes each figure file (run from the repository root; ``make figures``).
+FIGURES = {
+    "bench": "base-placement bench --json",
+}
 
 
 def on_page_markdown(markdown: str, page, config, files) -> str:  # noqa: ANN001, ARG001 - MkDocs' hook signature
     if CLI_MARKER in markdown:
         markdown = markdown.replace(CLI_MARKER, cli_reference())
+    markdown = render_figures(markdown)
     return API_MARKER.sub(lambda m: api_blocks(m.group(1)), markdown)
+
+
+def figure_value(file: str, key: str, fmt: str) -> str:
+    """The value at dotted ``key`` of ``docs/figures/<file>.json`` (times ``F`` for a key ending
+    in ``*F``: ``planner_s*1e3`` in ms), formatted with ``fmt`` (``_`` stands for a space)."""
+    if file not in FIGURES:
+        raise KeyError(f"figure file {file!r} is not in FIGURES (known: {', '.join(FIGURES)})")
+    key, _, factor = key.partition("*")
+    value = json.loads((FIGURE_DIR / f"{file}.json").read_text())
+    for part in key.split("."):
+        value = value[int(part)] if isinstance(value, list) else value[part]
+    if factor:
+        value = value * float(factor)
+    return fmt.replace("_", " ").format(value)
+
+
+def render_figures(markdown: str) -> str:
+    """``markdown`` with every figure's value taken from its file."""
+    def one(m: re.Match) -> str:
+        value = figure_value(m["file"], m["key"], m["fmt"])
+        return f"<!-- figure: {m['file']} {m['key']} {m['fmt']} -->{value}<!-- /figure -->"
+
+    return FIGURE.sub(one, markdown)
+
+
+def write_figures(pages: list[Path]) -> list[Path]:
+    """Rewrite the figures of ``pages`` in place from their files; the pages that changed."""
+    changed = []
+    for path in pages:
+        text = path.read_text()
+        new = render_figures(text)
+        if new != text:
+            path.write_text(new)
+            changed.append(path)
+    return changed
+
+
+def pages() -> list[Path]:
+    """The pages that may quote figures: the README and every page in docs/."""
+    return [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 
 
 def cli_reference() -> str:
@@ -54,3 +111,9 @@ def modules(package: str) -> list[str]:
 def api_blocks(package: str) -> str:
     return "\n\n".join(f"::: {name}\n    options:\n      show_root_heading: true\n      members_order: source"
                        for name in modules(package))
+
+
+if __name__ == "__main__":  # python docs/hooks/generate.py: the pages' figures from docs/figures/
+    for changed in write_figures(pages()):
+        print(f"updated {changed.relative_to(ROOT)}")
+    sys.exit(0)
