@@ -3,14 +3,14 @@
 ``python -m base_placement.benchmark.ros2_latency [--points 17000 300000] [--requests 60]
 [--json]`` (``make bench-ros2``; needs the ROS 2 overlay: ``make setup``). It starts the planner
 node as ``base-placement ros2 node`` (default parameters: the HSR profile, the ``reach``
-strategy) and a client process with an rclpy node of its own, both with Fast DDS's default
-transports in a ROS domain of their own (a lock file per domain id under ``/tmp``). The client
-publishes the synthetic dining room's map (:mod:`base_placement.synthetic`, 5.6 x 6.6 m at
-5 cm, latched), ``/tf_static`` (map -> camera optical frame, map -> ``base_link``) and the head
-camera's cloud in the camera's optical frame (reliable QoS, as camera drivers publish), drawn
-from the 640 x 480 frame at each ``--points`` size. For each size it times ``--requests``
-identical requests, one after another, as the client sees them (send to response), in two
-cases:
+strategy), a client process and a camera process, each with an rclpy node of its own, all with
+Fast DDS's default transports in a ROS domain of their own (a lock file per domain id under
+``/tmp``). The camera publishes the synthetic dining room's map
+(:mod:`base_placement.synthetic`, 5.6 x 6.6 m at 5 cm, latched), ``/tf_static`` (map -> camera
+optical frame, map -> ``base_link``) and the head camera's cloud in the camera's optical frame
+(reliable QoS, as camera drivers publish), drawn from the 640 x 480 frame at each ``--points``
+size. For each size the client times ``--requests`` identical requests, one after another, as
+it sees them (send to response), in two cases:
 
 * ``still``: the cloud is published once (the node's kept state is reused: the request is the
   plan and the reply);
@@ -107,8 +107,12 @@ def _planner_alone(scene, grid, cloud):
     return timed
 
 
-def _client(args) -> None:
-    """Publish the scene, time the requests, print one JSON row a line."""
+def _camera(args) -> None:
+    """The camera and the map server: on each JSON line ``{"points": N, "stream": bool}`` from
+    stdin, publish the scene's map (latched), ``/tf_static`` and its cloud of ``N`` points in the
+    camera's optical frame (once, or from then on at ``--rate`` Hz); answer ``{"ok": true}``."""
+    import threading
+
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -116,22 +120,18 @@ def _client(args) -> None:
     from base_placement.core.pose import Pose2D
     from base_placement.ros.convert import cloud_to_msg, grid_to_msg, matrix_to_transform, pose2d_to_matrix
     from base_placement.ros.ros2.node import RclpyFactory
-    from base_placement_msgs.srv import PlanStandPoints
     from nav_msgs.msg import OccupancyGrid
     from sensor_msgs.msg import PointCloud2
     from tf2_msgs.msg import TFMessage
 
     rclpy.init()
-    node = rclpy.create_node("base_placement_latency_client")
+    node = rclpy.create_node("base_placement_latency_camera")
     f = RclpyFactory()
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
     latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
     map_pub = node.create_publisher(OccupancyGrid, "/map", latched)
     tf_pub = node.create_publisher(TFMessage, "/tf_static", QoSProfile(
         depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE))
-    cloud_pub = node.create_publisher(PointCloud2, "/points", QoSProfile(depth=5))
-    client = node.create_client(PlanStandPoints, "/base_placement/plan_stand_points")
+    cloud_pub = node.create_publisher(PointCloud2, "/points", QoSProfile(depth=5))  # reliable, as drivers
     now = lambda: node.get_clock().now().nanoseconds  # noqa: E731
     state = {"msg": None, "stream": False}
 
@@ -141,6 +141,54 @@ def _client(args) -> None:
             cloud_pub.publish(state["msg"])
 
     node.create_timer(1.0 / args.rate, publish_cloud)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    threading.Thread(target=executor.spin, daemon=True).start()
+    print(json.dumps({"ok": "started"}), flush=True)
+    for line in sys.stdin:
+        cmd = json.loads(line)
+        scene, grid, _, local = _scene(int(cmd["points"]))
+        state["stream"] = False
+        map_pub.publish(grid_to_msg(grid, f, frame="map", stamp_ns=now()))
+        transforms = [f.new("geometry_msgs/TransformStamped", header=f.header("map", now()), child_frame_id=child,
+                            transform=matrix_to_transform(T, f))
+                      for child, T in ((CAMERA, scene.T_map_camera), ("base_link", pose2d_to_matrix(Pose2D(*START))))]
+        tf_pub.publish(TFMessage(transforms=transforms))
+        deadline = time.monotonic() + 60
+        while cloud_pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+            time.sleep(0.05)  # the node's cloud subscription first: a cloud sent once must arrive
+        state["msg"] = cloud_to_msg(local, f, frame=CAMERA, stamp_ns=now())
+        cloud_pub.publish(state["msg"])
+        state["stream"] = bool(cmd["stream"])
+        print(json.dumps({"ok": True}), flush=True)
+    executor.shutdown(timeout_sec=1.0)
+    rclpy.try_shutdown()
+
+
+def _client(args) -> None:
+    """Start the camera process, time the requests for each size and case, print one JSON row a
+    line."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from base_placement.ros.ros2.node import RclpyFactory
+    from base_placement_msgs.srv import PlanStandPoints
+
+    camera = subprocess.Popen([sys.executable, "-m", "base_placement.benchmark.ros2_latency", "--role", "camera",
+                               "--rate", str(args.rate)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+
+    def tell_camera(**cmd):
+        camera.stdin.write(json.dumps(cmd) + "\n")
+        camera.stdin.flush()
+        if not json.loads(camera.stdout.readline() or "{}").get("ok"):
+            raise RuntimeError("the camera process did not answer")
+
+    rclpy.init()
+    node = rclpy.create_node("base_placement_latency_client")
+    f = RclpyFactory()
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    client = node.create_client(PlanStandPoints, "/base_placement/plan_stand_points")
 
     def call(request, timeout=60.0):
         future = client.call_async(request)
@@ -149,50 +197,49 @@ def _client(args) -> None:
             raise TimeoutError("no answer to plan_stand_points in 60 s")
         return future.result()
 
-    deadline = time.monotonic() + 120
-    while not client.wait_for_service(timeout_sec=0.2):
-        if time.monotonic() > deadline:
-            raise TimeoutError("the node's plan_stand_points service did not appear")
-    for points in args.points:
-        scene, grid, cloud, local = _scene(points)
-        map_pub.publish(grid_to_msg(grid, f, frame="map", stamp_ns=now()))
-        transforms = [f.new("geometry_msgs/TransformStamped", header=f.header("map", now()), child_frame_id=child,
-                            transform=matrix_to_transform(T, f))
-                      for child, T in ((CAMERA, scene.T_map_camera), ("base_link", pose2d_to_matrix(Pose2D(*START))))]
-        tf_pub.publish(TFMessage(transforms=transforms))
-        x, y, z = scene.object_position
-        request = PlanStandPoints.Request(
-            object=f.new("geometry_msgs/PointStamped", header=f.header("map", 0),
-                         point=f.new("geometry_msgs/Point", x=float(x), y=float(y), z=float(z))),
-            width=float(scene.object_size[0]), height=float(scene.object_size[1]))
-        planner_alone = _planner_alone(scene, grid, cloud)
-        for case in args.cases:
-            state["msg"] = cloud_to_msg(local, f, frame=CAMERA, stamp_ns=now())
-            state["stream"] = case == "streaming"
-            cloud_pub.publish(state["msg"])
-            # warm up until the node plans on this cloud (it came, tf came), then a few more
-            deadline, reply = time.monotonic() + 60, None
-            while time.monotonic() < deadline:
-                reply = call(request)
-                if reply.success and reply.costs:
-                    break
-                executor.spin_once(timeout_sec=0.1)
-            if reply is None or not reply.success:
-                raise RuntimeError(f"the node did not plan: {reply.message if reply else 'no reply'}")
-            for _ in range(args.warmup):
-                call(request)
-            seconds, plan_s = [], []
-            for _ in range(args.requests):  # each request, then the planner alone: the load weighs on both
-                t0 = time.perf_counter()
-                reply = call(request)
-                seconds.append(time.perf_counter() - t0)
-                if not reply.success:
-                    raise RuntimeError(f"a request failed: {reply.message}")
-                plan_s.append(planner_alone())
-                executor.spin_once(timeout_sec=0.0)  # let the streaming timer fire between requests
-            print(json.dumps(percentile_row(len(cloud), case, seconds, plan_s)), flush=True)
-    node.destroy_node()
-    rclpy.shutdown()
+    try:
+        if not json.loads(camera.stdout.readline() or "{}").get("ok"):
+            raise RuntimeError("the camera process did not start")
+        deadline = time.monotonic() + 120
+        while not client.wait_for_service(timeout_sec=0.2):
+            if time.monotonic() > deadline:
+                raise TimeoutError("the node's plan_stand_points service did not appear")
+        for points in args.points:
+            scene, grid, cloud, _ = _scene(points)
+            x, y, z = scene.object_position
+            request = PlanStandPoints.Request(
+                object=f.new("geometry_msgs/PointStamped", header=f.header("map", 0),
+                             point=f.new("geometry_msgs/Point", x=float(x), y=float(y), z=float(z))),
+                width=float(scene.object_size[0]), height=float(scene.object_size[1]))
+            planner_alone = _planner_alone(scene, grid, cloud)
+            for case in args.cases:
+                tell_camera(points=points, stream=case == "streaming")
+                # warm up: the node plans on this cloud (it came, tf came), for a second at least
+                settled, count, reply = time.monotonic() + 1.0, 0, None
+                deadline = time.monotonic() + 60
+                while time.monotonic() < deadline and not (
+                        reply is not None and reply.success and reply.costs and count >= args.warmup
+                        and time.monotonic() >= settled):
+                    reply, count = call(request), count + 1
+                if reply is None or not reply.success:
+                    raise RuntimeError(f"the node did not plan: {reply.message if reply else 'no reply'}")
+                seconds, plan_s = [], []
+                for _ in range(args.requests):  # each request, then the planner alone: the load weighs on both
+                    t0 = time.perf_counter()
+                    reply = call(request)
+                    seconds.append(time.perf_counter() - t0)
+                    if not reply.success:
+                        raise RuntimeError(f"a request failed: {reply.message}")
+                    plan_s.append(planner_alone())
+                print(json.dumps(percentile_row(len(cloud), case, seconds, plan_s)), flush=True)
+    finally:
+        camera.stdin.close()
+        try:
+            camera.wait(10)
+        except subprocess.TimeoutExpired:
+            camera.kill()
+        node.destroy_node()
+        rclpy.try_shutdown()
 
 
 # -- the parent process --------------------------------------------------------------------------
@@ -287,7 +334,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cases", nargs="+", choices=CASES, default=list(CASES), help="which cloud cases")
     ap.add_argument("--json", action="store_true", help="one JSON object on stdout")
     ap.add_argument("--node-log", type=Path, help="keep the node's output in this file")
-    ap.add_argument("--role", choices=("client",), help=argparse.SUPPRESS)
+    ap.add_argument("--role", choices=("client", "camera"), help=argparse.SUPPRESS)
     args, node_args = ap.parse_known_args(argv)
     bad = [n for n in args.points if not 1 <= n <= 307_200]
     if bad or args.requests < 1 or args.warmup < 0 or not args.rate > 0:
@@ -297,6 +344,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if args.role == "client":
         _client(args)
+        return 0
+    if args.role == "camera":
+        _camera(args)
         return 0
     if node_args and node_args[0] == "--":
         node_args = node_args[1:]
