@@ -49,6 +49,9 @@ def _child(scene: str, strategy: str, robot: str | None) -> dict:
     from base_placement.core.params import PlannerParams
     from base_placement.core.planner import plan_placements
 
+    if robot:
+        import base_placement.robots  # noqa: F401 - imported with the planner, as a process would
+
     import_s = time.perf_counter() - t0
     with np.load(scene) as z:
         grid = OccupancyGrid(z["data"], float(z["resolution"]), tuple(z["origin"]), int(z["threshold"]),

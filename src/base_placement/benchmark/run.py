@@ -60,6 +60,8 @@ class SceneTiming:
     reach_s: float
     paper_first: dict | None = None
     reach_first: dict | None = None
+    profile_warm: list | None = None
+    profile_first: list | None = None
 
     @property
     def reach_vs_paper(self) -> float:
@@ -138,7 +140,8 @@ class BenchResult:
 def run_benchmark(*, repeats: int = 21, reference_repeats: int = 5, seed: int = 0,
                   progress: Callable[[str], None] | None = None, reach: bool = True,
                   robot: RobotProfile | None = None, reach_map: ReachabilityMap | None = None,
-                  first_call: bool = True, robot_source: str | None = None) -> BenchResult:
+                  first_call: bool = True, robot_source: str | None = None,
+                  profile: bool = False) -> BenchResult:
     """Build the scene, check the planner against the reference, then time all three (and the
     ``reach`` strategy against the paper's, if ``reach``), for ``robot`` (default: the planner's
     HSR-like defaults) and its ``reach_map``. The reference is the paper's Algorithm 1 for a
@@ -147,7 +150,8 @@ def run_benchmark(*, repeats: int = 21, reference_repeats: int = 5, seed: int = 
 
     With ``reach``, every size of :data:`SCENE_SIZES` is timed too (:class:`SceneTiming`), and
     with ``first_call`` each strategy's first plan in a fresh process (``robot_source``: the
-    robot's name or profile file for that process; None: the planner's defaults)."""
+    robot's name or profile file for that process; None: the planner's defaults); with
+    ``profile``, where the reach strategy's time goes (:mod:`base_placement.benchmark.profile`)."""
     say = progress or (lambda _msg: None)
     say("building the 640 x 480 scene")
     scene = dining_scene(seed=seed)
@@ -186,7 +190,8 @@ def run_benchmark(*, repeats: int = 21, reference_repeats: int = 5, seed: int = 
     scenes = ()
     if reach:
         fresh = first_call and (robot is None or robot_source is not None)
-        scenes = tuple(_time_scene(name, size, seed, params, reach_map, repeats, say, fresh, robot_source)
+        scenes = tuple(_time_scene(name, size, seed, params, reach_map, repeats, say, fresh, robot_source,
+                                   profile)
                        for name, size in SCENE_SIZES.items())
     return BenchResult(
         points=len(cloud), directions=len(plan.directions),
@@ -200,7 +205,7 @@ def run_benchmark(*, repeats: int = 21, reference_repeats: int = 5, seed: int = 
 
 def _time_scene(name: str, size: tuple[int, int], seed: int, params: PlannerParams,
                 reach_map: ReachabilityMap | None, repeats: int, say: Callable[[str], None],
-                first_call: bool, robot_source: str | None) -> SceneTiming:
+                first_call: bool, robot_source: str | None, profile: bool = False) -> SceneTiming:
     """Time one pass, the paper's and the reach strategy on the dining scene seen by a camera of
     ``size`` (width, height) pixels; with ``first_call``, each strategy in a fresh process too."""
     say(f"timing the {name} scene ({size[0]} x {size[1]})")
@@ -223,4 +228,13 @@ def _time_scene(name: str, size: tuple[int, int], seed: int, params: PlannerPara
             for strategy in ("paper", "reach"):
                 say(f"the first {strategy} plan of a fresh process, {name} scene")
                 firsts[strategy] = measure(path, strategy, robot_source)
-    return SceneTiming(name, len(cloud), one_pass, paper_s, reach_s, firsts.get("paper"), firsts.get("reach"))
+    warm_rows = first_rows = None
+    if profile:
+        from base_placement.benchmark.profile import first_profile, warm_profile
+
+        say(f"profiling the reach strategy, {name} scene")
+        warm_rows = warm_profile(reach_kwargs)
+        if first_call:
+            first_rows = first_profile(cloud, grid, scene.object_position, scene.object_size, robot_source)
+    return SceneTiming(name, len(cloud), one_pass, paper_s, reach_s, firsts.get("paper"), firsts.get("reach"),
+                       warm_rows, first_rows)

@@ -21,6 +21,9 @@ def bench_command(
                                       "reach strategy on the same frame and report its ratio."),
     first_call: bool = typer.Option(True, "--first-call/--no-first-call",
                                     help="Also time each strategy's first plan in a fresh process."),
+    profile: bool = typer.Option(False, "--profile",
+                                 help="Also profile the reach strategy per scene size (warm, and the "
+                                      "first plan of a fresh process): where its time goes."),
     as_json: bool = JSON_OPTION,
     robot: str = ROBOT_OPTION,
 ) -> None:
@@ -45,15 +48,15 @@ def bench_command(
                  "first_call": f"first plan of a process <= {GOAL_MAX_FIRST_EXTRA_S * 1e3:g} ms slower than warm"}
     if strategy not in STRATEGIES:
         raise InvalidParameterError(f"--strategy must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
-    profile = load_robot(robot, "--robot")
-    reach_map = load_reach_model(profile) if strategy == "reach" else None
+    robot_profile = load_robot(robot, "--robot")
+    reach_map = load_reach_model(robot_profile) if strategy == "reach" else None
     with err.status("benchmarking") as status:
         result = run_benchmark(repeats=repeats, reference_repeats=reference_repeats, seed=seed,
                                progress=lambda msg: status.update(msg), reach=strategy == "reach",
-                               robot=profile, reach_map=reach_map, robot_source=str(robot),
-                               first_call=first_call)
+                               robot=robot_profile, reach_map=reach_map, robot_source=str(robot),
+                               first_call=first_call, profile=profile)
     if as_json:
-        print_json({**result.as_dict(), "robot": profile.as_dict()})
+        print_json({**result.as_dict(), "robot": robot_profile.as_dict()})
     else:
         table = Table(title=f"plan_placements on {result.points:,} points "
                             f"({result.directions} directions, {result.tries} tries)")
@@ -73,8 +76,12 @@ def bench_command(
         out.print(table)
         if result.scenes:
             out.print(_scenes_table(result))
+        for t in result.scenes:
+            for when, rows in (("warm", t.profile_warm), ("first plan of a process", t.profile_first)):
+                if rows:
+                    out.print(_profile_table(f"reach strategy, {t.name} scene ({t.points:,} points), {when}", rows))
         same = {True: "yes", False: "NO", None: "none (the reference is for a round base)"}[result.equal]
-        out.print(f"robot {profile.name}; results equal to the reference: {same}; "
+        out.print(f"robot {robot_profile.name}; results equal to the reference: {same}; "
                   f"goals met: {'yes' if result.goals_met else 'no'}")
         for goal, met in result.reach_goals.items():
             out.print(f"default strategy goal {GOAL_TEXT[goal]}: {'met' if met else 'NOT met'}")
@@ -99,4 +106,17 @@ def _scenes_table(result):
                       f"{t.reach_s * 1e3:.2f} ms", f"{t.reach_vs_paper:.2f}x", f"{t.reach_vs_one_pass:.1f}x",
                       first(t.paper_first), first(t.reach_first),
                       "-" if extra is None else f"{extra * 1e3:+.1f} ms")
+    return table
+
+
+def _profile_table(title: str, rows: list[dict]):
+    """A profile's functions by own time: ms per plan (under the profiler) and share."""
+    from rich.table import Table
+
+    table = Table(title=title)
+    table.add_column("function (own time)")
+    table.add_column("ms / plan", justify="right")
+    table.add_column("share", justify="right")
+    for row in rows:
+        table.add_row(row["function"], f"{row['ms']:.2f}", f"{row['share'] * 100:.0f} %")
     return table

@@ -1,0 +1,115 @@
+"""Where the default (``reach``) strategy's planning time goes: a profile per scene size, of the
+first plan of a fresh process and of warm plans (``base-placement bench --profile``).
+
+Each profile is Python's ``cProfile`` over ``plan_placements``, sorted by the time spent in each
+function itself (not in what it calls), as shares of the profiled total: the profiler's own
+overhead inflates many small calls, so the shares say where the time goes and the benchmark's
+timings (:mod:`base_placement.benchmark.run`) say how much there is. The first plan is profiled
+in a new interpreter (:mod:`base_placement.benchmark.first_call` writes the scene), after the
+planner's import.
+"""
+
+from __future__ import annotations
+
+import cProfile
+import json
+import os
+import pstats
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+#: Functions listed per profile (the rest are summed as "everything else").
+TOP = 12
+#: Warm plans profiled per scene (after one unprofiled plan).
+WARM_PLANS = 10
+
+
+def rows(profile: cProfile.Profile, plans: int, top: int = TOP) -> list[dict]:
+    """The ``top`` functions by own time: ``function`` (file:line name, the package's files
+    relative to it), ``ms`` per plan and ``share`` of the profiled total; then the rest."""
+    stats = pstats.Stats(profile).stats
+    total = sum(v[2] for v in stats.values()) or 1.0
+    ranked = sorted(stats.items(), key=lambda kv: -kv[1][2])
+    out = [{"function": _name(key), "ms": own / plans * 1e3, "share": own / total}
+           for key, (_, _, own, _, _) in ranked[:top]]
+    rest = sum(v[2] for _, v in ranked[top:])
+    out.append({"function": "everything else", "ms": rest / plans * 1e3, "share": rest / total})
+    return out
+
+
+def _name(key: tuple) -> str:
+    file, line, func = key
+    if file == "~":
+        return func  # a built-in: {method 'sort' of 'numpy.ndarray' objects}
+    parts = Path(file).parts
+    if "base_placement" in parts:
+        file = "/".join(parts[parts.index("base_placement") + 1:])
+    elif "site-packages" in parts:
+        file = "/".join(parts[parts.index("site-packages") + 1:])
+    return f"{file}:{line} {func}"
+
+
+def warm_profile(kwargs: dict, plans: int = WARM_PLANS) -> list[dict]:
+    """Profile ``plans`` warm calls of ``plan_placements(**kwargs)`` in this process."""
+    from base_placement.core.planner import plan_placements
+
+    plan_placements(**kwargs)
+    profile = cProfile.Profile()
+    profile.enable()
+    for _ in range(plans):
+        plan_placements(**kwargs)
+    profile.disable()
+    return rows(profile, plans)
+
+
+def first_profile(cloud, grid, object_position, object_size, robot: str | None = None,
+                  timeout: float = 300.0) -> list[dict]:
+    """Profile the first ``reach`` plan of a fresh interpreter on this scene (map frame)."""
+    from base_placement.benchmark.first_call import save_scene
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "scene.npz"
+        save_scene(path, cloud, grid, object_position, object_size)
+        src = str(Path(__file__).resolve().parents[2])
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join([src, os.environ.get("PYTHONPATH", "")])}
+        argv = [sys.executable, "-m", __name__, str(path)] + ([robot] if robot else [])
+        proc = subprocess.run(argv, capture_output=True, text=True, timeout=timeout, env=env)
+    if proc.returncode != 0:
+        raise RuntimeError(f"first-plan profile failed: {proc.stderr.strip().splitlines()[-1:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def _child(scene: str, robot: str | None) -> list[dict]:
+    import numpy as np
+
+    from base_placement.core.grid import OccupancyGrid
+    from base_placement.core.params import PlannerParams
+    from base_placement.core.planner import plan_placements
+
+    if robot:
+        import base_placement.robots  # noqa: F401 - imported with the planner, as a process would
+    with np.load(scene) as z:
+        grid = OccupancyGrid(z["data"], float(z["resolution"]), tuple(z["origin"]), int(z["threshold"]),
+                             origin_yaw=float(z["origin_yaw"]))
+        cloud, pos, size = z["cloud"], z["object_position"], tuple(z["object_size"])
+    profile = cProfile.Profile()
+    profile.enable()
+    reach_map = None
+    if robot:
+        from base_placement.robots import load_reach_model, load_robot
+
+        profile_ = load_robot(robot)
+        params = profile_.planner_params(strategy="reach")
+        reach_map = load_reach_model(profile_)
+    else:
+        params = PlannerParams(strategy="reach")
+    plan_placements(object_position=pos, object_size=size, cloud=cloud, grid=grid, params=params,
+                    reach_map=reach_map)
+    profile.disable()
+    return rows(profile, 1)
+
+
+if __name__ == "__main__":
+    print(json.dumps(_child(sys.argv[1], sys.argv[2] if len(sys.argv) > 2 else None)))
