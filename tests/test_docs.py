@@ -59,3 +59,15 @@ def test_readme_links_resolve():
     assert links, "the README links to the docs"
     missing = [l for l in links if not (ROOT / l).exists()]
     assert missing == []
+
+
+def test_the_cli_reference_in_the_repository_is_current():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("docs_hooks_generate", ROOT / "docs" / "hooks" / "generate.py")
+    generate = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(generate)
+    page = (ROOT / "docs" / "cli.md").read_text()
+    assert generate.with_cli_reference(page) == page, "run `python docs/hooks/generate.py`"
+    assert "`--d-min M`: Minimum reach (m).  [default: 0.5" in page  # defaults are in it
+    assert len(page.splitlines()) > 200

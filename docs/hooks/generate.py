@@ -1,7 +1,10 @@
 """MkDocs hook: the pages that must not drift from the code are generated when the site is built.
 
-* ``<!-- cli-reference -->`` becomes the reference of every command, from the Typer app itself
-  (Typer's Markdown generator over the Click tree).
+* ``<!-- cli-reference -->...<!-- /cli-reference -->`` holds the reference of every command, from
+  the Typer app itself (Typer's Markdown generator over the Click tree), with every option's
+  default: the build regenerates it, and ``python docs/hooks/generate.py`` writes it into
+  ``docs/cli.md`` so that the page in the repository is the reference too (``tests/test_docs.py``
+  fails when it is stale).
 * ``<!-- api: PACKAGE -->`` becomes one mkdocstrings block (``::: module``) per module of the
   package, found in the source tree (``src/``), so a new module appears without editing the page.
 * ``<!-- figure: FILE KEY FORMAT -->VALUE<!-- /figure -->`` gets VALUE from ``docs/figures/FILE.json``,
@@ -22,6 +25,8 @@ ROOT = Path(__file__).resolve().parents[2]
 SRC = ROOT / "src"
 FIGURE_DIR = ROOT / "docs" / "figures"
 CLI_MARKER = "<!-- cli-reference -->"
+CLI_END = "<!-- /cli-reference -->"
+CLI_PAGE = ROOT / "docs" / "cli.md"
 API_MARKER = re.compile(r"<!-- api: ([\w.]+) -->")
 FIGURE = re.compile(r"<!-- figure: (?P<file>[\w-]+) (?P<key>[\w.]+(?:\*[\d.e+-]+)?) (?P<fmt>\S+) -->"
                     r"(?P<value>.*?)<!-- /figure -->")
@@ -34,7 +39,7 @@ FIGURES = {
 
 def on_page_markdown(markdown: str, page, config, files) -> str:  # noqa: ANN001, ARG001 - MkDocs' hook signature
     if CLI_MARKER in markdown:
-        markdown = markdown.replace(CLI_MARKER, cli_reference())
+        markdown = with_cli_reference(markdown)
     markdown = render_figures(markdown)
     return API_MARKER.sub(lambda m: api_blocks(m.group(1)), markdown)
 
@@ -79,6 +84,14 @@ def pages() -> list[Path]:
     return [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 
 
+def with_cli_reference(markdown: str) -> str:
+    """``markdown`` with the reference between :data:`CLI_MARKER` and :data:`CLI_END` (or after a
+    lone :data:`CLI_MARKER`) regenerated from the Typer app."""
+    head, _, rest = markdown.partition(CLI_MARKER)
+    _, end, tail = rest.partition(CLI_END)
+    return f"{head}{CLI_MARKER}\n\n{cli_reference().strip()}\n\n{CLI_END}{tail if end else chr(10)}"
+
+
 def cli_reference() -> str:
     import typer
     from typer.cli import get_docs_for_click
@@ -87,8 +100,8 @@ def cli_reference() -> str:
 
     cli = command()
     text = get_docs_for_click(obj=cli, ctx=typer.Context(cli), name="base-placement")
-    # the page has its own title: every generated heading goes one level down
-    return "\n".join("#" + line if line.startswith("#") else line for line in text.splitlines())
+    # the page has its title and a "Commands" section: every generated heading goes two levels down
+    return "\n".join("##" + line if line.startswith("#") else line for line in text.splitlines())
 
 
 def modules(package: str) -> list[str]:
@@ -113,7 +126,11 @@ def api_blocks(package: str) -> str:
                        for name in modules(package))
 
 
-if __name__ == "__main__":  # python docs/hooks/generate.py: the pages' figures from docs/figures/
+if __name__ == "__main__":  # python docs/hooks/generate.py: the pages' figures and the CLI reference
     for changed in write_figures(pages()):
         print(f"updated {changed.relative_to(ROOT)}")
+    text = CLI_PAGE.read_text()
+    if with_cli_reference(text) != text:
+        CLI_PAGE.write_text(with_cli_reference(text))
+        print(f"updated {CLI_PAGE.relative_to(ROOT)}")
     sys.exit(0)

@@ -32,12 +32,12 @@ def check_recorded(frames: list[Path]) -> None:
 
 @eval_app.command("perception")
 def perception_command(
-    clutter: list[int] = typer.Option([0, 4], "--clutter", min=0, max=8,
+    clutter: list[int] = typer.Option([0, 4], "--clutter", min=0, max=8, metavar="N",
                                       help="Clutter counts to evaluate (repeat the flag; default 0 and 4)."),
     seed: int = typer.Option(0, "--seed", help="First seed; scene i uses seed + i."),
     depth_noise: str | None = DEPTH_NOISE_OPTION,
     frames: list[Path] | None = typer.Option(
-        None, "--frames", help="Recorded frame folders with a truth.json (or folders of them; repeat "
+        None, "--frames", metavar="DIR", help="Recorded frame folders with a truth.json (or folders of them; repeat "
                                "the flag): evaluate on these instead of the simulator's frames."),
     as_json: bool = JSON_OPTION,
 ) -> None:
@@ -153,7 +153,7 @@ def _print_frames_table(doc: dict) -> None:
 
 @eval_app.command("depth-noise")
 def depth_noise_command(
-    frames: list[Path] = typer.Option(..., "--frames", help="Recorded frame folders (camera.json and depth; "
+    frames: list[Path] = typer.Option(..., "--frames", metavar="DIR", help="Recorded frame folders (camera.json and depth; "
                                                             "or folders of them; repeat the flag)."),
     as_json: bool = JSON_OPTION,
 ) -> None:
