@@ -113,11 +113,11 @@ docs: setup
 docs-check: setup
 	DOCS_CHECK=long MUJOCO_GL=egl $(BIN)/python -m pytest -q tests/test_doc_commands.py
 
-## The figures the pages quote: each command of docs/hooks/generate.py's FIGURES writes its file
-## in docs/figures/, then the pages' values are rewritten from them (make docs inserts them too).
+## The figures the pages quote: each command of docs/hooks/generate.py's FIGURES (the benchmark,
+## the README's campaigns: resumed, so long only the first time) writes its file, kept in
+## docs/figures/; then the pages' values are rewritten from them (make docs inserts them too).
 figures: setup
-	$(BIN)/base-placement bench --json > docs/figures/bench.json
-	$(BIN)/python docs/hooks/generate.py
+	$(BIN)/python docs/hooks/generate.py --run
 
 ## The sdist and the wheel (offline: this venv's setuptools, no build isolation), in dist/.
 dist: setup

@@ -30,9 +30,13 @@ def test_pages_quote_figures_and_make_figures_writes_their_files():
     quoted = {m["file"] for p in generate.pages() for m in generate.FIGURE.finditer(p.read_text())}
     assert quoted, "no page quotes a figure"
     recipe = re.search(r"^figures:.*?\n((?:\t.*\n)+)", (ROOT / "Makefile").read_text(), flags=re.M).group(1)
+    assert "docs/hooks/generate.py --run" in recipe
     for name in quoted:
         assert (generate.FIGURE_DIR / f"{name}.json").is_file(), name
-        assert f"{generate.FIGURES[name]} > docs/figures/{name}.json" in recipe, name
+    for name, (command, written) in generate.FIGURES.items():
+        assert command.startswith("base-placement "), name
+        if written is not None:  # the campaign writes where the command says
+            assert f"--out {Path(written).parent}" in command, name
 
 
 def test_a_figure_is_read_scaled_and_formatted():

@@ -8,7 +8,7 @@
 * ``<!-- api: PACKAGE -->`` becomes one mkdocstrings block (``::: module``) per module of the
   package, found in the source tree (``src/``), so a new module appears without editing the page.
 * ``<!-- figure: FILE KEY FORMAT -->VALUE<!-- /figure -->`` gets VALUE from ``docs/figures/FILE.json``,
-  the output of the command :data:`FIGURES` names for it (``make figures`` reruns them all): the
+  what the command :data:`FIGURES` names for it wrote (``make figures`` reruns them all): the
   value at the dotted KEY, through the Python format FORMAT (``{:.1f}x``). The page carries the
   value too, so it reads as it is; ``python docs/hooks/generate.py`` rewrites every page's values
   from the files, and ``tests/test_doc_figures.py`` fails when a page's value and its file differ.
@@ -31,10 +31,48 @@ API_MARKER = re.compile(r"<!-- api: ([\w.]+) -->")
 FIGURE = re.compile(r"<!-- figure: (?P<file>[\w-]+) (?P<key>[\w.]+(?:\*[\d.e+-]+)?) (?P<fmt>\S+) -->"
                     r"(?P<value>.*?)<!-- /figure -->")
 
-#: The command that writes each figure file (run from the repository root; ``make figures``).
+#: Each figure file's source: the command that writes it (run from the repository root) and the
+#: file it writes (None: its stdout). ``python docs/hooks/generate.py --run`` (``make figures``)
+#: runs them and copies what they wrote into ``docs/figures/<name>.json``; a campaign resumes
+#: where it stopped, so only its first run takes long.
+_CAMPAIGN = "base-placement sim experiment --workers 2 --resume"
 FIGURES = {
-    "bench": "base-placement bench --json",
+    "bench": ("base-placement bench --json", None),
+    "campaign-hsr-paper": (f"{_CAMPAIGN} --approaches proposed --trials 5 --out out/campaigns/hsr-paper",
+                           "out/campaigns/hsr-paper/summary.json"),
+    "campaign-hsr-clutter": (f"{_CAMPAIGN} --scenario clutter --select cell --approaches proposed --trials 5 "
+                             "--out out/campaigns/hsr-clutter", "out/campaigns/hsr-clutter/summary.json"),
+    "campaign-hsr-random": (f"{_CAMPAIGN} --scenario random --scenes 100 --trials 1 --select cell --approaches proposed "
+                            "--out out/campaigns/hsr-random", "out/campaigns/hsr-random/summary.json"),
+    "campaign-stretch-paper": (f"{_CAMPAIGN} --robot stretch3 --approaches proposed,baseline --trials 5 "
+                               "--out out/campaigns/stretch-paper", "out/campaigns/stretch-paper/summary.json"),
+    "campaign-stretch-clutter": (f"{_CAMPAIGN} --robot stretch3 --scenario clutter --select cell --approaches proposed "
+                                 "--trials 5 --out out/campaigns/stretch-clutter",
+                                 "out/campaigns/stretch-clutter/summary.json"),
+    "campaign-stretch-random": (f"{_CAMPAIGN} --robot stretch3 --scenario random --scenes 100 --trials 1 --select cell "
+                                "--approaches proposed --out out/campaigns/stretch-random",
+                                "out/campaigns/stretch-random/summary.json"),
 }
+
+
+def run_figures(names: list[str] | None = None) -> None:
+    """Run each figure's command (:data:`FIGURES`) and keep what it wrote in ``docs/figures/``."""
+    import shlex
+    import shutil
+    import subprocess
+
+    bin_dir = Path(sys.executable).parent
+    for name in names or list(FIGURES):
+        command, written = FIGURES[name]
+        words = shlex.split(command)
+        words[0] = str(bin_dir / words[0]) if (bin_dir / words[0]).exists() else words[0]
+        print(f"{name}: {command}", flush=True)
+        if written is None:
+            result = subprocess.run(words, cwd=ROOT, check=True, stdout=subprocess.PIPE, text=True)
+            (FIGURE_DIR / f"{name}.json").write_text(result.stdout)
+        else:
+            subprocess.run(words, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+            shutil.copyfile(ROOT / written, FIGURE_DIR / f"{name}.json")
 
 
 def on_page_markdown(markdown: str, page, config, files) -> str:  # noqa: ANN001, ARG001 - MkDocs' hook signature
@@ -126,7 +164,9 @@ def api_blocks(package: str) -> str:
                        for name in modules(package))
 
 
-if __name__ == "__main__":  # python docs/hooks/generate.py: the pages' figures and the CLI reference
+if __name__ == "__main__":  # python docs/hooks/generate.py [--run [NAME ...]]: figures, CLI reference
+    if sys.argv[1:2] == ["--run"]:
+        run_figures(sys.argv[2:] or None)
     for changed in write_figures(pages()):
         print(f"updated {changed.relative_to(ROOT)}")
     text = CLI_PAGE.read_text()
