@@ -44,7 +44,7 @@ class PoseCamera:
         shapes = self.shapes
         if np.hypot(p.x - OBJECT.centre[0], p.y - OBJECT.centre[1]) > self.far:
             shapes = shapes + self.far_only
-        cam = camera_at(eye, self.robot.aim)
+        cam = camera_at(eye, self.robot.aim, 400, 300)
         depth = sensor(render(shapes, cam), np.random.default_rng(len(self.frames)))
         frame = Frame(np.zeros((*depth.shape, 3), np.uint8), depth, cam.intrinsics, cam.T_map_camera)
         self.frames.append(frame)
@@ -109,14 +109,15 @@ def test_a_hidden_target_not_found_again_is_still_not_detected():
 
 
 def _specks():
-    """A ring of small boxes about the object, 5-9 cm tall: what depth noise makes of a table
+    """Three rings of small boxes about the object, 8 cm tall: what depth noise makes of a table
     seen from afar, dense enough that no arm gets through."""
     cx, cy, _ = OBJECT.centre
     ring = []
-    for k in range(20):
-        a = 2 * np.pi * k / 20
-        for r in (0.10, 0.16):
-            ring.append(OBox((cx + r * np.cos(a), cy + r * np.sin(a), TOP + 0.035), (0.03, 0.03, 0.07)))
+    for r in (0.10, 0.16, 0.22):
+        n = int(2 * np.pi * r / 0.06)
+        for k in range(n):
+            a = 2 * np.pi * k / n
+            ring.append(OBox((cx + r * np.cos(a), cy + r * np.sin(a), TOP + 0.04), (0.04, 0.04, 0.08)))
     return ring
 
 

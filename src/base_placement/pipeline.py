@@ -286,8 +286,9 @@ def run_pipeline(
     if (not plan.candidates and goals is None and second_look is not None and second_look.closer
             and camera_range(frame, target.position) > second_look.closer_than):
         with stage(SEARCHING):
+            top = target.position + np.array([0.0, 0.0, float(target.planner_size[1]) / 2.0])
             seen = go_and_look(camera, robot, grid, params, target.position, cloud, eye_height,
-                               second_look.viewpoints)
+                               second_look.viewpoints, sight=top)
             again = None
             if seen.frame is not None and perception == "truth":  # the true target; a better cloud
                 again = target

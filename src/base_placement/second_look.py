@@ -107,10 +107,13 @@ class View:
 
 def go_and_look(camera: Any, robot: Any, grid: OccupancyGrid, params: PlannerParams, place: np.ndarray,
                 cloud: np.ndarray, eye_height: float, view: ViewpointParams,
-                on_drive: Callable[[Viewpoint], None] | None = None) -> View:
+                sight: np.ndarray | None = None, on_drive: Callable[[Viewpoint], None] | None = None) -> View:
     """Drive to the best reachable viewpoint of ``place`` (see the module), aim the head there
-    (if the robot can: ``look_at``) and capture. ``robot`` reports its pose and navigates."""
-    points = plan_viewpoints(place, grid, params, robot.current_pose(), cloud, eye_height, view)
+    (if the robot can: ``look_at``) and capture. The line of sight must reach ``sight`` (default
+    ``place``; the target's top when its size is known: a camera looks down at it). ``robot``
+    reports its pose and navigates."""
+    at = place if sight is None else np.asarray(sight, dtype=float).reshape(3)
+    points = plan_viewpoints(at, grid, params, robot.current_pose(), cloud, eye_height, view)
     for k, vp in enumerate(points, start=1):
         if on_drive is not None:
             on_drive(vp)
