@@ -86,3 +86,18 @@ def test_discs_free_on_a_window_agrees_with_the_whole_map(rng):
                   & (xy[:, 1] - r >= y_min) & (xy[:, 1] + r <= y_max))
         expected = inside & (grid.clearance(xy, unknown) > r)
         assert np.array_equal(grid.discs_free(xy, r, unknown), expected)
+
+
+def test_discs_free_on_a_sparse_map_skips_empty_windows_and_agrees_with_the_clearance(rng):
+    # a few obstacles: most discs' windows hold no blocked cell (counted, not measured)
+    data = np.zeros((120, 100), np.int8)
+    data[rng.integers(0, 120, 12), rng.integers(0, 100, 12)] = 100
+    data[rng.integers(0, 120, 6), rng.integers(0, 100, 6)] = -1
+    for yaw in (0.0, 0.4):
+        grid = OccupancyGrid(data, 0.05, (-2.5, -3.0), origin_yaw=yaw)
+        xy = grid.corners().mean(axis=0) + rng.uniform(-3.5, 3.5, size=(3000, 2))
+        for r, unknown in ((0.25, False), (0.05, True), (0.6, False)):
+            expected = grid._discs_inside(xy, r) & (grid.clearance(xy, unknown) > r)
+            got = grid.discs_free(xy, r, unknown)
+            assert np.array_equal(got, expected)
+            assert 0 < got.sum() < grid.contains(xy).sum()  # blocked discs and free ones

@@ -232,12 +232,24 @@ class OccupancyGrid:
 
     def _blocked_within(self, xy: np.ndarray, radius: float, unknown_is_free: bool) -> np.ndarray:
         """For each point (N, 2) inside the map, does a blocked cell's centre lie within ``radius``?"""
-        blocked = self.blocked(unknown_is_free)
         k = int(np.ceil(radius / self.resolution)) + 1
-        span = np.arange(-k, k + 1)
-        d_row, d_col = (a.ravel() for a in np.meshgrid(span, span, indexing="ij"))
         cells = self.world_to_cell(xy)
         hit = np.zeros(len(xy), dtype=bool)
+        # a window of 2k + 1 cells without a blocked cell holds no blocked centre: only the
+        # others are measured (the window's count from the map's summed-area table)
+        some = np.flatnonzero(self._window_counts(cells, k, unknown_is_free) > 0)
+        if len(some):
+            hit[some] = self._measured_within(xy[some], cells[some], radius, k, unknown_is_free)
+        return hit
+
+    def _measured_within(self, xy: np.ndarray, cells: np.ndarray, radius: float, k: int,
+                         unknown_is_free: bool) -> np.ndarray:
+        """:meth:`_blocked_within` of points (N, 2) in ``cells`` (N, 2), every cell of their
+        windows measured."""
+        blocked = self.blocked(unknown_is_free)
+        hit = np.zeros(len(xy), dtype=bool)
+        span = np.arange(-k, k + 1)
+        d_row, d_col = (a.ravel() for a in np.meshgrid(span, span, indexing="ij"))
         step = max(1, self._CHUNK // len(d_row))
         for s in range(0, len(xy), step):
             rows = cells[s:s + step, 0:1] + d_row
@@ -250,6 +262,17 @@ class OccupancyGrid:
             dist = np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1])
             hit[s:s + step] = (near & (dist <= radius)).any(axis=1)
         return hit
+
+    def _window_counts(self, cells: np.ndarray, k: int, unknown_is_free: bool) -> np.ndarray:
+        """Blocked cells in the window of ``2k + 1`` cells about each cell (N, 2) ``(row, col)``
+        (clipped to the grid), from the blocked mask's summed-area table (kept with the grid)."""
+        table = self.memo(("blocked_sums", bool(unknown_is_free)), lambda: np.pad(
+            self.blocked(unknown_is_free).cumsum(axis=0, dtype=np.int32).cumsum(axis=1, dtype=np.int32), ((1, 0), (1, 0))))
+        r0 = np.clip(cells[:, 0] - k, 0, self.height)
+        r1 = np.clip(cells[:, 0] + k + 1, 0, self.height)
+        c0 = np.clip(cells[:, 1] - k, 0, self.width)
+        c1 = np.clip(cells[:, 1] + k + 1, 0, self.width)
+        return table[r1, c1] - table[r0, c1] - table[r1, c0] + table[r0, c0]
 
     def free_cells(self, radius: float, unknown_is_free: bool = False) -> np.ndarray:
         """Boolean (height, width): True where a disc of ``radius`` at the cell centre is free.
