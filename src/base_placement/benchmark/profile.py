@@ -15,6 +15,7 @@ import cProfile
 import json
 import os
 import pstats
+import re
 import subprocess
 import sys
 import tempfile
@@ -41,8 +42,11 @@ def rows(profile: cProfile.Profile, plans: int, top: int = TOP) -> list[dict]:
 
 def _name(key: tuple) -> str:
     file, line, func = key
-    if file == "~":
-        return func  # a built-in: {method 'sort' of 'numpy.ndarray' objects}
+    if file == "~":  # a built-in: <method 'sort' of 'numpy.ndarray' objects>, <built-in method ...>
+        method = re.fullmatch(r"<method '(\w+)' of '([\w.]+)' objects>", func)
+        if method:
+            return f"{method[2]}.{method[1]}"
+        return re.sub(r"^<built-in (method|function) |>$", "", func).strip("<>")
     parts = Path(file).parts
     if "base_placement" in parts:
         file = "/".join(parts[parts.index("base_placement") + 1:])
