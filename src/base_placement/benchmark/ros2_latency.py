@@ -310,8 +310,8 @@ def run(points: list[int], requests: int, warmup: int, rate: float, cases: list[
     return rows
 
 
-def format_rows(rows: list[dict]) -> str:
-    """The figures as a table, with the targets."""
+def format_rows(rows: list[dict], load: float | None = None) -> str:
+    """The figures as a table, with the targets (and the machine's load average before)."""
     lines = [f"{'points':>8} {'cloud':>9} {'median':>8} {'p95':>8} {'p95/med':>7} {'planner':>8} "
              f"{'node':>7}  target"]
     for r in rows:
@@ -321,7 +321,10 @@ def format_rows(rows: list[dict]) -> str:
                      f"{r['node_overhead_ms']:>5.1f}ms  {target}p95/median <= {TARGET_P95_RATIO:g}: "
                      f"{'met' if r['met'] else 'NOT met'}")
     lines.append("planner: plan_placements alone on the same inputs (median); node: median - planner "
-                 "(message conversion, tf, markers, the reply, DDS and the executors)")
+                 "(message conversion, tf, the reply, DDS and the executors)")
+    if load is not None:
+        lines.append(f"load average before the run: {load:.1f} on {os.cpu_count()} cores (other work "
+                     "on the machine weighs on every figure; the node's share is the difference)")
     return "\n".join(lines)
 
 
@@ -352,6 +355,7 @@ def main(argv: list[str] | None = None) -> int:
         node_args = node_args[1:]
     from base_placement.ros.ros2.overlay import Ros2Unavailable
 
+    load = os.getloadavg()[0]
     try:
         rows = run(args.points, args.requests, args.warmup, args.rate, args.cases, node_args,
                    progress=None if args.json else (lambda m: print(m, file=sys.stderr, flush=True)),
@@ -360,11 +364,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     if args.json:
-        print(json.dumps({"rows": rows, "targets": {"median_ms": dict((str(k), v) for k, v in TARGET_MEDIAN_MS),
+        print(json.dumps({"rows": rows, "load_average_before": round(load, 2), "cpus": os.cpu_count(),
+                          "targets": {"median_ms": dict((str(k), v) for k, v in TARGET_MEDIAN_MS),
                                                      "p95_over_median_max": TARGET_P95_RATIO},
                           "met": all(r["met"] for r in rows)}))
     else:
-        print(format_rows(rows))
+        print(format_rows(rows, load))
     return 0
 
 
