@@ -30,6 +30,6 @@ def test_the_first_plan_is_measured_and_profiled_in_a_fresh_process(tmp_path):
     cloud, grid, pos, size = _scene()
     save_scene(tmp_path / "scene.npz", cloud, grid, pos, size)
     doc = measure(tmp_path / "scene.npz", "reach")
-    assert set(doc) == {"import_s", "first_s", "warm_s"} and min(doc.values()) > 0
+    assert set(doc) == {"import_s", "setup_s", "first_s", "warm_s"} and min(doc.values()) > 0
     rows = first_profile(cloud, grid, pos, size, "hsr")
     assert rows[-1]["function"] == "everything else" and abs(sum(r["share"] for r in rows) - 1.0) < 1e-9

@@ -27,7 +27,7 @@ def test_bench_json(capsys):
         assert s["reach_vs_one_pass"] == s["reach_s"] / s["one_pass_s"]
         assert s["reach_vs_paper"] == s["reach_s"] / s["paper_s"]
         for first in (s["paper_first"], s["reach_first"]):
-            assert set(first) == {"import_s", "first_s", "warm_s"} and first["first_s"] > 0
+            assert set(first) == {"import_s", "setup_s", "first_s", "warm_s"} and first["first_s"] > 0
         assert s["first_extra_s"] == s["reach_first"]["first_s"] - s["reach_first"]["warm_s"]
     assert set(doc["goals"]["reach"]) == {"reach_vs_paper", "reach_vs_one_pass", "first_call"}
     assert doc["goals"]["met"] == (doc["goals"]["met"] and all(doc["goals"]["reach"].values()))

@@ -1,9 +1,11 @@
 """The first plan of a fresh process, against the warm ones that follow it (run as a module).
 
 ``python -m base_placement.benchmark.first_call SCENE.npz STRATEGY [ROBOT]`` loads a scene
-written by :func:`save_scene` (cloud, map, object), imports the planner, plans once and then
-``WARM_RUNS`` more times, and prints one JSON line: ``import_s`` (the planner's import),
-``first_s`` (the first plan) and ``warm_s`` (the median of the others), seconds. The parent
+written by :func:`save_scene` (cloud, map, object), imports the planner, loads the robot's
+profile and reach model (if a robot is named; else the planner's defaults, whose model the first
+plan loads), plans once and then ``WARM_RUNS`` more times, and prints one JSON line: ``import_s``
+(the planner's import), ``setup_s`` (the robot's profile and model), ``first_s`` (the first
+plan) and ``warm_s`` (the median of the others), seconds. The parent
 (:func:`measure`) runs it in a new interpreter, so nothing is cached yet but what the import
 itself sets up.
 """
@@ -59,7 +61,7 @@ def _child(scene: str, strategy: str, robot: str | None) -> dict:
         cloud, pos, size = z["cloud"], z["object_position"], tuple(z["object_size"])
     t0 = time.perf_counter()
     reach_map = None  # the planner's default model (loaded in the first plan), or the robot's:
-    if robot:         # loaded here, and counted with the first plan
+    if robot:         # its profile and model loaded here, as a node or a command does at start
         from base_placement.robots import load_reach_model, load_robot
 
         profile = load_robot(robot)
@@ -75,7 +77,7 @@ def _child(scene: str, strategy: str, robot: str | None) -> dict:
         t = time.perf_counter()
         plan_placements(**kwargs)
         times.append(time.perf_counter() - t)
-    return {"import_s": import_s, "first_s": model_s + times[0], "warm_s": float(np.median(times[1:]))}
+    return {"import_s": import_s, "setup_s": model_s, "first_s": times[0], "warm_s": float(np.median(times[1:]))}
 
 
 if __name__ == "__main__":

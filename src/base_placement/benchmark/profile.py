@@ -70,7 +70,8 @@ def warm_profile(kwargs: dict, plans: int = WARM_PLANS) -> list[dict]:
 
 def first_profile(cloud, grid, object_position, object_size, robot: str | None = None,
                   timeout: float = 300.0) -> list[dict]:
-    """Profile the first ``reach`` plan of a fresh interpreter on this scene (map frame)."""
+    """Profile the first ``reach`` plan of a fresh interpreter on this scene (map frame), the
+    robot's profile and model loaded before it (:mod:`~base_placement.benchmark.first_call`)."""
     from base_placement.benchmark.first_call import save_scene
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -98,9 +99,7 @@ def _child(scene: str, robot: str | None) -> list[dict]:
         grid = OccupancyGrid(z["data"], float(z["resolution"]), tuple(z["origin"]), int(z["threshold"]),
                              origin_yaw=float(z["origin_yaw"]))
         cloud, pos, size = z["cloud"], z["object_position"], tuple(z["object_size"])
-    profile = cProfile.Profile()
-    profile.enable()
-    reach_map = None
+    reach_map = None  # as in first_call: a robot's profile and model are loaded before the plan
     if robot:
         from base_placement.robots import load_reach_model, load_robot
 
@@ -109,6 +108,8 @@ def _child(scene: str, robot: str | None) -> list[dict]:
         reach_map = load_reach_model(profile_)
     else:
         params = PlannerParams(strategy="reach")
+    profile = cProfile.Profile()
+    profile.enable()
     plan_placements(object_position=pos, object_size=size, cloud=cloud, grid=grid, params=params,
                     reach_map=reach_map)
     profile.disable()

@@ -96,7 +96,7 @@ def _scenes_table(result):
 
     table = Table(title="default (reach) strategy beside the paper's, per scene size")
     for col in ("scene", "points", "one pass", "paper warm", "reach warm", "reach / paper",
-                "reach / one pass", "paper first", "reach first", "reach first - warm"):
+                "reach / one pass", "paper first", "reach first", "reach first - warm", "robot set-up"):
         table.add_column(col, justify="right")
     for t in result.scenes:
         def first(doc):
@@ -105,7 +105,8 @@ def _scenes_table(result):
         table.add_row(t.name, f"{t.points:,}", f"{t.one_pass_s * 1e3:.2f} ms", f"{t.paper_s * 1e3:.2f} ms",
                       f"{t.reach_s * 1e3:.2f} ms", f"{t.reach_vs_paper:.2f}x", f"{t.reach_vs_one_pass:.1f}x",
                       first(t.paper_first), first(t.reach_first),
-                      "-" if extra is None else f"{extra * 1e3:+.1f} ms")
+                      "-" if extra is None else f"{extra * 1e3:+.1f} ms",
+                      "-" if t.reach_first is None else f"{t.reach_first['setup_s'] * 1e3:.1f} ms")
     return table
 
 
