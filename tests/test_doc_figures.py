@@ -18,7 +18,7 @@ _spec.loader.exec_module(generate)
 @pytest.mark.parametrize("page", generate.pages(), ids=lambda p: p.name)
 def test_every_quoted_figure_is_its_files_value(page):
     text = page.read_text()
-    opened = text.count("<!-- figure:")
+    opened = len(re.findall(r"(?<!`)<!-- figure:", text))  # after a backtick: the syntax, in code
     assert opened == len(generate.FIGURE.findall(text)), f"{page.name}: a malformed figure marker"
     stale = [(m["file"], m["key"], m["value"], generate.figure_value(m["file"], m["key"], m["fmt"]))
              for m in generate.FIGURE.finditer(text)

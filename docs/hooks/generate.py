@@ -28,9 +28,10 @@ CLI_MARKER = "<!-- cli-reference -->"
 CLI_END = "<!-- /cli-reference -->"
 CLI_PAGE = ROOT / "docs" / "cli.md"
 API_MARKER = re.compile(r"<!-- api: ([\w.]+) -->")
-FIGURE = re.compile(r"<!-- figure: (?P<file>[\w-]+) (?P<key>[\w.]+(?:\*[\d.e+-]+)?) (?P<fmt>\S+) -->"
+FIGURE = re.compile(r"(?<!`)<!-- figure: (?P<file>[\w-]+) (?P<key>[\w.]+(?:\*[\d.e+-]+)?) (?P<fmt>\S+) -->"
                     r"(?P<value>.*?)<!-- /figure -->")
 
+#: (A marker right after a backtick is code in the prose, showing the syntax: left alone.)
 #: Each figure file's source: the command that writes it (run from the repository root) and the
 #: file it writes (None: its stdout). ``python docs/hooks/generate.py --run`` (``make figures``)
 #: runs them and copies what they wrote into ``docs/figures/<name>.json``; a campaign resumes
@@ -38,6 +39,7 @@ FIGURE = re.compile(r"<!-- figure: (?P<file>[\w-]+) (?P<key>[\w.]+(?:\*[\d.e+-]+
 _CAMPAIGN = "base-placement sim experiment --workers 2 --resume"
 FIGURES = {
     "bench": ("base-placement bench --json", None),
+    "bench-profile": ("base-placement bench --profile --json", None),
     "campaign-hsr-paper": (f"{_CAMPAIGN} --approaches proposed --trials 5 --out out/campaigns/hsr-paper",
                            "out/campaigns/hsr-paper/summary.json"),
     "campaign-hsr-clutter": (f"{_CAMPAIGN} --scenario clutter --select cell --approaches proposed --trials 5 "
