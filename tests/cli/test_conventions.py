@@ -103,6 +103,11 @@ def test_too_few_values_name_the_word_read_in_their_place(capsys):
     assert "'--object-size' was read as the third" in err
 
 
+def test_help_answers_even_after_an_unfinished_point(capsys):
+    assert main(["plan", "--object", "0.2", "--help"]) == 0
+    assert "--object X Y Z" in capsys.readouterr().out
+
+
 def test_a_comma_word_with_the_wrong_count_is_refused():
     with pytest.raises(UsageError, match=r"--object needs 3 values .* '0.2,0.3' has 2"):
         split_multi_values(command().commands["plan"], ["--object", "0.2,0.3"])
