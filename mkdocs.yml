@@ -60,6 +60,7 @@ nav:
   - Experiments: experiments.md
   - Recording and viewing: recording.md
   - Reproducing the numbers: reproducing.md
+  - Performance: performance.md
   - Development: development.md
   - CLI reference: cli.md
   - Python API:
