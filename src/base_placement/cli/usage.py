@@ -137,8 +137,10 @@ def split_multi_values(command: Any, args: list[str]) -> list[str]:
     """
     multi = {opt: p for p in command.params
              if getattr(p, "param_type_name", "") == "option" and (p.nargs or 1) > 1 for opt in p.opts}
-    if not multi or "--help" in args[: args.index("--") if "--" in args else len(args)]:
-        return args  # --help answers before any value is read, as Click does
+    if not multi:
+        return args
+    if "--help" in args[: args.index("--") if "--" in args else len(args)]:
+        return ["--help"]  # help answers whatever else is unfinished on the line
     names = {o for p in command.params for o in (*getattr(p, "opts", ()), *getattr(p, "secondary_opts", ()))}
     names |= {"--help"}
     out: list[str] = []
