@@ -154,3 +154,10 @@ def test_recorded_frames_that_are_not_there_say_where_they_come_from(sub, tmp_pa
     assert main(["eval", sub, "--frames", str(tmp_path / "shared" / "data" / "rgbd")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "no such folder" in err and "shared/data/rgbd/ beside the checkout" in err
+
+
+def test_a_table_wider_than_the_terminal_is_laid_out_plain():
+    buffer = io.StringIO()
+    TableConsole(file=buffer, width=40, force_terminal=True, color_system=None).print(_table())
+    text = buffer.getvalue()
+    assert "┃" not in text and "…" not in text and "14.0 x 5.1 @ 30" in text
