@@ -40,8 +40,9 @@ def test_polygon_profile_gives_the_planner_its_footprint_and_arm():
 
 def test_round_profile_is_the_planner_default_exactly():
     hsr = profile(name="hsr", footprint=Footprint(radius=0.22, padding=0.03), arm=ArmMount(0.0, (0.141, 0.078)),
-                  body_height=1.35, d_min=0.5, d_max=0.75)
+                  body_height=1.35, d_min=0.5, d_max=0.75, drive="holonomic")
     assert hsr.planner_params() == PlannerParams()
+    assert profile().planner_params().drive == "differential"  # a differential base parks straight
 
 
 @pytest.mark.parametrize("changes, words", [

@@ -41,6 +41,8 @@ STRATEGIES = ("paper", "reach")
 #: What the grid is: an occupancy map (values 0..100, -1 unknown), or a navigation costmap
 #: (Nav2's global costmap as nav_msgs/OccupancyGrid: costs 0..100, 99 inscribed, 100 lethal).
 MAP_KINDS = ("occupancy", "costmap")
+#: How a base drives: sideways too (``holonomic``) or only along its heading (``differential``).
+DRIVES = ("holonomic", "differential")
 #: A costmap cell at or above this cost is within the robot's inscribed radius of an obstacle.
 COSTMAP_INSCRIBED = 99
 #: The finest spacing (rad) of the ``reach`` strategy's refined directions: 1 degree.
@@ -113,6 +115,13 @@ class PlannerParams:
             the HSR's; ``-pi/2`` to the base's right, as Stretch's telescoping arm). Stand points
             are turned so that this direction points at the object; the ``reach`` strategy's
             model must have been computed for the same direction.
+        drive: ``"holonomic"`` (the default: the base moves sideways too) or ``"differential"``
+            (only along its heading, as Stretch's). A differential base with a polygon
+            ``footprint`` parks straight, so the ``reach`` strategy's accepted stand points must
+            also have a straight-in approach on an occupancy map: a place on the heading line,
+            behind or ahead, where the padded polygon's circumscribed disc is free (to turn), with
+            the polygon free all the way from there (:mod:`base_placement.core.approach`);
+            without one a try fails ``map``.
     """
 
     robot_radius: float = DEFAULT_ROBOT_RADIUS
@@ -134,8 +143,12 @@ class PlannerParams:
     footprint: tuple[tuple[float, float], ...] | None = None
     arm_direction: float = 0.0
     map_kind: str = "occupancy"
+    drive: str = "holonomic"
 
     def __post_init__(self) -> None:
+        if self.drive not in DRIVES:
+            raise InvalidParameterError(
+                f"drive must be one of {', '.join(DRIVES)}, got {validate.describe(self.drive)}")
         if self.map_kind not in MAP_KINDS:
             raise InvalidParameterError(
                 f"map_kind must be one of {', '.join(MAP_KINDS)}, got {validate.describe(self.map_kind)}")

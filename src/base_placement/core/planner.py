@@ -29,6 +29,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from base_placement.core.approach import straight_in
 from base_placement.core.cloud import as_cloud, count_non_finite_rows
 from base_placement.core.errors import InvalidInputError, InvalidParameterError, MapError
 from base_placement.core.footprint_checks import facing_yaw, footprint_points
@@ -358,6 +359,8 @@ def _plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height:
     feasible = checks.margin > 0
     failed = np.stack([~map_ok, body_counts > params.k_obs, ~feasible,
                        feasible & checks.arm_blocked(params.k_obs)], axis=-1)
+    if params.drive == "differential" and params.footprint is not None and params.map_kind != "costmap":
+        failed[..., 0] |= ~_parkable(xs, ys, checks.yaw, ~failed.any(axis=-1), grid, params)
     code = (failed * (1 << np.arange(len(REACH_REASONS)))).sum(axis=-1).tolist()  # failed checks' bits
     margin = np.where(np.isfinite(checks.margin), checks.margin, -1.0).tolist()
     grasp = np.where(checks.top, "top", "side").tolist()
@@ -376,6 +379,17 @@ def _plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height:
         directions.append(DirectionResult(angle, tuple(tries), kept, float(checks.edge[i])))
     return PlacementPlan((float(pos[0]), float(pos[1]), float(pos[2])), (width, height), params,
                          tuple(directions), int(len(points) - dropped), dropped, own_r, model.arm)
+
+
+def _parkable(xs: np.ndarray, ys: np.ndarray, yaw: np.ndarray, todo: np.ndarray, grid: OccupancyGrid,
+              params: PlannerParams) -> np.ndarray:
+    """Where a differential base can park straight in (:func:`~base_placement.core.approach.straight_in`),
+    asked only of the tries ``todo`` (every other check passed); True elsewhere. (directions, tries)."""
+    ok = np.ones(xs.shape, dtype=bool)
+    if todo.any():
+        xy = np.stack([xs[todo], ys[todo]], axis=1)
+        ok[todo] = straight_in(grid, xy, yaw[todo], params.base_footprint, params.unknown_is_free).found
+    return ok
 
 
 def _count_region_points(

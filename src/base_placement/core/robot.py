@@ -22,10 +22,8 @@ from dataclasses import dataclass
 from base_placement.core import validate
 from base_placement.core.errors import InvalidParameterError
 from base_placement.core.footprint import Footprint
-from base_placement.core.params import PlannerParams, half_size
+from base_placement.core.params import DRIVES, PlannerParams, half_size
 
-#: How a base drives: sideways too (``holonomic``) or only along its heading (``differential``).
-DRIVES = ("holonomic", "differential")
 #: How far (m) a reach model's arm plane may lie from the profile's before they disagree.
 OFFSET_TOLERANCE = 0.01
 
@@ -100,7 +98,8 @@ class RobotProfile:
         return {"robot_radius": fp.radius if fp.is_circle else half_size(fp.polygon),
                 "footprint_padding": fp.padding, "robot_height": self.body_height,
                 "d_min": self.d_min, "d_max": self.d_max,
-                "footprint": None if fp.is_circle else fp.polygon, "arm_direction": self.arm.direction}
+                "footprint": None if fp.is_circle else fp.polygon, "arm_direction": self.arm.direction,
+                "drive": self.drive}
 
     def planner_params(self, **overrides) -> PlannerParams:
         """Planner parameters for this robot; ``overrides`` (other fields, or these) win."""

@@ -30,14 +30,12 @@ import time
 
 import numpy as np
 
+from base_placement.core.approach import straight_in
 from base_placement.core.footprint import Footprint, polygons_free
 from base_placement.core.grid import OccupancyGrid
 from base_placement.core.pose import Pose2D, wrap_angle
 from base_placement.sim.navigation import DriveLimits, NavResult, Path, goal_free, plan_path
 
-#: Step (m) and farthest run (m) of the march from the goal to the approach point.
-APPROACH_STEP = 0.05
-APPROACH_MAX = 3.0
 #: Heading error (rad) beyond which the base turns in place before it drives on.
 TURN_FIRST = math.radians(8.0)
 #: A straight drive ends this close (m) to its target, along the heading.
@@ -57,27 +55,21 @@ def approach_point(grid: OccupancyGrid, goal: Pose2D, footprint: Footprint, unkn
                    overhead: OccupancyGrid | None = None,
                    overhead_footprint: tuple[float, float, float] | None = None) -> tuple[Pose2D, bool] | None:
     """The nearest pose on the goal's heading line, behind or ahead of it, that the base can
-    turn at (its circumscribed disc free, and the circle the ``overhead_footprint`` disc sweeps
-    clear of ``overhead`` obstacles) and from which it drives straight into the goal with its
-    footprint free all the way: ``(pose, reverse)`` (``reverse``: the pose lies ahead, the base
-    backs into the goal), or None."""
-    turn_radius = footprint.circumscribed_radius()
+    turn at and drive straight into the goal from
+    (:func:`~base_placement.core.approach.straight_in`), the circle the ``overhead_footprint``
+    disc sweeps there clear of ``overhead`` obstacles: ``(pose, reverse)`` (``reverse``: the pose
+    lies ahead, the base backs into the goal), or None."""
+    turn_ok = None
+    if overhead is not None and overhead_footprint is not None:
+        fx, fy, fr = overhead_footprint
+        turn_ok = lambda xy: overhead.discs_free(xy, math.hypot(fx, fy) + fr, unknown_is_free=True)  # noqa: E731
+    found = straight_in(grid, goal.xy[None, :], np.array([goal.yaw]), footprint, unknown_is_free, turn_ok)
+    if not found.found[0]:
+        return None
+    run, reverse = float(found.run[0]), bool(found.reverse[0])
     heading = np.array([math.cos(goal.yaw), math.sin(goal.yaw)])
-    runs = np.arange(0.0, APPROACH_MAX + 1e-9, APPROACH_STEP)
-    best = None
-    for sign in (-1.0, 1.0):  # behind the goal (drive in forwards) first, then ahead of it
-        xy = goal.xy[None, :] + sign * runs[:, None] * heading
-        free = polygons_free(grid, xy, np.full(len(xy), goal.yaw), footprint, unknown_is_free)
-        turn = grid.discs_free(xy, turn_radius, unknown_is_free)
-        if overhead is not None and overhead_footprint is not None:
-            fx, fy, fr = overhead_footprint
-            turn &= overhead.discs_free(xy, math.hypot(fx, fy) + fr, unknown_is_free=True)
-        blocked = np.flatnonzero(~free)
-        end = int(blocked[0]) if len(blocked) else len(runs)
-        ok = np.flatnonzero(turn[:end])
-        if len(ok) and (best is None or runs[ok[0]] < best[0]):
-            best = (float(runs[ok[0]]), Pose2D(float(xy[ok[0], 0]), float(xy[ok[0], 1]), goal.yaw), sign > 0)
-    return None if best is None else (best[1], best[2])
+    at = goal.xy + (run if reverse else -run) * heading
+    return Pose2D(float(at[0]), float(at[1]), goal.yaw), reverse
 
 
 def navigate_differential(world, grid: OccupancyGrid, goal: Pose2D, footprint: Footprint, *,

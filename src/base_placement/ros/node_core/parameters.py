@@ -21,6 +21,7 @@ from base_placement.core import validate
 from base_placement.core.errors import InvalidInputError, InvalidParameterError
 from base_placement.core.footprint import Footprint
 from base_placement.core.params import (
+    DRIVES,
     MAP_KINDS,
     MAX_LENGTH,
     MAX_TRIES_PER_DIRECTION,
@@ -110,6 +111,8 @@ PLANNER_DOCS: dict[str, tuple[str, tuple]] = {
                       "-pi/2 to the right", (-math.pi, math.pi)),
     "map_kind": ("what map_topic carries: occupancy (a map) or costmap (Nav2's global costmap: a "
                  "stand point's centre must have a known cost below inscribed, 99)", MAP_KINDS),
+    "drive": ("how the base drives: holonomic, or differential (a polygon base then parks straight: "
+              "stand points need a straight-in approach from a place to turn)", DRIVES),
 }
 #: The planner parameter given as text (Nav2's footprint string), parsed by :func:`configure`.
 TEXT_PLANNER_PARAMS = ("footprint",)
