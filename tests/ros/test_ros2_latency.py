@@ -27,9 +27,16 @@ def test_rows_hold_median_p95_ratio_the_planners_share_and_the_targets():
     assert "met" in text.splitlines()[1] and "NOT met" in text.splitlines()[2]
 
 
+def test_the_nodes_p_values_are_read_as_ros_2_reads_them():
+    assert bench.node_values(["-p", "strategy:=paper", "--params-file", "x.yaml", "-p", "d_max:=0.8",
+                              "--param", "unknown_is_free:=true", "-r", "__ns:=/robot"]) == {
+        "strategy": "paper", "d_max": 0.8, "unknown_is_free": True}
+
+
 @pytest.mark.parametrize("args, needle", [
     (["--points", "0"], "--points must be 1..307200"),
     (["--requests", "0"], "--requests must be >= 1"),
+    (["--request", "5"], "unknown argument(s) --request 5 (the node's ROS arguments go after --)"),
 ])
 def test_bad_arguments_exit_2_with_one_line(args, needle, capsys):
     assert bench.main(args) == 2

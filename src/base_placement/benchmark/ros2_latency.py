@@ -17,11 +17,12 @@ it sees them (send to response), in two cases:
 * ``streaming``: the camera publishes the cloud at ``--rate`` Hz (every new frame is converted
   and transformed once, by the first request after it).
 
-After each request it times :func:`~base_placement.core.planner.plan_placements` alone in the
-client process on the same inputs (the part of the latency that is the planner's, not the
-node's; run for run, so that the machine's load weighs on both alike) and prints median and
-95th percentile (ms), p95 / median, the node's share (median minus the planner's) and the
-targets met or not.
+Arguments after ``--`` are the node's ROS arguments (``-- -p strategy:=paper``); their ``-p``
+values are the planner's below too. After each request the client times
+:func:`~base_placement.core.planner.plan_placements` alone in its own process on the same inputs
+(the part of the latency that is the planner's, not the node's; run for run, so that the
+machine's load weighs on both alike) and prints median and 95th percentile (ms), p95 / median,
+the node's share (median minus the planner's) and the targets met or not.
 """
 
 from __future__ import annotations
@@ -86,14 +87,27 @@ def _scene(points: int, seed: int = 0):
     return scene, scene_grid(scene), cloud, local
 
 
-def _planner_alone(scene, grid, cloud):
-    """A function that times one ``plan_placements`` on the node's inputs (its default
-    parameters, the same start), in seconds; called once here (the first call)."""
+def node_values(node_args: list[str]) -> dict:
+    """The ``-p name:=value`` pairs of the node's ROS arguments (values read as YAML, as ROS 2
+    reads them); other arguments are not read."""
+    import yaml
+
+    values = {}
+    for flag, pair in zip(node_args, node_args[1:]):
+        if flag in ("-p", "--param") and ":=" in pair:
+            name, value = pair.split(":=", 1)
+            values[name] = yaml.safe_load(value)
+    return values
+
+
+def _planner_alone(scene, grid, cloud, values: dict):
+    """A function that times one ``plan_placements`` on the node's inputs (its parameters from
+    ``values``, the same start), in seconds; called once here (the first call)."""
     from base_placement.core.planner import plan_placements
     from base_placement.core.pose import Pose2D
     from base_placement.ros.node_core import parameters
 
-    params, settings = parameters.configure({})
+    params, settings = parameters.configure(values)
     reach_map = parameters.reach_model(settings, params)
     kwargs = dict(object_position=np.array(scene.object_position), object_size=scene.object_size,
                   cloud=cloud, grid=grid, params=params, start=Pose2D(*START), reach_map=reach_map)
@@ -211,7 +225,7 @@ def _client(args) -> None:
                 object=f.new("geometry_msgs/PointStamped", header=f.header("map", 0),
                              point=f.new("geometry_msgs/Point", x=float(x), y=float(y), z=float(z))),
                 width=float(scene.object_size[0]), height=float(scene.object_size[1]))
-            planner_alone = _planner_alone(scene, grid, cloud)
+            planner_alone = _planner_alone(scene, grid, cloud, json.loads(args.node_values))
             for case in args.cases:
                 tell_camera(points=points, stream=case == "streaming")
                 # warm up: the node plans on this cloud (it came, tf came), for a second at least
@@ -271,9 +285,11 @@ def _stop(proc: subprocess.Popen) -> None:
 
 
 def run(points: list[int], requests: int, warmup: int, rate: float, cases: list[str],
-        node_args: list[str], progress=None, node_log: Path | None = None) -> list[dict]:
+        node_args: list[str], progress=None, node_log: Path | None = None,
+        node_src: Path | None = None) -> list[dict]:
     """Start the node and the client in a domain of their own; the client's rows. The node's
-    output goes to ``node_log`` (default: a temporary file)."""
+    output goes to ``node_log`` (default: a temporary file); ``node_src``: a source tree
+    (its ``src`` directory) the node is run from instead of this one, to compare versions."""
     from base_placement.ros.ros2.overlay import check_installed, ros2_environment
 
     say = progress or (lambda _msg: None)
@@ -284,13 +300,17 @@ def run(points: list[int], requests: int, warmup: int, rate: float, cases: list[
                     "ROS_LOG_DIR": str(Path(tmp) / "log"), "ROS_HOME": tmp})
         log = node_log or Path(tmp) / "node.log"
         say(f"starting the node (ROS domain {domain})")
+        node_env = dict(env)
+        if node_src is not None:  # another version's node, the same client and camera
+            node_env["PYTHONPATH"] = os.pathsep.join([str(node_src), env.get("PYTHONPATH", "")])
         node = subprocess.Popen([sys.executable, "-m", "base_placement.cli.main", "ros2", "node", "--ros-args",
-                                 *node_args], env=env, start_new_session=True, stdout=log.open("w"),
+                                 *node_args], env=node_env, start_new_session=True, stdout=log.open("w"),
                                 stderr=subprocess.STDOUT)
         try:
             cmd = [sys.executable, "-m", "base_placement.benchmark.ros2_latency", "--role", "client",
                    "--requests", str(requests), "--warmup", str(warmup), "--rate", str(rate),
-                   "--points", *map(str, points), "--cases", *cases]
+                   "--points", *map(str, points), "--cases", *cases,
+                   "--node-values", json.dumps(node_values(node_args))]
             client = subprocess.Popen(cmd, env=ros2_environment(overlay, env), stdout=subprocess.PIPE,
                                       stderr=subprocess.PIPE, text=True, start_new_session=True)
             rows = []
@@ -329,7 +349,7 @@ def format_rows(rows: list[dict], load: float | None = None) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
     ap.add_argument("--points", type=int, nargs="+", default=[17_000, 300_000], help="cloud sizes (points)")
     ap.add_argument("--requests", type=int, default=60, help="timed requests per size and case")
     ap.add_argument("--warmup", type=int, default=5, help="untimed requests before them")
@@ -337,7 +357,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cases", nargs="+", choices=CASES, default=list(CASES), help="which cloud cases")
     ap.add_argument("--json", action="store_true", help="one JSON object on stdout")
     ap.add_argument("--node-log", type=Path, help="keep the node's output in this file")
+    ap.add_argument("--node-src", type=Path, help="run the node from this source tree's src directory "
+                    "(another version, e.g. from git archive), the client and camera from this one")
     ap.add_argument("--role", choices=("client", "camera"), help=argparse.SUPPRESS)
+    ap.add_argument("--node-values", default="{}", help=argparse.SUPPRESS)
     args, node_args = ap.parse_known_args(argv)
     bad = [n for n in args.points if not 1 <= n <= 307_200]
     if bad or args.requests < 1 or args.warmup < 0 or not args.rate > 0:
@@ -351,15 +374,18 @@ def main(argv: list[str] | None = None) -> int:
     if args.role == "camera":
         _camera(args)
         return 0
-    if node_args and node_args[0] == "--":
-        node_args = node_args[1:]
+    if node_args and node_args[0] != "--":
+        print(f"error: unknown argument(s) {' '.join(node_args)} (the node's ROS arguments go after --)",
+              file=sys.stderr)
+        return 2
+    node_args = node_args[1:]
     from base_placement.ros.ros2.overlay import Ros2Unavailable
 
     load = os.getloadavg()[0]
     try:
         rows = run(args.points, args.requests, args.warmup, args.rate, args.cases, node_args,
                    progress=None if args.json else (lambda m: print(m, file=sys.stderr, flush=True)),
-                   node_log=args.node_log)
+                   node_log=args.node_log, node_src=args.node_src)
     except Ros2Unavailable as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
