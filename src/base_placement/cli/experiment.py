@@ -16,6 +16,7 @@ from base_placement.cli.options import (
     SIM_ROBOT_OPTION,
     JSON_OPTION,
     OBJECT_OPTION,
+    NO_SECOND_LOOK_OPTION,
     OPEN_LOOP_OPTION,
     STRATEGY_OPTION,
     PERCEPTION_OPTION,
@@ -47,6 +48,7 @@ def experiment_command(
     perception: str = PERCEPTION_OPTION,
     select: str = SELECT_OPTION,
     open_loop: bool = OPEN_LOOP_OPTION,
+    no_second_look: bool = NO_SECOND_LOOK_OPTION,
     nav_failure_rate: float = typer.Option(0.0, "--nav-failure-rate", min=0.0, max=1.0, help="Each navigation goal fails with this probability (seeded)."),
     base_slack: float = BASE_SLACK_OPTION,
     config_path: Path | None = CONFIG_OPTION,
@@ -104,7 +106,8 @@ def experiment_command(
                             base_slack=base_slack,
                             object_kind=object_kind, params=params, robot=profile.name,
                             demo={"perception": perception, "select": select,
-                                  **({"open_loop": True} if open_loop else {})})
+                                  **({"open_loop": True} if open_loop else {}),
+                                  **({"second_look": False} if no_second_look else {})})
         check_engine(engine, address, workers)  # the address's form; the engine is reached later
         files.output_dir(out_dir, "--out")
         recording = _recording(spec, out_dir, record_failures, record_trials)

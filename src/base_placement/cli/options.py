@@ -71,6 +71,10 @@ OPEN_LOOP_OPTION = typer.Option(
     False, "--open-loop",
     help="The paper's open-loop pipeline: grasp the object as measured from the start pose, without "
          "looking at it again from the stand point (default: look again, closed loop).")
+NO_SECOND_LOOK_OPTION = typer.Option(
+    False, "--no-second-look",
+    help="Never drive to a viewpoint to look again (default: look again from a viewpoint when the "
+         "target is not found from the start, or no stand point is found for it from afar).")
 RECORD_OPTION = typer.Option(
     None, "--record", metavar="RUN.mcap", help="Write a Foxglove recording (.mcap) of the run: frames, map, camera, cloud, "
                            "detections, hands, every try, the ranking, the route, the grasp, the outcome.")

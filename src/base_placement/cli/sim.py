@@ -21,6 +21,7 @@ from base_placement.cli.options import (
     SELECT_OPTION,
     JSON_OPTION,
     OBJECT_OPTION,
+    NO_SECOND_LOOK_OPTION,
     OPEN_LOOP_OPTION,
     RETRY_OPTION,
     RECORD_OPTION,
@@ -75,6 +76,7 @@ def demo_command(
     perception: str = PERCEPTION_OPTION,
     select: str = SELECT_OPTION,
     open_loop: bool = OPEN_LOOP_OPTION,
+    no_second_look: bool = NO_SECOND_LOOK_OPTION,
     record: Path | None = RECORD_OPTION,
     live: int | None = typer.Option(None, "--live", min=0, max=65535, metavar="[PORT]",
                                     help="Serve the recording to Foxglove over its WebSocket on PORT (default 8765; 0: any free port)."),
@@ -97,7 +99,8 @@ def demo_command(
                             localization_noise=localization_noise, object_jitter=jitter,
                             object_kind=object_kind, chairs=chairs, clutter=clutter,
                             depth_noise=depth_noise, base_slack=base_slack,
-                            perception=perception, select=select, open_loop=open_loop)
+                            perception=perception, select=select, open_loop=open_loop,
+                            second_look=not no_second_look)
         if record is not None:
             files.output_file(record, "--record", (".mcap",))
     recorder = open_recorder(record, live)
