@@ -36,6 +36,9 @@ def perception_command(
                                       help="Clutter counts to evaluate (repeat the flag; default 0 and 4)."),
     seed: int = typer.Option(0, "--seed", help="First seed; scene i uses seed + i."),
     depth_noise: str | None = DEPTH_NOISE_OPTION,
+    vessels: int = typer.Option(0, "--vessels", min=0, max=4, metavar="N",
+                                help="Add N handled vessels (a mug, a jug, in turn) to every scene; "
+                                     "0 (the default): the scenes of the campaigns."),
     frames: list[Path] | None = typer.Option(
         None, "--frames", metavar="DIR", help="Recorded frame folders with a truth.json (or folders of them; repeat "
                                "the flag): evaluate on these instead of the simulator's frames."),
@@ -63,7 +66,7 @@ def perception_command(
                   TimeRemainingColumn(), console=err, transient=True) as progress:
         task = progress.add_task("frames", total=len(CELLS) * len(KINDS) * len(clutter))
         result = run_perception_eval(
-            clutter=tuple(clutter), first_seed=seed, depth_noise=depth_noise,
+            clutter=tuple(clutter), first_seed=seed, depth_noise=depth_noise, vessels=vessels,
             on_frame=lambda f: progress.update(task, advance=1, description=f"cell {f.cell} {f.kind} clutter {f.clutter}"))
     doc = result.as_dict()
     if as_json:

@@ -207,7 +207,7 @@ def _judge(frame: _Frame, sel: np.ndarray, plane: SupportPlane, params: Detectio
     """The part's points that make an object (its flying pixels dropped), or None, the local
     noise of the surface around it (m, :func:`.phantoms.local_sigma`), its height (m, as
     :func:`.measure.object_height` measures it) and the rule (see
-    :mod:`.phantoms`) that it failed: ``flying``, ``sliver``, ``low``, ``noise``, ``smear``, ``flat``
+    :mod:`.phantoms`) that it failed: ``flying``, ``sliver``, ``edgeon``, ``low``, ``noise``, ``smear``, ``flat``
     or ``cut`` (it reaches the top of the height window: a wall, a person)."""
     solid = sel[~surface.flying.flat[frame.pixels[sel]]]
     if len(solid) < max(10, phantoms.SOLID_SHARE * len(sel)):
@@ -216,6 +216,8 @@ def _judge(frame: _Frame, sel: np.ndarray, plane: SupportPlane, params: Detectio
     rows, cols = np.divmod(frame.pixels[sel], frame.camera.shape[1])
     if phantoms.is_sliver(rows, cols):
         return None, 0.0, 0.0, "sliver"
+    if phantoms.edge_on_share(frame.depth, rows, cols, frame.camera.intrinsics) >= phantoms.EDGE_ON_SHARE:
+        return None, 0.0, 0.0, "edgeon"
     points = frame.points[sel]
     h = plane.heights(points)
     if h.max() >= params.max_object_height - 0.01:
@@ -253,9 +255,12 @@ def _to_object(oid: int, frame: _Frame, sel: np.ndarray, plane: SupportPlane, no
     return DetectedObject(oid, m.position, m.width, m.height, bbox, mask, points, m.depth, m.footprint)
 
 
-def _parts(frame: _Frame, idx: np.ndarray, h: np.ndarray, params: DetectionParams) -> list[np.ndarray]:
+def _parts(frame: _Frame, idx: np.ndarray, h: np.ndarray, params: DetectionParams,
+           flying: np.ndarray | None = None) -> list[np.ndarray]:
     """Point-index sets (into the frame's points) of the parts among candidates ``idx``: image
-    components (:func:`_components`) with the pieces of one object merged (:mod:`.merge`)."""
+    components (:func:`_components`) with the pieces of one object merged (:mod:`.merge`);
+    ``flying`` (H, W) marks the flying pixels (:func:`.phantoms.flying_pixels`), which no held
+    part may be made of."""
     if len(idx) == 0:
         return []
     labels, core = _components(frame, idx, params)
@@ -267,9 +272,70 @@ def _parts(frame: _Frame, idx: np.ndarray, h: np.ndarray, params: DetectionParam
     labels = merge.merge_touching(labels, frame.points[idx], core, params.merge_gap,
                                   frame.camera.position, frame.camera.intrinsics.fx)
     labels = dense_labels(labels)
+    foot = _feet(frame, idx, labels, core, h, params, flying)
+    labels = dense_labels(merge.merge_held(labels, frame.points[idx], core, foot, params.min_object_height,
+                                           frame.camera.position, frame.camera.intrinsics.fx))
     counts = np.bincount(labels)
     order = np.argsort(labels, kind="stable")
     return np.split(idx[order], np.cumsum(counts)[:-1])
+
+
+#: A part's foot is the ``FOOT_QUANTILE`` height of its core points (at least ``FOOT_MIN_CORE``
+#: of them); it is unknown (may be hidden) when nearer surfaces lie in the ``HIDDEN_PX`` pixels
+#: below the lowest pixel of ``HIDDEN_SHARE`` or more of its image columns, or when it is made
+#: mostly of flying pixels.
+FOOT_QUANTILE = 0.01
+FOOT_MIN_CORE = 10
+HIDDEN_SHARE = 1.0 / 3.0
+HIDDEN_PX = 3
+
+
+def _feet(frame: _Frame, idx: np.ndarray, labels: np.ndarray, core: np.ndarray, h: np.ndarray,
+          params: DetectionParams, flying: np.ndarray | None) -> np.ndarray:
+    """Per part (label), the height (m) above the plane of its lowest points (its core points'
+    ``FOOT_QUANTILE`` height), or NaN where that may not be its foot: a nearer surface hides
+    it (an object behind another shows only its top and stands all the same), or it is made
+    of flying pixels (less than ``phantoms.SOLID_SHARE`` of it solid: a curtain of mixed pixels
+    behind an edge floats too, and is no part of what is in front), or too few core points."""
+    from base_placement.perception.robust import quantile
+
+    n = int(labels.max()) + 1 if len(labels) else 0
+    foot = np.full(n, np.nan)
+    shape = frame.camera.shape
+    flat = frame.pixels[idx]
+    rows, cols = np.divmod(flat, shape[1])
+    order = np.argsort(labels, kind="stable")
+    bounds = np.r_[0, np.cumsum(np.bincount(labels, minlength=n))]
+    for part in range(n):  # a loop over parts (tens), vectorised over their pixels
+        sel = order[bounds[part]:bounds[part + 1]]
+        cs = sel[core[sel]]
+        if len(cs) < FOOT_MIN_CORE:
+            continue
+        if flying is not None and np.count_nonzero(~flying.flat[flat[sel]]) < phantoms.SOLID_SHARE * len(sel):
+            continue
+        if _foot_seen(frame, rows[sel], cols[sel], params):
+            foot[part] = quantile(h[idx[cs]], FOOT_QUANTILE)
+    return foot
+
+
+def _foot_seen(frame: _Frame, rows: np.ndarray, cols: np.ndarray, params: DetectionParams) -> bool:
+    """Whether, below the part's lowest pixel in each of its image columns, the ``HIDDEN_PX``
+    pixels hold nothing nearer (by the join tolerance) in at least ``1 - HIDDEN_SHARE`` of them."""
+    h, w = frame.camera.shape
+    key = cols.astype(np.int64) * h + rows  # per column, the lowest pixel has the largest key
+    order = np.argsort(key)
+    k = key[order]
+    last = np.r_[k[1:] // h != k[:-1] // h, True]
+    col, low = np.divmod(k[last], h)
+    z = frame.depth[low, col]
+    tau = params.join_abs + params.join_rel * z * z
+    hidden = np.zeros(len(col), dtype=bool)
+    for step in range(1, HIDDEN_PX + 1):  # a few pixels, vectorised over columns
+        v = low + step
+        ok = v < h
+        below = np.where(ok, frame.depth[np.minimum(v, h - 1), col], 0.0)
+        hidden |= ok & (below > 0) & (below < z - tau)
+    return bool(np.count_nonzero(hidden) < HIDDEN_SHARE * len(col))
 
 
 def _objects(frame: _Frame, idx: np.ndarray, h: np.ndarray, plane: SupportPlane,
@@ -279,7 +345,7 @@ def _objects(frame: _Frame, idx: np.ndarray, h: np.ndarray, plane: SupportPlane,
     rule rejected."""
     surface = _surface(frame, h, plane, params, idx)
     kept, rejected = [], {}
-    for part in _parts(frame, idx, h, params):  # a loop over parts (tens), not over points
+    for part in _parts(frame, idx, h, params, surface.flying):  # a loop over parts (tens), not over points
         if len(part) < params.min_pixels:
             rejected["small"] = rejected.get("small", 0) + 1
             continue

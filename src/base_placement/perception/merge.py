@@ -16,6 +16,13 @@ from base_placement.perception.components import graph_components
 OVERLAP_SHARE = 0.5
 GAP_PX = 3.0
 STACKED_SHARE = 0.3
+#: A held part (a handle, a spout: its lowest points stand clear of the plane, nothing nearer
+#: hides its foot) joins a standing part it comes within HOLD_M + HOLD_PX pixels of: the room a
+#: handle leaves for the fingers, and the pixels a sensor loses at the two depth edges between.
+HOLD_M = 0.035
+HOLD_PX = 4.0
+#: ... and whose foot stands at least this much (m) higher than the holder's.
+FOOT_STEP = 0.01
 
 def merge_overlapping(labels: np.ndarray, xy: np.ndarray, h: np.ndarray, cell: float = 0.01) -> np.ndarray:
     """Merge components that overlap in the top view (map xy (N, 2), heights ``h`` (N,) above
@@ -89,6 +96,49 @@ def merge_touching(labels: np.ndarray, points: np.ndarray, core: np.ndarray, gap
     if len(pairs) == 0:
         return labels
     return graph_components(n, pairs[:, 0], pairs[:, 1])[labels]
+
+
+def merge_held(labels: np.ndarray, points: np.ndarray, core: np.ndarray, foot: np.ndarray,
+               min_foot: float, eye: np.ndarray, focal: float) -> np.ndarray:
+    """Join every *held* part to the part that holds it. ``foot`` (n,) per label is the height
+    (m) above the plane of the part's lowest points, NaN where its foot may be hidden (see
+    :func:`~.detect._feet`). A part whose foot stands ``min_foot`` or more above the plane does
+    not stand on it: something holds it up (a handle, a spout). It joins the largest part with
+    more core points, whose foot is at least ``FOOT_STEP`` lower, whose core points come within
+    ``HOLD_M + HOLD_PX pixels`` (a pixel's footprint at the held part's range from the camera at
+    ``eye`` (3,), ``focal`` px) of its own in 3D: a handle's grip stands a finger's room off its
+    body's wall, and the bars that join them are seen edge-on or lost with the pixels at the depth
+    edges between. Parts that both stand on the plane are never joined by this rule: two objects
+    standing close stay two."""
+    n = int(labels.max()) + 1 if len(labels) else 0
+    foot = np.asarray(foot, dtype=np.float64)
+    held = np.flatnonzero(np.nan_to_num(foot, nan=-np.inf) >= min_foot)
+    if n < 2 or len(held) == 0:
+        return labels
+    labels_core = labels[core]
+    pts = points[core]
+    count = np.bincount(labels_core, minlength=n)
+    order = np.argsort(labels_core, kind="stable")
+    by_part = pts[order]
+    bounds = np.r_[0, np.cumsum(count)]
+    eye = np.asarray(eye, dtype=np.float64)
+    rng = np.bincount(labels_core, row_norms(pts - eye), minlength=n) / np.maximum(count, 1)
+    low = np.nan_to_num(foot, nan=0.0)  # a part whose foot may be hidden can hold
+    by_size = np.argsort(-count, kind="stable")
+    a, b = [], []
+    for i in held:  # a loop over held parts (a few), then over the parts that may hold them
+        gap = HOLD_M + HOLD_PX * rng[i] / focal
+        mine = by_part[bounds[i]:bounds[i + 1]]
+        for j in by_size:
+            if count[j] <= count[i]:
+                break
+            if low[j] <= foot[i] - FOOT_STEP and _within(mine, by_part[bounds[j]:bounds[j + 1]], gap):
+                a.append(i)
+                b.append(j)
+                break
+    if not a:
+        return labels
+    return graph_components(n, np.array(a), np.array(b))[labels]
 
 
 def _within(p: np.ndarray, q: np.ndarray, gap: float) -> bool:

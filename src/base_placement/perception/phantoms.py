@@ -13,12 +13,19 @@ the image corners), specks of noise. A part is an object only when it passes all
 2. **Not a sliver** (:func:`is_sliver`): a part no wider than ``SLIVER_PX`` pixels anywhere (a
    3 x 3 erosion of its mask leaves less than ``SLIVER_CORE`` of it) is a curtain of bad depth
    at an edge, not a thing (a 2 cm marker is 5 px wide even 2 m from a 525 px camera).
-3. **Tall enough**: its measured height (the same one it is reported with) is at least
+3. **Not seen edge-on** (:func:`edge_on_share`): most of its pixels (``EDGE_ON_SHARE``) lie
+   on a surface seen more edge-on than ``EDGE_ON_DEG`` (the angle between the surface's normal,
+   from the depth of each pixel's neighbours, and the line of sight). No sensor returns depth
+   from a surface that turned away (structured light loses its pattern, stereo its match), but
+   the mixed and mismatched pixels at a depth edge lie along the lines of sight between the two
+   surfaces, in a ramp that changes depth evenly enough to pass the flying test: a curtain, not
+   a thing (``edgeon``).
+4. **Tall enough**: its measured height (the same one it is reported with) is at least
    ``min_object_height`` and at least ``clearance_sigmas`` times the *local* noise of the
    surface around it (the robust spread of the plane's pixels within ``RING_M`` of it).
-4. **Not a smear**: at least half of its pixels stand ``min_object_height / 2`` above the plane
+5. **Not a smear**: at least half of its pixels stand ``min_object_height / 2`` above the plane
    (a smear of the surface beside a depth hole rises to a few pixels at the hole's rim).
-5. **A real vertical extent** (:func:`vertical_extent`): somewhere it rises from the surface
+6. **A real vertical extent** (:func:`vertical_extent`): somewhere it rises from the surface
    steeply: a top-view cell of the part (``CELL_M``) stands higher above the surface pixels
    nearest it than ``STEEP`` times its distance to them (steeper than 63 degrees), and that
    rise reaches ``min_object_height / 2``. A side face, or a top face's silhouette beside the table,
@@ -27,13 +34,13 @@ the image corners), specks of noise. A part is an object only when it passes all
    ``FLAT_MAX_M`` (a sensor bends a surface by a few centimetres, not by a hand's breadth) with
    the surface around them (at least ``OPEN_SHARE`` of their image border, :func:`bordered_by`):
    of a part hidden behind a nearer object, the surface it stands on may not be seen at all.
-6. **On the surface** (:func:`on_surface`): its footprint's centre lies within half its narrow
+7. **On the surface** (:func:`on_surface`): its footprint's centre lies within half its narrow
    side plus ``ON_SURFACE_M`` of the plane's footprint (the convex hull of the surface seen: an
    object at the table's edge hides the table behind it): a thing beyond the table's far edge
    (a plant beside the desk) does not stand on it.
 
 The rules run in this order and ``Detections.rejected`` counts the parts each one dropped
-(``small``: under ``min_pixels`` before any; ``flying``, ``sliver``, ``cut`` (reaching the top of
+(``small``: under ``min_pixels`` before any; ``flying``, ``sliver``, ``edgeon``, ``cut`` (reaching the top of
 the height window: a wall, a person), ``low``, ``noise``, ``smear``, ``flat``, ``off``).
 
 Pixels as flat indices into a row-major (H, W) image; map frame, metres.
@@ -43,7 +50,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from base_placement.perception.columns import col_max, col_min
+from base_placement.perception.columns import col_max, col_min, row_norms
 from base_placement.perception.robust import mad_sigma
 
 FLY_WINDOW = 5
@@ -58,6 +65,8 @@ ON_SURFACE_M = 0.02
 OPEN_SHARE = 0.5
 FLAT_MAX_M = 0.06
 STEEP = 2.0
+EDGE_ON_DEG = 82.0
+EDGE_ON_SHARE = 0.5
 
 
 def flying_pixels(depth: np.ndarray) -> np.ndarray:
@@ -117,6 +126,40 @@ def is_sliver(rows: np.ndarray, cols: np.ndarray) -> bool:
     mask |= cv2.morphologyEx(mask, cv2.MORPH_CLOSE, square)
     core = cv2.erode(mask, square, iterations=SLIVER_PX // 2, borderType=cv2.BORDER_CONSTANT, borderValue=0)
     return bool(np.count_nonzero(core) < SLIVER_CORE * len(rows))
+
+
+def edge_on_share(depth: np.ndarray, rows: np.ndarray, cols: np.ndarray, intrinsics) -> float:
+    """Share of the part's pixels (``rows``, ``cols``) of the depth image ``depth`` (H, W, metres,
+    0 = invalid) whose surface is seen more edge-on than ``EDGE_ON_DEG``, among those with a valid
+    neighbour in a row and in a column. The normal at a pixel is the cross product of the steps
+    to its neighbours in the camera frame (``intrinsics``: ``fx fy cx cy``), taken on each image
+    axis to the side where depth changes less (at a silhouette, the object's side, not the
+    background's); the angle is the normal's to the pixel's line of sight."""
+    h, w = depth.shape
+    z = depth[rows, cols]
+    fx, fy, cx, cy = intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy
+    p = np.stack([(cols - cx) * z / fx, (rows - cy) * z / fy, z], axis=1)
+    steps = []
+    for dv, du in ((0, 1), (1, 0)):  # along a row, then along a column
+        best, step_z, sign = np.full(len(z), np.inf), np.zeros(len(z)), np.zeros(len(z))
+        for s in (1, -1):
+            v, u = rows + s * dv, cols + s * du
+            inside = (v >= 0) & (v < h) & (u >= 0) & (u < w)
+            zn = np.where(inside, depth[np.clip(v, 0, h - 1), np.clip(u, 0, w - 1)], 0.0)
+            gap = np.where(zn > 0, np.abs(zn - z), np.inf)
+            better = gap < best
+            best = np.where(better, gap, best)
+            step_z = np.where(better, zn, step_z)
+            sign = np.where(better, s, sign)
+        q = np.stack([(cols + sign * du - cx) * step_z / fx, (rows + sign * dv - cy) * step_z / fy, step_z], axis=1)
+        steps.append(((q - p) * sign[:, None], np.isfinite(best)))
+    (a, ok_a), (b, ok_b) = steps
+    ok = ok_a & ok_b
+    if not ok.any():
+        return 0.0
+    n = np.cross(a[ok], b[ok])
+    cos = np.abs(np.einsum("ij,ij->i", n, p[ok])) / np.maximum(row_norms(n) * row_norms(p[ok]), 1e-12)
+    return float(np.count_nonzero(cos < np.cos(np.radians(EDGE_ON_DEG))) / len(cos))
 
 
 def local_sigma(surface_h: np.ndarray) -> float:

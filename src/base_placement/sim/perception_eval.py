@@ -40,15 +40,18 @@ OWN_SHARE = 0.5
 #: Requirements of issue 7 (metres).
 LIMITS = {"horizontal": 0.02, "height": 0.015, "width": 0.015}
 KINDS = ("box", "cylinder", "can")
+#: The handled vessels' kinds (opt-in: ``vessels`` > 0), each its own row.
+VESSEL_KINDS = ("mug", "jug")
 
 
 @dataclass(frozen=True)
 class TruthObject:
-    """A movable object as the simulator knows it: ``role`` target | clutter, ``kind`` (the
-    target's kind, or ``clutter``), geom centre (3,), ``extent`` across the line of sight,
+    """A movable object as the simulator knows it: ``role`` target | clutter | vessel, ``kind``
+    (the target's kind, ``clutter``, or the vessel's ``mug`` | ``jug``), geom centre (3,), ``extent`` across the line of sight,
     ``height`` of its top above the table, visible pixels (with depth), whether it is seen whole,
-    ``width_px`` its silhouette's greatest width in an image row (pixels), and whether another
-    object hides part of it (``occluded``)."""
+    ``width_px`` its silhouette's greatest width in an image row (pixels), whether another
+    object hides part of it (``occluded``), and a second reading of its centre, if it has one
+    (a handled vessel's: the horizontal error is to the nearer reading)."""
 
     name: str
     role: str
@@ -60,6 +63,7 @@ class TruthObject:
     whole: bool
     width_px: int = 0
     occluded: bool = False
+    second_centre: np.ndarray | None = None
 
     @property
     def required(self) -> bool:
@@ -101,33 +105,70 @@ def _yaw(R: np.ndarray) -> float:
     return math.atan2(R[1, 0], R[0, 0])
 
 
+def _geoms(model, name: str) -> list[int]:
+    """Geom ids of the movable thing ``name``: its geom, and a vessel's handle geoms."""
+    import mujoco
+
+    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)]
+    if name.startswith("vessel_"):
+        ids += [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{name}_handle_{k}")
+                for k in ("top", "bottom", "grip")]
+    return ids
+
+
+def _lateral_extent(m, d, gids: list[int], lateral: np.ndarray) -> float:
+    """Extent (m) across the line of sight (unit ``lateral`` (2,)) of the union of the geoms
+    ``gids`` (boxes and upright cylinders)."""
+    import mujoco
+
+    def half(gid: int) -> float:
+        size = m.geom_size[gid]
+        if m.geom_type[gid] == mujoco.mjtGeom.mjGEOM_BOX:
+            R = d.geom_xmat[gid].reshape(3, 3)
+            return size[0] * abs(R[:2, 0] @ lateral) + size[1] * abs(R[:2, 1] @ lateral)
+        return size[0]
+
+    if len(gids) == 1:
+        return float(2.0 * half(gids[0]))
+    centres = [float(d.geom_xpos[g][:2] @ lateral) for g in gids]
+    return float(max(c + half(g) for c, g in zip(centres, gids)) - min(c - half(g) for c, g in zip(centres, gids)))
+
+
 def truth_objects(world, frame, target_kind: str) -> list[TruthObject]:
-    """The target and clutter items of ``world`` as :class:`TruthObject`s for ``frame``."""
+    """The target, clutter items and handled vessels of ``world`` as :class:`TruthObject`s for
+    ``frame`` (a vessel's extent is its body's and handle's together, its height the body's top,
+    its centre the body's axis, and a second reading the middle of the footprint's box along the
+    handle (the axis moved half the handle's reach towards it): with the handle hidden behind the
+    body, or a circle fitted to the body, the axis is what is seen)."""
     import mujoco
     from scipy import ndimage
 
     m, d = world.model, world.data
     table_z = world.scene.table.height
     eye = frame.T_map_camera[:3, 3]
-    names = [world.scene.target.body_name] + [f"clutter_{i}" for i in range(len(world.scene.clutter))]
-    ids = {n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n) for n in names}
-    movable = np.isin(frame.segmentation, list(ids.values()))
+    vessels = getattr(world.scene, "vessels", ())
+    names = ([world.scene.target.body_name] + [f"clutter_{i}" for i in range(len(world.scene.clutter))]
+             + [f"vessel_{i}" for i in range(len(vessels))])
+    ids = {n: _geoms(m, n) for n in names}
+    movable = np.isin(frame.segmentation, [g for gs in ids.values() for g in gs])
     depth = frame.depth_clean if getattr(frame, "depth_clean", None) is not None else frame.depth
     out = []
-    for name, gid in ids.items():
-        R = d.geom_xmat[gid].reshape(3, 3)
+    for name, gids in ids.items():
+        gid = gids[0]
         centre = d.geom_xpos[gid].copy()
         size = m.geom_size[gid]
         los = centre[:2] - eye[:2]
         los /= max(np.linalg.norm(los), 1e-9)
         lateral = np.array([-los[1], los[0]])
-        if m.geom_type[gid] == mujoco.mjtGeom.mjGEOM_BOX:
-            u, v = R[:2, 0], R[:2, 1]
-            extent = 2.0 * (size[0] * abs(u @ lateral) + size[1] * abs(v @ lateral))
-            half_h = size[2]
-        else:
-            extent, half_h = 2.0 * size[0], size[1]
-        mask = frame.segmentation == gid
+        extent = _lateral_extent(m, d, gids, lateral)
+        second = None
+        if len(gids) > 1:  # a vessel: gids[-1] is the handle's grip, its outer face the footprint's end
+            out_dir = d.geom_xpos[gids[-1]][:2] - centre[:2]
+            reach = float(np.linalg.norm(out_dir)) + m.geom_size[gids[-1]][0] - size[0]
+            second = centre.copy()
+            second[:2] += 0.5 * reach * out_dir / max(float(np.linalg.norm(out_dir)), 1e-9)
+        half_h = size[2] if m.geom_type[gid] == mujoco.mjtGeom.mjGEOM_BOX else size[1]
+        mask = np.isin(frame.segmentation, gids)
         pixels = int(np.count_nonzero(mask & (frame.depth > 0)))  # seen, and the sensor returned depth
         width_px = int(np.count_nonzero(mask, axis=1).max())  # the silhouette's widest image row
         cut = bool(mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())
@@ -136,24 +177,27 @@ def truth_objects(world, frame, target_kind: str) -> list[TruthObject]:
             ring = ndimage.binary_dilation(mask, iterations=3) & ~mask & movable
             occluded = bool(ring.any() and np.median(depth[ring]) < np.median(depth[mask]))
         whole = pixels >= MIN_VISIBLE_PX and not cut and not occluded
-        role = "target" if name == world.scene.target.body_name else "clutter"
-        out.append(TruthObject(name, role, target_kind if role == "target" else "clutter", centre,
-                               float(extent), float(centre[2] + half_h - table_z), pixels, whole, width_px,
-                               occluded))
+        if name == world.scene.target.body_name:
+            role, kind = "target", target_kind
+        elif name.startswith("vessel_"):
+            role, kind = "vessel", vessels[int(name.split("_")[1])].kind
+        else:
+            role, kind = "clutter", "clutter"
+        out.append(TruthObject(name, role, kind, centre, float(extent),
+                               float(centre[2] + half_h - table_z), pixels, whole, width_px, occluded,
+                               second))
     return out
 
 
 def match_frame(detections, truths: Sequence[TruthObject], segmentation: np.ndarray, world
                 ) -> tuple[list[Match], int, int]:
     """Match detections to true objects by pixel ownership; returns (matches, phantoms, splits)."""
-    import mujoco
-
-    gids = [mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_GEOM, t.name) for t in truths]
+    gids = [_geoms(world.model, t.name) for t in truths]
     owner: dict[int, list] = {}
     phantoms = 0
     for o in detections.objects:
         seg = segmentation[o.mask]
-        counts = [int(np.count_nonzero(seg == g)) for g in gids]
+        counts = [int(np.count_nonzero(np.isin(seg, g))) for g in gids]
         best = int(np.argmax(counts)) if counts else -1
         if best < 0 or counts[best] <= OWN_SHARE * len(seg):
             phantoms += 1
@@ -171,14 +215,16 @@ def match_frame(detections, truths: Sequence[TruthObject], segmentation: np.ndar
         if not t.whole:
             matches.append(Match(t, True))
             continue
-        matches.append(Match(t, True, float(np.hypot(*(o.position[:2] - t.centre[:2]))),
+        readings = [t.centre] + ([t.second_centre] if t.second_centre is not None else [])
+        matches.append(Match(t, True, min(float(np.hypot(*(o.position[:2] - c[:2]))) for c in readings),
                              o.height - t.height, o.width - t.extent))
     return matches, phantoms, splits
 
 
 def evaluate_scene(cell: tuple[int, int], kind: str, clutter: int, seed: int, *,
-                   depth_noise: str = "structured-light", jitter: float = 0.03) -> FrameResult:
-    """Build one seeded scene, capture a frame from the start pose and evaluate detection on it."""
+                   depth_noise: str = "structured-light", jitter: float = 0.03, vessels: int = 0) -> FrameResult:
+    """Build one seeded scene (with ``vessels`` handled mugs and jugs added, :func:`~base_placement.sim.scene.with_vessels`),
+    capture a frame from the start pose and evaluate detection on it."""
     import time
 
     from base_placement.core.camera import PinholeCamera
@@ -186,10 +232,11 @@ def evaluate_scene(cell: tuple[int, int], kind: str, clutter: int, seed: int, *,
     from base_placement.depth_noise import DepthNoise
     from base_placement.perception import detect_objects
     from base_placement.sim import camera as sim_camera
-    from base_placement.sim.scene import default_scene, start_pose
+    from base_placement.sim.scene import default_scene, start_pose, with_vessels
     from base_placement.sim.world import build_world
 
-    scene = default_scene(cell=cell, object_kind=kind, clutter=clutter, seed=seed, jitter=jitter)
+    scene = with_vessels(default_scene(cell=cell, object_kind=kind, clutter=clutter, seed=seed, jitter=jitter),
+                         vessels, seed)
     world = build_world(scene, robot_start=start_pose(seed, scene), seed=seed)
     cx, cy = scene.table.centre
     sim_camera.look_at(world, np.array([cx, cy, scene.table.height]))
@@ -226,7 +273,7 @@ class PerceptionEval:
     def rows(self) -> dict[str, dict]:
         """Per kind (the targets' kinds, then ``clutter``): objects, found, missed, errors."""
         rows = {}
-        for kind in (*KINDS, "clutter"):
+        for kind in (*KINDS, "clutter", *VESSEL_KINDS):
             ms = [m for f in self.frames for m in f.matches if m.truth.kind == kind]
             if not ms:
                 continue
@@ -264,9 +311,10 @@ class PerceptionEval:
 
 def run_perception_eval(*, cells: Sequence[tuple[int, int]] | None = None, kinds: Sequence[str] = KINDS,
                         clutter: Sequence[int] = (0, 4), first_seed: int = 0,
-                        depth_noise: str = "structured-light",
+                        depth_noise: str = "structured-light", vessels: int = 0,
                         on_frame: Callable[[FrameResult], None] | None = None) -> PerceptionEval:
-    """Evaluate every (cell, kind, clutter) combination once; scene ``i`` uses seed ``first_seed + i``."""
+    """Evaluate every (cell, kind, clutter) combination once; scene ``i`` uses seed ``first_seed + i``
+    (with ``vessels`` handled mugs and jugs added to every scene)."""
     from base_placement.depth_noise import DepthNoise
     from base_placement.sim.scene import CELLS
 
@@ -274,7 +322,7 @@ def run_perception_eval(*, cells: Sequence[tuple[int, int]] | None = None, kinds
     frames = []
     combos = [(c, k, n) for c in (cells or CELLS) for k in kinds for n in clutter]
     for i, (cell, kind, n) in enumerate(combos):
-        result = evaluate_scene(cell, kind, n, first_seed + i, depth_noise=depth_noise)
+        result = evaluate_scene(cell, kind, n, first_seed + i, depth_noise=depth_noise, vessels=vessels)
         frames.append(result)
         if on_frame:
             on_frame(result)

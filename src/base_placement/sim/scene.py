@@ -365,6 +365,70 @@ class Clutter:
                           self.position, self.yaw, (1.0, 0.005, 0.0001))
 
 
+#: Handled vessels (opt-in: no default scenario has them): body diameter and height, the
+#: handle's reach beyond the body's wall, its span (bottom, top) above the table, its bar's
+#: thickness (radial and vertical) and width (tangential), metres; mass in kg, rgba.
+VESSEL_KINDS = ("mug", "jug")
+VESSEL_DEFAULTS: dict[str, dict] = {
+    "mug": {"diameter": 0.082, "height": 0.095, "reach": 0.032, "span": (0.015, 0.08), "bar": 0.012,
+            "bar_width": 0.014, "mass": 0.3, "rgba": (0.92, 0.92, 0.88, 1.0)},
+    "jug": {"diameter": 0.116, "height": 0.258, "reach": 0.045, "span": (0.05, 0.23), "bar": 0.016,
+            "bar_width": 0.022, "mass": 0.4, "rgba": (0.85, 0.85, 0.95, 1.0)},
+}
+
+
+@dataclass(frozen=True)
+class Vessel:
+    """A mug or a jug: a cylinder body standing on the table with a D-shaped handle on its side
+    (three bars: one out from the wall at the top and one at the bottom of the handle's span, and
+    the grip joining their ends). ``position`` is the body's bottom centre in ``map``; ``yaw``
+    the direction the handle points (radians about z). The body's geom is ``vessel_<i>``, the
+    handle's ``vessel_<i>_handle_top``, ``_bottom`` and ``_grip``."""
+
+    kind: str = "mug"
+    position: Vec3 = (0.0, 0.0, 0.74)
+    yaw: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in VESSEL_KINDS:
+            raise InvalidParameterError(f"Vessel.kind must be one of {', '.join(VESSEL_KINDS)}, got {self.kind!r}")
+        object.__setattr__(self, "position", _vec("Vessel.position", self.position, 3))
+
+    @property
+    def spec(self) -> dict:
+        """The kind's dimensions (:data:`VESSEL_DEFAULTS`)."""
+        return VESSEL_DEFAULTS[self.kind]
+
+    def handle_boxes(self) -> tuple[tuple[str, Vec3, Vec3], ...]:
+        """The handle's bars as (suffix, centre in the body frame (m; z from the body's bottom),
+        half sizes (radial, tangential, vertical)); the bars reach 3 mm into the body's wall."""
+        g = self.spec
+        r, reach, bar, half_w = g["diameter"] / 2, g["reach"], g["bar"], g["bar_width"] / 2
+        lo, hi = g["span"]
+        inner, outer = r - 0.003, r + reach
+        bar_x = 0.5 * (inner + outer - bar)
+        bar_half = 0.5 * (outer - bar - inner)
+        return (("top", (bar_x, 0.0, hi - bar / 2), (bar_half, half_w, bar / 2)),
+                ("bottom", (bar_x, 0.0, lo + bar / 2), (bar_half, half_w, bar / 2)),
+                ("grip", (outer - bar / 2, 0.0, 0.5 * (lo + hi)), (bar / 2, half_w, 0.5 * (hi - lo))))
+
+    def mjcf(self, index: int) -> str:
+        """The vessel's free body ``vessel_<index>``: the body's cylinder and the handle's boxes."""
+        g = self.spec
+        name = f"vessel_{index}"
+        x, y, z = self.position
+        quat = (math.cos(self.yaw / 2.0), 0.0, 0.0, math.sin(self.yaw / 2.0))
+        contact = 'condim="4" friction="1 0.005 0.0001" solref="0.01 1" solimp="0.95 0.99 0.001"'
+        geoms = (f'<geom name="{name}" type="cylinder" pos="0 0 {g["height"] / 2:.6g}" '
+                 f'size="{_fmt((g["diameter"] / 2, g["height"] / 2))}" mass="{g["mass"]:.6g}" '
+                 f'rgba="{_fmt(g["rgba"])}" {contact}/>')
+        for suffix, centre, half in self.handle_boxes():
+            geoms += (f'<geom name="{name}_handle_{suffix}" type="box" pos="{_fmt(centre)}" size="{_fmt(half)}" '
+                      f'mass="0.01" rgba="{_fmt(g["rgba"])}" {contact}/>')
+        return (f'<body name="{name}" pos="{_fmt((x, y, z))}" quat="{_fmt(quat)}">'
+                f'<freejoint name="{name}_joint"/>{geoms}</body>')
+
+
 # -- the scene ----------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Scene:
@@ -376,9 +440,11 @@ class Scene:
     objects: tuple[GraspObject, ...] = ()
     chairs: tuple[Chair, ...] = ()
     clutter: tuple[Clutter, ...] = ()
+    vessels: tuple[Vessel, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "objects", tuple(self.objects))
+        object.__setattr__(self, "vessels", tuple(self.vessels))
         object.__setattr__(self, "chairs", tuple(self.chairs))
         object.__setattr__(self, "clutter", tuple(self.clutter))
         names = [o.name for o in self.all_objects]
@@ -516,6 +582,37 @@ def _clutter_from(spec: int | Sequence[Clutter], table: Table, keep_away: np.nda
     return tuple(items)
 
 
+def with_vessels(scene: Scene, count: int, seed: int) -> Scene:
+    """``scene`` with ``count`` handled vessels added (mugs and jugs in turn, from a generator of
+    their own seeded by ``seed``, so the scene's other things are those of the same seed without
+    them): each body's axis at least its radius and its handle's reach plus 0.1 m from every
+    other movable thing's centre and 0.1 m inside the table's edges, its handle pointing anywhere."""
+    if not (isinstance(count, (int, np.integer)) and not isinstance(count, bool)) or not 0 <= count <= 4:
+        raise InvalidParameterError(f"vessel count must be 0..4, got {count!r}")
+    if count == 0:
+        return scene
+    rng = np.random.default_rng([seed, 27])
+    table = scene.table
+    taken = [np.asarray(o.position[:2], dtype=float) for o in scene.all_objects]
+    taken += [np.asarray(c.position[:2], dtype=float) for c in scene.clutter]
+    hw, hl = table.width / 2 - 0.1, table.length / 2 - 0.1
+    vessels: list[Vessel] = []
+    for local in rng.uniform([-hw, -hl], [hw, hl], size=(400, 2)):  # <= 400 candidate places
+        if len(vessels) == count:
+            break
+        xy = table.to_map(local[None, :])[0]
+        kind = VESSEL_KINDS[len(vessels) % len(VESSEL_KINDS)]
+        clear = VESSEL_DEFAULTS[kind]["diameter"] / 2 + VESSEL_DEFAULTS[kind]["reach"] + 0.1
+        if taken and np.min(np.linalg.norm(np.asarray(taken) - xy, axis=1)) < clear:
+            continue
+        vessels.append(Vessel(kind, (float(xy[0]), float(xy[1]), table.height),
+                              float(rng.uniform(-math.pi, math.pi))))
+        taken.append(xy)
+    if len(vessels) < count:
+        raise InvalidParameterError(f"could not place {count} vessels on the table")
+    return replace(scene, vessels=tuple(vessels))
+
+
 def default_scene(
     cell: tuple[int, int] = (1, 0),
     object_kind: str = "box",
@@ -637,8 +734,9 @@ def scene_mjcf(scene: Scene) -> SceneMJCF:
     )
     objects = "".join(o.mjcf() for o in scene.all_objects)
     clutter = "".join(c.mjcf(i) for i, c in enumerate(scene.clutter))
+    vessels = "".join(v.mjcf(i) for i, v in enumerate(scene.vessels))
     return SceneMJCF(assets, visual, lights + floor + camera + walls + table + chairs + objects + clutter
-                     + body_mjcf())
+                     + vessels + body_mjcf())
 
 
 # -- start pose ---------------------------------------------------------------------------------
