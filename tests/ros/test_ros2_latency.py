@@ -23,6 +23,9 @@ def test_rows_hold_median_p95_ratio_the_planners_share_and_the_targets():
     spread = bench.percentile_row(300_000, "still", [0.020] * 17 + [0.060] * 3, [0.01] * 20)
     assert spread["p95_over_median"] == pytest.approx(3.0) and not spread["met"]  # median 20 ms: the ratio fails
     assert bench.target_median_ms(307_200) == 60.0 and bench.target_median_ms(500_000) is None
+    cpu = bench.percentile_row(17_000, "still", [0.010] * 20, [0.008] * 20, node_cpu_s=0.4, plan_cpu_s=0.3)
+    assert cpu["node_cpu_ms"] == 20.0 and cpu["plan_placements_cpu_ms"] == 15.0
+    assert bench.process_cpu_s(os.getpid()) > 0
     text = bench.format_rows([row, slow])
     assert "met" in text.splitlines()[1] and "NOT met" in text.splitlines()[2]
 
@@ -63,4 +66,5 @@ def test_a_small_run_end_to_end():
     for r in rows:
         assert r["requests"] == 3 and 0 < r["median_ms"] <= r["p95_ms"]
         assert r["plan_placements_median_ms"] > 0 and isinstance(r["met"], bool)
+        assert r["node_cpu_ms"] >= 0 and r["plan_placements_cpu_ms"] > 0
     assert result["met"] == all(r["met"] for r in rows)

@@ -56,9 +56,19 @@ def target_median_ms(points: int) -> float | None:
     return next((ms for limit, ms in TARGET_MEDIAN_MS if points <= limit), None)
 
 
-def percentile_row(points: int, case: str, seconds: list[float], plan_s: list[float]) -> dict:
+def process_cpu_s(pid: int) -> float:
+    """CPU time (user + system, s) that process ``pid`` has used, all its threads (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def percentile_row(points: int, case: str, seconds: list[float], plan_s: list[float],
+                   node_cpu_s: float | None = None, plan_cpu_s: float | None = None) -> dict:
     """Median and p95 (ms) of the node's latencies and of ``plan_placements`` alone, with the
-    ratio p95 / median and whether the targets are met."""
+    ratio p95 / median and whether the targets are met; with ``node_cpu_s`` (the node process's
+    CPU time over the requests) and ``plan_cpu_s`` (the planner's alone over as many calls) the
+    CPU time a request costs the node and the planner (ms, per request: what the latency would
+    be on an idle machine, less the waits between processes)."""
     ms = np.asarray(seconds) * 1e3
     median, p95 = float(np.median(ms)), float(np.percentile(ms, 95))
     target = target_median_ms(points)
@@ -67,6 +77,8 @@ def percentile_row(points: int, case: str, seconds: list[float], plan_s: list[fl
             "p95_ms": round(p95, 2), "p95_over_median": round(p95 / median, 2),
             "plan_placements_median_ms": None if plan_ms is None else round(plan_ms, 2),
             "node_overhead_ms": None if plan_ms is None else round(median - plan_ms, 2),
+            "node_cpu_ms": None if node_cpu_s is None else round(1e3 * node_cpu_s / len(ms), 2),
+            "plan_placements_cpu_ms": None if plan_cpu_s is None else round(1e3 * plan_cpu_s / len(ms), 2),
             "target_median_ms": target,
             "met": bool((target is None or median <= target) and p95 / median <= TARGET_P95_RATIO)}
 
@@ -112,10 +124,10 @@ def _planner_alone(scene, grid, cloud, values: dict):
     kwargs = dict(object_position=np.array(scene.object_position), object_size=scene.object_size,
                   cloud=cloud, grid=grid, params=params, start=Pose2D(*START), reach_map=reach_map)
 
-    def timed() -> float:
-        t0 = time.perf_counter()
+    def timed() -> tuple[float, float]:
+        t0, c0 = time.perf_counter(), time.process_time()
         plan_placements(**kwargs)
-        return time.perf_counter() - t0
+        return time.perf_counter() - t0, time.process_time() - c0
 
     timed()
     return timed
@@ -237,15 +249,18 @@ def _client(args) -> None:
                     reply, count = call(request), count + 1
                 if reply is None or not reply.success:
                     raise RuntimeError(f"the node did not plan: {reply.message if reply else 'no reply'}")
-                seconds, plan_s = [], []
+                seconds, plan_s, node_cpu, plan_cpu = [], [], 0.0, 0.0
                 for _ in range(args.requests):  # each request, then the planner alone: the load weighs on both
-                    t0 = time.perf_counter()
+                    c0, t0 = process_cpu_s(args.node_pid), time.perf_counter()
                     reply = call(request)
                     seconds.append(time.perf_counter() - t0)
+                    node_cpu += process_cpu_s(args.node_pid) - c0
                     if not reply.success:
                         raise RuntimeError(f"a request failed: {reply.message}")
-                    plan_s.append(planner_alone())
-                print(json.dumps(percentile_row(len(cloud), case, seconds, plan_s)), flush=True)
+                    wall, cpu = planner_alone()
+                    plan_s.append(wall)
+                    plan_cpu += cpu
+                print(json.dumps(percentile_row(len(cloud), case, seconds, plan_s, node_cpu, plan_cpu)), flush=True)
     finally:
         camera.stdin.close()
         try:
@@ -310,7 +325,7 @@ def run(points: list[int], requests: int, warmup: int, rate: float, cases: list[
             cmd = [sys.executable, "-m", "base_placement.benchmark.ros2_latency", "--role", "client",
                    "--requests", str(requests), "--warmup", str(warmup), "--rate", str(rate),
                    "--points", *map(str, points), "--cases", *cases,
-                   "--node-values", json.dumps(node_values(node_args))]
+                   "--node-values", json.dumps(node_values(node_args)), "--node-pid", str(node.pid)]
             client = subprocess.Popen(cmd, env=ros2_environment(overlay, env), stdout=subprocess.PIPE,
                                       stderr=subprocess.PIPE, text=True, start_new_session=True)
             rows = []
@@ -332,19 +347,24 @@ def run(points: list[int], requests: int, warmup: int, rate: float, cases: list[
 
 def format_rows(rows: list[dict], load: float | None = None) -> str:
     """The figures as a table, with the targets (and the machine's load average before)."""
+    def ms(value) -> str:
+        return f"{value:>6.1f}ms" if value is not None else f"{'-':>8}"
+
     lines = [f"{'points':>8} {'cloud':>9} {'median':>8} {'p95':>8} {'p95/med':>7} {'planner':>8} "
-             f"{'node':>7}  target"]
+             f"{'node':>8} {'node cpu':>8} {'plan cpu':>8}  target"]
     for r in rows:
         target = f"median <= {r['target_median_ms']:g} ms, " if r["target_median_ms"] else ""
-        lines.append(f"{r['points']:>8} {r['case']:>9} {r['median_ms']:>6.1f}ms {r['p95_ms']:>6.1f}ms "
-                     f"{r['p95_over_median']:>7.2f} {r['plan_placements_median_ms']:>6.1f}ms "
-                     f"{r['node_overhead_ms']:>5.1f}ms  {target}p95/median <= {TARGET_P95_RATIO:g}: "
+        lines.append(f"{r['points']:>8} {r['case']:>9} {ms(r['median_ms'])} {ms(r['p95_ms'])} "
+                     f"{r['p95_over_median']:>7.2f} {ms(r['plan_placements_median_ms'])} "
+                     f"{ms(r['node_overhead_ms'])} {ms(r.get('node_cpu_ms'))} "
+                     f"{ms(r.get('plan_placements_cpu_ms'))}  {target}p95/median <= {TARGET_P95_RATIO:g}: "
                      f"{'met' if r['met'] else 'NOT met'}")
-    lines.append("planner: plan_placements alone on the same inputs (median); node: median - planner "
-                 "(message conversion, tf, the reply, DDS and the executors)")
+    lines.append("planner: plan_placements alone on the same inputs (median wall time); node: median - "
+                 "planner (message conversion, tf, the reply, DDS and the executors); node cpu: the "
+                 "node process's CPU time a request (all threads), plan cpu: the planner's alone")
     if load is not None:
         lines.append(f"load average before the run: {load:.1f} on {os.cpu_count()} cores (other work "
-                     "on the machine weighs on every figure; the node's share is the difference)")
+                     "on the machine weighs on the wall times; CPU times much less)")
     return "\n".join(lines)
 
 
@@ -361,6 +381,7 @@ def main(argv: list[str] | None = None) -> int:
                     "(another version, e.g. from git archive), the client and camera from this one")
     ap.add_argument("--role", choices=("client", "camera"), help=argparse.SUPPRESS)
     ap.add_argument("--node-values", default="{}", help=argparse.SUPPRESS)
+    ap.add_argument("--node-pid", type=int, help=argparse.SUPPRESS)
     args, node_args = ap.parse_known_args(argv)
     bad = [n for n in args.points if not 1 <= n <= 307_200]
     if bad or args.requests < 1 or args.warmup < 0 or not args.rate > 0:
