@@ -54,6 +54,17 @@ class DemoRecording:
             self.trace(trace)
         self.recorder.write(look_tape(frame, record))
 
+    def view(self, frame, trace=None) -> None:
+        """Write a second look (:mod:`base_placement.second_look`): the drive to its viewpoint
+        (the ``trace`` events not yet written) and the frame captured there (None: no viewpoint
+        was reached), on the camera channels."""
+        if trace is not None:
+            self.trace(trace)
+        if frame is not None:
+            t = float(getattr(frame, "time", 0.0))
+            self.recorder.write(RunTape(camera=CameraShot(t, frame.rgb, frame.depth, frame.intrinsics,
+                                                          frame.T_map_camera)))
+
     def finish(self, outcome: PickOutcome, trace, end_time: float) -> None:
         """Write the trace events not yet written and the outcome at ``end_time`` (s)."""
         self.trace(trace)

@@ -322,12 +322,14 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
         from base_placement.sim.operator import OperatorSelector
 
         gesture = OperatorSelector(world, scene, np.random.default_rng([config.seed, GESTURE_STREAM]))
-    on_planned = on_look = None
+    on_planned = on_look = on_view = None
     if tape is not None:  # the capture, the detections and the plan before the robot moves
         def on_planned(planned):
             tape.planned(planned, None if gesture is None else gesture.last)
         def on_look(frame, record):
             tape.look(frame, record, robot.trace)
+        def on_view(frame, record):
+            tape.view(frame, robot.trace)
     run = run_pipeline(
         robot, robot, grid, perception=config.perception, truth=truth,
         select=gesture or nearest_to(truth.position, SELECT_RADIUS), params=config.params,
@@ -336,7 +338,7 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
         retry_pickup_reasons=frozenset({"unreachable"}) if config.retry_unreachable else frozenset(),
         stage=stage, on_attempt=on_attempt, closed_loop=not config.open_loop, on_planned=on_planned,
         on_look=on_look, reach_map=load_reach_model(profile) if config.params.strategy == "reach" else None,
-        second_look=SecondLookParams() if config.second_look else None)
+        second_look=SecondLookParams() if config.second_look else None, on_view=on_view)
     frame, plan, outcome, cloud = run.frame, run.plan, run.outcome, run.cloud
     selection, perception_error = _selection_doc(config, gesture, run), run.perception_error
     if gesture is not None and gesture.last is not None and gesture.last.failure is not None:
