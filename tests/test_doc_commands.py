@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import os
 import re
-import shlex
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -57,6 +57,7 @@ PENDING = {
     "docs/gestures.md": {"base-placement gesture --image F": "synopsis"},
     "docs/ros.md": {".venv/bin/python -m base_placement.benchmark.tf_bench": "long",
                     "ROS_MASTER_URI=": "synopsis", "base-placement ros2 node": "synopsis"},
+    "docs/performance.md": {"base-placement bench --profile": "long"},
 }
 
 
@@ -96,13 +97,16 @@ def _commands(source: str) -> list[str]:
 
 @pytest.fixture(scope="module")
 def sandbox(tmp_path_factory) -> Path:
-    """A scratch copy of the repository: its top-level entries linked (``out/`` left out, so
-    commands write their own), ``shared/`` linked beside it when the checkout has it."""
+    """A scratch copy of the repository: ``docs/`` and ``examples/`` copied (commands write into
+    them), its other top-level entries linked (``out/`` left out, so commands write their own),
+    ``shared/`` linked beside it when the checkout has it."""
     top = tmp_path_factory.mktemp("docs")
     repo = top / "repo"
     repo.mkdir()
     for entry in ROOT.iterdir():
-        if entry.name not in {"out", "site", "dist", "build"}:
+        if entry.name in {"docs", "examples"}:  # commands write into these: copies, not the repository's
+            shutil.copytree(entry, repo / entry.name, symlinks=True)
+        elif entry.name not in {"out", "site", "dist", "build"}:
             (repo / entry.name).symlink_to(entry)
     if (ROOT.parent / "shared").is_dir():
         (top / "shared").symlink_to(ROOT.parent / "shared")
