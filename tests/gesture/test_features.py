@@ -40,7 +40,22 @@ def test_canonical_wrist_at_origin_unit_scale(hands):
     np.testing.assert_allclose(q[:, 0], 0.0, atol=1e-12)
     np.testing.assert_allclose(np.abs(q).reshape(len(q), -1).max(axis=1), 1.0, atol=1e-6)
     assert np.all(q[:, [5, 9, 13, 17], 1].mean(axis=1) < 0)  # palm axis points up (v down)
-    assert np.all(q[:, 5, 0] >= q[:, 17, 0])                  # index knuckle right of the pinky's
+    # index knuckle right of the pinky's and thumb knuckle right of the middle finger's, together
+    assert np.all(q[:, 5, 0] - q[:, 17, 0] + q[:, 2, 0] - q[:, 9, 0] >= 0)
+
+
+def test_an_edge_on_palm_is_turned_by_its_thumb():
+    """Seen edge-on, the knuckles fall in one line and the index-vs-pinky order is noise; the
+    thumb's side still tells a mirrored hand from the hand itself."""
+    p = np.zeros((21, 2))
+    p[[5, 9, 13, 17]] = [[0.3, -9.0], [0.0, -9.2], [-0.2, -9.0], [-0.1, -8.6]]  # knuckles in a line
+    p[1:5] = [[2.0, -2.0], [4.0, -4.0], [5.0, -6.0], [6.0, -7.5]]              # thumb to the right
+    p[[6, 7, 8]], p[[18, 19, 20]] = p[[5]] + [[0, -3], [0, -5], [0, -7]], p[[17]] + [[0, -2], [0, -3], [0, -4]]
+    p[[10, 11, 12]], p[[14, 15, 16]] = p[[9]] + [[0, -3], [0, -5], [0, -7]], p[[13]] + [[0, -2], [0, -3], [0, -4]]
+    wobble = p.copy()
+    wobble[5, 0], wobble[17, 0] = -0.1, 0.2  # the index knuckle now a hair left of the pinky's
+    q, r = canonical(p)[0], canonical(wobble)[0]
+    assert q[4, 0] > 0 and r[4, 0] > 0  # the thumb stays on the right
 
 
 def test_bad_shapes_raise():

@@ -2,7 +2,7 @@
 
     base-placement gesture --image F [--box U0,V0,U1,V1 ...] [--json] [--figure OUT.png] [--model M]
     base-placement gesture --video F [--box ...] [--json] [--model M]
-    base-placement gesture train | eval | loso ...   (see :mod:`base_placement.cli.gesture_models`)
+    base-placement gesture train | eval | loso | adapt ...   (see :mod:`base_placement.cli.gesture_models`)
 """
 
 from __future__ import annotations
@@ -211,3 +211,4 @@ def _run_video(path: Path, boxes, classifier, mirrored, stable, window, timeout,
 gesture_app.command("train")(gesture_models.train_command)
 gesture_app.command("eval")(gesture_models.eval_command)
 gesture_app.command("loso")(gesture_models.loso_command)
+gesture_app.command("adapt")(gesture_models.adapt_command)

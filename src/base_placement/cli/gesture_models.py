@@ -4,6 +4,8 @@
     base-placement gesture train --csv F [--labels a,b,c] [--out MODEL.npz] [--seed S] [--json]
     base-placement gesture eval --csv F [--labels a,b,c] [--model M] [--json]
     base-placement gesture loso [--real DEV.csv] [--threshold T] [--seed S] [--json]
+    base-placement gesture adapt --csv F [--labels a,b,c] [--model M] [--out MODEL.npz] [--seed S] [--json]
+    base-placement gesture adapt --video F --segments 0:scan,4.5:point,9:none [--mirrored] [--out ...]
 
 A CSV is either the labelled layout (a header with ``label``, ``x0..y20`` and optionally
 ``source``) or the class-id layout (no header, class id first), which needs ``--labels``.
@@ -231,7 +233,92 @@ def _same_as_shipped(model) -> bool:
 
     from base_placement.gesture.mlp import GestureClassifier
 
-    shipped = GestureClassifier.default()
+    try:
+        shipped = GestureClassifier.default()
+    except FileFormatError:  # the shipped model is of another feature version: it differs
+        return False
     return len(shipped.weights) == len(model.weights) and all(
         a.shape == b.shape and np.allclose(a, b.astype(np.float32), atol=1e-6)
         for a, b in zip(shipped.weights + shipped.biases, model.weights + model.biases))
+
+
+def _adapt_rows(csv: Path | None, video: Path | None, segments: str | None, labels: str | None,
+                mirrored: bool, known: tuple[str, ...]):
+    """``(landmarks, label indices into known, description)`` of the user's rows."""
+    if (csv is None) == (video is None):
+        raise InvalidParameterError("give exactly one of --csv F or --video F")
+    if video is not None:
+        if labels is not None:
+            raise InvalidParameterError("--labels goes with --csv; --video takes --segments")
+        if segments is None:
+            raise InvalidParameterError("--video needs --segments T0:label,T1:label,... (start times in s)")
+        from base_placement.gesture.video_rows import parse_segments, video_rows
+
+        segs = parse_segments(segments, known)
+        with err.status(f"finding hands in {video}"):
+            pts, names = video_rows(video, segs, mirrored=mirrored)
+        import numpy as np
+
+        return pts, np.array([known.index(n) for n in names]), f"{video} ({len(names)} frames with a hand)"
+    if segments is not None:
+        raise InvalidParameterError("--segments goes with --video")
+    pts, ids, _ = read_csv(csv, labels, known=known)
+    return pts, ids, str(csv)
+
+
+def adapt_command(
+    csv: Path | None = CSV_OPTION,
+    labels: str | None = LABELS_OPTION,
+    video: Path | None = typer.Option(None, "--video", help="A video of your hand; labels per segment with --segments."),
+    segments: str | None = typer.Option(None, "--segments", help="With --video: start time (s) and label of each "
+                                                                 "segment, e.g. 0:scan,4.5:point,9:stop,12:none."),
+    mirrored: bool = typer.Option(False, "--mirrored", help="The video is mirrored (a selfie camera)."),
+    model: Path | None = typer.Option(None, "--model", help="The model to refine (default: the shipped one)."),
+    out_path: Path | None = typer.Option(None, "--out", help="Where to write the refined model (.npz). Default: print only."),
+    seed: int = SEED_OPTION,
+    as_json: bool = JSON_OPTION,
+) -> None:
+    """Refine a model (the shipped one by default) with a few dozen rows of your own hand shapes,
+    rehearsing the data it was made from so other people's hands stay recognised. Judged before
+    and after on the last 30 % of each of your classes (refined on the first 70 %) and on the
+    real dev recordings; the model written to --out is refined on all your rows."""
+    import numpy as np
+
+    from base_placement.gesture import adapt as ad
+    from base_placement.gesture import train as tr
+    from base_placement.gesture.mlp import GestureClassifier
+
+    _check_out(out_path)
+    base = GestureClassifier.default() if model is None else GestureClassifier.load(model)
+    pts, ids, source = _adapt_rows(csv, video, segments, labels, mirrored, base.labels)
+    if len(ids) < 2:
+        raise FileFormatError(f"{source}: adapting needs at least two rows")
+    val = tr.time_ordered_split(ids)
+    with err.status(f"refining the model with {len(ids)} rows of {source}"):
+        rehearsal = ad.default_rehearsal(base.labels, seed=seed)
+        trial = ad.adapt(base, pts[~val], ids[~val], rehearsal, seed=seed) if val.any() and (~val).any() else None
+        final = ad.adapt(base, pts, ids, rehearsal, seed=seed)
+    if out_path is not None:
+        final.save(out_path)
+    judged = {"yours (last 30 % of each class)": (pts[val], ids[val])} if trial is not None else {}
+    if tr.default_recordings_path().is_file():
+        rec = tr.load_recordings()
+        judged["the real dev recordings (other people)"] = (rec.landmarks, tr.label_indices(rec.labels, base.labels))
+    figures = {}
+    for name, (p, y) in judged.items():
+        after_model = trial if trial is not None else final
+        figures[name] = (tr.evaluate(base, p, y), tr.evaluate(after_model, p, y))
+    doc = {"source": source, "rows": int(len(ids)), "model": str(model) if model else "shipped",
+           "rehearsal": rehearsal.description, "seed": seed, "out": str(out_path) if out_path else None,
+           "labels": list(base.labels),
+           "rows_per_label": {lab: int(np.sum(ids == i)) for i, lab in enumerate(base.labels)},
+           "judged": {name: {"before": b.as_dict(), "after": a.as_dict()} for name, (b, a) in figures.items()}}
+    if as_json:
+        print_json(doc)
+        return
+    out.print(f"refined {doc['model']} with {len(ids)} rows of {source}, rehearsing {rehearsal.description}")
+    for name, (b, a) in figures.items():
+        out.print(confusion_table(a, f"after, on {name}: rows true, columns predicted"))
+        out.print(styled(f"{name}: ", (f"{100 * b.accuracy:.2f} % -> {100 * a.accuracy:.2f} %", "bold")))
+    if out_path is not None:
+        out.print(f"model: {out_path} (use it with --model; `gesture eval --csv F --model {out_path}`)")

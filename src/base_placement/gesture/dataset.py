@@ -27,6 +27,7 @@ from base_placement.gesture.hand_model import (
 from base_placement.gesture.poses import FAMILIES, LABELS
 
 _CHUNK = 64  # families draw some choices per call, so they are called in small chunks
+POINT_INDEX_VISIBLE = 0.45  # a pointing hand is seen with at least this share of its index's length
 
 
 @dataclass(frozen=True)
@@ -69,17 +70,40 @@ def sample_poses(label: str, n: int, rng: np.random.Generator) -> tuple[HandPose
     return _concat(poses), np.array(names)
 
 
-def render_views(points: np.ndarray, rng: np.random.Generator, *, max_pitch_deg: float = 70.0) -> np.ndarray:
-    """Hand-frame landmarks (N, 21, 3) seen by random cameras -> pixels (N, 21, 2), with noise."""
-    n = points.shape[0]
-    pts = points.copy()
-    pts[rng.random(n) < 0.5, :, 0] *= -1.0  # left hands
+def _views(n: int, rng: np.random.Generator, max_pitch_deg: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Random views: rotations (N, 3, 3) hand -> optical frame, translations (N, 3) m, focal (N,) px."""
     R = camera_rotation(rng.uniform(-np.pi, np.pi, n), rng.uniform(-np.pi, np.pi, n),
                         np.radians(rng.uniform(-max_pitch_deg, max_pitch_deg, n)))
     dist = np.exp(rng.uniform(np.log(0.3), np.log(2.5), n))
     focal = rng.uniform(350.0, 1400.0, n)
     t = np.stack([dist * rng.uniform(-0.35, 0.35, n), dist * rng.uniform(-0.3, 0.3, n), dist], -1)
+    return R, t, focal
+
+
+def _index_in_view(cam: np.ndarray) -> np.ndarray:
+    """Share (N,) of the index finger's knuckle-to-tip length that lies across the line of sight."""
+    d = cam[:, 8] - cam[:, 5]
+    return np.linalg.norm(d[:, :2], axis=-1) / (np.linalg.norm(d, axis=-1) + 1e-12)
+
+
+def render_views(points: np.ndarray, rng: np.random.Generator, *, max_pitch_deg: float = 70.0,
+                 index_visible: float = 0.0) -> np.ndarray:
+    """Hand-frame landmarks (N, 21, 3) seen by random cameras -> pixels (N, 21, 2), with noise.
+    With ``index_visible`` > 0, a view that shows less than that share of the index finger's
+    length (the finger aimed at the camera, which no 2D shape can tell from a fist) is drawn
+    again (up to 50 times)."""
+    n = points.shape[0]
+    pts = points.copy()
+    pts[rng.random(n) < 0.5, :, 0] *= -1.0  # left hands
+    R, t, focal = _views(n, rng, max_pitch_deg)
     cam = np.einsum("nij,nkj->nki", R, pts) + t[:, None, :]
+    for _ in range(50):
+        bad = np.flatnonzero(_index_in_view(cam - t[:, None, :]) < index_visible)
+        if not len(bad):
+            break
+        R2, t2, f2 = _views(len(bad), rng, max_pitch_deg)
+        t[bad], focal[bad] = t2, f2
+        cam[bad] = np.einsum("nij,nkj->nki", R2, pts[bad]) + t2[:, None, :]
     cam[..., 2] = np.maximum(cam[..., 2], 0.05)
     uv = project(cam, focal, np.tile([320.0, 240.0], (n, 1)))
     return add_pixel_noise(uv, rng)
@@ -106,7 +130,8 @@ def generate(n_per_label: int, seed: int = 0, labels: tuple[str, ...] = LABELS) 
         pose, names = sample_poses(label, n_per_label, rng)
         pose = add_angle_noise(pose, rng)
         pts = hand_points(HandShape.sample(n_per_label, rng), pose)
-        uvs.append(render_views(pts, rng, max_pitch_deg=80.0 if label == "point" else 70.0))
+        uvs.append(render_views(pts, rng, max_pitch_deg=80.0 if label == "point" else 70.0,
+                                index_visible=POINT_INDEX_VISIBLE if label == "point" else 0.0))
         ys.append(np.full(n_per_label, k))
         fams.append(names)
     order = rng.permutation(n_per_label * len(labels))

@@ -4,8 +4,10 @@ Input: landmarks (N, 21, 2) or (21, 2) in any 2D frame with u right, v down (pix
 wrist-relative, max-normalised coordinates of a keypoint CSV: the features are the same).
 
 1. Canonical coordinates (42): wrist-relative, rotated so the palm axis (wrist -> mean of the four
-   finger knuckles) points up, mirrored so the index knuckle lies right of the pinky's (a left
-   hand, a right hand and a selfie-mirrored frame all look alike), divided by the largest
+   finger knuckles) points up, mirrored so the index knuckle lies right of the pinky's and the thumb's knuckle right
+   of the middle finger's (their sum decides; the thumb's when the palm is seen edge-on and its
+   knuckles fall in one line), so that a left hand, a right hand and a selfie-mirrored frame all
+   look alike, divided by the largest
    magnitude (Kazuhito00's normalisation, after canonicalisation).
 2. Joint bend cosines (15): for each finger, the cosine of the angle between consecutive bones at
    its three joints (the first "bone" of each finger is wrist -> base).
@@ -27,7 +29,7 @@ import numpy as np
 
 from base_placement.core.errors import InvalidInputError
 
-FEATURE_VERSION = 1
+FEATURE_VERSION = 2
 N_FEATURES = 42 + 15 + 5 + 5 + 5 + 5
 _CHAINS = np.array([[0, 1, 2, 3, 4], [0, 5, 6, 7, 8], [0, 9, 10, 11, 12], [0, 13, 14, 15, 16],
                     [0, 17, 18, 19, 20]])
@@ -51,7 +53,7 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 
 def canonical(landmarks: np.ndarray) -> np.ndarray:
-    """Wrist at the origin, palm axis up (-v), index knuckle to the right, largest magnitude 1."""
+    """Wrist at the origin, palm axis up (-v), index and thumb to the right, largest magnitude 1."""
     p = as_landmark_batch(landmarks)
     p = p - p[:, :1]
     axis = _unit(p[:, [5, 9, 13, 17]].mean(axis=1))  # (N, 2), the palm's long axis
@@ -59,7 +61,10 @@ def canonical(landmarks: np.ndarray) -> np.ndarray:
     right = np.stack([-axis[:, 1], axis[:, 0]], axis=-1)  # axis rotated +90 degrees (u right, v down)
     u = np.einsum("nkd,nd->nk", p, right)
     v = -np.einsum("nkd,nd->nk", p, axis)
-    flip = np.where(u[:, 5] - u[:, 17] < 0.0, -1.0, 1.0)
+    # The index knuckle to the right of the pinky's, and the thumb's knuckle right of the middle
+    # finger's: the second decides when the palm is seen edge-on (knuckles in one line).
+    side = (u[:, 5] - u[:, 17]) + (u[:, 2] - u[:, 9])
+    flip = np.where(side < 0.0, -1.0, 1.0)
     q = np.stack([u * flip[:, None], v], axis=-1)
     scale = np.abs(q).reshape(len(q), -1).max(axis=1)
     return q / (scale[:, None, None] + _EPS)

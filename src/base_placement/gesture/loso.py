@@ -18,7 +18,7 @@ import numpy as np
 
 from base_placement.gesture.features import features
 from base_placement.gesture.keypoint_csv import Recordings
-from base_placement.gesture.mlp import DEFAULT_THRESHOLD, NONE
+from base_placement.gesture.mlp import DEFAULT_THRESHOLD, NONE, GestureClassifier
 from base_placement.gesture.poses import LABELS
 from base_placement.gesture.train import (
     REAL_COPIES,
@@ -49,11 +49,13 @@ class SourceScore:
 @dataclass(frozen=True, eq=False)
 class LosoReport:
     """Held-out class probabilities (N, len(LABELS)) of every recorded row, with the rows'
-    true label indices and sources."""
+    true label indices and sources; ``models`` the (source, model trained without it) pairs when
+    asked for (``keep_models``)."""
 
     probabilities: np.ndarray
     labels: np.ndarray
     sources: np.ndarray
+    models: tuple[tuple[str, GestureClassifier], ...] = ()
 
     def predictions(self, threshold: float = DEFAULT_THRESHOLD) -> np.ndarray:
         """Predicted label indices: the most probable class, ``none`` below ``threshold``."""
@@ -97,7 +99,8 @@ class LosoReport:
 
 def leave_one_source_out(rec: Recordings, *, seed: int = SEED, n_synthetic: int = SYNTHETIC_PER_LABEL,
                          copies: int = REAL_COPIES,
-                         progress: Callable[[int, int, str], None] | None = None) -> LosoReport:
+                         progress: Callable[[int, int, str], None] | None = None,
+                         keep_models: bool = False) -> LosoReport:
     """Train one model per source on everything else (the shipped recipe) and collect the
     held-out probabilities. ``progress(done, total, source)`` is called after each fold."""
     syn = synthetic_features(n_synthetic, seed)
@@ -106,11 +109,14 @@ def leave_one_source_out(rec: Recordings, *, seed: int = SEED, n_synthetic: int 
     y = label_indices(rec.labels)
     sources = sorted(set(rec.sources.tolist()))
     probs = np.zeros((len(y), len(LABELS)))
+    kept = []
     for i, s in enumerate(sources):
         keep = sa != s
         model = fit_recipe(syn, (xa[keep], ya[keep]), seed=seed)
         held = rec.sources == s
         probs[held] = model.probabilities_of_features(x_rows[held])
+        if keep_models:
+            kept.append((s, model))
         if progress is not None:
             progress(i + 1, len(sources), s)
-    return LosoReport(probs, y, rec.sources.copy())
+    return LosoReport(probs, y, rec.sources.copy(), tuple(kept))

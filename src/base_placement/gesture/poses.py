@@ -23,6 +23,9 @@ Range = tuple[float, float]
 EXTENDED: tuple[Range, Range] = ((-20.0, 25.0), (0.0, 25.0))   # MCP, PIP
 CURLED: tuple[Range, Range] = ((60.0, 95.0), (80.0, 110.0))
 LOOSE_CURL: tuple[Range, Range] = ((50.0, 95.0), (70.0, 110.0))  # the other fingers while pointing
+LOOSER_CURL: tuple[Range, Range] = ((40.0, 95.0), (55.0, 110.0))  # ... held loosely
+POINTING: tuple[Range, Range] = ((-15.0, 30.0), (0.0, 38.0))  # a pointing index, straight or a little bent
+FORWARD: tuple[Range, Range] = ((45.0, 90.0), (0.0, 25.0))  # an index held out of the palm's plane
 HALF: tuple[Range, Range] = ((35.0, 55.0), (35.0, 65.0))
 BENT: tuple[Range, Range] = ((0.0, 45.0), (50.0, 100.0))  # hook: PIP bent, MCP straight-ish
 
@@ -112,6 +115,14 @@ def scan(n: int, rng: np.random.Generator) -> HandPose:
     return b.pose()
 
 
+def _pointing_thumb(b: _Builder, n: int, rng: np.random.Generator) -> _Builder:
+    """A pointing hand's thumb: tucked, beside the index, relaxed, or straight and up along the
+    hand (at most 35 degrees from the palm's axis: an L's is at least 60)."""
+    k = _choice(rng, n, [0.3, 0.25, 0.25, 0.2])
+    b.thumb_tucked(k == 0).thumb_beside(k == 1).thumb_relaxed(k == 2)
+    return b._set_thumb((0, 35), (0, 40), (-5, 20), (-10, 25), k == 3)
+
+
 def point(n: int, rng: np.random.Generator) -> HandPose:
     """Index extended, middle/ring/pinky curled; thumb tucked, beside the index or relaxed."""
     b = _Builder(n, rng).fingers({0: EXTENDED, 1: LOOSE_CURL, 2: LOOSE_CURL, 3: LOOSE_CURL})
@@ -119,6 +130,23 @@ def point(n: int, rng: np.random.Generator) -> HandPose:
     k = _choice(rng, n, [0.4, 0.3, 0.3])
     b.thumb_tucked(k == 0).thumb_beside(k == 1).thumb_relaxed(k == 2)
     return b.pose()
+
+
+def point_loose(n: int, rng: np.random.Generator) -> HandPose:
+    """Pointing held loosely: the index a little bent, the other fingers loosely curled, the
+    thumb tucked, beside the index, relaxed or up along the hand."""
+    b = _Builder(n, rng).fingers({0: POINTING, 1: LOOSER_CURL, 2: LOOSER_CURL, 3: LOOSER_CURL})
+    b.spread[:, 0] = np.radians(rng.uniform(-8, 12, n))
+    return _pointing_thumb(b, n, rng).pose()
+
+
+def point_forward(n: int, rng: np.random.Generator) -> HandPose:
+    """Pointing with the index bent forward at its knuckle (45-90 degrees) and straight beyond it,
+    the palm upright: seen from the side, the index crosses the palm's axis (index to the left
+    or right, thumb up)."""
+    b = _Builder(n, rng).fingers({0: FORWARD, 1: LOOSER_CURL, 2: LOOSER_CURL, 3: LOOSER_CURL})
+    b.spread[:, 0] = np.radians(rng.uniform(-8, 12, n))
+    return _pointing_thumb(b, n, rng).pose()
 
 
 def stop(n: int, rng: np.random.Generator) -> HandPose:
@@ -211,7 +239,7 @@ def pinky_only(n, rng):
 #: label -> list of (family, weight within the label).
 FAMILIES: dict[str, list[tuple[Callable[[int, np.random.Generator], HandPose], float]]] = {
     "scan": [(scan, 1.0)],
-    "point": [(point, 1.0)],
+    "point": [(point, 1.0), (point_loose, 0.6), (point_forward, 0.6)],
     "stop": [(stop, 1.0)],
     "none": [(thumbs_up, 2.0), (victory, 1.5), (l_shape, 1.5), (half_open, 1.5), (claw, 1.0),
              (pinch, 1.5), (call_me, 1.0), (three, 1.0), (rock, 1.0), (gun, 0.7),

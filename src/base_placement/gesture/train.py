@@ -1,4 +1,4 @@
-"""Training the gesture MLP (scikit-learn's MLPClassifier) and measuring it on held-out data.
+"""Training the gesture MLP (NumPy Adam, :mod:`base_placement.gesture.adam`) and measuring it on held-out data.
 
 The shipped model is :func:`train_default`: synthetic hands (:mod:`base_placement.gesture.dataset`)
 plus the real recordings of ``shared/data/gesture/real_keypoints_dev.csv``
@@ -6,20 +6,19 @@ plus the real recordings of ``shared/data/gesture/real_keypoints_dev.csv``
 into :data:`REAL_COPIES` copies; seeded, so ``base-placement gesture train`` reproduces it. The
 same recipe (:func:`fit_recipe`) is what :mod:`base_placement.gesture.loso` validates source by
 source. :func:`train_user` trains on a user's own recordings (augmented, classes balanced) with a
-time-ordered validation split. The weights are copied out of scikit-learn into a
-:class:`~base_placement.gesture.mlp.GestureClassifier`, which needs NumPy alone.
+time-ordered validation split. Training and inference need NumPy alone.
 """
 
 from __future__ import annotations
 
 import time
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from base_placement.core.errors import FileFormatError, InvalidInputError, InvalidParameterError
+from base_placement.gesture.adam import Schedule, train_mlp
 from base_placement.gesture.augment import augment
 from base_placement.gesture.dataset import generate
 from base_placement.gesture.features import features
@@ -96,27 +95,30 @@ def fit(landmarks: np.ndarray, labels: np.ndarray, names: tuple[str, ...], *, se
 
 def fit_features(x: np.ndarray, y: np.ndarray, names: tuple[str, ...], *, seed: int = SEED,
                  hidden: tuple[int, ...] = HIDDEN, threshold: float = DEFAULT_THRESHOLD,
-                 max_iter: int = EPOCHS) -> GestureClassifier:
-    """Train on a feature matrix (N, N_FEATURES) (see :func:`fit`)."""
-    from sklearn.exceptions import ConvergenceWarning
-    from sklearn.neural_network import MLPClassifier
-
-    mean, std = x.mean(axis=0), x.std(axis=0) + 1e-6
-    clf = MLPClassifier(hidden_layer_sizes=hidden, alpha=1e-4, batch_size=min(256, len(y)), learning_rate_init=1e-3,
-                        max_iter=max_iter, random_state=seed, n_iter_no_change=max_iter, tol=0.0)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ConvergenceWarning)
-        clf.fit((x - mean) / std, y)
-    weights, biases = list(clf.coefs_), list(clf.intercepts_)
-    present = [int(c) for c in clf.classes_]
-    if len(present) == 2:  # sklearn's binary output is one logistic unit: expand to two logits
-        weights[-1] = np.concatenate([np.zeros_like(weights[-1]), weights[-1]], axis=1)
-        biases[-1] = np.concatenate([np.zeros_like(biases[-1]), biases[-1]])
-    if len(present) != len(names):  # classes absent from the data get a logit that never wins
-        w = np.zeros((weights[-1].shape[0], len(names)))
-        b = np.full(len(names), -1e3)
-        w[:, present], b[present] = weights[-1], biases[-1]
-        weights[-1], biases[-1] = w, b
+                 max_iter: int = EPOCHS, sample_weight: np.ndarray | None = None,
+                 init: GestureClassifier | None = None, learning_rate: float = 1e-3) -> GestureClassifier:
+    """Train on a feature matrix (N, N_FEATURES) (see :func:`fit`) by Adam
+    (:func:`~base_placement.gesture.adam.train_mlp`, ``max_iter`` epochs). With ``init`` the
+    training starts from that model's weights and keeps its feature standardisation (refining it);
+    ``sample_weight`` (N,) weighs rows."""
+    y = np.asarray(y, dtype=int)
+    if init is None:
+        mean, std = x.mean(axis=0), x.std(axis=0) + 1e-6
+        start = None
+    else:
+        if init.labels != tuple(names):
+            raise InvalidInputError(f"the model's labels {', '.join(init.labels)} are not {', '.join(names)}")
+        mean, std = init.mean, init.std
+        start = (init.weights, init.biases)
+        hidden = tuple(w.shape[1] for w in init.weights[:-1])
+    present = np.unique(y)
+    weights, biases = train_mlp((x - mean) / std, y, len(names), hidden, seed=seed, init=start,
+                                sample_weight=sample_weight,
+                                schedule=Schedule(epochs=max_iter, batch_size=min(256, len(y)),
+                                                  learning_rate=learning_rate))
+    weights, biases = [w.astype(np.float64) for w in weights], [b.astype(np.float64) for b in biases]
+    if init is None and len(present) != len(names):  # classes absent from the data never win
+        biases[-1][np.setdiff1d(np.arange(len(names)), present)] = -1e3
     return GestureClassifier(tuple(weights), tuple(biases), mean, std, tuple(names), threshold)
 
 
