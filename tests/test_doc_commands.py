@@ -57,7 +57,6 @@ PENDING = {
     "docs/gestures.md": {"base-placement gesture --image F": "synopsis"},
     "docs/ros.md": {".venv/bin/python -m base_placement.benchmark.tf_bench": "long",
                     "ROS_MASTER_URI=": "synopsis", "base-placement ros2 node": "synopsis"},
-    "docs/performance.md": {"base-placement bench --profile": "long"},
 }
 
 
