@@ -204,8 +204,12 @@ def _plain_layout(command: Any) -> None:
     for param in command.params:
         if getattr(param, "is_flag", False) and hasattr(param, "display_type_rich"):
             param.display_type_rich = types.MethodType(lambda self, ctx: None, param)
-        if getattr(param, "param_type_name", "") == "option" and (param.nargs or 1) > 1 and not param.metavar:
-            param.metavar = " ".join(["VALUE"] * param.nargs)
+        if getattr(param, "param_type_name", "") == "option" and (param.nargs or 1) > 1:
+            param.metavar = param.metavar or " ".join(["VALUE"] * param.nargs)
+            if isinstance(param.default, (tuple, list)) and param.show_default is not False:
+                # shown as it is typed (``1 0``), not as Click joins a tuple (``1, 0``)
+                param.help = f"{param.help or ''}  [default: {' '.join(str(v) for v in param.default)}]".strip()
+                param.show_default = False
     short_help = command.get_short_help_str
 
     def get_short_help_str(self: Any, limit: int = 45) -> str:
