@@ -28,7 +28,7 @@ gesture_app = typer.Typer(help="Hand gestures: Scan (open palm), Point, Stop (fi
                           invoke_without_command=True)
 
 MODEL_OPTION = typer.Option(None, "--model", help="Gesture model .npz (default: the shipped one).")
-BOX_OPTION = typer.Option(None, "--box", help="A candidate object's box U0,V0,U1,V1 in pixels (repeatable).")
+BOX_OPTION = typer.Option(None, "--box", metavar="U0,V0,U1,V1", help="A candidate object's box U0,V0,U1,V1 in pixels (repeatable).")
 
 
 def _classifier(model: Path | None):
