@@ -311,10 +311,14 @@ def _feet(frame: _Frame, idx: np.ndarray, labels: np.ndarray, core: np.ndarray, 
         cs = sel[core[sel]]
         if len(cs) < FOOT_MIN_CORE:
             continue
+        low = quantile(h[idx[cs]], FOOT_QUANTILE)
+        if low < params.min_object_height:  # it stands on the plane: no need to see more
+            foot[part] = low
+            continue
         if flying is not None and np.count_nonzero(~flying.flat[flat[sel]]) < phantoms.SOLID_SHARE * len(sel):
             continue
         if _foot_seen(frame, rows[sel], cols[sel], params):
-            foot[part] = quantile(h[idx[cs]], FOOT_QUANTILE)
+            foot[part] = low
     return foot
 
 

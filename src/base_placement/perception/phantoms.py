@@ -67,6 +67,7 @@ FLAT_MAX_M = 0.06
 STEEP = 2.0
 EDGE_ON_DEG = 82.0
 EDGE_ON_SHARE = 0.5
+EDGE_ON_SAMPLE = 500
 
 
 def flying_pixels(depth: np.ndarray) -> np.ndarray:
@@ -134,8 +135,11 @@ def edge_on_share(depth: np.ndarray, rows: np.ndarray, cols: np.ndarray, intrins
     neighbour in a row and in a column. The normal at a pixel is the cross product of the steps
     to its neighbours in the camera frame (``intrinsics``: ``fx fy cx cy``), taken on each image
     axis to the side where depth changes less (at a silhouette, the object's side, not the
-    background's); the angle is the normal's to the pixel's line of sight."""
+    background's); the angle is the normal's to the pixel's line of sight. Of a large part,
+    every k-th pixel (at most ``EDGE_ON_SAMPLE``) is looked at."""
     h, w = depth.shape
+    step = max(1, -(-len(rows) // EDGE_ON_SAMPLE))
+    rows, cols = rows[::step], cols[::step]
     z = depth[rows, cols]
     fx, fy, cx, cy = intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy
     p = np.stack([(cols - cx) * z / fx, (rows - cy) * z / fy, z], axis=1)
