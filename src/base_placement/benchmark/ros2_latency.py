@@ -181,8 +181,10 @@ def _camera(args) -> None:
                       for child, T in ((CAMERA, scene.T_map_camera), ("base_link", pose2d_to_matrix(Pose2D(*START))))]
         tf_pub.publish(TFMessage(transforms=transforms))
         deadline = time.monotonic() + 60
-        while cloud_pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-            time.sleep(0.05)  # the node's cloud subscription first: a cloud sent once must arrive
+        while not any(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE
+                      for i in node.get_subscriptions_info_by_topic("/points")) and time.monotonic() < deadline:
+            time.sleep(0.05)  # the node's reliable subscription first (cloud_reliability auto takes
+            # reliable within a second of seeing this publisher): a cloud sent once must arrive
         state["msg"] = cloud_to_msg(local, f, frame=CAMERA, stamp_ns=now())
         cloud_pub.publish(state["msg"])
         state["stream"] = bool(cmd["stream"])
@@ -242,11 +244,14 @@ def _client(args) -> None:
                 tell_camera(points=points, stream=case == "streaming")
                 # warm up: the node plans on this cloud (it came, tf came), for a second at least
                 settled, count, reply = time.monotonic() + 1.0, 0, None
-                deadline = time.monotonic() + 60
+                deadline, again = time.monotonic() + 60, time.monotonic() + 5.0
                 while time.monotonic() < deadline and not (
                         reply is not None and reply.success and reply.costs and count >= args.warmup
                         and time.monotonic() >= settled):
                     reply, count = call(request), count + 1
+                    if not reply.success and time.monotonic() > again:  # (a cloud lost in discovery)
+                        tell_camera(points=points, stream=case == "streaming")
+                        settled, again = time.monotonic() + 1.0, time.monotonic() + 5.0
                 if reply is None or not reply.success:
                     raise RuntimeError(f"the node did not plan: {reply.message if reply else 'no reply'}")
                 seconds, plan_s, node_cpu, plan_cpu = [], [], 0.0, 0.0
