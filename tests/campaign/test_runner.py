@@ -18,7 +18,7 @@ import pytest
 from base_placement.campaign.runner import run_campaign
 from base_placement.campaign.spec import CampaignSpec
 from base_placement.campaign.store import read_records
-from base_placement.campaign.summary import wilson_interval
+from base_placement.campaign.summary import second_look_summary, wilson_interval
 from base_placement.campaign.trial import TIMING_FIELDS
 from base_placement.core.errors import InvalidParameterError
 from tests.campaign.fake_trial import fake_trial
@@ -47,6 +47,16 @@ def test_summary_table_and_jsonl_agree(tmp_path):
     assert f"**{summary['proposed']['successes']}/36**" in table and "(2, 3)" in table
     assert "49/60 (81.7 %)" in table  # the paper's figures beside ours
     assert (tmp_path / "heatmap.png").stat().st_size > 0
+
+
+def test_second_looks_are_counted_per_kind():
+    looked = lambda why, found: {"why": why, "found": found}  # noqa: E731
+    records = [{"success": True, "second_looks": [looked("hidden", True)]},
+               {"success": False, "second_looks": [looked("closer", True)]},
+               {"success": False, "second_looks": [looked("closer", False)]},
+               {"success": True, "second_looks": []}, {"success": False}]
+    assert second_look_summary(records) == {"hidden": {"trials": 1, "found": 1, "picked": 1},
+                                            "closer": {"trials": 2, "found": 1, "picked": 0}}
 
 
 def test_wilson_interval():

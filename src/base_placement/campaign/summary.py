@@ -38,7 +38,20 @@ def summarize(records: list[dict], approaches: tuple[str, ...]) -> dict:
                   "ci95": [lo, hi], "per_unit": {u: {"successes": s[0], "trials": s[1]}
                                                   for u, s in per_unit.items()},
                   "failure_reasons": dict(sorted(reasons.items())),
-                  "oracle": oracle_summary(mine)}
+                  "oracle": oracle_summary(mine), "second_looks": second_look_summary(mine)}
+    return out
+
+
+def second_look_summary(records: list[dict]) -> dict:
+    """Per kind of second look (``hidden``, ``closer``: :mod:`base_placement.second_look`): in
+    how many trials the robot drove to look again (``trials``), found the target there
+    (``found``), and picked it in the end (``picked``)."""
+    out = {}
+    for why in ("hidden", "closer"):
+        mine = [r for r in records if any(v["why"] == why for v in r.get("second_looks") or ())]
+        out[why] = {"trials": len(mine),
+                    "found": sum(any(v["why"] == why and v["found"] for v in r["second_looks"]) for r in mine),
+                    "picked": sum(bool(r["success"]) for r in mine)}
     return out
 
 
