@@ -40,7 +40,6 @@ _CAMPAIGN = "base-placement sim experiment --workers 2 --resume"
 FIGURES = {
     "bench": ("base-placement bench --json", None),
     "bench-profile": ("base-placement bench --profile --json", None),
-    "bench-profile": ("base-placement bench --profile --json", None),
     "campaign-hsr-paper": (f"{_CAMPAIGN} --approaches proposed --trials 5 --out out/campaigns/hsr-paper",
                            "out/campaigns/hsr-paper/summary.json"),
     "campaign-hsr-clutter": (f"{_CAMPAIGN} --scenario clutter --select cell --approaches proposed --trials 5 "
