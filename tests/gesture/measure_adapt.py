@@ -4,6 +4,7 @@ turn: the model trained without that source (the leave-one-source-out recipe) is
 the generated hands and the *other* sources; it is judged on the source's other rows and on the
 other sources' rows, before and after. Prints one line per source and the totals. Run:
     PYTHONPATH=src python tests/gesture/measure_adapt.py [--folds DIR] [--first] [--per-class 30]
+        [--share 0.5] [--epochs 10]
 ``--folds DIR`` keeps the 17 fold models there (trained once, about as long as `gesture loso`).
 """
 
@@ -15,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from base_placement.gesture.adapt import adapt, pick_rows, rehearsal_rows
+from base_placement.gesture.adapt import EPOCHS, USER_SHARE, adapt, pick_rows, rehearsal_rows
 from base_placement.gesture.loso import leave_one_source_out
 from base_placement.gesture.mlp import GestureClassifier
 from base_placement.gesture.poses import LABELS
@@ -46,6 +47,8 @@ def main() -> None:
     ap.add_argument("--folds", type=Path, default=None)
     ap.add_argument("--per-class", type=int, default=30)
     ap.add_argument("--first", action="store_true", help="the first rows of each class, not spread")
+    ap.add_argument("--share", type=float, default=USER_SHARE, help="the user's rows' share of the weight")
+    ap.add_argument("--epochs", type=int, default=EPOCHS)
     args = ap.parse_args()
     rec = load_recordings(args.real)
     y_all = label_indices(rec.labels)
@@ -65,7 +68,8 @@ def main() -> None:
             continue
         pts = rec.landmarks[mine]
         others = rec.subset(~mine)
-        adapted = adapt(base, pts[train], y[train], rehearsal_rows(LABELS, others))
+        adapted = adapt(base, pts[train], y[train], rehearsal_rows(LABELS, others), user_share=args.share,
+                        epochs=args.epochs)
         before, after = evaluate(base, pts[~train], y[~train]), evaluate(adapted, pts[~train], y[~train])
         y_o = y_all[~mine]
         ob, oa = evaluate(base, others.landmarks, y_o), evaluate(adapted, others.landmarks, y_o)

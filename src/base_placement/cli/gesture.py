@@ -90,7 +90,7 @@ def gesture_command(
     if ctx.invoked_subcommand is not None:
         return
     if (image is None) == (video is None):
-        raise InvalidParameterError("give exactly one of --image F or --video F (or use `gesture train`, `gesture eval`, `gesture loso`)")
+        raise InvalidParameterError("give exactly one of --image F or --video F (or use `gesture train`, `gesture eval`, `gesture loso`, `gesture adapt`)")
     boxes = _boxes(box)
     if figure is not None and image is None:
         raise InvalidParameterError("--figure needs --image")
