@@ -4,7 +4,8 @@ Each sample draws a hand shape (:class:`HandShape.sample`), a pose from a family
 (:mod:`base_placement.gesture.poses`), joint-angle noise (6 degrees), a left or right hand, a view
 (in-plane roll anywhere in 360 degrees, the hand turned about its long axis anywhere in 360
 degrees, so palm, edge or back towards the camera, and tipped towards or away from the camera up
-to 70 degrees, 80 for pointing), a camera 0.3-2.5 m away with a focal length of 350-1400 px, and
+to 70 degrees, 80 for pointing, whose views show at least :data:`POINT_INDEX_VISIBLE` of the
+index finger's length), a camera 0.3-2.5 m away with a focal length of 350-1400 px, and
 MediaPipe-like landmark errors: Gaussian pixel noise of 0.5-3 % of the palm's size and, for a
 random finger now and then, a chain stretched or shrunk by up to 25 % about its knuckle (the
 depth ambiguity of a finger seen end-on or hidden behind the palm). Deterministic for a seed.

@@ -4,7 +4,8 @@ Each family samples :class:`~base_placement.gesture.hand_model.HandPose` batches
 limits (degrees below; MCP flexion -20..95, PIP 0..110, DIP 0..80 and coupled to PIP, MCP abduction
 +-25, thumb CMC radial abduction 0..90 and palmar abduction 0..75, thumb MCP 0..60, IP -10..80).
 The three gestures the robot obeys are ``scan`` (open palm), ``point`` (index extended, the other
-fingers curled) and ``stop`` (closed fist); every other family is labelled ``none`` so that a stray
+fingers curled: straight, held loosely, or bent forward at the knuckle) and ``stop`` (closed
+fist); every other family is labelled ``none`` so that a stray
 hand never moves the robot. Gaps are kept between a gesture's ranges and the nearest ``none``
 family (e.g. a pointing thumb is abducted at most 45 degrees, an L shape's at least 60).
 """
