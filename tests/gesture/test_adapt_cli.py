@@ -54,6 +54,7 @@ def test_adapt_user_errors_are_one_line_exit_2(capsys, tmp_path):
         ["gesture", "adapt", "--video", str(tmp_path / "v.mp4"), "--segments", "0:wave"],
         ["gesture", "adapt", "--video", str(tmp_path / "v.mp4"), "--segments", "0:scan"],
         ["gesture", "adapt", "--csv", str(csv), "--labels", "scan", "--model", str(tmp_path / "no.npz")],
+        ["demo", "--gesture-model", str(tmp_path / "no.npz"), "--out", str(tmp_path / "demo")],
     ]
     for argv in cases:
         code, out, err = run(argv, capsys)

@@ -77,6 +77,7 @@ def demo_command(
     select: str = SELECT_OPTION,
     open_loop: bool = OPEN_LOOP_OPTION,
     no_second_look: bool = NO_SECOND_LOOK_OPTION,
+    gesture_model: Path | None = typer.Option(None, "--gesture-model", help="Gesture model .npz the virtual operator's hands are classified with (gesture train / gesture adapt --out; default: the shipped one)."),
     record: Path | None = RECORD_OPTION,
     live: int | None = typer.Option(None, "--live", min=0, max=65535, metavar="[PORT]",
                                     help="Serve the recording to Foxglove over its WebSocket on PORT (default 8765; 0: any free port)."),
@@ -100,7 +101,11 @@ def demo_command(
                             object_kind=object_kind, chairs=chairs, clutter=clutter,
                             depth_noise=depth_noise, base_slack=base_slack,
                             perception=perception, select=select, open_loop=open_loop,
-                            second_look=not no_second_look)
+                            second_look=not no_second_look, gesture_model=gesture_model)
+        if gesture_model is not None:
+            from base_placement.gesture.mlp import GestureClassifier
+
+            GestureClassifier.load(gesture_model)  # a bad file is a one-line error before anything runs
         if record is not None:
             files.output_file(record, "--record", (".mcap",))
     recorder = open_recorder(record, live)

@@ -85,6 +85,8 @@ class DemoConfig:
     (:mod:`base_placement.reobserve`), for every approach. ``second_look=False`` gives up
     where the robot would drive to a viewpoint and look again (a target not found from the start,
     or no stand point for a target seen from afar: :mod:`base_placement.second_look`).
+    ``gesture_model`` is a gesture classifier file (``gesture train`` / ``gesture adapt --out``)
+    the virtual operator's hands are classified with, instead of the shipped one.
     """
 
     cell: tuple[int, int] = (1, 0)
@@ -109,6 +111,7 @@ class DemoConfig:
     open_loop: bool = False
     robot: str = "hsr"
     second_look: bool = True
+    gesture_model: Path | None = None
 
     def __post_init__(self) -> None:
         DepthNoise.profile(self.depth_noise)  # raises a named error for an unknown model
@@ -321,7 +324,11 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
     if config.select == "gesture" and config.perception == "detect":
         from base_placement.sim.operator import OperatorSelector
 
-        gesture = OperatorSelector(world, scene, np.random.default_rng([config.seed, GESTURE_STREAM]))
+        from base_placement.gesture.mlp import GestureClassifier
+
+        classifier = None if config.gesture_model is None else GestureClassifier.load(config.gesture_model)
+        gesture = OperatorSelector(world, scene, np.random.default_rng([config.seed, GESTURE_STREAM]),
+                                   classifier=classifier)
     on_planned = on_look = on_view = None
     if tape is not None:  # the capture, the detections and the plan before the robot moves
         def on_planned(planned):
