@@ -221,3 +221,18 @@ def test_markers_share_header_and_styles_but_each_has_its_own_pose_and_id(kept):
     stand = [m for m in markers if m.ns == "stand_points"]
     assert len(stand) == len(plan.candidates) and {m.type for m in stand} == {0}
     assert copy.copy(markers[1]).ns == markers[1].ns  # plain shallow copies
+
+
+# -- BLAS -----------------------------------------------------------------------------------------------
+def test_one_blas_thread_limits_every_blas_library_until_restored():
+    from threadpoolctl import threadpool_info
+
+    from base_placement.ros.node_core.blas import one_blas_thread
+
+    before = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+    limiter = one_blas_thread()
+    try:
+        assert before and all(i["num_threads"] == 1 for i in threadpool_info() if i["user_api"] == "blas")
+    finally:
+        limiter.restore_original_limits()
+    assert [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"] == before

@@ -118,7 +118,9 @@ def _planner_alone(scene, grid, cloud, values: dict):
     from base_placement.core.planner import plan_placements
     from base_placement.core.pose import Pose2D
     from base_placement.ros.node_core import parameters
+    from base_placement.ros.node_core.blas import one_blas_thread
 
+    one_blas_thread()  # as the node runs it (node_core.blas)
     params, settings = parameters.configure(values)
     reach_map = parameters.reach_model(settings, params)
     kwargs = dict(object_position=np.array(scene.object_position), object_size=scene.object_size,

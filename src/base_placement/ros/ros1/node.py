@@ -43,6 +43,7 @@ from base_placement.core.pose import Pose2D
 from base_placement.io.config import params_with_overrides
 from base_placement.ros.convert import pose2d_to_pose, transform_to_matrix
 from base_placement.ros.node_core import parameters
+from base_placement.ros.node_core.blas import one_blas_thread
 from base_placement.ros.node_core.markers import plan_markers
 from base_placement.ros.node_core.pick import PickFeedback, pick_object
 from base_placement.ros.node_core.planning import Planner, PlanReply, RequestFailed
@@ -302,6 +303,7 @@ def run(argv: list[str] | None = None) -> None:
     if not rosgraph.is_master_online():
         raise RequestFailed(f"no ROS master at {rosgraph.get_master_uri()} (set ROS_MASTER_URI)")
     rospy.init_node("base_placement", argv=argv)
+    one_blas_thread()  # (node_core.blas: OpenBLAS's spinning threads would take a core)
     params, settings = read_parameters(rospy)
     node = PlannerNode(params, settings)
     rospy.loginfo("base_placement ready: map %s, cloud %s, service %s, action %s",

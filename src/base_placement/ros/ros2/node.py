@@ -58,6 +58,7 @@ from base_placement.core.pose import Pose2D
 from base_placement.ros.convert import pose2d_to_pose
 from base_placement.ros.node_core import parameters
 from base_placement.ros.node_core.after_reply import AfterReply
+from base_placement.ros.node_core.blas import one_blas_thread
 from base_placement.ros.node_core.markers import plan_markers
 from base_placement.ros.node_core.parameters import MAX_SECONDS, ParamSpec, setting
 from base_placement.ros.node_core.pick import PickReply, pick_object
@@ -638,6 +639,7 @@ def run(argv: list[str]) -> None:
         from rclpy.lifecycle import LifecycleNode
     except ImportError as exc:
         raise RequestFailed(f"the ROS 2 node needs rclpy ({exc}): run `make setup`") from None
+    one_blas_thread()  # (node_core.blas: OpenBLAS's spinning threads would take a core)
     rclpy.init(args=argv)
     try:
         extra = rclpy.utilities.remove_ros_args(argv)[1:]
