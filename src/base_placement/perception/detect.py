@@ -4,7 +4,8 @@
 counted), find the supporting plane (:mod:`.plane`), keep the pixels standing above it inside its
 footprint, split them into objects by connectivity in the image (neighbouring pixels whose depths
 are close join; a depth jump or a gap where the surface shows through separates), merge parts
-that lie on top of one another, drop the parts too small to be objects, and measure each
+that lie on top of one another, touch, or that one holds up (a handle whose foot does not reach
+the plane), drop the parts too small to be objects or seen edge-on, and measure each
 (:mod:`.measure`). :func:`localize_in_bbox` does the same measurement for one object given only
 its 2D box (from any detector). Neither uses colour: ``rgb`` is checked for size only.
 """
