@@ -38,8 +38,9 @@ Lifecycle
   everything configure made. ``autostart`` (default true) configures and activates at start-up;
   false waits for a lifecycle manager (``nav2_lifecycle_manager``).
 
-The node logic is :mod:`base_placement.ros.node_core`'s (shared with the ROS 1 node); this module
-is the rclpy adapter. It needs the ROS 2 overlay (:mod:`base_placement.ros.ros2.overlay`).
+The node logic is :mod:`base_placement.ros.node_core`'s (shared with the ROS 1 node: what a
+request keeps between requests, :mod:`~base_placement.ros.node_core.planning`; BLAS on one
+thread, :mod:`~base_placement.ros.node_core.blas`); this module is the rclpy adapter. It needs the ROS 2 overlay (:mod:`base_placement.ros.ros2.overlay`).
 """
 
 from __future__ import annotations
