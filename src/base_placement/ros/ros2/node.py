@@ -40,7 +40,8 @@ Lifecycle
 
 The node logic is :mod:`base_placement.ros.node_core`'s (shared with the ROS 1 node: what a
 request keeps between requests, :mod:`~base_placement.ros.node_core.planning`; BLAS on one
-thread, :mod:`~base_placement.ros.node_core.blas`); this module is the rclpy adapter. It needs the ROS 2 overlay (:mod:`base_placement.ros.ros2.overlay`).
+thread, :mod:`~base_placement.ros.node_core.blas`); this module is the rclpy adapter. It needs
+the ROS 2 overlay (:mod:`base_placement.ros.ros2.overlay`).
 """
 
 from __future__ import annotations
@@ -201,7 +202,7 @@ class PlannerNode:
         self.state = "unconfigured"
         self.planner: Planner | None = None
         self.tf: TransformBuffer | None = None
-        self._after: AfterReply | None = None  # draws and records the plans after their replies
+        self._after: AfterReply | None = None  # draws the plans' markers after their replies
         self._unseen = None  # the newest plan's markers, not drawn: nobody subscribed yet
         self._entities: list[tuple[str, Any]] = []  # what configure created: (kind, entity)
         self._busy = threading.Lock()
@@ -380,6 +381,7 @@ class PlannerNode:
         if self._after is not None:  # what is queued is drawn before the publisher goes
             self._after.close()
             self._after = None
+        self._unseen = None
         with self._wiring:
             for kind, entity in reversed(self._entities):
                 if kind == "action":
