@@ -68,7 +68,7 @@ bench-tf: setup
 	$(BIN)/python -m base_placement.benchmark.tf_bench --storage bag --repeats 5
 
 ## The ROS 2 node's plan_stand_points latency over a real DDS graph: median and p95 at 17,000 and
-## 300,000 points, the cloud still and streaming (about a minute).
+## 300,000 points, the cloud still and streaming (one to three minutes, by the machine's load).
 bench-ros2: setup
 	$(BIN)/python -m base_placement.benchmark.ros2_latency
 
