@@ -245,7 +245,6 @@ def run_pipeline(
         frame = camera.capture()
         raw_cloud, dropped = depth_to_points(frame.depth, frame.intrinsics, frame.T_map_camera)
     frames, raws, views = [frame], [raw_cloud], []
-    eye_height = float(np.asarray(frame.T_map_camera)[2, 3])
     detections, error = None, None
     with stage("perception"):
         if perception == "detect":
@@ -254,16 +253,13 @@ def run_pipeline(
             target = truth
     place = getattr(select, "expected", None)
     if target is None and second_look is not None and second_look.hidden and place is not None:
-        place = np.asarray(place, dtype=float).reshape(3)
         with stage(SEARCHING):
-            seen = go_and_look(camera, robot, grid, params, place, raw_cloud, eye_height, second_look.viewpoints)
-            found = None
-            if seen.frame is not None:
-                found = localise(seen.frame, select, detection)
-        views.append(record(HIDDEN, place, seen, camera_range(frame, place), found is not None and found[1] is not None))
+            seen, found, view = _look_for_hidden(camera, robot, grid, params, np.asarray(place, float).reshape(3),
+                                                 raw_cloud, frame, second_look, lambda f: localise(f, select, detection))
+        views.append(view)
         if on_view is not None:
-            on_view(seen.frame, views[-1])
-        if found is not None and found[1] is not None:
+            on_view(seen.frame, view)
+        if found is not None:
             frame, (detections, target, error) = seen.frame, found
             frames.append(frame)
             raws.append(depth_to_points(frame.depth, frame.intrinsics, frame.T_map_camera)[0])
@@ -286,16 +282,8 @@ def run_pipeline(
     if (not plan.candidates and goals is None and second_look is not None and second_look.closer
             and camera_range(frame, target.position) > second_look.closer_than):
         with stage(SEARCHING):
-            top = target.position + np.array([0.0, 0.0, float(target.planner_size[1]) / 2.0])
-            seen = go_and_look(camera, robot, grid, params, target.position, cloud, eye_height,
-                               second_look.viewpoints, sight=top)
-            again = None
-            if seen.frame is not None and perception == "truth":  # the true target; a better cloud
-                again = target
-            elif seen.frame is not None:
-                found, _ = find_again(seen.frame, target.position, target.size, _CLOSER_RADIUS, detection)
-                again = None if found is None else Target.from_detection(found)
-        view = record(CLOSER, target.position, seen, camera_range(frame, target.position), again is not None)
+            seen, again, view = _look_closer(camera, robot, grid, params, target, cloud, frame, second_look,
+                                             perception, detection)
         if again is not None:
             frame, target = seen.frame, again
             frames.append(frame)
@@ -321,6 +309,38 @@ def run_pipeline(
     return PipelineResult(perception, frame, detections, target, cloud, int(dropped), int(sparse),
                           plan, outcome, closed_loop=closed_loop,
                           looks=tuple(look.records) if look is not None else (), views=tuple(views))
+
+
+def _look_for_hidden(camera: RGBDCamera, robot: PickRobot, grid: OccupancyGrid, params: PlannerParams,
+                     place: np.ndarray, cloud: np.ndarray, first: Frame, look: SecondLookParams,
+                     find: Callable[[Frame], tuple[Detections | None, Target | None, str | None]]):
+    """The ``hidden`` second look: drive to a viewpoint of ``place`` (3,) past ``cloud`` (what
+    ``first``, the frame without the target, saw; map frame) and localise there with ``find``.
+    Returns the view, what ``find`` gave (None unless the target was found) and the record."""
+    seen = go_and_look(camera, robot, grid, params, place, cloud, float(np.asarray(first.T_map_camera)[2, 3]),
+                       look.viewpoints)
+    found = find(seen.frame) if seen.frame is not None else None
+    found = found if found is not None and found[1] is not None else None
+    return seen, found, record(HIDDEN, place, seen, camera_range(first, place), found is not None)
+
+
+def _look_closer(camera: RGBDCamera, robot: PickRobot, grid: OccupancyGrid, params: PlannerParams,
+                 target: Target, cloud: np.ndarray, first: Frame, look: SecondLookParams, perception: str,
+                 detection: DetectionParams | None):
+    """The ``closer`` second look: drive to a viewpoint nearer ``target`` (seen in ``first``;
+    its line of sight to the target's top), find it again there (the true target is kept with
+    ``perception="truth"``: only the cloud gets better). Returns the view, the target found
+    again (None if not) and the record."""
+    top = target.position + np.array([0.0, 0.0, float(target.planner_size[1]) / 2.0])
+    seen = go_and_look(camera, robot, grid, params, target.position, cloud, float(np.asarray(first.T_map_camera)[2, 3]),
+                       look.viewpoints, sight=top)
+    again = None
+    if seen.frame is not None and perception == "truth":
+        again = target
+    elif seen.frame is not None:
+        found, _ = find_again(seen.frame, target.position, target.size, _CLOSER_RADIUS, detection)
+        again = None if found is None else Target.from_detection(found)
+    return seen, again, record(CLOSER, target.position, seen, camera_range(first, target.position), again is not None)
 
 
 #: How far (m, horizontally) from the far look's estimate the closer look accepts the target:
