@@ -90,3 +90,12 @@ def test_round_things_are_circles_and_boxes_rectangles():
     assert [k for _, k in kinds] == ["circle", "rectangle"]
     cyl = min(det.objects, key=lambda o: o.position[0])
     assert cyl.footprint.length == pytest.approx(0.08, abs=0.01)
+
+
+def test_a_handful_of_scattered_points_still_has_a_footprint():
+    # six points in six different sectors about their middle: no sector holds the three points an
+    # outline is chosen from, so the outline is every point (a part this small once raised)
+    a = np.linspace(0.0, 2.0 * math.pi, 6, endpoint=False)
+    xy = np.column_stack([0.3 + 0.02 * np.cos(a), -0.1 + 0.02 * np.sin(a)])
+    fp = fit_footprint(xy, 0.002)
+    assert np.allclose(fp.centre, (0.3, -0.1), atol=0.005) and 0.02 <= fp.length <= 0.05

@@ -149,7 +149,8 @@ def _outlines(xy: np.ndarray, quantiles: tuple[float, ...]) -> list[np.ndarray]:
     """The top-view outline at each of ``quantiles``: in each of ``SECTORS`` sectors around the
     median point that holds at least 3 points, the point at the sector's quantile of distance
     from the middle (for choosing the shape not the farthest: depth noise and strays would make
-    every outline ragged and round). The points are sorted once for all the quantiles."""
+    every outline ragged and round). The points are sorted once for all the quantiles. With no
+    sector holding 3 points (a handful of points), every outline is all the points."""
     mid = np.array([median(xy[:, 0]), median(xy[:, 1])])
     d = xy - mid
     r = np.hypot(d[:, 0], d[:, 1])
@@ -161,6 +162,8 @@ def _outlines(xy: np.ndarray, quantiles: tuple[float, ...]) -> list[np.ndarray]:
     start = np.flatnonzero(np.r_[True, s_sorted[1:] != s_sorted[:-1]])
     count = np.diff(np.r_[start, len(order)])
     keep = count >= 3
+    if not keep.any():  # too few points for any sector to choose from: every point is the outline
+        return [xy for _ in quantiles]
     return [xy[order[start[keep] + np.floor(q * (count[keep] - 1)).astype(int)]] for q in quantiles]
 
 
