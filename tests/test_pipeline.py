@@ -10,18 +10,10 @@ from base_placement.core.errors import InvalidParameterError
 from base_placement.core.grid import OccupancyGrid
 from base_placement.core.pose import Pose2D
 from base_placement.pipeline import NOT_DETECTED, Target, nearest_to, run_pipeline
-from tests.perception.scenes import OBox, camera_at, render, room, sensor
+from tests.perception.scenes import Frame, OBox, camera_at, render, room, sensor
 
 TOP = 0.74
 OBJECT = OBox((0.1, -0.2, TOP + 0.05), (0.05, 0.05, 0.10))
-
-
-@dataclass
-class Frame:
-    rgb: np.ndarray
-    depth: np.ndarray
-    intrinsics: object
-    T_map_camera: np.ndarray
 
 
 class FakeCamera:

@@ -3,7 +3,6 @@ tests' ray caster), a robot that drives where it is told. A target hidden from t
 found from a viewpoint; a target for which the far look's specks leave no stand point is planned
 again on the two looks fused, the specks carved away."""
 
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -12,21 +11,13 @@ from base_placement.core.grid import OccupancyGrid
 from base_placement.core.pose import Pose2D
 from base_placement.pipeline import NOT_DETECTED, nearest_to, run_pipeline
 from base_placement.second_look import SecondLookParams
-from tests.perception.scenes import OBox, camera_at, render, room, sensor
+from tests.perception.scenes import Frame, OBox, camera_at, render, room, sensor
 
 TOP = 0.74
 EYE = 1.1
 OBJECT = OBox((0.1, -0.2, TOP + 0.05), (0.05, 0.05, 0.10))
 #: In front of the object as seen from the start (0.3, -2.0): it hides the object.
 BLOCKER = OBox((0.15, -0.45, TOP + 0.175), (0.25, 0.08, 0.35))
-
-
-@dataclass
-class Frame:
-    rgb: np.ndarray
-    depth: np.ndarray
-    intrinsics: object
-    T_map_camera: np.ndarray
 
 
 class PoseCamera:

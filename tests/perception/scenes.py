@@ -99,6 +99,18 @@ class Bump:
         return np.where(ok, t, np.inf)
 
 
+@dataclass
+class Frame:
+    """An RGB-D frame as a camera hands it over (:class:`~base_placement.observation.Frame`), with
+    the simulated ``time`` (s) it was taken at."""
+
+    rgb: np.ndarray
+    depth: np.ndarray
+    intrinsics: object
+    T_map_camera: np.ndarray
+    time: float = 0.0
+
+
 def render(shapes, camera: PinholeCamera) -> np.ndarray:
     """Perfect depth (H, W) metres along the optical axis; 0 where nothing is hit."""
     dirs, axis = pixel_rays(camera.intrinsics, camera.T_map_camera)
