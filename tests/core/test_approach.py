@@ -8,7 +8,6 @@ import pytest
 from base_placement.core.approach import APPROACH_MAX, APPROACH_STEP, straight_in
 from base_placement.core.footprint import Footprint, polygons_free
 from base_placement.core.grid import OccupancyGrid
-from base_placement.core.params import PlannerParams
 from base_placement.core.planner import plan_placements
 
 BOX = Footprint(polygon=((0.07, 0.17), (0.07, -0.19), (-0.28, -0.19), (-0.28, 0.17)), padding=0.03)

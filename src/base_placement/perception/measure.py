@@ -34,7 +34,7 @@ import numpy as np
 
 from base_placement.core.camera import PinholeCamera
 from base_placement.perception.columns import row_norms
-from base_placement.perception.footprint import TRIM, Footprint, fit_footprint, trimmed_range
+from base_placement.perception.footprint import Footprint, fit_footprint, trimmed_range
 from base_placement.perception.robust import median, quantile
 from base_placement.perception.types import SupportPlane
 

@@ -20,8 +20,6 @@ import sys
 import time
 from dataclasses import asdict, dataclass
 
-import numpy as np
-
 from base_placement.core.planner import plan_placements
 from base_placement.robots import load_reach_model, load_robot
 from base_placement.sim.camera import capture, look_at

@@ -624,7 +624,7 @@ class PlannerNode:
             elif reply.status == "preempted" and goal_handle.is_cancel_requested:
                 goal_handle.canceled()
             elif reply.status == "preempted":  # the node is deactivating: aborted, as Nav2's servers do
-                self.node.get_logger().warning(f"pick_object preempted: the node is leaving the active state")
+                self.node.get_logger().warning("pick_object preempted: the node is leaving the active state")
                 goal_handle.abort()
             else:
                 self.node.get_logger().warning(f"pick_object failed: {reply.message}")
