@@ -46,8 +46,8 @@ class OccupancyGrid:
     resolution: float
     origin: tuple[float, float] = (0.0, 0.0)
     occupied_threshold: int = 50
-    _cache: dict = field(default_factory=dict, repr=False, compare=False)
     origin_yaw: float = 0.0
+    _cache: dict = field(default_factory=dict, repr=False, compare=False, init=False)
 
     def __post_init__(self) -> None:
         data = np.asarray(self.data)
