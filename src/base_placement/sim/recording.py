@@ -39,10 +39,12 @@ class DemoRecording:
     def _drives(self, trace) -> int:
         return sum(e.kind == "navigate" for e in trace[:self._written])
 
-    def planned(self, planned, gesture=None) -> None:
+    def planned(self, planned, gesture=None, robot_pose: Pose2D | None = None) -> None:
         """Write what the pipeline saw and decided (a :class:`~base_placement.pipeline.Planned`),
-        ``gesture`` the operator's :class:`~base_placement.sim.operator.SceneGesture` (or None)."""
-        tape = planned_tape(self.grid, self.start, planned, gesture)
+        ``gesture`` the operator's :class:`~base_placement.sim.operator.SceneGesture` (or None);
+        the ranking is from ``robot_pose`` (where the robot stands when the plan is made: a second
+        look's viewpoint; default the start)."""
+        tape = planned_tape(self.grid, robot_pose or self.start, planned, gesture)
         self._target = None if tape.target is None else tape.target.position
         self.recorder.write(tape)
 

@@ -332,7 +332,7 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
     on_planned = on_look = on_view = None
     if tape is not None:  # the capture, the detections and the plan before the robot moves
         def on_planned(planned):
-            tape.planned(planned, None if gesture is None else gesture.last)
+            tape.planned(planned, None if gesture is None else gesture.last, robot.current_pose())
         def on_look(frame, record):
             tape.look(frame, record, robot.trace)
         def on_view(frame, record):
