@@ -9,7 +9,6 @@ planner node, which runs as `base-placement ros1 node` in a subprocess.
 from __future__ import annotations
 
 import os
-import signal
 import socket
 import subprocess
 import sys
@@ -28,6 +27,7 @@ from base_placement.core.params import PlannerParams  # noqa: E402
 from base_placement.core.planner import plan_placements  # noqa: E402
 from base_placement.core.pose import Pose2D  # noqa: E402
 from base_placement.core.ranking import candidate_costs  # noqa: E402
+from base_placement.ros.ros2.processes import stop  # noqa: E402
 from base_placement.ros.convert import (  # noqa: E402
     cloud_to_msg,
     grid_to_msg,
@@ -62,16 +62,6 @@ def wait_until(predicate, timeout: float, what: str):
             return value
         time.sleep(0.05)
     raise AssertionError(f"timed out waiting for {what}")
-
-
-def stop(proc: subprocess.Popen) -> None:
-    if proc.poll() is None:
-        os.killpg(proc.pid, signal.SIGINT)
-        try:
-            proc.wait(5)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(5)
 
 
 class World:
@@ -182,14 +172,14 @@ def ros(exported, tmp_path_factory):
         yield world, msg, srv
     finally:
         if node is not None:
-            stop(node)
+            stop(node, 5.0)
         try:
             import rospy
 
             rospy.signal_shutdown("tests done")
         except ImportError:
             pass
-        stop(master)
+        stop(master, 5.0)
         for k, v in saved.items():
             if v is None:
                 os.environ.pop(k, None)

@@ -86,7 +86,7 @@ def graph(exported, tmp_path_factory):
             if world is not None:
                 world.close()
             for node in nodes:
-                stop(node)
+                stop(node, 5.0)
 
 
 def plan_with_until(world, node: str, predicate, timeout: float = 30.0, **args):

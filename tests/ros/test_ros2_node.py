@@ -10,13 +10,9 @@ and a stand-in pickup server. The checks are those of the ROS 1 node's tests.
 
 from __future__ import annotations
 
-import contextlib
-import fcntl
 import json
 import os
 import queue
-import random
-import signal
 import subprocess
 import sys
 import threading
@@ -30,6 +26,7 @@ from base_placement.core.params import PlannerParams
 from base_placement.core.planner import plan_placements
 from base_placement.core.pose import Pose2D
 from base_placement.core.ranking import candidate_costs
+from base_placement.ros.ros2.processes import own_domain, stop
 from base_placement.ros.ros2.overlay import Ros2Unavailable, check_installed, ros2_environment
 
 try:
@@ -49,23 +46,6 @@ START = Pose2D(1.6, -1.9, 2.0)
 STUCK = Pose2D(-1.5, -1.6, 0.0)  # where the stand-in Nav2 leaves the robot after the failure
 
 
-@contextlib.contextmanager
-def own_domain():
-    """A ROS domain id no other run of these tests on this machine holds (a lock file per id,
-    tried in random order), kept until the block ends."""
-    ids = list(range(1, 101))
-    random.SystemRandom().shuffle(ids)
-    for domain in ids:
-        with open(f"/tmp/base-placement-ros-domain-{domain}.lock", "w") as lock:
-            try:
-                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                continue
-            yield domain
-            return
-    raise AssertionError("every ROS domain id 1-100 is held by another test run")
-
-
 def dds_env(tmp: Path, domain: int) -> dict[str, str]:
     """The environment without the overlay: loopback discovery in our own domain, our sources."""
     env = {k: v for k, v in os.environ.items()
@@ -74,16 +54,6 @@ def dds_env(tmp: Path, domain: int) -> dict[str, str]:
                 "ROS_LOG_DIR": str(tmp / "log"), "ROS_HOME": str(tmp),
                 "PYTHONPATH": os.pathsep.join([str(SRC), os.environ.get("PYTHONPATH", "")])})
     return env
-
-
-def stop(proc: subprocess.Popen) -> None:
-    if proc.poll() is None:
-        os.killpg(proc.pid, signal.SIGINT)
-        try:
-            proc.wait(5)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(5)
 
 
 class WorldProcess:
@@ -126,7 +96,7 @@ class WorldProcess:
             try:
                 self.proc.wait(5)
             except subprocess.TimeoutExpired:
-                stop(self.proc)
+                stop(self.proc, 5.0)
 
 
 @pytest.fixture(scope="module")
@@ -164,7 +134,7 @@ def _graph(exported, tmp: Path, env: dict[str, str]):
     finally:
         if world is not None:
             world.close()
-        stop(node)
+        stop(node, 5.0)
 
 
 def library_plan(exported, start: Pose2D = START):

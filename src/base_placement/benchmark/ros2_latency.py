@@ -28,12 +28,8 @@ the node's share (median minus the planner's) and the targets met or not.
 from __future__ import annotations
 
 import argparse
-import contextlib
-import fcntl
 import json
 import os
-import random
-import signal
 import subprocess
 import sys
 import tempfile
@@ -41,6 +37,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from base_placement.ros.ros2.processes import own_domain, stop
 
 #: Targets (ms) of the median per cloud size (the nearest size at most this many points) and
 #: the ratio p95 / median.
@@ -280,32 +278,6 @@ def _client(args) -> None:
 
 # -- the parent process --------------------------------------------------------------------------
 
-@contextlib.contextmanager
-def own_domain():
-    """A ROS domain id (1-100) that no other run on this machine holds (the tests' lock files)."""
-    ids = list(range(1, 101))
-    random.SystemRandom().shuffle(ids)
-    for domain in ids:
-        with open(f"/tmp/base-placement-ros-domain-{domain}.lock", "w") as lock:
-            try:
-                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                continue
-            yield domain
-            return
-    raise RuntimeError("every ROS domain id 1-100 is held by another run")
-
-
-def _stop(proc: subprocess.Popen) -> None:
-    if proc.poll() is None:
-        os.killpg(proc.pid, signal.SIGINT)
-        try:
-            proc.wait(10)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(10)
-
-
 def run(points: list[int], requests: int, warmup: int, rate: float, cases: list[str],
         node_args: list[str], progress=None, node_log: Path | None = None,
         node_src: Path | None = None) -> list[dict]:
@@ -343,12 +315,12 @@ def run(points: list[int], requests: int, warmup: int, rate: float, cases: list[
                     say(f"{r['points']} points, {r['case']}: median {r['median_ms']:.1f} ms")
                 _, err = client.communicate(timeout=60)
             finally:
-                _stop(client)
+                stop(client)
             if client.returncode != 0:
                 raise RuntimeError(f"the client failed: {err.strip().splitlines()[-1] if err.strip() else client.returncode}"
                                    f"; node log: {log.read_text()[-800:]}")
         finally:
-            _stop(node)
+            stop(node)
     return rows
 
 
