@@ -50,12 +50,10 @@ class NoiseBin:
                 "plane_rms_m": self.plane, "ratio": self.measured / self.model if self.model > 0 else None}
 
 
-def plane_samples(depth: np.ndarray, camera) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Range (N,), incidence (N,), local residual (N,) and residual about the plane (N,) of the
-    plane pixels of one frame
-    (``depth`` (H, W) metres, invalid 0/NaN/inf; ``camera`` a PinholeCamera)."""
-    import cv2
-
+def _support_plane(depth: np.ndarray, camera):
+    """One frame's supporting plane, as perception finds it: the depth with invalid pixels 0
+    (H, W, metres), the valid pixels' map points (N, 3) and flat indices (N,), the plane and
+    its inliers (indices into the points)."""
     from base_placement.core.camera import depth_to_points
     from base_placement.perception.params import DetectionParams
     from base_placement.perception.plane import find_support_plane
@@ -66,6 +64,16 @@ def plane_samples(depth: np.ndarray, camera) -> tuple[np.ndarray, np.ndarray, np
     points, _ = depth_to_points(clean, camera.intrinsics, camera.T_map_camera)
     pixels = np.flatnonzero(valid.ravel())
     plane, inlier = find_support_plane(points, pixels, camera.shape, DetectionParams())
+    return clean, points, pixels, plane, inlier
+
+
+def plane_samples(depth: np.ndarray, camera) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Range (N,), incidence (N,), local residual (N,) and residual about the plane (N,) of the
+    plane pixels of one frame
+    (``depth`` (H, W) metres, invalid 0/NaN/inf; ``camera`` a PinholeCamera)."""
+    import cv2
+
+    clean, points, pixels, plane, inlier = _support_plane(depth, camera)
     h = plane.heights(points)
     resid = np.full(camera.shape, np.nan, dtype=np.float32)
     resid.flat[pixels[inlier]] = h[inlier]
@@ -174,16 +182,7 @@ def stereo_plane_variogram(depth: np.ndarray, camera, frame: str = "") -> list[V
     """Variogram bins (:class:`VariogramBin`) of one frame's supporting plane: the residual of
     each plane inlier about the plane, along the normal, divided by ``cos(incidence)`` (axial),
     paired with the pixel ``lag`` columns to its right in the same range bin."""
-    from base_placement.core.camera import depth_to_points
-    from base_placement.perception.params import DetectionParams
-    from base_placement.perception.plane import find_support_plane
-
-    depth = np.asarray(depth, dtype=np.float64)
-    valid = np.isfinite(depth) & (depth > 0)
-    clean = np.where(valid, depth, 0.0)
-    points, _ = depth_to_points(clean, camera.intrinsics, camera.T_map_camera)
-    pixels = np.flatnonzero(valid.ravel())
-    plane, inlier = find_support_plane(points, pixels, camera.shape, DetectionParams())
+    clean, points, pixels, plane, inlier = _support_plane(depth, camera)
     ray = points[inlier] - camera.position
     cos_t = np.abs(ray @ plane.normal) / np.linalg.norm(ray, axis=1)
     axial = np.full(camera.shape, np.nan)

@@ -7,19 +7,14 @@ import pytest
 
 from base_placement.core.approach import APPROACH_MAX, APPROACH_STEP, straight_in
 from base_placement.core.footprint import Footprint, polygons_free
-from base_placement.core.grid import OccupancyGrid
 from base_placement.core.planner import plan_placements
+from tests.core.grids import blocked_grid
 
 BOX = Footprint(polygon=((0.07, 0.17), (0.07, -0.19), (-0.28, -0.19), (-0.28, 0.17)), padding=0.03)
 
 
 def _grid(blocked):
-    data = np.zeros((80, 80), np.int8)
-    grid = OccupancyGrid(data, 0.05, (-2.0, -2.0))
-    for (x0, y0), (x1, y1) in blocked:
-        (r0, c0), (r1, c1) = grid.world_to_cell(np.array([[x0, y0], [x1, y1]]))
-        data[r0:r1 + 1, c0:c1 + 1] = 100
-    return OccupancyGrid(data, 0.05, (-2.0, -2.0))
+    return blocked_grid(2.0, blocked)
 
 
 def _march(grid, x, y, yaw):

@@ -6,21 +6,16 @@ import numpy as np
 import pytest
 
 from base_placement.core.errors import InvalidParameterError
-from base_placement.core.grid import OccupancyGrid
 from base_placement.core.params import PlannerParams
 from base_placement.core.pose import Pose2D
 from base_placement.core.viewpoints import ViewpointParams, plan_viewpoints, sight_clear
+from tests.core.grids import blocked_grid
 
 PLACE = np.array([0.0, 0.0, 0.8])
 
 
 def _grid(blocked=()):
-    data = np.zeros((100, 100), np.int8)
-    grid = OccupancyGrid(data, 0.05, (-2.5, -2.5))
-    for (x0, y0), (x1, y1) in blocked:
-        (r0, c0), (r1, c1) = grid.world_to_cell(np.array([[x0, y0], [x1, y1]]))
-        data[r0:r1 + 1, c0:c1 + 1] = 100
-    return OccupancyGrid(data, 0.05, (-2.5, -2.5))
+    return blocked_grid(2.5, blocked)
 
 
 def test_the_nearest_drive_comes_first_and_faces_the_place():
