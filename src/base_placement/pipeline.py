@@ -226,7 +226,7 @@ def run_pipeline(
     and looks again when the target is not found (and ``select`` knows its ``expected`` place) or
     no stand point is found for a target seen from afar (:mod:`base_placement.second_look`; only
     when the goals are the plan's candidates). Each step runs inside ``stage(name)`` (``capture``,
-    ``perception``, ``search`` for a second look, ``plan``, ``execute``, and ``reobserve`` for
+    ``perception``, ``searching`` for a second look, ``plan``, ``execute``, and ``reobserve`` for
     each look, within ``execute``) for timing. ``reach_map`` is the robot's reachability model for
     the ``reach`` strategy (default: the HSR-like robot's). ``on_planned`` gets a :class:`Planned`
     once the plan is made (or perception found no target), before the robot moves; ``on_view``

@@ -18,14 +18,13 @@ fault rather than the scene's:
 Viewpoints are planned with the map and the cloud like stand points
 (:func:`~base_placement.core.viewpoints.plan_viewpoints`); up to ``max_views`` are driven to in
 turn until one is reached. The account of every second look is a :class:`ViewRecord`. Each runs
-inside the pipeline's ``stage("search")`` (a node's feedback state ``searching``). Map frame,
+inside the pipeline's ``stage("searching")``. Map frame,
 metres, radians.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -37,7 +36,7 @@ from base_placement.core.params import PlannerParams
 from base_placement.core.viewpoints import Viewpoint, ViewpointParams, plan_viewpoints
 from base_placement.observation import Frame
 
-#: The pipeline's stage (and a node's feedback state) while the robot looks for a better view.
+#: The pipeline's stage while the robot looks for a better view (its time in ``timings_s``).
 SEARCHING = "searching"
 HIDDEN, CLOSER = "hidden", "closer"
 
@@ -107,7 +106,7 @@ class View:
 
 def go_and_look(camera: Any, robot: Any, grid: OccupancyGrid, params: PlannerParams, place: np.ndarray,
                 cloud: np.ndarray, eye_height: float, view: ViewpointParams,
-                sight: np.ndarray | None = None, on_drive: Callable[[Viewpoint], None] | None = None) -> View:
+                sight: np.ndarray | None = None) -> View:
     """Drive to the best reachable viewpoint of ``place`` (see the module), aim the head there
     (if the robot can: ``look_at``) and capture. The line of sight must reach ``sight`` (default
     ``place``; the target's top when its size is known: a camera looks down at it). ``robot``
@@ -115,8 +114,6 @@ def go_and_look(camera: Any, robot: Any, grid: OccupancyGrid, params: PlannerPar
     at = place if sight is None else np.asarray(sight, dtype=float).reshape(3)
     points = plan_viewpoints(at, grid, params, robot.current_pose(), cloud, eye_height, view)
     for k, vp in enumerate(points, start=1):
-        if on_drive is not None:
-            on_drive(vp)
         if not robot.navigate(vp.pose):
             continue
         if hasattr(robot, "look_at"):
