@@ -243,3 +243,22 @@ class Planner:
         except BasePlacementError as exc:
             return PlanReply(False, str(exc), self._map_frame)
         return plan_reply(plan, frame, start)
+
+    def kept_cloud(self) -> KeptCloud | None:
+        """The cloud the latest plan was made on, in the map frame (None before the first)."""
+        return self._kept
+
+    def kept_after(self, count: int, timeout: float) -> KeptCloud | None:
+        """The first cloud received after the ``count``-th as a :class:`KeptCloud` (its message,
+        frame and transform to the map at its stamp, and its points in the map), waiting up to
+        ``timeout`` s for it; None if none came (or it cannot be transformed)."""
+        with self._lock:
+            if not self._lock.wait_for(lambda: self._clouds > count, timeout):
+                return None
+            msg, map_frame = self._cloud_msg, self._map_frame
+        try:
+            self.cloud_in_map(msg, map_frame)
+        except BasePlacementError:
+            return None
+        kept = self._kept  # this message's, unless a request on a newer cloud came in between
+        return kept if kept is not None and kept.msg is msg else None
