@@ -31,8 +31,10 @@ from base_placement.core.params import (
 )
 from base_placement.core.reachability import ReachabilityMap
 from base_placement.core.robot import RobotProfile
+from base_placement.core.viewpoints import ViewpointParams
 from base_placement.io.nav2params import nav2_footprint, planner_values
 from base_placement.robots import DEFAULT_ROBOT, load_reach_model, load_robot
+from base_placement.second_look import SecondLookParams
 
 #: The longest time (s) a timeout may be: a day.
 MAX_SECONDS = 86_400.0
@@ -149,6 +151,18 @@ class NodeSettings:
     look_timeout: float = setting("how long (s) the look from the stand point waits for a cloud taken "
                                   "after the arrival (none: the pickup gets the requested position)", 1.0,
                                   minimum=0.0, maximum=MAX_SECONDS)
+    second_look: bool = setting("when the plan finds no stand point for an object the camera saw from farther "
+                                "than second_look_closer_than, drive to a viewpoint nearer it (feedback "
+                                "searching), look again and plan again before giving up (no_candidates); "
+                                "false: never", True)
+    second_look_closer_than: float = setting(
+        "the second look is made for an object seen from farther than this (m, horizontally from the "
+        "camera)", SecondLookParams().closer_than, minimum=0.0, maximum=MAX_LENGTH)
+    second_look_max_views: int = setting("at most this many viewpoints are driven to for a second look "
+                                         "(the first one reached is looked from)",
+                                         ViewpointParams().max_views, minimum=1, maximum=100)
+    camera_frame: str = setting("the camera's frame: tf map -> camera_frame at a cloud's stamp is where it was "
+                                "seen from (the second look's range); empty: the cloud's own frame", "")
     nav2_params_file: str = setting(
         "a Nav2 parameters YAML: its global costmap's footprint (or robot_radius) and "
         "footprint_padding replace the robot profile's and the footprint, robot_radius and "

@@ -12,13 +12,19 @@ every arrival the node waits (``look_timeout``) for a cloud taken after it, find
 again in it near where it was expected (:func:`~base_placement.reobserve.locate_in_cloud`) and
 sends the pickup the re-measured position; not found there: the attempt fails ``object_lost``
 and the next stand point is tried; no cloud in time: the pickup gets the expected position.
-Poses are in the map frame (x, y in m, yaw in rad).
+
+When the plan finds no stand point for an object seen from afar, the node looks again nearer it
+before it gives up with ``no_candidates`` (``second_look``: drives to viewpoints with feedback
+``searching``, plans again on the new look; :mod:`base_placement.ros.node_core.second_look`) and
+goes on with Algorithm 2 on the new plan. Poses are in the map frame (x, y in m, yaw in rad).
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
+from collections.abc import Callable
 from typing import Any, Protocol
 
 import numpy as np
@@ -29,6 +35,7 @@ from base_placement.core.pose import Pose2D
 from base_placement.core.ranking import travel_and_reach_cost
 from base_placement.ros.node_core.parameters import NodeSettings
 from base_placement.ros.node_core.planning import Planner, RequestFailed
+from base_placement.ros.node_core.second_look import SecondLook, look_closer
 
 #: How often (s) a wait checks for cancellation.
 POLL_S = 0.05
@@ -85,7 +92,9 @@ class PickClients(Protocol):
 class PickFeedback:
     """One step of the pick: ``attempt`` (1-based), candidates ``remaining``, the attempt's goal,
     its cost from where the robot stood (m, NaN if unknown) and the ``state`` (navigating,
-    navigation_failed, picking, pickup_failed)."""
+    navigation_failed, picking, pickup_failed; for a second look's viewpoint ``searching`` and
+    ``searching_failed``, ``attempt`` the viewpoint's number, ``remaining`` 0 and ``cost`` the
+    straight distance to it)."""
 
     attempt: int
     remaining: int
@@ -97,7 +106,8 @@ class PickFeedback:
 @dataclass(frozen=True)
 class PickReply:
     """The pick's outcome: ``status`` is succeeded, aborted or preempted; ``failure_reason`` is
-    "" on success; ``stand_point`` is where the pickup ran (None if it never did)."""
+    "" on success; ``stand_point`` is where the pickup ran (None if it never did);
+    ``second_look`` the account of the look nearer the object (None if the plan needed none)."""
 
     status: str
     success: bool
@@ -106,6 +116,25 @@ class PickReply:
     message: str
     frame: str = "map"
     stand_point: Pose2D | None = None
+    second_look: SecondLook | None = None
+
+
+def result_fields(reply: PickReply, pose_stamped: Callable[[Pose2D, str], Any]) -> dict[str, Any]:
+    """The ``PickObject`` result's fields for ``reply`` (``pose_stamped(pose, frame)`` builds a
+    ``geometry_msgs/PoseStamped``; a pose that is None is left out: the message's zero pose)."""
+    look = reply.second_look
+    fields: dict[str, Any] = {
+        "success": reply.success, "failure_reason": reply.failure_reason, "attempts": reply.attempts,
+        "second_look": look.outcome if look is not None else "",
+        "viewpoints_planned": look.planned if look is not None else 0,
+        "viewpoints_driven": look.driven if look is not None else 0,
+        "range_before": float(look.range_before) if look is not None else float("nan"),
+        "range_after": float(look.range_after) if look is not None else float("nan")}
+    if reply.stand_point is not None:
+        fields["stand_point"] = pose_stamped(reply.stand_point, reply.frame)
+    if look is not None and look.viewpoint is not None:
+        fields["viewpoint"] = pose_stamped(look.viewpoint, reply.frame)
+    return fields
 
 
 @dataclass(frozen=True)
@@ -132,6 +161,11 @@ class ActionRobot:
         self._object = np.asarray(object_position, dtype=float)
         self._goal, self._cost = Pose2D(0.0, 0.0), float("nan")  # the current navigation goal
         self.clouds_before_arrival = 0  # clouds received when the last navigation ended
+        self.views = 0  # viewpoints driven to (a second look's)
+
+    def retarget(self, object_position: np.ndarray, total: int) -> None:
+        """The object re-measured (map, m) and the new plan's number of candidates."""
+        self._object, self.total = np.asarray(object_position, dtype=float), total
 
     def current_pose(self) -> Pose2D:
         pose = self.planner.robot_pose()
@@ -165,6 +199,20 @@ class ActionRobot:
         handle = self.clients.navigate(goal, self.frame)
         arrived = bool(self._wait(handle, self.settings.navigation_timeout))
         self.clouds_before_arrival = self.planner.clouds_received
+        return arrived
+
+    def search(self, goal: Pose2D) -> bool:
+        """Drive to a second look's viewpoint ``goal`` (feedback ``searching``, then
+        ``searching_failed`` if it is not reached); not an attempt of Algorithm 2."""
+        self.views += 1
+        last = self._last_pose
+        cost = math.hypot(goal.x - last.x, goal.y - last.y) if last is not None else float("nan")
+        self.clients.feedback(PickFeedback(self.views, 0, goal, cost, "searching"))
+        handle = self.clients.navigate(goal, self.frame)
+        arrived = bool(self._wait(handle, self.settings.navigation_timeout))
+        self.clouds_before_arrival = self.planner.clouds_received
+        if not arrived:
+            self.clients.feedback(PickFeedback(self.views, 0, goal, cost, "searching_failed"))
         return arrived
 
     def pickup(self, object_position: np.ndarray) -> PickupOutcome:
@@ -217,22 +265,33 @@ def pick_object(planner: Planner, clients: PickClients, settings: NodeSettings, 
         return PickReply("aborted", False, "planning_failed", 0, str(exc), planner.map_frame)
     robot = ActionRobot(planner, clients, settings, frame, np.array(plan.object_position), width, height,
                         len(plan.candidates))
+    position, look = np.array(plan.object_position), None
+
+    def servers() -> None:
+        missing = clients.wait_for_servers(settings.server_timeout)
+        if missing is not None:
+            raise ServerUnavailable(f"action server {missing!r} is not available")
+
     try:
+        if not plan.candidates and settings.second_look:
+            look = look_closer(planner, robot, settings, plan, frame, width, height, servers)
+            if look.plan is not None:
+                plan, position = look.plan, look.position
+                robot.retarget(position, len(plan.candidates))
         if plan.candidates:
-            missing = clients.wait_for_servers(settings.server_timeout)
-            if missing is not None:
-                raise ServerUnavailable(f"action server {missing!r} is not available")
-        outcome = pick_with_fallback(plan.candidates, np.array(plan.object_position), robot,
+            servers()
+        outcome = pick_with_fallback(plan.candidates, position, robot,
                                      retry_pickup_reasons=frozenset(settings.retry_pickup_reasons),
                                      on_attempt=robot.report,
                                      look=None if settings.open_loop else CloudLook(planner, robot, settings))
     except Preempted:
-        return PickReply("preempted", False, "preempted", robot.attempts, "preempted", frame)
+        return PickReply("preempted", False, "preempted", robot.attempts, "preempted", frame, None, look)
     except BasePlacementError as exc:
-        reason = "no_robot_pose" if isinstance(exc, RobotPoseUnknown) else "server_unavailable"
-        return PickReply("aborted", False, reason, robot.attempts, str(exc), frame)
+        reason = ("no_robot_pose" if isinstance(exc, RobotPoseUnknown)
+                  else "server_unavailable" if isinstance(exc, ServerUnavailable) else "planning_failed")
+        return PickReply("aborted", False, reason, robot.attempts, str(exc), frame, None, look)
     picked = [a for a in outcome.attempts if a.navigated]
     reason = outcome.failure_reason or ""
+    message = (reason or "picked") + (f"; second look: {look.note}" if look is not None else "")
     return PickReply("succeeded" if outcome.success else "aborted", outcome.success, reason,
-                     len(outcome.attempts), reason or "picked", frame,
-                     picked[-1].goal if picked else None)
+                     len(outcome.attempts), message, frame, picked[-1].goal if picked else None, look)

@@ -12,8 +12,9 @@ Offers
   re-ranked from tf ``map -> base_link`` (``~base_frame``) after a failure, and the pickup runs
   the ``~pickup_action`` (base_placement_msgs/Pickup, implemented by the robot integrator) on
   the object as found again in the first cloud after the arrival (``~open_loop: true``: as
-  requested, the paper's pipeline); feedback after every step, preemption at any time (the
-  running goal is cancelled).
+  requested, the paper's pipeline); with no stand point for an object seen from afar, a second
+  look from a viewpoint nearer it first (feedback ``searching``; ``~second_look``); feedback
+  after every step, preemption at any time (the running goal is cancelled).
 Publishes
   ``~markers`` (visualization_msgs/MarkerArray, latched) for every plan.
 Parameters
@@ -45,7 +46,7 @@ from base_placement.ros.convert import pose2d_to_pose, transform_to_matrix
 from base_placement.ros.node_core import parameters
 from base_placement.ros.node_core.blas import one_blas_thread
 from base_placement.ros.node_core.markers import plan_markers
-from base_placement.ros.node_core.pick import PickFeedback, pick_object
+from base_placement.ros.node_core.pick import PickFeedback, pick_object, result_fields
 from base_placement.ros.node_core.planning import Planner, PlanReply, RequestFailed
 from base_placement.ros.ros1.msgs import load_messages
 
@@ -216,10 +217,7 @@ class PlannerNode:
     def _on_pick(self, goal) -> None:
         reply = pick_object(self.planner, ActionlibClients(self), self.settings, goal.object,
                             goal.width, goal.height)
-        result = self.msg.PickObjectResult(success=reply.success, failure_reason=reply.failure_reason,
-                                           attempts=reply.attempts)
-        if reply.stand_point is not None:
-            result.stand_point = self.pose_stamped(reply.stand_point, reply.frame)
+        result = self.msg.PickObjectResult(**result_fields(reply, self.pose_stamped))
         if reply.status == "succeeded":
             self.server.set_succeeded(result, reply.message)
         elif reply.status == "preempted":

@@ -15,7 +15,9 @@ Offers
   ``~/pick_object`` (base_placement_msgs/action/PickObject): Algorithm 2 — each stand point goes to
   Nav2's ``navigate_to_pose`` (nav2_msgs/action/NavigateToPose, ``navigation_action``), the rest
   are re-ranked from tf ``map -> base_link`` (``base_frame``) after a failed or aborted goal, then
-  the ``pickup`` action (base_placement_msgs/action/Pickup, the robot integrator's) runs;
+  the ``pickup`` action (base_placement_msgs/action/Pickup, the robot integrator's) runs; with no
+  stand point for an object seen from afar, a second look from a viewpoint nearer it first
+  (feedback ``searching``; ``second_look``);
   feedback per step; cancelling the pick cancels the running Nav2 goal. One pick at a time: a
   second goal is rejected while one runs.
 Publishes
@@ -63,7 +65,7 @@ from base_placement.ros.node_core.after_reply import AfterReply
 from base_placement.ros.node_core.blas import one_blas_thread
 from base_placement.ros.node_core.markers import plan_markers
 from base_placement.ros.node_core.parameters import MAX_SECONDS, ParamSpec, setting
-from base_placement.ros.node_core.pick import PickReply, pick_object
+from base_placement.ros.node_core.pick import PickReply, pick_object, result_fields
 from base_placement.ros.node_core.planning import Planner, PlanReply, RequestFailed
 from base_placement.ros.ros2 import qos
 from base_placement.ros.ros2.clients import RclpyClients
@@ -615,10 +617,7 @@ class PlannerNode:
             else:
                 reply = pick_object(planner, RclpyClients(self, goal_handle), settings, goal.object,
                                     goal.width, goal.height)
-            result = self.PickObject.Result(success=reply.success, failure_reason=reply.failure_reason,
-                                            attempts=reply.attempts)
-            if reply.stand_point is not None:
-                result.stand_point = self.pose_stamped(reply.stand_point, reply.frame)
+            result = self.PickObject.Result(**result_fields(reply, self.pose_stamped))
             if reply.status == "succeeded":
                 goal_handle.succeed()
             elif reply.status == "preempted" and goal_handle.is_cancel_requested:
