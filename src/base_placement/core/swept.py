@@ -272,12 +272,19 @@ def stowed_hand_box(arm: ArmGeometry, base_xy: np.ndarray, yaw: np.ndarray) -> S
 
 
 def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float, thickness: float,
-                  beyond: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+                  beyond: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+                  rim: np.ndarray | None = None) -> np.ndarray:
     """Per stand point (boxes (T, B, ...) whose third axis is vertical), whether some box meets
     the supporting surface taken as a slab ``thickness`` metres deep below ``support``: its
     height range overlaps the slab's and some point of its footprint (sampled every half
     surface cell) lies over the surface. (T,) bool. The camera sees only the surface's top, so
     the points of :func:`obstacle_mask` never stand for it.
+
+    With ``rim`` (M, 2: the surface's own points over its rim, :meth:`SupportingSurface.rim_points`)
+    the surface is known exactly where it ends: a footprint meets it where a sample lies over
+    the raster's interior (:meth:`SupportingSurface.interior`, cells wholly inside the points'
+    region) or a rim point lies in the footprint, so a box beside a corner or an edge is not
+    taken as over the surface because the raster's cells run past the surface's points.
 
     ``beyond`` = (origin (2,) or (T, 2), direction (T, 2) unit vectors, edge (T,) m) counts
     only the surface whose coordinate along the direction from the origin exceeds the edge by
@@ -323,12 +330,36 @@ def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float,
         return out
     xy = (centre[ti, bi][:, None, None, :] + u[:, None, None] * a0[ti, bi][:, None, None, :]
           + v[None, :, None] * a1[ti, bi][:, None, None, :])                  # (K, n0, n1, 2)
-    over = surface.contains(xy)
+    over = (surface if rim is None else surface.interior()).contains(xy)
     if beyond is not None:
         along = np.einsum("kuvc,kc->kuv", xy - origin[ti][:, None, None, :], direction[ti])
         over &= along > threshold[ti][:, None, None]
-    out[ti[over.reshape(len(ti), -1).any(axis=-1)]] = True
+    hit = over.reshape(len(ti), -1).any(axis=-1)
+    if rim is not None and len(rim):
+        hit |= _rim_in_footprints(np.asarray(rim, float).reshape(-1, 2), centre[ti, bi], boxes.axes[ti, bi, :2, :2],
+                                  boxes.half[ti, bi, :2],
+                                  None if beyond is None else (origin[ti], direction[ti], threshold[ti]))
+    out[ti[hit]] = True
     return out
+
+
+def _rim_in_footprints(rim: np.ndarray, centre: np.ndarray, axes: np.ndarray, half: np.ndarray,
+                       beyond: tuple[np.ndarray, np.ndarray, np.ndarray] | None) -> np.ndarray:
+    """Per footprint (K of them: ``centre`` (K, 2), unit ``axes`` (K, 2, 2) projected on the
+    floor, ``half`` (K, 2) extents, m), whether some ``rim`` point (M, 2) lies in it (and, with
+    ``beyond`` = (origin (K, 2), direction (K, 2), threshold (K,)), past the threshold along the
+    direction). (K,) bool."""
+    rel = rim[None, :, :] - centre[:, None, :]                                 # (K, M, 2)
+    inside = np.ones(rel.shape[:2], dtype=bool)
+    for j in range(2):  # the box's first two axes, projected (the third is vertical)
+        axis = axes[:, j, :]
+        norm = np.maximum(np.hypot(axis[:, 0], axis[:, 1]), 1e-12)
+        inside &= np.abs(np.einsum("kmc,kc->km", rel, axis)) <= half[:, j, None] * norm[:, None]
+    if beyond is not None:
+        origin, direction, threshold = beyond
+        along = np.einsum("kmc,kc->km", rim[None, :, :] - origin[:, None, :], direction)
+        inside &= along > threshold[:, None]
+    return inside.any(axis=1)
 
 
 def voxel_centroids(points: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray]:
@@ -411,14 +442,20 @@ class SupportingSurface:
         not to the raster's cells."""
         pts = np.asarray(points, float).reshape(-1, 3)
         band = pts[np.abs(pts[:, 2] - support) <= tolerance, :2]
-        inner = ndimage.binary_erosion(self.mask, structure=np.ones((3, 3), bool), iterations=depth,
-                                       border_value=0)
-        rim = self.mask & ~inner
+        rim = self.mask & ~self.interior(depth).mask
         ij = np.floor((band - self.origin) / self.cell).astype(np.int64)
         h, w = self.mask.shape
         ok = (ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)
         ok[ok] = rim[ij[ok, 1], ij[ok, 0]]
         return band[ok]
+
+    def interior(self, depth: int = 2) -> SupportingSurface:
+        """The surface less its rim: the cells more than ``depth`` cells inside the region's
+        border (with the default, the cells a cell inside the points' own region, wholly over
+        the surface)."""
+        inner = ndimage.binary_erosion(self.mask, structure=np.ones((3, 3), bool), iterations=depth,
+                                       border_value=0)
+        return SupportingSurface(self.origin, self.cell, inner)
 
     def edges(self, object_xy: np.ndarray, cos_a: np.ndarray, sin_a: np.ndarray, s_max: float,
               lane: float = 0.10) -> np.ndarray:
