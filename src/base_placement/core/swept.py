@@ -330,36 +330,48 @@ def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float,
         return out
     xy = (centre[ti, bi][:, None, None, :] + u[:, None, None] * a0[ti, bi][:, None, None, :]
           + v[None, :, None] * a1[ti, bi][:, None, None, :])                  # (K, n0, n1, 2)
-    over = (surface if rim is None else surface.interior()).contains(xy)
-    if beyond is not None:
-        along = np.einsum("kuvc,kc->kuv", xy - origin[ti][:, None, None, :], direction[ti])
-        over &= along > threshold[ti][:, None, None]
-    hit = over.reshape(len(ti), -1).any(axis=-1)
+    along = None if beyond is None else np.einsum("kuvc,kc->kuv", xy - origin[ti][:, None, None, :], direction[ti])
+    past = True if beyond is None else along > threshold[ti][:, None, None]
+    hit = ((surface if rim is None else surface.interior()).contains(xy) & past).reshape(len(ti), -1).any(axis=-1)
     if rim is not None and len(rim):
-        hit |= _rim_in_footprints(np.asarray(rim, float).reshape(-1, 2), centre[ti, bi], boxes.axes[ti, bi, :2, :2],
-                                  boxes.half[ti, bi, :2],
-                                  None if beyond is None else (origin[ti], direction[ti], threshold[ti]))
+        # a rim point in a footprint lies in a rim cell the footprint overlaps, so some sample
+        # (every half cell) lies within a cell of it: only those footprints are tested point by point
+        edge = ndimage.binary_dilation(surface.mask & ~surface.interior().mask, structure=np.ones((3, 3), bool))
+        maybe = SupportingSurface(surface.origin, surface.cell, edge).contains(xy)
+        if beyond is not None:
+            maybe &= along > threshold[ti][:, None, None] - surface.cell
+        todo = np.flatnonzero(~hit & maybe.reshape(len(ti), -1).any(axis=-1))
+        if len(todo):
+            k, b = ti[todo], bi[todo]
+            hit[todo] = _rim_in_footprints(np.asarray(rim, float).reshape(-1, 2), centre[k, b], boxes.axes[k, b, :2, :2],
+                                           boxes.half[k, b, :2], spread[k, b],
+                                           None if beyond is None else (origin[k], direction[k], threshold[k]))
     out[ti[hit]] = True
     return out
 
 
 def _rim_in_footprints(rim: np.ndarray, centre: np.ndarray, axes: np.ndarray, half: np.ndarray,
-                       beyond: tuple[np.ndarray, np.ndarray, np.ndarray] | None) -> np.ndarray:
+                       spread: np.ndarray, beyond: tuple[np.ndarray, np.ndarray, np.ndarray] | None
+                       ) -> np.ndarray:
     """Per footprint (K of them: ``centre`` (K, 2), unit ``axes`` (K, 2, 2) projected on the
-    floor, ``half`` (K, 2) extents, m), whether some ``rim`` point (M, 2) lies in it (and, with
-    ``beyond`` = (origin (K, 2), direction (K, 2), threshold (K,)), past the threshold along the
-    direction). (K,) bool."""
-    rel = rim[None, :, :] - centre[:, None, :]                                 # (K, M, 2)
-    inside = np.ones(rel.shape[:2], dtype=bool)
-    for j in range(2):  # the box's first two axes, projected (the third is vertical)
-        axis = axes[:, j, :]
-        norm = np.maximum(np.hypot(axis[:, 0], axis[:, 1]), 1e-12)
-        inside &= np.abs(np.einsum("kmc,kc->km", rel, axis)) <= half[:, j, None] * norm[:, None]
-    if beyond is not None:
-        origin, direction, threshold = beyond
-        along = np.einsum("kmc,kc->km", rim[None, :, :] - origin[:, None, :], direction)
-        inside &= along > threshold[:, None]
-    return inside.any(axis=1)
+    floor, ``half`` (K, 2) extents and ``spread`` (K, 2) the half extents of its bounding box,
+    m), whether some ``rim`` point (M, 2) lies in it (and, with ``beyond`` = (origin (K, 2),
+    direction (K, 2), threshold (K,)), past the threshold along the direction). (K,) bool.
+    Each footprint looks only at the points within its bounding box's x range (points sorted
+    by x once)."""
+    order = np.argsort(rim[:, 0], kind="stable")
+    rim = rim[order]
+    lo = np.searchsorted(rim[:, 0], centre[:, 0] - spread[:, 0], "left")
+    hi = np.searchsorted(rim[:, 0], centre[:, 0] + spread[:, 0], "right")
+    norm = np.maximum(np.hypot(axes[..., 0], axes[..., 1]), 1e-12)            # (K, 2)
+    out = np.zeros(len(centre), dtype=bool)
+    for k in np.flatnonzero(hi > lo):  # a loop over the few footprints beside the rim
+        rel = rim[lo[k]:hi[k]] - centre[k]
+        inside = (np.abs(rel @ axes[k, 0]) <= half[k, 0] * norm[k, 0]) & (np.abs(rel @ axes[k, 1]) <= half[k, 1] * norm[k, 1])
+        if beyond is not None:
+            inside &= (rim[lo[k]:hi[k]] - beyond[0][k]) @ beyond[1][k] > beyond[2][k]
+        out[k] = inside.any()
+    return out
 
 
 def voxel_centroids(points: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray]:
