@@ -97,6 +97,7 @@ class World:
         self.fail_next_goal = False
         self.nav_delay = 0.0
         self.stuck_at: Pose2D | None = None
+        self.clean_on_arrival = False
         self.pickups: list[list[float]] = []
         self.markers: list = []
         self._markers_before = 0
@@ -127,10 +128,13 @@ class World:
     def set_base(self, x: float, y: float, yaw: float) -> None:
         self.set_static("map", "base_link", pose2d_to_matrix(Pose2D(x, y, yaw)))
 
-    def stream_cloud(self, frame: str = CAMERA, count: int | None = None) -> None:
-        """From now on the camera streams the first ``count`` points (all: None) in ``frame``."""
+    def stream_cloud(self, frame: str = CAMERA, count: int | None = None, extra=None) -> None:
+        """From now on the camera streams the first ``count`` points (all: None) in ``frame``, and
+        the ``extra`` points (map frame) too."""
         T_cam_map = np.linalg.inv(self.T_map_camera)
         points = self.cloud if count is None else self.cloud[:count]
+        if extra is not None:
+            points = np.vstack([points, extra])
         local = points @ T_cam_map[:3, :3].T + T_cam_map[:3, 3]
         self._cloud_msg = cloud_to_msg(local, self.f, frame=frame, stamp_ns=self.now(), float64=True)
 
@@ -159,6 +163,9 @@ class World:
             # Jazzy's bt_navigator passes on the failing server's code: 208 is the planner's NO_VALID_PATH
             return NavigateToPose.Result(error_code=208, error_msg="stand-in: first goal fails")
         self.set_base(pose.x, pose.y, pose.yaw)  # the robot is there now
+        if self.clean_on_arrival:  # seen nearer, the specks are gone
+            self.clean_on_arrival = False
+            self.stream_cloud()
         time.sleep(0.1)
         goal_handle.succeed()
         return NavigateToPose.Result()
@@ -261,7 +268,7 @@ class World:
         return {"object_width": obj.scale.x, "by_ns": by_ns, "rejected": len(resp["rejected"]),
                 "poses": len(resp["poses"])}
 
-    def pick(self, cancel_after_first_goal=False, timeout=90.0):
+    def pick(self, cancel_after_first_goal=False, timeout=90.0, feedback_count=4):
         feedback = []
         goal = PickObject.Goal(object=self.point("map"), width=float(self.size[0]), height=float(self.size[1]))
         handle = wait_future(self.pick_client.send_goal_async(
@@ -282,7 +289,7 @@ class World:
             time.sleep(0.02)
         deadline = time.monotonic() + 10  # feedback may trail the result on another connection
         while time.monotonic() < deadline and feedback and not cancel_after_first_goal and \
-                len(feedback) < 4 and result.status == GoalStatus.STATUS_SUCCEEDED:
+                len(feedback) < feedback_count and result.status == GoalStatus.STATUS_SUCCEEDED:
             time.sleep(0.02)
         r = result.result
         return {"accepted": True, "status": {GoalStatus.STATUS_SUCCEEDED: "succeeded",
@@ -290,6 +297,7 @@ class World:
                                              GoalStatus.STATUS_CANCELED: "canceled"}.get(result.status, str(result.status)),
                 "success": r.success, "failure_reason": r.failure_reason, "attempts": r.attempts,
                 "stand_point": [r.stand_point.pose.position.x, r.stand_point.pose.position.y],
+                "second_look": r.second_look, "viewpoints_driven": r.viewpoints_driven,
                 "feedback": feedback, "nav_goals": self.nav_goals, "pickups": self.pickups,
                 "nav_cancelled": self.nav_cancelled, "second_accepted": second_accepted}
 
@@ -415,6 +423,19 @@ class World:
             time.sleep(0.05)
         return True
 
+    def specks_until_arrival(self, n=5000, seed=0):
+        """Depth specks of a far look around the object (just above its support, below the line
+        of sight from 1 m away) in the streamed cloud until the next goal reached."""
+        rng = np.random.default_rng(seed)
+        a, r = rng.uniform(0, 2 * np.pi, n), rng.uniform(0.06, 0.3, n)
+        x, y, z = self.object
+        bottom = z - self.size[1] / 2
+        specks = np.column_stack([x + r * np.cos(a), y + r * np.sin(a),
+                                  bottom + 0.03 + rng.uniform(0, 1, n) * (0.04 + 0.15 * r)])
+        self.stream_cloud(extra=specks)
+        self.clean_on_arrival = True
+        return True
+
     def stale_cloud(self):
         T = self.f.new("geometry_msgs/TransformStamped", header=self.f.header("map", self.now() - 30 * 10**9),
                        child_frame_id="drifting_camera",
@@ -436,6 +457,7 @@ def main() -> int:
         "wait_ready": world.wait_ready, "plan": world.plan, "markers": world.latest_markers,
         "pick": world.pick, "set_parameter": world.set_parameter, "get_parameter": world.get_parameter,
         "stale_cloud": world.stale_cloud, "cloud_subscriptions": world.cloud_subscriptions, "stream_camera_cloud": lambda: world.stream_cloud() or True,
+        "specks_until_arrival": world.specks_until_arrival,
         "set_base": lambda x, y, yaw: world.set_base(x, y, yaw) or True,
         "configure_nav": world.configure_nav, "set_object": world.set_object,
         "lifecycle": world.lifecycle, "lifecycle_state": world.lifecycle_state, "plan_with": world.plan_with,

@@ -300,6 +300,7 @@ def test_action_falls_back_after_a_navigation_failure_and_picks(ros):
     result = client.get_result()
     assert client.get_state() == GoalStatus.SUCCEEDED and result.success, result.failure_reason
     assert result.attempts == 2 and len(world.nav_goals) == 2 and len(world.pickups) == 1
+    assert (result.second_look, result.viewpoints_driven) == ("", 0)  # stand points at once: none needed
     world.stuck_at = None
     plan, ranked, _ = library_plan(world.exported)
     first, second = world.nav_goals

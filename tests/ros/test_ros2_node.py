@@ -232,6 +232,7 @@ def test_action_falls_back_after_a_navigation_failure_and_picks(ros2):
     result = world("pick")
     assert result["accepted"] and result["status"] == "succeeded" and result["success"], result
     assert result["attempts"] == 2 and len(result["nav_goals"]) == 2 and len(result["pickups"]) == 1
+    assert (result["second_look"], result["viewpoints_driven"]) == ("", 0)  # stand points at once: none needed
     plan, ranked, _ = library_plan(exported)
     first, second = result["nav_goals"]
     assert first[:2] == pytest.approx((ranked[0].x, ranked[0].y), abs=1e-6)  # cheapest from START
@@ -259,6 +260,27 @@ def test_cancel_cancels_the_running_nav2_goal_and_a_second_pick_is_refused(ros2)
     assert result["status"] == "canceled" and result["failure_reason"] == "preempted", result
     assert len(result["nav_goals"]) == 1 and result["nav_cancelled"] == 1
     assert result["second_accepted"] is False  # one pick at a time
+
+
+def test_no_stand_point_seen_from_afar_is_looked_at_again_from_a_viewpoint_and_picked(ros2):
+    """Specks in the far look leave no stand point; the node drives to a viewpoint (feedback
+    searching), the camera's cloud there is clean, and the node plans again and picks."""
+    world, exported = ros2
+    world("set_base", x=START.x, y=START.y, yaw=START.yaw)
+    world("configure_nav")
+    assert world("set_parameter", name="second_look_closer_than", value=1.0)["successful"]  # seen from 1.17 m
+    try:
+        world("specks_until_arrival")
+        assert plan_until(world, lambda r: r["success"] and not r["poses"])["poses"] == []  # the premise
+        result = world("pick", feedback_count=3)  # searching, navigating, picking
+    finally:
+        world("stream_camera_cloud")
+        world("set_parameter", name="second_look_closer_than", value=1.3)
+    assert result["status"] == "succeeded" and result["second_look"] == "new_look", result
+    assert result["viewpoints_driven"] == 1 and len(result["nav_goals"]) == 2 and len(result["pickups"]) == 1
+    viewpoint = result["nav_goals"][0]
+    assert np.hypot(*np.subtract(viewpoint[:2], exported.object_position[:2])) == pytest.approx(0.9, abs=0.21)
+    assert [tuple(f) for f in result["feedback"]] == [(1, "searching"), (1, "navigating"), (1, "picking")]
 
 
 def test_stale_cloud_transform_is_a_failed_request_not_a_crash(ros2):
