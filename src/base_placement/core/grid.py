@@ -14,6 +14,7 @@ cell's centre lies within r of (x, y). The same rule answers single queries, man
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from typing import TYPE_CHECKING
@@ -245,11 +246,16 @@ class OccupancyGrid:
     def _measured_within(self, xy: np.ndarray, cells: np.ndarray, radius: float, k: int,
                          unknown_is_free: bool) -> np.ndarray:
         """:meth:`_blocked_within` of points (N, 2) in ``cells`` (N, 2), every cell of their
-        windows measured."""
+        windows measured: the window's cells whose centre lies within ``radius`` plus half the
+        cell's diagonal of the point's cell centre (every centre within ``radius`` of a point
+        in that cell does)."""
         blocked = self.blocked(unknown_is_free)
         hit = np.zeros(len(xy), dtype=bool)
         span = np.arange(-k, k + 1)
         d_row, d_col = (a.ravel() for a in np.meshgrid(span, span, indexing="ij"))
+        reach = radius / self.resolution + math.sqrt(0.5) + 1e-6  # in cells
+        close = d_row * d_row + d_col * d_col <= reach * reach
+        d_row, d_col = d_row[close], d_col[close]
         step = max(1, self._CHUNK // len(d_row))
         for s in range(0, len(xy), step):
             rows = cells[s:s + step, 0:1] + d_row

@@ -322,38 +322,72 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
     """The ``reach`` strategy: every try at the model's distances is checked (map, with a route
     in ``routes`` if given; body, reach, swept arm); the accepted ones with the largest margins
     become candidates. With none, once more with directions ``reach_refine_step`` apart (if
-    finer than ``angle_step``)."""
+    finer than ``angle_step``). Both passes take the cloud's points near the object
+    (:func:`near_cloud`), gathered once."""
+    dists = reach_distances(model, pos[2] - height / 2.0, height, params.reach_step)
+    near = near_cloud(points, pos, near_radius(model, dists, params), params.floor_clearance)
     plan = _plan_reach_along(params.direction_angles(), pos, width, height, points, dropped, own_r,
-                             grid, params, model, routes)
+                             grid, params, model, routes, near, dists)
     fine = params.reach_refine_step
     if plan.candidates or fine <= 0.0 or fine >= params.angle_step:
         return plan
     return _plan_reach_along(params.direction_angles(fine), pos, width, height, points, dropped, own_r,
-                             grid, params, model, routes)
+                             grid, params, model, routes, near, dists)
+
+
+def near_radius(model: ReachabilityMap, dists: np.ndarray, params: PlannerParams) -> float:
+    """Horizontal distance (m) from the object beyond which no point can count in a ``reach``
+    try at ``dists`` (m): the swept volume's reach (the farthest try plus the hand's half width
+    and the arm's sideways offset, as :func:`~base_placement.core.reach_planner.reach_checks`
+    takes it) or the farthest round footprint's far edge, whichever is larger."""
+    arm = model.arm
+    d_far = float(dists[-1])
+    return max(d_far + arm.hand_half_width + abs(arm.offset_y), d_far + params.robot_radius)
+
+
+def near_cloud(points: np.ndarray, pos: np.ndarray, radius: float, floor: float
+               ) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+    """The points (N, 3), map frame, above ``floor`` (m) and within ``radius`` (m, horizontally,
+    widened by a relative 1e-9 for rounding) of ``pos``, in the cloud's order, and their
+    :func:`relative_columns`: every point a ``reach`` try's checks can count, found in one pass
+    over the cloud (NaN rows fail the test and drop out). The columns are the whole cloud's,
+    gathered: the same values :func:`relative_columns` gives the near points."""
+    dx = points[:, 0] - pos[0]
+    dy = points[:, 1] - pos[1]
+    rho2 = dx * dx + dy * dy
+    idx = np.flatnonzero((rho2 <= radius * radius * (1.0 + 1e-9) + 1e-12) & (points[:, 2] > floor))
+    near = np.take(points, idx, axis=0)  # (take: ~3x faster than indexing the rows)
+    return near, (near[:, 2].copy(), dx[idx], dy[idx], rho2[idx])
 
 
 def _plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height: float,
                       points: np.ndarray, dropped: int, own_r: float, grid: OccupancyGrid,
                       params: PlannerParams, model: ReachabilityMap,
-                      routes: Routes | None = None) -> PlacementPlan:
+                      routes: Routes | None = None,
+                      near: tuple[np.ndarray, tuple[np.ndarray, ...]] | None = None,
+                      dists: np.ndarray | None = None) -> PlacementPlan:
     """The ``reach`` strategy along the directions ``angles`` (radians, map frame); a try with
-    no route in ``routes`` (the navigation's, from the robot) fails ``map``."""
+    no route in ``routes`` (the navigation's, from the robot) fails ``map``. ``near``: the
+    :func:`near_cloud` of ``points`` for these tries, if the caller has it (None: the whole
+    cloud is checked, the same plan more slowly); ``dists``: the model's try distances (m), if
+    the caller has them."""
     angles = np.asarray(angles, dtype=np.float64)
-    dists = reach_distances(model, pos[2] - height / 2.0, height, params.reach_step)
+    if dists is None:
+        dists = reach_distances(model, pos[2] - height / 2.0, height, params.reach_step)
     if len(angles) * len(dists) > MAX_TRIES:  # the paper's tries are bounded in PlannerParams
         raise InvalidParameterError(
             f"{len(angles)} directions (angle_step {params.angle_step:g} rad) x {len(dists)} reach "
             f"tries (reach_step {params.reach_step:g} m) = {len(angles) * len(dists):,} tries; at most "
             f"{MAX_TRIES:,} are planned: raise angle_step or reach_step")
     cos_a, sin_a, xs, ys = _try_places(pos, angles, dists)
-    columns = relative_columns(points, pos)
-    checks = reach_checks(points, pos, height, own_r, params, model, cos_a, sin_a, dists, columns)
+    near_points, columns = near if near is not None else (points, relative_columns(points, pos))
+    checks = reach_checks(near_points, pos, height, own_r, params, model, cos_a, sin_a, dists, columns)
     map_ok = stand_points_free(xs, ys, checks.yaw, grid, params)
     if routes is not None:
         routed = routes.reachable(np.stack([xs.ravel(), ys.ravel()], axis=1))
         map_ok = map_ok & routed.reshape(xs.shape)
     if params.footprint is None:
-        body_counts = _count_body_discs(points, pos, cos_a, sin_a, dists, params, columns)
+        body_counts = _count_body_discs(near_points, pos, cos_a, sin_a, dists, params, columns)
     else:
         body_counts = footprint_points(points, xs, ys, checks.yaw, params, pos[:2])
     feasible = checks.margin > 0

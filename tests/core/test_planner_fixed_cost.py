@@ -1,0 +1,84 @@
+"""The planner's outer work against straightforward references on small inputs: the disc check's
+trimmed windows, the ``reach`` strategy's near cloud, and the tries built from whole arrays."""
+
+import math
+
+import numpy as np
+import pytest
+
+from base_placement import OccupancyGrid
+from base_placement.benchmark.reference import reference_disc_free
+from base_placement.core import planner
+from base_placement.core.params import PlannerParams
+from base_placement.core.reachability import shipped_map
+from base_placement.synthetic import dining_scene, scene_cloud, scene_grid
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.3])
+def test_discs_free_on_the_rims_of_blocked_cells_matches_the_reference(yaw):
+    # discs whose edge passes within 1e-9 m of a blocked cell's centre, the query anywhere in
+    # its cell (corners too): the trimmed window must still hold that centre
+    rng = np.random.default_rng(3)
+    data = np.zeros((40, 40), np.int8)
+    data[rng.integers(5, 35, 25), rng.integers(5, 35, 25)] = 100
+    grid = OccupancyGrid(data, 0.05, (-1.0, -1.0), origin_yaw=yaw)
+    rows, cols = np.nonzero(data)
+    centres = grid.cell_to_world(np.stack([rows, cols], axis=1))
+    for radius in (0.12, 0.27, 0.05):
+        theta = rng.uniform(0.0, 2.0 * math.pi, (len(centres), 8))
+        for shrink in (1.0 - 1e-9, 1.0 + 1e-9):
+            ring = radius * shrink * np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+            xy = (centres[:, None, :] + ring).reshape(-1, 2)
+            got = grid.discs_free(xy, radius)
+            d = centres[None, :, :] - xy[:, None, :]  # every blocked centre measured
+            near = (np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]) <= radius).any(axis=1)
+            assert np.array_equal(got, grid._discs_inside(xy, radius) & ~near)
+            if yaw == 0.0:
+                assert got.tolist() == [reference_disc_free(grid, x, y, radius, False) for x, y in xy]
+            if shrink < 1.0:
+                assert not got.any()  # each disc holds its own blocked centre
+
+
+def _records(plan):
+    return [(d.angle, d.kept, d.edge, d.tries) for d in plan.directions]
+
+
+@pytest.mark.parametrize("seed", [0, 4])
+def test_the_near_cloud_gives_the_plan_of_the_whole_cloud(seed):
+    # points everywhere around the object (on, inside and just past the near radius, every
+    # height): the reach plan from the near cloud equals the one that checks the whole cloud
+    scene = dining_scene(seed=seed, width=160, height=120)
+    grid = scene_grid(scene)
+    params = PlannerParams(strategy="reach")
+    model = shipped_map("hsr")
+    pos = np.asarray(scene.object_position, float)
+    width, height = scene.object_size
+    dists = planner.reach_distances(model, pos[2] - height / 2.0, height, params.reach_step)
+    radius = planner.near_radius(model, dists, params)
+    rng = np.random.default_rng(seed)
+    bearing = rng.uniform(0.0, 2.0 * math.pi, 6000)
+    rho = np.concatenate([rng.uniform(0.0, radius + 0.3, 4000), radius + rng.uniform(-1e-6, 1e-6, 2000)])
+    extra = np.column_stack([pos[0] + rho * np.cos(bearing), pos[1] + rho * np.sin(bearing),
+                             rng.uniform(0.0, 2.0, 6000)])
+    cloud = np.vstack([scene_cloud(scene), extra, [[np.nan, 0.0, 1.0]]])
+    plan = planner.plan_placements(object_position=pos, object_size=(width, height), cloud=cloud,
+                                   grid=grid, params=params, reach_map=model)
+    angles = [d.angle for d in plan.directions]  # (the refined ones when the first pass found none)
+    whole = planner._plan_reach_along(angles, pos, width, height, cloud[:-1], 1,
+                                      plan.own_radius, grid, params, model)
+    assert _records(plan) == _records(whole)
+    assert any(t.body_points for d in plan.directions for t in d.tries)
+
+
+def test_near_cloud_keeps_exactly_the_points_above_the_floor_within_the_radius():
+    rng = np.random.default_rng(1)
+    pos = np.array([0.3, -0.2, 0.8])
+    cloud = np.column_stack([rng.uniform(-1.5, 2.0, 5000), rng.uniform(-2.0, 1.5, 5000),
+                             rng.uniform(-0.1, 2.0, 5000)])
+    near, (z, dx, dy, rho2) = planner.near_cloud(cloud, pos, 0.9, 0.05)
+    d = np.hypot(cloud[:, 0] - pos[0], cloud[:, 1] - pos[1])
+    expected = cloud[(d <= 0.9) & (cloud[:, 2] > 0.05)]
+    assert np.array_equal(near, expected)
+    for got, want in zip((z, dx, dy, rho2), planner.relative_columns(expected, pos)):
+        assert np.array_equal(got, want)
+    assert z.flags.c_contiguous
