@@ -64,9 +64,17 @@ def brute_force_free(grid, pose: Pose2D, footprint: Footprint) -> bool:
 
 
 def brute_force_body(cloud, pose: Pose2D, params) -> int:
-    outline = Footprint(polygon=params.footprint).turned(np.array([pose.xy]), np.array([pose.yaw]))[0]
-    band = cloud[(cloud[:, 2] > params.floor_clearance) & (cloud[:, 2] <= params.robot_height)]
-    return int(MplPath(outline).contains_points(band[:, :2]).sum())
+    """Cloud points in the body: the footprint up to the first upper tier (or robot_height), each
+    upper tier's polygon from its bottom to the next one's (the last to robot_height)."""
+    upper = params.upper_body or ()
+    lows = [params.floor_clearance] + [bottom for bottom, _ in upper]
+    highs = lows[1:] + [params.robot_height]
+    count = 0
+    for low, high, polygon in zip(lows, highs, [params.footprint] + [p for _, p in upper]):
+        outline = Footprint(polygon=polygon).turned(np.array([pose.xy]), np.array([pose.yaw]))[0]
+        band = cloud[(cloud[:, 2] > low) & (cloud[:, 2] <= high)]
+        count += int(MplPath(outline).contains_points(band[:, :2]).sum())
+    return count
 
 
 @pytest.mark.parametrize("seed", range(12))

@@ -44,7 +44,8 @@ def test_node_core_imports_no_ros_client_library():
 # -- parameters -------------------------------------------------------------------------------
 def test_the_table_covers_every_planner_field_and_setting_with_a_description():
     specs = {s.name: s for s in parameters.all_specs()}
-    assert {f.name for f in fields(PlannerParams)} | {f.name for f in fields(NodeSettings)} == set(specs)
+    planner = {f.name for f in fields(PlannerParams)} - set(parameters.PROFILE_PLANNER_PARAMS)
+    assert planner | {f.name for f in fields(NodeSettings)} == set(specs)
     for spec in specs.values():
         assert spec.description, spec.name
         if spec.kind in (int, float):

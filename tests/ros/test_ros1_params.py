@@ -4,6 +4,7 @@ import pytest
 
 from base_placement.core.errors import BasePlacementError
 from base_placement.core.params import PlannerParams
+from base_placement.ros.node_core import parameters
 from base_placement.ros.ros1.node import NodeSettings, read_parameters
 
 
@@ -28,7 +29,8 @@ def test_every_planner_field_is_a_private_parameter():
               "strategy": "reach", "reach_step": 0.03, "reach_keep": 2,
               "reach_refine_step": 0.1, "footprint": "[]", "arm_direction": 0.0, "map_kind": "costmap",
               "drive": "differential"}
-    assert set(values) == set(PlannerParams().as_dict())  # the test covers every field
+    # the test covers every field but the robot profile's own (the body's tiers)
+    assert set(values) == set(PlannerParams().as_dict()) - set(parameters.PROFILE_PLANNER_PARAMS)
     params, settings = read_parameters(FakeRospy(**values))
     assert params == PlannerParams(**{**values, "footprint": None}) and settings == NodeSettings()
 

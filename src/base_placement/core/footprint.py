@@ -265,19 +265,33 @@ def _polygon_hits(grid: OccupancyGrid, xy: np.ndarray, yaw: np.ndarray, polygon:
 
 
 def _in_polygon(px: np.ndarray, py: np.ndarray, polygon: np.ndarray) -> np.ndarray:
-    """Even-odd test: is each point (px, py) inside the polygon (K, 2) or within ON_EDGE of it?"""
-    inside = np.zeros(px.shape, dtype=bool)
-    on_edge = np.zeros(px.shape, dtype=bool)
-    for (ax, ay), (bx, by) in zip(polygon, np.roll(polygon, -1, axis=0)):
-        straddles = (ay > py) != (by > py)
+    """Even-odd test: is each point (px, py) inside the polygon (K, 2) or within ON_EDGE of it?
+
+    Only the points in the polygon's bounding box (grown by ON_EDGE) can be either, so only they
+    are tested, and the distance to the edges only of those the even-odd rule leaves outside."""
+    px, py = np.asarray(px, dtype=float), np.asarray(py, dtype=float)
+    lo, hi = polygon.min(axis=0) - ON_EDGE, polygon.max(axis=0) + ON_EDGE
+    idx = np.flatnonzero((px >= lo[0]) & (px <= hi[0]) & (py >= lo[1]) & (py <= hi[1]))
+    x, y = px.ravel()[idx], py.ravel()[idx]
+    edges = list(zip(polygon, np.roll(polygon, -1, axis=0)))
+    inside = np.zeros(len(idx), dtype=bool)
+    for (ax, ay), (bx, by) in edges:
+        straddles = (ay > y) != (by > y)
         with np.errstate(divide="ignore", invalid="ignore"):
-            x_cross = ax + (py - ay) * (bx - ax) / (by - ay)
-        inside ^= straddles & (px < x_cross)
+            x_cross = ax + (y - ay) * (bx - ax) / (by - ay)
+        inside ^= straddles & (x < x_cross)
+    rest = np.flatnonzero(~inside)
+    x, y = x[rest], y[rest]
+    on_edge = np.zeros(len(rest), dtype=bool)
+    for (ax, ay), (bx, by) in edges:
         ex, ey = bx - ax, by - ay
-        t = np.clip(((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey), 0.0, 1.0)
-        dx, dy = px - (ax + t * ex), py - (ay + t * ey)
+        t = np.clip(((x - ax) * ex + (y - ay) * ey) / (ex * ex + ey * ey), 0.0, 1.0)
+        dx, dy = x - (ax + t * ex), y - (ay + t * ey)
         on_edge |= dx * dx + dy * dy <= ON_EDGE * ON_EDGE
-    return inside | on_edge
+    out = np.zeros(px.size, dtype=bool)
+    out[idx[inside]] = True
+    out[idx[rest[on_edge]]] = True
+    return out.reshape(px.shape)
 
 
 def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -1,5 +1,6 @@
 """The planner's checks of a polygon base at its stand points: the turned footprint against the
-occupancy grid (the map check) and against the cloud (the body check).
+occupancy grid (the map check) and the turned body, tier by tier in height, against the cloud
+(the body check).
 
 A round base needs neither a heading nor this module: its disc is the same whichever way it
 faces (:meth:`~base_placement.core.grid.OccupancyGrid.discs_free` and the planner's own disc
@@ -34,23 +35,39 @@ def footprints_free(grid: OccupancyGrid, xy: np.ndarray, yaw: np.ndarray,
     return polygons_free(grid, xy, yaw, params.base_footprint, params.unknown_is_free)
 
 
+def body_tiers(params: PlannerParams) -> tuple[tuple[float, float, Footprint], ...]:
+    """The body's tiers as ``((low, high, outline), ...)``: cloud points with ``low < z <=
+    high`` (m, map) count in ``outline`` (unpadded, ``base_link``). The footprint from
+    ``floor_clearance`` up to the first of ``params.upper_body`` (or ``robot_height``), then
+    each upper tier up to the next (the last up to ``robot_height``)."""
+    upper = params.upper_body or ()
+    lows = (params.floor_clearance,) + tuple(bottom for bottom, _ in upper)
+    highs = lows[1:] + (params.robot_height,)
+    polygons = (params.footprint,) + tuple(polygon for _, polygon in upper)
+    return tuple((low, high, Footprint(polygon=polygon)) for low, high, polygon in zip(lows, highs, polygons))
+
+
 def footprint_points(points: np.ndarray, xs: np.ndarray, ys: np.ndarray, yaw: np.ndarray,
                      params: PlannerParams, around: np.ndarray) -> np.ndarray:
-    """Body check of a polygon base: how many cloud points (``points`` (N, 3), map) between
-    ``floor_clearance`` (exclusive) and ``robot_height`` lie in the unpadded footprint at each
-    stand point ``(xs, ys)`` turned to ``yaw`` (same shape). Returns counts of that shape.
+    """Body check of a polygon base: how many cloud points (``points`` (N, 3), map) lie in the
+    body at each stand point ``(xs, ys)`` turned to ``yaw`` (same shape), a point counting when
+    it lies in the unpadded outline of the tier at its height (:func:`body_tiers`: the base's
+    footprint from ``floor_clearance`` to ``robot_height`` unless the robot has an upper body). Returns
+    counts of that shape.
 
-    Only the points in the ring about ``around`` (the object's xy) that holds every try's
-    circumscribed disc are looked at (one pass over the cloud; a frame's points shrink ~3x)."""
-    shape = Footprint(polygon=params.footprint)
-    reach = shape.circumscribed_radius(padded=False)
+    Per tier only the points in its height band and in the ring about ``around`` (the object's
+    xy) that holds every try's circumscribed disc of the tier are looked at (a frame's points
+    shrink ~3x; a table top above a low base meets only the small upper tiers)."""
     xy = np.stack([np.ravel(xs), np.ravel(ys)], axis=1)
     rho = np.hypot(xy[:, 0] - around[0], xy[:, 1] - around[1])
-    outer = (float(rho.max()) + reach) ** 2 + 1e-9 if len(rho) else 0.0
-    inner = max(float(rho.min()) - reach, 0.0) ** 2 - 1e-9 if len(rho) else 0.0
     z = points[:, 2]
     dx, dy = points[:, 0] - around[0], points[:, 1] - around[1]
     r2 = dx * dx + dy * dy
-    keep = (z > params.floor_clearance) & (z <= params.robot_height) & (r2 <= outer) & (r2 >= inner)
-    counts = points_in_footprints(points[keep, :2], xy, np.ravel(yaw), shape)
-    return np.asarray(counts, dtype=np.int64).reshape(np.shape(xs))
+    counts = np.zeros(len(xy), dtype=np.int64)
+    for low, high, shape in body_tiers(params):
+        reach = shape.circumscribed_radius(padded=False)
+        outer = (float(rho.max()) + reach) ** 2 + 1e-9 if len(rho) else 0.0
+        inner = max(float(rho.min()) - reach, 0.0) ** 2 - 1e-9 if len(rho) else 0.0
+        keep = (z > low) & (z <= high) & (r2 <= outer) & (r2 >= inner)
+        counts += points_in_footprints(points[keep, :2], xy, np.ravel(yaw), shape)
+    return counts.reshape(np.shape(xs))

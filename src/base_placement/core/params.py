@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields
 
 import numpy as np
@@ -106,6 +107,14 @@ class PlannerParams:
             do; ``robot_radius`` is then the polygon's half-size, half the longer side of its
             bounding box (it spaces the paper's directions and tries, as ``r_r`` does for a
             disc). See :class:`~base_placement.core.footprint.Footprint`.
+        upper_body: the body above a low polygon base, by height: ``((bottom, polygon), ...)``,
+            bottoms (m above the floor) increasing, from above ``floor_clearance`` to below
+            ``robot_height``; each polygon (``base_link``, as ``footprint``) holds the body from
+            its bottom up to the next tier's bottom (the last's up to ``robot_height``), and the
+            ``footprint`` holds it below the first. The body check counts a cloud point in the
+            outline at its height, so a table top over the base and clear of the mast blocks
+            nothing. ``None`` (or empty): the footprint up to ``robot_height``; a round base
+            (``footprint`` None) has no tiers (its body check is the disc up to ``robot_height``).
         map_kind: ``"occupancy"`` (the default: a map, checked with the base's footprint
             and padding) or ``"costmap"`` (a navigation costmap, already inflated by the
             navigation's footprint: a stand point's centre must lie in a known cell of cost below
@@ -141,6 +150,7 @@ class PlannerParams:
     reach_keep: int = 3
     reach_refine_step: float = math.radians(10.0)
     footprint: tuple[tuple[float, float], ...] | None = None
+    upper_body: tuple[tuple[float, tuple[tuple[float, float], ...]], ...] | None = None
     arm_direction: float = 0.0
     map_kind: str = "occupancy"
     drive: str = "holonomic"
@@ -193,6 +203,7 @@ class PlannerParams:
                 f"floor_clearance ({self.floor_clearance}) must be below robot_height "
                 f"({self.robot_height})"
             )
+        object.__setattr__(self, "upper_body", _upper_body(self))
         derived_angle, derived_step = self.angle_step is None, self.distance_step is None
         if self.angle_step is None:
             if self.robot_radius > 2 * self.d_min:
@@ -261,6 +272,8 @@ class PlannerParams:
         values = asdict(self)
         if self.footprint is not None:
             values["footprint"] = [list(p) for p in self.footprint]
+        if self.upper_body is not None:
+            values["upper_body"] = [[bottom, [list(p) for p in polygon]] for bottom, polygon in self.upper_body]
         return values
 
     @property
@@ -303,6 +316,36 @@ def half_size(polygon) -> float:
     """Half the longer side (m) of a polygon's bounding box: the ``r_r`` of a polygon base."""
     vertices = np.asarray(polygon, dtype=float)
     return float((vertices.max(axis=0) - vertices.min(axis=0)).max() / 2.0)
+
+
+def _upper_body(params: PlannerParams) -> tuple | None:
+    """``params.upper_body`` checked (see :class:`PlannerParams`) as tuples, or None."""
+    tiers = params.upper_body
+    if tiers is None or (isinstance(tiers, Sequence) and not isinstance(tiers, (str, bytes)) and not tiers):
+        return None
+    if isinstance(tiers, (str, bytes)) or not isinstance(tiers, Sequence):
+        raise InvalidParameterError(f"upper_body must be a list of (bottom, polygon), got {validate.describe(tiers)}")
+    if params.footprint is None:  # a round base (e.g. Nav2's robot_radius given for it): one disc
+        return None
+    out, below = [], params.floor_clearance
+    for i, tier in enumerate(tiers):
+        if isinstance(tier, (str, bytes)) or not isinstance(tier, Sequence) or len(tier) != 2:
+            raise InvalidParameterError(f"upper_body tier {i} must be (bottom, polygon), got {validate.describe(tier)}")
+        bottom = validate.real(tier[0], f"upper_body tier {i} bottom (m)", maximum=MAX_LENGTH)
+        if not bottom > below:
+            raise InvalidParameterError(
+                f"upper_body tier {i} bottom ({bottom:g} m) must be above {below:g} m (the tier below's "
+                f"bottom, or floor_clearance): bottoms must increase")
+        try:
+            polygon = Footprint(polygon=tier[1]).polygon
+        except InvalidParameterError as exc:
+            raise InvalidParameterError(f"upper_body tier {i}: {exc}") from None
+        out.append((bottom, polygon))
+        below = bottom
+    if not below < params.robot_height:
+        raise InvalidParameterError(
+            f"upper_body tier {len(out) - 1} bottom ({below:g} m) must be below robot_height ({params.robot_height:g} m)")
+    return tuple(out)
 
 
 def _direction_count(angle_step: float) -> int:

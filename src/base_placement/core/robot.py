@@ -62,7 +62,12 @@ class RobotProfile:
             ``robot_radius``, and ``footprint_padding``).
         drive: ``holonomic`` or ``differential``.
         body_height: height (m) of the body above the floor: cloud points up to it inside the
-            footprint block a stand point.
+            body (the footprint, or the tier at their height) block a stand point.
+        upper_body: the body above a low base, ``((bottom, polygon), ...)`` in ``base_link``
+            with bottoms increasing below ``body_height`` (see
+            :attr:`~base_placement.core.params.PlannerParams.upper_body`; e.g. the mast and the
+            lift's column over a base that fits under a table top), or ``None``: the footprint
+            up to ``body_height``.
         arm: the arm's reach direction and mount.
         reach_model: path of the robot's reachability model (``.npz``).
         head_camera_frame: the head camera's optical frame (the name in its URDF / tf tree).
@@ -81,6 +86,7 @@ class RobotProfile:
     d_max: float
     description: str = ""
     source: str = ""
+    upper_body: tuple[tuple[float, tuple[tuple[float, float], ...]], ...] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.strip():
@@ -90,7 +96,8 @@ class RobotProfile:
         validate.positive(self.body_height, "body_height (m)", maximum=10.0)
         if not isinstance(self.head_camera_frame, str) or not self.head_camera_frame:
             raise InvalidParameterError("head_camera_frame must be a frame name")
-        self.planner_params()  # d_min, d_max and the footprint must make a valid planner
+        # d_min, d_max, the footprint and the upper body must make a valid planner
+        object.__setattr__(self, "upper_body", self.planner_params().upper_body)
 
     def planner_values(self) -> dict:
         """The :class:`~base_placement.core.params.PlannerParams` fields this robot sets."""
@@ -99,7 +106,7 @@ class RobotProfile:
                 "footprint_padding": fp.padding, "robot_height": self.body_height,
                 "d_min": self.d_min, "d_max": self.d_max,
                 "footprint": None if fp.is_circle else fp.polygon, "arm_direction": self.arm.direction,
-                "drive": self.drive}
+                "drive": self.drive, "upper_body": self.upper_body}
 
     def planner_params(self, **overrides) -> PlannerParams:
         """Planner parameters for this robot; ``overrides`` (other fields, or these) win."""
@@ -125,6 +132,8 @@ class RobotProfile:
         """The profile as JSON-ready data (what ``--json`` reports as the robot used)."""
         return {"name": self.name, "source": self.source, "drive": self.drive,
                 "footprint": self.footprint.as_dict(), "body_height": self.body_height,
+                "upper_body": None if self.upper_body is None else
+                [{"above": bottom, "footprint": [list(p) for p in polygon]} for bottom, polygon in self.upper_body],
                 "arm": {"direction": self.arm.direction, "mount": list(self.arm.mount),
                         "offset": self.arm.offset},
                 "reach_model": self.reach_model, "head_camera_frame": self.head_camera_frame,

@@ -10,7 +10,11 @@ parameters: ``robot_radius`` (a circle) or ``footprint`` (a polygon, as Nav2's s
     footprint: [[0.048, 0.171], [0.048, -0.170], [-0.276, -0.170], [-0.276, 0.171]]
     footprint_padding: 0.02
     drive: differential            # or holonomic
-    body_height: 1.41              # m: points up to it inside the footprint block a stand point
+    body_height: 1.41              # m: points up to it inside the body block a stand point
+    upper_body:                    # optional: the body above a low base, by height
+      - above: 0.52                # m: from here up to the next tier (the last: body_height)
+        footprint: [[0.07, 0.171], [0.07, -0.195], [-0.152, -0.195], [-0.152, -0.01],
+                    [-0.268, -0.01], [-0.268, 0.171]]
     arm:
       direction: -1.5707963        # rad in base_link: the arm reaches along -y
       mount: [-0.021, -0.3]        # m in base_link: a point of the gripper's plane
@@ -19,8 +23,12 @@ parameters: ``robot_radius`` (a circle) or ``footprint`` (a polygon, as Nav2's s
     d_min: 0.45                    # the paper strategy's reach band (m)
     d_max: 0.90
 
-Every key is required except ``description`` and the one of ``robot_radius``/``footprint``
-not used (``footprint_padding`` defaults to Nav2's 0.01 m).
+Every key is required except ``description``, ``upper_body`` and the one of
+``robot_radius``/``footprint`` not used (``footprint_padding`` defaults to Nav2's 0.01 m).
+``upper_body`` lists tiers, each a mapping of ``above`` (m: its bottom; bottoms increase, below
+``body_height``) and ``footprint`` (a polygon in ``base_link``, as the base's); without it the
+base's footprint holds the body up to ``body_height`` (see
+:attr:`~base_placement.core.params.PlannerParams.upper_body`).
 """
 
 from __future__ import annotations
@@ -30,10 +38,11 @@ from pathlib import Path
 from base_placement.core.errors import BasePlacementError, FileFormatError
 from base_placement.core.footprint import Footprint
 from base_placement.core.robot import ArmMount, RobotProfile
+from base_placement.core.validate import describe
 from base_placement.io import validate as files
 
 REQUIRED = ("name", "drive", "body_height", "arm", "reach_model", "head_camera_frame", "d_min", "d_max")
-OPTIONAL = ("description", "robot_radius", "footprint", "footprint_padding")
+OPTIONAL = ("description", "robot_radius", "footprint", "footprint_padding", "upper_body")
 #: Nav2's default footprint_padding (m).
 NAV2_PADDING = 0.01
 
@@ -73,4 +82,28 @@ def _profile(data: dict, path: Path) -> RobotProfile:
         name=data["name"], footprint=footprint, drive=data["drive"], body_height=data["body_height"],
         arm=ArmMount(arm["direction"], arm["mount"]), reach_model=str(model_path),
         head_camera_frame=data["head_camera_frame"], d_min=data["d_min"], d_max=data["d_max"],
-        description=str(data.get("description", "")), source=str(path))
+        description=str(data.get("description", "")), source=str(path),
+        upper_body=_upper_body(data.get("upper_body"), path))
+
+
+def _upper_body(tiers: object, path: Path) -> tuple | None:
+    """The profile's ``upper_body`` as ``((bottom, polygon), ...)`` (the values are checked by
+    the planner's parameters)."""
+    if tiers is None:
+        return None
+    where = f"robot profile {path}: upper_body"
+    if not isinstance(tiers, list):
+        raise FileFormatError(f"{where} must be a list of tiers (mappings of above and footprint)")
+    out = []
+    for i, tier in enumerate(tiers):
+        if not isinstance(tier, dict) or set(tier) != {"above", "footprint"}:
+            raise FileFormatError(f"{where} tier {i} must be a mapping of above (m) and footprint "
+                                  f"([[x, y], ...]), got {describe(tier)}")
+        if tier["footprint"] in (None, "", "[]", []):
+            raise FileFormatError(f"{where} tier {i}: footprint is empty (give at least three [x, y] points)")
+        try:
+            polygon = Footprint.from_nav2(footprint=tier["footprint"], footprint_padding=0.0).polygon
+        except BasePlacementError as exc:
+            raise FileFormatError(f"{where} tier {i}: {exc}") from None
+        out.append((tier["above"], polygon))
+    return tuple(out)

@@ -12,6 +12,15 @@ footprint: [[0.07, 0.171], [0.07, -0.195], [-0.276, -0.195], [-0.276, 0.171]]
 footprint_padding: 0.03
 drive: differential
 body_height: 1.41
+# The body above the base (robots/stretch3/body.py measures it): stowed, the base is 0.171 m high
+# and the lift's carriage, the retracted arm and the folded wrist sit over it up to 0.512 m; above
+# 0.52 m stand the mast and the head, and the lift carries the carriage, arm and wrist up the mast
+# during a pickup. So above 0.52 m the body is their column (with 1 cm to spare inside the base's
+# outline): the base's corner behind the arm may stand under a table top.
+upper_body:
+  - above: 0.52
+    footprint: [[0.07, 0.171], [0.07, -0.195], [-0.152, -0.195], [-0.152, -0.01], [-0.268, -0.01],
+                [-0.268, 0.171]]
 arm:
   direction: -1.5707963267948966
   mount: [-0.0213, -0.30]

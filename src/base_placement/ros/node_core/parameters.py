@@ -118,6 +118,8 @@ PLANNER_DOCS: dict[str, tuple[str, tuple]] = {
 }
 #: The planner parameter given as text (Nav2's footprint string), parsed by :func:`configure`.
 TEXT_PLANNER_PARAMS = ("footprint",)
+#: Planner parameters that only the robot profile sets (no node parameter): the body's tiers.
+PROFILE_PLANNER_PARAMS = ("upper_body",)
 
 
 @dataclass(frozen=True)
@@ -198,6 +200,8 @@ def planner_specs(profile: RobotProfile | None = None) -> tuple[ParamSpec, ...]:
     hints = typing.get_type_hints(PlannerParams)
     specs = []
     for f in fields(PlannerParams):
+        if f.name in PROFILE_PLANNER_PARAMS:
+            continue
         description, bounds = PLANNER_DOCS[f.name]
         if f.name in TEXT_PLANNER_PARAMS:
             specs.append(ParamSpec(f.name, str, footprint_text(defaults.footprint), description, planner=True))
@@ -323,5 +327,6 @@ def replace_settings(current: NodeSettings, changes: Mapping[str, Any]) -> NodeS
 
 def as_values(params: PlannerParams, settings: NodeSettings) -> dict[str, Any]:
     """The whole table's current values (derived planner values included)."""
-    return {**params.as_dict(), "footprint": footprint_text(params.footprint),
+    values = {k: v for k, v in params.as_dict().items() if k not in PROFILE_PLANNER_PARAMS}
+    return {**values, "footprint": footprint_text(params.footprint),
             **{f.name: getattr(settings, f.name) for f in fields(settings)}}

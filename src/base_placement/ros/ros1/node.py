@@ -105,7 +105,7 @@ def read_parameters(rospy) -> tuple[PlannerParams, NodeSettings]:
     except InvalidInputError as exc:
         raise InvalidInputError(f"~{exc}") from None
     overrides = {f.name: rospy.get_param("~" + f.name) for f in fields(PlannerParams)
-                 if rospy.has_param("~" + f.name)}
+                 if f.name not in parameters.PROFILE_PLANNER_PARAMS and rospy.has_param("~" + f.name)}
     if "footprint" in overrides:  # Nav2's string form, as the ROS 2 node takes it
         overrides["footprint"] = parameters.footprint_value(overrides["footprint"], profile)
     overrides.update(parameters.nav2_planner_values(settings.nav2_params_file))  # wins over the rest
