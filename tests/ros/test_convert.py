@@ -20,6 +20,7 @@ from base_placement.ros.bag import RosbagsFactory
 from base_placement.ros.convert import (
     MessageError,
     cloud_from_msg,
+    cloud_in_frame,
     cloud_to_msg,
     cloud_xyz_view,
     grid_from_msg,
@@ -96,6 +97,21 @@ def test_cloud_round_trip_float32_is_a_zero_copy_view(rng):
 def test_cloud_float64_is_exact(rng):
     pts = rng.normal(size=(100, 3))
     assert np.array_equal(cloud_from_msg(cloud_to_msg(pts, FACTORIES["ros2"], float64=True)), pts)
+
+
+@pytest.mark.parametrize("float64", [False, True])
+def test_cloud_in_frame_gives_the_transformed_points_to_the_bit(rng, float64):
+    from base_placement.core.cloud import transform_points
+
+    pts = rng.uniform(-4, 4, size=(2000, 3))
+    pts[11] = np.nan
+    msg = cloud_to_msg(pts, FACTORIES["ros2"], frame="camera", float64=float64)
+    T = pose_to_matrix(NS(position=NS(x=0.4, y=-1.2, z=1.1), orientation=NS(x=0.1, y=-0.3, z=0.2, w=0.93)))
+    got = cloud_in_frame(msg, T)
+    want = transform_points(cloud_from_msg(msg), T)
+    assert got.dtype == np.float64 and got.shape == (2000, 3)
+    assert np.array_equal(got, want, equal_nan=True)
+    assert not np.allclose(got[:10], cloud_from_msg(msg)[:10])  # (it did move them)
 
 
 @st.composite

@@ -32,7 +32,8 @@ from base_placement.core.reachability import ReachabilityMap
 from base_placement.core.planner import PlacementPlan, plan_placements
 from base_placement.core.pose import Pose2D
 from base_placement.core.ranking import candidate_costs
-from base_placement.ros.convert import cloud_from_msg, frame_id, grid_from_msg, header_stamp_ns, matrix_to_pose2d
+from base_placement.ros.convert import (cloud_from_msg, cloud_in_frame, frame_id, grid_from_msg, header_stamp_ns,
+                                        matrix_to_pose2d)
 
 #: ``lookup(target, source, stamp_ns)`` -> ``T_target_source`` (4x4); ``stamp_ns`` None: the latest.
 Lookup = Callable[[str, str, "int | None"], np.ndarray]
@@ -230,7 +231,7 @@ class Planner:
         kept = self._kept
         if kept is not None and kept.matches(msg, stamp, frame, map_frame, T):
             return kept.points
-        points = transform_points(cloud_from_msg(msg), T)
+        points = cloud_in_frame(msg, T)
         points.setflags(write=False)  # shared by the requests that plan on it
         self._kept = KeptCloud(msg, stamp, frame, map_frame, T.copy(), points)
         return points
