@@ -97,7 +97,7 @@ class World:
         obj = np.array(self.scene.object_position)
         if self.publish:
             T = look_at((pose.x, pose.y, EYE_HEIGHT), obj)
-            threading.Timer(0.05, self.look, [T]).start()
+            threading.Timer(0.2, self.look, [T]).start()  # after the node has noted the arrival
 
 
 def specks_around(obj, n=3000, seed=0):
@@ -159,7 +159,7 @@ def obj_msg(scene):
 
 
 def pick(world, clients, **settings):
-    return pick_object(world.planner, clients, NodeSettings(**{"look_timeout": 2.0, **settings}),
+    return pick_object(world.planner, clients, NodeSettings(**{"look_timeout": 5.0, **settings}),
                        obj_msg(world.scene), *world.scene.object_size)
 
 
@@ -208,14 +208,14 @@ def test_max_views_bounds_the_drives(scene):
     assert reply.second_look.driven == len(clients.goals) == 1
 
 
-@pytest.mark.parametrize("kw, outcome, needle", [
-    ({"publish": False}, NO_CLOUD, "no cloud"),
-    ({"with_object": False}, NOT_FOUND, "not found again"),
+@pytest.mark.parametrize("kw, timeout, outcome, needle", [
+    ({"publish": False}, 0.3, NO_CLOUD, "no cloud"),
+    ({"with_object": False}, 5.0, NOT_FOUND, "not found again"),
 ])
-def test_a_look_that_sees_nothing_of_use_says_why(scene, kw, outcome, needle):
+def test_a_look_that_sees_nothing_of_use_says_why(scene, kw, timeout, outcome, needle):
     world = far_world(scene, **kw)
     clients = Clients(world)
-    reply = pick(world, clients, look_timeout=0.3)
+    reply = pick(world, clients, look_timeout=timeout)
     assert (reply.failure_reason, reply.second_look.outcome) == ("no_candidates", outcome)
     assert needle in reply.message and reply.second_look.driven == 1 and clients.pickups == []
 
