@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 # at import, not at the first plan: the reach strategy rasterises every plan's supporting
@@ -332,12 +333,15 @@ def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float,
           + v[None, :, None] * a1[ti, bi][:, None, None, :])                  # (K, n0, n1, 2)
     along = None if beyond is None else np.einsum("kuvc,kc->kuv", xy - origin[ti][:, None, None, :], direction[ti])
     past = True if beyond is None else along > threshold[ti][:, None, None]
-    hit = ((surface if rim is None else surface.interior()).contains(xy) & past).reshape(len(ti), -1).any(axis=-1)
+    if rim is None:
+        hit = (surface.contains(xy) & past).reshape(len(ti), -1).any(axis=-1)
+    else:
+        code = surface.look_up(surface.rim_cells, xy)
+        hit = ((code >= 2) & past).reshape(len(ti), -1).any(axis=-1)
     if rim is not None and len(rim):
         # a rim point in a footprint lies in a rim cell the footprint overlaps, so some sample
         # (every half cell) lies within a cell of it: only those footprints are tested point by point
-        edge = ndimage.binary_dilation(surface.mask & ~surface.interior().mask, structure=np.ones((3, 3), bool))
-        maybe = SupportingSurface(surface.origin, surface.cell, edge).contains(xy)
+        maybe = (code & 1).astype(bool)
         if beyond is not None:
             maybe &= along > threshold[ti][:, None, None] - surface.cell
         todo = np.flatnonzero(~hit & maybe.reshape(len(ti), -1).any(axis=-1))
@@ -438,12 +442,28 @@ class SupportingSurface:
 
     def contains(self, xy: np.ndarray) -> np.ndarray:
         """Whether each (..., 2) map point lies over the surface."""
+        return self.look_up(self.mask, xy)
+
+    def look_up(self, raster: np.ndarray, xy: np.ndarray) -> np.ndarray:
+        """The cells of ``raster`` (the mask's shape and placement) under each (..., 2) map
+        point; zero (False) outside it."""
         ij = np.floor((np.asarray(xy, float) - self.origin) / self.cell).astype(np.int64)
-        h, w = self.mask.shape
+        h, w = raster.shape
         inside = (ij[..., 0] >= 0) & (ij[..., 0] < w) & (ij[..., 1] >= 0) & (ij[..., 1] < h)
-        out = np.zeros(inside.shape, dtype=bool)
-        out[inside] = self.mask[ij[..., 1][inside], ij[..., 0][inside]]
+        out = np.zeros(inside.shape, dtype=raster.dtype)
+        out[inside] = raster[ij[..., 1][inside], ij[..., 0][inside]]
         return out
+
+    @cached_property
+    def rim_cells(self) -> np.ndarray:
+        """(H, W) uint8 of the mask's cells: bit 0 within a cell of the rim (:meth:`rim_points`'
+        cells), bit 1 in the :meth:`interior` (computed once per surface)."""
+        inner = self._eroded(2)
+        near_rim = ndimage.binary_dilation(self.mask & ~inner, structure=np.ones((3, 3), bool))
+        return near_rim.astype(np.uint8) | (inner.astype(np.uint8) << 1)
+
+    def _eroded(self, depth: int) -> np.ndarray:
+        return ndimage.binary_erosion(self.mask, structure=np.ones((3, 3), bool), iterations=depth, border_value=0)
 
     def rim_points(self, points: np.ndarray, support: float, tolerance: float = 0.02,
                    depth: int = 2) -> np.ndarray:
@@ -465,8 +485,7 @@ class SupportingSurface:
         """The surface less its rim: the cells more than ``depth`` cells inside the region's
         border (with the default, the cells a cell inside the points' own region, wholly over
         the surface)."""
-        inner = ndimage.binary_erosion(self.mask, structure=np.ones((3, 3), bool), iterations=depth,
-                                       border_value=0)
+        inner = (self.rim_cells & 2).astype(bool) if depth == 2 else self._eroded(depth)
         return SupportingSurface(self.origin, self.cell, inner)
 
     def edges(self, object_xy: np.ndarray, cos_a: np.ndarray, sin_a: np.ndarray, s_max: float,
