@@ -69,6 +69,44 @@ def test_bad_profiles_name_the_file_and_the_field(tmp_path, edit, words):
     assert str(path) in str(info.value) and "\n" not in str(info.value)
 
 
+UPPER = """\
+upper_body:
+  - above: 0.3
+    footprint: [[0.2, 0.15], [0.2, 0.0], [-0.2, 0.0], [-0.2, 0.15]]
+  - above: 1.0
+    footprint: "[[0.1, 0.1], [0.1, 0.0], [-0.1, 0.0]]"
+"""
+
+
+def test_upper_body_tiers_load_in_order_and_reach_the_planner(tmp_path):
+    p = load_profile(write(tmp_path, GOOD + UPPER))
+    assert p.upper_body == ((0.3, ((0.2, 0.15), (0.2, 0.0), (-0.2, 0.0), (-0.2, 0.15))),
+                            (1.0, ((0.1, 0.1), (0.1, 0.0), (-0.1, 0.0))))
+    assert p.planner_params().upper_body == p.upper_body
+    assert p.as_dict()["upper_body"][1] == {"above": 1.0, "footprint": [[0.1, 0.1], [0.1, 0.0], [-0.1, 0.0]]}
+    assert load_profile(write(tmp_path, GOOD)).planner_params().upper_body is None  # one tier
+
+
+@pytest.mark.parametrize("edit, words", [
+    (lambda t: t.replace("above: 1.0", "above: 0.2"), "bottoms must increase"),
+    (lambda t: t.replace("above: 0.3", "above: 0.02"), "floor_clearance"),
+    (lambda t: t.replace("above: 1.0", "above: 1.2"), "below robot_height"),
+    (lambda t: t.replace("footprint: [[0.2, 0.15], [0.2, 0.0], [-0.2, 0.0], [-0.2, 0.15]]", "footprint: []"),
+     "tier 0: footprint is empty"),
+    (lambda t: t.replace('"[[0.1, 0.1], [0.1, 0.0], [-0.1, 0.0]]"', '"[[0.1, 0.1], [0.1, 0.0]]"'), "three points"),
+    (lambda t: t.replace('"[[0.1, 0.1], [0.1, 0.0], [-0.1, 0.0]]"', '"[[0.1, 0.1], [0.1, 0.1], [0.1, 0.1]]"'),
+     "tier 1"),
+    (lambda t: t.replace("  - above: 1.0\n", "  - top: 1.0\n"), "mapping of above"),
+    (lambda t: t.replace("upper_body:\n", "upper_body: mast\n").split("  - above")[0], "list of tiers"),
+    (lambda t: t.replace("above: 0.3", "above: high"), "tier 0 bottom"),
+])
+def test_bad_upper_body_tiers_name_the_file_and_the_tier(tmp_path, edit, words):
+    path = write(tmp_path, edit(GOOD + UPPER))
+    with pytest.raises(FileFormatError, match=words) as info:
+        load_profile(path)
+    assert str(path) in str(info.value) and "\n" not in str(info.value)
+
+
 def test_unknown_robot_names_the_shipped_ones():
     with pytest.raises(InvalidParameterError, match="hsr, stretch3"):
         load_robot("r2d2")
