@@ -18,7 +18,7 @@ import numpy as np
 
 from base_placement.core.camera import PinholeCamera, depth_to_points
 from base_placement.core.errors import InvalidInputError, PerceptionError
-from base_placement.perception import merge, phantoms
+from base_placement.perception import merge, phantoms, split
 from base_placement.perception.components import dense_labels, grid_components
 from base_placement.perception.measure import edge_holes, measure_object, object_height
 from base_placement.perception.params import DetectionParams
@@ -59,23 +59,35 @@ class _Frame:
     valid: np.ndarray
 
 
+class FrameInputError(InvalidInputError, PerceptionError):
+    """A frame detection cannot read: an image whose size or type does not fit the camera. An
+    invalid input (as every other), and a perception failure to whoever handles those (the
+    pipeline's ``localise`` reports the frame as one in which nothing was found)."""
+
+
+#: Depths (m) beyond this are invalid: no depth sensor measures them, and points that far would
+#: stretch the plane search's height histogram over kilometres.
+MAX_DEPTH_M = 100.0
+
+
 def _prepare(rgb: np.ndarray | None, depth: np.ndarray, camera: PinholeCamera) -> _Frame:
     if not isinstance(camera, PinholeCamera):
-        raise InvalidInputError(f"camera must be a PinholeCamera, got {type(camera).__name__}")
+        raise FrameInputError(f"camera must be a PinholeCamera, got {type(camera).__name__}")
     depth = np.asarray(depth)
     want = camera.shape
     if depth.ndim != 2 or depth.shape != want:
-        raise InvalidInputError(f"depth image is {depth.shape[::-1]} (w x h) but the camera is "
-                                f"{want[1]} x {want[0]}")
-    if not np.issubdtype(depth.dtype, np.number):
-        raise InvalidInputError(f"depth image must be numeric metres, got dtype {depth.dtype}")
-    if rgb is not None and tuple(np.shape(rgb)[:2]) != want:
-        h, w = np.shape(rgb)[:2]
-        raise InvalidInputError(f"rgb image is {w} x {h} but the camera is {want[1]} x {want[0]}")
+        raise FrameInputError(f"depth image is {depth.shape[::-1]} (w x h) but the camera is "
+                              f"{want[1]} x {want[0]}")
+    if not np.issubdtype(depth.dtype, np.number) or np.iscomplexobj(depth):
+        raise FrameInputError(f"depth image must be real numeric metres, got dtype {depth.dtype}")
+    if rgb is not None and (np.ndim(rgb) < 2 or tuple(np.shape(rgb)[:2]) != want):
+        h, w = (tuple(np.shape(rgb)) + (0, 0))[:2]
+        raise FrameInputError(f"rgb image is {w} x {h} but the camera is {want[1]} x {want[0]}")
     depth = np.asarray(depth, dtype=np.float64)
-    valid = np.isfinite(depth) & (depth > 0)
+    valid = np.isfinite(depth) & (depth > 0) & (depth <= MAX_DEPTH_M)
     if depth.size == 0 or not valid.any():
-        raise PerceptionError(f"depth image has no valid pixels ({depth.size} pixels, all 0, NaN or inf)")
+        raise PerceptionError(f"depth image has no valid pixels ({depth.size} pixels, all 0, NaN, inf "
+                              f"or beyond {MAX_DEPTH_M:g} m)")
     clean = np.where(valid, depth, 0.0)
     points, dropped = depth_to_points(clean, camera.intrinsics, camera.T_map_camera)
     return _Frame(camera, clean, points, np.flatnonzero(valid.ravel()), int(depth.size - valid.sum()), valid)
@@ -276,6 +288,9 @@ def _parts(frame: _Frame, idx: np.ndarray, h: np.ndarray, params: DetectionParam
     foot = _feet(frame, idx, labels, core, h, params, flying)
     labels = dense_labels(merge.merge_held(labels, frame.points[idx], core, foot, params.min_object_height,
                                            frame.camera.position, frame.camera.intrinsics.fx))
+    solid = core if flying is None else core & ~flying.flat[frame.pixels[idx]]
+    labels = dense_labels(split.split_touching(labels, frame.points[idx], h[idx], solid, params.min_object_height,
+                                               params.min_pixels, frame.camera.position, frame.camera.intrinsics.fx))
     counts = np.bincount(labels)
     order = np.argsort(labels, kind="stable")
     return np.split(idx[order], np.cumsum(counts)[:-1])
@@ -368,13 +383,15 @@ def detect_objects(rgb: np.ndarray | None, depth: np.ndarray, camera: PinholeCam
 
     Args:
         rgb: (H, W, 3) image, or None; checked for size only (detection uses geometry).
-        depth: (H, W) metres along the optical axis; 0, NaN and inf are invalid (dropped, counted).
+        depth: (H, W) metres along the optical axis; 0, NaN, inf and depths beyond
+            ``MAX_DEPTH_M`` are invalid (dropped, counted).
         camera: the frame's intrinsics and ``T_map_camera``.
         params: detection parameters (defaults suit a 640 x 480 RGB-D head camera at 0.5-4 m).
 
     Objects are ordered left to right in the image and numbered from 0. Raises
-    :class:`InvalidInputError` for images whose size differs from the camera, and
-    :class:`PerceptionError` for an empty or all-invalid depth image or a frame with no plane.
+    :class:`FrameInputError` (an :class:`InvalidInputError` and a :class:`PerceptionError`) for
+    images whose size or type does not fit the camera, and :class:`PerceptionError` for an empty
+    or all-invalid depth image or a frame with no plane.
     """
     from base_placement.perception.plane import find_support_plane
 
