@@ -75,6 +75,31 @@ def test_size_mismatch_is_a_typed_error():
         detect_objects(np.zeros((10, 10, 3), np.uint8), np.ones((120, 160), np.float32), camera)
 
 
+def test_a_frame_that_does_not_fit_the_camera_is_a_perception_error():
+    """What the pipeline's ``localise`` catches (``PerceptionError``) covers every bad frame:
+    a depth or rgb image of another size, a depth of complex or non-numeric values."""
+    camera = camera_at((0.0, -2.0, 1.2), (0.0, 0.0, TOP), width=160, height=120)
+    bad = [(None, np.ones((120, 161), np.float32), "160 x 120"), (np.zeros((10, 10, 3), np.uint8), np.ones((120, 160)), "rgb"),
+           (np.zeros(3), np.ones((120, 160)), "rgb"), (None, np.ones((120, 160), complex), "complex"),
+           (None, np.ones((120, 160), bool), "bool")]
+    for rgb, depth, match in bad:
+        with pytest.raises(PerceptionError, match=match) as caught:
+            detect_objects(rgb, depth, camera)
+        assert isinstance(caught.value, InvalidInputError)
+
+
+def test_depths_beyond_any_sensor_are_invalid():
+    """Depths of kilometres (a float's maximum, a unit mistake) are invalid pixels, not points
+    that would stretch the plane search over the sky: a frame of only those has no valid pixel."""
+    camera = camera_at((0.0, -2.0, 1.2), (0.0, 0.0, TOP), width=160, height=120)
+    with pytest.raises(PerceptionError, match="no valid pixels"):
+        detect_objects(None, np.full((120, 160), np.finfo(np.float64).max), camera)
+    depth = sensor(render(room(), camera), np.random.default_rng(0)).astype(np.float64)
+    depth[:10] = 1e7
+    det = detect_objects(None, depth, camera)
+    assert det.dropped_pixels >= 10 * 160
+
+
 @pytest.mark.parametrize("fill", [0.0, np.nan, np.inf])
 def test_empty_or_all_invalid_depth_is_a_typed_error(fill):
     camera = camera_at((0.0, -2.0, 1.2), (0.0, 0.0, TOP), width=160, height=120)
