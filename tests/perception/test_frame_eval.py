@@ -92,13 +92,15 @@ def test_bad_frames_are_named_errors(tmp_path, frame):
 
 @pytest.mark.skipif(not REAL.is_dir(), reason="no real RGB-D frames in ../shared/data/rgbd")
 def test_real_frames():
-    """The 12 real frames (RealSense, Kinect): at least 37 of the 39 trusted objects within their
-    limits. The two misses are in uoc-6's clutter (a cup touching a tin, a canister with a bag
-    leaning on it); the two detections on nothing the truth names, in tum-fr2-1, are real
-    things behind the monitor (its top edge and a yellow object), not phantoms."""
+    """The 12 real frames (RealSense, Kinect): at least 38 of the 39 trusted objects within their
+    limits, none in parts. The miss is uoc-6's far pink cup, split from the things it touches
+    but measured over the ramp of depth the sensor puts behind its translucent rim; the two
+    detections on nothing the truth names, in tum-fr2-1, are real things behind the monitor (its
+    top edge and a yellow object), not phantoms."""
     doc = run_frames_eval([REAL]).as_dict()
     assert doc["frames"] == 12 and doc["objects"] == 39
-    assert doc["found"] >= 37, doc["failures"]
+    assert doc["found"] >= 38, doc["failures"]
     assert doc["phantoms"] <= 2, doc["per_frame"]
+    assert not any(f["others"].get("split") for f in doc["per_frame"]), doc["per_frame"]
     for kind, row in doc["kinds"].items():
         assert row["height"]["median"] <= 0.01 and row["horizontal"]["median"] <= 0.01, kind
