@@ -52,6 +52,9 @@ _CHUNK = 1 << 18
 #: Poses whose point pairs :func:`points_in_footprints` gathers at once (bounds its memory).
 _POSE_CHUNK = 1 << 12
 
+#: Side (m) of the cells :func:`points_in_footprints` bins a cloud into for a polygon.
+COUNT_CELL = 0.02
+
 #: A number as C++'s ``operator>>`` for float reads it (what Nav2's parser accepts), e.g. ``1e3``,
 #: which YAML 1.1 reads as text.
 _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
@@ -201,9 +204,10 @@ def points_in_footprints(points_xy: np.ndarray, xy: np.ndarray, yaw: np.ndarray,
     """How many points (M, 2) lie inside (or on) the footprint at each pose? Shape (N,), int64.
 
     ``points_xy`` and the poses (``xy`` (N, 2), ``yaw`` (N,)) are in one frame (``map``), metres
-    and radians; the outline is unpadded unless ``padded``. Only the pairs within the outline's
-    bounding circle (a KD-tree query about its bounding box's centre) are taken into each pose's
-    ``base_link`` and tested.
+    and radians; the outline is unpadded unless ``padded``. For a polygon the points are binned
+    into :data:`COUNT_CELL` cells and only those of the cells across the turned outline are
+    tested one by one (:func:`~base_placement.core.polygon_counts.polygon_counts`); for a circle
+    only the pairs within it (a KD-tree query) are.
     """
     from scipy.spatial import cKDTree  # imported on first use, as the grid does
 
@@ -216,6 +220,11 @@ def points_in_footprints(points_xy: np.ndarray, xy: np.ndarray, yaw: np.ndarray,
         return counts
     reach = footprint.circumscribed_radius(padded)
     outline = None if footprint.is_circle else footprint._outline(padded)
+    if outline is not None:
+        from base_placement.core.polygon_counts import polygon_counts
+
+        counts[valid] = polygon_counts(points, xy[valid], yaw[valid], outline, COUNT_CELL, _in_polygon)
+        return counts
     # neighbours are searched about the outline's bounding-box centre (for a base whose origin
     # is off its middle, as Stretch's is, a disc half the area of the one about the origin)
     centre = np.zeros(2) if outline is None else (outline.min(axis=0) + outline.max(axis=0)) / 2.0
