@@ -350,14 +350,24 @@ def near_cloud(points: np.ndarray, pos: np.ndarray, radius: float, floor: float
     """The points (N, 3), map frame, above ``floor`` (m) and within ``radius`` (m, horizontally,
     widened by a relative 1e-9 for rounding) of ``pos``, in the cloud's order, and their
     :func:`relative_columns`: every point a ``reach`` try's checks can count, found in one pass
-    over the cloud (NaN rows fail the test and drop out). The columns are the whole cloud's,
-    gathered: the same values :func:`relative_columns` gives the near points."""
-    dx = points[:, 0] - pos[0]
-    dy = points[:, 1] - pos[1]
-    rho2 = dx * dx + dy * dy
-    idx = np.flatnonzero((rho2 <= radius * radius * (1.0 + 1e-9) + 1e-12) & (points[:, 2] > floor))
-    near = np.take(points, idx, axis=0)  # (take: ~3x faster than indexing the rows)
-    return near, (near[:, 2].copy(), dx[idx], dy[idx], rho2[idx])
+    over the cloud (NaN rows fail the test and drop out), in blocks of :data:`NEAR_BLOCK` points
+    whose temporaries stay in the cache."""
+    r2 = radius * radius * (1.0 + 1e-9) + 1e-12
+    parts = []
+    for start in range(0, len(points), NEAR_BLOCK):
+        block = points[start:start + NEAR_BLOCK]
+        dx = block[:, 0] - pos[0]
+        dy = block[:, 1] - pos[1]
+        dx *= dx
+        dy *= dy
+        dx += dy
+        parts.append(np.flatnonzero((dx <= r2) & (block[:, 2] > floor)) + start)
+    near = np.take(points, np.concatenate(parts) if parts else np.zeros(0, np.intp), axis=0)
+    return near, relative_columns(near, pos)
+
+
+#: Points per block of :func:`near_cloud`'s pass.
+NEAR_BLOCK = 1 << 16
 
 
 def _plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height: float,
