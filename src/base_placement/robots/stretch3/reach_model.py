@@ -30,7 +30,11 @@ The shipped model (``reach.npz``, :func:`main`: ``python -m base_placement.robot
 takes about 50 s on two cores (18144 cells, ~2 ms per cell and kind): top grasps feasible in 5040
 cells (distances 0.20-0.64 m, surfaces up to 0.84 m), side grasps in 6356 (0.50-0.93 m, all
 surfaces); none with the gap 0.19 m (the folded hand, out to ``s`` 0.194, meets the edge on the
-way up).
+way up), nor with any nearer edge, the slab over the base or not (the check run down to a gap of
+-0.10 m, surfaces 0.54-0.84 m: every pickup's raise meets it), so the gap axis starts at 0.19 m. A
+table top may still reach over the base beside the arm's lane (a corner, an edge askew): the
+planner's body check holds the base only up to its upper body (the profile's ``upper_body``), and
+the lane's own gap decides the reach.
 """
 
 from __future__ import annotations
