@@ -4,7 +4,7 @@ the figures' shape on a tiny scene, not their values."""
 import numpy as np
 
 from base_placement.benchmark.first_call import measure, save_scene
-from base_placement.benchmark.profile import TOP, first_profile, warm_profile
+from base_placement.benchmark.profile import OWN_WORK, TOP, first_profile, profile_plans, stages, warm_profile
 from base_placement.core.grid import OccupancyGrid
 from base_placement.core.params import PlannerParams
 
@@ -24,6 +24,21 @@ def test_a_profile_lists_the_top_functions_and_the_rest_summing_to_the_whole():
     assert abs(sum(r["share"] for r in rows) - 1.0) < 1e-9
     assert [r["ms"] for r in rows[:-1]] == sorted((r["ms"] for r in rows[:-1]), reverse=True)
     assert any("core/" in r["function"] for r in rows)  # the package's own functions, by file
+
+
+def test_the_stages_split_the_plan_and_the_route_check_appears_with_a_start():
+    from base_placement.core.pose import Pose2D
+
+    cloud, grid, pos, size = _scene()
+    kwargs = dict(object_position=pos, object_size=size, cloud=cloud, grid=grid,
+                  params=PlannerParams(strategy="reach"))
+    rows = stages(profile_plans(kwargs, plans=2), 2)
+    names = [r["stage"] for r in rows]
+    assert names == ["core/planner.py:near_cloud", "core/reach_planner.py:reach_checks",
+                     "core/map_checks.py:stand_points_free", "core/planner.py:_count_body_discs", OWN_WORK]
+    assert abs(sum(r["share"] for r in rows) - 1.0) < 1e-9 and min(r["ms"] for r in rows) > 0
+    routed = stages(profile_plans({**kwargs, "start": Pose2D(-2.0, -2.0, 0.0)}, plans=2), 2)
+    assert "core/map_checks.py:reachable" in [r["stage"] for r in routed]
 
 
 def test_the_first_plan_is_measured_and_profiled_in_a_fresh_process(tmp_path):

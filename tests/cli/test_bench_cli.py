@@ -46,3 +46,9 @@ def test_bench_paper_strategy_only(capsys):
     doc = json.loads(capsys.readouterr().out)
     assert doc["reach_s"] is None and doc["reach_ratio"] is None and doc["scenes"] == []
     assert main(["bench", "--strategy", "fast"]) == 2
+
+
+def test_bench_profile_prints_the_plan_stages_per_scene(capsys):
+    assert main(["bench", "--repeats", "1", "--reference-repeats", "1", "--no-first-call", "--profile"]) == 0
+    text = capsys.readouterr().out
+    assert text.count("the plan's stages") == 2 and "reach_checks" in text and "near_cloud" in text

@@ -25,6 +25,21 @@ from pathlib import Path
 TOP = 12
 #: Warm plans profiled per scene (after one unprofiled plan).
 WARM_PLANS = 10
+#: The stages of a ``reach`` plan, each a function of the planner's (file, name) and all it calls,
+#: in the order a plan runs them; the rest of ``plan_placements`` is the plan's own work.
+STAGES = (
+    ("core/planner.py", "near_cloud"),            # the points near the object, one pass
+    ("core/reach_planner.py", "reach_checks"),    # reach, grasp, swept volume: per try
+    ("core/map_checks.py", "routes_from"),         # the route check's regions (kept per map)
+    ("core/map_checks.py", "stand_points_free"),   # the map check
+    ("core/map_checks.py", "reachable"),           # the route check, per try
+    ("core/planner.py", "_count_body_discs"),      # the body check, round base
+    ("core/footprint_checks.py", "footprint_points"),  # the body check, polygon base
+    ("core/planner.py", "_parkable"),              # a differential base's straight-in approach
+)
+PLAN = ("core/planner.py", "plan_placements")
+#: The name of the rest of ``plan_placements`` in :func:`stages`.
+OWN_WORK = "the plan's own work"
 
 
 def rows(profile: cProfile.Profile, plans: int, top: int = TOP) -> list[dict]:
@@ -37,6 +52,25 @@ def rows(profile: cProfile.Profile, plans: int, top: int = TOP) -> list[dict]:
            for key, (_, _, own, _, _) in ranked[:top]]
     rest = sum(v[2] for _, v in ranked[top:])
     out.append({"function": "everything else", "ms": rest / plans * 1e3, "share": rest / total})
+    return out
+
+
+def stages(profile: cProfile.Profile, plans: int) -> list[dict]:
+    """The plan's time by :data:`STAGES` (each function's cumulative time: itself and all it
+    calls), ``stage`` (file:name), ``ms`` per plan and ``share`` of ``plan_placements``'s
+    cumulative time; the stages a plan did not run are left out, and :data:`OWN_WORK` (the rest:
+    checking the inputs, the tries' places and reasons, building the plan's tries) comes last."""
+    stats = pstats.Stats(profile).stats
+    cumulative: dict[tuple[str, str], float] = {}
+    for (file, _, func), (_, _, _, cum, _) in stats.items():
+        for stage in (*STAGES, PLAN):
+            if func == stage[1] and file.replace("\\", "/").endswith(stage[0]):
+                cumulative[stage] = max(cumulative.get(stage, 0.0), cum)  # (Routes.reachable calls RouteRegions')
+    total = cumulative.get(PLAN, 0.0) or 1.0
+    out = [{"stage": f"{file}:{func}", "ms": cumulative[(file, func)] / plans * 1e3,
+            "share": cumulative[(file, func)] / total} for file, func in STAGES if (file, func) in cumulative]
+    rest = total - sum(r["ms"] for r in out) * plans / 1e3
+    out.append({"stage": OWN_WORK, "ms": rest / plans * 1e3, "share": rest / total})
     return out
 
 
@@ -56,7 +90,13 @@ def _name(key: tuple) -> str:
 
 
 def warm_profile(kwargs: dict, plans: int = WARM_PLANS) -> list[dict]:
-    """Profile ``plans`` warm calls of ``plan_placements(**kwargs)`` in this process."""
+    """Profile ``plans`` warm calls of ``plan_placements(**kwargs)`` in this process: :func:`rows`."""
+    return rows(profile_plans(kwargs, plans), plans)
+
+
+def profile_plans(kwargs: dict, plans: int = WARM_PLANS) -> cProfile.Profile:
+    """Python's profile of ``plans`` warm calls of ``plan_placements(**kwargs)`` (after one
+    unprofiled call), for :func:`rows` and :func:`stages`."""
     from base_placement.core.planner import plan_placements
 
     plan_placements(**kwargs)
@@ -65,7 +105,7 @@ def warm_profile(kwargs: dict, plans: int = WARM_PLANS) -> list[dict]:
     for _ in range(plans):
         plan_placements(**kwargs)
     profile.disable()
-    return rows(profile, plans)
+    return profile
 
 
 def first_profile(cloud, grid, object_position, object_size, robot: str | None = None,

@@ -51,7 +51,9 @@ _ONE_PASS[:3, 3] = (0.1, -0.2, 0.3)
 class SceneTiming:
     """One scene size's figures (seconds; ratios to one pass over its cloud): warm medians of
     one pass, the paper's strategy and the ``reach`` one (run alternately), and, from a fresh
-    process per strategy, the planner's import, its first plan and the warm plans after it."""
+    process per strategy, the planner's import, its first plan and the warm plans after it; with
+    ``--profile``, the reach strategy's profiles (functions by own time) and its warm plan's
+    stages (:func:`~base_placement.benchmark.profile.stages`)."""
 
     name: str
     points: int
@@ -62,6 +64,7 @@ class SceneTiming:
     reach_first: dict | None = None
     profile_warm: list | None = None
     profile_first: list | None = None
+    stages_warm: list | None = None
 
     @property
     def reach_vs_paper(self) -> float:
@@ -228,13 +231,16 @@ def _time_scene(name: str, size: tuple[int, int], seed: int, params: PlannerPara
             for strategy in ("paper", "reach"):
                 say(f"the first {strategy} plan of a fresh process, {name} scene")
                 firsts[strategy] = measure(path, strategy, robot_source)
-    warm_rows = first_rows = None
+    warm_rows = first_rows = warm_stages = None
     if profile:
-        from base_placement.benchmark.profile import first_profile, warm_profile
+        from base_placement.benchmark.profile import WARM_PLANS, profile_plans, rows, stages
 
         say(f"profiling the reach strategy, {name} scene")
-        warm_rows = warm_profile(reach_kwargs)
+        warm = profile_plans(reach_kwargs)
+        warm_rows, warm_stages = rows(warm, WARM_PLANS), stages(warm, WARM_PLANS)
         if first_call:
+            from base_placement.benchmark.profile import first_profile
+
             first_rows = first_profile(cloud, grid, scene.object_position, scene.object_size, robot_source)
     return SceneTiming(name, len(cloud), one_pass, paper_s, reach_s, firsts.get("paper"), firsts.get("reach"),
-                       warm_rows, first_rows)
+                       warm_rows, first_rows, warm_stages)

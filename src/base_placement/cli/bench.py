@@ -77,6 +77,9 @@ def bench_command(
         if result.scenes:
             out.print(_scenes_table(result))
         for t in result.scenes:
+            if t.stages_warm:
+                out.print(_stages_table(f"reach strategy, {t.name} scene ({t.points:,} points), warm: "
+                                        "the plan's stages", t.stages_warm))
             for when, rows in (("warm", t.profile_warm), ("first plan of a process", t.profile_first)):
                 if rows:
                     out.print(_profile_table(f"reach strategy, {t.name} scene ({t.points:,} points), {when}", rows))
@@ -107,6 +110,19 @@ def _scenes_table(result):
                       first(t.paper_first), first(t.reach_first),
                       "-" if extra is None else f"{extra * 1e3:+.1f} ms",
                       "-" if t.reach_first is None else f"{t.reach_first['setup_s'] * 1e3:.1f} ms")
+    return table
+
+
+def _stages_table(title: str, rows: list[dict]):
+    """A plan's stages (each function with all it calls): ms per plan (under the profiler) and share."""
+    from rich.table import Table
+
+    table = Table(title=title)
+    table.add_column("stage (function and all it calls)")
+    table.add_column("ms / plan", justify="right")
+    table.add_column("share", justify="right")
+    for row in rows:
+        table.add_row(row["stage"], f"{row['ms']:.2f}", f"{row['share'] * 100:.0f} %")
     return table
 
 
