@@ -29,12 +29,15 @@ def polygon_counts(points: np.ndarray, xy: np.ndarray, yaw: np.ndarray, outline:
     test (bool array) used across the outline; ``cell`` the cells' side (m). Shape (N,), int64."""
     lo = points.min(axis=0)
     span = points.max(axis=0) - lo
-    cell = max(float(cell), float(np.sqrt((span[0] + 1e-9) * (span[1] + 1e-9) / _MAX_CELLS)))
-    ij = np.floor((points - lo) / cell).astype(np.int64)
+    cell = max(float(cell), float(np.sqrt((span[0] + cell) * (span[1] + cell) / _MAX_CELLS)))
+    ij = ((points - lo) * (1.0 / cell)).astype(np.int64)  # >= 0, so truncation is the floor
     shape = ij.max(axis=0) + 1
     key = ij[:, 0] * shape[1] + ij[:, 1]
-    order = np.argsort(key, kind="stable")
-    occupied, first, count = np.unique(key[order], return_index=True, return_counts=True)
+    n_cells = int(shape[0] * shape[1])
+    count = np.bincount(key, minlength=n_cells)  # per cell; its points are order[first:first + count]
+    first = np.cumsum(count) - count
+    small = np.uint16 if n_cells <= 1 << 16 else np.uint32  # radix-sorted
+    order = np.argsort(key.astype(small), kind="stable")
 
     half_diag = cell * math.sqrt(0.5)
     centre = (outline.min(axis=0) + outline.max(axis=0)) / 2.0
@@ -56,13 +59,11 @@ def polygon_counts(points: np.ndarray, xy: np.ndarray, yaw: np.ndarray, outline:
         ci = rows[poses, 0:1] + di
         cj = rows[poses, 1:2] + dj
         ok = (ci >= 0) & (ci < shape[0]) & (cj >= 0) & (cj < shape[1])
-        keys = np.where(ok, ci * shape[1] + cj, -1)
-        where = np.searchsorted(occupied, keys)
-        where = np.minimum(where, len(occupied) - 1)
-        ok &= occupied[where] == keys
+        keys = np.where(ok, ci * shape[1] + cj, 0)
+        ok &= count[keys] > 0
         pose_idx, slot = np.nonzero(ok)
         pose = poses[pose_idx]
-        cells = where[pose_idx, slot]
+        cells = keys[pose_idx, slot]
         gx = lo[0] + (ci[pose_idx, slot] + 0.5) * cell - xy[pose, 0]
         gy = lo[1] + (cj[pose_idx, slot] + 0.5) * cell - xy[pose, 1]
         cp, sp = c[pose], s[pose]
