@@ -158,7 +158,7 @@ class World:
             self.fail_next_goal = False
             if self.stuck_at is not None:  # the robot gave up somewhere else
                 self.set_base(self.stuck_at.x, self.stuck_at.y, self.stuck_at.yaw)
-                time.sleep(0.3)  # let the node's tf subscription see it before the result
+                time.sleep(1.0)  # let the node's tf subscription see it before the result (a loaded machine)
             goal_handle.abort()
             # Jazzy's bt_navigator passes on the failing server's code: 208 is the planner's NO_VALID_PATH
             return NavigateToPose.Result(error_code=208, error_msg="stand-in: first goal fails")

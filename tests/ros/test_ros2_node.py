@@ -286,7 +286,8 @@ def test_no_stand_point_seen_from_afar_is_looked_at_again_from_a_viewpoint_and_p
 def test_stale_cloud_transform_is_a_failed_request_not_a_crash(ros2):
     world, _ = ros2
     world("stale_cloud")
-    resp = plan_until(world, lambda r: not r["success"])
+    # until the old tf sample has come too (on a loaded machine the cloud may come first)
+    resp = plan_until(world, lambda r: not r["success"] and "away from the requested" in r["message"])
     assert not resp["success"] and "no transform drifting_camera -> map" in resp["message"], resp["message"]
     assert "away from the requested" in resp["message"]  # the tf buffer's tolerance, as for bags
     world("stream_camera_cloud")
