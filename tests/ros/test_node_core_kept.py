@@ -115,8 +115,8 @@ def test_same_grid_tells_every_difference(kept, change):
 # -- the cloud ------------------------------------------------------------------------------------
 def test_the_cloud_is_converted_once_per_message_and_transform(kept, monkeypatch):
     conversions = []
-    real = planning.cloud_from_msg
-    monkeypatch.setattr(planning, "cloud_from_msg", lambda msg: conversions.append(msg) or real(msg))
+    real = planning.cloud_in_frame
+    monkeypatch.setattr(planning, "cloud_in_frame", lambda msg, T: conversions.append(msg) or real(msg, T))
     planner, tf = _planner(kept)
     for _ in range(3):
         assert planner.request(kept.obj, *kept.scene.object_size).success
