@@ -64,8 +64,9 @@ def test_the_near_cloud_gives_the_plan_of_the_whole_cloud(seed):
     plan = planner.plan_placements(object_position=pos, object_size=(width, height), cloud=cloud,
                                    grid=grid, params=params, reach_map=model)
     angles = [d.angle for d in plan.directions]  # (the refined ones when the first pass found none)
+    tried = np.array([t.distance for t in plan.directions[0].tries])  # (the model's own when those found none)
     whole = planner._plan_reach_along(angles, pos, width, height, cloud[:-1], 1,
-                                      plan.own_radius, grid, params, model)
+                                      plan.own_radius, grid, params, model, dists=tried)
     assert _records(plan) == _records(whole)
     assert any(t.body_points for d in plan.directions for t in d.tries)
 
@@ -82,3 +83,29 @@ def test_near_cloud_keeps_exactly_the_points_above_the_floor_within_the_radius()
     for got, want in zip((z, dx, dy, rho2), planner.relative_columns(expected, pos)):
         assert np.array_equal(got, want)
     assert z.flags.c_contiguous
+
+
+def test_body_discs_find_the_points_on_the_nearest_discs_tangents_at_any_bearing():
+    # the point where a tangent from the object touches the nearest disc (the widest bearing
+    # any disc point has from its direction), just inside it, for directions turned by any angle
+    rng = np.random.default_rng(5)
+    params = PlannerParams(strategy="reach")
+    r = params.robot_radius
+    pos = np.array([0.2, 0.1, 0.79])
+    dists = 0.46 + 0.02 * np.arange(14)
+    reach = math.asin(r / dists[0]) * (1.0 - 1e-9)
+    foot = math.sqrt(dists[0] ** 2 - r * r)
+    for turn in rng.uniform(0.0, 2.0 * math.pi, 12):
+        angles = np.mod(np.array(params.direction_angles()) + turn, 2.0 * math.pi)
+        cos_a, sin_a = np.cos(angles), np.sin(angles)
+        side = np.concatenate([angles - reach, angles + reach])
+        cloud = np.column_stack([pos[0] + foot * np.cos(side), pos[1] + foot * np.sin(side), np.full(len(side), 0.7)])
+        got = planner._count_body_discs(cloud, pos, cos_a, sin_a, dists, params, planner.relative_columns(cloud, pos))
+        z, dx, dy, _ = planner.relative_columns(cloud, pos)
+        for i in range(len(angles)):
+            t = dy * cos_a[i] - dx * sin_a[i]
+            s = dx * cos_a[i] + dy * sin_a[i]
+            half = np.sqrt(np.maximum(r * r - t * t, 0.0))
+            inside = (np.abs(t) <= r) & (s - half <= dists[:, None]) & (dists[:, None] <= s + half)
+            assert got[i].tolist() == inside.sum(axis=1).tolist()
+        assert got[:, 0].min() >= 2  # each direction's own two tangent points

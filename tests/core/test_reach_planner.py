@@ -9,7 +9,7 @@ import pytest
 from base_placement.core.grid import OccupancyGrid
 from base_placement.core.params import PlannerParams
 from base_placement.core.planner import REACH_REASONS, plan_placements
-from base_placement.core.reachability import shipped_map
+from base_placement.core.reachability import ReachabilityMap, shipped_map, signed_margin
 
 TABLE_Z = 0.74
 BOX = (0.05, 0.10)  # width, height
@@ -200,3 +200,41 @@ def test_body_discs_count_exactly_the_points_in_each_round_footprint():
             inside = height & (np.abs(t) <= r) & (s - half <= d) & (d <= s + half)
             assert got[i, k] == np.count_nonzero(inside), (i, k)
     assert got.sum() > 0
+
+
+def _window_model(window: float) -> ReachabilityMap:
+    """A reachability model whose only feasible cell, where the surface is 0.3 m or more ahead,
+    is a top grasp at ``window`` m (a 1 cm window between the 2 cm tries); nearer surfaces
+    (a 0.22 m gap) are reachable at 0.50 and 0.62 m, which sets the band the tries step over."""
+    hsr = shipped_map("hsr")
+    axes = (np.array([0.64, 0.84]), np.array([0.05, 0.15]), np.array([0.22, 0.30, 0.60]),
+            np.round(np.arange(0.38, 0.781, 0.01), 3))
+    feasible = np.zeros(tuple(len(a) for a in axes), bool)
+    d = axes[3]
+    feasible[:, :, 0, np.isclose(d, 0.50) | np.isclose(d, 0.62)] = True
+    feasible[:, :, 1:, np.isclose(d, window)] = True
+    margin = signed_margin(feasible, 0.01)
+    pitch = np.where(feasible, math.radians(70.0), np.nan)
+    branch = np.where(feasible, 0, -1).astype(np.int8)
+    none = np.full(feasible.shape, -0.5)
+    return ReachabilityMap("window", axes, {"top": margin, "side": none},
+                           {"top": pitch, "side": np.full(feasible.shape, np.nan)},
+                           {"top": branch, "side": np.full(feasible.shape, -1, np.int8)}, hsr.arm, 0.066)
+
+
+def test_a_feasible_window_narrower_than_the_tries_step_is_found():
+    # a small table top under the object, so the surface is about 0.45 m ahead of every try:
+    # the model reaches only from 0.55 m; the tries every 2 cm from 0.50 m are 0.54 and 0.56
+    model = _window_model(0.55)
+    obj = np.array([0.0, 0.0, TABLE_Z + BOX[1] / 2])
+    cloud = _lattice((-0.1, 0.1), (-0.1, 0.1), (TABLE_Z, TABLE_Z), 0.01)
+    plan = lambda **extra: plan_placements(object_position=obj, object_size=BOX, cloud=cloud,  # noqa: E731
+                                           grid=_grid(), params=PlannerParams(**extra), reach_map=model)
+    stepped = plan(reach_refine_step=0.0)   # the reach_step tries only: every one infeasible
+    tried = {round(t.distance, 3) for d in stepped.directions for t in d.tries}
+    assert stepped.candidates == [] and 0.55 not in tried and {0.54, 0.56} <= tried
+    found = plan()
+    assert found.candidates
+    for _, t in found.candidate_directions:  # the exact reference: the model itself at the try
+        assert t.distance == pytest.approx(0.55)
+        assert model.best_margin(TABLE_Z, BOX[1], t.gap, t.distance) > 0 and t.margin > 0

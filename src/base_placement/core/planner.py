@@ -37,7 +37,7 @@ from base_placement.core.grid import OccupancyGrid
 from base_placement.core.map_checks import Routes, routes_from, stand_points_free
 from base_placement.core.params import MAX_LENGTH, MAX_TRIES, PlannerParams
 from base_placement.core.pose import Pose2D
-from base_placement.core.reach_planner import reach_checks, reach_distances
+from base_placement.core.reach_planner import reach_checks, reach_distances, window_distances
 from base_placement.core.planar_arm import ArmGeometry
 from base_placement.core.reachability import ReachabilityMap, shipped_map
 from base_placement.core.regions import arm_z_band, own_radius, points_reach
@@ -322,8 +322,10 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
     """The ``reach`` strategy: every try at the model's distances is checked (map, with a route
     in ``routes`` if given; body, reach, swept arm); the accepted ones with the largest margins
     become candidates. With none, once more with directions ``reach_refine_step`` apart (if
-    finer than ``angle_step``). Both passes take the cloud's points near the object
-    (:func:`near_cloud`), gathered once."""
+    finer than ``angle_step``), and with none again, along those directions at every distance of
+    the model's own axis over the band (:func:`~base_placement.core.reach_planner.window_distances`:
+    a feasible window narrower than ``reach_step`` is not stepped over). The first two passes
+    take the cloud's points near the object (:func:`near_cloud`), gathered once."""
     dists = reach_distances(model, pos[2] - height / 2.0, height, params.reach_step)
     near = near_cloud(points, pos, near_radius(model, dists, params), params.floor_clearance)
     plan = _plan_reach_along(params.direction_angles(), pos, width, height, points, dropped, own_r,
@@ -331,8 +333,14 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
     fine = params.reach_refine_step
     if plan.candidates or fine <= 0.0 or fine >= params.angle_step:
         return plan
-    return _plan_reach_along(params.direction_angles(fine), pos, width, height, points, dropped, own_r,
+    plan = _plan_reach_along(params.direction_angles(fine), pos, width, height, points, dropped, own_r,
                              grid, params, model, routes, near, dists)
+    window = window_distances(model, pos[2] - height / 2.0, height)
+    if plan.candidates or len(window) <= len(dists):  # the model's own distances: no window stepped over
+        return plan
+    near = near_cloud(points, pos, near_radius(model, window, params), params.floor_clearance)
+    return _plan_reach_along(params.direction_angles(fine), pos, width, height, points, dropped, own_r,
+                             grid, params, model, routes, near, window)
 
 
 def near_radius(model: ReachabilityMap, dists: np.ndarray, params: PlannerParams) -> float:
@@ -503,7 +511,9 @@ def _count_body_discs(points: np.ndarray, pos: np.ndarray, cos_a: np.ndarray, si
     if dists[0] > r:
         keep &= rho2 >= (dists[0] - r) ** 2 - 1e-9
     idx = np.flatnonzero(keep)
-    sectors = _BearingSectors(dx[idx], dy[idx], r, dists[0] - r)
+    # a disc of radius r centred d >= dists[0] from the object lies within asin(r / d) of its
+    # direction's bearing, seen from the object: the window of the nearest disc holds them all
+    sectors = _BearingSectors(dx[idx], dy[idx], r, dists[0])
     body = np.zeros((len(cos_a), len(dists)), dtype=np.int64)
     for i in range(len(cos_a)):  # a loop over directions; points and tries are vectorised
         c, sn = cos_a[i], sin_a[i]

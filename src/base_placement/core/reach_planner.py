@@ -107,6 +107,17 @@ def reach_distances(model: ReachabilityMap, support: float, object_height: float
     return lo + step * np.arange(n, dtype=np.float64)
 
 
+def window_distances(model: ReachabilityMap, support: float, object_height: float) -> np.ndarray:
+    """Distances (m) to try when the ``reach_step`` tries find nothing: every value of the
+    model's own distance axis over its feasible band for these heights (as
+    :func:`reach_distances`), so that no feasible cell of the model, however narrow its window,
+    lies between two tries."""
+    band = model.distance_range(support, object_height)
+    d = model.axes[3]
+    lo, hi = band if band is not None else (float(d[0]), float(d[-1]))
+    return d[(d >= lo) & (d <= hi)].astype(np.float64)
+
+
 def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height: float,
                  own_r: float, params: PlannerParams, model: ReachabilityMap,
                  cos_a: np.ndarray, sin_a: np.ndarray, dists: np.ndarray,
