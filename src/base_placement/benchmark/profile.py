@@ -28,6 +28,7 @@ WARM_PLANS = 10
 #: The stages of a ``reach`` plan, each a function of the planner's (file, name) and all it calls,
 #: in the order a plan runs them; the rest of ``plan_placements`` is the plan's own work.
 STAGES = (
+    ("core/reach_planner.py", "reach_distances"),  # the model's try distances
     ("core/planner.py", "near_cloud"),            # the points near the object, one pass
     ("core/reach_planner.py", "reach_checks"),    # reach, grasp, swept volume: per try
     ("core/map_checks.py", "routes_from"),         # the route check's regions (kept per map)
