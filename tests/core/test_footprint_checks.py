@@ -67,3 +67,17 @@ def test_the_planner_stands_a_low_base_under_the_table_edge_when_its_mast_is_cle
     assert first_one.distance == pytest.approx(0.40) and first_two.distance == pytest.approx(0.40)
     assert first_one.reasons == ("body",) and first_one.body_points > 100
     assert first_two.reasons == () and first_two.body_points == 0
+
+
+def test_upper_body_round_trips_checks_its_tiers_and_a_round_base_has_none():
+    from base_placement.core.errors import InvalidParameterError
+
+    assert PlannerParams.from_dict(TWO_TIERS.as_dict()) == TWO_TIERS
+    assert PlannerParams(upper_body=[[0.3, MAST]]).upper_body is None  # the disc's own body check
+    values = {**TWO_TIERS.as_dict()}
+    for tiers, words in (([[0.3, MAST], [0.3, BOX]], "bottoms must increase"),
+                         ([[1.5, MAST]], "below robot_height"),
+                         ([[0.3, ()]], "tier 0: footprint polygon needs at least three vertices"),
+                         ([[0.3]], "must be \\(bottom, polygon\\)")):
+        with pytest.raises(InvalidParameterError, match=words):
+            PlannerParams(**{**values, "upper_body": tiers})
