@@ -290,7 +290,8 @@ def _parts(frame: _Frame, idx: np.ndarray, h: np.ndarray, params: DetectionParam
                                            frame.camera.position, frame.camera.intrinsics.fx))
     solid = core if flying is None else core & ~flying.flat[frame.pixels[idx]]
     labels = dense_labels(split.split_touching(labels, frame.points[idx], h[idx], solid, params.min_object_height,
-                                               params.min_pixels, frame.camera.position, frame.camera.intrinsics.fx))
+                                               params.min_pixels, frame.camera.position, frame.camera.intrinsics.fx,
+                                               (params.join_abs, params.join_rel)))
     counts = np.bincount(labels)
     order = np.argsort(labels, kind="stable")
     return np.split(idx[order], np.cumsum(counts)[:-1])

@@ -9,12 +9,13 @@ on its height map, and the pieces that are not objects by themselves are joined 
 1. **Height map.** The top-view grid (cells of ``CELL_M``, or ``CELL_PX`` pixels at the part's
    range if coarser) of the part's core, solid points (an edge's mixed pixels make false tops)
    holds in each cell the height above the plane of the highest point over it.
-2. **Tops and valleys.** The regional maxima of the map that rise at least ``DYNAMIC_M`` above
-   the highest pass to a higher one (its h-maxima: the regional maxima of the morphological
-   reconstruction of the map lowered by ``DYNAMIC_M`` under it) flood the map downward, level by
-   level (``LEVEL_M``; a watershed), into basins that meet in the valleys between tops.
-3. **Walls.** Within a basin, neighbouring cells whose heights differ by ``STEP_M`` or more
-   (steeper than 63 degrees over a 1 cm cell) are cut apart: a low object against a tall one's
+2. **Tops and valleys.** The regional maxima of the map that rise at least ``DYNAMIC_M`` (or the
+   depth noise at the part's range, detection's join tolerance, if more) above the highest pass
+   to a higher one (its h-maxima: the regional maxima of the morphological reconstruction of the
+   map lowered by that rise under it) flood the map downward, level by level (``LEVEL_M``; a
+   watershed), into basins that meet in the valleys between tops.
+3. **Walls.** Within a basin, neighbouring cells whose heights differ by ``STEP_M`` (or the depth
+   noise, if more) or more (steeper than 63 degrees over a 1 cm cell) are cut apart: a low object against a tall one's
    side has no top of its own when its top is flat and meets the wall. The pieces are the
    connected cells of one basin without a wall between; the part's other points go with the
    piece of the nearest cell.
@@ -64,13 +65,15 @@ _K3 = np.ones((3, 3), dtype=np.uint8)
 
 
 def split_touching(labels: np.ndarray, points: np.ndarray, h: np.ndarray, use: np.ndarray,
-                   min_height: float, min_pixels: int, eye: np.ndarray, focal: float) -> np.ndarray:
+                   min_height: float, min_pixels: int, eye: np.ndarray, focal: float,
+                   noise: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
     """New labels (N,) with every part (label) of two or more objects split into them.
 
     ``points`` (N, 3) map-frame points, ``h`` (N,) their heights above the plane, ``use`` (N,)
     the points that shape the height map (core, not flying), ``min_height`` (m) the height an
     object's foot is below, ``min_pixels`` the fewest pixels an object has, camera at ``eye``
-    (3,) with focal length ``focal`` px."""
+    (3,) with focal length ``focal`` px; ``noise`` = (a, b): the depth noise a + b z^2 (m) at
+    range z (m) that a top's rise and a wall's step must exceed (detection's join tolerance)."""
     n = int(labels.max()) + 1 if len(labels) else 0
     out = labels.copy()
     count = np.bincount(labels, weights=use, minlength=n)
@@ -80,10 +83,12 @@ def split_touching(labels: np.ndarray, points: np.ndarray, h: np.ndarray, use: n
     order = np.argsort(labels.astype(np.int16) if n < 2 ** 15 else labels, kind="stable")  # radix
     bounds = np.r_[0, np.cumsum(np.bincount(labels, minlength=n))]
     eye = np.asarray(eye, dtype=np.float64)
+    x, y = points[:, 0], points[:, 1]  # columns: indexing them is 10 times faster than the rows
+    ranges = row_norms(points - eye)
     nxt = n
     for part in big:  # a loop over parts (tens), vectorised over their points
         sel = order[bounds[part]:bounds[part + 1]]
-        pieces = split_part(points[sel], h[sel], use[sel], min_height, min_pixels, eye, focal)
+        pieces = _split(x[sel], y[sel], ranges[sel], h[sel], use[sel], min_height, min_pixels, focal, noise)
         if pieces is None:
             continue
         out[sel] = np.where(pieces == 0, part, nxt + pieces - 1)  # the first piece keeps the label
@@ -92,44 +97,70 @@ def split_touching(labels: np.ndarray, points: np.ndarray, h: np.ndarray, use: n
 
 
 def split_part(points: np.ndarray, h: np.ndarray, use: np.ndarray, min_height: float, min_pixels: int,
-               eye: np.ndarray, focal: float) -> np.ndarray | None:
+               eye: np.ndarray, focal: float, noise: tuple[float, float] = (0.0, 0.0)) -> np.ndarray | None:
     """Piece index (N,) from 0 of each of one part's points, or None when it is one object (see
     the module docstring; arguments as :func:`split_touching`)."""
+    points = np.asarray(points, dtype=np.float64)
+    ranges = row_norms(points - np.asarray(eye, dtype=np.float64))
+    return _split(points[:, 0], points[:, 1], ranges, h, use, min_height, min_pixels, focal, noise)
+
+
+def _split(x: np.ndarray, y: np.ndarray, ranges: np.ndarray, h: np.ndarray, use: np.ndarray, min_height: float,
+           min_pixels: int, focal: float, noise: tuple[float, float]) -> np.ndarray | None:
+    """:func:`split_part` on one part's map x, y (N,) and each point's range from the camera (N,, m)."""
     shown = np.flatnonzero(use)
-    pixel = median(row_norms(points[shown[::8]] - eye)) / focal  # a sample gives the range
-    if len(points) * pixel * pixel < 2 * MIN_AREA_M2:
+    z = median(ranges[shown[::8]])  # a sample gives the part's range
+    pixel = z / focal
+    tau = noise[0] + noise[1] * z * z
+    if len(x) * pixel * pixel < 2 * MIN_AREA_M2:
         return None  # too little surface for two objects
     cell = max(CELL_M, CELL_PX * pixel)
-    # cell indices column by column (indexing the (N, 3) array's columns is 10 times faster)
-    i = ((points[:, 0] - points[:, 0].min()) / cell).astype(np.int64)  # >= 0: truncation floors
-    j = ((points[:, 1] - points[:, 1].min()) / cell).astype(np.int64)
+    i = ((x - x.min()) / cell).astype(np.int64)  # >= 0: truncation floors
+    j = ((y - y.min()) / cell).astype(np.int64)
     shape = (int(i.max()) + 1, int(j.max()) + 1)
     key = i * shape[1] + j
     grid = np.zeros(shape[0] * shape[1], dtype=np.float32)
     np.maximum.at(grid, key[shown], h[shown].astype(np.float32))
     grid = grid.reshape(shape)
     occupied = grid > 0
-    tops = top_markers(grid, occupied, DYNAMIC_M)
+    tops = top_markers(grid, occupied, max(DYNAMIC_M, tau))
     basins = flood(grid, occupied, tops, LEVEL_M) if int(tops.max()) >= 2 else occupied.astype(np.int32)
-    cells = pieces_of(grid, occupied, basins, STEP_M)
+    step = max(STEP_M, tau)
+    cells = pieces_of(grid, occupied, basins, step)
     if int(cells.max()) < 2:
         return None
-    piece = _lift_high_points(nearest_label(cells).ravel()[key], cells, grid, h, use)
-    return _join_non_objects(piece, cells, basins, grid, h, use, min_height, min_pixels, pixel)
+    piece = nearest_label(cells).ravel()[key]
+    if _standing(piece, int(cells.max()) + 1, h, use, min_height, min_pixels, pixel) < 2:
+        return None  # fewer than two pieces could be objects: no need to join them one by one
+    adj = _passes(cells, grid)
+    piece = _lift_high_points(piece, cells, grid, adj, h, use, step)
+    return _join_non_objects(piece, cells, basins, grid, adj, h, use, min_height, min_pixels, pixel)
 
 
-def _lift_high_points(piece: np.ndarray, cells: np.ndarray, grid: np.ndarray, h: np.ndarray,
-                      use: np.ndarray) -> np.ndarray:
+def _standing(piece: np.ndarray, n: int, h: np.ndarray, use: np.ndarray, min_height: float, min_pixels: int,
+              pixel: float) -> int:
+    """How many of the ``n`` pieces may stand on the plane by themselves: enough pixels and
+    surface, and a core point below ``min_height`` (a bound on the quantile test of the join)."""
+    count = np.bincount(piece, minlength=n)
+    core = np.bincount(piece[use], minlength=n)
+    low = np.full(n, np.inf)
+    np.minimum.at(low, piece[use], h[use])
+    big = (count >= min_pixels) & (core >= FOOT_MIN_CORE) & (count * pixel * pixel >= MIN_AREA_M2)
+    return int(np.count_nonzero(big & (low < min_height)))
+
+
+def _lift_high_points(piece: np.ndarray, cells: np.ndarray, grid: np.ndarray, adj: dict, h: np.ndarray,
+                      use: np.ndarray, step: float) -> np.ndarray:
     """``piece`` (N,) with each point outside the height map (an edge pixel, a mixed one) that
-    stands ``STEP_M`` or more above its piece's top given to the tallest piece touching that
+    stands ``step`` (m) or more above its piece's top given to the tallest piece touching that
     piece: the rim pixels of a tall object fall, in the top view, beyond its side, over the low
     thing beside it."""
     top = _tops(cells, grid)
-    high = ~use & (h > top[piece] + STEP_M)
+    high = ~use & (h > top[piece] + step)
     if not high.any():
         return piece
     tallest = np.arange(len(top))
-    for k, near in _passes(cells, grid).items():
+    for k, near in adj.items():
         best = max(near, key=lambda x: top[x])
         if top[best] > top[k]:
             tallest[k] = best
@@ -249,8 +280,9 @@ def _passes(cells: np.ndarray, grid: np.ndarray) -> dict[int, dict[int, float]]:
     return adj
 
 
-def _join_non_objects(piece: np.ndarray, cells: np.ndarray, basins: np.ndarray, grid: np.ndarray, h: np.ndarray,
-                      use: np.ndarray, min_height: float, min_pixels: int, pixel: float) -> np.ndarray | None:
+def _join_non_objects(piece: np.ndarray, cells: np.ndarray, basins: np.ndarray, grid: np.ndarray, adj: dict,
+                      h: np.ndarray, use: np.ndarray, min_height: float, min_pixels: int,
+                      pixel: float) -> np.ndarray | None:
     """Piece index (N,) from 0 of the part's points after the pieces (labels ``piece`` (N,) of
     the cells ``cells``, each within one of the ``basins``) that are not objects by themselves
     are joined to others (see the module docstring), or None if one piece is left."""
@@ -263,7 +295,7 @@ def _join_non_objects(piece: np.ndarray, cells: np.ndarray, basins: np.ndarray, 
     lab = cells[vv, uu]
     ncell = np.bincount(lab, minlength=n).astype(np.float64)
     centre = np.stack([np.bincount(lab, vv, n), np.bincount(lab, uu, n)], axis=1) / np.maximum(ncell, 1)[:, None]
-    adj = _passes(cells, grid)
+    adj = {k: dict(v) for k, v in adj.items()}  # joined below
     root = np.arange(n)
     top = np.zeros(n)
     np.maximum.at(top, lab, grid[vv, uu])
@@ -272,8 +304,10 @@ def _join_non_objects(piece: np.ndarray, cells: np.ndarray, basins: np.ndarray, 
     def stands(k: int) -> bool:
         idx = members[k]
         core = idx[use[idx]]
-        return (len(idx) >= min_pixels and len(core) >= FOOT_MIN_CORE and len(idx) * pixel * pixel >= MIN_AREA_M2
-                and quantile(h[core], FOOT_QUANTILE) < min_height)
+        if len(idx) < min_pixels or len(core) < FOOT_MIN_CORE or len(idx) * pixel * pixel < MIN_AREA_M2:
+            return False
+        low = h[core]
+        return bool(low.min() < min_height) and quantile(low, FOOT_QUANTILE) < min_height
 
     def join(k: int, into: int) -> None:
         members[into] = np.concatenate([members[into], members.pop(k)])
