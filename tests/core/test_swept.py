@@ -248,3 +248,16 @@ def test_voxel_centroids_by_linear_index_agree_with_unique_rows():
         got, got_counts = swept.voxel_centroids(pts, 0.02)
         assert got_counts.tolist() == counts.tolist()
         np.testing.assert_array_equal(got, want)
+
+
+def test_the_boxes_third_axes_are_the_cross_products_of_the_first_two():
+    # the component-wise cross product the boxes are built with, against NumPy's
+    from base_placement.core.swept import _cross
+
+    rng = np.random.default_rng(2)
+    a, b = rng.normal(size=(2, 7, 4, 3))
+    assert np.array_equal(_cross(a, b), np.cross(a, b))
+    boxes = approach_boxes(ARM, np.array([[0.6, 0.0], [0.0, 0.55]]), np.array([0.0, 0.0, 0.79]), 0.1,
+                           np.array([1.2, 0.3]), np.array([0, 1]), np.array([True, False]))
+    np.testing.assert_allclose(boxes.axes[..., 2, :], np.cross(boxes.axes[..., 0, :], boxes.axes[..., 1, :]),
+                               atol=1e-12)

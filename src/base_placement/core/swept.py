@@ -94,10 +94,19 @@ def _box(p0: np.ndarray, p1: np.ndarray, lateral: np.ndarray, half_w: float, hal
     seg = p1 - p0
     length = np.linalg.norm(seg, axis=-1, keepdims=True)
     u = seg / np.maximum(length, 1e-9)
-    w = np.cross(u, lateral)
+    w = _cross(u, lateral)
     axes = np.stack([u, lateral, w], axis=-2)
     half = np.concatenate([length / 2.0 + pad, np.full_like(length, half_w), np.full_like(length, half_t)], axis=-1)
     return (p0 + p1) / 2.0, axes, half
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross(a, b)`` of (..., 3) arrays, component by component (the same products and
+    differences, without ``np.cross``'s axis handling, which costs more than the arithmetic on a
+    plan's few hundred boxes)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 @dataclass(frozen=True)
