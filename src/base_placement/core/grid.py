@@ -262,11 +262,11 @@ class OccupancyGrid:
             cols = cells[s:s + step, 1:2] + d_col
             ok = (rows >= 0) & (rows < self.height) & (cols >= 0) & (cols < self.width)
             rows, cols = np.where(ok, rows, 0), np.where(ok, cols, 0)
-            near = ok & blocked[rows, cols]
-            centres = self.cell_to_world(np.stack([rows, cols], axis=-1))
-            d = centres - xy[s:s + step, None, :]
-            dist = np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1])
-            hit[s:s + step] = (near & (dist <= radius)).any(axis=1)
+            query, cell = np.nonzero(ok & blocked[rows, cols])  # only the blocked cells are measured
+            centres = self.cell_to_world(np.stack([rows[query, cell], cols[query, cell]], axis=-1))
+            d = centres - xy[s + query]
+            dist = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+            hit[s + query[dist <= radius]] = True
         return hit
 
     def _window_counts(self, cells: np.ndarray, k: int, unknown_is_free: bool) -> np.ndarray:
