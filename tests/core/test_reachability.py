@@ -75,8 +75,9 @@ def test_bad_files_and_names_are_named_errors(tmp_path):
 
 
 def test_margins_of_many_tries_at_one_height_equal_each_try_looked_up_alone():
-    # a plan's tries share the surface and object heights: that lookup takes the bracketing rows
-    # once; one point alone takes the general path, point by point
+    # a plan's tries share the surface and object heights: that lookup (heights as numbers, or
+    # as arrays of one value) takes the bracketing rows once; one point alone takes the general
+    # path, point by point
     model = shipped_map("hsr")
     rng = np.random.default_rng(5)
     s_axis, h_axis, g_axis, d_axis = model.axes
@@ -84,8 +85,10 @@ def test_margins_of_many_tries_at_one_height_equal_each_try_looked_up_alone():
         gap = rng.uniform(g_axis[0] - 0.05, g_axis[-1] + 0.1, 80)
         dist = rng.uniform(d_axis[0] - 0.05, d_axis[-1] + 0.05, 80)
         many = model.all_margins(surface, height, gap, dist)
-        alone = np.stack([model.all_margins(surface, height, g, d) for g, d in zip(gap, dist)])
+        alone = np.stack([model.all_margins(np.array([surface]), np.array([height]), np.array([g]),
+                                            np.array([d]))[0] for g, d in zip(gap, dist)])
         np.testing.assert_array_equal(many, alone)
+        np.testing.assert_array_equal(many, model.all_margins(np.full(80, surface), np.full(80, height), gap, dist))
         assert np.isfinite(many).any()
 
 

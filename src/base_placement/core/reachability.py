@@ -125,6 +125,8 @@ class ReachabilityMap:
 
     def all_margins(self, surface_height, object_height, gap, distance) -> np.ndarray:
         """The top, side and any margins at once: shape (..., 3) (see :meth:`margins`)."""
+        if np.ndim(surface_height) == 0 and np.ndim(object_height) == 0:
+            return self._margins_at(float(surface_height), float(object_height), gap, distance)
         s, h, g, d = np.broadcast_arrays(*(np.asarray(v, float) for v in
                                            (surface_height, object_height, gap, distance)))
         inside = g >= self.axes[2][0] - 1e-9
@@ -137,6 +139,21 @@ class ReachabilityMap:
         if keep.any():
             out[keep] = _conservative(self.axes, self._table, pts[keep])
         return out.reshape(*s.shape, 3)
+
+    def _margins_at(self, surface_height: float, object_height: float, gap, distance) -> np.ndarray:
+        """:meth:`all_margins` at one surface and object height (a plan's tries): the same
+        values, without stacking the heights beside every gap and distance."""
+        g, d = np.broadcast_arrays(np.asarray(gap, float), np.asarray(distance, float))
+        (s_lo, s_hi), (h_lo, h_hi) = (self.axes[0][[0, -1]], self.axes[1][[0, -1]])
+        out = np.full((*g.shape, 3), -np.inf)
+        if not (s_lo <= surface_height <= s_hi and h_lo <= object_height <= h_hi):
+            return out
+        inside = (g >= self.axes[2][0] - 1e-9) & (d >= self.axes[3][0]) & (d <= self.axes[3][-1])
+        if inside.any():
+            g = np.clip(g[inside], self.axes[2][0], self.axes[2][-1])
+            out[inside] = _rows_margins(self.axes, self._table, np.array([[surface_height, object_height]]),
+                                        g, d[inside])
+        return out
 
     def best_margin(self, surface_height, object_height, gap, distance) -> np.ndarray:
         """Signed margin (m) of *some* grasp being feasible (top or side: the pickup falls back
@@ -251,31 +268,42 @@ def _conservative(axes: tuple[np.ndarray, ...], table: np.ndarray, pts: np.ndarr
     (the gap already clamped), erring on the side of "not reachable": linear along the distance,
     the smaller gap of the bracketing two (less room to the surface never helps the arm), and the
     smaller value of the two bracketing surface and object heights. Returns (N, K)."""
-    def bracket(axis: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        i = np.clip(np.searchsorted(axis, v, side="right") - 1, 0, len(axis) - 2)
-        return i, i + 1, (v - axis[i]) / (axis[i + 1] - axis[i])
-
-    g_lo, g_hi, g_f = bracket(axes[2], pts[:, 2])
-    g = np.where(g_f >= 1.0 - 1e-9, g_hi, g_lo)  # on a grid value: that one; between: the smaller
-    d_lo, d_hi, d_f = bracket(axes[3], pts[:, 3])
     heights = pts[:, :2]
     if len(pts) > 1 and (heights == heights[0]).all():
-        # one surface and object height for every point (a plan's tries): the (at most four)
-        # bracketing rows once, each a (G, D, K) slice, and the smallest of their values
-        rows = []  # in the general path's order, each once (the minimum of a value with itself is it)
-        for si, hi in _height_rows(axes, heights[:1], bracket):
-            if (int(si[0]), int(hi[0])) not in rows:
-                rows.append((int(si[0]), int(hi[0])))
-        out = None
-        for si, hi in rows:
-            sub = table[si, hi]
-            along = (1.0 - d_f)[:, None] * sub[g, d_lo] + d_f[:, None] * sub[g, d_hi]
-            out = along if out is None else np.minimum(out, along)
-        return out
+        return _rows_margins(axes, table, heights[:1], pts[:, 2], pts[:, 3])
+    g_lo, g_hi, g_f = _bracket(axes[2], pts[:, 2])
+    g = np.where(g_f >= 1.0 - 1e-9, g_hi, g_lo)  # on a grid value: that one; between: the smaller
+    d_lo, d_hi, d_f = _bracket(axes[3], pts[:, 3])
     out = np.full((len(pts), table.shape[-1]), np.inf)
-    for s_i, h_i in _height_rows(axes, heights, bracket):
+    for s_i, h_i in _height_rows(axes, heights, _bracket):
         along = ((1.0 - d_f)[:, None] * table[s_i, h_i, g, d_lo] + d_f[:, None] * table[s_i, h_i, g, d_hi])
         out = np.minimum(out, along)
+    return out
+
+
+def _bracket(axis: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The grid cells about ``v``: lower and upper index and the fraction between them."""
+    i = np.clip(np.searchsorted(axis, v, side="right") - 1, 0, len(axis) - 2)
+    return i, i + 1, (v - axis[i]) / (axis[i + 1] - axis[i])
+
+
+def _rows_margins(axes: tuple[np.ndarray, ...], table: np.ndarray, heights: np.ndarray, gap: np.ndarray,
+                  distance: np.ndarray) -> np.ndarray:
+    """:func:`_conservative` of points at one surface and object height (``heights`` (1, 2)),
+    gaps (clamped) and distances (N,): the (at most four) bracketing rows once, each a (G, D, K)
+    slice, and the smallest of their values. Returns (N, K)."""
+    g_lo, g_hi, g_f = _bracket(axes[2], gap)
+    g = np.where(g_f >= 1.0 - 1e-9, g_hi, g_lo)  # on a grid value: that one; between: the smaller
+    d_lo, d_hi, d_f = _bracket(axes[3], distance)
+    rows = []  # in the general path's order, each once (the minimum of a value with itself is it)
+    for si, hi in _height_rows(axes, heights, _bracket):
+        if (int(si[0]), int(hi[0])) not in rows:
+            rows.append((int(si[0]), int(hi[0])))
+    out = None
+    for si, hi in rows:
+        sub = table[si, hi]
+        along = (1.0 - d_f)[:, None] * sub[g, d_lo] + d_f[:, None] * sub[g, d_hi]
+        out = along if out is None else np.minimum(out, along)
     return out
 
 
