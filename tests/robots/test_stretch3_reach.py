@@ -137,6 +137,19 @@ def test_nothing_is_reachable_with_the_surface_inside_the_base(shipped, robot):
     assert not (tiny.margin["top"] > 0).any() and not (tiny.margin["side"] > 0).any()
 
 
+@pytest.mark.parametrize("gap", [-0.10, 0.0, 0.10, 0.19])
+def test_a_table_edge_over_the_base_or_nearer_than_the_folded_hand_blocks_every_pickup(robot, arm, gap):
+    """The check itself, the slab over the base (the model's axis starts at 0.19 m for this):
+    the folded hand (out to s 0.194) rising to a grasp meets an edge nearer than it."""
+    robot.place_slab(0.74, gap)
+    for d in (0.35, 0.5, 0.65, 0.8, 0.9):
+        for kind in ("top", "side"):
+            ok, why = reach_model.cell_grasp(robot, arm, 0.74, 0.10, d, kind)
+            assert not ok and (why == "the arm meets the surface" or "outside" in why), (d, kind, why)
+    robot.place_slab(0.74, 0.22)
+    assert reach_model.cell_grasp(robot, arm, 0.74, 0.10, 0.65, "side")[0]
+
+
 def test_cells_recomputed_on_tiny_axes_agree_with_the_shipped_model(shipped):
     axes = (np.array([0.44, 0.74, 0.94]), np.array([0.05, 0.25]), np.array([0.20, 0.40, 0.80]),
             np.array([0.49, 0.50, 0.63, 0.64, 0.65, 0.73, 0.93, 0.94]))
