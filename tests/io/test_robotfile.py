@@ -99,6 +99,8 @@ def test_upper_body_tiers_load_in_order_and_reach_the_planner(tmp_path):
     (lambda t: t.replace("  - above: 1.0\n", "  - top: 1.0\n"), "mapping of above"),
     (lambda t: t.replace("upper_body:\n", "upper_body: mast\n").split("  - above")[0], "list of tiers"),
     (lambda t: t.replace("above: 0.3", "above: high"), "tier 0 bottom"),
+    (lambda t: t.replace('footprint: "[[0.2, 0.15], [0.2, -0.15], [-0.2, -0.15], [-0.2, 0.15]]"', "robot_radius: 0.2"),
+     "needs a polygon footprint"),
 ])
 def test_bad_upper_body_tiers_name_the_file_and_the_tier(tmp_path, edit, words):
     path = write(tmp_path, edit(GOOD + UPPER))

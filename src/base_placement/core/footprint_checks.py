@@ -52,8 +52,8 @@ def footprint_points(points: np.ndarray, xs: np.ndarray, ys: np.ndarray, yaw: np
     """Body check of a polygon base: how many cloud points (``points`` (N, 3), map) lie in the
     body at each stand point ``(xs, ys)`` turned to ``yaw`` (same shape), a point counting when
     it lies in the unpadded outline of the tier at its height (:func:`body_tiers`: the base's
-    footprint from ``floor_clearance`` to ``robot_height`` unless the robot has an upper body). Returns
-    counts of that shape.
+    footprint from ``floor_clearance`` to ``robot_height`` unless the robot has an upper body).
+    Returns counts of that shape.
 
     Per tier only the points in its height band and in the ring about ``around`` (the object's
     xy) that holds every try's circumscribed disc of the tier are looked at (a frame's points

@@ -344,7 +344,8 @@ def _upper_body(params: PlannerParams) -> tuple | None:
         below = bottom
     if not below < params.robot_height:
         raise InvalidParameterError(
-            f"upper_body tier {len(out) - 1} bottom ({below:g} m) must be below robot_height ({params.robot_height:g} m)")
+            f"upper_body tier {len(out) - 1} bottom ({below:g} m) must be below robot_height "
+            f"({params.robot_height:g} m)")
     return tuple(out)
 
 

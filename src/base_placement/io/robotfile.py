@@ -73,6 +73,8 @@ def _profile(data: dict, path: Path) -> RobotProfile:
         raise FileFormatError(f"robot profile {path}: give the base's footprint (a polygon) or robot_radius")
     footprint = Footprint.from_nav2(robot_radius=data.get("robot_radius"), footprint=data.get("footprint"),
                                     footprint_padding=data.get("footprint_padding", NAV2_PADDING))
+    if footprint.is_circle and data.get("upper_body") is not None:
+        raise FileFormatError(f"robot profile {path}: upper_body needs a polygon footprint (a round base has one tier)")
     arm = data["arm"]
     if not isinstance(arm, dict) or set(arm) != {"direction", "mount"}:
         raise FileFormatError(f"robot profile {path}: arm must be a mapping of direction (rad) and mount ([x, y], m)")

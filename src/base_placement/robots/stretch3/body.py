@@ -15,7 +15,6 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from base_placement.robots.stretch3 import model as stretch
 from base_placement.robots.stretch3 import reach_model as reach
 
 #: Bodies that stand above the base whatever the lift does: the mast and the head's parts.
