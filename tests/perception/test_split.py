@@ -87,12 +87,12 @@ def test_a_bottle_with_a_neck_is_one_object():
 
 
 def test_two_tops_of_which_one_is_held_stay_one_piece():
-    """A height map with two tops whose lower piece does not stand on the plane (a handle above
-    the table): one object. The same with that piece standing: two."""
+    """A tall body with a low piece against its side that does not stand on the plane (a handle
+    above the table): one object. The same with that piece standing on the plane: two."""
     rng = np.random.default_rng(1)
     eye, focal = np.array([0.0, -1.0, 1.6]), 600.0
     body = np.c_[rng.uniform([0.0, 0.0], [0.10, 0.10], (3000, 2)), rng.uniform(0.0, 0.20, 3000)]
-    grip = np.c_[rng.uniform([0.14, 0.03], [0.16, 0.07], (600, 2)), rng.uniform(0.06, 0.15, 600)]
+    grip = np.c_[rng.uniform([0.10, 0.03], [0.13, 0.07], (600, 2)), rng.uniform(0.06, 0.10, 600)]
     for low, pieces in ((0.06, 1), (0.003, 2)):
         grip[:, 2] = np.where(grip[:, 2] == grip[:, 2].min(), low, grip[:, 2])
         grip[:60, 2] = low

@@ -9,8 +9,10 @@ on its height map, and the pieces that are not objects by themselves are joined 
 1. **Height map.** The top-view grid (cells of ``CELL_M``, or ``CELL_PX`` pixels at the part's
    range if coarser) of the part's core, solid points (an edge's mixed pixels make false tops)
    holds in each cell the height above the plane of the highest point over it.
-2. **Tops and valleys.** The regional maxima of the map that rise at least ``DYNAMIC_M`` (or the
-   depth noise at the part's range, detection's join tolerance, if more) above the highest pass
+2. **Tops and valleys.** The regional maxima of the map that rise at least ``DYNAMIC_M`` (or
+   ``NOISE_RISE`` times the depth noise at the part's range, detection's join tolerance, if
+   more: a noisy sensor's top view has bumps of its own far away, and a top's rise is taken
+   over the highest of many noisy cells) above the highest pass
    to a higher one (its h-maxima: the regional maxima of the morphological reconstruction of the
    map lowered by that rise under it) flood the map downward, level by level (``LEVEL_M``; a
    watershed), into basins that meet in the valleys between tops.
@@ -23,7 +25,9 @@ on its height map, and the pieces that are not objects by themselves are joined 
    ``FOOT_QUANTILE`` height of its core points is below ``min_height``: a handle, a spout, a
    lid, a bottle's neck, the top of a box cut from its faces do not), shows at least
    ``MIN_AREA_M2`` of surface (its pixels times a pixel's footprint at its range: not a few
-   pixels at an edge) and has ``min_pixels`` pixels. Each piece that is not joins the neighbour
+   pixels at an edge), has ``min_pixels`` pixels and lies in the part's largest stretch of
+   touching cells (a gap in the top view, where depth is missing, parts nothing: the image
+   joined what lies across it). Each piece that is not joins the neighbour
    it meets at the highest pass, the smallest first. Two pieces only a wall parts (in one basin)
    are joined unless the lower one's top is at most ``WALL_SHARE`` of the higher one's and it is
    flat (its cells' median height at least ``FLAT_SHARE`` of its top): the steps of one object's
@@ -54,6 +58,7 @@ CELL_PX = 2.0
 DYNAMIC_M = 0.02
 LEVEL_M = 0.01
 STEP_M = 0.02
+NOISE_RISE = 1.5
 WALL_SHARE = 0.6
 FLAT_SHARE = 0.7
 MIN_AREA_M2 = 0.0016
@@ -73,7 +78,8 @@ def split_touching(labels: np.ndarray, points: np.ndarray, h: np.ndarray, use: n
     the points that shape the height map (core, not flying), ``min_height`` (m) the height an
     object's foot is below, ``min_pixels`` the fewest pixels an object has, camera at ``eye``
     (3,) with focal length ``focal`` px; ``noise`` = (a, b): the depth noise a + b z^2 (m) at
-    range z (m) that a top's rise and a wall's step must exceed (detection's join tolerance)."""
+    range z (m; detection's join tolerance), which a wall's step must reach, and a top's rise
+    ``NOISE_RISE`` times."""
     n = int(labels.max()) + 1 if len(labels) else 0
     out = labels.copy()
     count = np.bincount(labels, weights=use, minlength=n)
@@ -111,7 +117,7 @@ def _split(x: np.ndarray, y: np.ndarray, ranges: np.ndarray, h: np.ndarray, use:
     shown = np.flatnonzero(use)
     z = median(ranges[shown[::8]])  # a sample gives the part's range
     pixel = z / focal
-    tau = noise[0] + noise[1] * z * z
+    tau = noise[0] + noise[1] * z * z  # the depth noise at the part's range
     if len(x) * pixel * pixel < 2 * MIN_AREA_M2:
         return None  # too little surface for two objects
     cell = max(CELL_M, CELL_PX * pixel)
@@ -123,7 +129,7 @@ def _split(x: np.ndarray, y: np.ndarray, ranges: np.ndarray, h: np.ndarray, use:
     np.maximum.at(grid, key[shown], h[shown].astype(np.float32))
     grid = grid.reshape(shape)
     occupied = grid > 0
-    tops = top_markers(grid, occupied, max(DYNAMIC_M, tau))
+    tops = top_markers(grid, occupied, max(DYNAMIC_M, NOISE_RISE * tau))
     basins = flood(grid, occupied, tops, LEVEL_M) if int(tops.max()) >= 2 else occupied.astype(np.int32)
     step = max(STEP_M, tau)
     cells = pieces_of(grid, occupied, basins, step)
@@ -252,6 +258,24 @@ def nearest_label(labels: np.ndarray) -> np.ndarray:
     return np.where(labels > 0, labels, value[index])
 
 
+def _apart(cells: np.ndarray, lab: np.ndarray, vv: np.ndarray, uu: np.ndarray, n: int) -> set[int]:
+    """The pieces (labels of ``cells``; ``lab`` at the labelled cells ``vv``, ``uu``) that lie
+    apart from the part's largest stretch of touching cells (8-neighbours across at most one
+    empty cell) in the top view: a gap, where depth is missing, is no evidence of two objects
+    (the image and the merge rules joined them), so such a piece never stands apart by itself."""
+    import cv2
+
+    near = cv2.dilate((cells > 0).astype(np.uint8), _K3)
+    _, comp = cv2.connectedComponents(near, connectivity=8)
+    c = comp[vv, uu]
+    if c.max() == c.min():
+        return set()
+    main = int(np.bincount(c).argmax())
+    per = np.zeros(n, dtype=np.int64)
+    per[lab] = c  # a piece lies in one stretch (its cells touch)
+    return {int(k) for k in np.unique(lab) if per[k] != main}
+
+
 def _passes(cells: np.ndarray, grid: np.ndarray) -> dict[int, dict[int, float]]:
     """Per piece (label of ``cells``), its neighbours (8-neighbour cells) and the highest pass to
     each (the lower of two touching cells' heights, the highest such pair)."""
@@ -296,6 +320,7 @@ def _join_non_objects(piece: np.ndarray, cells: np.ndarray, basins: np.ndarray, 
     ncell = np.bincount(lab, minlength=n).astype(np.float64)
     centre = np.stack([np.bincount(lab, vv, n), np.bincount(lab, uu, n)], axis=1) / np.maximum(ncell, 1)[:, None]
     adj = {k: dict(v) for k, v in adj.items()}  # joined below
+    apart = _apart(cells, lab, vv, uu, n)
     root = np.arange(n)
     top = np.zeros(n)
     np.maximum.at(top, lab, grid[vv, uu])
@@ -304,6 +329,8 @@ def _join_non_objects(piece: np.ndarray, cells: np.ndarray, basins: np.ndarray, 
     def stands(k: int) -> bool:
         idx = members[k]
         core = idx[use[idx]]
+        if k in apart:
+            return False
         if len(idx) < min_pixels or len(core) < FOOT_MIN_CORE or len(idx) * pixel * pixel < MIN_AREA_M2:
             return False
         low = h[core]
