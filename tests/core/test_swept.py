@@ -102,40 +102,6 @@ def test_the_stowed_hand_under_a_table_edge_rules_the_stand_point_out(wing, bloc
         assert t.accepted
 
 
-def _footprint_meets(box, x_range, y_min) -> bool:
-    """The exact reference: whether the box's footprint (sampled every few millimetres) reaches
-    over the rectangle x in ``x_range``, y >= ``y_min``."""
-    u, v = np.linspace(-1, 1, 81)[:, None, None], np.linspace(-1, 1, 81)[None, :, None]
-    xy = (box.centre[0, 0, :2] + u * box.axes[0, 0, 0, :2] * box.half[0, 0, 0]
-          + v * box.axes[0, 0, 1, :2] * box.half[0, 0, 1])
-    return bool(((xy[..., 0] >= x_range[0]) & (xy[..., 0] <= x_range[1]) & (xy[..., 1] >= y_min)).any())
-
-
-@pytest.mark.parametrize("wing", [0.23, 0.24])
-def test_beside_a_corner_the_stowed_hand_is_checked_against_the_surfaces_own_points(wing):
-    # the wing's corner 1-2 cm beyond the stowed hand's reach: the raster, closed and grown by a
-    # cell, runs past the wing's points and puts the hand under it; the surface's own points
-    # (its rim) and the exact footprint say the hand passes beside the corner
-    obj = np.array([-0.27, 0.0, TOP + BOX[1] / 2])
-    params = PlannerParams(strategy="reach", angle_step=math.pi / 4, k_obs=5000)
-    grid = OccupancyGrid(np.zeros((80, 80), np.int8), 0.05, (-2.0, -2.0))
-    cloud = _l_table(wing)
-    plan = plan_placements(object_position=obj, object_size=BOX, cloud=cloud, grid=grid, params=params)
-    t = min(plan.directions[0].tries, key=lambda t: abs(t.distance - 0.52))
-    box = stowed_hand_box(ARM, np.array([[t.x, t.y]]), np.array([t.yaw]))
-    assert not _footprint_meets(box, (0.0, 0.9), wing)
-    assert t.margin > 0 and t.accepted, t
-    surface = supporting_surface(cloud, obj, TOP, 0.9, cell=0.02)
-    assert under_surface(box, surface, TOP, 0.05).tolist() == [True]      # the raster alone
-    rim = surface.rim_points(cloud, TOP)
-    assert under_surface(box, surface, TOP, 0.05, rim=rim).tolist() == [False]
-    # a wing the footprint does reach is still found with the rim
-    closer = _l_table(0.20)
-    surface = supporting_surface(closer, obj, TOP, 0.9, cell=0.02)
-    assert _footprint_meets(box, (0.0, 0.9), 0.20)
-    assert under_surface(box, surface, TOP, 0.05, rim=surface.rim_points(closer, TOP)).tolist() == [True]
-
-
 def test_under_surface_needs_the_surface_over_the_footprint_and_at_the_boxs_height():
     cloud = _lattice((-0.8, 0.0), (-0.5, 0.5), (TOP, TOP))
     surface = supporting_surface(cloud, np.array([-0.3, 0.0, TOP + 0.05]), TOP, 0.9)

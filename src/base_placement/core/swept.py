@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 # at import, not at the first plan: the reach strategy rasterises every plan's supporting
@@ -282,19 +281,12 @@ def stowed_hand_box(arm: ArmGeometry, base_xy: np.ndarray, yaw: np.ndarray) -> S
 
 
 def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float, thickness: float,
-                  beyond: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
-                  rim: np.ndarray | None = None) -> np.ndarray:
+                  beyond: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """Per stand point (boxes (T, B, ...) whose third axis is vertical), whether some box meets
     the supporting surface taken as a slab ``thickness`` metres deep below ``support``: its
     height range overlaps the slab's and some point of its footprint (sampled every half
     surface cell) lies over the surface. (T,) bool. The camera sees only the surface's top, so
     the points of :func:`obstacle_mask` never stand for it.
-
-    With ``rim`` (M, 2: the surface's own points over its rim, :meth:`SupportingSurface.rim_points`)
-    the surface is known exactly where it ends: a footprint meets it where a sample lies over
-    the raster's interior (:meth:`SupportingSurface.interior`, cells wholly inside the points'
-    region) or a rim point lies in the footprint, so a box beside a corner or an edge is not
-    taken as over the surface because the raster's cells run past the surface's points.
 
     ``beyond`` = (origin (2,) or (T, 2), direction (T, 2) unit vectors, edge (T,) m) counts
     only the surface whose coordinate along the direction from the origin exceeds the edge by
@@ -340,50 +332,11 @@ def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float,
         return out
     xy = (centre[ti, bi][:, None, None, :] + u[:, None, None] * a0[ti, bi][:, None, None, :]
           + v[None, :, None] * a1[ti, bi][:, None, None, :])                  # (K, n0, n1, 2)
-    along = None if beyond is None else np.einsum("kuvc,kc->kuv", xy - origin[ti][:, None, None, :], direction[ti])
-    past = True if beyond is None else along > threshold[ti][:, None, None]
-    if rim is None:
-        hit = (surface.contains(xy) & past).reshape(len(ti), -1).any(axis=-1)
-    else:
-        code = surface.look_up(surface.rim_cells, xy)
-        hit = ((code >= 2) & past).reshape(len(ti), -1).any(axis=-1)
-    if rim is not None and len(rim):
-        # a rim point in a footprint lies in a rim cell the footprint overlaps, so some sample
-        # (every half cell) lies within a cell of it: only those footprints are tested point by point
-        maybe = (code & 1).astype(bool)
-        if beyond is not None:
-            maybe &= along > threshold[ti][:, None, None] - surface.cell
-        todo = np.flatnonzero(~hit & maybe.reshape(len(ti), -1).any(axis=-1))
-        if len(todo):
-            k, b = ti[todo], bi[todo]
-            hit[todo] = _rim_in_footprints(np.asarray(rim, float).reshape(-1, 2), centre[k, b], boxes.axes[k, b, :2, :2],
-                                           boxes.half[k, b, :2], spread[k, b],
-                                           None if beyond is None else (origin[k], direction[k], threshold[k]))
-    out[ti[hit]] = True
-    return out
-
-
-def _rim_in_footprints(rim: np.ndarray, centre: np.ndarray, axes: np.ndarray, half: np.ndarray,
-                       spread: np.ndarray, beyond: tuple[np.ndarray, np.ndarray, np.ndarray] | None
-                       ) -> np.ndarray:
-    """Per footprint (K of them: ``centre`` (K, 2), unit ``axes`` (K, 2, 2) projected on the
-    floor, ``half`` (K, 2) extents and ``spread`` (K, 2) the half extents of its bounding box,
-    m), whether some ``rim`` point (M, 2) lies in it (and, with ``beyond`` = (origin (K, 2),
-    direction (K, 2), threshold (K,)), past the threshold along the direction). (K,) bool.
-    Each footprint looks only at the points within its bounding box's x range (points sorted
-    by x once)."""
-    order = np.argsort(rim[:, 0], kind="stable")
-    rim = rim[order]
-    lo = np.searchsorted(rim[:, 0], centre[:, 0] - spread[:, 0], "left")
-    hi = np.searchsorted(rim[:, 0], centre[:, 0] + spread[:, 0], "right")
-    norm = np.maximum(np.hypot(axes[..., 0], axes[..., 1]), 1e-12)            # (K, 2)
-    out = np.zeros(len(centre), dtype=bool)
-    for k in np.flatnonzero(hi > lo):  # a loop over the few footprints beside the rim
-        rel = rim[lo[k]:hi[k]] - centre[k]
-        inside = (np.abs(rel @ axes[k, 0]) <= half[k, 0] * norm[k, 0]) & (np.abs(rel @ axes[k, 1]) <= half[k, 1] * norm[k, 1])
-        if beyond is not None:
-            inside &= (rim[lo[k]:hi[k]] - beyond[0][k]) @ beyond[1][k] > beyond[2][k]
-        out[k] = inside.any()
+    over = surface.contains(xy)
+    if beyond is not None:
+        along = np.einsum("kuvc,kc->kuv", xy - origin[ti][:, None, None, :], direction[ti])
+        over &= along > threshold[ti][:, None, None]
+    out[ti[over.reshape(len(ti), -1).any(axis=-1)]] = True
     return out
 
 
@@ -451,28 +404,12 @@ class SupportingSurface:
 
     def contains(self, xy: np.ndarray) -> np.ndarray:
         """Whether each (..., 2) map point lies over the surface."""
-        return self.look_up(self.mask, xy)
-
-    def look_up(self, raster: np.ndarray, xy: np.ndarray) -> np.ndarray:
-        """The cells of ``raster`` (the mask's shape and placement) under each (..., 2) map
-        point; zero (False) outside it."""
         ij = np.floor((np.asarray(xy, float) - self.origin) / self.cell).astype(np.int64)
-        h, w = raster.shape
+        h, w = self.mask.shape
         inside = (ij[..., 0] >= 0) & (ij[..., 0] < w) & (ij[..., 1] >= 0) & (ij[..., 1] < h)
-        out = np.zeros(inside.shape, dtype=raster.dtype)
-        out[inside] = raster[ij[..., 1][inside], ij[..., 0][inside]]
+        out = np.zeros(inside.shape, dtype=bool)
+        out[inside] = self.mask[ij[..., 1][inside], ij[..., 0][inside]]
         return out
-
-    @cached_property
-    def rim_cells(self) -> np.ndarray:
-        """(H, W) uint8 of the mask's cells: bit 0 within a cell of the rim (:meth:`rim_points`'
-        cells), bit 1 in the :meth:`interior` (computed once per surface)."""
-        inner = self._eroded(2)
-        near_rim = ndimage.binary_dilation(self.mask & ~inner, structure=np.ones((3, 3), bool))
-        return near_rim.astype(np.uint8) | (inner.astype(np.uint8) << 1)
-
-    def _eroded(self, depth: int) -> np.ndarray:
-        return ndimage.binary_erosion(self.mask, structure=np.ones((3, 3), bool), iterations=depth, border_value=0)
 
     def rim_points(self, points: np.ndarray, support: float, tolerance: float = 0.02,
                    depth: int = 2) -> np.ndarray:
@@ -483,19 +420,14 @@ class SupportingSurface:
         not to the raster's cells."""
         pts = np.asarray(points, float).reshape(-1, 3)
         band = pts[np.abs(pts[:, 2] - support) <= tolerance, :2]
-        rim = self.mask & ~self.interior(depth).mask
+        inner = ndimage.binary_erosion(self.mask, structure=np.ones((3, 3), bool), iterations=depth,
+                                       border_value=0)
+        rim = self.mask & ~inner
         ij = np.floor((band - self.origin) / self.cell).astype(np.int64)
         h, w = self.mask.shape
         ok = (ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)
         ok[ok] = rim[ij[ok, 1], ij[ok, 0]]
         return band[ok]
-
-    def interior(self, depth: int = 2) -> SupportingSurface:
-        """The surface less its rim: the cells more than ``depth`` cells inside the region's
-        border (with the default, the cells a cell inside the points' own region, wholly over
-        the surface)."""
-        inner = (self.rim_cells & 2).astype(bool) if depth == 2 else self._eroded(depth)
-        return SupportingSurface(self.origin, self.cell, inner)
 
     def edges(self, object_xy: np.ndarray, cos_a: np.ndarray, sin_a: np.ndarray, s_max: float,
               lane: float = 0.10) -> np.ndarray:
