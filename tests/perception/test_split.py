@@ -10,7 +10,7 @@ from base_placement.perception import detect_objects, split
 from tests.perception.scenes import Cyl, OBox, camera_at, render, room, sensor
 
 TOP = 0.74
-EYE = (0.2, -1.2, 1.45)
+EYE = (0.2, -1.1, 1.4)
 
 
 def _detect(shapes, seed: int = 4, eye=EYE):

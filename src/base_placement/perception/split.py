@@ -6,18 +6,20 @@ them one part. Seen from above they are not one shape: each has its own top, and
 tops the part's height dips, or falls down a wall, before it rises again. A part is cut there
 on its height map, and the pieces that are not objects by themselves are joined again:
 
+0. **Range.** Only a part whose depth noise at its range (detection's join tolerance) is below
+   ``min_height`` is split: farther away, the sensor alone makes valleys and steps of an
+   object's height (under the simulator's stereo model, beyond about 1.4 m with the default
+   tolerance, a jug's smeared foot and its handle came apart).
 1. **Height map.** The top-view grid (cells of ``CELL_M``, or ``CELL_PX`` pixels at the part's
    range if coarser) of the part's core, solid points (an edge's mixed pixels make false tops)
    holds in each cell the height above the plane of the highest point over it.
-2. **Tops and valleys.** The regional maxima of the map that rise at least ``DYNAMIC_M`` (or
-   ``NOISE_RISE`` times the depth noise at the part's range, detection's join tolerance, if
-   more: a noisy sensor's top view has bumps of its own far away, and a top's rise is taken
-   over the highest of many noisy cells) above the highest pass
+2. **Tops and valleys.** The regional maxima of the map that rise at least ``DYNAMIC_M`` above
+   the highest pass
    to a higher one (its h-maxima: the regional maxima of the morphological reconstruction of the
    map lowered by that rise under it) flood the map downward, level by level (``LEVEL_M``; a
    watershed), into basins that meet in the valleys between tops.
-3. **Walls.** Within a basin, neighbouring cells whose heights differ by ``STEP_M`` (or the depth
-   noise, if more) or more (steeper than 63 degrees over a 1 cm cell) are cut apart: a low object against a tall one's
+3. **Walls.** Within a basin, neighbouring cells whose heights differ by ``STEP_M`` or more
+   (steeper than 63 degrees over a 1 cm cell) are cut apart: a low object against a tall one's
    side has no top of its own when its top is flat and meets the wall. The pieces are the
    connected cells of one basin without a wall between; the part's other points go with the
    piece of the nearest cell.
@@ -58,7 +60,6 @@ CELL_PX = 2.0
 DYNAMIC_M = 0.02
 LEVEL_M = 0.01
 STEP_M = 0.02
-NOISE_RISE = 1.5
 WALL_SHARE = 0.6
 FLAT_SHARE = 0.7
 MIN_AREA_M2 = 0.0016
@@ -78,8 +79,8 @@ def split_touching(labels: np.ndarray, points: np.ndarray, h: np.ndarray, use: n
     the points that shape the height map (core, not flying), ``min_height`` (m) the height an
     object's foot is below, ``min_pixels`` the fewest pixels an object has, camera at ``eye``
     (3,) with focal length ``focal`` px; ``noise`` = (a, b): the depth noise a + b z^2 (m) at
-    range z (m; detection's join tolerance), which a wall's step must reach, and a top's rise
-    ``NOISE_RISE`` times."""
+    range z (m; detection's join tolerance): a part where it reaches ``min_height`` is left
+    whole (the sensor alone makes valleys and steps of an object's height there)."""
     n = int(labels.max()) + 1 if len(labels) else 0
     out = labels.copy()
     count = np.bincount(labels, weights=use, minlength=n)
@@ -117,7 +118,8 @@ def _split(x: np.ndarray, y: np.ndarray, ranges: np.ndarray, h: np.ndarray, use:
     shown = np.flatnonzero(use)
     z = median(ranges[shown[::8]])  # a sample gives the part's range
     pixel = z / focal
-    tau = noise[0] + noise[1] * z * z  # the depth noise at the part's range
+    if noise[0] + noise[1] * z * z >= min_height:
+        return None  # the sensor's noise alone makes valleys and steps of an object's height
     if len(x) * pixel * pixel < 2 * MIN_AREA_M2:
         return None  # too little surface for two objects
     cell = max(CELL_M, CELL_PX * pixel)
@@ -129,9 +131,9 @@ def _split(x: np.ndarray, y: np.ndarray, ranges: np.ndarray, h: np.ndarray, use:
     np.maximum.at(grid, key[shown], h[shown].astype(np.float32))
     grid = grid.reshape(shape)
     occupied = grid > 0
-    tops = top_markers(grid, occupied, max(DYNAMIC_M, NOISE_RISE * tau))
+    tops = top_markers(grid, occupied, DYNAMIC_M)
     basins = flood(grid, occupied, tops, LEVEL_M) if int(tops.max()) >= 2 else occupied.astype(np.int32)
-    step = max(STEP_M, tau)
+    step = STEP_M
     cells = pieces_of(grid, occupied, basins, step)
     if int(cells.max()) < 2:
         return None
