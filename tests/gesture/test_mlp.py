@@ -23,7 +23,8 @@ def held_out():
 
 def test_default_model_is_small_and_labelled(model):
     assert model.labels == ("scan", "point", "stop", "none")
-    assert sum(w.size + b.size for w, b in zip(model.weights, model.biases)) < 20_000
+    # two 77-128-64-4 experts side by side (the second hidden layer block-diagonal)
+    assert sum(w.size + b.size for w, b in zip(model.weights, model.biases)) < 60_000
 
 
 def test_accuracy_per_class_on_held_out_synthetic(model, held_out):

@@ -63,3 +63,34 @@ def test_the_real_dev_recordings_load_when_present():
     rec = load_recordings()
     assert len(rec) == 9960 and len(set(rec.sources.tolist())) == 17
     assert set(rec.labels.tolist()) == {"scan", "stop", "point", "none"}
+
+
+def test_balanced_weights_give_every_present_class_the_same_total():
+    from base_placement.gesture.train import balanced_weights
+
+    y = np.array([0] * 6 + [1] * 2 + [3] * 4)
+    w = balanced_weights(y)
+    assert np.isclose(w.mean(), 1.0)
+    totals = np.bincount(y, weights=w)
+    np.testing.assert_allclose(totals[[0, 1, 3]], len(y) / 3)
+    assert balanced_weights(np.zeros(0, int)).shape == (0,)
+
+
+def test_the_recipe_is_two_experts_and_the_second_never_sees_real_none_rows():
+    from base_placement.gesture.poses import LABELS
+    from base_placement.gesture.train import fit_experts, fit_recipe, synthetic_features
+
+    syn = synthetic_features(40, seed=2)
+    real = synthetic_features(20, seed=3)
+    _, single = fit_experts(syn, real, seed=1)
+    merged = fit_recipe(syn, real, seed=1, expert_weight=0.4)
+    assert [w.shape[1] for w in merged.weights] == [2 * w.shape[1] for w in single.weights[:-1]] + [len(LABELS)]
+    # the first expert of the product is the second half of the hidden units: the all-rows MLP
+    np.testing.assert_allclose(merged.weights[0][:, 128:], single.weights[0])
+    # other real none rows change the all-rows expert, never the commands-only one (the second
+    # hidden layer is block-diagonal: the commands-only expert's block, then the all-rows one's)
+    x = real[0].copy()
+    x[real[1] == LABELS.index("none")] += np.random.default_rng(0).normal(0, 1, x.shape[1])
+    other = fit_recipe(syn, (x, real[1]), seed=1, expert_weight=0.4)
+    np.testing.assert_allclose(other.weights[1][:128, :64], merged.weights[1][:128, :64])
+    assert not np.allclose(other.weights[1][128:, 64:], merged.weights[1][128:, 64:])

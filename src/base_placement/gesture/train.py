@@ -3,8 +3,7 @@
 The shipped model is :func:`train_default`: synthetic hands (:mod:`base_placement.gesture.dataset`)
 plus the real recordings of ``shared/data/gesture/real_keypoints_dev.csv``
 (:func:`default_recordings_path`), each real row augmented (:mod:`base_placement.gesture.augment`)
-into :data:`REAL_COPIES` copies; seeded, so ``base-placement gesture train`` reproduces it. The
-same recipe (:func:`fit_recipe`) is what :mod:`base_placement.gesture.loso` validates source by
+into :data:`REAL_COPIES` copies, as the product of two experts (:func:`fit_recipe`); seeded, so ``base-placement gesture train`` reproduces it. The same recipe (:func:`fit_recipe`) is what :mod:`base_placement.gesture.loso` validates source by
 source. :func:`train_user` trains on a user's own recordings (augmented, classes balanced) with a
 time-ordered validation split. Training and inference need NumPy alone.
 """
@@ -21,12 +20,14 @@ from base_placement.core.errors import FileFormatError, InvalidInputError, Inval
 from base_placement.gesture.adam import Schedule, train_mlp
 from base_placement.gesture.augment import augment
 from base_placement.gesture.dataset import generate
+from base_placement.gesture.experts import product_of_experts
 from base_placement.gesture.features import features
 from base_placement.gesture.keypoint_csv import Recordings, load_labelled_csv
 from base_placement.gesture.mlp import DEFAULT_THRESHOLD, NONE, GestureClassifier
 from base_placement.gesture.poses import LABELS
 
-HIDDEN = (128, 64)
+HIDDEN = (128, 64)           # each of the two experts' hidden layers (the shipped MLP: both side by side)
+EXPERT_WEIGHT = 0.15         # the weight of the commands-only expert (chosen by leave-one-source-out)
 SYNTHETIC_PER_LABEL = 10000  # generated training hands per label
 REAL_COPIES = 3              # augmented copies of every real row
 EPOCHS = 30
@@ -164,13 +165,45 @@ def real_features(rec: Recordings, copies: int, seed: int) -> tuple[np.ndarray, 
     return x, np.tile(label_indices(rec.labels), copies), np.tile(rec.sources, copies)
 
 
-def fit_recipe(synthetic: tuple[np.ndarray, np.ndarray], real: tuple[np.ndarray, np.ndarray], *,
-               seed: int = SEED) -> GestureClassifier:
-    """The shipped model's recipe on precomputed features: synthetic (x, y) plus augmented real
-    (x, y), one MLP over both (:data:`HIDDEN`, :data:`EPOCHS`)."""
+def balanced_weights(y: np.ndarray) -> np.ndarray:
+    """Row weights (N,) under which every class present in ``y`` weighs the same in total; mean 1."""
+    y = np.asarray(y, dtype=int)
+    if len(y) == 0:
+        return np.zeros(0)
+    counts = np.bincount(y)
+    return len(y) / (np.count_nonzero(counts) * counts[y])
+
+
+def fit_experts(synthetic: tuple[np.ndarray, np.ndarray], real: tuple[np.ndarray, np.ndarray], *,
+                seed: int = SEED) -> tuple[GestureClassifier, GestureClassifier]:
+    """The two MLPs of :func:`fit_recipe` (:data:`HIDDEN`, :data:`EPOCHS`): ``(gestures,
+    everything)``, the first on the generated hands and the real *command* rows alone (their
+    classes weighed alike, :func:`balanced_weights`), the second on the generated hands and every
+    real row."""
     x = np.concatenate([synthetic[0], real[0]])
     y = np.concatenate([synthetic[1], real[1]])
-    return fit_features(x, y, LABELS, seed=seed)
+    everything = fit_features(x, y, LABELS, seed=seed)
+    commands = np.asarray(real[1]) != LABELS.index(NONE)
+    yc = np.asarray(real[1])[commands]
+    x = np.concatenate([synthetic[0], real[0][commands]])
+    y = np.concatenate([synthetic[1], yc])
+    w = np.concatenate([np.ones(len(synthetic[1])), balanced_weights(yc)])
+    gestures = fit_features(x, y, LABELS, seed=seed, sample_weight=w * (len(w) / w.sum()))
+    return gestures, everything
+
+
+def fit_recipe(synthetic: tuple[np.ndarray, np.ndarray], real: tuple[np.ndarray, np.ndarray], *,
+               seed: int = SEED, expert_weight: float = EXPERT_WEIGHT) -> GestureClassifier:
+    """The shipped model's recipe on precomputed features: synthetic (x, y) plus augmented real
+    (x, y). The two MLPs of :func:`fit_experts` merged into one MLP as their product of experts
+    (:func:`~base_placement.gesture.experts.product_of_experts`, the commands-only MLP with
+    ``expert_weight``). The real ``none`` rows hold other people's shapes in the views they
+    happened to record, and the MLP trained on every row reads a recorded-looking hand unlike the
+    recorded gestures as ``none`` (a pointing hand seen from a side no recording shows); the
+    commands-only MLP learns the gestures from the generated hands in every view and from the
+    recordings, and its vote keeps such a hand a gesture."""
+    gestures, everything = fit_experts(synthetic, real, seed=seed)
+    return product_of_experts(gestures, everything, expert_weight)
 
 
 def train_default(seed: int = SEED, recordings: Recordings | None = None,
