@@ -91,11 +91,12 @@ def split_touching(labels: np.ndarray, points: np.ndarray, h: np.ndarray, use: n
     bounds = np.r_[0, np.cumsum(np.bincount(labels, minlength=n))]
     eye = np.asarray(eye, dtype=np.float64)
     x, y = points[:, 0], points[:, 1]  # columns: indexing them is 10 times faster than the rows
-    ranges = row_norms(points - eye)
     nxt = n
     for part in big:  # a loop over parts (tens), vectorised over their points
         sel = order[bounds[part]:bounds[part + 1]]
-        pieces = _split(x[sel], y[sel], ranges[sel], h[sel], use[sel], min_height, min_pixels, focal, noise)
+        sample = sel[use[sel]][::8]  # the part's range, from a sample of its points
+        z = median(row_norms(points[sample] - eye)) if len(sample) else 0.0
+        pieces = _split(x[sel], y[sel], z, h[sel], use[sel], min_height, min_pixels, focal, noise)
         if pieces is None:
             continue
         out[sel] = np.where(pieces == 0, part, nxt + pieces - 1)  # the first piece keeps the label
@@ -108,15 +109,14 @@ def split_part(points: np.ndarray, h: np.ndarray, use: np.ndarray, min_height: f
     """Piece index (N,) from 0 of each of one part's points, or None when it is one object (see
     the module docstring; arguments as :func:`split_touching`)."""
     points = np.asarray(points, dtype=np.float64)
-    ranges = row_norms(points - np.asarray(eye, dtype=np.float64))
-    return _split(points[:, 0], points[:, 1], ranges, h, use, min_height, min_pixels, focal, noise)
+    z = median(row_norms(points[use] - np.asarray(eye, dtype=np.float64)))
+    return _split(points[:, 0], points[:, 1], z, h, use, min_height, min_pixels, focal, noise)
 
 
-def _split(x: np.ndarray, y: np.ndarray, ranges: np.ndarray, h: np.ndarray, use: np.ndarray, min_height: float,
+def _split(x: np.ndarray, y: np.ndarray, z: float, h: np.ndarray, use: np.ndarray, min_height: float,
            min_pixels: int, focal: float, noise: tuple[float, float]) -> np.ndarray | None:
-    """:func:`split_part` on one part's map x, y (N,) and each point's range from the camera (N,, m)."""
+    """:func:`split_part` on one part's map x, y (N,) at range ``z`` (m) from the camera."""
     shown = np.flatnonzero(use)
-    z = median(ranges[shown[::8]])  # a sample gives the part's range
     pixel = z / focal
     if noise[0] + noise[1] * z * z >= min_height:
         return None  # the sensor's noise alone makes valleys and steps of an object's height
