@@ -14,10 +14,9 @@ on its height map, and the pieces that are not objects by themselves are joined 
    range if coarser) of the part's core, solid points (an edge's mixed pixels make false tops)
    holds in each cell the height above the plane of the highest point over it.
 2. **Tops and valleys.** The regional maxima of the map that rise at least ``DYNAMIC_M`` above
-   the highest pass
-   to a higher one (its h-maxima: the regional maxima of the morphological reconstruction of the
-   map lowered by that rise under it) flood the map downward, level by level (``LEVEL_M``; a
-   watershed), into basins that meet in the valleys between tops.
+   the highest pass to a higher one (its h-maxima: the regional maxima of the morphological
+   reconstruction of the map lowered by ``DYNAMIC_M`` under it) flood the map downward, level by
+   level (``LEVEL_M``; a watershed), into basins that meet in the valleys between tops.
 3. **Walls.** Within a basin, neighbouring cells whose heights differ by ``STEP_M`` or more
    (steeper than 63 degrees over a 1 cm cell) are cut apart: a low object against a tall one's
    side has no top of its own when its top is flat and meets the wall. The pieces are the
@@ -29,18 +28,17 @@ on its height map, and the pieces that are not objects by themselves are joined 
    ``MIN_AREA_M2`` of surface (its pixels times a pixel's footprint at its range: not a few
    pixels at an edge), has ``min_pixels`` pixels and lies in the part's largest stretch of
    touching cells (a gap in the top view, where depth is missing, parts nothing: the image
-   joined what lies across it). Each piece that is not joins the neighbour
-   it meets at the highest pass, the smallest first. Two pieces only a wall parts (in one basin)
+   joined what lies across it). Each piece that is not joins the neighbour it meets at the
+   highest pass, the smallest first. Two pieces only a wall parts (in one basin)
    are joined unless the lower one's top is at most ``WALL_SHARE`` of the higher one's and it is
    flat (its cells' median height at least ``FLAT_SHARE`` of its top): the steps of one object's
-   top (a dome, a lid, sensor noise far away) are smaller, and the ramp of mixed depths a
-   translucent cup leaves behind its rim has no top of its own. Then a piece
-   with ``INSIDE_SHARE`` of its cells inside another's top-view convex hull joins it (a marker in
+   top (a dome, a lid) are smaller, and the ramp of mixed depths a translucent cup leaves
+   behind its rim has no top of its own. Then a piece with ``INSIDE_SHARE`` of its cells inside another's top-view convex hull joins it (a marker in
    a mug, fruit in a bowl, a mug's inside cut from its rim by the inner wall).
 
 One object with a handle, a lid or a spout has one top and one foot; two objects that touch have
 two of each. Two objects of one height pressed together with no dip between their tops (two
-equal boxes side by side) stay one part. Map frame, metres; heights above the supporting plane.
+equal boxes side by side) stay one part, and so does an object whose foot the other hides. Map frame, metres; heights above the supporting plane.
 Parts are integer labels (N,) over the candidate points; :func:`split_touching` returns new
 labels.
 """
