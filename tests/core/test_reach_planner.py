@@ -158,6 +158,57 @@ def test_with_no_candidate_the_directions_are_refined():
         assert np.hypot(pose.x - pocket[0], pose.y - pocket[1]) < 0.06
 
 
+def _pocket_scene(bearing_deg, radius):
+    """The table and obstacles all round beside it, but a pocket ``radius`` m wide for the base
+    0.6 m out at ``bearing_deg``."""
+    bearing = math.radians(bearing_deg)
+    pocket = 0.6 * np.array([math.cos(bearing), math.sin(bearing)])
+    around = _lattice((0.32, 1.3), (-1.3, 1.3), (0.2, 0.5), 0.03)
+    r = np.hypot(around[:, 0], around[:, 1])
+    around = around[(r > 0.3) & (r < 1.3) & (np.hypot(*(around[:, :2] - pocket).T) > radius)]
+    return np.vstack([_table(0.3), around])
+
+
+def _best(plan):
+    return max(plan.candidate_margins.values())
+
+
+def test_candidates_short_of_the_sure_margin_are_weighed_against_the_refined_directions():
+    # a pocket at 15 degrees: the coarse directions (about 25 degrees apart) stand the base at
+    # its edge with 4.5 cm of margin, the refined ones (10 degrees) in it with 8 cm
+    obj = np.array([0.0, 0.0, TABLE_Z + BOX[1] / 2])
+    cloud = _pocket_scene(15.0, 0.36)
+    plan = lambda **kw: plan_placements(object_position=obj, object_size=BOX, cloud=cloud,  # noqa: E731
+                                        grid=_grid(), params=PlannerParams(**kw))
+    coarse = plan(reach_refine_step=0.0)
+    assert len(coarse.directions) == 14 and 0.0 < _best(coarse) < 0.05
+    sure = plan()  # the default sure margin (2 cm): the coarse candidates stand
+    assert len(sure.directions) == 14 and sure.candidates == coarse.candidates
+    weighed = plan(reach_sure_margin=0.05)  # all short of it: the refined directions' better one
+    assert len(weighed.directions) == 36 and _best(weighed) > _best(coarse) + 0.02
+
+
+def test_the_coarse_plan_is_kept_when_the_refined_directions_do_no_better():
+    # a floor obstacle in line with +x: the coarse directions beside it keep 4.5 cm of margin,
+    # the refined ones, nearer the obstacle, less
+    obj = np.array([0.0, 0.0, TABLE_Z + BOX[1] / 2])
+    cloud = np.vstack([_table(0.3), _lattice((0.45, 1.3), (-0.05, 0.05), (0.2, 0.5), 0.02)])
+    plan = lambda **kw: plan_placements(object_position=obj, object_size=BOX, cloud=cloud,  # noqa: E731
+                                        grid=_grid(), params=PlannerParams(**kw))
+    coarse = plan(reach_sure_margin=0.0)
+    refined = plan(angle_step=PlannerParams().reach_refine_step, reach_refine_step=0.0)
+    assert _best(refined) < _best(coarse)
+    weighed = plan(reach_sure_margin=1.0)
+    assert len(weighed.directions) == 14 and weighed.candidates == coarse.candidates
+
+
+def test_a_negative_sure_margin_is_refused():
+    from base_placement.core.errors import InvalidParameterError
+
+    with pytest.raises(InvalidParameterError, match="reach_sure_margin"):
+        PlannerParams(reach_sure_margin=-0.01)
+
+
 def test_the_round_base_stands_where_the_papers_square_body_box_meets_a_tables_edge():
     # a stand point 0.6 m out at 45 degrees to the table's edge, its centre 0.27 m from it: the
     # round base (0.22 m) is clear of the table top; the paper's square body box, turned 45

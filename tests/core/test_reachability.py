@@ -90,3 +90,17 @@ def test_margins_of_many_tries_at_one_height_equal_each_try_looked_up_alone():
         np.testing.assert_array_equal(many, alone)
         np.testing.assert_array_equal(many, model.all_margins(np.full(80, surface), np.full(80, height), gap, dist))
         assert np.isfinite(many).any()
+
+
+def test_a_height_measured_a_few_millimetres_off_a_row_is_looked_up_on_that_row():
+    model = shipped_map("hsr")
+    s, h, g, d = (np.asarray(a) for a in model.axes)
+    i, j, k = 3, 1, 4                      # the 0.74 m table, a 0.10 m object, a 0.30 m gap
+    on_row = model.best_margin(s[i], h[j], g[k], d)
+    # 0.2 mm above the table's row and 3 mm below the object's: the same row, not the 0.84 m
+    # table's and the 0.05 m object's as well
+    np.testing.assert_array_equal(model.best_margin(s[i] + 0.0002, h[j] - 0.003, g[k], d), on_row)
+    # clearly between rows: the smaller of the bracketing rows' values
+    between = model.best_margin(s[i] + 0.05, h[j], g[k], d)
+    np.testing.assert_allclose(between, np.minimum(on_row, model.best_margin(s[i + 1], h[j], g[k], d)))
+    assert (between <= on_row).all() and (between < on_row).any()

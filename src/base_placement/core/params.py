@@ -98,6 +98,11 @@ class PlannerParams:
             no candidate, it plans once more with directions this far apart (radians; 0: never).
             A gap between a table's corner and a chair can be narrower than the paper's
             directions (about 25 degrees apart at ``d_min``), and most plans never pay for it.
+        reach_sure_margin: when every candidate of those directions has a reach margin below
+            this (m: about the navigation's final-pose error), the refined directions are
+            planned too and the plan whose best candidate has the larger margin is kept (0:
+            never). A stand point a few millimetres inside the reach is lost to the first
+            centimetre the base parks off.
         footprint: the base's outline as a polygon in ``base_link`` (x forward, y left, metres;
             at least three vertices), or ``None`` for the disc of ``robot_radius`` about the base
             origin (the paper's robot). With a polygon, the map check asks the polygon padded by
@@ -149,6 +154,7 @@ class PlannerParams:
     reach_step: float = 0.02
     reach_keep: int = 3
     reach_refine_step: float = math.radians(10.0)
+    reach_sure_margin: float = 0.02
     footprint: tuple[tuple[float, float], ...] | None = None
     upper_body: tuple[tuple[float, tuple[tuple[float, float], ...]], ...] | None = None
     arm_direction: float = 0.0
@@ -182,6 +188,8 @@ class PlannerParams:
                                                                 minimum=1, maximum=MAX_TRIES_PER_DIRECTION))
         object.__setattr__(self, "reach_refine_step", validate.real(
             self.reach_refine_step, "reach_refine_step", minimum=0.0, maximum=math.pi))
+        object.__setattr__(self, "reach_sure_margin", validate.real(
+            self.reach_sure_margin, "reach_sure_margin (m)", minimum=0.0, maximum=1.0))
         if 0.0 < self.reach_refine_step < MIN_REFINE_STEP:
             raise InvalidParameterError(
                 f"reach_refine_step must be 0 (never) or at least {MIN_REFINE_STEP:.4f} rad (1 degree), "

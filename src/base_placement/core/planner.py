@@ -321,8 +321,9 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
                 model: ReachabilityMap, routes: Routes | None = None) -> PlacementPlan:
     """The ``reach`` strategy: every try at the model's distances is checked (map, with a route
     in ``routes`` if given; body, reach, swept arm); the accepted ones with the largest margins
-    become candidates. With none, once more with directions ``reach_refine_step`` apart (if
-    finer than ``angle_step``), and with none again, along those directions at every distance of
+    become candidates. With none (or none whose margin reaches ``reach_sure_margin``: then the
+    plan whose best candidate has the larger margin is kept), once more with directions
+    ``reach_refine_step`` apart (if finer than ``angle_step``), and with none again, along those directions at every distance of
     the model's own axis over the band (:func:`~base_placement.core.reach_planner.window_distances`:
     a feasible window narrower than ``reach_step`` is not stepped over). The first two passes
     take the cloud's points near the object (:func:`near_cloud`), gathered once."""
@@ -331,16 +332,23 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
     plan = _plan_reach_along(params.direction_angles(), pos, width, height, points, dropped, own_r,
                              grid, params, model, routes, near, dists)
     fine = params.reach_refine_step
-    if plan.candidates or fine <= 0.0 or fine >= params.angle_step:
+    if (plan.candidates and _best_margin(plan) >= params.reach_sure_margin) or fine <= 0.0 or fine >= params.angle_step:
         return plan
-    plan = _plan_reach_along(params.direction_angles(fine), pos, width, height, points, dropped, own_r,
-                             grid, params, model, routes, near, dists)
+    refined = _plan_reach_along(params.direction_angles(fine), pos, width, height, points, dropped, own_r,
+                                grid, params, model, routes, near, dists)
+    if not plan.candidates or _best_margin(refined) > _best_margin(plan) + 1e-6:
+        plan = refined
     window = window_distances(model, pos[2] - height / 2.0, height)
     if plan.candidates or len(window) <= len(dists):  # the model's own distances: no window stepped over
         return plan
     near = near_cloud(points, pos, near_radius(model, window, params), params.floor_clearance)
     return _plan_reach_along(params.direction_angles(fine), pos, width, height, points, dropped, own_r,
                              grid, params, model, routes, near, window)
+
+
+def _best_margin(plan: PlacementPlan) -> float:
+    """The largest reach margin (m) of the plan's candidates (-inf with none)."""
+    return max(plan.candidate_margins.values(), default=-math.inf)
 
 
 def near_radius(model: ReachabilityMap, dists: np.ndarray, params: PlannerParams) -> float:

@@ -22,7 +22,9 @@ the feasibility boundary lies midway between cells), for an infeasible one minus
 the nearest feasible one, less half a step. A margin is positive exactly where the grasp is
 feasible. Between cells it is interpolated linearly along the distance and conservatively
 across the other axes (the smaller of the two bracketing heights' values, the smaller gap), so
-the model never claims a reach that a neighbouring modelled case does not have. It also holds
+the model never claims a reach that a neighbouring modelled case does not have; a height within
+:data:`HEIGHT_TOLERANCE` (5 mm, about what perception measures it to) of a row is taken on that
+row alone. It also holds
 the approach pitch and arm branch of the grasp the pickup chose there, from which the arm's
 kind builds its swept volume (:mod:`base_placement.core.arms`). The arm is one of the kinds
 there: a planar lift-and-flex chain (the HSR's) or a lift with a telescoping arm (Stretch's).
@@ -255,6 +257,10 @@ class ReachabilityMap:
 
 
 _TABLE_KINDS = (*KINDS, "any")
+#: A surface or object height (m) this close to one of the model's rows is looked up on that
+#: row alone: perception measures them to a few millimetres, and a table measured 0.2 mm above
+#: a row would otherwise be taken as low as the row 10 cm higher allows.
+HEIGHT_TOLERANCE = 0.005
 
 
 def _conservative(axes: tuple[np.ndarray, ...], table: np.ndarray, pts: np.ndarray) -> np.ndarray:
@@ -303,13 +309,21 @@ def _rows_margins(axes: tuple[np.ndarray, ...], table: np.ndarray, heights: np.n
 
 def _height_rows(axes: tuple[np.ndarray, ...], heights: np.ndarray, bracket):
     """The (surface, object) height rows :func:`_conservative` takes the smaller value of, per
-    point of ``heights`` (N, 2): on a grid value that row, between two values both."""
-    s_lo, s_hi, s_f = bracket(axes[0], heights[:, 0])
-    h_lo, h_hi, h_f = bracket(axes[1], heights[:, 1])
-    for s_i in (np.where(s_f <= 1e-9, s_lo, s_hi), s_lo):
-        s_i = np.where(s_f >= 1.0 - 1e-9, s_hi, s_i)
-        for h_i in (np.where(h_f <= 1e-9, h_lo, h_hi), h_lo):
-            yield s_i, np.where(h_f >= 1.0 - 1e-9, h_hi, h_i)
+    point of ``heights`` (N, 2): within :data:`HEIGHT_TOLERANCE` of a grid value that row,
+    between two values both."""
+    s_lo, s_hi, s_on_lo, s_on_hi = _bracket_rows(axes[0], heights[:, 0], bracket)
+    h_lo, h_hi, h_on_lo, h_on_hi = _bracket_rows(axes[1], heights[:, 1], bracket)
+    for s_i in (np.where(s_on_lo, s_lo, s_hi), s_lo):
+        s_i = np.where(s_on_hi, s_hi, s_i)
+        for h_i in (np.where(h_on_lo, h_lo, h_hi), h_lo):
+            yield s_i, np.where(h_on_hi, h_hi, h_i)
+
+
+def _bracket_rows(axis: np.ndarray, v: np.ndarray, bracket) -> tuple[np.ndarray, ...]:
+    """The two grid rows about the heights ``v`` (m) and whether each height counts as on the
+    lower or the upper one (within :data:`HEIGHT_TOLERANCE` of it)."""
+    lo, hi, _ = bracket(axis, v)
+    return lo, hi, v - axis[lo] <= HEIGHT_TOLERANCE, axis[hi] - v <= HEIGHT_TOLERANCE
 
 
 def signed_margin(feasible: np.ndarray, step: float) -> np.ndarray:
