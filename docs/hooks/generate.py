@@ -54,6 +54,19 @@ FIGURES = {
     "campaign-stretch-random": (f"{_CAMPAIGN} --robot stretch3 --scenario random --scenes 100 --trials 1 --select cell "
                                 "--approaches proposed --out out/campaigns/stretch-random",
                                 "out/campaigns/stretch-random/summary.json"),
+    # The same campaigns on another seed (one the planner was not tuned on).
+    "campaign-hsr-clutter-seed1": (f"{_CAMPAIGN} --scenario clutter --select cell --approaches proposed --trials 5 "
+                                   "--seed 1 --out out/campaigns/hsr-clutter-seed1",
+                                   "out/campaigns/hsr-clutter-seed1/summary.json"),
+    "campaign-hsr-random-seed1": (f"{_CAMPAIGN} --scenario random --scenes 100 --trials 1 --select cell "
+                                  "--approaches proposed --seed 1 --out out/campaigns/hsr-random-seed1",
+                                  "out/campaigns/hsr-random-seed1/summary.json"),
+    "campaign-stretch-clutter-seed1": (f"{_CAMPAIGN} --robot stretch3 --scenario clutter --select cell --approaches proposed "
+                                       "--trials 5 --seed 1 --out out/campaigns/stretch-clutter-seed1",
+                                       "out/campaigns/stretch-clutter-seed1/summary.json"),
+    "campaign-stretch-random-seed1": (f"{_CAMPAIGN} --robot stretch3 --scenario random --scenes 100 --trials 1 "
+                                      "--select cell --approaches proposed --seed 1 --out out/campaigns/stretch-random-seed1",
+                                      "out/campaigns/stretch-random-seed1/summary.json"),
 }
 
 
