@@ -104,7 +104,9 @@ class PipelineResult:
     (then ``outcome.failure_reason`` is :data:`NOT_DETECTED` and ``perception_error`` says why).
     ``looks`` are the looks from the stand points, in order (empty with ``closed_loop=False``);
     ``views`` the second looks before the plan (:mod:`base_placement.second_look`); ``frame``
-    is the last frame the target was localised in."""
+    is the last frame the target was localised in before the robot moved; ``replans`` how many
+    times the stand points were planned again around a re-measured target (``plan`` is the
+    latest plan, ``target`` and ``cloud`` what it was made from)."""
 
     perception: str
     frame: Frame
@@ -119,6 +121,7 @@ class PipelineResult:
     closed_loop: bool = False
     looks: tuple[LookRecord, ...] = ()
     views: tuple[ViewRecord, ...] = ()
+    replans: int = 0
 
 
 @dataclass(frozen=True)
@@ -214,6 +217,7 @@ def run_pipeline(
     reach_map: ReachabilityMap | None = None,
     second_look: SecondLookParams | None = SecondLookParams(),
     on_view: Callable[[Frame | None, ViewRecord], None] | None = None,
+    replans: int = 1,
 ) -> PipelineResult:
     """Capture, localise the target, plan stand points around it and pick it up.
 
@@ -232,7 +236,15 @@ def run_pipeline(
     once the plan is made (or perception found no target), before the robot moves; ``on_view``
     each second look's frame (None if no viewpoint was reached) and record; ``on_look`` each
     look's last frame and record; ``on_attempt`` each attempt as it ends.
+
+    ``replans`` (closed loop, the plan's candidates as goals): when every stand point has been
+    tried and the last was refused for the re-measured target (:data:`~base_placement.reobserve.MOVE_ON`:
+    the estimate from afar was off by more than the stand points' margin), plan again up to this
+    many times around the re-measured target, on the cloud with the look that re-measured it
+    fused in, from where the robot stands, and go on with those stand points (0: give up then).
     """
+    if isinstance(replans, bool) or not isinstance(replans, int) or replans < 0:
+        raise InvalidParameterError(f"replans must be a whole number >= 0, got {replans!r}")
     if perception not in PERCEPTION_MODES:
         raise InvalidParameterError(
             f"perception must be one of {', '.join(PERCEPTION_MODES)}, got {perception!r}")
@@ -302,13 +314,31 @@ def run_pipeline(
     if closed_loop:
         retry_pickup_reasons = frozenset(retry_pickup_reasons) | MOVE_ON
     latest = (lambda: look.target) if look is not None else (lambda: target)
-    with stage("execute"):
-        outcome = pick_with_fallback(chosen, target.position, _SizedPickup(robot, latest),
-                                     retry_pickup_reasons=retry_pickup_reasons, fallback=fallback,
-                                     on_attempt=on_attempt, cost=motion_cost(plan, grid), look=look)
+    def execute(goals: Sequence[Pose2D], target: Target, plan: PlacementPlan) -> PickOutcome:
+        with stage("execute"):
+            return pick_with_fallback(goals, target.position, _SizedPickup(robot, latest),
+                                      retry_pickup_reasons=retry_pickup_reasons, fallback=fallback,
+                                      on_attempt=on_attempt, cost=motion_cost(plan, grid), look=look)
+
+    outcome = execute(chosen, target, plan)
+    done = 0
+    while (look is not None and goals is None and done < replans and not outcome.success
+           and outcome.failure_reason in MOVE_ON and look.seen is not None):
+        done += 1
+        target = look.target
+        frames.append(look.seen)
+        raws.append(depth_to_points(look.seen.depth, look.seen.intrinsics, look.seen.T_map_camera)[0])
+        with stage("plan"):
+            cloud, sparse, plan = plan_on(frames, target)
+        if not plan.candidates:
+            break
+        again = execute(plan.candidates, target, plan)
+        outcome = PickOutcome(again.success, outcome.attempts + again.attempts, again.failure_reason,
+                              again.pickup_result)
     return PipelineResult(perception, frame, detections, target, cloud, int(dropped), int(sparse),
                           plan, outcome, closed_loop=closed_loop,
-                          looks=tuple(look.records) if look is not None else (), views=tuple(views))
+                          looks=tuple(look.records) if look is not None else (), views=tuple(views),
+                          replans=done)
 
 
 def _look_for_hidden(camera: RGBDCamera, robot: PickRobot, grid: OccupancyGrid, params: PlannerParams,

@@ -132,6 +132,8 @@ class StandPointLook:
         self.look = look or LookParams()
         self.stage = stage
         self.records: list[LookRecord] = []
+        #: The latest frame the target was found in (None before): what a re-plan adds.
+        self.seen: Frame | None = None
 
     def __call__(self, expected: np.ndarray) -> Sighting:
         with self.stage("reobserve"):
@@ -158,7 +160,7 @@ class StandPointLook:
             return Sighting(None, OBJECT_LOST, f"the target was not found again within "
                             f"{aims[-1][1]:.2f} m of where it was expected", record)
         new = self.as_target(found)
-        self.target = new
+        self.target, self.seen = new, frame
         why = self._stand_problem(base, new)
         record = LookRecord(
             captures, how, exp, tuple(float(v) for v in new.position), tuple(float(v) for v in new.size),

@@ -38,7 +38,8 @@ def summarize(records: list[dict], approaches: tuple[str, ...]) -> dict:
                   "ci95": [lo, hi], "per_unit": {u: {"successes": s[0], "trials": s[1]}
                                                   for u, s in per_unit.items()},
                   "failure_reasons": dict(sorted(reasons.items())),
-                  "oracle": oracle_summary(mine), "second_looks": second_look_summary(mine)}
+                  "oracle": oracle_summary(mine), "second_looks": second_look_summary(mine),
+                  "replans": replan_summary(mine)}
     return out
 
 
@@ -53,6 +54,13 @@ def second_look_summary(records: list[dict]) -> dict:
                     "found": sum(any(v["why"] == why and v["found"] for v in r["second_looks"]) for r in mine),
                     "picked": sum(bool(r["success"]) for r in mine)}
     return out
+
+
+def replan_summary(records: list[dict]) -> dict:
+    """In how many trials the stand points were planned again around the re-measured target
+    (``trials``: every stand point was refused for it) and how many of those picked it."""
+    mine = [r for r in records if r.get("replans")]
+    return {"trials": len(mine), "picked": sum(bool(r["success"]) for r in mine)}
 
 
 def oracle_summary(records: list[dict]) -> dict:

@@ -92,6 +92,7 @@ def run_trial(spec: CampaignSpec, key: TrialKey, recording: TrialRecording | Non
                   "clutter": len(scene.clutter), "chairs": len(scene.chairs)},
         "reobservation": report.reobservation,
         "second_looks": [v.as_dict() for v in report.views],
+        "replans": report.replans,
         "oracle": oracle,
         "oracle_feasible": None if oracle is None else bool(oracle["feasible"]),
         "timings_s": {k: round(v, 4) for k, v in

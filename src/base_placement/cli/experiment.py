@@ -17,6 +17,7 @@ from base_placement.cli.options import (
     JSON_OPTION,
     OBJECT_OPTION,
     NO_SECOND_LOOK_OPTION,
+    REPLANS_OPTION,
     OPEN_LOOP_OPTION,
     STRATEGY_OPTION,
     PERCEPTION_OPTION,
@@ -30,7 +31,8 @@ from base_placement.sim.limits import MAX_JITTER
 EXPERIMENT_FLAGS = {"localization_noise": "--localization-noise", "jitter": "--jitter",
                     "kind": "--object", "seed": "--seed", "trials": "--trials",
                     "depth_noise": "--depth-noise", "nav_failure_rate": "--nav-failure-rate",
-                    "base_slack": "--base-slack", "perception": "--perception", "select": "--select"}
+                    "base_slack": "--base-slack", "perception": "--perception", "select": "--select",
+                    "replans": "--replans"}
 
 
 def experiment_command(
@@ -49,6 +51,7 @@ def experiment_command(
     select: str = SELECT_OPTION,
     open_loop: bool = OPEN_LOOP_OPTION,
     no_second_look: bool = NO_SECOND_LOOK_OPTION,
+    replans: int = REPLANS_OPTION,
     nav_failure_rate: float = typer.Option(0.0, "--nav-failure-rate", min=0.0, max=1.0, help="Each navigation goal fails with this probability (seeded)."),
     base_slack: float = BASE_SLACK_OPTION,
     config_path: Path | None = CONFIG_OPTION,
@@ -107,7 +110,8 @@ def experiment_command(
                             object_kind=object_kind, params=params, robot=profile.name,
                             demo={"perception": perception, "select": select,
                                   **({"open_loop": True} if open_loop else {}),
-                                  **({"second_look": False} if no_second_look else {})})
+                                  **({"second_look": False} if no_second_look else {}),
+                                  **({"replans": replans} if replans != 1 else {})})
         check_engine(engine, address, workers)  # the address's form; the engine is reached later
         files.output_dir(out_dir, "--out")
         recording = _recording(spec, out_dir, record_failures, record_trials)

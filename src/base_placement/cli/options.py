@@ -75,6 +75,10 @@ NO_SECOND_LOOK_OPTION = typer.Option(
     False, "--no-second-look",
     help="Never drive to a viewpoint to look again (default: look again from a viewpoint when the "
          "target is not found from the start, or no stand point is found for it from afar).")
+REPLANS_OPTION = typer.Option(
+    1, "--replans", min=0, max=10,
+    help="How many times to plan the stand points again around the target as re-measured from a stand "
+         "point, when every stand point was refused for it (0: give up then).")
 RECORD_OPTION = typer.Option(
     None, "--record", metavar="RUN.mcap", help="Write a Foxglove recording (.mcap) of the run: frames, map, camera, cloud, "
                            "detections, hands, every try, the ranking, the route, the grasp, the outcome.")

@@ -22,6 +22,7 @@ from base_placement.cli.options import (
     JSON_OPTION,
     OBJECT_OPTION,
     NO_SECOND_LOOK_OPTION,
+    REPLANS_OPTION,
     OPEN_LOOP_OPTION,
     RETRY_OPTION,
     RECORD_OPTION,
@@ -44,7 +45,8 @@ from base_placement.sim.limits import MAX_JITTER
 SIM_FLAGS = {"cell": "--cell", "cx": "--cell", "cy": "--cell", "approach": "--approach",
              "localization_noise": "--localization-noise", "jitter": "--jitter", "kind": "--object",
              "chairs": "--chairs", "clutter": "--clutter", "seed": "--seed", "trials": "--trials",
-             "depth_noise": "--depth-noise", "perception": "--perception", "select": "--select"}
+             "depth_noise": "--depth-noise", "perception": "--perception", "select": "--select",
+             "replans": "--replans"}
 
 sim_app = typer.Typer(help="The MuJoCo simulation backend.", no_args_is_help=True)
 
@@ -77,6 +79,7 @@ def demo_command(
     select: str = SELECT_OPTION,
     open_loop: bool = OPEN_LOOP_OPTION,
     no_second_look: bool = NO_SECOND_LOOK_OPTION,
+    replans: int = REPLANS_OPTION,
     gesture_model: Path | None = typer.Option(None, "--gesture-model", help="Gesture model .npz the virtual operator's hands are classified with (gesture train / gesture adapt --out; default: the shipped one)."),
     record: Path | None = RECORD_OPTION,
     live: int | None = typer.Option(None, "--live", min=0, max=65535, metavar="[PORT]",
@@ -101,7 +104,7 @@ def demo_command(
                             object_kind=object_kind, chairs=chairs, clutter=clutter,
                             depth_noise=depth_noise, base_slack=base_slack,
                             perception=perception, select=select, open_loop=open_loop,
-                            second_look=not no_second_look, gesture_model=gesture_model)
+                            second_look=not no_second_look, replans=replans, gesture_model=gesture_model)
         if gesture_model is not None:
             from base_placement.gesture.mlp import GestureClassifier
 

@@ -51,6 +51,8 @@ APPROACHES = ("proposed", "baseline")
 #: The largest localisation-noise standard deviations accepted (1 m, pi rad): beyond, a pose
 #: error is not noise but a different place.
 MAX_NOISE_M, MAX_NOISE_RAD = 1.0, 3.141592653589793
+#: At most this many re-plans around a re-measured target per run.
+MAX_REPLANS = 10
 
 
 @dataclass(frozen=True)
@@ -85,6 +87,8 @@ class DemoConfig:
     (:mod:`base_placement.reobserve`), for every approach. ``second_look=False`` gives up
     where the robot would drive to a viewpoint and look again (a target not found from the start,
     or no stand point for a target seen from afar: :mod:`base_placement.second_look`).
+    ``replans``: how many times the closed loop plans again around a re-measured target when
+    every stand point was refused for it (:func:`~base_placement.pipeline.run_pipeline`; 0: never).
     ``gesture_model`` is a gesture classifier file (``gesture train`` / ``gesture adapt --out``)
     the virtual operator's hands are classified with, instead of the shipped one.
     """
@@ -112,8 +116,11 @@ class DemoConfig:
     robot: str = "hsr"
     second_look: bool = True
     gesture_model: Path | None = None
+    replans: int = 1
 
     def __post_init__(self) -> None:
+        if isinstance(self.replans, bool) or not isinstance(self.replans, int) or not 0 <= self.replans <= MAX_REPLANS:
+            raise InvalidParameterError(f"replans must be a whole number from 0 to {MAX_REPLANS}, got {self.replans!r}")
         DepthNoise.profile(self.depth_noise)  # raises a named error for an unknown model
         if self.robot not in sim_robot_names():
             raise InvalidParameterError(
@@ -184,6 +191,7 @@ class DemoReport:
     selection: dict | None = None
     looks: tuple = ()
     views: tuple = ()
+    replans: int = 0
 
     @property
     def reobservation(self) -> dict:
@@ -234,6 +242,7 @@ class DemoReport:
                          for a in self.outcome.attempts],
             "reobservation": self.reobservation,
             "second_looks": [v.as_dict() for v in self.views],
+            "replans": self.replans,
             "failure_reason": self.outcome.failure_reason,
             "pickup": None if pickup is None else {
                 "success": bool(pickup), "reason": getattr(pickup, "reason", None),
@@ -345,7 +354,7 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
         retry_pickup_reasons=frozenset({"unreachable"}) if config.retry_unreachable else frozenset(),
         stage=stage, on_attempt=on_attempt, closed_loop=not config.open_loop, on_planned=on_planned,
         on_look=on_look, reach_map=load_reach_model(profile) if config.params.strategy == "reach" else None,
-        second_look=SecondLookParams() if config.second_look else None, on_view=on_view)
+        second_look=SecondLookParams() if config.second_look else None, on_view=on_view, replans=config.replans)
     frame, plan, outcome, cloud = run.frame, run.plan, run.outcome, run.cloud
     selection, perception_error = _selection_doc(config, gesture, run), run.perception_error
     if gesture is not None and gesture.last is not None and gesture.last.failure is not None:
@@ -372,7 +381,7 @@ def run_demo(config: DemoConfig, *, on_stage: Callable[[str], None] | None = Non
                       len(cloud), run.dropped_pixels, plan, outcome, stage.timings, tuple(figures),
                       bool(frame.raycast), figure_error, run.sparse_removed, truth.position,
                       None if run.detections is None else len(run.detections.objects),
-                      perception_error, selection, run.looks, run.views)
+                      perception_error, selection, run.looks, run.views, run.replans)
 
 
 def driven_footprint(profile, params: PlannerParams):
