@@ -13,11 +13,21 @@ with a new stamp) keeps the kept grid object, so the rasters and distance fields
 caches on it stay (:class:`~base_placement.core.grid.OccupancyGrid`); the cloud is converted
 and brought into the map frame once per cloud message and transform (:class:`KeptCloud`: the
 message object, its stamp and frame, the map frame and the 4 x 4 transform tf gave).
+
+With a ``lookup_now`` (a lookup that neither waits nor extrapolates), a new cloud is brought into
+the map frame on arrival, off the request path: a thread of its own (the newest cloud only, when
+several came meanwhile) asks tf for the transform at the cloud's stamp until tf can give it (up
+to ``arrival_timeout`` s, while no newer cloud came) and converts it. A request still looks the
+transform up itself and plans on the converted points only if its transform is the same, bit for
+bit; if the conversion of its cloud at that transform is running, it waits for it, and otherwise
+(tf could not give the transform on arrival, or gives another one now) it converts the cloud
+itself, as without ``lookup_now``.
 """
 
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -32,11 +42,17 @@ from base_placement.core.reachability import ReachabilityMap
 from base_placement.core.planner import PlacementPlan, plan_placements
 from base_placement.core.pose import Pose2D
 from base_placement.core.ranking import candidate_costs
+from base_placement.ros.node_core.after_reply import AfterReply
 from base_placement.ros.convert import (cloud_from_msg, cloud_in_frame, frame_id, grid_from_msg, header_stamp_ns,
                                         matrix_to_pose2d)
 
 #: ``lookup(target, source, stamp_ns)`` -> ``T_target_source`` (4x4); ``stamp_ns`` None: the latest.
 Lookup = Callable[[str, str, "int | None"], np.ndarray]
+#: How often (s) the arrival thread asks tf again for a new cloud's transform.
+ARRIVAL_POLL_S = 0.01
+#: The longest (s) a request waits for the arrival thread's conversion of its cloud (a safeguard:
+#: the conversion itself takes milliseconds).
+ARRIVAL_WAIT_S = 5.0
 
 
 class RequestFailed(BasePlacementError):
@@ -122,23 +138,38 @@ class Planner:
     ``on_plan(plan, frame)`` is called after every successful plan (the adapters publish the
     markers there). A request before the first map or cloud waits up to ``input_timeout`` s for
     them (a node asked right after it started). ``params`` may be replaced while the node runs
-    (ROS 2 parameter sets).
+    (ROS 2 parameter sets). ``lookup_now`` (raises at once when tf cannot give the transform, and
+    gives only transforms tf knows on both sides of the stamp): each new cloud is converted on
+    arrival in a thread of its own, which tries for up to ``arrival_timeout`` s (see the module);
+    :meth:`close` stops that thread.
     """
 
     def __init__(self, params: PlannerParams, lookup: Lookup, *, base_frame: str = "base_link",
                  map_topic: str = "/map", cloud_topic: str = "/points", input_timeout: float = 0.0,
                  on_plan: Callable[[PlacementPlan, str], None] | None = None,
-                 reach_map: ReachabilityMap | None = None) -> None:
+                 reach_map: ReachabilityMap | None = None, lookup_now: Lookup | None = None,
+                 arrival_timeout: float = 0.0) -> None:
         self.params, self.lookup, self.base_frame = params, lookup, base_frame
         self.reach_map = reach_map  # the robot's, for the reach strategy (None: the HSR's)
         self.map_topic, self.cloud_topic, self.on_plan = map_topic, cloud_topic, on_plan
         self.input_timeout = input_timeout
+        self.lookup_now, self.arrival_timeout = lookup_now, arrival_timeout
         self._lock = threading.Condition()
         self._grid = None
         self._map_frame = "map"
         self._cloud_msg: Any = None
         self._clouds = 0  # clouds received so far
-        self._kept: KeptCloud | None = None  # the latest cloud in the map frame, as last computed
+        self._kept: KeptCloud | None = None  # the cloud the latest plan was made on, in the map frame
+        self._arrived: KeptCloud | None = None  # the newest cloud, converted on arrival
+        self._converting: tuple[Any, str, np.ndarray] | None = None  # (msg, map frame, T) being converted
+        self._arrivals = (AfterReply(self._on_arrival, name="base_placement-cloud")
+                          if lookup_now is not None else None)
+
+    def close(self) -> None:
+        """Stop converting clouds on arrival (the thread ends; requests convert as they need)."""
+        arrivals, self._arrivals = self._arrivals, None
+        if arrivals is not None:
+            arrivals.close(timeout=1.0)
 
     @property
     def map_frame(self) -> str:
@@ -162,11 +193,59 @@ class Planner:
             self._lock.notify_all()
 
     def set_cloud(self, msg: Any) -> None:
-        """Keep ``msg`` (a PointCloud2); it is converted when a request comes, at its stamp's tf."""
+        """Keep ``msg`` (a PointCloud2); it is brought into the map frame at its stamp's tf on
+        arrival (with ``lookup_now``), or by the first request that needs it."""
         with self._lock:
             self._cloud_msg = msg
             self._clouds += 1
             self._lock.notify_all()
+        arrivals = self._arrivals
+        if arrivals is not None:
+            arrivals.submit(msg)
+
+    def _latest(self, msg: Any) -> bool:
+        return msg is self._cloud_msg and self._arrivals is not None
+
+    def _on_arrival(self, msgs: list) -> None:
+        """(Arrival thread) bring the newest of ``msgs`` into the map frame once tf can give its
+        transform, unless a newer cloud comes first or a request already did."""
+        msg = msgs[-1]
+        with self._lock:
+            if not self._latest(msg):
+                return
+            map_frame = self._map_frame
+        try:
+            frame = frame_id(msg, "PointCloud2") or map_frame
+            stamp = header_stamp_ns(msg, "PointCloud2")
+        except BasePlacementError:
+            return  # a request reports it
+        deadline = time.monotonic() + self.arrival_timeout
+        while True:
+            try:
+                T = np.asarray(self.lookup_now(map_frame, frame, stamp), dtype=np.float64).copy()
+                break
+            except BasePlacementError:
+                if time.monotonic() >= deadline or not self._latest(msg):
+                    return
+            time.sleep(ARRIVAL_POLL_S)
+        with self._lock:
+            if not self._latest(msg) or any(k is not None and k.matches(msg, stamp, frame, map_frame, T)
+                                            for k in (self._arrived, self._kept)):
+                return
+            self._converting = (msg, map_frame, T)
+        arrived = None
+        try:
+            points = cloud_in_frame(msg, T)
+            points.setflags(write=False)
+            arrived = KeptCloud(msg, stamp, frame, map_frame, T, points)
+        except BasePlacementError:
+            pass  # a request reports it
+        finally:
+            with self._lock:
+                if arrived is not None and msg is self._cloud_msg:
+                    self._arrived = arrived
+                self._converting = None
+                self._lock.notify_all()
 
     @property
     def clouds_received(self) -> int:
@@ -224,13 +303,24 @@ class Planner:
     def cloud_in_map(self, msg: Any, map_frame: str) -> np.ndarray:
         """``msg``'s points (N, 3) in ``map_frame`` at the cloud's stamp (tf looked up each time);
         converted and transformed only when the message or the transform differs from the last
-        request's (:class:`KeptCloud`)."""
+        request's and from the conversion on arrival (:class:`KeptCloud`); while the arrival
+        thread converts this message at this transform, waits for it."""
         frame = frame_id(msg, "PointCloud2") or map_frame
         stamp = header_stamp_ns(msg, "PointCloud2")
         T = np.asarray(self.lookup(map_frame, frame, stamp), dtype=np.float64)
-        kept = self._kept
-        if kept is not None and kept.matches(msg, stamp, frame, map_frame, T):
-            return kept.points
+
+        def converting() -> bool:
+            c = self._converting
+            return c is not None and c[0] is msg and c[1] == map_frame and np.array_equal(c[2], T)
+
+        with self._lock:
+            if converting():
+                self._lock.wait_for(lambda: not converting(), timeout=ARRIVAL_WAIT_S)
+            candidates = (self._kept, self._arrived)
+        for kept in candidates:
+            if kept is not None and kept.matches(msg, stamp, frame, map_frame, T):
+                self._kept = kept
+                return kept.points
         points = cloud_in_frame(msg, T)
         points.setflags(write=False)  # shared by the requests that plan on it
         self._kept = KeptCloud(msg, stamp, frame, map_frame, T.copy(), points)

@@ -136,7 +136,8 @@ class PlannerNode:
         self.planner = Planner(params, self.lookup, base_frame=settings.base_frame,
                                map_topic=settings.map_topic, cloud_topic=settings.cloud_topic,
                                input_timeout=settings.input_timeout, on_plan=self._publish_markers,
-                               reach_map=parameters.reach_model(settings, params))
+                               reach_map=parameters.reach_model(settings, params),
+                               lookup_now=self.lookup_now, arrival_timeout=settings.tf_timeout)
         rospy.Subscriber(settings.map_topic, OccupancyGrid, self._on_map, queue_size=1)
         rospy.Subscriber(settings.cloud_topic, PointCloud2, self.planner.set_cloud, queue_size=1,
                          buff_size=2**26)
@@ -154,20 +155,26 @@ class PlannerNode:
         except BasePlacementError as exc:
             self.rospy.logwarn("ignoring the map on %s: %s", self.settings.map_topic, exc)
 
-    def lookup(self, target: str, source: str, stamp_ns: int | None) -> np.ndarray:
-        """``T_target_source`` (4x4) from tf2 at ``stamp_ns`` (None or 0: the latest)."""
+    def lookup(self, target: str, source: str, stamp_ns: int | None, timeout: float | None = None) -> np.ndarray:
+        """``T_target_source`` (4x4) from tf2 at ``stamp_ns`` (None or 0: the latest), waiting up
+        to ``timeout`` s (None: ``tf_timeout``)."""
         if target == source:
             return np.eye(4)
         rospy = self.rospy
         stamp = rospy.Time(0) if not stamp_ns else rospy.Time(*divmod(stamp_ns, 1_000_000_000))
+        wait = self.settings.tf_timeout if timeout is None else timeout
         try:
-            t = self.tf_buffer.lookup_transform(target, source, stamp,
-                                                rospy.Duration.from_sec(self.settings.tf_timeout))
+            t = self.tf_buffer.lookup_transform(target, source, stamp, rospy.Duration.from_sec(wait))
         except self.tf2_ros.TransformException as exc:
             when = "latest" if not stamp_ns else f"{stamp_ns / 1e9:.3f} s"
             raise RequestFailed(f"no transform {source} -> {target} at {when}: "
                                 f"{str(exc).splitlines()[0]}") from None
         return transform_to_matrix(t.transform)
+
+    def lookup_now(self, target: str, source: str, stamp_ns: int | None) -> np.ndarray:
+        """:meth:`lookup` without waiting (tf2 never extrapolates): for the cloud's conversion on
+        arrival."""
+        return self.lookup(target, source, stamp_ns, timeout=0.0)
 
     def _publish_markers(self, plan, frame: str) -> None:
         stamp_ns = self.rospy.Time.now().to_nsec()

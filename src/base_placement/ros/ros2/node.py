@@ -322,6 +322,8 @@ class PlannerNode:
         from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
         from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
         from rclpy.event_handler import PublisherEventCallbacks
+
+        from base_placement.ros.ros2.executor import InlineCallbackGroup
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from tf2_msgs.msg import TFMessage
         from visualization_msgs.msg import MarkerArray
@@ -343,7 +345,9 @@ class PlannerNode:
                              reliability=ReliabilityPolicy.RELIABLE)
         tf_static = QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                                reliability=ReliabilityPolicy.RELIABLE)
-        inputs, calls = MutuallyExclusiveCallbackGroup(), ReentrantCallbackGroup()
+        # the inputs run in the executor's spinning thread (ros2.executor), the map (converted
+        # on arrival) and the requests in its pool
+        inputs, maps, calls = InlineCallbackGroup(), MutuallyExclusiveCallbackGroup(), ReentrantCallbackGroup()
         keep = self._entities.append
         self.markers = node.create_publisher(MarkerArray, "~/markers", latched, callback_group=inputs,
                                              event_callbacks=PublisherEventCallbacks(matched=self._on_matched))
@@ -353,9 +357,10 @@ class PlannerNode:
                                  self.node.get_logger().warning(f"could not publish the markers: {exc}"))
         self.planner = Planner(self.params, self.lookup, base_frame=s.base_frame, map_topic=s.map_topic,
                                cloud_topic=s.cloud_topic, input_timeout=s.input_timeout,
-                               on_plan=self._publish_markers, reach_map=reach_map)
+                               on_plan=self._publish_markers, reach_map=reach_map,
+                               lookup_now=self.lookup_now, arrival_timeout=s.tf_timeout)
         keep(("subscription", node.create_subscription(OccupancyGrid, s.map_topic, self._on_map, latched,
-                                                       callback_group=inputs)))
+                                                       callback_group=maps)))
         self._cloud_sub, self._cloud_reliability, self._inputs = None, None, inputs
         self._subscribe_cloud()
         if s.cloud_reliability == "auto":  # publishers come and go: look again every second
@@ -394,6 +399,8 @@ class PlannerNode:
             if getattr(self, "_cloud_sub", None) is not None:
                 node.destroy_subscription(self._cloud_sub)
             self._cloud_sub = None
+            if self.planner is not None:
+                self.planner.close()
             self.planner, self.tf = None, None
 
     def _on_goal(self, _goal):
@@ -456,6 +463,7 @@ class PlannerNode:
         self.planner.params, self.planner.base_frame = params, settings.base_frame
         self.planner.reach_map = reach_map
         self.planner.input_timeout = settings.input_timeout
+        self.planner.arrival_timeout = settings.tf_timeout
         self.tf.tolerance_ns = int(round(settings.tf_tolerance * 1e9))  # the buffer is thread-safe
         self.tf.max_age_ns = int(round(settings.tf_cache * 1e9))
         return SetParametersResult(successful=True)
@@ -539,6 +547,17 @@ class PlannerNode:
                     when = "latest" if not stamp_ns else f"{stamp_ns / 1e9:.3f} s"
                     raise RequestFailed(f"no transform {source} -> {target} at {when}: {exc}") from None
             time.sleep(TF_POLL_S)
+
+    def lookup_now(self, target: str, source: str, stamp_ns: int | None) -> np.ndarray:
+        """``T_target_source`` (4x4) at ``stamp_ns`` if tf knows every moving transform on both
+        sides of it (no tolerance: the values :meth:`lookup` gives there); raises at once
+        otherwise. For the cloud's conversion on arrival."""
+        if target.lstrip("/") == source.lstrip("/"):
+            return np.eye(4)
+        buffer = self.tf
+        if buffer is None or not stamp_ns:
+            raise RequestFailed("no transform yet")
+        return buffer.lookup(target, source, int(stamp_ns), tolerance_s=0.0)
 
     def _publish_markers(self, plan, frame: str) -> None:
         """Record the plan (``record``: before the reply, one file per request) and hand it to
@@ -637,8 +656,10 @@ def run(argv: list[str]) -> None:
     Must run in the ROS 2 overlay (:func:`base_placement.ros.ros2.overlay.exec_in_overlay`)."""
     try:
         import rclpy
-        from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+        from rclpy.executors import ExternalShutdownException
         from rclpy.lifecycle import LifecycleNode
+
+        from base_placement.ros.ros2.executor import NodeExecutor
     except ImportError as exc:
         raise RequestFailed(f"the ROS 2 node needs rclpy ({exc}): run `make setup`") from None
     one_blas_thread()  # (node_core.blas: OpenBLAS's spinning threads would take a core)
@@ -658,7 +679,7 @@ def run(argv: list[str]) -> None:
         except BaseException:
             node.destroy_node()
             raise
-        executor = MultiThreadedExecutor(num_threads=4)
+        executor = NodeExecutor(num_threads=4)  # (ros2.executor: the inputs in its spinning thread)
         executor.add_node(node)
         try:
             executor.spin()
