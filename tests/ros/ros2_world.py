@@ -436,6 +436,13 @@ class World:
         self.clean_on_arrival = True
         return True
 
+    def late_frame_cloud(self, extra, delay: float):
+        """From now on stream the cloud with the ``extra`` points (map frame) in a frame tf learns
+        of (``map -> late_camera``, the camera's pose) only ``delay`` s later."""
+        self.stream_cloud("late_camera", extra=np.asarray(extra, dtype=float))
+        threading.Timer(delay, self.set_static, ["map", "late_camera", self.T_map_camera]).start()
+        return True
+
     def stale_cloud(self):
         T = self.f.new("geometry_msgs/TransformStamped", header=self.f.header("map", self.now() - 30 * 10**9),
                        child_frame_id="drifting_camera",
@@ -456,7 +463,7 @@ def main() -> int:
     commands = {
         "wait_ready": world.wait_ready, "plan": world.plan, "markers": world.latest_markers,
         "pick": world.pick, "set_parameter": world.set_parameter, "get_parameter": world.get_parameter,
-        "stale_cloud": world.stale_cloud, "cloud_subscriptions": world.cloud_subscriptions, "stream_camera_cloud": lambda: world.stream_cloud() or True,
+        "stale_cloud": world.stale_cloud, "late_frame_cloud": world.late_frame_cloud, "cloud_subscriptions": world.cloud_subscriptions, "stream_camera_cloud": lambda: world.stream_cloud() or True,
         "specks_until_arrival": world.specks_until_arrival,
         "set_base": lambda x, y, yaw: world.set_base(x, y, yaw) or True,
         "configure_nav": world.configure_nav, "set_object": world.set_object,

@@ -167,6 +167,152 @@ def test_one_robot_pose_lookup_a_request(kept):
     assert reply.success and reply.costs and calls.count("base_link") == 1
 
 
+# -- the cloud converted on arrival -----------------------------------------------------------------
+class LateTf(MovableTf):
+    """``lookup_now``: refuses (tf does not know the camera yet) until ``known`` is set."""
+
+    def __init__(self, T_map_cam: np.ndarray, known: bool = True) -> None:
+        super().__init__(T_map_cam)
+        self.known, self.asked = known, 0
+
+    def now(self, target, source, stamp_ns):
+        self.asked += 1
+        if source == "cam" and not self.known:
+            raise RequestFailed("tf does not know cam yet")
+        return self(target, source, stamp_ns)
+
+
+def _arriving(kept, monkeypatch, known=True, arrival_timeout=0.0):
+    conversions = []
+    real = planning.cloud_in_frame
+    monkeypatch.setattr(planning, "cloud_in_frame",
+                        lambda msg, T: conversions.append((msg, np.array(T))) or real(msg, T))
+    tf = LateTf(kept.scene.T_map_camera, known)
+    planner = Planner(PARAMS, tf, lookup_now=tf.now, arrival_timeout=arrival_timeout)
+    planner.set_map(grid_to_msg(kept.grid, kept.f, stamp_ns=1))
+    return planner, tf, conversions
+
+
+def _moved_cloud_msg(kept, stamp_ns):
+    """The scene's cloud with a block of points added (in the camera frame, at ``stamp_ns``)."""
+    rng = np.random.default_rng(1)
+    x, y, _ = kept.scene.object_position
+    block = np.column_stack([x + 0.6 + rng.uniform(-0.2, 0.2, 400), y + rng.uniform(-0.2, 0.2, 400),
+                             rng.uniform(0.3, 0.6, 400)])
+    T_cam_map = np.linalg.inv(kept.scene.T_map_camera)
+    cloud = np.vstack([kept.cloud, block])
+    return cloud_to_msg(cloud @ T_cam_map[:3, :3].T + T_cam_map[:3, 3], kept.f, frame="cam", stamp_ns=stamp_ns)
+
+
+def test_a_streamed_cloud_is_converted_on_arrival_and_the_request_plans_on_it(kept, monkeypatch):
+    planner, tf, conversions = _arriving(kept, monkeypatch)
+    try:
+        msg = _moved_cloud_msg(kept, stamp_ns=20)
+        planner.set_cloud(msg)
+        assert planner._arrivals.wait_idle(30)
+        assert len(conversions) == 1 and conversions[0][0] is msg  # on arrival, before any request
+        reply = planner.request(kept.obj, *kept.scene.object_size)
+        assert reply.success and len(conversions) == 1  # the request planned on the points converted on arrival
+        used = planner.kept_cloud()
+        assert used.msg is msg and np.array_equal(used.T, kept.scene.T_map_camera)
+        expected = planning.cloud_in_frame(msg, kept.scene.T_map_camera)
+        assert np.array_equal(used.points, expected)  # bit for bit what the request would have made
+        assert _xy(reply) == sorted(_library(kept, expected, kept.grid))
+    finally:
+        planner.close()
+
+
+def test_a_request_at_another_transform_than_on_arrival_converts_at_its_own(kept, monkeypatch):
+    planner, tf, conversions = _arriving(kept, monkeypatch)
+    try:
+        msg = _moved_cloud_msg(kept, stamp_ns=20)
+        planner.set_cloud(msg)
+        assert planner._arrivals.wait_idle(30) and len(conversions) == 1
+        T = tf.T_map_cam.copy()
+        T[0, 3] += 0.01  # tf now gives the cloud's stamp another transform
+        tf.T_map_cam = T
+        points = planner.cloud_in_map(msg, "map")
+        assert len(conversions) == 2 and np.array_equal(conversions[1][1], T)
+        assert np.array_equal(points, planning.cloud_in_frame(msg, T))
+        assert planner.kept_cloud().msg is msg and np.array_equal(planner.kept_cloud().T, T)
+    finally:
+        planner.close()
+
+
+def test_a_cloud_that_comes_before_tf_knows_its_frame_is_converted_by_the_request(kept, monkeypatch):
+    planner, tf, conversions = _arriving(kept, monkeypatch, known=False)
+    try:
+        msg = _moved_cloud_msg(kept, stamp_ns=20)
+        planner.set_cloud(msg)
+        assert planner._arrivals.wait_idle(30)
+        assert tf.asked >= 1 and conversions == []  # tf could not give the transform: not converted
+        reply = planner.request(kept.obj, *kept.scene.object_size)  # its lookup gets it (tf came)
+        assert reply.success and len(conversions) == 1
+        expected = planning.cloud_in_frame(msg, kept.scene.T_map_camera)
+        assert np.array_equal(planner.kept_cloud().points, expected)
+        assert _xy(reply) == sorted(_library(kept, expected, kept.grid))
+    finally:
+        planner.close()
+
+
+def test_the_arrival_waits_for_tf_and_a_newer_cloud_replaces_the_one_waiting(kept, monkeypatch):
+    planner, tf, conversions = _arriving(kept, monkeypatch, known=False, arrival_timeout=60.0)
+    try:
+        first = _moved_cloud_msg(kept, stamp_ns=20)
+        planner.set_cloud(first)
+        deadline = time.monotonic() + 30
+        while tf.asked < 2 and time.monotonic() < deadline:  # the arrival thread is asking tf again
+            time.sleep(0.01)
+        second = _moved_cloud_msg(kept, stamp_ns=30)
+        planner.set_cloud(second)  # the first is given up
+        tf.known = True
+        assert planner._arrivals.wait_idle(30)
+        assert [m for m, _ in conversions] == [second]
+        assert planner.cloud_in_map(second, "map") is planner._arrived.points and len(conversions) == 1
+    finally:
+        planner.close()
+
+
+def test_a_request_while_its_cloud_is_converted_on_arrival_waits_for_that_conversion(kept, monkeypatch):
+    started, release, conversions = threading.Event(), threading.Event(), []
+    real = planning.cloud_in_frame
+
+    def blocking(msg, T):
+        conversions.append(threading.current_thread().name)
+        if threading.current_thread().name == "base_placement-cloud":
+            started.set()
+            assert release.wait(30)
+        return real(msg, T)
+
+    monkeypatch.setattr(planning, "cloud_in_frame", blocking)
+    tf = LateTf(kept.scene.T_map_camera)
+    planner = Planner(PARAMS, tf, lookup_now=tf.now)
+    try:
+        planner.set_map(grid_to_msg(kept.grid, kept.f, stamp_ns=1))
+        msg = _moved_cloud_msg(kept, stamp_ns=20)
+        planner.set_cloud(msg)
+        assert started.wait(30)  # the arrival thread is converting it
+        got = []
+        request = threading.Thread(target=lambda: got.append(planner.cloud_in_map(msg, "map")))
+        request.start()
+        release.set()
+        request.join(30)
+        assert conversions == ["base_placement-cloud"]  # once, not again by the request
+        assert got and got[0] is planner._arrived.points
+    finally:
+        release.set()
+        planner.close()
+
+
+def test_a_closed_planner_converts_on_request_only(kept, monkeypatch):
+    planner, tf, conversions = _arriving(kept, monkeypatch)
+    planner.close()
+    msg = _moved_cloud_msg(kept, stamp_ns=20)
+    planner.set_cloud(msg)
+    assert conversions == []
+    assert planner.request(kept.obj, *kept.scene.object_size).success and len(conversions) == 1
+
+
 # -- after the reply ------------------------------------------------------------------------------
 def test_after_reply_works_on_every_item_in_order_in_batches():
     batches, gate = [], threading.Event()

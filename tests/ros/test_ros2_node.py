@@ -294,6 +294,35 @@ def test_stale_cloud_transform_is_a_failed_request_not_a_crash(ros2):
     assert plan_until(world, lambda r: r["success"])["success"]
 
 
+def test_a_streamed_cloud_in_a_frame_tf_learns_later_is_planned_on_at_its_transform(ros2):
+    world, exported = ros2
+    _, ranked, _ = library_plan(exported)
+    rng = np.random.default_rng(0)  # a chair-sized block of points where the best stand point was
+    block = np.column_stack([ranked[0].x + rng.uniform(-0.2, 0.2, 400), ranked[0].y + rng.uniform(-0.2, 0.2, 400),
+                             rng.uniform(0.3, 0.6, 400)])
+    cloud = np.vstack([exported.cloud, block])
+    plan = plan_placements(object_position=np.array(exported.object_position), object_size=exported.object_size,
+                           cloud=cloud, grid=exported.grid, params=PARAMS)
+    costs = candidate_costs(plan.candidates, np.array(plan.object_position), START)
+    expected = [(plan.candidates[i].x, plan.candidates[i].y) for i in np.argsort(costs, kind="stable")]
+    assert expected and (ranked[0].x, ranked[0].y) not in expected
+    # the clouds come before tf can give their transform (longer than the node's tf_timeout):
+    # requests fail until it can, then plan on the streamed cloud at its stamp's transform
+    world("late_frame_cloud", extra=block.tolist(), delay=1.0)
+
+    def on_new_cloud(r):
+        return r["success"] and len(r["poses"]) == len(expected) and np.allclose(
+            np.array(r["poses"])[:, :2], expected, atol=1e-6)
+
+    try:
+        resp = plan_until(world, on_new_cloud, timeout=60)
+        assert on_new_cloud(resp), resp["message"]
+        assert on_new_cloud(world("plan"))  # and the next frames, converted on arrival, alike
+    finally:
+        world("stream_camera_cloud")
+        assert plan_until(world, lambda r: r["success"] and len(r["poses"]) == len(ranked))["success"]
+
+
 def test_parameter_set_is_checked_and_a_bad_one_refused(ros2):
     world, _ = ros2
     refused = world("set_parameter", name="d_min", value=0.9)  # d_max is 0.75
