@@ -15,7 +15,7 @@ it sees them (send to response), in two cases:
 * ``still``: the cloud is published once (the node's kept state is reused: the request is the
   plan and the reply);
 * ``streaming``: the camera publishes the cloud at ``--rate`` Hz (every new frame is converted
-  and transformed once, by the first request after it).
+  and transformed once, on its arrival, off the request path).
 
 Arguments after ``--`` are the node's ROS arguments (``-- -p strategy:=paper``); their ``-p``
 values are the planner's below too. After each request the client times
