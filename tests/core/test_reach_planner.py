@@ -174,10 +174,10 @@ def _best(plan):
 
 
 def test_candidates_short_of_the_sure_margin_are_weighed_against_the_refined_directions():
-    # a pocket at 15 degrees: the coarse directions (about 25 degrees apart) stand the base at
+    # a pocket at 14 degrees: the coarse directions (about 25 degrees apart) stand the base at
     # its edge with 4.5 cm of margin, the refined ones (10 degrees) in it with 8 cm
     obj = np.array([0.0, 0.0, TABLE_Z + BOX[1] / 2])
-    cloud = _pocket_scene(15.0, 0.36)
+    cloud = _pocket_scene(14.0, 0.355)
     plan = lambda **kw: plan_placements(object_position=obj, object_size=BOX, cloud=cloud,  # noqa: E731
                                         grid=_grid(), params=PlannerParams(**kw))
     coarse = plan(reach_refine_step=0.0)

@@ -43,6 +43,21 @@ def test_the_stowed_hand_lies_where_the_simulated_robot_holds_it():
     assert lo[2] <= 0.655 and 0.715 <= hi[2] <= 0.73
 
 
+def test_the_stowed_hand_is_the_closed_hands_width_along_the_heading():
+    # the gripper is closed when stowed: its palm (0.13 m) is the hand's width, not the open
+    # fingers' (0.148 m); a model that does not know the closed width keeps the open one
+    from dataclasses import replace
+
+    from base_placement.core.swept import CLEARANCE
+
+    assert ARM.closed_half_width == pytest.approx(0.065) and ARM.closed_half_width < ARM.hand_half_width
+    closed = stowed_hand_box(ARM, np.zeros((1, 2)), np.zeros(1))
+    unknown = stowed_hand_box(replace(ARM, closed_half_width=0.0), np.zeros((1, 2)), np.zeros(1))
+    along = lambda box: float(np.abs(box.axes[0, 0][:, 0]) @ box.half[0, 0])  # noqa: E731 - x extent
+    assert along(closed) == pytest.approx(0.065 + CLEARANCE)
+    assert along(unknown) == pytest.approx(ARM.hand_half_width + CLEARANCE)
+
+
 def test_lift_and_retract_boxes_follow_the_hand_up_and_back():
     base = np.array([[0.55, 0.0]])
     obj = np.array([0.0, 0.0, TOP + BOX[1] / 2])

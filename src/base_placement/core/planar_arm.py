@@ -29,8 +29,10 @@ class ArmGeometry:
     After the grasp the pickup lifts ``lift_distance`` straight up and retracts to a carry pose
     (the arm as upright as the wrist's lower limit ``wrist_flex_min`` allows with the hand
     keeping its pitch). The stowed arm is upright at the bottom of the lift with the hand rolled
-    across the arm plane towards the base centre (the HSR's "go" pose). Models written before
-    these last two fields existed load with their defaults (the HSR's).
+    across the arm plane towards the base centre (the HSR's "go" pose), its gripper closed:
+    ``closed_half_width`` is the closed hand's half-width (the palm's or the closed fingers',
+    whichever is wider; 0: not known, the open hand's ``hand_half_width`` is taken). Models
+    written before the last fields existed load with their defaults (the HSR's; no closed width).
     """
 
     flex_x: float
@@ -51,9 +53,16 @@ class ArmGeometry:
     lift_distance: float = 0.10
     wrist_flex_min: float = -1.92
     direction: float = 0.0
+    closed_half_width: float = 0.0
 
     #: The arm kind; see :mod:`base_placement.core.arms`.
     kind = "planar"
+
+    @property
+    def stowed_half_width(self) -> float:
+        """Half-width (m) of the stowed, closed hand: ``closed_half_width``, or the open hand's
+        ``hand_half_width`` when the model does not know it."""
+        return self.closed_half_width if self.closed_half_width > 0.0 else self.hand_half_width
 
     def top_height(self) -> float:
         """The highest the arm can reach (m above the floor): lift at the top, arm and hand upright."""

@@ -268,7 +268,8 @@ def stowed_hand_box(arm: ArmGeometry, base_xy: np.ndarray, yaw: np.ndarray) -> S
     where it rests while the base drives, parks and turns: the arm upright at the bottom of the
     lift, the hand across the arm plane from the wrist (``arm_radius`` left of the plane) to its
     fingertips (``hand_length + tip_beyond_site`` right of the wrist, past the base centre),
-    ``2 hand_half_width`` along the heading and ``2 hand_half_thickness`` high. Boxes (T, 1, ...)."""
+    the closed hand's width along the heading (``stowed_half_width`` either side) and
+    ``2 hand_half_thickness`` high. Boxes (T, 1, ...)."""
     base = np.asarray(base_xy, float).reshape(-1, 2)
     yaw = np.asarray(yaw, float).reshape(-1)
     f = np.stack([np.cos(yaw), np.sin(yaw), np.zeros_like(yaw)], axis=-1)
@@ -277,7 +278,7 @@ def stowed_hand_box(arm: ArmGeometry, base_xy: np.ndarray, yaw: np.ndarray) -> S
     wrist = np.column_stack([base, np.full(len(base), z)]) + arm.flex_x * f + arm.offset_y * lateral
     root = wrist + arm.arm_radius * lateral
     tips = wrist - (arm.hand_length + arm.tip_beyond_site) * lateral
-    return _stack([_box(root, tips, f, arm.hand_half_width + CLEARANCE, arm.hand_half_thickness + CLEARANCE)])
+    return _stack([_box(root, tips, f, arm.stowed_half_width + CLEARANCE, arm.hand_half_thickness + CLEARANCE)])
 
 
 def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float, thickness: float,

@@ -64,6 +64,7 @@ def surface_world(surface_height: float, gap: float, spec: hsr.HSRSpec | None = 
 def arm_geometry(spec: hsr.HSRSpec, params: PickupParams) -> ArmGeometry:
     """The planar chain and grasp rules of ``spec`` and the pickup ``params``, as model data."""
     open_half = spec.pad_gap_closed + spec.finger_stroke + spec.pad_thickness + spec.finger_thickness
+    closed_half = spec.pad_gap_closed + spec.pad_thickness + spec.finger_thickness
     return ArmGeometry(
         flex_x=spec.arm_flex_x, offset_y=spec.arm_offset_y, lift_base_height=spec.arm_lift_base_height,
         lift_range=tuple(spec.arm_lift_range), arm_length=spec.arm_length, hand_length=spec.hand_length,
@@ -72,7 +73,7 @@ def arm_geometry(spec: hsr.HSRSpec, params: PickupParams) -> ArmGeometry:
         pregrasp_distance=params.pregrasp_distance, top_grasp_depth=params.top_grasp_depth,
         top_min_height=spec.pad_half_length + 0.01, side_grasp_height=params.side_grasp_height,
         max_turn=params.max_turn_rad, lift_distance=params.lift_distance,
-        wrist_flex_min=spec.wrist_flex_range[0])
+        wrist_flex_min=spec.wrist_flex_range[0], closed_half_width=max(spec.palm_half_size[1], closed_half))
 
 
 def cell_grasp(world, surface_height: float, object_height: float, distance: float, kind: str,
