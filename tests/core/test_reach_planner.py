@@ -289,3 +289,27 @@ def test_a_feasible_window_narrower_than_the_tries_step_is_found():
     for _, t in found.candidate_directions:  # the exact reference: the model itself at the try
         assert t.distance == pytest.approx(0.55)
         assert model.best_margin(TABLE_Z, BOX[1], t.gap, t.distance) > 0 and t.margin > 0
+
+
+def test_a_stand_point_off_a_table_corner_takes_the_stowed_hand_closed():
+    # the campaign's table (0.8 x 1.8 m) near its corner (-0.4, -0.9): standing diagonally off
+    # the corner, the stowed hand reaches across the arm plane towards the table's side; closed
+    # (13 cm, the palm) it passes beside the corner, with the open fingers' width (15 cm) it
+    # would meet the top's slab there
+    from dataclasses import replace
+
+    model = shipped_map("hsr")
+    table = _lattice((-0.4, 0.4), (-0.9, 0.2), (TABLE_Z, TABLE_Z), 0.01)
+    obj = np.array([-0.25, -0.4, TABLE_Z + BOX[1] / 2])
+
+    def corner_try(reach_map):
+        plan = plan_placements(object_position=obj, object_size=BOX, cloud=table, grid=_grid(), reach_map=reach_map,
+                               params=PlannerParams(reach_refine_step=0.0, reach_sure_margin=0.0))
+        direction = min(plan.directions, key=lambda d: abs(math.degrees(d.angle) - 228.76))
+        t = min(direction.tries, key=lambda t: abs(t.distance - 0.70))
+        assert t.x < -0.4 and t.y < -0.9  # beyond the corner, both ways
+        return t
+
+    assert corner_try(model).accepted
+    opened = corner_try(replace(model, arm=replace(model.arm, closed_half_width=0.0)))
+    assert opened.reasons == ("arm",) and opened.arm_points == 0  # the stowed hand under the top
