@@ -24,7 +24,7 @@ STRETCH = TelescopingArm(
     tip_beyond_site=0.0041, hand_half_width=0.0933, hand_half_thickness=0.0706, tube_y=-0.0708, tube_z=0.195,
     tube_front_s=0.1702, arm_radius=0.0713, tube_half_height=0.0377, stow_lift=0.23, stow_yaw=3.4,
     stow_box=(-0.1269, 0.1942, -0.1286, 0.0665, 0.0631, 0.2022),
-    unfold_box=(-0.1329, 0.4228, -0.1286, 0.2565, 0.0631, 0.2022))
+    unfold_box=(-0.1329, 0.4228, -0.1286, 0.2565, 0.0631, 0.2022), finger_from=0.11, finger_normal=(-0.047, -0.0015))
 
 
 def _stand(arm: TelescopingArm, s: float, yaw: float = 0.3, base=(1.0, -0.5)) -> tuple[np.ndarray, np.ndarray]:
@@ -74,9 +74,11 @@ def test_boxes_hold_the_gripper_at_the_grasp_and_the_tube(kind):
     np.testing.assert_allclose((a_s, a_z), (STRETCH.wrist_s + ext, STRETCH.lift_base_height + lift))
     tip = STRETCH.hand_length + STRETCH.tip_beyond_site
     pts = [_arm_point(base, yaw, s_obj, off, z)]                       # the grasp centre: the object
-    for t in (-STRETCH.hand_back, tip):                                  # the hand's corners at the grasp
+    wrist = (-STRETCH.hand_half_thickness, STRETCH.hand_half_thickness)
+    for t, normal in ((-STRETCH.hand_back, wrist), (STRETCH.finger_from, wrist),  # the hand's corners at the grasp
+                      (STRETCH.finger_from, STRETCH.finger_normal), (tip, STRETCH.finger_normal)):
         for across in (-STRETCH.hand_half_width, STRETCH.hand_half_width):
-            for w in (-STRETCH.hand_half_thickness, STRETCH.hand_half_thickness):
+            for w in normal:
                 pts.append(_arm_point(base, yaw, a_s + t * us + w * math.sin(beta), off + across,
                                       a_z + t * uz + w * math.cos(beta)))
     tube_z = lift + STRETCH.tube_z
@@ -89,6 +91,27 @@ def test_boxes_hold_the_gripper_at_the_grasp_and_the_tube(kind):
     # and nothing far from the arm: the object's far side beyond the fingertips, the floor below
     far = np.array([_arm_point(base, yaw, s_obj + 0.4, off, z), _arm_point(base, yaw, s_obj, off + 0.4, z)])
     assert points_in_boxes(far, boxes)[0] == 0
+
+
+def test_beside_the_fingertips_is_free_but_beside_the_wrist_is_not():
+    # a top grasp: the hand points down; 3 cm past the fingers' thin side, at their tips'
+    # height, there is room (a cup's neighbour), where the wrist's thickness would have met it
+    from dataclasses import replace
+
+    yaw, s_obj, h, support = 0.3, 0.50, 0.10, 0.74
+    base, obj_xy = _stand(STRETCH, s_obj, yaw)
+    obj = np.array([*obj_xy, support + h / 2])
+    z = float(STRETCH.grasp_height("top", support, h))
+    a_s, a_z = STRETCH.wrist_at(s_obj, z, math.pi / 2)
+    beside = lambda t, w: _arm_point(base, yaw, a_s + w, STRETCH.offset_y, a_z - t)  # noqa: E731 - (along, normal)
+    tips = np.array([beside(STRETCH.hand_length, STRETCH.finger_normal[1] + 0.03)])
+    wrist = np.array([beside(0.0, STRETCH.finger_normal[1] + 0.03)])
+    args = (base, obj, h, np.array([math.pi / 2]), np.zeros(1), np.array([True]))
+    split = [approach_boxes(STRETCH, *args), lift_retract_boxes(STRETCH, *args)]
+    whole = [approach_boxes(replace(STRETCH, finger_from=0.0), *args)]
+    assert all(points_in_boxes(tips, b)[0] == 0 for b in split)
+    assert points_in_boxes(wrist, split[0])[0] == 1
+    assert points_in_boxes(tips, whole[0])[0] == 1
 
 
 def test_lift_and_retract_boxes_hold_the_lifted_hand_and_the_retracted_arm():

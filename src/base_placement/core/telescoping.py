@@ -12,7 +12,10 @@ down, 0 along ``s``) the gripper's axis is ``u = (cos beta, -sin beta)`` in (s, 
 normal ``w = (sin beta, cos beta)``; the grasp centre is ``hand_length`` along ``u`` and
 ``hand_drop`` against ``w`` from the pitch axis; the hand spans ``-hand_back`` to
 ``hand_length + tip_beyond_site`` along ``u``, ``hand_half_thickness`` either side of the axis
-line along ``w`` and ``hand_half_width`` across the plane (open fingers).
+line along ``w`` and ``hand_half_width`` across the plane (open fingers). Beyond ``finger_from``
+along ``u`` the hand is its fingers alone, ``finger_normal`` = (lo, hi) along ``w``: each of the
+hand's boxes is two, the wrist's and the fingers' (``finger_from`` 0: the hand is one box, as
+models written before these fields existed load).
 
 The pickup's motion, which :func:`approach_boxes` and :func:`lift_retract_boxes` cover with
 oriented boxes (each :data:`~base_placement.core.swept.CLEARANCE` larger than the part):
@@ -45,10 +48,12 @@ import numpy as np
 from base_placement.core.planar_arm import grasp_height
 from base_placement.core.swept import CLEARANCE, SweptBoxes, _arm_plane, _ArmPlane, _box
 
-#: Boxes of :func:`approach_boxes`: raise, unfold, pitch, extend, approach, tube.
-APPROACH_BOXES = 6
-#: Boxes of :func:`lift_retract_boxes`: the hand lifted, the hand retracted, the tube.
-AFTER_BOXES = 3
+#: Boxes of :func:`approach_boxes`: raise, unfold, pitch, extend (wrist, fingers), approach
+#: (wrist, fingers), tube.
+APPROACH_BOXES = 8
+#: Boxes of :func:`lift_retract_boxes`: the hand lifted and the hand retracted (each wrist,
+#: fingers), the tube.
+AFTER_BOXES = 5
 
 
 @dataclass(frozen=True)
@@ -87,6 +92,8 @@ class TelescopingArm:
     top_min_height: float = 0.018
     side_grasp_height: float = 0.6
     max_turn: float = 0.35
+    finger_from: float = 0.0
+    finger_normal: tuple[float, float] = (0.0, 0.0)
 
     kind = "telescoping"
 
@@ -135,20 +142,32 @@ def _aligned(plane: _ArmPlane, arm: TelescopingArm, s_lo, s_hi, y_lo, y_hi, z_lo
     return centre, axes, half + CLEARANCE
 
 
-def _hand(plane: _ArmPlane, arm: TelescopingArm, a_s, a_z, pitch, move_s=0.0, move_z=0.0) -> tuple[np.ndarray, ...]:
+def _hand(plane: _ArmPlane, arm: TelescopingArm, a_s, a_z, pitch, move_s=0.0, move_z=0.0
+          ) -> list[tuple[np.ndarray, ...]]:
     """The hand with its pitch axis at (``a_s``, ``a_z``) and ``pitch``, swept by a straight
-    move of (``move_s``, ``move_z``) (m in the plane): a box along the gripper axis (axis 0),
-    across the plane (axis 1) and along its normal (axis 2)."""
+    move of (``move_s``, ``move_z``) (m in the plane): two boxes along the gripper axis (axis 0),
+    across the plane (axis 1) and along its normal (axis 2), the wrist's (from ``-hand_back`` to
+    ``finger_from``, ``hand_half_thickness`` either side) and the fingers' (from ``finger_from``
+    to the tips, over ``finger_normal``); with no ``finger_from``, the whole hand twice."""
     us, uz, ws, wz = _hand_axes(pitch)
     move_s, move_z = np.broadcast_arrays(np.asarray(move_s, float), np.asarray(move_z, float))
     along = move_s * us + move_z * uz
     normal = move_s * ws + move_z * wz
-    t0 = -arm.hand_back + np.minimum(along, 0.0)
-    t1 = arm.hand_length + arm.tip_beyond_site + np.maximum(along, 0.0)
-    c_s, c_z = a_s + normal / 2.0 * ws, a_z + normal / 2.0 * wz
-    return _box(plane.at(c_s + t0 * us, c_z + t0 * uz), plane.at(c_s + t1 * us, c_z + t1 * uz), plane.lateral,
-                arm.hand_half_width + CLEARANCE, (arm.hand_half_thickness + np.abs(normal) / 2.0 + CLEARANCE)[:, None],
-                pad=CLEARANCE)
+    tip = arm.hand_length + arm.tip_beyond_site
+    split = arm.finger_from if arm.finger_from > 0.0 else tip
+    fingers = arm.finger_normal if arm.finger_from > 0.0 else (-arm.hand_half_thickness, arm.hand_half_thickness)
+    parts = ((-arm.hand_back, split, (-arm.hand_half_thickness, arm.hand_half_thickness)),
+             (split if arm.finger_from > 0.0 else -arm.hand_back, tip, fingers))
+    boxes = []
+    for lo, hi, (n_lo, n_hi) in parts:
+        t0 = lo + np.minimum(along, 0.0)
+        t1 = hi + np.maximum(along, 0.0)
+        mid = (n_lo + n_hi) / 2.0 + normal / 2.0  # the part's middle along w, swept by the move
+        c_s, c_z = a_s + mid * ws, a_z + mid * wz
+        boxes.append(_box(plane.at(c_s + t0 * us, c_z + t0 * uz), plane.at(c_s + t1 * us, c_z + t1 * uz),
+                          plane.lateral, arm.hand_half_width + CLEARANCE,
+                          ((n_hi - n_lo) / 2.0 + np.abs(normal) / 2.0 + CLEARANCE)[:, None], pad=CLEARANCE))
+    return boxes
 
 
 def _pitch_sector(plane: _ArmPlane, arm: TelescopingArm, a_s, a_z, pitch) -> tuple[np.ndarray, ...]:
@@ -230,7 +249,7 @@ def approach_boxes(arm: TelescopingArm, base_xy: np.ndarray, object_position: np
     extend = _hand(plane, arm, np.full_like(g.pre_s, arm.wrist_s), g.pre_z, g.pitch, ext_pre, 0.0)
     approach = _hand(plane, arm, g.pre_s, g.pre_z, g.pitch, g.grasp_s - g.pre_s, g.grasp_z - g.pre_z)
     tube = _tube(plane, arm, np.maximum(ext_pre, ext_g), np.minimum(lift_pre, lift_g), np.maximum(lift_pre, lift_g))
-    return _stack([raise_, unfold, sector, extend, approach, tube])
+    return _stack([raise_, unfold, sector, *extend, *approach, tube])
 
 
 def lift_retract_boxes(arm: TelescopingArm, base_xy: np.ndarray, object_position: np.ndarray,
@@ -245,7 +264,7 @@ def lift_retract_boxes(arm: TelescopingArm, base_xy: np.ndarray, object_position
     lifted = _hand(plane, arm, g.grasp_s, g.grasp_z, g.pitch, 0.0, up)
     retract = _hand(plane, arm, g.grasp_s, g.grasp_z + up, g.pitch, -ext_g, 0.0)
     tube = _tube(plane, arm, ext_g, lift_g, lift_g + up)
-    return _stack([lifted, retract, tube])
+    return _stack([*lifted, *retract, tube])
 
 
 def stowed_hand_box(arm: TelescopingArm, base_xy: np.ndarray, arm_yaw: np.ndarray) -> SweptBoxes:

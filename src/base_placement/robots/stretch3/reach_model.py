@@ -187,6 +187,24 @@ def _box_of(pts: np.ndarray, lift: float = 0.0) -> tuple[float, ...]:
     return tuple(round(float(v), 4) for v in (s.min(), s.max(), y.min(), y.max(), z.min(), z.max()))
 
 
+def finger_split(along: np.ndarray, normal: np.ndarray, step: float = 0.005) -> tuple[float, tuple[float, float]]:
+    """Where the hand (its points' coordinates along the gripper axis and its normal, m) is
+    covered tightest by two boxes, the wrist's (full thickness) up to the split and the fingers'
+    beyond it: ``(finger_from, (normal_lo, normal_hi))`` of the fingers' box, the split on a
+    ``step`` grid (the least summed area in the plane of the two)."""
+    t_lo, t_hi = float(along.min()), float(along.max())
+    n_lo, n_hi = float(normal.min()), float(normal.max())
+    best = (math.inf, 0.0, (n_lo, n_hi))
+    for t in np.arange(math.ceil(max(t_lo, 0.0) / step) * step, t_hi, step):
+        tip = normal[along >= t]
+        if len(tip) == 0:
+            continue
+        area = (t - t_lo) * (n_hi - n_lo) + (t_hi - t) * float(tip.max() - tip.min())
+        if area < best[0] - 1e-12:
+            best = (area, round(float(t), 4), (round(float(tip.min()), 4), round(float(tip.max()), 4)))
+    return best[1], best[2]
+
+
 def measure_arm(robot: CheckRobot | None = None) -> TelescopingArm:
     """The :class:`TelescopingArm` of Stretch 3, measured on the MuJoCo model (see the module)."""
     r = robot or CheckRobot()
@@ -211,6 +229,7 @@ def measure_arm(robot: CheckRobot | None = None) -> TelescopingArm:
         across.append(p[:, 0] - offset)
     along, normal, across = (np.concatenate(v) for v in (along, normal, across))
     hand_length = g_s - a_s
+    finger_from, finger_normal = finger_split(along, normal)
     r.pose(0.0, 0.0, yaw=STOW_YAW)
     stow_box = _box_of(hull_points(r, hand))
     swing = []
@@ -230,7 +249,7 @@ def measure_arm(robot: CheckRobot | None = None) -> TelescopingArm:
         tube_front_s=tube_box[1], arm_radius=round((tube_box[3] - tube_box[2]) / 2.0, 4),
         tube_half_height=round((tube_box[5] - tube_box[4]) / 2.0, 4),
         stow_lift=STOW_LIFT, stow_yaw=STOW_YAW, stow_box=stow_box, unfold_box=unfold_box,
-        max_turn=0.35)
+        max_turn=0.35, finger_from=finger_from, finger_normal=finger_normal)
 
 
 def base_side(robot: CheckRobot) -> float:
