@@ -58,6 +58,26 @@ def test_the_stowed_hand_is_the_closed_hands_width_along_the_heading():
     assert along(unknown) == pytest.approx(ARM.hand_half_width + CLEARANCE)
 
 
+def test_the_descent_onto_a_tilted_pre_grasp_leaves_the_space_under_its_wrist():
+    # a 45-degree top grasp from 0.65 m: the hand comes down onto its pre-grasp pose from the
+    # top of the lift stroke; above the fingertips it sweeps everything, under its wrist (an item
+    # on the table between the robot and the object) nothing
+    from base_placement.core.swept import _arm_plane
+
+    base = np.array([[0.65, 0.0]])
+    obj = np.array([0.0, 0.0, TOP + BOX[1] / 2])
+    beta = math.radians(45)
+    boxes = approach_boxes(ARM, base, obj, BOX[1], np.array([beta]), np.zeros(1), np.array([True]))
+    plane = _arm_plane(ARM, base, obj, BOX[1], np.array([True]))
+    s_obj, z_site = float(plane.s_obj[0]), float(plane.z_site[0])
+    back = ARM.pregrasp_distance + ARM.hand_length  # the wrist at pre-grasp, back along the hand
+    wrist_s, wrist_z = s_obj - back * math.cos(beta), z_site + back * math.sin(beta)
+    at = lambda s, z: plane.at(np.array([s]), np.array([z]))  # noqa: E731 - a point in the plane
+    assert points_in_boxes(at(s_obj, z_site + 0.25), boxes)[0] == 1  # above the fingertips
+    assert points_in_boxes(at(wrist_s, wrist_z - 0.15), boxes)[0] == 0  # under the wrist
+    assert wrist_z - 0.15 > TOP  # (above the table: where an item on it would be)
+
+
 def test_lift_and_retract_boxes_follow_the_hand_up_and_back():
     base = np.array([[0.55, 0.0]])
     obj = np.array([0.0, 0.0, TOP + BOX[1] / 2])

@@ -12,8 +12,10 @@ grasp site sits at the object (``s_o``, the pickup's grasp height) with pitch ``
   shoulder (on the lift, at ``s = flex_x``) to the wrist; it is taken at pre-grasp, half-way and
   at grasp, a box of ``arm_radius`` half-thickness each. The pickup reaches the pre-grasp pose
   in whichever of its ways is clear; one is always to raise the lift to the top, swing and come
-  down onto it, so the hand's footprint at pre-grasp, swept up to the top of the lift stroke, is
-  the last box (a clear column there leaves the pickup a way in).
+  down onto it, so the hand at pre-grasp, swept up to the top of the lift stroke, is the last
+  boxes (a clear column there leaves the pickup a way in): one column over each third of the
+  hand, from that third's lowest point up, since a tilted hand's wrist comes down no lower
+  than where it ends.
 * **Lift and retract** (:func:`lift_retract_boxes`): the hand half-way up and at the top of the
   ``lift_distance`` lift, then the arm link and the hand half-way to and in the carry pose.
 * **Stow** (:func:`stowed_hand_box`): the stowed hand, across the arm plane at the top of the
@@ -48,8 +50,12 @@ from base_placement.core.planar_arm import ArmGeometry
 
 #: Arm-link samples along the approach (fractions from pre-grasp to grasp).
 LINK_SAMPLES = (0.0, 0.5, 1.0)
+#: The descent onto the pre-grasp pose is swept as this many columns, one over each equal piece
+#: of the hand from wrist to tip, each from that piece's lowest point up: a tilted hand's wrist
+#: comes down no lower than it ends.
+COLUMN_PIECES = 3
 #: The hand's approach, the arm link at each sample, and the descent onto the pre-grasp pose.
-BOXES = 1 + len(LINK_SAMPLES) + 1
+BOXES = 1 + len(LINK_SAMPLES) + COLUMN_PIECES
 #: After the grasp: the hand half-way up and at the top of the lift, then the arm link and the
 #: hand half-way to and in the carry pose.
 AFTER_BOXES = 2 + 2 * 2
@@ -147,15 +153,25 @@ def _shoulder_z(arm: ArmGeometry, ws: np.ndarray, wz: np.ndarray, up_branch: np.
     return np.where(up_branch, wz + rise, wz - rise)
 
 
-def _column(plane: _ArmPlane, arm: ArmGeometry, ws, wz, ts, tz, climb) -> tuple[np.ndarray, ...]:
-    """The hand's footprint in the plane (wrist (ws, wz) to tip (ts, tz)) swept ``climb`` up."""
+def _columns(plane: _ArmPlane, arm: ArmGeometry, ws, wz, ts, tz, climb) -> list[tuple[np.ndarray, ...]]:
+    """The hand (its axis from the wrist (ws, wz) to the tip (ts, tz) in the plane) swept
+    ``climb`` up from where it is: :data:`COLUMN_PIECES` boxes, each over one piece of the axis
+    (``hand_half_thickness`` about it), from that piece's lowest point to the top of the sweep."""
     pad = arm.hand_half_thickness + CLEARANCE
-    s_lo, s_hi = np.minimum(ws, ts) - pad, np.maximum(ws, ts) + pad
-    z_lo, z_hi = np.minimum(wz, tz) - pad, np.maximum(wz, tz) + pad + climb
+    z_top = np.maximum(wz, tz) + pad + climb
     up = np.broadcast_to(np.array([0.0, 0.0, 1.0]), plane.f.shape)
-    return (plane.at((s_lo + s_hi) / 2.0, (z_lo + z_hi) / 2.0), np.stack([plane.f, plane.lateral, up], axis=-2),
-            np.stack([(s_hi - s_lo) / 2.0, np.full_like(s_lo, arm.hand_half_width + CLEARANCE),
-                      (z_hi - z_lo) / 2.0], axis=-1))
+    axes = np.stack([plane.f, plane.lateral, up], axis=-2)
+    out = []
+    for k in range(COLUMN_PIECES):
+        a, b = k / COLUMN_PIECES, (k + 1) / COLUMN_PIECES
+        sa, sb = ws + a * (ts - ws), ws + b * (ts - ws)
+        za, zb = wz + a * (tz - wz), wz + b * (tz - wz)
+        s_lo, s_hi = np.minimum(sa, sb) - pad, np.maximum(sa, sb) + pad
+        z_lo = np.minimum(za, zb) - pad
+        out.append((plane.at((s_lo + s_hi) / 2.0, (z_lo + z_top) / 2.0), axes,
+                    np.stack([(s_hi - s_lo) / 2.0, np.full_like(s_lo, arm.hand_half_width + CLEARANCE),
+                              (z_top - z_lo) / 2.0], axis=-1)))
+    return out
 
 
 def _stack(boxes: list[tuple[np.ndarray, ...]]) -> SweptBoxes:
@@ -207,7 +223,7 @@ def approach_boxes(arm: ArmGeometry, base_xy: np.ndarray, object_position: np.nd
     site_s, site_z = s_obj - p * ds, z_site - p * dz
     tip_pre_s, tip_pre_z = site_s + arm.tip_beyond_site * ds, site_z + arm.tip_beyond_site * dz
     climb = np.maximum(arm.lift_range[1] - (shoulder_pre - arm.lift_base_height), 0.0)
-    boxes.append(_column(plane, arm, ws_pre, wz_pre, tip_pre_s, tip_pre_z, climb))
+    boxes.extend(_columns(plane, arm, ws_pre, wz_pre, tip_pre_s, tip_pre_z, climb))
     return _stack(boxes)
 
 
