@@ -100,12 +100,12 @@ def test_a_hidden_target_not_found_again_is_still_not_detected():
 
 
 def _specks():
-    """Three rings of small boxes about the object, 8 cm tall: what depth noise makes of a table
-    seen from afar, dense enough that no arm gets through."""
+    """Three rings of small boxes about the object, 8 cm tall, 5 cm apart: what depth noise makes
+    of a table seen from afar, dense enough that no arm gets through."""
     cx, cy, _ = OBJECT.centre
     ring = []
     for r in (0.10, 0.16, 0.22):
-        n = int(2 * np.pi * r / 0.06)
+        n = int(2 * np.pi * r / 0.05)
         for k in range(n):
             a = 2 * np.pi * k / n
             ring.append(OBox((cx + r * np.cos(a), cy + r * np.sin(a), TOP + 0.04), (0.04, 0.04, 0.08)))
