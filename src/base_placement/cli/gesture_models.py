@@ -123,9 +123,9 @@ def train_command(
             result = tr.train_user(pts, ids, names, seed=seed)
         source = str(csv)
         held = "the last 30 % of each class"
+    same = _same_as_shipped(result.model) if csv is None else None  # before --out may replace it
     if out_path is not None:
         result.model.save(out_path)
-    same = _same_as_shipped(result.model) if csv is None else None
     ev = result.evaluation
     doc = {"source": source, "seed": seed, "labels": list(ev.labels), "train": result.n_train,
            "held_out": result.n_test, "held_out_set": held, **ev.as_dict(),
