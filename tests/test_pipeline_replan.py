@@ -12,6 +12,7 @@ from base_placement.core.params import PlannerParams
 from base_placement.core.pose import Pose2D
 from base_placement.pipeline import nearest_to, run_pipeline
 from tests.perception.scenes import Frame, OBox, camera_at, render, room, sensor
+from tests.test_pipeline_second_look import DrivingRobot
 
 TOP = 0.74
 EYE = 1.1
@@ -41,32 +42,17 @@ class BiasedCamera:
         return frame
 
 
-class ShortArmRobot:
+class ShortArmRobot(DrivingRobot):
     """Drives where it is told; its grasp check refuses a stand point nearer than :data:`NEAREST`
     to the object as re-measured."""
 
     def __init__(self):
-        self.pose, self.aim = Pose2D(0.3, -2.0, 1.57), np.array(OBJECT.centre)
-        self.drives, self.pickups = [], []
-
-    def current_pose(self):
-        return self.pose
-
-    def navigate(self, goal):
-        self.drives.append(goal)
-        self.pose = goal
-        return True
-
-    def look_at(self, point):
-        self.aim = np.asarray(point, float)
+        super().__init__(Pose2D(0.3, -2.0, 1.57))
+        self.aim = np.array(OBJECT.centre)
 
     def grasp_check(self, position, size):
         d = float(np.hypot(position[0] - self.pose.x, position[1] - self.pose.y))
         return None if d >= NEAREST else f"{d:.3f} m away, the arm folds no nearer than {NEAREST} m"
-
-    def pickup(self, object_position, object_size=None, object_yaw=None):
-        self.pickups.append(np.asarray(object_position))
-        return True
 
 
 def _corridor():

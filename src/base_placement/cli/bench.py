@@ -115,25 +115,22 @@ def _scenes_table(result):
 
 def _stages_table(title: str, rows: list[dict]):
     """A plan's stages (each function with all it calls): ms per plan (under the profiler) and share."""
-    from rich.table import Table
-
-    table = Table(title=title)
-    table.add_column("stage (function and all it calls)")
-    table.add_column("ms / plan", justify="right")
-    table.add_column("share", justify="right")
-    for row in rows:
-        table.add_row(row["stage"], f"{row['ms']:.2f}", f"{row['share'] * 100:.0f} %")
-    return table
+    return _share_table(title, rows, "stage", "stage (function and all it calls)")
 
 
 def _profile_table(title: str, rows: list[dict]):
     """A profile's functions by own time: ms per plan (under the profiler) and share."""
+    return _share_table(title, rows, "function", "function (own time)")
+
+
+def _share_table(title: str, rows: list[dict], key: str, heading: str):
+    """Rows of ``key`` (named ``heading``), each with its ms per plan and share of the plan."""
     from rich.table import Table
 
     table = Table(title=title)
-    table.add_column("function (own time)")
+    table.add_column(heading)
     table.add_column("ms / plan", justify="right")
     table.add_column("share", justify="right")
     for row in rows:
-        table.add_row(row["function"], f"{row['ms']:.2f}", f"{row['share'] * 100:.0f} %")
+        table.add_row(row[key], f"{row['ms']:.2f}", f"{row['share'] * 100:.0f} %")
     return table

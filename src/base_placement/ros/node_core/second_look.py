@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -46,8 +46,18 @@ from base_placement.ros.node_core.parameters import NodeSettings
 from base_placement.ros.node_core.planning import KeptCloud, Planner
 from base_placement.second_look import SecondLookParams, go_and_look
 
-if TYPE_CHECKING:
-    from base_placement.ros.node_core.pick import ActionRobot
+
+
+class ActionRobot(Protocol):
+    """What the second look needs of the pick's robot (:class:`~base_placement.ros.node_core.pick.ActionRobot`):
+    its pose, a drive to a viewpoint (not an attempt of Algorithm 2) and how many clouds had
+    come before its latest arrival."""
+
+    clouds_before_arrival: int
+
+    def current_pose(self) -> Pose2D: ...
+
+    def search(self, goal: Pose2D) -> bool: ...
 
 #: How a second look went (the result's ``second_look``; "" when none was made).
 FUSED, NEW_LOOK = "fused", "new_look"
