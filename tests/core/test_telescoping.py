@@ -7,7 +7,7 @@ import pytest
 
 from base_placement.core.planar_arm import ArmGeometry
 from base_placement.core.reachability import ReachabilityMap, shipped_map
-from base_placement.core.swept import points_in_boxes
+from base_placement.core.box_counts import points_in_boxes
 from base_placement.core.telescoping import (
     AFTER_BOXES,
     APPROACH_BOXES,

@@ -10,7 +10,8 @@ pytest.importorskip("stretch_urdf")
 mujoco = pytest.importorskip("mujoco")
 
 from base_placement.core.reachability import ReachabilityMap  # noqa: E402
-from base_placement.core.swept import SweptBoxes, points_in_boxes  # noqa: E402
+from base_placement.core.box_counts import points_in_boxes  # noqa: E402
+from base_placement.core.swept import SweptBoxes  # noqa: E402
 from base_placement.core.telescoping import (  # noqa: E402
     TelescopingArm,
     approach_boxes,

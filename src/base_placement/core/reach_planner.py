@@ -15,12 +15,12 @@ the largest margins become candidates, each posed at the yaw that puts the arm p
 object (no turn left for the pickup).
 
 The supporting surface is found in the cloud (the connected region of points within 2 cm of the
-support height under the object, :func:`~base_placement.core.swept.supporting_surface`). The
+support height under the object, :func:`~base_placement.core.surface.supporting_surface`). The
 model's third axis, the gap, was computed with a straight edge square to the base's heading and
 ahead of the whole arm; each try's gap is measured where its arm goes: the smallest distance
 ahead of the base centre of the surface's rim points (the cloud's own points, not the raster's
 grown cells) in the arm's lane, ``hand_half_width`` about the arm plane
-(:func:`~base_placement.core.swept.lane_gaps`). At a corner or an edge running askew that is
+(:func:`~base_placement.core.surface.lane_gaps`). At a corner or an edge running askew that is
 where the arm meets the surface, whatever lies beside the base on its other side; where no rim
 point lies in the lane, ``gap = d - edge`` with the edge where a lane about the ray leaves the
 raster. The stowed hand's check leaves the surface beyond that gap (ahead of the model's slab
@@ -40,16 +40,9 @@ import numpy as np
 from base_placement.core.arms import arm_boxes
 from base_placement.core.params import PlannerParams
 from base_placement.core.reachability import ReachabilityMap
-from base_placement.core.swept import (
-    CLEARANCE,
-    SweptBoxes,
-    lane_gaps,
-    obstacle_mask,
-    points_in_boxes,
-    supporting_surface,
-    under_surface,
-    voxel_centroids,
-)
+from base_placement.core.box_counts import points_in_boxes, voxel_centroids
+from base_placement.core.surface import lane_gaps, obstacle_mask, supporting_surface, under_surface
+from base_placement.core.swept import CLEARANCE, SweptBoxes
 
 #: Half-width (m) of the lane in which the surface edge is measured along each direction.
 EDGE_LANE = 0.10
@@ -188,7 +181,7 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
 
 def _arm_lane_gaps(rim: np.ndarray, object_xy: np.ndarray, arm, base: np.ndarray, yaw: np.ndarray,
                    cos_a: np.ndarray, sin_a: np.ndarray, dists: np.ndarray) -> np.ndarray:
-    """:func:`~base_placement.core.swept.lane_gaps` of every try (directions, tries), the arm's
+    """:func:`~base_placement.core.surface.lane_gaps` of every try (directions, tries), the arm's
     lane ``hand_half_width`` (and the clearance) about its plane, ``yaw`` the arm's reach
     heading (rad, map); per direction only the rim points in a band about the direction that
     holds every try's lane are looked at."""

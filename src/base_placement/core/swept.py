@@ -1,5 +1,5 @@
-"""The volume the arm sweeps through the whole pickup, as oriented boxes, and the cloud points
-inside it.
+"""The volume the arm sweeps through the whole pickup, as oriented boxes (the cloud points inside
+them: :mod:`base_placement.core.box_counts`).
 
 For a stand point, the arm plane passes through the object (base yaw ``bearing - asin(off / D)``,
 :meth:`~base_placement.core.reachability.ReachabilityMap.arm_plane_yaw`). In plane coordinates
@@ -22,7 +22,8 @@ grasp site sits at the object (``s_o``, the pickup's grasp height) with pitch ``
   upright arm (0.69 m up on the HSR, reaching past the base centre), where it rests while the
   base parks. It can meet a table top the base has parked under: the camera sees only the top's
   upper face, which is the supporting surface and so never an obstacle point, hence
-  :func:`under_surface` takes the surface as a slab of some depth below its top.
+  :func:`~base_placement.core.surface.under_surface` takes the surface as a slab of some depth
+  below its top.
 
 Every box keeps :data:`CLEARANCE` to obstacles. Boxes are returned in ``map`` (metres):
 ``centre`` (..., B, 3), ``axes`` (..., B, 3, 3) whose rows are the box's unit axes and
@@ -30,7 +31,8 @@ Every box keeps :data:`CLEARANCE` to obstacles. Boxes are returned in ``map`` (m
 
 Points belonging to the object (within ``own_r`` of it horizontally) and to its supporting
 surface (at most ``surface_clearance`` above the support and over the surface's region,
-:func:`supporting_surface`) are not obstacles (:func:`obstacle_mask`): the reachability model
+:func:`~base_placement.core.surface.supporting_surface`) are not obstacles
+(:func:`~base_placement.core.surface.obstacle_mask`): the reachability model
 already keeps the arm clear of the surface, and the fingers close around the object. Anything
 else counts, whatever its height: an item below the table top's height in front of the table is
 an obstacle if the arm link swings through it.
@@ -42,9 +44,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-# at import, not at the first plan: the reach strategy rasterises every plan's supporting
-# surface with it, and its import (~0.2 s) would otherwise be the first plan's
-from scipy import ndimage
 
 from base_placement.core.planar_arm import ArmGeometry
 
@@ -64,11 +63,6 @@ CARRY_WRIST_MARGIN = 0.05
 #: Every box is this much (m) larger than the part it stands for: the clearance the pickup's
 #: static check keeps between the robot and the world (``PickupParams.clearance_m``).
 CLEARANCE = 0.005
-#: :func:`voxel_centroids` counts points in a dense array of cubes (one linear index per point,
-#: no sort) while the points' bounding box holds at most this many cubes ...
-MAX_DENSE_CUBES = 1 << 21
-#: ... and at most this many cubes per point (beyond, sorting the few points' keys is cheaper).
-DENSE_CUBES_PER_POINT = 8
 
 
 @dataclass(frozen=True)
@@ -295,239 +289,3 @@ def stowed_hand_box(arm: ArmGeometry, base_xy: np.ndarray, yaw: np.ndarray) -> S
     root = wrist + arm.arm_radius * lateral
     tips = wrist - (arm.hand_length + arm.tip_beyond_site) * lateral
     return _stack([_box(root, tips, f, arm.stowed_half_width + CLEARANCE, arm.hand_half_thickness + CLEARANCE)])
-
-
-def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float, thickness: float,
-                  beyond: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> np.ndarray:
-    """Per stand point (boxes (T, B, ...) whose third axis is vertical), whether some box meets
-    the supporting surface taken as a slab ``thickness`` metres deep below ``support``: its
-    height range overlaps the slab's and some point of its footprint (sampled every half
-    surface cell) lies over the surface. (T,) bool. The camera sees only the surface's top, so
-    the points of :func:`obstacle_mask` never stand for it.
-
-    ``beyond`` = (origin (2,) or (T, 2), direction (T, 2) unit vectors, edge (T,) m) counts
-    only the surface whose coordinate along the direction from the origin exceeds the edge by
-    two cells: the part the reachability model does not know. The planner passes each stand
-    point's base centre, minus its heading and minus its gap, so that the surface ahead of the
-    model's slab edge (a straight edge square to the heading, ``gap`` ahead) is left to the
-    model, and what lies nearer (a wing of the table beside the base, a corner, an edge
-    running askew) is found here.
-    """
-    t, b = boxes.centre.shape[:2]
-    z_lo = boxes.centre[..., 2] - boxes.half[..., 2]
-    z_hi = boxes.centre[..., 2] + boxes.half[..., 2]
-    level = (z_hi >= support - thickness) & (z_lo <= support)                  # (T, B)
-    step = surface.cell / 2.0
-    n0 = int(np.ceil(2.0 * boxes.half[..., 0].max() / step)) + 1 if boxes.half.size else 1
-    n1 = int(np.ceil(2.0 * boxes.half[..., 1].max() / step)) + 1 if boxes.half.size else 1
-    u = np.linspace(-1.0, 1.0, n0)
-    v = np.linspace(-1.0, 1.0, n1)
-    a0 = boxes.axes[..., 0, :2] * boxes.half[..., 0:1]                         # (T, B, 2)
-    a1 = boxes.axes[..., 1, :2] * boxes.half[..., 1:2]
-    out = np.zeros(t, dtype=bool)
-    if not level.any() or not surface.mask.any():
-        return out
-    # Only the boxes that may decide are sampled: at the slab's level, their footprint's bounding
-    # box near the surface's cells and (with ``beyond``) reaching past the edge. The bounds keep
-    # a cell of slack, so that the pruning never drops a sample that would have counted.
-    centre = boxes.centre[..., :2]
-    spread = np.abs(a0) + np.abs(a1)                                           # (T, B, 2)
-    rows, cols = np.nonzero(surface.mask)
-    lo = surface.origin + (np.array([cols.min(), rows.min()]) - 1.0) * surface.cell
-    hi = surface.origin + (np.array([cols.max(), rows.max()]) + 2.0) * surface.cell
-    near = level & ((centre + spread >= lo) & (centre - spread <= hi)).all(axis=-1)
-    if beyond is not None:
-        origin, direction, edge = (np.asarray(v, float) for v in beyond)
-        origin = np.broadcast_to(origin.reshape(-1, 2)[..., :2], (t, 2))
-        direction = direction.reshape(t, 2)
-        threshold = edge.reshape(t) + 2.0 * surface.cell
-        ahead = np.einsum("tbc,tc->tb", centre - origin[:, None, :], direction)
-        reach = np.abs(np.einsum("tbc,tc->tb", a0, direction)) + np.abs(np.einsum("tbc,tc->tb", a1, direction))
-        near &= ahead + reach + surface.cell > threshold[:, None]
-    ti, bi = np.nonzero(near)
-    if len(ti) == 0:
-        return out
-    xy = (centre[ti, bi][:, None, None, :] + u[:, None, None] * a0[ti, bi][:, None, None, :]
-          + v[None, :, None] * a1[ti, bi][:, None, None, :])                  # (K, n0, n1, 2)
-    over = surface.contains(xy)
-    if beyond is not None:
-        along = np.einsum("kuvc,kc->kuv", xy - origin[ti][:, None, None, :], direction[ti])
-        over &= along > threshold[ti][:, None, None]
-    out[ti[over.reshape(len(ti), -1).any(axis=-1)]] = True
-    return out
-
-
-def voxel_centroids(points: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray]:
-    """Bin ``points`` (N, 3) into cubes of ``size`` metres: each occupied cube's centroid (M, 3)
-    and how many points it holds (M,). A dense cloud shrinks by the points per cube."""
-    pts = np.asarray(points, float).reshape(-1, 3)
-    if len(pts) == 0:
-        return pts, np.zeros(0, dtype=np.int64)
-    low = [pts[:, c].min() for c in range(3)]  # column by column: ~20x faster than along axis 0
-    cols = [((pts[:, c] - low[c]) * (1.0 / size)).astype(np.int64) for c in range(3)]
-    spans = [int(c.max()) + 1 for c in cols]
-    key = (cols[0] * spans[1] + cols[1]) * spans[2] + cols[2]
-    cubes = spans[0] * spans[1] * spans[2]
-    if cubes > min(MAX_DENSE_CUBES, DENSE_CUBES_PER_POINT * len(pts)):  # sparse: sort the keys
-        _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
-        centroids = np.stack([np.bincount(inverse, weights=pts[:, c]) for c in range(3)], axis=1)
-        return centroids / counts[:, None], counts
-    # cubes in ascending key order (as np.unique orders them); each sum adds in the points' order
-    counts = np.bincount(key, minlength=cubes)
-    occupied = np.flatnonzero(counts > 0)
-    centroids = np.stack([np.bincount(key, weights=pts[:, c], minlength=cubes)[occupied]
-                          for c in range(3)], axis=1)
-    counts = counts[occupied]
-    return centroids / counts[:, None], counts
-
-
-def points_in_boxes(points: np.ndarray, boxes: SweptBoxes, weights: np.ndarray | None = None) -> np.ndarray:
-    """Per stand point, how many of ``points`` (N, 3) lie in any of its boxes: (T,) int.
-
-    ``boxes`` has shape (T, B, ...); each point is counted once per stand point however many of
-    its boxes hold it, ``weights`` (N,) times (e.g. the point counts of :func:`voxel_centroids`).
-    Vectorised over points and boxes (memory T x B x 3 x N booleans, so callers hand in the
-    points of one direction's lane at a time).
-    """
-    pts = np.asarray(points, float).reshape(-1, 3)
-    if len(pts) == 0 or boxes.centre.size == 0:
-        return np.zeros(boxes.centre.shape[0], dtype=np.int64)
-    t, b = boxes.centre.shape[:2]
-    axes = boxes.axes.reshape(t * b * 3, 3)
-    offset = np.einsum("tbkc,tbc->tbk", boxes.axes, boxes.centre).reshape(-1, 1)
-    local = axes @ pts.T                                                # (T B 3, N), one GEMM
-    local -= offset
-    np.abs(local, out=local)
-    within = (local <= boxes.half.reshape(-1, 1)).reshape(t, b, 3, len(pts))
-    inside = np.logical_or.reduce(within[:, :, 0] & within[:, :, 1] & within[:, :, 2], axis=1)  # (T, N)
-    if weights is None:
-        return np.count_nonzero(inside, axis=-1)
-    return np.where(inside, np.asarray(weights, np.int64), 0).sum(axis=1)
-
-
-@dataclass(frozen=True)
-class SupportingSurface:
-    """The supporting surface around the object, rasterised on the floor plane (map frame).
-
-    ``mask`` (H, W) marks the cells (``cell`` metres, cell (0, 0) with its lower-left corner at
-    ``origin``, rows along y) of the connected region of points near the support height that
-    holds the object, with holes filled (the object's own footprint and the shadows objects cast
-    on the surface for the camera) and grown by one cell (the surface's front face).
-    """
-
-    origin: np.ndarray
-    cell: float
-    mask: np.ndarray
-
-    def contains(self, xy: np.ndarray) -> np.ndarray:
-        """Whether each (..., 2) map point lies over the surface."""
-        ij = np.floor((np.asarray(xy, float) - self.origin) / self.cell).astype(np.int64)
-        h, w = self.mask.shape
-        inside = (ij[..., 0] >= 0) & (ij[..., 0] < w) & (ij[..., 1] >= 0) & (ij[..., 1] < h)
-        out = np.zeros(inside.shape, dtype=bool)
-        out[inside] = self.mask[ij[..., 1][inside], ij[..., 0][inside]]
-        return out
-
-    def rim_points(self, points: np.ndarray, support: float, tolerance: float = 0.02,
-                   depth: int = 2) -> np.ndarray:
-        """The ``points`` (N, 3) that lie at the surface's height (within ``tolerance`` of
-        ``support``) over its rim, the cells within ``depth`` cells of the region's border:
-        their map xy (M, 2). The region is grown by a cell, so the true edge's points lie a
-        cell inside its border; where the surface ends is then known to the points' spacing,
-        not to the raster's cells."""
-        pts = np.asarray(points, float).reshape(-1, 3)
-        band = pts[np.abs(pts[:, 2] - support) <= tolerance, :2]
-        inner = ndimage.binary_erosion(self.mask, structure=np.ones((3, 3), bool), iterations=depth,
-                                       border_value=0)
-        rim = self.mask & ~inner
-        ij = np.floor((band - self.origin) / self.cell).astype(np.int64)
-        h, w = self.mask.shape
-        ok = (ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)
-        ok[ok] = rim[ij[ok, 1], ij[ok, 0]]
-        return band[ok]
-
-    def edges(self, object_xy: np.ndarray, cos_a: np.ndarray, sin_a: np.ndarray, s_max: float,
-              lane: float = 0.10) -> np.ndarray:
-        """Per direction (unit vectors ``cos_a``, ``sin_a``), the surface's near edge: the largest
-        along-ray distance (m from the object, at most ``s_max``) at which some point of the lane
-        ``|t| <= lane`` lies over the surface; 0 where none does."""
-        s = np.arange(0.0, s_max + self.cell, self.cell / 2.0)
-        t = np.linspace(-lane, lane, 5)
-        c, n = np.asarray(cos_a, float)[:, None, None], np.asarray(sin_a, float)[:, None, None]
-        ox, oy = np.asarray(object_xy, float)[:2]
-        x = ox + s[None, :, None] * c - t[None, None, :] * n
-        y = oy + s[None, :, None] * n + t[None, None, :] * c
-        over = self.contains(np.stack([x, y], axis=-1)).any(axis=-1)       # (dirs, s)
-        last = np.where(over, s[None, :], 0.0)
-        return last.max(axis=1)
-
-
-def lane_gaps(rim_xy: np.ndarray, base_xy: np.ndarray, yaw: np.ndarray, offset: float,
-              half_width: float, reach: np.ndarray) -> np.ndarray:
-    """Per stand point, how far ahead of the base centre (m, along its heading ``yaw``) the
-    surface begins in the arm's lane: the smallest forward distance, between 0 and ``reach``
-    (the object's), of the ``rim_xy`` points (M, 2; :meth:`SupportingSurface.rim_points`) lying
-    within ``half_width`` of the arm plane (``offset`` to the base's left). This is the
-    reachability model's gap as it was computed (a straight edge square to the heading, ahead
-    of the whole arm), measured where the arm goes: at a corner or an edge running askew the
-    arm meets the surface there, not where a lane about the approach first does. ``base_xy``
-    (..., 2), ``yaw`` and ``reach`` (...,); inf where no rim point lies in the lane."""
-    base = np.asarray(base_xy, float)
-    shape = base.shape[:-1]
-    base = base.reshape(-1, 2)
-    yaw = np.asarray(yaw, float).reshape(-1)
-    reach = np.broadcast_to(np.asarray(reach, float), shape).reshape(-1)
-    out = np.full(len(base), np.inf)
-    rim = np.asarray(rim_xy, float).reshape(-1, 2)
-    if len(rim) == 0 or len(base) == 0:
-        return out.reshape(shape)
-    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
-    rx = rim[None, :, 0] - base[:, 0:1]
-    ry = rim[None, :, 1] - base[:, 1:2]
-    ahead = rx * c + ry * s                                  # (T, M) forward of the base centre
-    left = ry * c - rx * s                                   # to its left
-    lane = (np.abs(left - offset) <= half_width) & (ahead >= 0.0) & (ahead <= reach[:, None])
-    gaps = np.where(lane, ahead, np.inf).min(axis=1)
-    return gaps.reshape(shape)
-
-
-def supporting_surface(points: np.ndarray, object_position: np.ndarray, support: float,
-                       radius: float, cell: float = 0.01, tolerance: float = 0.02) -> SupportingSurface:
-    """Rasterise the points within ``tolerance`` of the ``support`` height and ``radius`` of the
-    object (map frame, metres) and keep the connected region under the object
-    (see :class:`SupportingSurface`)."""
-    pts = np.asarray(points, float)
-    obj = np.asarray(object_position, float)[:2]
-    origin = obj - radius
-    n = int(math.ceil(2.0 * radius / cell))
-    band = pts[np.abs(pts[:, 2] - support) <= tolerance]
-    ij = np.floor((band[:, :2] - origin) / cell).astype(np.int64)
-    ok = (ij >= 0).all(axis=1) & (ij < n).all(axis=1)
-    mask = np.zeros((n, n), dtype=bool)
-    mask[ij[ok, 1], ij[ok, 0]] = True
-    mask = ndimage.binary_closing(mask, structure=np.ones((3, 3), bool), border_value=0) | mask
-    mask = ndimage.binary_fill_holes(mask)
-    labels, count = ndimage.label(mask, structure=np.ones((3, 3), bool))
-    centre = np.floor((obj - origin) / cell).astype(np.int64)
-    if count == 0:
-        return SupportingSurface(origin, cell, mask)
-    label = labels[centre[1], centre[0]]
-    if label == 0:  # the object's footprint opens onto the surface's edge: its nearest surface cell
-        _, (ri, ci) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
-        label = labels[ri[centre[1], centre[0]], ci[centre[1], centre[0]]]
-    region = ndimage.binary_dilation(labels == label, structure=np.ones((3, 3), bool))
-    return SupportingSurface(origin, cell, region)
-
-
-def obstacle_mask(points: np.ndarray, object_position: np.ndarray, own_r: float, support: float,
-                  surface: SupportingSurface, surface_clearance: float, floor_clearance: float) -> np.ndarray:
-    """Boolean mask (N,) of the points that are obstacles to the arm: not the object's own
-    (horizontally within ``own_r`` of its centre), not the floor (z above ``floor_clearance``),
-    and not the supporting surface or anything under it (at most ``surface_clearance`` above the
-    support, over the surface: the model keeps the arm clear of the surface there)."""
-    pts = np.asarray(points, float)
-    d = pts[:, :2] - np.asarray(object_position, float)[:2]
-    keep = (d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] > own_r * own_r) & (pts[:, 2] > floor_clearance)
-    low = keep & (pts[:, 2] <= support + surface_clearance)
-    keep[low] = ~surface.contains(pts[low, :2])
-    return keep

@@ -1,0 +1,119 @@
+"""The supporting surface: its rim, the arm lane's gap, and the stowed hand against its slab."""
+
+import math
+
+import numpy as np
+import pytest
+
+from base_placement.core.reachability import shipped_map
+from base_placement.core.surface import lane_gaps, supporting_surface, under_surface
+from base_placement.core.swept import stowed_hand_box
+
+TOP = 0.74
+BOX = (0.05, 0.10)
+ARM = shipped_map("hsr").arm
+
+
+def _lattice(x, y, z, step=0.01):
+    axes = [np.arange(lo, hi + 1e-9, step) if hi > lo else np.array([lo]) for lo, hi in (x, y, z)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+
+
+def test_under_surface_needs_the_surface_over_the_footprint_and_at_the_boxs_height():
+    cloud = _lattice((-0.8, 0.0), (-0.5, 0.5), (TOP, TOP))
+    surface = supporting_surface(cloud, np.array([-0.3, 0.0, TOP + 0.05]), TOP, 0.9)
+    # a base 0.15 m from the edge, facing it: its stowed hand reaches 0.22 m forward, under the top
+    near = stowed_hand_box(ARM, np.array([[0.15, 0.0], [0.30, 0.0]]), np.array([math.pi, math.pi]))
+    assert under_surface(near, surface, TOP, 0.05).tolist() == [True, False]
+    # the same with the surface 20 cm higher (a bar counter): the hand passes under its slab
+    assert not under_surface(near, surface, TOP + 0.2, 0.05).any()
+    # the edge the model knows (0.3 m from the object along +x) is left to the model
+    beyond = (np.array([-0.3, 0.0]), np.array([[1.0, 0.0], [1.0, 0.0]]), np.array([0.3, 0.3]))
+    assert not under_surface(near, surface, TOP, 0.05, beyond=beyond).any()
+
+
+def _gaps(cloud, obj, base, yaw):
+    """The arm-lane gap of one stand point, and the old measure: ``d`` less the edge found in a
+    20 cm lane about the ray."""
+    support = TOP
+    surface = supporting_surface(cloud, obj, support, 1.0, cell=0.02)
+    rim = surface.rim_points(cloud, support)
+    d = float(np.hypot(*(np.asarray(base) - obj[:2])))
+    ahead = math.sqrt(d * d - ARM.offset_y ** 2)
+    gap = lane_gaps(rim, np.array([base]), np.array([yaw]), ARM.offset_y, ARM.hand_half_width, np.array([ahead]))
+    u = (np.asarray(base) - obj[:2]) / d
+    edge = surface.edges(obj[:2], u[:1], u[1:], d, 0.10)
+    return float(gap[0]), d - float(edge[0])
+
+
+def test_the_gap_is_measured_to_the_surface_points_in_the_arms_lane():
+    # a table top ending at x = 0.4 (points every 1 cm); the base 0.25 m beyond it faces -x
+    # with its arm plane (0.078 m to its left, -y) through the object: the gap is the points',
+    # 0.25 m, where the raster's grown cells put the edge 2-4 cm nearer
+    obj = np.array([0.0, -ARM.offset_y, TOP + BOX[1] / 2])
+    table = _lattice((-0.4, 0.4), (-0.5, 0.5), (TOP, TOP))
+    gap, lane_gap = _gaps(table, obj, (0.65, 0.0), math.pi)
+    assert gap == pytest.approx(0.25, abs=0.002)
+    assert lane_gap < 0.235
+    # a wing of the table beside the base on its right (+y), outside the arm's lane: the old
+    # lane about the ray meets it, the arm does not
+    wing = _lattice((0.4, 0.6), (0.06, 0.5), (TOP, TOP))
+    gap, lane_gap = _gaps(np.vstack([table, wing]), obj, (0.65, 0.0), math.pi)
+    assert gap == pytest.approx(0.25, abs=0.002)
+    assert lane_gap < 0.1
+    # the same wing on the arm's side (-y) is where the arm goes: the gap shrinks to it
+    wing = _lattice((0.4, 0.6), (-0.5, -0.06), (TOP, TOP))
+    gap, _ = _gaps(np.vstack([table, wing]), obj, (0.65, 0.0), math.pi)
+    assert gap == pytest.approx(0.05, abs=0.002)
+
+
+def test_lane_gaps_shapes_and_no_rim():
+    base = np.zeros((2, 3, 2))
+    out = lane_gaps(np.zeros((0, 2)), base, np.zeros((2, 3)), 0.078, 0.07, np.full((2, 3), 0.5))
+    assert out.shape == (2, 3) and np.isinf(out).all()
+    rim = np.array([[0.3, 0.078], [0.3, -0.3], [-0.2, 0.078], [0.9, 0.078]])  # in, beside, behind, beyond
+    out = lane_gaps(rim, base, np.zeros((2, 3)), 0.078, 0.07, np.full((2, 3), 0.5))
+    assert np.allclose(out, 0.3)
+
+
+def _under_surface_every_sample(boxes, surface, support, thickness, beyond=None):
+    """:func:`under_surface` written straight: every sample of every box looked up."""
+    t, b = boxes.centre.shape[:2]
+    level = ((boxes.centre[..., 2] + boxes.half[..., 2] >= support - thickness)
+             & (boxes.centre[..., 2] - boxes.half[..., 2] <= support))
+    step = surface.cell / 2.0
+    n0 = int(np.ceil(2.0 * boxes.half[..., 0].max() / step)) + 1
+    n1 = int(np.ceil(2.0 * boxes.half[..., 1].max() / step)) + 1
+    u, v = np.linspace(-1.0, 1.0, n0), np.linspace(-1.0, 1.0, n1)
+    a0 = boxes.axes[..., 0, :2] * boxes.half[..., 0:1]
+    a1 = boxes.axes[..., 1, :2] * boxes.half[..., 1:2]
+    xy = (boxes.centre[..., None, None, :2] + u[:, None, None] * a0[..., None, None, :]
+          + v[None, :, None] * a1[..., None, None, :])
+    over = surface.contains(xy)
+    if beyond is not None:
+        origin, direction, edge = (np.asarray(x, float) for x in beyond)
+        origin = np.broadcast_to(origin.reshape(-1, 2), (t, 2))[:, None, None, None, :]
+        along = np.einsum("tbuvc,tc->tbuv", xy - origin, direction.reshape(t, 2))
+        over &= along > edge.reshape(t, 1, 1, 1) + 2.0 * surface.cell
+    return (level & over.reshape(t, b, -1).any(axis=-1)).any(axis=1)
+
+
+def test_under_surface_samples_only_the_boxes_that_can_decide_and_agrees_with_every_sample():
+    rng = np.random.default_rng(3)
+    cloud = np.vstack([_lattice((-0.8, 0.0), (-0.5, 0.5), (TOP, TOP)),
+                       _lattice((0.0, 0.3), (0.2, 0.5), (TOP, TOP))])  # a wing
+    surface = supporting_surface(cloud, np.array([-0.3, 0.0, TOP + 0.05]), TOP, 0.9)
+    met = 0
+    for _ in range(5):
+        base = rng.uniform([-0.2, -0.8], [0.8, 0.8], (60, 2))
+        yaw = rng.uniform(-math.pi, math.pi, 60)
+        boxes = stowed_hand_box(ARM, base, yaw)
+        heading = np.stack([np.cos(yaw), np.sin(yaw)], axis=-1)
+        beyond = (base, -heading, -rng.uniform(0.0, 0.6, 60))
+        for support in (TOP, TOP + 0.2):
+            for extra in ({}, {"beyond": beyond}):
+                got = under_surface(boxes, surface, support, 0.05, **extra)
+                want = _under_surface_every_sample(boxes, surface, support, 0.05, **extra)
+                assert got.tolist() == want.tolist()
+                met += int(want.sum()) if support == TOP else 0
+    assert met > 0  # some boxes do meet the surface
