@@ -117,3 +117,19 @@ def test_under_surface_samples_only_the_boxes_that_can_decide_and_agrees_with_ev
                 assert got.tolist() == want.tolist()
                 met += int(want.sum()) if support == TOP else 0
     assert met > 0  # some boxes do meet the surface
+
+
+def test_the_rasters_grow_shrink_and_fill_as_scipy_does():
+    # the surface's morphology by shifted slices and one labelling, against ndimage's own
+    from scipy import ndimage
+
+    from base_placement.core.surface import fill_holes, grow, shrink
+
+    rng = np.random.default_rng(5)
+    square = np.ones((3, 3), bool)
+    for _ in range(200):
+        h, w = rng.integers(1, 30, 2)
+        mask = rng.random((h, w)) < rng.uniform(0.1, 0.9)
+        assert np.array_equal(grow(mask), ndimage.binary_dilation(mask, structure=square))
+        assert np.array_equal(shrink(mask), ndimage.binary_erosion(mask, structure=square, border_value=0))
+        assert np.array_equal(fill_holes(mask), ndimage.binary_fill_holes(mask))

@@ -17,6 +17,47 @@ from scipy import ndimage
 from base_placement.core.swept import SweptBoxes
 
 
+def grow(mask: np.ndarray) -> np.ndarray:
+    """``mask`` (H, W) bool dilated by one cell in all eight directions (beyond the border:
+    empty), as ``ndimage.binary_dilation`` with a 3 x 3 square does, by shifted ORs."""
+    out = mask.copy()
+    out[1:] |= mask[:-1]
+    out[:-1] |= mask[1:]
+    rows = out.copy()
+    out[:, 1:] |= rows[:, :-1]
+    out[:, :-1] |= rows[:, 1:]
+    return out
+
+
+def shrink(mask: np.ndarray) -> np.ndarray:
+    """``mask`` (H, W) bool eroded by one cell in all eight directions, the cells beyond the
+    border empty (so the border's cells go), as ``ndimage.binary_erosion`` with a 3 x 3 square
+    and ``border_value=0`` does, by shifted ANDs."""
+    out = mask.copy()
+    out[1:] &= mask[:-1]
+    out[:-1] &= mask[1:]
+    out[0] = out[-1] = False
+    rows = out.copy()
+    out[:, 1:] &= rows[:, :-1]
+    out[:, :-1] &= rows[:, 1:]
+    out[:, 0] = out[:, -1] = False
+    return out
+
+
+def fill_holes(mask: np.ndarray) -> np.ndarray:
+    """``mask`` (H, W) bool with every hole filled: the empty cells not joined to the border
+    through empty cells sharing a side (as ``ndimage.binary_fill_holes`` does, by labelling the
+    empty cells once instead of growing the outside until it stops)."""
+    labels, count = ndimage.label(~mask)
+    if count == 0:
+        return mask.copy()
+    outside = np.zeros(count + 1, dtype=bool)
+    for edge in (labels[0], labels[-1], labels[:, 0], labels[:, -1]):
+        outside[edge] = True
+    outside[0] = False
+    return ~outside[labels]
+
+
 @dataclass(frozen=True)
 class SupportingSurface:
     """The supporting surface around the object, rasterised on the floor plane (map frame).
@@ -49,8 +90,9 @@ class SupportingSurface:
         not to the raster's cells."""
         pts = np.asarray(points, float).reshape(-1, 3)
         band = pts[np.abs(pts[:, 2] - support) <= tolerance, :2]
-        inner = ndimage.binary_erosion(self.mask, structure=np.ones((3, 3), bool), iterations=depth,
-                                       border_value=0)
+        inner = self.mask
+        for _ in range(depth):
+            inner = shrink(inner)
         rim = self.mask & ~inner
         ij = np.floor((band - self.origin) / self.cell).astype(np.int64)
         h, w = self.mask.shape
@@ -88,8 +130,8 @@ def supporting_surface(points: np.ndarray, object_position: np.ndarray, support:
     ok = (ij >= 0).all(axis=1) & (ij < n).all(axis=1)
     mask = np.zeros((n, n), dtype=bool)
     mask[ij[ok, 1], ij[ok, 0]] = True
-    mask = ndimage.binary_closing(mask, structure=np.ones((3, 3), bool), border_value=0) | mask
-    mask = ndimage.binary_fill_holes(mask)
+    mask = shrink(grow(mask)) | mask  # closed
+    mask = fill_holes(mask)
     labels, count = ndimage.label(mask, structure=np.ones((3, 3), bool))
     centre = np.floor((obj - origin) / cell).astype(np.int64)
     if count == 0:
@@ -98,7 +140,7 @@ def supporting_surface(points: np.ndarray, object_position: np.ndarray, support:
     if label == 0:  # the object's footprint opens onto the surface's edge: its nearest surface cell
         _, (ri, ci) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
         label = labels[ri[centre[1], centre[0]], ci[centre[1], centre[0]]]
-    region = ndimage.binary_dilation(labels == label, structure=np.ones((3, 3), bool))
+    region = grow(labels == label)
     return SupportingSurface(origin, cell, region)
 
 
