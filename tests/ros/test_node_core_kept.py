@@ -313,6 +313,93 @@ def test_a_closed_planner_converts_on_request_only(kept, monkeypatch):
     assert planner.request(kept.obj, *kept.scene.object_size).success and len(conversions) == 1
 
 
+# -- the cloud's look (an organised cloud's depth image and intrinsics) ----------------------------
+def _organised_msg(kept, stamp_ns):
+    """The scene camera's cloud as a depth camera's driver publishes it (in ``cam``, its optical
+    frame): ``height`` rows of ``width`` points, NaN where there was no return."""
+    from base_placement.synthetic import raycast_depth
+
+    k = kept.scene.intrinsics
+    v, u = np.mgrid[0:k.height, 0:k.width]
+    z = raycast_depth(kept.scene)
+    z = np.where(z > 0, z, np.nan)
+    points = np.stack([(u - k.cx) * z / k.fx, (v - k.cy) * z / k.fy, z], axis=-1).reshape(-1, 3)
+    msg = cloud_to_msg(points, kept.f, frame="cam", stamp_ns=stamp_ns)
+    msg.height, msg.width = k.height, k.width
+    msg.row_step = msg.point_step * msg.width
+    return msg
+
+
+def _spy(monkeypatch, module=planning):
+    """Every ``plan_placements`` call's ``views`` (the real planner still runs)."""
+    seen = []
+    real = module.plan_placements
+    monkeypatch.setattr(module, "plan_placements", lambda **kw: seen.append(kw.get("views")) or real(**kw))
+    return seen
+
+
+def _fits(monkeypatch):
+    fits = []
+    real = planning.cloud_view
+    monkeypatch.setattr(planning, "cloud_view", lambda msg, T: fits.append(msg) or real(msg, T))
+    return fits
+
+
+@pytest.mark.parametrize("on_arrival", [False, True])
+def test_an_organised_cloud_is_planned_on_with_its_look_fitted_once(kept, monkeypatch, on_arrival):
+    views, fits = _spy(monkeypatch), _fits(monkeypatch)
+    tf = LateTf(kept.scene.T_map_camera)
+    planner = Planner(PlannerParams(strategy="reach"), tf, lookup_now=tf.now if on_arrival else None)
+    try:
+        planner.set_map(grid_to_msg(kept.grid, kept.f, stamp_ns=1))
+        msg = _organised_msg(kept, stamp_ns=20)
+        planner.set_cloud(msg)
+        if on_arrival:
+            assert planner._arrivals.wait_idle(30) and fits == [msg]  # fitted on arrival, off the request path
+        for _ in range(3):
+            assert planner.request(kept.obj, *kept.scene.object_size).success
+        assert len(views) == 3 and fits == [msg]  # one fit for the message, whatever the requests
+        (view,) = views[0]
+        assert all(v == (view,) for v in views)
+        assert np.array_equal(view.T_map_camera, kept.scene.T_map_camera)  # the cloud's transform, map <- cam
+        k, got = kept.scene.intrinsics, view.intrinsics
+        assert (got.width, got.height) == (k.width, k.height)
+        assert got.fx == pytest.approx(k.fx, rel=1e-4) and got.cx == pytest.approx(k.cx, abs=0.01)
+        assert planner.kept_cloud().view is view
+        # tf gives the cloud's stamp another transform: converted again, the fit reused at the new pose
+        T = kept.scene.T_map_camera.copy()
+        T[0, 3] += 0.01
+        tf.T_map_cam = T
+        assert planner.request(kept.obj, *kept.scene.object_size).success
+        (moved,) = views[-1]
+        assert fits == [msg] and np.array_equal(moved.T_map_camera, T) and moved.depth is view.depth
+    finally:
+        planner.close()
+
+
+@pytest.mark.parametrize("on_arrival", [False, True])
+def test_an_unorganised_cloud_is_planned_on_without_a_look(kept, monkeypatch, on_arrival):
+    views = _spy(monkeypatch)
+    tf = LateTf(kept.scene.T_map_camera)
+    planner = Planner(PlannerParams(strategy="reach"), tf, lookup_now=tf.now if on_arrival else None)
+    try:
+        planner.set_map(grid_to_msg(kept.grid, kept.f, stamp_ns=1))
+        planner.set_cloud(cloud_to_msg(kept.local, kept.f, frame="cam", stamp_ns=20))  # one row
+        if on_arrival:
+            assert planner._arrivals.wait_idle(30)
+        assert planner.request(kept.obj, *kept.scene.object_size).success
+        organised = _organised_msg(kept, stamp_ns=30)
+        shuffled = np.frombuffer(organised.data, dtype=np.uint8).reshape(-1, organised.point_step)
+        organised.data = shuffled[np.random.default_rng(0).permutation(len(shuffled))].tobytes()
+        planner.set_cloud(organised)  # rows and columns, but not a pinhole camera's pixels
+        if on_arrival:
+            assert planner._arrivals.wait_idle(30)
+        assert planner.request(kept.obj, *kept.scene.object_size).success
+        assert views == [(), ()] and planner.kept_cloud().view is None
+    finally:
+        planner.close()
+
+
 # -- after the reply ------------------------------------------------------------------------------
 def test_after_reply_works_on_every_item_in_order_in_batches():
     batches, gate = [], threading.Event()

@@ -16,11 +16,12 @@ from base_placement.core.errors import BasePlacementError
 from base_placement.core.params import PlannerParams
 from base_placement.core.pose import Pose2D
 from base_placement.ros.convert import cloud_to_msg, grid_to_msg, pose2d_to_matrix
-from base_placement.ros.node_core.organised import depth_view
+from base_placement.ros.node_core import second_look
+from base_placement.ros.node_core.organised import cloud_view, depth_view
 from base_placement.ros.node_core.parameters import NodeSettings, configure
 from base_placement.ros.node_core.pick import PickReply, pick_object, result_fields
-from base_placement.ros.node_core.planning import Planner, RequestFailed
-from base_placement.ros.node_core.second_look import FUSED, NEW_LOOK, NO_CLOUD, NOT_FOUND, UNREACHED
+from base_placement.ros.node_core.planning import KeptCloud, Planner, RequestFailed
+from base_placement.ros.node_core.second_look import FUSED, NEW_LOOK, NO_CLOUD, NOT_FOUND, UNREACHED, planning_cloud
 from base_placement.synthetic import dining_scene, scene_grid
 from tests.ros.test_node_core import Factory, Goal
 
@@ -170,10 +171,17 @@ def test_the_premise_specks_leave_no_stand_point(scene):
 
 
 @pytest.mark.parametrize("organised, how", [(True, FUSED), (False, NEW_LOOK)])
-def test_no_stand_point_from_afar_drives_to_a_viewpoint_looks_again_and_picks(scene, organised, how):
+def test_no_stand_point_from_afar_drives_to_a_viewpoint_looks_again_and_picks(scene, organised, how, monkeypatch):
+    views = []
+    real = second_look.plan_placements
+    monkeypatch.setattr(second_look, "plan_placements", lambda **kw: views.append(kw["views"]) or real(**kw))
     world = far_world(scene, organised=organised)
     clients = Clients(world)
     reply = pick(world, clients)
+    # the re-plan's looks: the new one (the first, with specks added, is no camera's image), or none
+    assert len(views) == 1 and len(views[0]) == (1 if organised else 0)
+    if organised:
+        assert np.array_equal(views[0][0].T_map_camera, world.cameras[2])  # the viewpoint's (the first look: 1)
     look = reply.second_look
     assert (reply.status, reply.failure_reason, look.outcome) == ("succeeded", "", how)
     assert look.planned >= 1 and look.driven == 1 and clients.goals[0] == look.viewpoint
@@ -260,16 +268,43 @@ def test_a_pick_without_a_second_look_fills_the_new_result_fields_empty():
 # -- the depth image of an organised cloud ------------------------------------------------------------
 def test_an_organised_camera_cloud_gives_its_depth_and_intrinsics(scene):
     points = render(scene, scene.T_map_camera)
-    view = depth_view(points.astype(np.float32))
+    view = depth_view(points.astype(np.float32), scene.T_map_camera)
     k = scene.intrinsics
     assert view is not None and (view.intrinsics.width, view.intrinsics.height) == (k.width, k.height)
+    assert np.array_equal(view.T_map_camera, scene.T_map_camera)
     assert view.intrinsics.fx == pytest.approx(k.fx, rel=1e-4) and view.intrinsics.cy == pytest.approx(k.cy, abs=0.01)
     assert np.array_equal(view.depth > 0, np.isfinite(points[..., 2]))
     # not a pinhole camera's: one row, shuffled pixels, another frame (x forward), too few points
-    assert depth_view(points.reshape(1, -1, 3)) is None
+    assert depth_view(points.reshape(1, -1, 3), np.eye(4)) is None
     shuffled = points.reshape(-1, 3)[np.random.default_rng(0).permutation(points.shape[0] * points.shape[1])]
-    assert depth_view(shuffled.reshape(points.shape)) is None
-    assert depth_view(points[..., [2, 0, 1]] * [1, -1, -1]) is None
+    assert depth_view(shuffled.reshape(points.shape), np.eye(4)) is None
+    assert depth_view(points[..., [2, 0, 1]] * [1, -1, -1], np.eye(4)) is None
     sparse = np.full_like(points, np.nan)
     sparse[:5, :5] = points[:5, :5]
-    assert depth_view(sparse) is None
+    assert depth_view(sparse, np.eye(4)) is None
+
+
+def test_an_organised_cloud_message_gives_its_look_and_a_row_none(scene):
+    f = Factory()
+    points = render(scene, scene.T_map_camera)
+    T = scene.T_map_camera
+    view = cloud_view(cloud_msg(points, f, 1, organised=True), T)
+    assert view is not None and np.array_equal(view.T_map_camera, T)
+    assert view.intrinsics.fy == pytest.approx(scene.intrinsics.fy, rel=1e-4)
+    assert cloud_view(cloud_msg(points, f, 1, organised=False), T) is None
+
+
+def test_the_fused_looks_are_planned_on_with_both_looks_and_the_new_one_alone_with_none(scene):
+    f = Factory()
+
+    def kept(T, organised):
+        points = render(scene, T)
+        msg = cloud_msg(points, f, 1, organised)
+        return KeptCloud(msg, 1, CAMERA, "map", T, to_map(points, T), cloud_view(msg, T))
+
+    near = look_at((START.x, START.y, EYE_HEIGHT), np.array(scene.object_position))
+    old, new = kept(scene.T_map_camera, True), kept(near, True)
+    cloud, how, views = planning_cloud(old, new, 0.03)
+    assert how == FUSED and views == (old.view, new.view) and len(cloud) > 0
+    assert planning_cloud(kept(scene.T_map_camera, False), new, 0.03)[1:] == (FUSED, (new.view,))
+    assert planning_cloud(old, kept(near, False), 0.03)[1:] == (NEW_LOOK, ())

@@ -12,7 +12,14 @@ message, and a map message whose content equals the kept map's (a map or costmap
 with a new stamp) keeps the kept grid object, so the rasters and distance fields the planner
 caches on it stay (:class:`~base_placement.core.grid.OccupancyGrid`); the cloud is converted
 and brought into the map frame once per cloud message and transform (:class:`KeptCloud`: the
-message object, its stamp and frame, the map frame and the 4 x 4 transform tf gave).
+message object, its stamp and frame, the map frame and the 4 x 4 transform tf gave). An
+organised cloud (a depth camera driver's, ``height`` > 1 rows) whose pixels are a pinhole
+camera's also gives the look it was taken in (:func:`~base_placement.ros.node_core.organised.cloud_view`:
+its depth image, the intrinsics fitted to it, and the transform), kept with it: the planner then
+knows where the camera saw past the points (``plan_placements(views=...)``: a piece of the table
+top hidden behind clutter is not free space). The fit is made once per cloud message, with its
+conversion (a look at another transform reuses it); a cloud that is not organised, or not a
+pinhole camera's, is planned on without a look, as the points alone.
 
 With a ``lookup_now`` (a lookup that neither waits nor extrapolates), a new cloud is brought into
 the map frame on arrival, off the request path: a thread of its own (the newest cloud only, when
@@ -26,6 +33,7 @@ itself, as without ``lookup_now``.
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 import time
 from collections.abc import Callable
@@ -34,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from base_placement.core.carving import DepthView
 from base_placement.core.cloud import transform_points
 from base_placement.core.errors import BasePlacementError
 from base_placement.core.grid import OccupancyGrid
@@ -43,6 +52,7 @@ from base_placement.core.planner import PlacementPlan, plan_placements
 from base_placement.core.pose import Pose2D
 from base_placement.core.ranking import candidate_costs
 from base_placement.ros.node_core.after_reply import AfterReply
+from base_placement.ros.node_core.organised import cloud_view
 from base_placement.ros.convert import (cloud_from_msg, cloud_in_frame, frame_id, grid_from_msg, header_stamp_ns,
                                         matrix_to_pose2d)
 
@@ -91,7 +101,10 @@ class PlanReply:
 class KeptCloud:
     """A cloud message brought into the map frame, and what it was computed from: the message
     object (held, so its identity stays its own), its ``header.stamp`` (ns) and frame, the map
-    frame and the transform ``T_map_cloud`` (4 x 4) tf gave at that stamp. Points (N, 3), m."""
+    frame and the transform ``T_map_cloud`` (4 x 4) tf gave at that stamp. Points (N, 3), m.
+    ``view``: the look the cloud was taken in, with ``T`` as its camera's pose, when the cloud is
+    organised and a pinhole camera's (:func:`~base_placement.ros.node_core.organised.cloud_view`),
+    else None."""
 
     msg: Any
     stamp_ns: int
@@ -99,12 +112,32 @@ class KeptCloud:
     map_frame: str
     T: np.ndarray
     points: np.ndarray
+    view: DepthView | None = None
+
+    @property
+    def views(self) -> tuple[DepthView, ...]:
+        """The looks these points came from, for ``plan_placements(views=...)``: the cloud's own
+        (one), or none when it is not an organised pinhole camera's."""
+        return () if self.view is None else (self.view,)
 
     def matches(self, msg: Any, stamp_ns: int, frame: str, map_frame: str, T: np.ndarray) -> bool:
         """Whether these points are ``msg``'s (the same object, stamp and frame) in ``map_frame``
         under the same transform (bit for bit)."""
         return (msg is self.msg and stamp_ns == self.stamp_ns and frame == self.frame
                 and map_frame == self.map_frame and np.array_equal(T, self.T))
+
+
+def view_at(msg: Any, stamp_ns: int, frame: str, T: np.ndarray,
+            known: tuple[KeptCloud | None, ...] = ()) -> DepthView | None:
+    """The look of cloud ``msg`` (its stamp and frame) at ``T`` (4 x 4, map <- cloud frame): the
+    depth image and intrinsics of a kept conversion of the same message, stamp and frame
+    (``known``) at the new pose, or fitted now (:func:`~base_placement.ros.node_core.organised.cloud_view`;
+    None when the cloud is not an organised pinhole camera's)."""
+    for kept in known:
+        if kept is not None and kept.msg is msg and kept.stamp_ns == stamp_ns and kept.frame == frame:
+            view = kept.view
+            return None if view is None else dataclasses.replace(view, T_map_camera=np.array(T, dtype=np.float64))
+    return cloud_view(msg, T)
 
 
 def same_grid(a: OccupancyGrid | None, b: OccupancyGrid) -> bool:
@@ -237,7 +270,7 @@ class Planner:
         try:
             points = cloud_in_frame(msg, T)
             points.setflags(write=False)
-            arrived = KeptCloud(msg, stamp, frame, map_frame, T, points)
+            arrived = KeptCloud(msg, stamp, frame, map_frame, T, points, cloud_view(msg, T))
         except BasePlacementError:
             pass  # a request reports it
         finally:
@@ -288,14 +321,15 @@ class Planner:
             raise RequestFailed(f"no map received on {self.map_topic} yet")
         if cloud_msg is None:
             raise RequestFailed(f"no point cloud received on {self.cloud_topic} yet")
-        points = self.cloud_in_map(cloud_msg, map_frame)
+        kept = self.kept_in_map(cloud_msg, map_frame)
         obj_frame = frame_id(obj, "object") or map_frame
         T_obj = self.lookup(map_frame, obj_frame, header_stamp_ns(obj, "object"))
         p = obj.point
         position = T_obj @ np.array([p.x, p.y, p.z, 1.0])
         plan = plan_placements(object_position=position[:3], object_size=(width, height),
-                               cloud=points, grid=grid, params=params,
-                               start=start if start is not None else self.robot_pose(), reach_map=reach_map)
+                               cloud=kept.points, grid=grid, params=params,
+                               start=start if start is not None else self.robot_pose(), reach_map=reach_map,
+                               views=kept.views)
         if self.on_plan is not None:
             self.on_plan(plan, map_frame)
         return plan, map_frame
@@ -305,6 +339,11 @@ class Planner:
         converted and transformed only when the message or the transform differs from the last
         request's and from the conversion on arrival (:class:`KeptCloud`); while the arrival
         thread converts this message at this transform, waits for it."""
+        return self.kept_in_map(msg, map_frame).points
+
+    def kept_in_map(self, msg: Any, map_frame: str) -> KeptCloud:
+        """``msg`` in ``map_frame`` at the cloud's stamp as a :class:`KeptCloud` (its points and
+        its look), found or made as :meth:`cloud_in_map` says; it becomes the kept cloud."""
         frame = frame_id(msg, "PointCloud2") or map_frame
         stamp = header_stamp_ns(msg, "PointCloud2")
         T = np.asarray(self.lookup(map_frame, frame, stamp), dtype=np.float64)
@@ -320,11 +359,12 @@ class Planner:
         for kept in candidates:
             if kept is not None and kept.matches(msg, stamp, frame, map_frame, T):
                 self._kept = kept
-                return kept.points
+                return kept
         points = cloud_in_frame(msg, T)
         points.setflags(write=False)  # shared by the requests that plan on it
-        self._kept = KeptCloud(msg, stamp, frame, map_frame, T.copy(), points)
-        return points
+        kept = KeptCloud(msg, stamp, frame, map_frame, T.copy(), points, view_at(msg, stamp, frame, T, candidates))
+        self._kept = kept
+        return kept
 
     def request(self, obj: Any, width: float, height: float) -> PlanReply:
         """A whole ``plan_stand_points`` request: a failure is a reply naming the reason."""
@@ -348,8 +388,6 @@ class Planner:
                 return None
             msg, map_frame = self._cloud_msg, self._map_frame
         try:
-            self.cloud_in_map(msg, map_frame)
+            return self.kept_in_map(msg, map_frame)
         except BasePlacementError:
             return None
-        kept = self._kept  # this message's, unless a request on a newer cloud came in between
-        return kept if kept is not None and kept.msg is msg else None

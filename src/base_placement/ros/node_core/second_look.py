@@ -14,11 +14,12 @@ again for the object found, on
 
 * the two looks fused by the carving rule (:func:`~base_placement.core.carving.fuse_looks`: what
   the new look sees through is gone, what it does not see stays) when the new cloud is organised
-  and its pixels are a pinhole camera's (:mod:`~base_placement.ros.node_core.organised`):
-  ``fused``;
+  and its pixels are a pinhole camera's (its look, :mod:`~base_placement.ros.node_core.organised`,
+  kept with the cloud): ``fused``, planned with both looks' free-space evidence (those of them
+  that are organised: ``plan_placements(views=...)``);
 * otherwise the new look alone (the old look's specks cannot be told from what the new look does
   not see, so none of the old look is kept; the map still holds what the navigation sees):
-  ``new_look``.
+  ``new_look``, planned without a look (the new cloud is not a camera's image).
 
 Anything else ends the look with the reason (``no_viewpoint``, ``viewpoint_unreached``,
 ``no_cloud``, ``object_not_found``); a :class:`SecondLook` is the account. The head is not aimed
@@ -34,14 +35,12 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from base_placement.core.carving import fuse_looks
+from base_placement.core.carving import DepthView, fuse_looks
 from base_placement.core.errors import BasePlacementError
 from base_placement.core.planner import PlacementPlan, plan_placements
 from base_placement.core.pose import Pose2D
 from base_placement.core.viewpoints import ViewpointParams
 from base_placement.reobserve import LookParams, locate_in_cloud
-from base_placement.ros.convert import cloud_from_msg
-from base_placement.ros.node_core.organised import depth_view
 from base_placement.ros.node_core.parameters import NodeSettings
 from base_placement.ros.node_core.planning import KeptCloud, Planner
 from base_placement.second_look import SecondLookParams, go_and_look
@@ -152,18 +151,17 @@ class _Searching:
         return self.robot.search(goal)
 
 
-def planning_cloud(old: KeptCloud, new: KeptCloud, margin: float) -> tuple[np.ndarray, str]:
-    """The cloud to plan on after the second look (map frame) and how it was made: the looks
-    fused (``fused``) when ``new`` is an organised pinhole camera's cloud, else ``new`` alone."""
-    height, width = int(getattr(new.msg, "height", 1)), int(getattr(new.msg, "width", 0))
-    view = None
-    if height > 1:
-        view = depth_view(cloud_from_msg(new.msg).reshape(height, width, 3))
+def planning_cloud(old: KeptCloud, new: KeptCloud, margin: float) -> tuple[np.ndarray, str, tuple[DepthView, ...]]:
+    """The cloud to plan on after the second look (map frame), how it was made and the looks it
+    came from: the looks fused (``fused``; both looks, those that are organised) when ``new``
+    is an organised pinhole camera's cloud (its :attr:`KeptCloud.view`), else ``new`` alone
+    (``new_look``, no look)."""
+    view = new.view
     fresh = _finite(new.points)
     if view is None:
-        return fresh, NEW_LOOK
-    cloud, _ = fuse_looks(_finite(old.points), fresh, view.depth, view.intrinsics, new.T, margin)
-    return cloud, FUSED
+        return fresh, NEW_LOOK, ()
+    cloud, _ = fuse_looks(_finite(old.points), fresh, view.depth, view.intrinsics, view.T_map_camera, margin)
+    return cloud, FUSED, old.views + new.views
 
 
 def look_closer(planner: Planner, robot: ActionRobot, settings: NodeSettings, plan: PlacementPlan,
@@ -203,10 +201,10 @@ def look_closer(planner: Planner, robot: ActionRobot, settings: NodeSettings, pl
         return SecondLook(NOT_FOUND, f"the object was not found again from the viewpoint (within "
                                      f"{FIND_RADIUS:g} m of where it was expected)", **base)
     position = np.asarray(found[0], dtype=float)
-    cloud, how = planning_cloud(first, new.kept, look.carve_margin)
+    cloud, how, views = planning_cloud(first, new.kept, look.carve_margin)
     again = plan_placements(object_position=position, object_size=(width, height), cloud=cloud,
                             grid=planner.grid, params=planner.params, start=robot.current_pose(),
-                            reach_map=planner.reach_map)
+                            reach_map=planner.reach_map, views=views)
     if planner.on_plan is not None:
         planner.on_plan(again, frame)
     on = "both looks fused" if how == FUSED else "the new look alone"
