@@ -43,7 +43,7 @@ from base_placement.perception import DetectedObject, DetectionParams, Detection
 from base_placement.perception.phantoms import flying_pixels
 from base_placement.core.cloud import remove_sparse_points
 from base_placement.observation import Frame, Target
-from base_placement.core.carving import CARVE_MARGIN, fuse_looks
+from base_placement.core.carving import CARVE_MARGIN, DepthView, fuse_looks
 from base_placement.reobserve import MOVE_ON, LookParams, LookRecord, StandPointLook, find_again
 from base_placement.second_look import (CLOSER, HIDDEN, SEARCHING, SecondLookParams, ViewRecord, camera_range,
                                         go_and_look, record)
@@ -286,7 +286,7 @@ def run_pipeline(
         cloud, sparse = _planning_cloud(frames, raws, target, params, margin)
         plan = plan_placements(object_position=target.position, object_size=target.planner_size,
                                cloud=cloud, grid=grid, params=params, object_points=target.points,
-                               start=robot.current_pose(), reach_map=reach_map)
+                               start=robot.current_pose(), reach_map=reach_map, views=_views(frames))
         return cloud, sparse, plan.with_checks(tuple(checks)) if tuple(checks) != REASONS else plan
 
     with stage("plan"):
@@ -376,6 +376,11 @@ def _look_closer(camera: RGBDCamera, robot: PickRobot, grid: OccupancyGrid, para
 #: How far (m, horizontally) from the far look's estimate the closer look accepts the target:
 #: the stand-point look's widened bound.
 _CLOSER_RADIUS = LookParams().match_radius * LookParams().reaim_factor
+
+
+def _views(frames: list[Frame]) -> tuple[DepthView, ...]:
+    """The looks behind the planning cloud, for the planner's free-space evidence."""
+    return tuple(DepthView(f.depth, f.intrinsics, f.T_map_camera) for f in frames)
 
 
 def _planning_cloud(frames: list[Frame], raws: list[np.ndarray], target: Target, params: PlannerParams,

@@ -36,3 +36,25 @@ def test_fuse_keeps_the_new_look_and_counts_what_went():
     new = np.array([[2.0, 0.0, 1.0]])
     fused, gone = fuse_looks(old, new, _wall(2.0), K, T)
     assert gone == 1 and fused.tolist() == [[3.0, 0.0, 1.0], [2.0, 0.0, 1.0]]
+
+
+def test_seen_past_asks_every_look():
+    from base_placement.core.carving import DepthView, seen_past
+
+    near, far = DepthView(_wall(1.5), K, T), DepthView(_wall(4.0), K, T)
+    pts = np.array([[1.0, 0.0, 1.0], [2.5, 0.0, 1.0], [5.0, 0.0, 1.0]])
+    assert seen_past(pts, [near]).tolist() == [True, False, False]
+    assert seen_past(pts, [near, far]).tolist() == [True, True, False]
+    assert not seen_past(pts, []).any()  # no look: nothing known free
+
+
+def test_a_depth_view_refuses_an_image_its_intrinsics_do_not_describe():
+    import pytest
+
+    from base_placement.core.carving import DepthView
+    from base_placement.core.errors import InvalidInputError
+
+    with pytest.raises(InvalidInputError, match="intrinsics say"):
+        DepthView(np.zeros((10, 10)), K, T)
+    with pytest.raises(InvalidInputError, match="4x4"):
+        DepthView(_wall(2.0), K, np.eye(3))

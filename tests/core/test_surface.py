@@ -133,3 +133,45 @@ def test_the_rasters_grow_shrink_and_fill_as_scipy_does():
         assert np.array_equal(grow(mask), ndimage.binary_dilation(mask, structure=square))
         assert np.array_equal(shrink(mask), ndimage.binary_erosion(mask, structure=square, border_value=0))
         assert np.array_equal(fill_holes(mask), ndimage.binary_fill_holes(mask))
+
+
+def _notched_table():
+    """A table top ending at x = 0 (points every 1 cm) without a piece x -0.2..0, y -0.2..0.3:
+    a bay open to the edge, as a clutter item hides a piece of the top from the camera (or as a
+    real notch)."""
+    top = _lattice((-0.8, 0.0), (-0.5, 0.5), (TOP, TOP))
+    bay = (top[:, 0] > -0.2) & (top[:, 1] > -0.2) & (top[:, 1] < 0.3)
+    return top[~bay]
+
+
+def _view_from_above(occluder: bool):
+    """A camera 1.5 m up looking straight down at the bay; its depth sees the floor there, or
+    (``occluder``) a plate 0.5 m below the camera hiding it."""
+    from base_placement.core.camera import CameraIntrinsics, look_at
+    from base_placement.core.carving import DepthView
+    from base_placement.synthetic import Box, SyntheticScene, raycast_depth
+
+    # the top as the points have it (the notch cut out), so that the floor shows through the bay
+    boxes = [Box("floor", (-3.0, -3.0, -0.05), (3.0, 3.0, 0.0)), Box("top", (-0.8, -0.5, TOP - 0.03), (-0.2, 0.5, TOP)),
+             Box("top_left", (-0.2, -0.5, TOP - 0.03), (0.0, -0.2, TOP)), Box("top_right", (-0.2, 0.3, TOP - 0.03), (0.0, 0.5, TOP))]
+    if occluder:
+        boxes.append(Box("plate", (-0.3, -0.4, 0.99), (0.2, 0.5, 1.0)))
+    intr = CameraIntrinsics.from_fovy(160, 120, np.radians(60.0))
+    T = look_at(np.array([-0.05, 0.05, 1.5]), np.array([-0.05, 0.05, 0.0]), up=(1.0, 0.0, 0.0))
+    depth = raycast_depth(SyntheticScene(tuple(boxes), (0.0, 0.0, 0.0), (0.1, 0.1), intr, T, (-3, 3, -3, 3)))
+    return DepthView(depth, intr, T)
+
+
+def test_the_stowed_hand_keeps_off_a_piece_of_the_surface_no_look_saw():
+    # a base 0.15 m beyond the top's edge faces it: its stowed hand reaches over the bay, and the
+    # raster (the points seen) does not reach under it
+    surface = supporting_surface(_notched_table(), np.array([-0.4, 0.0, TOP + 0.05]), TOP, 0.9)
+    hand = stowed_hand_box(ARM, np.array([[0.15, 0.0]]), np.array([math.pi]))
+    assert not under_surface(hand, surface, TOP, 0.05).any()                       # the cloud alone
+    # a look that did not see the bay (a plate over it): the top may go on there, unseen
+    assert under_surface(hand, surface, TOP, 0.05, views=[_view_from_above(occluder=True)]).all()
+    # a look that saw the floor through it: the notch is free space
+    assert not under_surface(hand, surface, TOP, 0.05, views=[_view_from_above(occluder=False)]).any()
+    # far from the surface's hull nothing unseen counts (the hand 0.6 m off the edge)
+    away = stowed_hand_box(ARM, np.array([[0.6, 0.0]]), np.array([math.pi]))
+    assert not under_surface(away, surface, TOP, 0.05, views=[_view_from_above(occluder=True)]).any()

@@ -12,9 +12,13 @@ here one ray per old point). Frames: map and camera (x right, y down, z forward)
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import dataclass
+
 import numpy as np
 
 from base_placement.core.camera import CameraIntrinsics
+from base_placement.core.errors import InvalidInputError
 
 #: Default margin (m): an old point this much or less in front of the new depth stays (the new
 #: look's own noise at a metre's range, and a surface seen at a glancing angle).
@@ -41,6 +45,42 @@ def seen_through(points: np.ndarray, depth: np.ndarray, intrinsics: CameraIntrin
     measured[inside] = depth[v[inside], u[inside]]
     valid = inside & np.isfinite(measured) & (measured > 0.0)
     return valid & (z < measured - margin)
+
+
+@dataclass(frozen=True, eq=False)
+class DepthView:
+    """One look: its ``depth`` image (H, W, metres along the optical axis; 0 or NaN where
+    unknown), the camera's ``intrinsics`` and its pose ``T_map_camera`` (4x4, optical frame ->
+    ``map``). What a look says about free space: where its camera saw past a point."""
+
+    depth: np.ndarray
+    intrinsics: CameraIntrinsics
+    T_map_camera: np.ndarray
+
+    def __post_init__(self) -> None:
+        depth = np.asarray(self.depth)
+        k = self.intrinsics
+        if depth.ndim != 2 or depth.shape != (k.height, k.width) or not np.issubdtype(depth.dtype, np.number):
+            raise InvalidInputError(f"a depth view's image is {depth.shape}, its intrinsics say "
+                                    f"{(k.height, k.width)} (height, width)")
+        T = np.asarray(self.T_map_camera, dtype=float)
+        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+            raise InvalidInputError("a depth view's T_map_camera must be a finite 4x4 matrix")
+        object.__setattr__(self, "depth", depth)
+        object.__setattr__(self, "T_map_camera", T)
+
+
+def seen_past(points: np.ndarray, views: Sequence[DepthView], margin: float = CARVE_MARGIN) -> np.ndarray:
+    """(N,) bool: which ``points`` (N, 3, map) some camera of ``views`` saw past by more than
+    ``margin`` (:func:`seen_through`): free space, as far as the looks know."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    seen = np.zeros(len(pts), dtype=bool)
+    for view in views:
+        todo = ~seen
+        if not todo.any():
+            break
+        seen[todo] = seen_through(pts[todo], view.depth, view.intrinsics, view.T_map_camera, margin)
+    return seen
 
 
 def fuse_looks(old: np.ndarray, new: np.ndarray, depth: np.ndarray, intrinsics: CameraIntrinsics,

@@ -25,11 +25,13 @@ stands, a route to each try as part of the map check. The paper's path is unchan
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from base_placement.core.approach import straight_in
+from base_placement.core.carving import DepthView
 from base_placement.core.cloud import as_cloud, count_non_finite_rows
 from base_placement.core.errors import InvalidInputError, InvalidParameterError, MapError
 from base_placement.core.footprint_checks import facing_yaw, footprint_points
@@ -229,6 +231,7 @@ def plan_placements(
     object_points: np.ndarray | None = None,
     reach_map: ReachabilityMap | None = None,
     start: Pose2D | None = None,
+    views: Sequence[DepthView] = (),
 ) -> PlacementPlan:
     """Run Algorithm 1 and return every direction's tries and the accepted candidates.
 
@@ -248,6 +251,11 @@ def plan_placements(
             inflated by ``navigation_radius`` fails ``map`` (a free pocket behind a gap narrower
             than the padded base; a start outside the map asks for none). Unused by the paper's
             strategy (Algorithm 1 as published).
+        views: the looks (:class:`~base_placement.core.carving.DepthView`) the cloud was made
+            from, if the caller has them. With them the ``reach`` strategy's stowed hand also
+            keeps off the parts of the supporting surface the looks did not see (within the
+            convex hull of what they saw: a piece of the table top hidden behind clutter);
+            without them it keeps off the surface seen. Unused by the paper's strategy.
     """
     params = params or PlannerParams()
     pos, (width, height) = validate_object(object_position, object_size)
@@ -271,7 +279,8 @@ def plan_placements(
         model = reach_map or shipped_map("hsr")
         check_arm_direction(model, params)
         routes = None if start is None or not grid.contains(start.xy) else routes_from(grid, start.xy, params)
-        return _plan_reach(pos, width, height, points, dropped, own_r, grid, params, model, routes)
+        return _plan_reach(pos, width, height, points, dropped, own_r, grid, params, model, routes,
+                           _valid_views(views))
 
     angles = np.array(params.direction_angles())
     dists = np.array(params.try_distances())
@@ -303,6 +312,17 @@ def plan_placements(
                          tuple(directions), int(len(points) - dropped), dropped, own_r)
 
 
+def _valid_views(views) -> tuple[DepthView, ...]:
+    """``views`` as a tuple of :class:`~base_placement.core.carving.DepthView` (refused with a
+    message naming what it got otherwise)."""
+    views = tuple(views or ())
+    for view in views:
+        if not isinstance(view, DepthView):
+            raise InvalidInputError(f"views must be DepthView looks (depth, intrinsics, T_map_camera), got "
+                                    f"{type(view).__name__}")
+    return views
+
+
 def _try_places(pos: np.ndarray, angles: np.ndarray, dists: np.ndarray) -> tuple[np.ndarray, ...]:
     """Every try's place: ``(cos, sin, x, y)`` with ``cos``/``sin`` (directions,) and ``x``/``y``
     (directions, tries); map frame, metres.
@@ -318,7 +338,8 @@ def _try_places(pos: np.ndarray, angles: np.ndarray, dists: np.ndarray) -> tuple
 
 def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray, dropped: int,
                 own_r: float, grid: OccupancyGrid, params: PlannerParams,
-                model: ReachabilityMap, routes: Routes | None = None) -> PlacementPlan:
+                model: ReachabilityMap, routes: Routes | None = None,
+                views: tuple[DepthView, ...] = ()) -> PlacementPlan:
     """The ``reach`` strategy: every try at the model's distances is checked (map, with a route
     in ``routes`` if given; body, reach, swept arm); the accepted ones with the largest margins
     become candidates. With none (or none whose margin reaches ``reach_sure_margin``: then the
@@ -330,12 +351,12 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
     dists = reach_distances(model, pos[2] - height / 2.0, height, params.reach_step)
     near = near_cloud(points, pos, near_radius(model, dists, params), params.floor_clearance)
     plan = _plan_reach_along(params.direction_angles(), pos, width, height, points, dropped, own_r,
-                             grid, params, model, routes, near, dists)
+                             grid, params, model, routes, near, dists, views)
     fine = params.reach_refine_step
     if (plan.candidates and _best_margin(plan) >= params.reach_sure_margin) or fine <= 0.0 or fine >= params.angle_step:
         return plan
     refined = _plan_reach_along(params.direction_angles(fine), pos, width, height, points, dropped, own_r,
-                                grid, params, model, routes, near, dists)
+                                grid, params, model, routes, near, dists, views)
     if not plan.candidates or _best_margin(refined) > _best_margin(plan) + 1e-6:
         plan = refined
     window = window_distances(model, pos[2] - height / 2.0, height)
@@ -343,7 +364,7 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
         return plan
     near = near_cloud(points, pos, near_radius(model, window, params), params.floor_clearance)
     return _plan_reach_along(params.direction_angles(fine), pos, width, height, points, dropped, own_r,
-                             grid, params, model, routes, near, window)
+                             grid, params, model, routes, near, window, views)
 
 
 def _best_margin(plan: PlacementPlan) -> float:
@@ -391,12 +412,12 @@ def _plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height:
                       params: PlannerParams, model: ReachabilityMap,
                       routes: Routes | None = None,
                       near: tuple[np.ndarray, tuple[np.ndarray, ...]] | None = None,
-                      dists: np.ndarray | None = None) -> PlacementPlan:
+                      dists: np.ndarray | None = None, views: tuple[DepthView, ...] = ()) -> PlacementPlan:
     """The ``reach`` strategy along the directions ``angles`` (radians, map frame); a try with
     no route in ``routes`` (the navigation's, from the robot) fails ``map``. ``near``: the
     :func:`near_cloud` of ``points`` for these tries, if the caller has it (None: the whole
     cloud is checked, the same plan more slowly); ``dists``: the model's try distances (m), if
-    the caller has them."""
+    the caller has them; ``views``: the looks the cloud came from (:func:`plan_placements`)."""
     angles = np.asarray(angles, dtype=np.float64)
     if dists is None:
         dists = reach_distances(model, pos[2] - height / 2.0, height, params.reach_step)
@@ -407,7 +428,7 @@ def _plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height:
             f"{MAX_TRIES:,} are planned: raise angle_step or reach_step")
     cos_a, sin_a, xs, ys = _try_places(pos, angles, dists)
     near_points, columns = near if near is not None else (points, relative_columns(points, pos))
-    checks = reach_checks(near_points, pos, height, own_r, params, model, cos_a, sin_a, dists, columns)
+    checks = reach_checks(near_points, pos, height, own_r, params, model, cos_a, sin_a, dists, columns, views)
     map_ok = stand_points_free(xs, ys, checks.yaw, grid, params)
     if routes is not None:
         routed = routes.reachable(np.stack([xs.ravel(), ys.ravel()], axis=1))

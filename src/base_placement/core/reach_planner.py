@@ -33,6 +33,7 @@ pickup would choose (top first).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,6 +41,7 @@ import numpy as np
 from base_placement.core.arms import arm_boxes
 from base_placement.core.params import PlannerParams
 from base_placement.core.reachability import ReachabilityMap
+from base_placement.core.carving import DepthView
 from base_placement.core.box_counts import points_in_boxes, voxel_centroids
 from base_placement.core.surface import lane_gaps, obstacle_mask, supporting_surface, under_surface
 from base_placement.core.swept import CLEARANCE, SweptBoxes
@@ -114,11 +116,13 @@ def window_distances(model: ReachabilityMap, support: float, object_height: floa
 def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height: float,
                  own_r: float, params: PlannerParams, model: ReachabilityMap,
                  cos_a: np.ndarray, sin_a: np.ndarray, dists: np.ndarray,
-                 columns: tuple[np.ndarray, ...]) -> ReachChecks:
+                 columns: tuple[np.ndarray, ...], views: Sequence[DepthView] = ()) -> ReachChecks:
     """Reach margins, chosen grasps and swept-volume point counts for every try (see the module).
 
     ``columns`` = ``(z, dx, dy, rho2)`` of the points relative to the object
-    (:func:`~base_placement.core.planner.relative_columns`).
+    (:func:`~base_placement.core.planner.relative_columns`); ``views``: the looks the points
+    came from, if known (the stowed hand then also keeps off the parts of the surface they did
+    not see, :func:`~base_placement.core.surface.under_surface`).
 
     One pass over the cloud keeps the points within the arm's reach of the object (NaN rows fail
     the test and drop out) and bins them into :data:`VOXEL` cubes; the supporting surface is
@@ -158,7 +162,7 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
         stowed = boxes_of.stowed(arm, base[feasible], heading[feasible])
         back = -np.stack([np.cos(heading[feasible]), np.sin(heading[feasible])], axis=-1)
         stow_blocked[feasible] = under_surface(stowed, surface, support, SURFACE_DEPTH,
-                                               beyond=(base[feasible], back, -gap[feasible]))
+                                               beyond=(base[feasible], back, -gap[feasible]), views=views)
     if len(obstacles) and feasible.any():
         grasp = (arm, base[feasible], pos, object_height, pitch[feasible], branch[feasible], top[feasible])
         boxes = _concat(boxes_of.approach(*grasp), boxes_of.lift_retract(*grasp), _raised(stowed, SURFACE_DEPTH))

@@ -7,14 +7,22 @@ surface taken as a slab (:func:`under_surface`). Map frame, metres."""
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 # at import, not at the first plan: the reach strategy rasterises every plan's supporting
 # surface with it, and its import (~0.2 s) would otherwise be the first plan's
 from scipy import ndimage
+from scipy.spatial import ConvexHull, QhullError
 
+from base_placement.core.carving import DepthView, seen_past
 from base_placement.core.swept import SweptBoxes
+
+#: Depth (m) below the support at which a part of the surface the looks did not see is probed:
+#: inside the thinnest table top, so that a camera that saw past that point saw past the top.
+HIDDEN_PROBE = 0.015
 
 
 def grow(mask: np.ndarray) -> np.ndarray:
@@ -80,6 +88,29 @@ class SupportingSurface:
         out = np.zeros(inside.shape, dtype=bool)
         out[inside] = self.mask[ij[..., 1][inside], ij[..., 0][inside]]
         return out
+
+    @cached_property
+    def _hull(self) -> np.ndarray | None:
+        """The half-planes (F, 3) of the convex hull of the surface's cells (``n . xy + c <= 0``
+        inside), or None for a region too small or too thin to have one."""
+        rows, cols = np.nonzero(self.mask & ~shrink(self.mask))
+        if len(rows) == 0:
+            return None
+        corners = (np.stack([cols, rows], axis=1)[:, None, :] + np.array([[0, 0], [1, 0], [0, 1], [1, 1]]))
+        try:
+            return ConvexHull(self.origin + corners.reshape(-1, 2) * self.cell).equations
+        except (QhullError, ValueError):
+            return None
+
+    def in_hull(self, xy: np.ndarray) -> np.ndarray:
+        """Whether each (..., 2) map point lies within the convex hull of the surface's cells:
+        where a table top the camera saw in parts (a clutter item hiding a piece of its edge)
+        may go on unseen."""
+        pts = np.asarray(xy, float)
+        hull = self._hull
+        if hull is None:
+            return np.zeros(pts.shape[:-1], dtype=bool)
+        return (pts @ hull[:, :2].T + hull[:, 2] <= 1e-9).all(axis=-1)
 
     def rim_points(self, points: np.ndarray, support: float, tolerance: float = 0.02,
                    depth: int = 2) -> np.ndarray:
@@ -188,7 +219,8 @@ def obstacle_mask(points: np.ndarray, object_position: np.ndarray, own_r: float,
 
 
 def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float, thickness: float,
-                  beyond: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+                  beyond: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+                  views: Sequence[DepthView] = ()) -> np.ndarray:
     """Per stand point (boxes (T, B, ...) whose third axis is vertical), whether some box meets
     the supporting surface taken as a slab ``thickness`` metres deep below ``support``: its
     height range overlaps the slab's and some point of its footprint (sampled every half
@@ -202,6 +234,12 @@ def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float,
     model's slab edge (a straight edge square to the heading, ``gap`` ahead) is left to the
     model, and what lies nearer (a wing of the table beside the base, a corner, an edge
     running askew) is found here.
+
+    With ``views`` (the looks the cloud came from), a sample off the raster but within the
+    convex hull of the surface's cells counts as surface too unless some look saw past the
+    point :data:`HIDDEN_PROBE` below the support there (:func:`~base_placement.core.carving.seen_past`):
+    a piece of the table top hidden behind clutter is not free space. Without views (a cloud
+    alone) only the raster counts.
     """
     t, b = boxes.centre.shape[:2]
     z_lo = boxes.centre[..., 2] - boxes.half[..., 2]
@@ -240,8 +278,21 @@ def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float,
     xy = (centre[ti, bi][:, None, None, :] + u[:, None, None] * a0[ti, bi][:, None, None, :]
           + v[None, :, None] * a1[ti, bi][:, None, None, :])                  # (K, n0, n1, 2)
     over = surface.contains(xy)
+    if views:
+        over |= _hidden(xy, over, surface, support, views)
     if beyond is not None:
         along = np.einsum("kuvc,kc->kuv", xy - origin[ti][:, None, None, :], direction[ti])
         over &= along > threshold[ti][:, None, None]
     out[ti[over.reshape(len(ti), -1).any(axis=-1)]] = True
     return out
+
+
+def _hidden(xy: np.ndarray, over: np.ndarray, surface: SupportingSurface, support: float,
+            views: Sequence[DepthView]) -> np.ndarray:
+    """Which samples ``xy`` (..., 2, map) off the surface's raster (``over`` False) lie within
+    its hull where no look saw past :data:`HIDDEN_PROBE` below the ``support``."""
+    hidden = ~over & surface.in_hull(xy)
+    if hidden.any():
+        probe = np.concatenate([xy[hidden], np.full((int(hidden.sum()), 1), support - HIDDEN_PROBE)], axis=1)
+        hidden[hidden] = ~seen_past(probe, views)
+    return hidden
