@@ -173,3 +173,23 @@ def test_bad_modes():
         run_pipeline(FakeCamera(room()), FakeRobot(), _grid(), perception="oracle")
     with pytest.raises(InvalidParameterError, match="selector"):
         run_pipeline(FakeCamera(room()), FakeRobot(), _grid())
+
+
+def test_the_planner_is_told_the_looks_the_cloud_came_from(monkeypatch):
+    # the free-space evidence of the stowed hand's check: every plan gets the frames' depth views
+    import base_placement.pipeline as pipeline
+
+    seen = []
+    plan = pipeline.plan_placements
+
+    def spy(**kw):
+        seen.append(kw["views"])
+        return plan(**kw)
+
+    monkeypatch.setattr(pipeline, "plan_placements", spy)
+    camera = FakeCamera(room() + [OBJECT])
+    result = run_pipeline(camera, FakeRobot(), _grid(), select=nearest_to(OBJECT.centre, 0.1), closed_loop=False)
+    assert result.outcome.success and len(seen) == 1 and len(seen[0]) == 1
+    view = seen[0][0]
+    assert view.depth is camera.frame.depth and np.array_equal(view.T_map_camera, camera.frame.T_map_camera)
+    assert view.intrinsics == camera.frame.intrinsics

@@ -174,10 +174,10 @@ def _best(plan):
 
 
 def test_candidates_short_of_the_sure_margin_are_weighed_against_the_refined_directions():
-    # a pocket at 14 degrees: the coarse directions (about 25 degrees apart) stand the base at
+    # a pocket at 13 degrees: the coarse directions (about 25 degrees apart) stand the base at
     # its edge with 4.5 cm of margin, the refined ones (10 degrees) in it with 8 cm
     obj = np.array([0.0, 0.0, TABLE_Z + BOX[1] / 2])
-    cloud = _pocket_scene(14.0, 0.355)
+    cloud = _pocket_scene(13.0, 0.345)
     plan = lambda **kw: plan_placements(object_position=obj, object_size=BOX, cloud=cloud,  # noqa: E731
                                         grid=_grid(), params=PlannerParams(**kw))
     coarse = plan(reach_refine_step=0.0)
@@ -311,5 +311,44 @@ def test_a_stand_point_off_a_table_corner_takes_the_stowed_hand_closed():
         return t
 
     assert corner_try(model).accepted
-    opened = corner_try(replace(model, arm=replace(model.arm, closed_half_width=0.0)))
+    # a model that knows neither the closed hand nor its fingers: the hand open, one box
+    opened = corner_try(replace(model, arm=replace(model.arm, closed_half_width=0.0, finger_length=0.0)))
     assert opened.reasons == ("arm",) and opened.arm_points == 0  # the stowed hand under the top
+
+
+def test_the_stowed_hands_closed_fingers_pass_beside_a_table_corner():
+    # diagonally off the corner (-0.4, -0.9) of the campaign's table, 0.70 m from the object: the
+    # stowed hand's fingertips reach over the top's corner. The closed fingers are 2.8 cm wide and
+    # 2.4 cm thick (the simulated HSR's), under the palm's 13 x 6 cm: as measured they pass beside
+    # the corner; a hand taken as the palm's box to the tips would meet the top's slab there.
+    # (With no allowance for where the base parks: the geometry alone.)
+    from dataclasses import replace
+
+    model = shipped_map("hsr")
+    assert model.arm.fingers_known
+    table = _lattice((-0.4, 0.4), (-0.9, 0.2), (TABLE_Z, TABLE_Z), 0.01)
+    obj = np.array([-0.18, -0.41, TABLE_Z + BOX[1] / 2])
+
+    def corner_try(reach_map, stow_margin=0.0):
+        plan = plan_placements(object_position=obj, object_size=BOX, cloud=table, grid=_grid(), reach_map=reach_map,
+                               params=PlannerParams(reach_refine_step=0.0, reach_sure_margin=0.0,
+                                                    stow_margin=stow_margin))
+        direction = min(plan.directions, key=lambda d: abs(math.degrees(d.angle) - 228.76))
+        t = min(direction.tries, key=lambda t: abs(t.distance - 0.70))
+        assert t.x < -0.4 and t.y < -0.9  # beyond the corner, both ways
+        return t
+
+    assert corner_try(model).accepted
+    one_box = corner_try(replace(model, arm=replace(model.arm, finger_length=0.0)))
+    assert one_box.reasons == ("arm",) and one_box.arm_points == 0  # the stowed hand under the top
+    # the base may park 2 cm off (the default stow_margin): the fingertips pass the corner closer
+    # than that, so the try is refused as the hand's
+    careful = corner_try(model, stow_margin=PlannerParams().stow_margin)
+    assert PlannerParams().stow_margin == 0.02 and careful.reasons == ("arm",) and careful.arm_points == 0
+
+
+def test_a_negative_stow_margin_is_refused():
+    from base_placement.core.errors import InvalidParameterError
+
+    with pytest.raises(InvalidParameterError, match="stow_margin"):
+        PlannerParams(stow_margin=-0.01)

@@ -22,15 +22,25 @@ def _lattice(x, y, z, step=0.01):
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
 
 
+def _extent(box, k):
+    """The (lo, hi) corners of box ``k`` of the first stand point (axis-aligned bounds)."""
+    corners = box.centre[0, k] + np.array([[a, b, c] for a in (-1, 1) for b in (-1, 1) for c in (-1, 1)]) \
+        @ (box.axes[0, k] * box.half[0, k][:, None])
+    return corners.min(axis=0), corners.max(axis=0)
+
+
 def test_the_stowed_hand_lies_where_the_simulated_robot_holds_it():
-    # the simulated HSR's stowed palm and fingers (base at the origin facing +x): x 0.076..0.206,
-    # y -0.192..0.087 (wrist link), z 0.655..0.715
+    # the simulated HSR's stowed hand (base at the origin facing +x): the palm and wrist links
+    # x 0.076..0.206, y -0.077..0.113, z 0.650..0.720; the closed fingers x 0.127..0.155,
+    # y -0.192..-0.077, z 0.673..0.697 (MuJoCo's geoms at the "go" pose)
     box = stowed_hand_box(ARM, np.zeros((1, 2)), np.zeros(1))
-    corners = box.centre[0, 0] + np.array([[a, b, c] for a in (-1, 1) for b in (-1, 1) for c in (-1, 1)]) \
-        @ (box.axes[0, 0] * box.half[0, 0][:, None])
-    lo, hi = corners.min(axis=0), corners.max(axis=0)
-    assert lo[0] <= 0.076 and hi[0] >= 0.206 and lo[1] <= -0.192 and hi[1] >= 0.087
-    assert lo[2] <= 0.655 and 0.715 <= hi[2] <= 0.73
+    assert box.centre.shape[1] == 2
+    (lo, hi), (flo, fhi) = _extent(box, 0), _extent(box, 1)
+    assert lo[0] <= 0.076 and hi[0] >= 0.206 and hi[1] >= 0.113 - 1e-3 and lo[2] <= 0.650 and hi[2] >= 0.715
+    assert lo[1] == pytest.approx(-0.077, abs=0.006)                        # the palm ends at its face
+    assert flo[0] <= 0.127 and fhi[0] >= 0.155 and flo[1] <= -0.192 + 1e-3 and fhi[1] >= -0.077 - 1e-3
+    assert flo[2] <= 0.673 and fhi[2] >= 0.697
+    assert fhi[0] - flo[0] < 0.05 and fhi[2] - flo[2] < 0.04                # the fingers, not the palm's size
 
 
 def test_the_stowed_hand_is_the_closed_hands_width_along_the_heading():

@@ -103,6 +103,11 @@ class PlannerParams:
             planned too and the plan whose best candidate has the larger margin is kept (0:
             never). A stand point a few millimetres inside the reach is lost to the first
             centimetre the base parks off.
+        stow_margin: how far (m) the base may park off its stand point sideways or along its
+            heading (the navigation's final-pose error): the ``reach`` strategy's stowed hand
+            keeps this much further than its clearance from the parts of the supporting surface
+            the reachability model does not know (a table's corner, an edge askew; the model
+            keeps the hand off the edge ahead with its own margin along the approach).
         footprint: the base's outline as a polygon in ``base_link`` (x forward, y left, metres;
             at least three vertices), or ``None`` for the disc of ``robot_radius`` about the base
             origin (the paper's robot). With a polygon, the map check asks the polygon padded by
@@ -155,6 +160,7 @@ class PlannerParams:
     reach_keep: int = 3
     reach_refine_step: float = math.radians(10.0)
     reach_sure_margin: float = 0.02
+    stow_margin: float = 0.02
     footprint: tuple[tuple[float, float], ...] | None = None
     upper_body: tuple[tuple[float, tuple[tuple[float, float], ...]], ...] | None = None
     arm_direction: float = 0.0
@@ -190,6 +196,8 @@ class PlannerParams:
             self.reach_refine_step, "reach_refine_step", minimum=0.0, maximum=math.pi))
         object.__setattr__(self, "reach_sure_margin", validate.real(
             self.reach_sure_margin, "reach_sure_margin (m)", minimum=0.0, maximum=1.0))
+        object.__setattr__(self, "stow_margin", validate.real(self.stow_margin, "stow_margin (m)",
+                                                              minimum=0.0, maximum=0.5))
         if 0.0 < self.reach_refine_step < MIN_REFINE_STEP:
             raise InvalidParameterError(
                 f"reach_refine_step must be 0 (never) or at least {MIN_REFINE_STEP:.4f} rad (1 degree), "

@@ -31,8 +31,12 @@ class ArmGeometry:
     keeping its pitch). The stowed arm is upright at the bottom of the lift with the hand rolled
     across the arm plane towards the base centre (the HSR's "go" pose), its gripper closed:
     ``closed_half_width`` is the closed hand's half-width (the palm's or the closed fingers',
-    whichever is wider; 0: not known, the open hand's ``hand_half_width`` is taken). Models
-    written before the last fields existed load with their defaults (the HSR's; no closed width).
+    whichever is wider; 0: not known, the open hand's ``hand_half_width`` is taken). The closed
+    fingers, ``finger_length`` from the palm's face to the tips, are narrower than the palm:
+    ``closed_finger_half_width`` along the closing direction and ``finger_half_thickness``
+    across it, both about the palm's centre (0: not known, the hand is one box of the palm's
+    size to the tips). Models written before the last fields existed load with their defaults
+    (the HSR's; no closed width, no fingers).
     """
 
     flex_x: float
@@ -54,6 +58,9 @@ class ArmGeometry:
     wrist_flex_min: float = -1.92
     direction: float = 0.0
     closed_half_width: float = 0.0
+    finger_length: float = 0.0
+    closed_finger_half_width: float = 0.0
+    finger_half_thickness: float = 0.0
 
     #: The arm kind; see :mod:`base_placement.core.arms`.
     kind = "planar"
@@ -63,6 +70,11 @@ class ArmGeometry:
         """Half-width (m) of the stowed, closed hand: ``closed_half_width``, or the open hand's
         ``hand_half_width`` when the model does not know it."""
         return self.closed_half_width if self.closed_half_width > 0.0 else self.hand_half_width
+
+    @property
+    def fingers_known(self) -> bool:
+        """Whether the closed fingers' own size is known (the stowed hand is then two boxes)."""
+        return min(self.finger_length, self.closed_finger_half_width, self.finger_half_thickness) > 0.0
 
     def top_height(self) -> float:
         """The highest the arm can reach (m above the floor): lift at the top, arm and hand upright."""

@@ -161,7 +161,7 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
     if feasible.any():
         stowed = boxes_of.stowed(arm, base[feasible], heading[feasible])
         back = -np.stack([np.cos(heading[feasible]), np.sin(heading[feasible])], axis=-1)
-        stow_blocked[feasible] = under_surface(stowed, surface, support, SURFACE_DEPTH,
+        stow_blocked[feasible] = under_surface(_wider(stowed, params.stow_margin), surface, support, SURFACE_DEPTH,
                                                beyond=(base[feasible], back, -gap[feasible]), views=views)
     if len(obstacles) and feasible.any():
         grasp = (arm, base[feasible], pos, object_height, pitch[feasible], branch[feasible], top[feasible])
@@ -201,6 +201,16 @@ def _arm_lane_gaps(rim: np.ndarray, object_xy: np.ndarray, arm, base: np.ndarray
         band = (s >= -half) & (s <= dists[-1]) & (np.abs(t) <= abs(arm.offset_y) + 2.0 * half)
         gap[i] = lane_gaps(rim[band], base[i], yaw[i], arm.offset_y, half, ahead)
     return gap
+
+
+def _wider(boxes: SweptBoxes, margin: float) -> SweptBoxes:
+    """``boxes`` (third axis vertical) ``margin`` metres larger along their two horizontal axes:
+    where they may be when the base parks that far off."""
+    if margin <= 0.0:
+        return boxes
+    half = boxes.half.copy()
+    half[..., :2] += margin
+    return SweptBoxes(boxes.centre, boxes.axes, half)
 
 
 def _raised(boxes: SweptBoxes, depth: float) -> SweptBoxes:

@@ -90,27 +90,34 @@ class SupportingSurface:
         return out
 
     @cached_property
-    def _hull(self) -> np.ndarray | None:
-        """The half-planes (F, 3) of the convex hull of the surface's cells (``n . xy + c <= 0``
-        inside), or None for a region too small or too thin to have one."""
+    def bays(self) -> np.ndarray:
+        """(H, W) bool: the cells within the convex hull of the surface's cells but off them, in
+        pieces at least three cells across (an opening: the stair steps a raster puts along a
+        turned edge are not bays): where a table top the camera saw in parts (a clutter item
+        hiding a piece of its edge) may go on unseen. Empty for a region too small or too thin
+        to have a hull."""
         rows, cols = np.nonzero(self.mask & ~shrink(self.mask))
+        out = np.zeros(self.mask.shape, dtype=bool)
         if len(rows) == 0:
-            return None
-        corners = (np.stack([cols, rows], axis=1)[:, None, :] + np.array([[0, 0], [1, 0], [0, 1], [1, 1]]))
+            return out
+        corners = np.stack([cols, rows], axis=1)[:, None, :] + np.array([[0, 0], [1, 0], [0, 1], [1, 1]])
         try:
-            return ConvexHull(self.origin + corners.reshape(-1, 2) * self.cell).equations
+            hull = ConvexHull(corners.reshape(-1, 2).astype(float)).equations
         except (QhullError, ValueError):
-            return None
+            return out
+        h, w = self.mask.shape
+        centres = np.stack(np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5), axis=-1)  # (H, W, 2) cells
+        inside = (centres @ hull[:, :2].T + hull[:, 2] <= 1e-9).all(axis=-1)
+        return grow(shrink(inside & ~self.mask))
 
-    def in_hull(self, xy: np.ndarray) -> np.ndarray:
-        """Whether each (..., 2) map point lies within the convex hull of the surface's cells:
-        where a table top the camera saw in parts (a clutter item hiding a piece of its edge)
-        may go on unseen."""
-        pts = np.asarray(xy, float)
-        hull = self._hull
-        if hull is None:
-            return np.zeros(pts.shape[:-1], dtype=bool)
-        return (pts @ hull[:, :2].T + hull[:, 2] <= 1e-9).all(axis=-1)
+    def in_bay(self, xy: np.ndarray) -> np.ndarray:
+        """Whether each (..., 2) map point lies over one of the surface's :attr:`bays`."""
+        ij = np.floor((np.asarray(xy, float) - self.origin) / self.cell).astype(np.int64)
+        h, w = self.mask.shape
+        inside = (ij[..., 0] >= 0) & (ij[..., 0] < w) & (ij[..., 1] >= 0) & (ij[..., 1] < h)
+        out = np.zeros(inside.shape, dtype=bool)
+        out[inside] = self.bays[ij[..., 1][inside], ij[..., 0][inside]]
+        return out
 
     def rim_points(self, points: np.ndarray, support: float, tolerance: float = 0.02,
                    depth: int = 2) -> np.ndarray:
@@ -235,9 +242,9 @@ def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float,
     model, and what lies nearer (a wing of the table beside the base, a corner, an edge
     running askew) is found here.
 
-    With ``views`` (the looks the cloud came from), a sample off the raster but within the
-    convex hull of the surface's cells counts as surface too unless some look saw past the
-    point :data:`HIDDEN_PROBE` below the support there (:func:`~base_placement.core.carving.seen_past`):
+    With ``views`` (the looks the cloud came from), a sample off the raster but over one of its
+    bays (within the convex hull of the surface's cells) counts as surface too unless some look
+    saw past the point :data:`HIDDEN_PROBE` below the support there (:func:`~base_placement.core.carving.seen_past`):
     a piece of the table top hidden behind clutter is not free space. Without views (a cloud
     alone) only the raster counts.
     """
@@ -289,9 +296,10 @@ def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float,
 
 def _hidden(xy: np.ndarray, over: np.ndarray, surface: SupportingSurface, support: float,
             views: Sequence[DepthView]) -> np.ndarray:
-    """Which samples ``xy`` (..., 2, map) off the surface's raster (``over`` False) lie within
-    its hull where no look saw past :data:`HIDDEN_PROBE` below the ``support``."""
-    hidden = ~over & surface.in_hull(xy)
+    """Which samples ``xy`` (..., 2, map) off the surface's raster (``over`` False) lie over
+    its bays (:attr:`SupportingSurface.bays`) where no look saw past :data:`HIDDEN_PROBE` below
+    the ``support``."""
+    hidden = ~over & surface.in_bay(xy)
     if hidden.any():
         probe = np.concatenate([xy[hidden], np.full((int(hidden.sum()), 1), support - HIDDEN_PROBE)], axis=1)
         hidden[hidden] = ~seen_past(probe, views)

@@ -279,7 +279,10 @@ def stowed_hand_box(arm: ArmGeometry, base_xy: np.ndarray, yaw: np.ndarray) -> S
     lift, the hand across the arm plane from the wrist (``arm_radius`` left of the plane) to its
     fingertips (``hand_length + tip_beyond_site`` right of the wrist, past the base centre),
     the closed hand's width along the heading (``stowed_half_width`` either side) and
-    ``2 hand_half_thickness`` high. Boxes (T, 1, ...)."""
+    ``2 hand_half_thickness`` high: boxes (T, 1, ...). When the arm knows its closed fingers
+    (:attr:`~base_placement.core.planar_arm.ArmGeometry.fingers_known`) the hand is two boxes
+    (T, 2, ...): the palm's to the palm's face, then the fingers' (``finger_length`` to the tips,
+    ``closed_finger_half_width`` along the heading, ``2 finger_half_thickness`` high)."""
     base = np.asarray(base_xy, float).reshape(-1, 2)
     yaw = np.asarray(yaw, float).reshape(-1)
     f = np.stack([np.cos(yaw), np.sin(yaw), np.zeros_like(yaw)], axis=-1)
@@ -288,4 +291,8 @@ def stowed_hand_box(arm: ArmGeometry, base_xy: np.ndarray, yaw: np.ndarray) -> S
     wrist = np.column_stack([base, np.full(len(base), z)]) + arm.flex_x * f + arm.offset_y * lateral
     root = wrist + arm.arm_radius * lateral
     tips = wrist - (arm.hand_length + arm.tip_beyond_site) * lateral
-    return _stack([_box(root, tips, f, arm.stowed_half_width + CLEARANCE, arm.hand_half_thickness + CLEARANCE)])
+    if not arm.fingers_known:
+        return _stack([_box(root, tips, f, arm.stowed_half_width + CLEARANCE, arm.hand_half_thickness + CLEARANCE)])
+    face = tips + arm.finger_length * lateral
+    return _stack([_box(root, face, f, arm.stowed_half_width + CLEARANCE, arm.hand_half_thickness + CLEARANCE),
+                   _box(face, tips, f, arm.closed_finger_half_width + CLEARANCE, arm.finger_half_thickness + CLEARANCE)])

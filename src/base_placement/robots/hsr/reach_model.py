@@ -73,7 +73,9 @@ def arm_geometry(spec: hsr.HSRSpec, params: PickupParams) -> ArmGeometry:
         pregrasp_distance=params.pregrasp_distance, top_grasp_depth=params.top_grasp_depth,
         top_min_height=spec.pad_half_length + 0.01, side_grasp_height=params.side_grasp_height,
         max_turn=params.max_turn_rad, lift_distance=params.lift_distance,
-        wrist_flex_min=spec.wrist_flex_range[0], closed_half_width=max(spec.palm_half_size[1], closed_half))
+        wrist_flex_min=spec.wrist_flex_range[0], closed_half_width=max(spec.palm_half_size[1], closed_half),
+        finger_length=spec.finger_length, closed_finger_half_width=closed_half,
+        finger_half_thickness=spec.finger_half_width)
 
 
 def cell_grasp(world, surface_height: float, object_height: float, distance: float, kind: str,

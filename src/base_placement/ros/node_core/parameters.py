@@ -109,6 +109,8 @@ PLANNER_DOCS: dict[str, tuple[str, tuple]] = {
                           "(rad); 0: never", (0.0, math.pi)),
     "reach_sure_margin": ("when every reach candidate's margin is below this (m), plan the refined "
                           "directions too and keep the plan with the larger best margin; 0: never", (0.0, 1.0)),
+    "stow_margin": ("how far (m) the base may park off its stand point: the reach strategy's stowed "
+                    "hand keeps this much further from the supporting surface the model does not know", (0.0, 0.5)),
     "footprint": ("the base's outline as a polygon in the base frame, in Nav2's form "
                   "\"[[x, y], ...]\" (m); \"[]\": the disc of robot_radius; empty: the robot profile's", ()),
     "arm_direction": ("the direction the arm reaches in, in the base frame (rad): 0 forward, "
