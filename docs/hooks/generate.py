@@ -67,6 +67,19 @@ FIGURES = {
     "campaign-stretch-random-seed1": (f"{_CAMPAIGN} --robot stretch3 --scenario random --scenes 100 --trials 1 "
                                       "--select cell --approaches proposed --seed 1 --out out/campaigns/stretch-random-seed1",
                                       "out/campaigns/stretch-random-seed1/summary.json"),
+    # And on seeds no rule of the planner was worked out on (clutter seed 3, random rooms seed 2).
+    "campaign-hsr-clutter-seed3": (f"{_CAMPAIGN} --scenario clutter --select cell --approaches proposed --trials 5 "
+                                   "--seed 3 --out out/campaigns/hsr-clutter-seed3",
+                                   "out/campaigns/hsr-clutter-seed3/summary.json"),
+    "campaign-hsr-random-seed2": (f"{_CAMPAIGN} --scenario random --scenes 100 --trials 1 --select cell "
+                                  "--approaches proposed --seed 2 --out out/campaigns/hsr-random-seed2",
+                                  "out/campaigns/hsr-random-seed2/summary.json"),
+    "campaign-stretch-clutter-seed3": (f"{_CAMPAIGN} --robot stretch3 --scenario clutter --select cell --approaches proposed "
+                                       "--trials 5 --seed 3 --out out/campaigns/stretch-clutter-seed3",
+                                       "out/campaigns/stretch-clutter-seed3/summary.json"),
+    "campaign-stretch-random-seed2": (f"{_CAMPAIGN} --robot stretch3 --scenario random --scenes 100 --trials 1 "
+                                      "--select cell --approaches proposed --seed 2 --out out/campaigns/stretch-random-seed2",
+                                      "out/campaigns/stretch-random-seed2/summary.json"),
 }
 
 
