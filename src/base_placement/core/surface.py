@@ -15,7 +15,6 @@ import numpy as np
 # at import, not at the first plan: the reach strategy rasterises every plan's supporting
 # surface with it, and its import (~0.2 s) would otherwise be the first plan's
 from scipy import ndimage
-from scipy.spatial import ConvexHull, QhullError
 
 from base_placement.core.carving import DepthView, seen_past
 from base_placement.core.swept import SweptBoxes
@@ -96,6 +95,9 @@ class SupportingSurface:
         turned edge are not bays): where a table top the camera saw in parts (a clutter item
         hiding a piece of its edge) may go on unseen. Empty for a region too small or too thin
         to have a hull."""
+        # only plans given looks ask for bays: a plan on a cloud alone does not import qhull
+        from scipy.spatial import ConvexHull, QhullError
+
         rows, cols = np.nonzero(self.mask & ~shrink(self.mask))
         out = np.zeros(self.mask.shape, dtype=bool)
         if len(rows) == 0:
