@@ -333,3 +333,35 @@ def test_a_recorded_turned_costmap_plans_with_map_kind_costmap(storage, exported
     tries = [t for d in doc["directions"] for t in d["tries"]]
     free = costmap_free(costmap, np.array([[t["x"], t["y"]] for t in tries]))
     assert all(("map" in t["reasons"]) == (not ok) for t, ok in zip(tries, free))
+
+
+def test_an_organised_cloud_gives_the_planner_its_look(exported, tmp_path, capsys):
+    # the head camera's cloud as a depth camera's driver records it: rows x columns of points in
+    # its optical frame, NaN where there was no return; `plan --bag` then knows where the camera
+    # saw past the points (the look at the cloud's transform), an unorganised cloud gives none
+    from base_placement.io.camerafile import load_camera, load_depth
+
+    camera, depth = load_camera(exported.path / "camera.json"), load_depth(exported.path / "depth.png")
+    k = camera.intrinsics
+    v, u = np.mgrid[0:k.height, 0:k.width]
+    z = np.where(np.isfinite(depth) & (depth > 0), depth, np.nan)
+    points = np.stack([(u - k.cx) * z / k.fx, (v - k.cy) * z / k.fy, z], axis=-1).reshape(-1, 3)
+    f = RosbagsFactory(get_typestore(STORES["mcap"]))
+    msg = cloud_to_msg(points, f, frame="map", stamp_ns=5 * S, float64=True)
+    msg.height, msg.width, msg.row_step = k.height, k.width, msg.point_step * k.width
+    T = camera.T_map_camera
+    static = [transform(f, "map", "head_rgbd_sensor_rgb_frame", 1 * S, T)]
+    msg.header.frame_id = "head_rgbd_sensor_rgb_frame"
+    bag = write_bag(tmp_path / "organised_mcap", [
+        ("/map", 1 * S, grid_to_msg(exported.grid, f, frame="map", stamp_ns=1 * S)),
+        ("/points", 5 * S, msg), ("/tf_static", 1 * S, f.tf_message(static, "tf2_msgs/msg/TFMessage"))],
+        storage="mcap", factory=f)
+    scene = read_bag_scene(bag)
+    assert len(scene.views) == 1 and scene.as_dict()["organised"]
+    view = scene.views[0]
+    assert np.allclose(view.T_map_camera, T) and view.depth.shape == (k.height, k.width)
+    assert view.intrinsics.fx == pytest.approx(k.fx, rel=1e-6)
+    unorganised = read_bag_scene(record(tmp_path / "plain_mcap", "mcap", exported, tf_at=(5,)))
+    assert unorganised.views == () and not unorganised.as_dict()["organised"]
+    doc = plan_json(["--bag", str(bag), *exported.plan_args()], capsys)  # and it plans
+    assert doc["bag"]["organised"] and doc["candidates"]

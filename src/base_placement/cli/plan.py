@@ -102,9 +102,10 @@ ROS_TIME_MAX_S = (2**64 - 1) / 1e9
 
 def load_inputs(map_path: Path | None, cloud_path: Path | None, bag: Path | None, *,
                 map_topic: str, cloud_topic: str, at: float | None,
-                tf_tolerance: float) -> tuple[OccupancyGrid, np.ndarray, dict | None]:
+                tf_tolerance: float) -> tuple[OccupancyGrid, np.ndarray, dict | None, tuple]:
     """The grid and the map-frame cloud from ``--map``/``--cloud`` files or from ``--bag``;
-    the third item describes where in the bag they came from (None for files)."""
+    the third item describes where in the bag they came from (None for files), the fourth the
+    look the bag's cloud was taken in (one when it is organised; none for files)."""
     from base_placement.core import validate
     from base_placement.core.errors import InvalidInputError
 
@@ -114,7 +115,7 @@ def load_inputs(map_path: Path | None, cloud_path: Path | None, bag: Path | None
         from base_placement.io.cloudfile import load_cloud
         from base_placement.io.mapfile import load_map
 
-        return load_map(map_path), load_cloud(cloud_path), None
+        return load_map(map_path), load_cloud(cloud_path), None, ()
     if map_path is not None or cloud_path is not None:
         raise InvalidInputError("--bag replaces --map and --cloud; give one or the other")
     if at is not None:  # ROS time: unsigned 64-bit nanoseconds
@@ -125,7 +126,7 @@ def load_inputs(map_path: Path | None, cloud_path: Path | None, bag: Path | None
     scene = read_bag_scene(bag, map_topic=map_topic, cloud_topic=cloud_topic,
                            at_ns=None if at is None else int(round(at * 1e9)),
                            tf_tolerance_s=tf_tolerance)
-    return scene.grid, scene.cloud, {"path": str(bag), **scene.as_dict()}
+    return scene.grid, scene.cloud, {"path": str(bag), **scene.as_dict()}, scene.views
 
 
 def plan_command(
@@ -204,14 +205,15 @@ def plan_command(
         files.output_file(figure, "--figure", FIGURE_SUFFIXES)
     if record is not None:
         files.output_file(record, "--record", (".mcap",))
-    grid, cloud, source = load_inputs(map_path, cloud_path, bag, map_topic=map_topic,
-                                      cloud_topic=cloud_topic, at=at, tf_tolerance=tf_tolerance)
+    grid, cloud, source, views = load_inputs(map_path, cloud_path, bag, map_topic=map_topic,
+                                             cloud_topic=cloud_topic, at=at, tf_tolerance=tf_tolerance)
     t0 = time.perf_counter()
     cloud_source = f"--cloud {cloud_path}" if bag is None else f"--bag {bag} ({cloud_topic})"
     map_source = f"--map {map_path}" if bag is None else f"--bag {bag} ({map_topic})"
     with flag_names({"cloud": cloud_source, "object": "--object", "map": map_source}):
         plan = plan_placements(object_position=np.array(object_xyz), object_size=size,
-                               cloud=cloud, grid=grid, params=params, start=pose, reach_map=reach_map)
+                               cloud=cloud, grid=grid, params=params, start=pose, reach_map=reach_map,
+                               views=views)
     planning_s = time.perf_counter() - t0
     if plan.dropped_points:
         warn(f"dropped {plan.dropped_points} non-finite (NaN/inf) cloud point(s) of {len(cloud)}")

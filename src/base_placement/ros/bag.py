@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from base_placement.core.carving import DepthView
 from base_placement.core.cloud import transform_points
 from base_placement.core.errors import BasePlacementError, FileFormatError
 from base_placement.core.grid import OccupancyGrid
@@ -41,6 +42,7 @@ from base_placement.ros.convert import (
     header_stamp_ns,
 )
 from base_placement.ros.bag_tf import TF_TOPICS, TfConnection, read_tf, tf_connection_verdict
+from base_placement.ros.node_core.organised import cloud_view
 from base_placement.ros.tf import name_list, nearest_names
 
 MAP_TYPE = "nav_msgs/msg/OccupancyGrid"
@@ -72,6 +74,14 @@ class BagScene:
     map_recorded_ns: int
     transformed: bool
     tf_connections: tuple[TfConnection, ...] = ()
+    view: DepthView | None = None
+
+    @property
+    def views(self) -> tuple[DepthView, ...]:
+        """The look the cloud was taken in, for ``plan_placements(views=...)``: one when the
+        recorded cloud is organised and a pinhole camera's
+        (:func:`~base_placement.ros.node_core.organised.cloud_view`), else none."""
+        return () if self.view is None else (self.view,)
 
     def as_dict(self) -> dict:
         """Provenance for JSON output (seconds); ``tf_connections`` says which ``/tf`` and
@@ -80,7 +90,8 @@ class BagScene:
                 "cloud_stamp": self.cloud_stamp_ns / 1e9,
                 "cloud_recorded": self.cloud_recorded_ns / 1e9,
                 "map_recorded": self.map_recorded_ns / 1e9, "transformed": self.transformed,
-                "tf_connections": [c.as_dict() for c in self.tf_connections]}
+                "tf_connections": [c.as_dict() for c in self.tf_connections],
+                "organised": self.view is not None}
 
 
 def _reader_errors() -> tuple[type[BaseException], ...]:
@@ -196,7 +207,8 @@ def _read(reader: Any, path: Path, map_topic: str, cloud_topic: str, at_ns: int 
         unread = tuple(TfConnection(c.topic, c.msgtype, False,
                                     reason=tf_connection_verdict(c, ros2) or "not needed: the cloud is in the map frame")
                        for c in reader.connections if c.topic in TF_TOPICS)
-        return BagScene(grid, points, map_frame, cloud_frame, stamp, chosen, map_time, False, unread)
+        return BagScene(grid, points, map_frame, cloud_frame, stamp, chosen, map_time, False, unread,
+                        cloud_view(cloud_msg, np.eye(4)))
     buffer, connections = read_tf(reader, where, tf_tolerance_s)
     try:
         T = buffer.lookup(map_frame, cloud_frame, stamp)
@@ -205,7 +217,7 @@ def _read(reader: Any, path: Path, map_topic: str, cloud_topic: str, at_ns: int 
                         f"{_tf_sources(connections)}") from None
     points = transform_points(points, T)
     return BagScene(grid, points, map_frame, cloud_frame, stamp, chosen, map_time, True,
-                    tuple(connections))
+                    tuple(connections), cloud_view(cloud_msg, T))
 
 
 def _tf_sources(connections: list[TfConnection]) -> str:
