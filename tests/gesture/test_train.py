@@ -94,3 +94,34 @@ def test_the_recipe_is_two_experts_and_the_second_never_sees_real_none_rows():
     other = fit_recipe(syn, (x, real[1]), seed=1, expert_weight=0.4)
     np.testing.assert_allclose(other.weights[1][:128, :64], merged.weights[1][:128, :64])
     assert not np.allclose(other.weights[1][128:, 64:], merged.weights[1][128:, 64:])
+
+
+def test_the_experts_are_trained_with_the_recipes_l2_penalty():
+    from base_placement.gesture.train import L2, fit_experts, fit_features, synthetic_features
+    from base_placement.gesture.poses import LABELS
+
+    syn = synthetic_features(40, seed=2)
+    real = synthetic_features(20, seed=3)
+    default = fit_experts(syn, real, seed=1)
+    explicit = fit_experts(syn, real, seed=1, alpha=L2)
+    weak = fit_experts(syn, real, seed=1, alpha=1e-4)
+    for a, b, c in zip(default, explicit, weak):
+        np.testing.assert_array_equal(a.weights[0], b.weights[0])
+        assert not np.allclose(a.weights[0], c.weights[0])
+    # a larger penalty keeps the weights smaller
+    x, y = syn
+    norms = [sum(float(np.sum(w ** 2)) for w in fit_features(x, y, LABELS, seed=1, alpha=a).weights)
+             for a in (1e-4, 3.0)]
+    assert norms[1] < norms[0]
+
+
+def test_the_recipe_with_expert_weight_zero_is_the_all_rows_mlp_alone():
+    from base_placement.gesture.train import HIDDEN, fit_experts, fit_recipe, synthetic_features
+
+    syn = synthetic_features(40, seed=2)
+    real = synthetic_features(20, seed=3)
+    _, everything = fit_experts(syn, real, seed=1)
+    alone = fit_recipe(syn, real, seed=1, expert_weight=0.0)
+    assert [w.shape[1] for w in alone.weights[:-1]] == list(HIDDEN)
+    for a, b in zip(alone.weights + alone.biases, everything.weights + everything.biases):
+        np.testing.assert_array_equal(a, b)

@@ -3,7 +3,7 @@
 The shipped model is :func:`train_default`: synthetic hands (:mod:`base_placement.gesture.dataset`)
 plus the real recordings of ``shared/data/gesture/real_keypoints_dev.csv``
 (:func:`default_recordings_path`), each real row augmented (:mod:`base_placement.gesture.augment`)
-into :data:`REAL_COPIES` copies, as the product of two experts (:func:`fit_recipe`); seeded, so ``base-placement gesture train`` reproduces it. The same recipe (:func:`fit_recipe`) is what :mod:`base_placement.gesture.loso` validates source by
+into :data:`REAL_COPIES` copies, as the product of two experts trained with an L2 weight penalty (:func:`fit_recipe`); seeded, so ``base-placement gesture train`` reproduces it. The same recipe (:func:`fit_recipe`) is what :mod:`base_placement.gesture.loso` validates source by
 source. :func:`train_user` trains on a user's own recordings (augmented, classes balanced) with a
 time-ordered validation split. Training and inference need NumPy alone.
 """
@@ -27,7 +27,8 @@ from base_placement.gesture.mlp import DEFAULT_THRESHOLD, NONE, GestureClassifie
 from base_placement.gesture.poses import LABELS
 
 HIDDEN = (128, 64)           # each of the two experts' hidden layers (the shipped MLP: both side by side)
-EXPERT_WEIGHT = 0.15         # the weight of the commands-only expert (chosen by leave-one-source-out)
+EXPERT_WEIGHT = 0.05         # the weight of the commands-only expert (chosen by leave-one-source-out)
+L2 = 0.3                     # the experts' L2 weight penalty (Schedule.alpha; chosen by leave-one-source-out)
 SYNTHETIC_PER_LABEL = 10000  # generated training hands per label
 REAL_COPIES = 3              # augmented copies of every real row
 EPOCHS = 30
@@ -97,11 +98,12 @@ def fit(landmarks: np.ndarray, labels: np.ndarray, names: tuple[str, ...], *, se
 def fit_features(x: np.ndarray, y: np.ndarray, names: tuple[str, ...], *, seed: int = SEED,
                  hidden: tuple[int, ...] = HIDDEN, threshold: float = DEFAULT_THRESHOLD,
                  max_iter: int = EPOCHS, sample_weight: np.ndarray | None = None,
-                 init: GestureClassifier | None = None, learning_rate: float = 1e-3) -> GestureClassifier:
+                 init: GestureClassifier | None = None, learning_rate: float = 1e-3,
+                 alpha: float = Schedule.alpha) -> GestureClassifier:
     """Train on a feature matrix (N, N_FEATURES) (see :func:`fit`) by Adam
-    (:func:`~base_placement.gesture.adam.train_mlp`, ``max_iter`` epochs). With ``init`` the
-    training starts from that model's weights and keeps its feature standardisation (refining it);
-    ``sample_weight`` (N,) weighs rows."""
+    (:func:`~base_placement.gesture.adam.train_mlp`, ``max_iter`` epochs, L2 weight penalty
+    ``alpha``). With ``init`` the training starts from that model's weights and keeps its feature
+    standardisation (refining it); ``sample_weight`` (N,) weighs rows."""
     y = np.asarray(y, dtype=int)
     if init is None:
         mean, std = x.mean(axis=0), x.std(axis=0) + 1e-6
@@ -116,7 +118,7 @@ def fit_features(x: np.ndarray, y: np.ndarray, names: tuple[str, ...], *, seed: 
     weights, biases = train_mlp((x - mean) / std, y, len(names), hidden, seed=seed, init=start,
                                 sample_weight=sample_weight,
                                 schedule=Schedule(epochs=max_iter, batch_size=min(256, len(y)),
-                                                  learning_rate=learning_rate))
+                                                  learning_rate=learning_rate, alpha=alpha))
     weights, biases = [w.astype(np.float64) for w in weights], [b.astype(np.float64) for b in biases]
     if init is None and len(present) != len(names):  # classes absent from the data never win
         biases[-1][np.setdiff1d(np.arange(len(names)), present)] = -1e3
@@ -175,34 +177,41 @@ def balanced_weights(y: np.ndarray) -> np.ndarray:
 
 
 def fit_experts(synthetic: tuple[np.ndarray, np.ndarray], real: tuple[np.ndarray, np.ndarray], *,
-                seed: int = SEED) -> tuple[GestureClassifier, GestureClassifier]:
-    """The two MLPs of :func:`fit_recipe` (:data:`HIDDEN`, :data:`EPOCHS`): ``(gestures,
-    everything)``, the first on the generated hands and the real *command* rows alone (their
-    classes weighed alike, :func:`balanced_weights`), the second on the generated hands and every
-    real row."""
+                seed: int = SEED, alpha: float = L2) -> tuple[GestureClassifier, GestureClassifier]:
+    """The two MLPs of :func:`fit_recipe` (:data:`HIDDEN`, :data:`EPOCHS`, L2 penalty ``alpha``):
+    ``(gestures, everything)``, the first on the generated hands and the real *command* rows alone
+    (their classes weighed alike, :func:`balanced_weights`), the second on the generated hands and
+    every real row."""
     x = np.concatenate([synthetic[0], real[0]])
     y = np.concatenate([synthetic[1], real[1]])
-    everything = fit_features(x, y, LABELS, seed=seed)
+    everything = fit_features(x, y, LABELS, seed=seed, alpha=alpha)
     commands = np.asarray(real[1]) != LABELS.index(NONE)
     yc = np.asarray(real[1])[commands]
     x = np.concatenate([synthetic[0], real[0][commands]])
     y = np.concatenate([synthetic[1], yc])
     w = np.concatenate([np.ones(len(synthetic[1])), balanced_weights(yc)])
-    gestures = fit_features(x, y, LABELS, seed=seed, sample_weight=w * (len(w) / w.sum()))
+    gestures = fit_features(x, y, LABELS, seed=seed, sample_weight=w * (len(w) / w.sum()),
+                            alpha=alpha)
     return gestures, everything
 
 
 def fit_recipe(synthetic: tuple[np.ndarray, np.ndarray], real: tuple[np.ndarray, np.ndarray], *,
-               seed: int = SEED, expert_weight: float = EXPERT_WEIGHT) -> GestureClassifier:
+               seed: int = SEED, expert_weight: float = EXPERT_WEIGHT, alpha: float = L2) -> GestureClassifier:
     """The shipped model's recipe on precomputed features: synthetic (x, y) plus augmented real
-    (x, y). The two MLPs of :func:`fit_experts` merged into one MLP as their product of experts
+    (x, y), trained with the L2 weight penalty ``alpha``: the two MLPs of :func:`fit_experts`
+    merged into one MLP as their product of experts
     (:func:`~base_placement.gesture.experts.product_of_experts`, the commands-only MLP with
-    ``expert_weight``). The real ``none`` rows hold other people's shapes in the views they
-    happened to record, and the MLP trained on every row reads a recorded-looking hand unlike the
-    recorded gestures as ``none`` (a pointing hand seen from a side no recording shows); the
-    commands-only MLP learns the gestures from the generated hands in every view and from the
-    recordings, and its vote keeps such a hand a gesture."""
-    gestures, everything = fit_experts(synthetic, real, seed=seed)
+    ``expert_weight``): the commands-only MLP learns the gestures from the generated hands in
+    every view and from the recordings, without the real ``none`` rows, and its vote keeps a
+    gesture a gesture when the other MLP reads a recorded-looking hand unlike the recorded
+    gestures as ``none``. The penalty works the same way within each MLP: it keeps the
+    boundaries smooth enough for the generated hands of a view to count where few recordings
+    show it. With ``expert_weight`` 0 the all-rows MLP alone (the other one is not trained)."""
+    if expert_weight == 0.0:
+        x = np.concatenate([synthetic[0], real[0]])
+        y = np.concatenate([synthetic[1], real[1]])
+        return fit_features(x, y, LABELS, seed=seed, alpha=alpha)
+    gestures, everything = fit_experts(synthetic, real, seed=seed, alpha=alpha)
     return product_of_experts(gestures, everything, expert_weight)
 
 
