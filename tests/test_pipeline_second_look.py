@@ -145,3 +145,50 @@ def _segment_hits_box(a, b, box: OBox, samples: int = 200) -> bool:
     lo = np.asarray(box.centre) - np.asarray(box.size) / 2
     hi = np.asarray(box.centre) + np.asarray(box.size) / 2
     return bool(np.any(np.all((p >= lo) & (p <= hi), axis=1)))
+
+
+class MislocalisedCamera(PoseCamera):
+    """A :class:`PoseCamera` whose robot, once it has driven, places its looks by a pose
+    estimate off by ``error`` (4x4, map): the depth is seen from where it truly stands."""
+
+    def __init__(self, robot, shapes, error):
+        super().__init__(robot, shapes)
+        self.error = error
+
+    def capture(self):
+        frame = super().capture()
+        if self.robot.drives:
+            frame = Frame(frame.rgb, frame.depth, frame.intrinsics, self.error @ frame.T_map_camera)
+            self.frames[-1] = frame
+        return frame
+
+
+def test_a_second_look_is_registered_onto_the_first_before_the_target_is_found_there(monkeypatch):
+    # after the drive to the viewpoint the robot's estimate is 4 cm and 1.5 degrees off: the
+    # target found in that look would be off by as much; registered onto the first look (the
+    # room, the table), it is found where it is
+    import math
+
+    import base_placement.pipeline as pipeline
+    from base_placement.registration import Registration
+
+    c, s = math.cos(math.radians(1.5)), math.sin(math.radians(1.5))
+    error = np.array([[c, -s, 0, 0.04], [s, c, 0, -0.02], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+
+    def found(register):
+        if not register:
+            monkeypatch.setattr(pipeline, "register_look", lambda *a, **k: Registration(
+                np.eye(4), 0.0, np.zeros(2), 0.0, 0.0, False, "off"))
+        robot = DrivingRobot()
+        camera = MislocalisedCamera(robot, room() + [OBJECT, BLOCKER], error)
+        result = run_pipeline(camera, robot, _grid(), select=nearest_to(OBJECT.centre, 0.15), closed_loop=False)
+        (view,) = result.views
+        assert view.why == "hidden" and view.found
+        return result, view
+
+    result, view = found(register=True)
+    assert view.registration["accepted"] and view.registration["yaw_rad"] == pytest.approx(-math.radians(1.5), abs=0.005)
+    assert np.hypot(*(result.target.position[:2] - np.array(OBJECT.centre[:2]))) < 0.015
+    unregistered, view = found(register=False)
+    assert not view.registration["accepted"]
+    assert np.hypot(*(unregistered.target.position[:2] - np.array(OBJECT.centre[:2]))) > 0.03

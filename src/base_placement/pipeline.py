@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import AbstractContextManager, contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Literal, Protocol
 
 import numpy as np
@@ -44,8 +44,9 @@ from base_placement.perception.phantoms import flying_pixels
 from base_placement.core.cloud import remove_sparse_points
 from base_placement.observation import Frame, Target
 from base_placement.core.carving import CARVE_MARGIN, DepthView, fuse_looks
+from base_placement.registration import register_look, registered_frame
 from base_placement.reobserve import MOVE_ON, LookParams, LookRecord, StandPointLook, find_again
-from base_placement.second_look import (CLOSER, HIDDEN, SEARCHING, SecondLookParams, ViewRecord, camera_range,
+from base_placement.second_look import (CLOSER, HIDDEN, SEARCHING, SecondLookParams, View, ViewRecord, camera_range,
                                         go_and_look, record)
 
 PERCEPTION_MODES = ("detect", "truth")
@@ -349,9 +350,11 @@ def _look_for_hidden(camera: RGBDCamera, robot: PickRobot, grid: OccupancyGrid, 
     Returns the view, what ``find`` gave (None unless the target was found) and the record."""
     seen = go_and_look(camera, robot, grid, params, place, cloud, float(np.asarray(first.T_map_camera)[2, 3]),
                        look.viewpoints)
+    seen, registration = _registered(seen, cloud, place)
     found = find(seen.frame) if seen.frame is not None else None
     found = found if found is not None and found[1] is not None else None
-    return seen, found, record(HIDDEN, place, seen, camera_range(first, place), found is not None)
+    return seen, found, replace(record(HIDDEN, place, seen, camera_range(first, place), found is not None),
+                                registration=registration)
 
 
 def _look_closer(camera: RGBDCamera, robot: PickRobot, grid: OccupancyGrid, params: PlannerParams,
@@ -364,13 +367,26 @@ def _look_closer(camera: RGBDCamera, robot: PickRobot, grid: OccupancyGrid, para
     top = target.position + np.array([0.0, 0.0, float(target.planner_size[1]) / 2.0])
     seen = go_and_look(camera, robot, grid, params, target.position, cloud, float(np.asarray(first.T_map_camera)[2, 3]),
                        look.viewpoints, sight=top)
+    seen, registration = _registered(seen, cloud, target.position)
     again = None
     if seen.frame is not None and perception == "truth":
         again = target
     elif seen.frame is not None:
         found, _ = find_again(seen.frame, target.position, target.size, _CLOSER_RADIUS, detection)
         again = None if found is None else Target.from_detection(found)
-    return seen, again, record(CLOSER, target.position, seen, camera_range(first, target.position), again is not None)
+    return seen, again, replace(record(CLOSER, target.position, seen, camera_range(first, target.position),
+                                       again is not None), registration=registration)
+
+
+def _registered(seen: View, cloud: np.ndarray, place: np.ndarray) -> tuple[View, dict | None]:
+    """``seen`` with its frame registered onto ``cloud`` (map frame: what the earlier looks saw)
+    around ``place`` (:func:`~base_placement.registration.register_look`: the drive's localisation
+    error between the looks), and the registration's record (None when nothing was seen)."""
+    if seen.frame is None:
+        return seen, None
+    points, _ = depth_to_points(seen.frame.depth, seen.frame.intrinsics, seen.frame.T_map_camera)
+    registration = register_look(cloud, points, np.asarray(place, dtype=float))
+    return replace(seen, frame=registered_frame(seen.frame, registration)), registration.as_dict()
 
 
 #: How far (m, horizontally) from the far look's estimate the closer look accepts the target:

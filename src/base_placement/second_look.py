@@ -64,7 +64,8 @@ class ViewRecord:
     the ``place`` looked at (3,), how many viewpoints were planned and driven to, the pose looked
     from (None if none was reached), the camera's horizontal range to the place before and after
     (m), whether the target was found there, and (``closer``) how many stand points the plan on
-    the fused looks has."""
+    the fused looks has; ``registration``: the new look registered onto the earlier ones
+    (:meth:`~base_placement.registration.Registration.as_dict`; None when nothing was seen)."""
 
     why: str
     place: tuple[float, float, float]
@@ -75,12 +76,13 @@ class ViewRecord:
     range_after: float | None
     found: bool
     candidates: int | None = None
+    registration: dict | None = None
 
     def as_dict(self) -> dict:
         return {"why": self.why, "place": [round(v, 4) for v in self.place], "planned": self.planned,
                 "driven": self.driven, "pose": self.pose, "range_before_m": round(self.range_before, 4),
                 "range_after_m": None if self.range_after is None else round(self.range_after, 4),
-                "found": self.found, "candidates": self.candidates}
+                "found": self.found, "candidates": self.candidates, "registration": self.registration}
 
     def with_candidates(self, n: int) -> ViewRecord:
         return ViewRecord(self.why, self.place, self.planned, self.driven, self.pose, self.range_before,

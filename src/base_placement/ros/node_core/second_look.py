@@ -28,6 +28,7 @@ Anything else ends the look with the reason (``no_viewpoint``, ``viewpoint_unrea
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -36,10 +37,12 @@ from typing import Any, Protocol
 import numpy as np
 
 from base_placement.core.carving import DepthView, fuse_looks
+from base_placement.core.cloud import transform_points
 from base_placement.core.errors import BasePlacementError
 from base_placement.core.planner import PlacementPlan, plan_placements
 from base_placement.core.pose import Pose2D
 from base_placement.core.viewpoints import ViewpointParams
+from base_placement.registration import Registration, register_look
 from base_placement.reobserve import LookParams, locate_in_cloud
 from base_placement.ros.node_core.parameters import NodeSettings
 from base_placement.ros.node_core.planning import KeptCloud, Planner
@@ -73,7 +76,8 @@ class SecondLook:
     ``note`` (why, in words), the viewpoints planned and driven to, the viewpoint looked from
     (None if none was reached), the camera's horizontal range (m) to the object at the first look
     and at the second (NaN if unknown), and, when the object was found again, the ``plan`` made
-    on the new look and the object's re-measured ``position`` (3,)."""
+    on the new look and the object's re-measured ``position`` (3,); ``registration``: the new look
+    registered onto the first (:meth:`~base_placement.registration.Registration.as_dict`)."""
 
     outcome: str
     note: str
@@ -84,6 +88,7 @@ class SecondLook:
     range_after: float = math.nan
     plan: PlacementPlan | None = None
     position: np.ndarray | None = None
+    registration: dict | None = None
 
 
 def second_look_params(settings: NodeSettings) -> SecondLookParams:
@@ -164,6 +169,20 @@ def planning_cloud(old: KeptCloud, new: KeptCloud, margin: float) -> tuple[np.nd
     return cloud, FUSED, old.views + new.views
 
 
+def registered_cloud(old: KeptCloud, new: KeptCloud, place: np.ndarray) -> tuple[KeptCloud, Registration]:
+    """``new`` registered onto ``old`` around ``place`` (:func:`~base_placement.registration.register_look`:
+    the drive's localisation error between the looks): its points, transform and look corrected
+    when the registration is accepted, as they were otherwise; and the registration."""
+    registration = register_look(_finite(old.points), _finite(new.points), place)
+    if not registration.accepted:
+        return new, registration
+    C = registration.T
+    view = None if new.view is None else dataclasses.replace(new.view, T_map_camera=C @ new.view.T_map_camera)
+    points = transform_points(new.points, C)
+    points.setflags(write=False)
+    return dataclasses.replace(new, points=points, T=C @ new.T, view=view), registration
+
+
 def look_closer(planner: Planner, robot: ActionRobot, settings: NodeSettings, plan: PlacementPlan,
                 frame: str, width: float, height: float, ready: Callable[[], Any]) -> SecondLook:
     """The second look for ``plan`` (no stand point) of an object ``width`` x ``height`` (m), see
@@ -195,13 +214,15 @@ def look_closer(planner: Planner, robot: ActionRobot, settings: NodeSettings, pl
         return SecondLook(NO_CLOUD, f"no cloud (with the camera's pose in tf) within look_timeout "
                                     f"({settings.look_timeout:g} s) after the arrival at the viewpoint", **base)
     new: CloudSeen = seen.frame
-    base["range_after"] = horizontal_range(new.T_map_camera, position)
-    found = locate_in_cloud(_finite(new.kept.points), position, (width, width, height), FIND_RADIUS)
+    kept, registration = registered_cloud(first, new.kept, position)
+    base["registration"] = registration.as_dict()
+    base["range_after"] = horizontal_range(registration.T @ new.T_map_camera, position)
+    found = locate_in_cloud(_finite(kept.points), position, (width, width, height), FIND_RADIUS)
     if found is None:
         return SecondLook(NOT_FOUND, f"the object was not found again from the viewpoint (within "
                                      f"{FIND_RADIUS:g} m of where it was expected)", **base)
     position = np.asarray(found[0], dtype=float)
-    cloud, how, views = planning_cloud(first, new.kept, look.carve_margin)
+    cloud, how, views = planning_cloud(first, kept, look.carve_margin)
     again = plan_placements(object_position=position, object_size=(width, height), cloud=cloud,
                             grid=planner.grid, params=planner.params, start=robot.current_pose(),
                             reach_map=planner.reach_map, views=views)
