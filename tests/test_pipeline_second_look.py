@@ -192,3 +192,12 @@ def test_a_second_look_is_registered_onto_the_first_before_the_target_is_found_t
     unregistered, view = found(register=False)
     assert not view.registration["accepted"]
     assert np.hypot(*(unregistered.target.position[:2] - np.array(OBJECT.centre[:2]))) > 0.03
+
+
+def test_a_closer_looks_record_keeps_its_registration():
+    robot = DrivingRobot()
+    camera = PoseCamera(robot, room() + [OBJECT], far_only=_specks())
+    result = run_pipeline(camera, robot, _grid(), select=nearest_to(OBJECT.centre, 0.1), closed_loop=False)
+    (view,) = result.views
+    assert view.why == "closer" and view.candidates and view.registration is not None
+    assert view.as_dict()["registration"] == view.registration and "accepted" in view.registration

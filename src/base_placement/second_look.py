@@ -25,7 +25,7 @@ metres, radians.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -85,8 +85,7 @@ class ViewRecord:
                 "found": self.found, "candidates": self.candidates, "registration": self.registration}
 
     def with_candidates(self, n: int) -> ViewRecord:
-        return ViewRecord(self.why, self.place, self.planned, self.driven, self.pose, self.range_before,
-                          self.range_after, self.found, n)
+        return replace(self, candidates=n)
 
 
 def camera_range(frame: Frame, place: np.ndarray) -> float:
