@@ -24,7 +24,9 @@ grown cells) in the arm's lane, ``hand_half_width`` about the arm plane
 where the arm meets the surface, whatever lies beside the base on its other side; where no rim
 point lies in the lane, ``gap = d - edge`` with the edge where a lane about the ray leaves the
 raster. The stowed hand's check leaves the surface beyond that gap (ahead of the model's slab
-edge) to the model and rules out a try whose stowed hand meets the surface nearer than it. The margin is that of *any*
+edge) to the model and rules out a try whose stowed hand, widened by ``stow_margin`` (where the
+base may park), meets the surface nearer than it; given the looks the cloud came from, also the
+surface's bays no look saw past (:func:`~base_placement.core.surface.under_surface`). The margin is that of *any*
 grasp (the pickup falls back from top to side by itself) under an error along the approach, with
 the surface fixed (distance and gap change together); the swept volume is that of the grasp the
 pickup would choose (top first).
