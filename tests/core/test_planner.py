@@ -240,3 +240,14 @@ def test_reach_strategy_tries_are_bounded_too(small_scene):
     with pytest.raises(InvalidParameterError, match="reach tries .* at most 50,000"):
         plan_placements(object_position=scene.object_position, object_size=scene.object_size,
                         cloud=cloud, grid=grid, params=params)
+
+
+def test_views_that_are_not_looks_are_refused_by_name():
+    from base_placement.core.camera import CameraIntrinsics
+    from base_placement.core.carving import DepthView
+
+    with pytest.raises(InvalidInputError, match="views must be DepthView looks"):
+        plan_placements(object_position=OBJ, object_size=SIZE, cloud=far_point_cloud(), grid=empty_grid(),
+                        params=PlannerParams(strategy="reach"), views=[np.zeros((4, 4))])
+    with pytest.raises(InvalidInputError, match="intrinsics say"):
+        DepthView(np.zeros((3, 3)), CameraIntrinsics(4, 4, 2.0, 2.0, 2.0, 2.0), np.eye(4))

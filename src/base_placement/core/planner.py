@@ -253,9 +253,9 @@ def plan_placements(
             strategy (Algorithm 1 as published).
         views: the looks (:class:`~base_placement.core.carving.DepthView`) the cloud was made
             from, if the caller has them. With them the ``reach`` strategy's stowed hand also
-            keeps off the parts of the supporting surface the looks did not see (within the
-            convex hull of what they saw: a piece of the table top hidden behind clutter);
-            without them it keeps off the surface seen. Unused by the paper's strategy.
+            keeps off the parts of the supporting surface the looks did not see (its bays,
+            within the convex hull of what they saw: a piece of the table top hidden behind
+            clutter); without them it keeps off the surface seen. Unused by the paper's strategy.
     """
     params = params or PlannerParams()
     pos, (width, height) = validate_object(object_position, object_size)
