@@ -201,3 +201,30 @@ def test_a_closer_looks_record_keeps_its_registration():
     (view,) = result.views
     assert view.why == "closer" and view.candidates and view.registration is not None
     assert view.as_dict()["registration"] == view.registration and "accepted" in view.registration
+
+
+def test_the_stand_points_look_is_registered_before_planning_again():
+    # the look from a stand point measures the target in the robot's own estimate there (4 cm and
+    # 1.5 degrees off); planning again happens in the map, so that look is registered onto what
+    # the first look saw and the target found again where it is
+    import math
+
+    from base_placement.core.camera import depth_to_points
+    from base_placement.observation import Target
+    from base_placement.pipeline import _in_the_map
+    from base_placement.reobserve import find_again
+
+    shapes = room() + [OBJECT]
+    first = camera_at((0.3, -2.0, EYE), OBJECT.centre, 400, 300)
+    reference = depth_to_points(sensor(render(shapes, first), np.random.default_rng(0)), first.intrinsics,
+                                first.T_map_camera)[0]
+    near = camera_at((0.5, -1.6, EYE), OBJECT.centre, 400, 300)
+    depth = sensor(render(shapes, near), np.random.default_rng(1))
+    c, s = math.cos(math.radians(1.5)), math.sin(math.radians(1.5))
+    error = np.array([[c, -s, 0, 0.04], [s, c, 0, -0.02], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+    believed = Frame(np.zeros((*depth.shape, 3), np.uint8), depth, near.intrinsics, error @ near.T_map_camera)
+    found, _ = find_again(believed, np.array(OBJECT.centre), (0.05, 0.05, 0.10), 0.15)
+    measured = Target.from_detection(found)
+    assert np.hypot(*(measured.position[:2] - np.array(OBJECT.centre[:2]))) > 0.03  # off by the error
+    frame, target = _in_the_map(believed, measured, reference, None)
+    assert frame is not believed and np.hypot(*(target.position[:2] - np.array(OBJECT.centre[:2]))) < 0.015

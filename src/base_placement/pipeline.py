@@ -326,9 +326,9 @@ def run_pipeline(
     while (look is not None and goals is None and done < replans and not outcome.success
            and outcome.failure_reason in MOVE_ON and look.seen is not None):
         done += 1
-        target = look.target
-        frames.append(look.seen)
-        raws.append(depth_to_points(look.seen.depth, look.seen.intrinsics, look.seen.T_map_camera)[0])
+        seen_there, target = _in_the_map(look.seen, look.target, cloud, detection)
+        frames.append(seen_there)
+        raws.append(depth_to_points(seen_there.depth, seen_there.intrinsics, seen_there.T_map_camera)[0])
         with stage("plan"):
             cloud, sparse, plan = plan_on(frames, target)
         if not plan.candidates:
@@ -376,6 +376,23 @@ def _look_closer(camera: RGBDCamera, robot: PickRobot, grid: OccupancyGrid, para
         again = None if found is None else Target.from_detection(found)
     return seen, again, replace(record(CLOSER, target.position, seen, camera_range(first, target.position),
                                        again is not None), registration=registration)
+
+
+def _in_the_map(frame: Frame, target: Target, cloud: np.ndarray, detection: DetectionParams | None
+                ) -> tuple[Frame, Target]:
+    """The stand point's look ``frame`` and the ``target`` it re-measured, for planning again: the
+    look measured the target in the robot's own pose estimate there (where the arm reaches), the
+    plan is made in the map, so the look is registered onto ``cloud`` (what the earlier looks saw)
+    and the target found again in the registered frame; both unchanged when the registration is
+    not accepted or the target is not found again there."""
+    registration = register_look(cloud, depth_to_points(frame.depth, frame.intrinsics, frame.T_map_camera)[0],
+                                 target.position)
+    if not registration.accepted:
+        return frame, target
+    moved = registered_frame(frame, registration)
+    expected = (registration.T @ np.append(target.position, 1.0))[:3]
+    found, _ = find_again(moved, expected, target.size, _CLOSER_RADIUS, detection)
+    return (moved, Target.from_detection(found)) if found is not None else (frame, target)
 
 
 def _registered(seen: View, cloud: np.ndarray, place: np.ndarray) -> tuple[View, dict | None]:

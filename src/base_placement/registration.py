@@ -12,8 +12,9 @@ and the correction is within what a drive can be off; :func:`registered_frame` i
 its camera pose corrected. Map frame, metres, radians.
 
 The first look is the reference: the map and that look agree (the robot was localised where it
-started). A look whose error the pickup must share is not registered: the look from the stand
-point measures the target in the robot's own estimate, which is where the arm will reach.
+started). The look from the stand point measures the target in the robot's own estimate, where
+the arm will reach, and the pickup is given that; it is registered only when the pipeline plans
+again from there (the plan is made in the map).
 """
 
 from __future__ import annotations
