@@ -242,7 +242,8 @@ def run_pipeline(
     tried and the last was refused for the re-measured target (:data:`~base_placement.reobserve.MOVE_ON`:
     the estimate from afar was off by more than the stand points' margin), plan again up to this
     many times around the re-measured target, on the cloud with the look that re-measured it
-    fused in, from where the robot stands, and go on with those stand points (0: give up then).
+    fused in (registered into the map first, and the target found again there: :func:`_in_the_map`),
+    from where the robot stands, and go on with those stand points (0: give up then).
     """
     if isinstance(replans, bool) or not isinstance(replans, int) or replans < 0:
         raise InvalidParameterError(f"replans must be a whole number >= 0, got {replans!r}")
