@@ -1,4 +1,4 @@
-"""Occupancy grids for the core tests: free but for the given rectangles."""
+"""Scenes for the core tests: occupancy grids free but for the given rectangles, and point lattices."""
 
 from __future__ import annotations
 
@@ -17,3 +17,10 @@ def blocked_grid(half: float, blocked=(), resolution: float = 0.05) -> Occupancy
         (r0, c0), (r1, c1) = grid.world_to_cell(np.array([[x0, y0], [x1, y1]]))
         data[r0:r1 + 1, c0:c1 + 1] = 100
     return OccupancyGrid(data, resolution, (-half, -half))
+
+
+def lattice(x, y, z, step=0.01) -> np.ndarray:
+    """Points (N, 3) every ``step`` metres over the box of the ``(lo, hi)`` ranges ``x``, ``y``,
+    ``z`` (a range with ``hi <= lo`` is the one value ``lo``)."""
+    axes = [np.arange(lo, hi + 1e-9, step) if hi > lo else np.array([lo]) for lo, hi in (x, y, z)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)

@@ -8,19 +8,15 @@ import pytest
 from base_placement.core.reachability import shipped_map
 from base_placement.core.surface import lane_gaps, supporting_surface, under_surface
 from base_placement.core.swept import stowed_hand_box
+from tests.core.grids import lattice
 
 TOP = 0.74
 BOX = (0.05, 0.10)
 ARM = shipped_map("hsr").arm
 
 
-def _lattice(x, y, z, step=0.01):
-    axes = [np.arange(lo, hi + 1e-9, step) if hi > lo else np.array([lo]) for lo, hi in (x, y, z)]
-    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-
-
 def test_under_surface_needs_the_surface_over_the_footprint_and_at_the_boxs_height():
-    cloud = _lattice((-0.8, 0.0), (-0.5, 0.5), (TOP, TOP))
+    cloud = lattice((-0.8, 0.0), (-0.5, 0.5), (TOP, TOP))
     surface = supporting_surface(cloud, np.array([-0.3, 0.0, TOP + 0.05]), TOP, 0.9)
     # a base 0.15 m from the edge, facing it: its stowed hand reaches 0.22 m forward, under the top
     near = stowed_hand_box(ARM, np.array([[0.15, 0.0], [0.30, 0.0]]), np.array([math.pi, math.pi]))
@@ -51,18 +47,18 @@ def test_the_gap_is_measured_to_the_surface_points_in_the_arms_lane():
     # with its arm plane (0.078 m to its left, -y) through the object: the gap is the points',
     # 0.25 m, where the raster's grown cells put the edge 2-4 cm nearer
     obj = np.array([0.0, -ARM.offset_y, TOP + BOX[1] / 2])
-    table = _lattice((-0.4, 0.4), (-0.5, 0.5), (TOP, TOP))
+    table = lattice((-0.4, 0.4), (-0.5, 0.5), (TOP, TOP))
     gap, lane_gap = _gaps(table, obj, (0.65, 0.0), math.pi)
     assert gap == pytest.approx(0.25, abs=0.002)
     assert lane_gap < 0.235
     # a wing of the table beside the base on its right (+y), outside the arm's lane: the old
     # lane about the ray meets it, the arm does not
-    wing = _lattice((0.4, 0.6), (0.06, 0.5), (TOP, TOP))
+    wing = lattice((0.4, 0.6), (0.06, 0.5), (TOP, TOP))
     gap, lane_gap = _gaps(np.vstack([table, wing]), obj, (0.65, 0.0), math.pi)
     assert gap == pytest.approx(0.25, abs=0.002)
     assert lane_gap < 0.1
     # the same wing on the arm's side (-y) is where the arm goes: the gap shrinks to it
-    wing = _lattice((0.4, 0.6), (-0.5, -0.06), (TOP, TOP))
+    wing = lattice((0.4, 0.6), (-0.5, -0.06), (TOP, TOP))
     gap, _ = _gaps(np.vstack([table, wing]), obj, (0.65, 0.0), math.pi)
     assert gap == pytest.approx(0.05, abs=0.002)
 
@@ -100,8 +96,8 @@ def _under_surface_every_sample(boxes, surface, support, thickness, beyond=None)
 
 def test_under_surface_samples_only_the_boxes_that_can_decide_and_agrees_with_every_sample():
     rng = np.random.default_rng(3)
-    cloud = np.vstack([_lattice((-0.8, 0.0), (-0.5, 0.5), (TOP, TOP)),
-                       _lattice((0.0, 0.3), (0.2, 0.5), (TOP, TOP))])  # a wing
+    cloud = np.vstack([lattice((-0.8, 0.0), (-0.5, 0.5), (TOP, TOP)),
+                       lattice((0.0, 0.3), (0.2, 0.5), (TOP, TOP))])  # a wing
     surface = supporting_surface(cloud, np.array([-0.3, 0.0, TOP + 0.05]), TOP, 0.9)
     met = 0
     for _ in range(5):
@@ -139,7 +135,7 @@ def _notched_table():
     """A table top ending at x = 0 (points every 1 cm) without a piece x -0.2..0, y -0.2..0.3:
     a bay open to the edge, as a clutter item hides a piece of the top from the camera (or as a
     real notch)."""
-    top = _lattice((-0.8, 0.0), (-0.5, 0.5), (TOP, TOP))
+    top = lattice((-0.8, 0.0), (-0.5, 0.5), (TOP, TOP))
     bay = (top[:, 0] > -0.2) & (top[:, 1] > -0.2) & (top[:, 1] < 0.3)
     return top[~bay]
 

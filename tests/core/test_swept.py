@@ -11,15 +11,11 @@ from base_placement.core.planner import plan_placements
 from base_placement.core.reachability import shipped_map
 from base_placement.core.box_counts import points_in_boxes
 from base_placement.core.swept import AFTER_BOXES, BOXES, approach_boxes, carry_angle, lift_retract_boxes, stowed_hand_box
+from tests.core.grids import lattice
 
 TOP = 0.74
 BOX = (0.05, 0.10)
 ARM = shipped_map("hsr").arm
-
-
-def _lattice(x, y, z, step=0.01):
-    axes = [np.arange(lo, hi + 1e-9, step) if hi > lo else np.array([lo]) for lo, hi in (x, y, z)]
-    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
 
 
 def _extent(box, k):
@@ -110,8 +106,8 @@ def test_a_point_in_the_lifted_hands_way_is_counted():
 def _l_table(arm_from: float) -> np.ndarray:
     """A table top ending at x = 0 (the robot stands at +x), with a wing along +x on the robot's
     right (y >= ``arm_from``) that the stowed hand may end up under."""
-    main = _lattice((-0.8, 0.0), (-0.5, 0.5), (TOP, TOP))
-    wing = _lattice((0.0, 0.9), (arm_from, 0.6), (TOP, TOP))
+    main = lattice((-0.8, 0.0), (-0.5, 0.5), (TOP, TOP))
+    wing = lattice((0.0, 0.9), (arm_from, 0.6), (TOP, TOP))
     return np.vstack([main, wing])
 
 

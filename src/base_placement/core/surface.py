@@ -81,11 +81,16 @@ class SupportingSurface:
 
     def contains(self, xy: np.ndarray) -> np.ndarray:
         """Whether each (..., 2) map point lies over the surface."""
+        return self._over(self.mask, xy)
+
+    def _over(self, raster: np.ndarray, xy: np.ndarray) -> np.ndarray:
+        """Whether each (..., 2) map point lies over a set cell of ``raster`` (the surface's
+        grid: ``origin``, ``cell``); False off the grid."""
         ij = np.floor((np.asarray(xy, float) - self.origin) / self.cell).astype(np.int64)
-        h, w = self.mask.shape
+        h, w = raster.shape
         inside = (ij[..., 0] >= 0) & (ij[..., 0] < w) & (ij[..., 1] >= 0) & (ij[..., 1] < h)
         out = np.zeros(inside.shape, dtype=bool)
-        out[inside] = self.mask[ij[..., 1][inside], ij[..., 0][inside]]
+        out[inside] = raster[ij[..., 1][inside], ij[..., 0][inside]]
         return out
 
     @cached_property
@@ -114,12 +119,7 @@ class SupportingSurface:
 
     def in_bay(self, xy: np.ndarray) -> np.ndarray:
         """Whether each (..., 2) map point lies over one of the surface's :attr:`bays`."""
-        ij = np.floor((np.asarray(xy, float) - self.origin) / self.cell).astype(np.int64)
-        h, w = self.mask.shape
-        inside = (ij[..., 0] >= 0) & (ij[..., 0] < w) & (ij[..., 1] >= 0) & (ij[..., 1] < h)
-        out = np.zeros(inside.shape, dtype=bool)
-        out[inside] = self.bays[ij[..., 1][inside], ij[..., 0][inside]]
-        return out
+        return self._over(self.bays, xy)
 
     def rim_points(self, points: np.ndarray, support: float, tolerance: float = 0.02,
                    depth: int = 2) -> np.ndarray:
