@@ -288,8 +288,9 @@ def run_pipeline(
         cloud, sparse = _planning_cloud(frames, raws, target, params, margin)
         plan = plan_placements(object_position=target.position, object_size=target.planner_size,
                                cloud=cloud, grid=grid, params=params, object_points=target.points,
-                               start=robot.current_pose(), reach_map=reach_map, views=_views(frames))
-        return cloud, sparse, plan.with_checks(tuple(checks)) if tuple(checks) != REASONS else plan
+                               start=robot.current_pose(), reach_map=reach_map, views=_views(frames),
+                               checks=tuple(checks))
+        return cloud, sparse, plan
 
     with stage("plan"):
         cloud, sparse, plan = plan_on(frames, target)

@@ -99,6 +99,11 @@ def test_reach_plans_name_every_rejection_and_keep_only_feasible_candidates():
         np.testing.assert_allclose(steps, params.reach_step)
         for t in direction.tries:
             assert set(t.reasons) <= set(REACH_REASONS)
+            # reach and arm are checked exactly where map and body passed
+            assert (t.margin is None) == bool({"map", "body"} & set(t.reasons))
+            if t.margin is None:
+                assert t.gap is None and t.grasp is None and not {"reach", "arm"} & set(t.reasons)
+                continue
             assert ("reach" in t.reasons) == (t.margin <= 0)
             if t.accepted:
                 assert model.best_margin(support, BOX[1], t.gap, t.distance) > 0
@@ -352,3 +357,68 @@ def test_a_negative_stow_margin_is_refused():
 
     with pytest.raises(InvalidParameterError, match="stow_margin"):
         PlannerParams(stow_margin=-0.01)
+
+
+def _cluttered_table():
+    """The table with five boxes and a bottle on it and the object among them, a chair-like block on the
+    floor beside the table (the map check refuses some tries, the body check others)."""
+    rng = np.random.default_rng(3)
+    obj = np.array([0.2, 0.1, TABLE_Z + BOX[1] / 2])
+    clutter = [_lattice((x, x + 0.05), (y, y + 0.05), (TABLE_Z, TABLE_Z + h)) for x, y, h in
+               zip(rng.uniform(-0.3, 0.3, 5), rng.uniform(-0.4, 0.4, 5), rng.uniform(0.05, 0.3, 5))]
+    chair = _lattice((0.75, 0.95), (-0.1, 0.1), (0.05, 0.45), step=0.02)
+    bottle = _lattice((0.28, 0.31), (0.14, 0.17), (TABLE_Z, TABLE_Z + 0.3))  # beside the way to the edge
+    return obj, np.vstack([_table(0.4), chair, bottle] + clutter)
+
+
+def test_the_reach_checks_of_the_tries_asked_for_are_those_of_every_try_to_the_bit():
+    from base_placement.core.planner import near_cloud, near_radius
+    from base_placement.core.reach_planner import reach_checks, reach_distances
+
+    model = shipped_map("hsr")
+    obj, cloud = _cluttered_table()
+    params = PlannerParams(strategy="reach")
+    dists = reach_distances(model, obj[2] - BOX[1] / 2, BOX[1], params.reach_step)
+    angles = params.direction_angles()
+    cos_a, sin_a = np.cos(angles), np.sin(angles)
+    near, columns = near_cloud(cloud, obj, near_radius(model, dists, params), params.floor_clearance)
+    args = (near, obj, BOX[1], 0.06, params, model, cos_a, sin_a, dists, columns)
+    every = reach_checks(*args)
+    todo = np.random.default_rng(0).random((len(angles), len(dists))) < 0.3
+    some = reach_checks(*args, todo=todo)
+    # the scene exercises every verdict among the tries asked for
+    assert (every.margin[todo] > 0).any() and (every.margin[todo] <= 0).any()
+    assert every.arm_points[todo].any() and every.top[todo].any() and not every.top[todo].all()
+    for name in ("margin", "gap", "top", "pitch", "branch", "arm_points", "stow_blocked"):
+        a, b = getattr(every, name), getattr(some, name)
+        np.testing.assert_array_equal(a[todo], b[todo], err_msg=name)  # exactly, not approximately
+    assert np.isnan(some.margin[~todo]).all() and np.isnan(some.gap[~todo]).all()
+    assert not some.arm_points[~todo].any() and not some.stow_blocked[~todo].any()
+    np.testing.assert_array_equal(every.yaw, some.yaw)
+
+
+def test_reach_plans_check_reach_and_arm_only_where_map_and_body_pass_and_ablations_plan_their_own():
+    from base_placement.core.errors import InvalidInputError
+
+    obj, cloud = _cluttered_table()
+    params = PlannerParams(strategy="reach")
+    kw = dict(object_position=obj, object_size=BOX, cloud=cloud, grid=_grid(), params=params)
+    full = plan_placements(**kw)
+    tries = [t for d in full.directions for t in d.tries]
+    assert any("body" in t.reasons for t in tries)  # the scene has tries the body check refuses
+    unchecked = [t for t in tries if t.margin is None]
+    assert unchecked and all({"map", "body"} & set(t.reasons) for t in unchecked)
+    # without the body check, its refused tries are checked and some of them become candidates
+    no_body = plan_placements(**kw, checks=("map", "arm"))
+    assert no_body.checks == ("map", "arm")
+    by_place = {(t.x, t.y): t for d in no_body.directions for t in d.tries}
+    freed = [t for t in tries if t.reasons == ("body",)]
+    assert freed and all(by_place[(t.x, t.y)].margin is not None for t in freed)
+    assert set(no_body.candidates) - set(full.candidates)
+    # the full plan cannot pretend to be that ablation: its body-refused tries were never checked
+    with pytest.raises(InvalidInputError, match="plan with checks"):
+        full.with_checks(("map", "arm"))
+    # dropping a check the plan did not skip on is exact: the arm check
+    assert full.with_checks(("map", "body")).candidates == plan_placements(**kw, checks=("map", "body")).candidates
+    with pytest.raises(InvalidInputError, match="unknown check"):
+        plan_placements(**kw, checks=("map", "elbow"))

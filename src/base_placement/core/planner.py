@@ -39,7 +39,7 @@ from base_placement.core.grid import OccupancyGrid
 from base_placement.core.map_checks import Routes, routes_from, stand_points_free
 from base_placement.core.params import MAX_LENGTH, MAX_TRIES, PlannerParams
 from base_placement.core.pose import Pose2D
-from base_placement.core.reach_planner import reach_checks, reach_distances, window_distances
+from base_placement.core.reach_planner import reach_checks, reach_distances, stand_yaw, window_distances
 from base_placement.core.planar_arm import ArmGeometry
 from base_placement.core.reachability import ReachabilityMap, shipped_map
 from base_placement.core.regions import arm_z_band, own_radius, points_reach
@@ -124,6 +124,10 @@ class PlacementPlan:
         cloud_points: finite cloud points used; ``dropped_points``: NaN/inf rows removed.
         own_radius: horizontal radius (m) around the object within which cloud points were taken
             as its own and left out of the arm corridors (:func:`~base_placement.core.regions.own_radius`).
+        arm: the reach model's arm (``reach`` strategy).
+        checks: the checks (of :data:`REASONS`) a stand point had to pass. The ``reach``
+            strategy runs its reach and arm checks only on the tries whose map and body checks
+            (those of them in ``checks``) passed: the other tries have no margin, gap or grasp.
     """
 
     object_position: tuple[float, float, float]
@@ -134,6 +138,7 @@ class PlacementPlan:
     dropped_points: int
     own_radius: float = 0.0
     arm: ArmGeometry | None = None
+    checks: tuple[str, ...] = REASONS
 
     @property
     def candidates(self) -> list[Pose2D]:
@@ -160,7 +165,8 @@ class PlacementPlan:
         if unknown:
             raise InvalidInputError(f"unknown check(s) {', '.join(unknown)} (known: {', '.join(REASONS)})")
         if self.params.strategy == "reach":
-            return self._reach_with_checks(checks | {"reach"})
+            return replace(self._reach_with_checks(checks | {"reach"}),
+                           checks=tuple(c for c in REASONS if c in checks))
         directions = []
         for d in self.directions:
             tries = []
@@ -173,8 +179,15 @@ class PlacementPlan:
         return replace(self, directions=tuple(directions))
 
     def _reach_with_checks(self, checks: frozenset[str]) -> PlacementPlan:
-        """:meth:`with_checks` of a ``reach`` plan: every try was evaluated, so each keeps its
-        reasons in ``checks`` and the candidates are chosen again by margin."""
+        """:meth:`with_checks` of a ``reach`` plan: each try keeps its reasons in ``checks`` and
+        the candidates are chosen again by margin. Exact when the plan's own map and body checks
+        are all in ``checks`` (every try they let through was evaluated); otherwise refused:
+        plan with ``checks`` instead (:func:`plan_placements`)."""
+        skipped = sorted({"map", "body"} & set(self.checks) - checks)
+        if skipped and any(t.margin is None for d in self.directions for t in d.tries):
+            raise InvalidInputError(
+                f"this reach plan checked reach and arm only where {' and '.join(skipped)} passed; "
+                f"plan with checks={tuple(sorted(checks - {'reach'}))} instead")
         directions = []
         for d in self.directions:
             tries = tuple(replace(t, reasons=tuple(r for r in t.reasons if r in checks)) for t in d.tries)
@@ -232,6 +245,7 @@ def plan_placements(
     reach_map: ReachabilityMap | None = None,
     start: Pose2D | None = None,
     views: Sequence[DepthView] = (),
+    checks: Sequence[str] = REASONS,
 ) -> PlacementPlan:
     """Run Algorithm 1 and return every direction's tries and the accepted candidates.
 
@@ -256,6 +270,10 @@ def plan_placements(
             keeps off the parts of the supporting surface the looks did not see (its bays,
             within the convex hull of what they saw: a piece of the table top hidden behind
             clutter); without them it keeps off the surface seen. Unused by the paper's strategy.
+        checks: the checks (of :data:`REASONS`: ``map``, ``body``, ``arm``) a stand point must
+            pass, for ablations (default: all; :meth:`PlacementPlan.with_checks`). The
+            ``reach`` strategy's reach check always applies, and its reach and arm checks run
+            only on the tries that pass the map and body checks among these.
     """
     params = params or PlannerParams()
     pos, (width, height) = validate_object(object_position, object_size)
@@ -279,8 +297,10 @@ def plan_placements(
         model = reach_map or shipped_map("hsr")
         check_arm_direction(model, params)
         routes = None if start is None or not grid.contains(start.xy) else routes_from(grid, start.xy, params)
-        return _plan_reach(pos, width, height, points, dropped, own_r, grid, params, model, routes,
-                           _valid_views(views))
+        required = _valid_checks(checks)
+        plan = _plan_reach(pos, width, height, points, dropped, own_r, grid, params, model, routes,
+                           _valid_views(views), required)
+        return plan if required == REASONS else plan.with_checks(required)
 
     angles = np.array(params.direction_angles())
     dists = np.array(params.try_distances())
@@ -292,6 +312,7 @@ def plan_placements(
     if yaw is not None:  # the turned polygon, not the paper's body box
         body_counts = footprint_points(points, xs, ys, yaw, params, pos[:2])
 
+    required = _valid_checks(checks)
     directions = []
     for i, angle in enumerate(angles):
         tries = []
@@ -308,8 +329,20 @@ def plan_placements(
             if not reasons:
                 break
         directions.append(DirectionResult(float(angle), tuple(tries)))
-    return PlacementPlan((float(pos[0]), float(pos[1]), float(pos[2])), (width, height), params,
+    plan = PlacementPlan((float(pos[0]), float(pos[1]), float(pos[2])), (width, height), params,
                          tuple(directions), int(len(points) - dropped), dropped, own_r)
+    return plan if required == REASONS else plan.with_checks(required)
+
+
+def _valid_checks(checks: Sequence[str]) -> tuple[str, ...]:
+    """``checks`` as a tuple in :data:`REASONS`' order (unknown names refused, naming them)."""
+    if isinstance(checks, str):
+        checks = (checks,)
+    wanted = set(checks)
+    unknown = sorted(wanted - set(REASONS))
+    if unknown:
+        raise InvalidInputError(f"unknown check(s) {', '.join(unknown)} (known: {', '.join(REASONS)})")
+    return tuple(c for c in REASONS if c in wanted)
 
 
 def _valid_views(views) -> tuple[DepthView, ...]:
@@ -339,7 +372,7 @@ def _try_places(pos: np.ndarray, angles: np.ndarray, dists: np.ndarray) -> tuple
 def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray, dropped: int,
                 own_r: float, grid: OccupancyGrid, params: PlannerParams,
                 model: ReachabilityMap, routes: Routes | None = None,
-                views: tuple[DepthView, ...] = ()) -> PlacementPlan:
+                views: tuple[DepthView, ...] = (), required: tuple[str, ...] = REASONS) -> PlacementPlan:
     """The ``reach`` strategy: every try at the model's distances is checked (map, with a route
     in ``routes`` if given; body, reach, swept arm); the accepted ones with the largest margins
     become candidates. With none (or none whose margin reaches ``reach_sure_margin``: then the
@@ -351,12 +384,12 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
     dists = reach_distances(model, pos[2] - height / 2.0, height, params.reach_step)
     near = near_cloud(points, pos, near_radius(model, dists, params), params.floor_clearance)
     plan = _plan_reach_along(params.direction_angles(), pos, width, height, points, dropped, own_r,
-                             grid, params, model, routes, near, dists, views)
+                             grid, params, model, routes, near, dists, views, required)
     fine = params.reach_refine_step
     if (plan.candidates and _best_margin(plan) >= params.reach_sure_margin) or fine <= 0.0 or fine >= params.angle_step:
         return plan
     refined = _plan_reach_along(params.direction_angles(fine), pos, width, height, points, dropped, own_r,
-                                grid, params, model, routes, near, dists, views)
+                                grid, params, model, routes, near, dists, views, required)
     if not plan.candidates or _best_margin(refined) > _best_margin(plan) + 1e-6:
         plan = refined
     window = window_distances(model, pos[2] - height / 2.0, height)
@@ -364,7 +397,7 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
         return plan
     near = near_cloud(points, pos, near_radius(model, window, params), params.floor_clearance)
     return _plan_reach_along(params.direction_angles(fine), pos, width, height, points, dropped, own_r,
-                             grid, params, model, routes, near, window, views)
+                             grid, params, model, routes, near, window, views, required)
 
 
 def _best_margin(plan: PlacementPlan) -> float:
@@ -412,12 +445,14 @@ def _plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height:
                       params: PlannerParams, model: ReachabilityMap,
                       routes: Routes | None = None,
                       near: tuple[np.ndarray, tuple[np.ndarray, ...]] | None = None,
-                      dists: np.ndarray | None = None, views: tuple[DepthView, ...] = ()) -> PlacementPlan:
+                      dists: np.ndarray | None = None, views: tuple[DepthView, ...] = (),
+                      required: tuple[str, ...] = REASONS) -> PlacementPlan:
     """The ``reach`` strategy along the directions ``angles`` (radians, map frame); a try with
     no route in ``routes`` (the navigation's, from the robot) fails ``map``. ``near``: the
     :func:`near_cloud` of ``points`` for these tries, if the caller has it (None: the whole
     cloud is checked, the same plan more slowly); ``dists``: the model's try distances (m), if
-    the caller has them; ``views``: the looks the cloud came from (:func:`plan_placements`)."""
+    the caller has them; ``views``: the looks the cloud came from; ``required``: the checks a
+    stand point must pass (:func:`plan_placements`)."""
     angles = np.asarray(angles, dtype=np.float64)
     if dists is None:
         dists = reach_distances(model, pos[2] - height / 2.0, height, params.reach_step)
@@ -428,38 +463,46 @@ def _plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height:
             f"{MAX_TRIES:,} are planned: raise angle_step or reach_step")
     cos_a, sin_a, xs, ys = _try_places(pos, angles, dists)
     near_points, columns = near if near is not None else (points, relative_columns(points, pos))
-    checks = reach_checks(near_points, pos, height, own_r, params, model, cos_a, sin_a, dists, columns, views)
-    map_ok = stand_points_free(xs, ys, checks.yaw, grid, params)
+    yaw = stand_yaw(model, pos, xs, ys)
+    map_ok = stand_points_free(xs, ys, yaw, grid, params)
     if routes is not None:
         routed = routes.reachable(np.stack([xs.ravel(), ys.ravel()], axis=1))
         map_ok = map_ok & routed.reshape(xs.shape)
     if params.footprint is None:
         body_counts = _count_body_discs(near_points, pos, cos_a, sin_a, dists, params, columns)
     else:
-        body_counts = footprint_points(points, xs, ys, checks.yaw, params, pos[:2])
+        body_counts = footprint_points(points, xs, ys, yaw, params, pos[:2])
+    body_ok = body_counts <= params.k_obs
+    # the reach and arm checks only where the required map and body checks passed
+    todo = (map_ok if "map" in required else True) & (body_ok if "body" in required else True)
+    checks = reach_checks(near_points, pos, height, own_r, params, model, cos_a, sin_a, dists, columns, views,
+                          np.broadcast_to(todo, xs.shape))
+    checked = ~np.isnan(checks.margin)
     feasible = checks.margin > 0
-    failed = np.stack([~map_ok, body_counts > params.k_obs, ~feasible,
+    failed = np.stack([~map_ok, ~body_ok, checked & ~feasible,
                        feasible & checks.arm_blocked(params.k_obs)], axis=-1)
     if params.drive == "differential" and params.footprint is not None and params.map_kind != "costmap":
-        failed[..., 0] |= ~_parkable(xs, ys, checks.yaw, ~failed.any(axis=-1), grid, params)
+        failed[..., 0] |= ~_parkable(xs, ys, yaw, ~failed.any(axis=-1) & checked, grid, params)
     code = (failed * (1 << np.arange(len(REACH_REASONS)))).sum(axis=-1).tolist()  # failed checks' bits
-    margin = np.where(np.isfinite(checks.margin), checks.margin, -1.0).tolist()
+    margin = np.where(checked, np.where(np.isfinite(checks.margin), checks.margin, -1.0), np.nan).tolist()
     grasp = np.where(checks.top, "top", "side").tolist()
     columns_of = [a.tolist() for a in (xs, ys, body_counts, checks.arm_points, checks.yaw, checks.pitch,
-                                       checks.branch, checks.gap, feasible)]
+                                       checks.branch, checks.gap, feasible, checked)]
     dist_list = dists.tolist()
     directions = []
     for i, angle in enumerate(angles.tolist()):
-        x, y, body, arm_pts, yaw, pitch, branch, gap, ok_reach = (c[i] for c in columns_of)
-        tries = [PlacementTry(x[k], y[k], d, _REASON_SETS[code[i][k]], body[k], arm_pts[k], yaw[k], margin[i][k],
+        x, y, body, arm_pts, yaw_i, pitch, branch, gap, ok_reach, seen = (c[i] for c in columns_of)
+        tries = [PlacementTry(x[k], y[k], d, _REASON_SETS[code[i][k]], body[k], arm_pts[k], yaw_i[k],
+                              margin[i][k] if seen[k] else None,
                               grasp[i][k] if ok_reach[k] else None, pitch[k] if ok_reach[k] else None,
-                              branch[k] if ok_reach[k] else None, gap[k])
+                              branch[k] if ok_reach[k] else None, gap[k] if seen[k] else None)
                  for k, d in enumerate(dist_list)]
         ok = [k for k, c in enumerate(code[i]) if c == 0]
         kept = tuple(sorted(ok, key=lambda k: (-tries[k].margin, k))[:params.reach_keep])
         directions.append(DirectionResult(angle, tuple(tries), kept, float(checks.edge[i])))
     return PlacementPlan((float(pos[0]), float(pos[1]), float(pos[2])), (width, height), params,
-                         tuple(directions), int(len(points) - dropped), dropped, own_r, model.arm)
+                         tuple(directions), int(len(points) - dropped), dropped, own_r, model.arm,
+                         required)
 
 
 def _parkable(xs: np.ndarray, ys: np.ndarray, yaw: np.ndarray, todo: np.ndarray, grid: OccupancyGrid,

@@ -115,16 +115,28 @@ def window_distances(model: ReachabilityMap, support: float, object_height: floa
     return d[(d >= lo) & (d <= hi)].astype(np.float64)
 
 
+def stand_yaw(model: ReachabilityMap, object_position: np.ndarray, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    """Heading (rad, map) of every stand point ``(xs, ys)`` (any shape, map): the arm plane
+    through the object (:meth:`~base_placement.core.reachability.ReachabilityMap.arm_heading`
+    less the arm's direction in the base frame)."""
+    base = np.stack([xs, ys], axis=-1)
+    return model.arm_heading(base, np.asarray(object_position, float)[:2]) - model.arm.direction
+
+
 def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height: float,
                  own_r: float, params: PlannerParams, model: ReachabilityMap,
                  cos_a: np.ndarray, sin_a: np.ndarray, dists: np.ndarray,
-                 columns: tuple[np.ndarray, ...], views: Sequence[DepthView] = ()) -> ReachChecks:
-    """Reach margins, chosen grasps and swept-volume point counts for every try (see the module).
+                 columns: tuple[np.ndarray, ...], views: Sequence[DepthView] = (),
+                 todo: np.ndarray | None = None) -> ReachChecks:
+    """Reach margins, chosen grasps and swept-volume point counts for the tries (see the module).
 
     ``columns`` = ``(z, dx, dy, rho2)`` of the points relative to the object
     (:func:`~base_placement.core.planner.relative_columns`); ``views``: the looks the points
     came from, if known (the stowed hand then also keeps off the parts of the surface they did
-    not see, :func:`~base_placement.core.surface.under_surface`).
+    not see, :func:`~base_placement.core.surface.under_surface`); ``todo`` (directions, tries)
+    bool: the tries to check (None: all), e.g. those whose map and body checks passed. The
+    others get NaN margins and gaps, no grasp and no swept-volume count; each checked try's
+    verdicts are those it gets when every try is checked, to the bit.
 
     One pass over the cloud keeps the points within the arm's reach of the object (NaN rows fail
     the test and drop out) and bins them into :data:`VOXEL` cubes; the supporting surface is
@@ -150,15 +162,23 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
     ys = pos[1] + dists[None, :] * sin_a[:, None]
     base = np.stack([xs, ys], axis=-1)
     heading = model.arm_heading(base, pos[:2])  # of the arm's reach direction; the base's is below
-    gap = _arm_lane_gaps(rim, pos[:2], arm, base, heading, cos_a, sin_a, dists)
+    todo = np.ones((n_dir, n_try), dtype=bool) if todo is None else np.asarray(todo, dtype=bool)
+    gap = _arm_lane_gaps(rim, pos[:2], arm, base, heading, cos_a, sin_a, dists, todo)
     gap = np.where(np.isfinite(gap), gap, dists[None, :] - edge[:, None])  # no rim seen: the lane's edge
-    top = model.margins("top", support, object_height, gap, dists[None, :]) > 0
-    margin = model.robust_margin(support, object_height, gap, np.broadcast_to(dists[None, :], gap.shape))
-    pitch, branch = _grasp_shape(model, support, object_height, gap, dists, top)
+    gap[~todo] = np.nan
+    # the model's verdicts of the checked tries (elementwise: the same bits as over every try)
+    g, d = gap[todo], np.broadcast_to(dists[None, :], gap.shape)[todo]
+    top = np.zeros((n_dir, n_try), dtype=bool)
+    margin = np.full((n_dir, n_try), np.nan)
+    pitch = np.zeros((n_dir, n_try))
+    branch = np.zeros((n_dir, n_try), dtype=np.int64)
+    top[todo] = model.margins("top", support, object_height, g, d) > 0
+    margin[todo] = model.robust_margin(support, object_height, g, d)
+    pitch[todo], branch[todo] = _grasp_shape(model, support, object_height, g, d, top[todo])
 
     arm_points = np.zeros((n_dir, n_try), dtype=np.int64)
     stow_blocked = np.zeros((n_dir, n_try), dtype=bool)
-    feasible = margin > 0
+    feasible = margin > 0  # NaN (not checked): False
     boxes_of = arm_boxes(arm)
     if feasible.any():
         stowed = boxes_of.stowed(arm, base[feasible], heading[feasible])
@@ -186,22 +206,23 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
 
 
 def _arm_lane_gaps(rim: np.ndarray, object_xy: np.ndarray, arm, base: np.ndarray, yaw: np.ndarray,
-                   cos_a: np.ndarray, sin_a: np.ndarray, dists: np.ndarray) -> np.ndarray:
-    """:func:`~base_placement.core.surface.lane_gaps` of every try (directions, tries), the arm's
-    lane ``hand_half_width`` (and the clearance) about its plane, ``yaw`` the arm's reach
-    heading (rad, map); per direction only the rim points in a band about the direction that
-    holds every try's lane are looked at."""
+                   cos_a: np.ndarray, sin_a: np.ndarray, dists: np.ndarray, todo: np.ndarray) -> np.ndarray:
+    """:func:`~base_placement.core.surface.lane_gaps` of the tries ``todo`` (directions, tries;
+    inf elsewhere), the arm's lane ``hand_half_width`` (and the clearance) about its plane,
+    ``yaw`` the arm's reach heading (rad, map); per direction only the rim points in a band
+    about the direction that holds every try's lane are looked at."""
     gap = np.full(yaw.shape, np.inf)
     if len(rim) == 0:
         return gap
     ahead = np.sqrt(np.maximum(dists ** 2 - arm.offset_y ** 2, 0.0))  # the object, along the heading
     half = arm.hand_half_width + CLEARANCE
     rx, ry = rim[:, 0] - object_xy[0], rim[:, 1] - object_xy[1]
-    for i in range(len(cos_a)):
+    for i in np.flatnonzero(todo.any(axis=1)):
         s = rx * cos_a[i] + ry * sin_a[i]
         t = ry * cos_a[i] - rx * sin_a[i]
         band = (s >= -half) & (s <= dists[-1]) & (np.abs(t) <= abs(arm.offset_y) + 2.0 * half)
-        gap[i] = lane_gaps(rim[band], base[i], yaw[i], arm.offset_y, half, ahead)
+        k = todo[i]
+        gap[i, k] = lane_gaps(rim[band], base[i, k], yaw[i, k], arm.offset_y, half, ahead[k])
     return gap
 
 
@@ -233,21 +254,21 @@ def _concat(*parts: SweptBoxes) -> SweptBoxes:
 
 
 def _grasp_shape(model: ReachabilityMap, support: float, object_height: float, gap: np.ndarray,
-                 dists: np.ndarray, top: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Pitch (rad) and branch of the chosen grasp per try, from the nearest grid row (nearest
-    surface and object height, the modelled gap at or below the try's, as the margins use) at
-    the nearest distance where that kind is feasible."""
+                 d: np.ndarray, top: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pitch (rad) and branch of the chosen grasp per try (``gap``, distance ``d`` and ``top``
+    of one shape, m), from the nearest grid row (nearest surface and object height, the
+    modelled gap at or below the try's, as the margins use) at the nearest distance where that
+    kind is feasible."""
     s_axis, h_axis, g_axis, d_axis = model.axes
     i = int(np.argmin(np.abs(s_axis - support)))
     j = int(np.argmin(np.abs(h_axis - object_height)))
     k = np.clip(np.searchsorted(g_axis, gap + 1e-9, side="right") - 1, 0, len(g_axis) - 1)
     pitch = np.zeros(gap.shape)
     branch = np.zeros(gap.shape, dtype=np.int64)
-    d = np.broadcast_to(dists[None, :], gap.shape)
     for kind, mask in (("top", top), ("side", ~top)):
-        rows_b = model.branch[kind][i, j][k]            # (dirs, tries, D)
+        rows_b = model.branch[kind][i, j][k]            # (tries, D)
         rows_p = model.pitch[kind][i, j][k]
-        far = np.where(rows_b >= 0, np.abs(d_axis[None, None, :] - d[..., None]), np.inf)
+        far = np.where(rows_b >= 0, np.abs(d_axis - d[..., None]), np.inf)
         n = np.argmin(far, axis=-1)
         p = np.take_along_axis(rows_p, n[..., None], axis=-1)[..., 0]
         b = np.take_along_axis(rows_b, n[..., None], axis=-1)[..., 0]
