@@ -106,6 +106,7 @@ class BenchResult:
     reach_tries: int | None = None
     reach_ratio: float | None = None
     scenes: tuple[SceneTiming, ...] = ()
+    reach_checked: int | None = None
 
     @property
     def reach_goals(self) -> dict[str, bool]:
@@ -173,12 +174,14 @@ def run_benchmark(*, repeats: int = 21, reference_repeats: int = 5, seed: int = 
         equal = plan_as_records(plan) == ref
     say("timing one pass over the cloud")
     one_pass = median_time(lambda: transform_points(cloud, _ONE_PASS), repeats)
-    reach_s = reach_tries = None
+    reach_s = reach_tries = reach_checked = None
     if reach:
         say("timing the planner, paper and reach strategies alternately")
         reach_kwargs = {**kwargs, "params": replace(params, strategy="reach"), "reach_map": reach_map}
         reach_plan = plan_placements(**reach_kwargs)
         reach_tries = sum(len(d.tries) for d in reach_plan.directions)
+        # the tries that got the reach and arm checks (those whose map and body checks passed)
+        reach_checked = sum(t.margin is not None for d in reach_plan.directions for t in d.tries)
         planner, reach_s = paired_medians(lambda: plan_placements(**kwargs),
                                            lambda: plan_placements(**reach_kwargs), repeats)
     else:
@@ -202,6 +205,7 @@ def run_benchmark(*, repeats: int = 21, reference_repeats: int = 5, seed: int = 
         reference_s=reference, one_pass_s=one_pass,
         speedup_vs_reference=None if reference is None else reference / planner,
         ratio_vs_one_pass=planner / one_pass, equal=equal, reach_s=reach_s, reach_tries=reach_tries,
+        reach_checked=reach_checked,
         reach_ratio=None if reach_s is None else reach_s / planner, scenes=scenes,
     )
 

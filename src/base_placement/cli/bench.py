@@ -70,7 +70,8 @@ def bench_command(
             table.add_row("reference (per try, full-cloud masks)", f"{result.reference_s * 1e3:.1f} ms",
                           f"planner {result.speedup_vs_reference:.1f}x faster (goal >= {GOAL_SPEEDUP_VS_REFERENCE:g}x)")
         if result.reach_s is not None:
-            table.add_row(f"plan_placements, reach strategy ({result.reach_tries} tries)",
+            table.add_row(f"plan_placements, reach strategy ({result.reach_tries} tries, "
+                          f"{result.reach_checked} checked for reach)",
                           f"{result.reach_s * 1e3:.2f} ms",
                           f"{result.reach_ratio:.2f}x the paper's strategy (goal <= {GOAL_MAX_REACH_RATIO:g}x)")
         out.print(table)

@@ -10,7 +10,9 @@ that grasp, from the stowed pose through approach, lift and retract (reason ``ar
 sees only the tops of things, so for the stowed hand (where it rests as the base parks) a point
 up to :data:`SURFACE_DEPTH` above it counts, and the supporting surface (never an obstacle point)
 is taken as a slab that deep: the hand under it, where the model does not know the surface
-(nearer the base than the measured edge: a wing, a corner), is ``arm`` too. Every try is evaluated; up to ``reach_keep`` accepted tries per direction with
+(nearer the base than the measured edge: a wing, a corner), is ``arm`` too. Every try the map
+and body checks pass is evaluated (the planner asks only for those: the others cannot become
+candidates); up to ``reach_keep`` accepted tries per direction with
 the largest margins become candidates, each posed at the yaw that puts the arm plane through the
 object (no turn left for the pickup).
 
