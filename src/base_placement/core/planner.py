@@ -62,7 +62,9 @@ class PlacementTry:
     ``reach`` strategy also fills ``yaw`` (the stand point's heading, rad, map), ``margin``
     (signed reach margin, m), ``grasp`` (``"top"``/``"side"``, None if none is feasible) and
     the grasp's ``pitch`` (rad) and arm ``branch``, and ``gap`` (m): how far ahead of the base
-    centre the supporting surface begins in the arm's lane (the reachability model's gap).
+    centre the supporting surface begins in the arm's lane (the reachability model's gap). A
+    try the map or body check refused was not checked further: its ``margin``, ``gap`` and
+    ``grasp`` are None and its reasons do not say ``reach`` or ``arm``.
     """
 
     x: float
@@ -374,7 +376,8 @@ def _plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray
                 model: ReachabilityMap, routes: Routes | None = None,
                 views: tuple[DepthView, ...] = (), required: tuple[str, ...] = REASONS) -> PlacementPlan:
     """The ``reach`` strategy: every try at the model's distances is checked (map, with a route
-    in ``routes`` if given; body, reach, swept arm); the accepted ones with the largest margins
+    in ``routes`` if given; body; where those of ``required`` passed, reach and swept arm); the
+    accepted ones with the largest margins
     become candidates. With none (or none whose margin reaches ``reach_sure_margin``: then the
     plan whose best candidate has the larger margin is kept), once more with directions
     ``reach_refine_step`` apart (if finer than ``angle_step``), and with none again, along those directions at every distance of
