@@ -12,6 +12,9 @@ from base_placement.core import validate
 from base_placement.core.errors import InvalidParameterError
 from base_placement.core.footprint import Footprint
 
+#: The robot whose values the defaults below are: its profile, ``robots/<name>/profile.yaml``, and
+#: its reachability model, the ``reach`` strategy's default. The only place the core names it.
+DEFAULT_ROBOT = "hsr"
 #: The defaults are the default robot's, the HSR-like robot of ``robots/hsr/profile.yaml`` (a
 #: test keeps the two equal; any other robot's come from its profile,
 #: :meth:`~base_placement.core.robot.RobotProfile.planner_params`). ``d_min``/``d_max`` match the

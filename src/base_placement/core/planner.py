@@ -296,7 +296,7 @@ def plan_placements(
         object_points = as_cloud(object_points, name="object_points")
     own_r = own_radius(width, params.own_margin, points_reach(object_points, pos))
     if params.strategy == "reach":
-        model = reach_map or shipped_map("hsr")
+        model = reach_map or shipped_map()  # the model of the robot the defaults are
         check_arm_direction(model, params)
         routes = None if start is None or not grid.contains(start.xy) else routes_from(grid, start.xy, params)
         required = _valid_checks(checks)

@@ -46,13 +46,14 @@ import numpy as np
 
 from base_placement.core.arms import arm_arrays, arm_from_arrays
 from base_placement.core.errors import FileFormatError, InvalidParameterError
+from base_placement.core.params import DEFAULT_ROBOT
 from base_placement.core.planar_arm import ArmGeometry
 from base_placement.core.telescoping import TelescopingArm
 
 KINDS = ("top", "side")
 AXES = ("surface_height", "object_height", "gap", "distance")
-#: Robots whose model ships with the package: name -> file under ``base_placement/robots``.
-SHIPPED = {"hsr": "hsr/reach.npz", "stretch3": "stretch3/reach.npz"}
+#: A shipped robot's model: ``base_placement/robots/<name>/`` holds it under this name.
+MODEL_FILE = "reach.npz"
 FORMAT_VERSION = 1
 
 
@@ -349,15 +350,19 @@ def signed_margin(feasible: np.ndarray, step: float) -> np.ndarray:
 
 
 def robot_names() -> tuple[str, ...]:
-    """Robots whose reachability model ships with the package."""
-    return tuple(SHIPPED)
+    """Robots whose reachability model ships with the package (a ``robots/<name>/`` folder
+    holding :data:`MODEL_FILE`), sorted."""
+    folder = resources.files("base_placement") / "robots"
+    return tuple(sorted(d.name for d in folder.iterdir() if d.is_dir() and (d / MODEL_FILE).is_file()))
 
 
 @lru_cache(maxsize=None)
-def shipped_map(robot: str = "hsr") -> ReachabilityMap:
-    """The shipped model of ``robot`` (loaded once per process)."""
-    if robot not in SHIPPED:
-        raise InvalidParameterError(f"no reachability model for robot {robot!r} (known: {', '.join(SHIPPED)})")
-    ref = resources.files("base_placement") / "robots" / SHIPPED[robot]
+def shipped_map(robot: str = DEFAULT_ROBOT) -> ReachabilityMap:
+    """The shipped model of ``robot`` (default: the robot whose values
+    :class:`~base_placement.core.params.PlannerParams` defaults to), loaded once per process."""
+    known = robot_names()
+    if robot not in known:
+        raise InvalidParameterError(f"no reachability model for robot {robot!r} (known: {', '.join(known)})")
+    ref = resources.files("base_placement") / "robots" / robot / MODEL_FILE
     with resources.as_file(ref) as path:
         return ReachabilityMap.load(path)

@@ -19,13 +19,14 @@ from importlib import resources
 from pathlib import Path
 
 from base_placement.core.errors import InvalidParameterError
+from base_placement.core.params import DEFAULT_ROBOT
 from base_placement.core.reachability import ReachabilityMap
 from base_placement.core.robot import RobotProfile
 from base_placement.io.robotfile import load_profile
 
-#: The robots whose profile and reach model ship with the package; the first is the default.
-SHIPPED_ROBOTS = ("hsr", "stretch3")
-DEFAULT_ROBOT = SHIPPED_ROBOTS[0]
+#: The robots whose profile and reach model ship with the package; the first is the default
+#: (the one :class:`~base_placement.core.params.PlannerParams` defaults to).
+SHIPPED_ROBOTS = (DEFAULT_ROBOT, "stretch3")
 
 
 def robot_names() -> tuple[str, ...]:
