@@ -594,9 +594,10 @@ def _count_body_discs(points: np.ndarray, pos: np.ndarray, cos_a: np.ndarray, si
         c, sn = cos_a[i], sin_a[i]
         bx, by = sectors.around(float(np.arctan2(sn, c)))
         t = by * c - bx * sn
-        lane = np.abs(t) <= r
-        s = bx[lane] * c + by[lane] * sn
-        half = np.sqrt(np.maximum(r * r - t[lane] * t[lane], 0.0))
+        lane = np.flatnonzero(np.abs(t) <= r)  # np.take, not boolean indexing: ~2x faster
+        s = np.take(bx, lane) * c + np.take(by, lane) * sn
+        t = np.take(t, lane)
+        half = np.sqrt(np.maximum(r * r - t * t, 0.0))
         # in the disc: s - half <= d <= s + half (and s + half < d implies s - half < d)
         body[i] = _at_most(s - half, dists) - _below(s + half, dists)
     return body
