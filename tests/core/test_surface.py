@@ -171,3 +171,47 @@ def test_the_stowed_hand_keeps_off_a_piece_of_the_surface_no_look_saw():
     # far from the surface's hull nothing unseen counts (the hand 0.6 m off the edge)
     away = stowed_hand_box(ARM, np.array([[0.6, 0.0]]), np.array([math.pi]))
     assert not under_surface(away, surface, TOP, 0.05, views=[_view_from_above(occluder=True)]).any()
+
+
+def test_nearest_label_matches_the_full_distance_transform():
+    """The object's cell off the surface takes the label of its nearest labelled cell: measured
+    directly, the label the raster's full distance transform gives, ties between two labels
+    included (a cell between two regions at the same distance)."""
+    from scipy import ndimage
+
+    from base_placement.core.surface import _nearest_label
+
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        mask = rng.random((12, 15)) < rng.uniform(0.05, 0.4)
+        labels, count = ndimage.label(mask)
+        if count == 0:
+            continue
+        zero = np.argwhere(labels == 0)
+        r, c = zero[rng.integers(len(zero))]
+        _, (ri, ci) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
+        assert _nearest_label(labels, np.array([c, r])) == labels[ri[r, c], ci[r, c]]
+    tie = np.zeros((5, 5), dtype=np.int32)
+    tie[2, 0], tie[2, 4] = 1, 2  # the centre cell is 2 cells from each
+    _, (ri, ci) = ndimage.distance_transform_edt(tie == 0, return_indices=True)
+    assert _nearest_label(tie, np.array([2, 2])) == tie[ri[2, 2], ci[2, 2]]
+
+
+def test_contains_reads_the_raster_and_is_false_off_it():
+    """Points over set cells are on the surface, points over empty cells or off the raster's
+    grid (any side, any shape of input) are not."""
+    from base_placement.core.surface import SupportingSurface
+
+    mask = np.zeros((4, 6), dtype=bool)
+    mask[1:3, 2:5] = True
+    surface = SupportingSurface(np.array([1.0, -1.0]), 0.5, mask)
+    rng = np.random.default_rng(0)
+    xy = rng.uniform([0.0, -2.0], [5.0, 2.0], size=(7, 30, 2))
+    ij = np.floor((xy - surface.origin) / surface.cell).astype(int)
+    on_grid = (ij[..., 0] >= 0) & (ij[..., 0] < 6) & (ij[..., 1] >= 0) & (ij[..., 1] < 4)
+    expected = np.zeros(xy.shape[:-1], dtype=bool)
+    expected[on_grid] = mask[ij[..., 1][on_grid], ij[..., 0][on_grid]]
+    got = surface.contains(xy)
+    assert got.shape == (7, 30) and np.array_equal(got, expected)
+    assert expected.any() and (~on_grid).any()
+    assert not surface.contains(np.array([[-100.0, 0.0], [2.2, 100.0]])).any()

@@ -181,10 +181,24 @@ def supporting_surface(points: np.ndarray, object_position: np.ndarray, support:
         return SupportingSurface(origin, cell, mask)
     label = labels[centre[1], centre[0]]
     if label == 0:  # the object's footprint opens onto the surface's edge: its nearest surface cell
-        _, (ri, ci) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
-        label = labels[ri[centre[1], centre[0]], ci[centre[1], centre[0]]]
+        label = _nearest_label(labels, centre)
     region = grow(labels == label)
     return SupportingSurface(origin, cell, region)
+
+
+def _nearest_label(labels: np.ndarray, centre: np.ndarray) -> int:
+    """The label of the labelled cell nearest the cell ``centre`` (column, row) of ``labels``
+    (H, W; 0 unlabelled, some cell labelled): measured over the labelled cells directly; only
+    where cells of two labels tie for nearest, the one ``ndimage.distance_transform_edt``'s
+    nearest-feature indices pick (the raster's full transform, ~10x slower)."""
+    rows, cols = np.nonzero(labels)
+    d2 = (rows - centre[1]) ** 2 + (cols - centre[0]) ** 2
+    nearest = np.flatnonzero(d2 == d2.min())
+    found = labels[rows[nearest], cols[nearest]]
+    if (found == found[0]).all():
+        return int(found[0])
+    _, (ri, ci) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
+    return int(labels[ri[centre[1], centre[0]], ci[centre[1], centre[0]]])
 
 
 def lane_gaps(rim_xy: np.ndarray, base_xy: np.ndarray, yaw: np.ndarray, offset: float,
