@@ -230,7 +230,8 @@ def test_the_round_base_stands_where_the_papers_square_body_box_meets_a_tables_e
 def test_body_discs_count_exactly_the_points_in_each_round_footprint():
     # the counts placed among the try distances against a point-by-point test of every disc,
     # with points on and about the discs' rims (directions around the whole circle)
-    from base_placement.core.planner import _count_body_discs, relative_columns
+    from base_placement.core.polar import relative_columns
+    from base_placement.core.reach_strategy import count_body_discs
 
     rng = np.random.default_rng(7)
     params = PlannerParams(strategy="reach")
@@ -244,7 +245,7 @@ def test_body_discs_count_exactly_the_points_in_each_round_footprint():
     rim = centres + params.robot_radius * np.stack([np.cos(ring), np.sin(ring)], axis=-1)
     xy = np.vstack([rim, pos[:2] + rng.uniform(-1.2, 1.2, (6000, 2))])
     cloud = np.column_stack([xy, rng.uniform(0.0, 1.5, len(xy))])
-    got = _count_body_discs(cloud, pos, cos_a, sin_a, dists, params, relative_columns(cloud, pos))
+    got = count_body_discs(cloud, pos, cos_a, sin_a, dists, params, relative_columns(cloud, pos))
     z, dx, dy, _ = relative_columns(cloud, pos)
     height = (z > params.floor_clearance) & (z <= params.robot_height)
     r = params.robot_radius
@@ -372,7 +373,7 @@ def _cluttered_table():
 
 
 def test_the_reach_checks_of_the_tries_asked_for_are_those_of_every_try_to_the_bit():
-    from base_placement.core.planner import near_cloud, near_radius
+    from base_placement.core.reach_strategy import near_cloud, near_radius
     from base_placement.core.reach_planner import reach_checks, reach_distances
 
     model = shipped_map("hsr")

@@ -29,14 +29,14 @@ WARM_PLANS = 10
 #: in the order a plan runs them; the rest of ``plan_placements`` is the plan's own work.
 STAGES = (
     ("core/reach_planner.py", "reach_distances"),  # the model's try distances
-    ("core/planner.py", "near_cloud"),            # the points near the object, one pass
+    ("core/reach_strategy.py", "near_cloud"),     # the points near the object, one pass
     ("core/reach_planner.py", "reach_checks"),    # reach, grasp, swept volume: per try
     ("core/map_checks.py", "routes_from"),         # the route check's regions (kept per map)
     ("core/map_checks.py", "stand_points_free"),   # the map check
     ("core/map_checks.py", "reachable"),           # the route check, per try
-    ("core/planner.py", "_count_body_discs"),      # the body check, round base
+    ("core/reach_strategy.py", "count_body_discs"),  # the body check, round base
     ("core/footprint_checks.py", "footprint_points"),  # the body check, polygon base
-    ("core/planner.py", "_parkable"),              # a differential base's straight-in approach
+    ("core/reach_strategy.py", "_parkable"),       # a differential base's straight-in approach
 )
 PLAN = ("core/planner.py", "plan_placements")
 #: The name of the rest of ``plan_placements`` in :func:`stages`.

@@ -133,7 +133,7 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
     """Reach margins, chosen grasps and swept-volume point counts for the tries (see the module).
 
     ``columns`` = ``(z, dx, dy, rho2)`` of the points relative to the object
-    (:func:`~base_placement.core.planner.relative_columns`); ``views``: the looks the points
+    (:func:`~base_placement.core.polar.relative_columns`); ``views``: the looks the points
     came from, if known (the stowed hand then also keeps off the parts of the surface they did
     not see, :func:`~base_placement.core.surface.under_surface`); ``todo`` (directions, tries)
     bool: the tries to check (None: all), e.g. those whose map and body checks passed. The

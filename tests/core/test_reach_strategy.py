@@ -1,5 +1,6 @@
-"""The planner's outer work against straightforward references on small inputs: the disc check's
-trimmed windows, the ``reach`` strategy's near cloud, and the tries built from whole arrays."""
+"""The ``reach`` strategy's plan against straightforward references on small inputs: the disc
+check's trimmed windows, the near cloud, the round base's body discs, and the tries built from
+whole arrays."""
 
 import math
 
@@ -8,7 +9,8 @@ import pytest
 
 from base_placement import OccupancyGrid
 from base_placement.benchmark.reference import reference_disc_free
-from base_placement.core import planner
+from base_placement.core import planner, reach_strategy
+from base_placement.core.polar import relative_columns
 from base_placement.core.params import PlannerParams
 from base_placement.core.reachability import shipped_map
 from base_placement.synthetic import dining_scene, scene_cloud, scene_grid
@@ -53,8 +55,8 @@ def test_the_near_cloud_gives_the_plan_of_the_whole_cloud(seed):
     model = shipped_map("hsr")
     pos = np.asarray(scene.object_position, float)
     width, height = scene.object_size
-    dists = planner.reach_distances(model, pos[2] - height / 2.0, height, params.reach_step)
-    radius = planner.near_radius(model, dists, params)
+    dists = reach_strategy.reach_distances(model, pos[2] - height / 2.0, height, params.reach_step)
+    radius = reach_strategy.near_radius(model, dists, params)
     rng = np.random.default_rng(seed)
     bearing = rng.uniform(0.0, 2.0 * math.pi, 6000)
     rho = np.concatenate([rng.uniform(0.0, radius + 0.3, 4000), radius + rng.uniform(-1e-6, 1e-6, 2000)])
@@ -65,7 +67,7 @@ def test_the_near_cloud_gives_the_plan_of_the_whole_cloud(seed):
                                    grid=grid, params=params, reach_map=model)
     angles = [d.angle for d in plan.directions]  # (the refined ones when the first pass found none)
     tried = np.array([t.distance for t in plan.directions[0].tries])  # (the model's own when those found none)
-    whole = planner._plan_reach_along(angles, pos, width, height, cloud[:-1], 1,
+    whole = reach_strategy.plan_reach_along(angles, pos, width, height, cloud[:-1], 1,
                                       plan.own_radius, grid, params, model, dists=tried)
     assert _records(plan) == _records(whole)
     assert any(t.body_points for d in plan.directions for t in d.tries)
@@ -76,11 +78,11 @@ def test_near_cloud_keeps_exactly_the_points_above_the_floor_within_the_radius()
     pos = np.array([0.3, -0.2, 0.8])
     cloud = np.column_stack([rng.uniform(-1.5, 2.0, 5000), rng.uniform(-2.0, 1.5, 5000),
                              rng.uniform(-0.1, 2.0, 5000)])
-    near, (z, dx, dy, rho2) = planner.near_cloud(cloud, pos, 0.9, 0.05)
+    near, (z, dx, dy, rho2) = reach_strategy.near_cloud(cloud, pos, 0.9, 0.05)
     d = np.hypot(cloud[:, 0] - pos[0], cloud[:, 1] - pos[1])
     expected = cloud[(d <= 0.9) & (cloud[:, 2] > 0.05)]
     assert np.array_equal(near, expected)
-    for got, want in zip((z, dx, dy, rho2), planner.relative_columns(expected, pos)):
+    for got, want in zip((z, dx, dy, rho2), relative_columns(expected, pos)):
         assert np.array_equal(got, want)
     assert z.flags.c_contiguous
 
@@ -100,8 +102,8 @@ def test_body_discs_find_the_points_on_the_nearest_discs_tangents_at_any_bearing
         cos_a, sin_a = np.cos(angles), np.sin(angles)
         side = np.concatenate([angles - reach, angles + reach])
         cloud = np.column_stack([pos[0] + foot * np.cos(side), pos[1] + foot * np.sin(side), np.full(len(side), 0.7)])
-        got = planner._count_body_discs(cloud, pos, cos_a, sin_a, dists, params, planner.relative_columns(cloud, pos))
-        z, dx, dy, _ = planner.relative_columns(cloud, pos)
+        got = reach_strategy.count_body_discs(cloud, pos, cos_a, sin_a, dists, params, relative_columns(cloud, pos))
+        z, dx, dy, _ = relative_columns(cloud, pos)
         for i in range(len(angles)):
             t = dy * cos_a[i] - dx * sin_a[i]
             s = dx * cos_a[i] + dy * sin_a[i]
