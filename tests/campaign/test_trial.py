@@ -37,9 +37,11 @@ def test_far_row_separates_the_approaches_and_workers_do_not_change_results(tmp_
     # the oracle, asked about the baseline's failure: the planner's stand point shows one existed
     assert by["baseline"]["oracle"]["feasible"] and by["baseline"]["oracle"]["navigable"]
     assert by["proposed"]["oracle"] is None and "oracle" in by["baseline"]["timings_s"]
+    # (no localisation error in this spec: every navigable pose is robust)
+    assert by["baseline"]["oracle"]["robust"]
     assert one.summary["baseline"]["oracle"] == {
-        "asked": 1, "feasible": 1, "avoidable": 1,
-        "by_reason": {"unreachable": {"asked": 1, "feasible": 1, "avoidable": 1}}}
+        "asked": 1, "feasible": 1, "avoidable": 1, "robust": 1,
+        "by_reason": {"unreachable": {"asked": 1, "feasible": 1, "avoidable": 1, "robust": 1}}}
 
 
 def test_open_loop_reproduces_the_papers_pipeline():

@@ -217,8 +217,9 @@ def test_a_negative_sure_margin_is_refused():
 def test_the_round_base_stands_where_the_papers_square_body_box_meets_a_tables_edge():
     # a stand point 0.6 m out at 45 degrees to the table's edge, its centre 0.27 m from it: the
     # round base (0.22 m) is clear of the table top; the paper's square body box, turned 45
-    # degrees, puts a corner over it. (The stowed hand, reaching 0.27 m out towards the table at
-    # this heading, does meet the top's edge: the swept volume rules the try out as ``arm``.)
+    # degrees, puts a corner over it. (The stowed hand, reaching out towards the table at this
+    # heading, ends 3 cm short of the top's edge points: on the cloud alone the raster, grown by
+    # a cell, with the 2 cm parking allowance, rules the try out as ``arm``.)
     obj = (-0.15, 0.0, TABLE_Z + BOX[1] / 2)
     cloud = _lattice((-0.8, 0.0), (-0.6, 0.8), (TABLE_Z, TABLE_Z), 0.01)
     square = _try(_plan(cloud, obj, "paper", d_min=0.6, d_max=0.8), 0.6, direction=1)
@@ -301,7 +302,7 @@ def test_a_stand_point_off_a_table_corner_takes_the_stowed_hand_closed():
     # the campaign's table (0.8 x 1.8 m) near its corner (-0.4, -0.9): standing diagonally off
     # the corner, the stowed hand reaches across the arm plane towards the table's side; closed
     # (13 cm, the palm) it passes beside the corner, with the open fingers' width (15 cm) it
-    # would meet the top's slab there
+    # meets the top's slab there as the cloud alone gives it (the raster, grown by a cell)
     from dataclasses import replace
 
     model = shipped_map("hsr")
@@ -347,10 +348,49 @@ def test_the_stowed_hands_closed_fingers_pass_beside_a_table_corner():
     assert corner_try(model).accepted
     one_box = corner_try(replace(model, arm=replace(model.arm, finger_length=0.0)))
     assert one_box.reasons == ("arm",) and one_box.arm_points == 0  # the stowed hand under the top
-    # the base may park 2 cm off (the default stow_margin): the fingertips pass the corner closer
-    # than that, so the try is refused as the hand's
+    # the base may park 2 cm off (the default stow_margin): on the cloud alone the surface is its
+    # raster, grown by a cell, and with that allowance the try is refused as the hand's (given
+    # the looks, the corner's points decide: the next test)
     careful = corner_try(model, stow_margin=PlannerParams().stow_margin)
     assert PlannerParams().stow_margin == 0.02 and careful.reasons == ("arm",) and careful.arm_points == 0
+
+
+def _corner_view():
+    """A camera 1.6 m up over the campaign's table corner (-0.4, -0.9) looking straight down: it
+    sees the top and the floor beyond both edges."""
+    from base_placement.core.camera import CameraIntrinsics, look_at
+    from base_placement.core.carving import DepthView
+    from base_placement.synthetic import Box, SyntheticScene, raycast_depth
+
+    boxes = (Box("floor", (-3.0, -3.0, -0.05), (3.0, 3.0, 0.0)),
+             Box("top", (-0.4, -0.9, TABLE_Z - 0.03), (0.4, 0.2, TABLE_Z)))
+    intr = CameraIntrinsics.from_fovy(320, 240, np.radians(70.0))
+    T = look_at(np.array([-0.45, -0.85, 1.6]), np.array([-0.45, -0.85, 0.0]), up=(1.0, 0.0, 0.0))
+    depth = raycast_depth(SyntheticScene(boxes, (0.0, 0.0, 0.0), (0.1, 0.1), intr, T, (-3, 3, -3, 3)))
+    return DepthView(depth, intr, T)
+
+
+def test_given_the_looks_the_stowed_hand_passes_a_table_corner_by_its_points():
+    # the corner of the test above: the palm's box passes 3.4 cm beside the corner's points and
+    # the closed fingers 4.3 cm. On the cloud alone the surface's raster, grown by a cell, takes
+    # the 2 cm the base may park off (stow_margin) and more; given a look that saw the floor
+    # beyond the corner, the points decide: clear with 2 cm, not with 4
+    table = _lattice((-0.4, 0.4), (-0.9, 0.2), (TABLE_Z, TABLE_Z), 0.01)
+    obj = np.array([-0.18, -0.41, TABLE_Z + BOX[1] / 2])
+
+    def corner_try(stow_margin, views=()):
+        plan = plan_placements(object_position=obj, object_size=BOX, cloud=table, grid=_grid(), views=views,
+                               params=PlannerParams(reach_refine_step=0.0, reach_sure_margin=0.0,
+                                                    stow_margin=stow_margin))
+        direction = min(plan.directions, key=lambda d: abs(math.degrees(d.angle) - 228.76))
+        t = min(direction.tries, key=lambda t: abs(t.distance - 0.70))
+        assert t.x < -0.4 and t.y < -0.9
+        return t
+
+    views = [_corner_view()]
+    assert corner_try(0.02).reasons == ("arm",)          # the cloud alone: the raster
+    assert corner_try(0.02, views).accepted               # the points, 3.4 cm away
+    assert corner_try(0.04, views).reasons == ("arm",)    # an allowance of 4 cm: under the top
 
 
 def test_a_negative_stow_margin_is_refused():

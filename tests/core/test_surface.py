@@ -215,3 +215,77 @@ def test_contains_reads_the_raster_and_is_false_off_it():
     assert got.shape == (7, 30) and np.array_equal(got, expected)
     assert expected.any() and (~on_grid).any()
     assert not surface.contains(np.array([[-100.0, 0.0], [2.2, 100.0]])).any()
+
+
+def _top_with_hole():
+    """A table top (a 1 cm lattice at TOP, x -0.8..0, y -0.5..0.5) missing its points over
+    x -0.40..-0.30, y -0.05..0.05 (an item's shadow): the object stands at x -0.6."""
+    cloud = lattice((-0.8, 0.0), (-0.5, 0.5), (TOP, TOP))
+    hole = (cloud[:, 0] > -0.405) & (cloud[:, 0] < -0.295) & (np.abs(cloud[:, 1]) < 0.055)
+    return cloud[~hole]
+
+
+def _flat_box(x_lo, x_hi, y_lo, y_hi, z=TOP - 0.03, half_z=0.02):
+    from base_placement.core.swept import SweptBoxes
+
+    centre = np.array([[[(x_lo + x_hi) / 2, (y_lo + y_hi) / 2, z]]])
+    half = np.array([[[(x_hi - x_lo) / 2, (y_hi - y_lo) / 2, half_z]]])
+    return SweptBoxes(centre, np.eye(3)[None, None], half)
+
+
+def _view_of_top():
+    """A camera 1.5 m up over the top's edge (x = 0) looking straight down: it sees the top and,
+    beyond its edge, the floor."""
+    from base_placement.core.camera import CameraIntrinsics, look_at
+    from base_placement.core.carving import DepthView
+    from base_placement.synthetic import Box, SyntheticScene, raycast_depth
+
+    boxes = [Box("floor", (-3.0, -3.0, -0.05), (3.0, 3.0, 0.0)), Box("top", (-0.8, -0.5, TOP - 0.03), (0.0, 0.5, TOP))]
+    intr = CameraIntrinsics.from_fovy(160, 120, np.radians(60.0))
+    T = look_at(np.array([0.05, 0.0, 1.5]), np.array([0.05, 0.0, 0.0]), up=(1.0, 0.0, 0.0))
+    depth = raycast_depth(SyntheticScene(tuple(boxes), (0.0, 0.0, 0.0), (0.1, 0.1), intr, T, (-3, 3, -3, 3)))
+    return DepthView(depth, intr, T)
+
+
+def test_the_stowed_hand_meets_the_surface_at_its_points_where_a_look_saw_past_its_edge():
+    """Given the looks, a box that ends 1 cm short of the top's edge points is clear where the
+    camera saw the floor beyond the edge (the raster, grown by a cell, takes it as under the top,
+    as it still does on a cloud alone); one that covers an edge point, or lies over the
+    interior, or over a part the camera did not see (a hole in the points, inside the top)
+    meets it."""
+    cloud = _top_with_hole()
+    surface = supporting_surface(cloud, np.array([-0.6, 0.0, TOP + 0.05]), TOP, 0.9, cell=0.02)
+    rim = surface.rim_points(cloud, TOP)
+    views = [_view_of_top()]
+    assert len(rim) and np.all(rim[:, 0] <= 1e-9)
+    short = _flat_box(0.01, 0.15, -0.05, 0.05)        # the edge's points are at x = 0
+    assert under_surface(short, surface, TOP, 0.05).all()                           # a cloud alone
+    assert under_surface(short, surface, TOP, 0.05, rim=rim).all()                  # no looks: the raster
+    assert not under_surface(short, surface, TOP, 0.05, rim=rim, views=views).any()  # 1 cm clear
+    for box in (_flat_box(-0.005, 0.15, -0.05, 0.05),   # over the edge's last column of points
+                _flat_box(-0.25, -0.15, -0.05, 0.05),   # over the interior
+                _flat_box(-0.38, -0.32, -0.02, 0.02)):  # over the hole: not seen, taken as top
+        assert under_surface(box, surface, TOP, 0.05, rim=rim, views=views).all()
+    high = _flat_box(-0.25, -0.15, -0.05, 0.05, z=TOP + 0.1)
+    assert not under_surface(high, surface, TOP, 0.05, rim=rim, views=views).any()
+
+
+def test_an_edge_no_look_saw_past_keeps_the_rasters_margin():
+    """The same top, its last 4 cm of points missing along the edge (seen short of it): where no
+    look saw past the border, the raster's grown cell still counts."""
+    cloud = lattice((-0.8, 0.0), (-0.5, 0.5), (TOP, TOP))
+    short_top = cloud[cloud[:, 0] < -0.035]
+    surface = supporting_surface(short_top, np.array([-0.6, 0.0, TOP + 0.05]), TOP, 0.9, cell=0.02)
+    rim = surface.rim_points(short_top, TOP)
+    views = [_view_of_top()]  # it sees the top out to x = 0: nothing seen past there
+    just_off = _flat_box(-0.025, 0.1, -0.05, 0.05)   # 1 cm off the last points, over the unseen strip
+    assert under_surface(just_off, surface, TOP, 0.05, rim=rim, views=views).all()
+
+
+def test_the_surfaces_solid_cells_are_its_interior_and_what_was_not_seen():
+    cloud = _top_with_hole()
+    surface = supporting_surface(cloud, np.array([-0.6, 0.0, TOP + 0.05]), TOP, 0.9, cell=0.02)
+    solid = surface.solid
+    assert solid.sum() < surface.mask.sum() and not (solid & ~surface.mask).any()
+    assert surface.over_solid(np.array([[-0.35, 0.0], [-0.2, 0.3]])).all()   # the hole; the interior
+    assert not surface.over_solid(np.array([[0.005, 0.0], [0.03, 0.0]])).any()  # the seen border cell, the ring

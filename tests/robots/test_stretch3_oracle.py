@@ -41,3 +41,14 @@ def test_no_stand_point_for_an_object_in_the_middle_of_a_wide_table():
     found = find_stand_point(SimRobot(world, seed=0), world.object_position(scene.target.name), scene.target.size,
                              step=0.15)
     assert not found.feasible and found.pose is None and found.positions > 10
+
+
+def test_a_robust_pose_by_the_paper_table_and_none_under_a_huge_localisation_error():
+    scene = default_scene(cell=(1, 0))
+    world = build_world(scene, seed=0, robot="stretch3")
+    size = tuple(float(v) for v in scene.target.size)
+    obj = world.object_position(scene.target.name)
+    found = find_stand_point(SimRobot(world, seed=0), obj, size, noise=(0.02, 0.02))
+    assert found.navigable and found.robust
+    huge = find_stand_point(SimRobot(world, seed=0), obj, size, step=0.1, noise=(0.4, 0.0))
+    assert huge.navigable and not huge.robust and huge.pose is not None

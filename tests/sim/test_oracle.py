@@ -54,3 +54,29 @@ def test_no_stand_point_for_an_object_out_of_reach_in_the_middle_of_a_wide_table
                              reach=(0.5, 0.8), step=0.15)
     assert not found.feasible and not found.navigable and found.pose is None
     assert found.positions > 20 and found.clear_bases == 0
+
+
+def test_a_robust_stand_point_survives_the_localisation_error_and_a_huge_error_leaves_none():
+    from base_placement.sim.oracle import offset_poses
+
+    scene = default_scene(cell=(1, 0))
+    world, robot = _robot(scene)
+    target, size = world.object_position(scene.target.name), scene.target.size
+    found = find_stand_point(robot, target, size, noise=(0.02, 0.02))
+    assert found.navigable and found.robust and found.as_dict()["robust"] is True
+    # 30 cm off in x or y puts the base under the table or out of reach from every pose
+    huge = find_stand_point(robot, target, size, reach=(0.5, 0.8), step=0.1, noise=(0.3, 0.0))
+    assert huge.feasible and huge.navigable and not huge.robust and huge.pose is not None
+    assert huge.positions > found.positions  # it searched on for a robust pose
+    # without noise every navigable pose is robust: nothing to survive
+    assert find_stand_point(robot, target, size).robust
+
+
+def test_offset_poses_are_one_std_off_in_x_y_and_heading():
+    from base_placement.sim.oracle import offset_poses
+
+    pose = Pose2D(1.0, 2.0, 0.5)
+    got = offset_poses(pose, (0.02, 0.05))
+    assert len(got) == 6 and {(round(p.x - 1.0, 6), round(p.y - 2.0, 6), round(p.yaw - 0.5, 6)) for p in got} == {
+        (0.02, 0, 0), (-0.02, 0, 0), (0, 0.02, 0), (0, -0.02, 0), (0, 0, 0.05), (0, 0, -0.05)}
+    assert offset_poses(pose, (0.0, 0.0)) == [] and len(offset_poses(pose, (0.0, 0.1))) == 2

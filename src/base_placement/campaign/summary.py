@@ -66,16 +66,21 @@ def replan_summary(records: list[dict]) -> dict:
 def oracle_summary(records: list[dict]) -> dict:
     """How many failures the stand-point oracle was asked about (``asked``: ending
     ``no_candidates`` or ``unreachable``), and for how many a feasible stand point existed
-    (``feasible``) and one the robot's navigation also accepts (``avoidable``: failures the
-    planner could have avoided), per failure reason."""
+    (``feasible``), one the robot's navigation also accepts (``avoidable``: failures the
+    planner could have avoided) and one of those that stays feasible under the trial's
+    localisation error (``robust``: :mod:`base_placement.sim.oracle`), per failure reason."""
     asked = [r for r in records if r.get("oracle")]
-    out = {"asked": len(asked), "feasible": sum(r["oracle"]["feasible"] for r in asked),
-           "avoidable": sum(r["oracle"]["navigable"] for r in asked), "by_reason": {}}
+    out = {**_oracle_counts(asked), "by_reason": {}}
     for reason in sorted({r["failure_reason"] for r in asked}):
-        mine = [r for r in asked if r["failure_reason"] == reason]
-        out["by_reason"][reason] = {"asked": len(mine), "feasible": sum(r["oracle"]["feasible"] for r in mine),
-                                    "avoidable": sum(r["oracle"]["navigable"] for r in mine)}
+        out["by_reason"][reason] = _oracle_counts([r for r in asked if r["failure_reason"] == reason])
     return out
+
+
+def _oracle_counts(asked: list[dict]) -> dict:
+    """The oracle's counts over the records ``asked`` (see :func:`oracle_summary`)."""
+    return {"asked": len(asked), "feasible": sum(r["oracle"]["feasible"] for r in asked),
+            "avoidable": sum(r["oracle"]["navigable"] for r in asked),
+            "robust": sum(bool(r["oracle"].get("robust")) for r in asked)}
 
 
 def table_markdown(summary: dict, scenario: str, trials: int) -> str:

@@ -13,10 +13,12 @@ from base_placement.campaign.spec import CampaignSpec, TrialKey
 TIMING_FIELDS = ("timings_s", "wall_s")
 
 
-def ask_oracle(scene, seed: int, navigation_radius: float | None = None, robot: str = "hsr"):
+def ask_oracle(scene, seed: int, navigation_radius: float | None = None, robot: str = "hsr",
+               noise: tuple[float, float] = (0.0, 0.0)):
     """Whether a feasible stand point existed for the scene's target: the oracle's dense search
     in a fresh copy of the trial's world (the true scene, the robot's own map and goal checks,
-    with the navigation's radius ``navigation_radius``, m: the trial's, default the robot's).
+    with the navigation's radius ``navigation_radius``, m: the trial's, default the robot's), and
+    whether one survives the trial's localisation error ``noise`` (std, m and rad).
     None for a robot without an oracle (:attr:`~base_placement.sim.robot_models.SimRobotModel.oracle`)."""
     from base_placement.sim.robot import SimRobot
     from base_placement.sim.robot_models import sim_robot
@@ -28,7 +30,7 @@ def ask_oracle(scene, seed: int, navigation_radius: float | None = None, robot: 
     world = build_world(scene, seed=seed, robot=robot)
     robot = SimRobot(world, seed=seed, robot_radius=navigation_radius)
     return find_stand_point(robot, world.object_position(scene.target.name),
-                            tuple(float(v) for v in scene.target.size))
+                            tuple(float(v) for v in scene.target.size), noise=tuple(noise))
 
 
 def run_trial(spec: CampaignSpec, key: TrialKey, recording: TrialRecording | None = None) -> dict:
@@ -65,7 +67,8 @@ def run_trial(spec: CampaignSpec, key: TrialKey, recording: TrialRecording | Non
     oracle, oracle_s = None, None
     if outcome.failure_reason in ASKED_AFTER:  # could the planner have found a stand point?
         t_oracle = time.perf_counter()
-        found = ask_oracle(scene, key.seed, config.params.navigation_radius, spec.robot)
+        found = ask_oracle(scene, key.seed, config.params.navigation_radius, spec.robot,
+                           tuple(spec.localization_noise))
         oracle = None if found is None else found.as_dict()
         oracle_s = time.perf_counter() - t_oracle
     used = next((a for a in reversed(outcome.attempts) if a.navigated), None)

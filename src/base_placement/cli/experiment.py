@@ -177,7 +177,8 @@ def _print_summary(result) -> None:
         if oracle.get("asked"):
             out.print(f"  oracle: of {oracle['asked']} no_candidates/unreachable failures, a feasible stand "
                       f"point existed for {oracle['feasible']}, one the navigation accepts for "
-                      f"{oracle['avoidable']} (avoidable by the planner)")
+                      f"{oracle['avoidable']} (avoidable by the planner), one that also stays feasible "
+                      f"under the localisation error for {oracle.get('robust', 0)}")
     rate = f", {60 * result.ran / result.wall_s:.1f} trials/min" if result.ran and result.wall_s > 0 else ""
     out.print(f"{result.ran} trials run in {result.wall_s:.1f} s{rate}"
               + (f"; {result.resumed} kept from the earlier run" if result.resumed else ""))

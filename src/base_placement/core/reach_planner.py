@@ -188,7 +188,8 @@ def reach_checks(points: np.ndarray, object_position: np.ndarray, object_height:
         stowed = boxes_of.stowed(arm, base[feasible], heading[feasible])
         back = -np.stack([np.cos(heading[feasible]), np.sin(heading[feasible])], axis=-1)
         stow_blocked[feasible] = under_surface(_wider(stowed, params.stow_margin), surface, support, SURFACE_DEPTH,
-                                               beyond=(base[feasible], back, -gap[feasible]), views=views)
+                                               beyond=(base[feasible], back, -gap[feasible]), views=views,
+                                               rim=rim)
     if len(obstacles) and feasible.any():
         grasp = (arm, base[feasible], pos, object_height, pitch[feasible], branch[feasible], top[feasible])
         boxes = _concat(boxes_of.approach(*grasp), boxes_of.lift_retract(*grasp), _raised(stowed, SURFACE_DEPTH))

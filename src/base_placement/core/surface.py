@@ -22,6 +22,9 @@ from base_placement.core.swept import SweptBoxes
 #: Depth (m) below the support at which a part of the surface the looks did not see is probed:
 #: inside the thinnest table top, so that a camera that saw past that point saw past the top.
 HIDDEN_PROBE = 0.015
+#: :func:`under_surface` counts a rim point this far (m) short of the model's edge ahead and
+#: nearer: a point on the model's own straight edge (at the gap) is the model's.
+RIM_SLACK = 0.005
 
 
 def grow(mask: np.ndarray) -> np.ndarray:
@@ -78,6 +81,10 @@ class SupportingSurface:
     origin: np.ndarray
     cell: float
     mask: np.ndarray
+    #: (H, W) bool, the region before it was grown (None: not known, the mask's one cell in)
+    core: np.ndarray | None = None
+    #: (H, W) bool, the cells that hold points near the support height (None: not known)
+    seen: np.ndarray | None = None
 
     def contains(self, xy: np.ndarray) -> np.ndarray:
         """Whether each (..., 2) map point lies over the surface."""
@@ -117,6 +124,22 @@ class SupportingSurface:
         centres = np.stack(np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5), axis=-1)  # (H, W, 2) cells
         inside = (centres @ hull[:, :2].T + hull[:, 2] <= 1e-9).all(axis=-1)
         return grow(shrink(inside & ~self.mask))
+
+    @cached_property
+    def solid(self) -> np.ndarray:
+        """(H, W) bool: the cells surely over the surface without looking at its points: those
+        of the region (before it was grown) whose every neighbour is in it too, and those of it
+        that hold no point (a hole filled, the object's footprint, a gap closed: taken as
+        surface, not seen). Its border cells that hold points are left to the points (the rim:
+        :meth:`rim_points`). Without :attr:`core` and :attr:`seen` (a surface made by hand):
+        the whole mask."""
+        if self.core is None or self.seen is None:
+            return self.mask
+        return (self.core & ~self.seen) | shrink(self.core)
+
+    def over_solid(self, xy: np.ndarray) -> np.ndarray:
+        """Whether each (..., 2) map point lies over one of the :attr:`solid` cells."""
+        return self._over(self.solid, xy)
 
     def in_bay(self, xy: np.ndarray) -> np.ndarray:
         """Whether each (..., 2) map point lies over one of the surface's :attr:`bays`."""
@@ -171,19 +194,19 @@ def supporting_surface(points: np.ndarray, object_position: np.ndarray, support:
     band = np.compress(np.abs(pts[:, 2] - support) <= tolerance, pts, axis=0)
     ij = np.floor((band[:, :2] - origin) / cell).astype(np.int64)
     ok = (ij >= 0).all(axis=1) & (ij < n).all(axis=1)
-    mask = np.zeros((n, n), dtype=bool)
-    mask[ij[ok, 1], ij[ok, 0]] = True
-    mask = shrink(grow(mask)) | mask  # closed
+    seen = np.zeros((n, n), dtype=bool)
+    seen[ij[ok, 1], ij[ok, 0]] = True
+    mask = shrink(grow(seen)) | seen  # closed
     mask = fill_holes(mask)
     labels, count = ndimage.label(mask, structure=np.ones((3, 3), bool))
     centre = np.floor((obj - origin) / cell).astype(np.int64)
     if count == 0:
-        return SupportingSurface(origin, cell, mask)
+        return SupportingSurface(origin, cell, mask, mask, seen)
     label = labels[centre[1], centre[0]]
     if label == 0:  # the object's footprint opens onto the surface's edge: its nearest surface cell
         label = _nearest_label(labels, centre)
-    region = grow(labels == label)
-    return SupportingSurface(origin, cell, region)
+    core = labels == label
+    return SupportingSurface(origin, cell, grow(core), core, seen)
 
 
 def _nearest_label(labels: np.ndarray, centre: np.ndarray) -> int:
@@ -246,7 +269,7 @@ def obstacle_mask(points: np.ndarray, object_position: np.ndarray, own_r: float,
 
 def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float, thickness: float,
                   beyond: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
-                  views: Sequence[DepthView] = ()) -> np.ndarray:
+                  views: Sequence[DepthView] = (), rim: np.ndarray | None = None) -> np.ndarray:
     """Per stand point (boxes (T, B, ...) whose third axis is vertical), whether some box meets
     the supporting surface taken as a slab ``thickness`` metres deep below ``support``: its
     height range overlaps the slab's and some point of its footprint (sampled every half
@@ -266,6 +289,16 @@ def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float,
     saw past the point :data:`HIDDEN_PROBE` below the support there (:func:`~base_placement.core.carving.seen_past`):
     a piece of the table top hidden behind clutter is not free space. Without views (a cloud
     alone) only the raster counts.
+
+    With ``rim`` (the surface's rim points (M, 2), map: :meth:`SupportingSurface.rim_points`) and
+    ``views``, the surface's border is its points', not its raster's (grown by a cell and
+    sampled every half cell: up to two cells too large, a margin that was the raster's, not a
+    chosen one): a box meets the surface where a rim point lies in its footprint (with
+    ``beyond``: nearer than the model's edge by :data:`RIM_SLACK`, not two cells), or a sample of
+    it over the raster lies over a :attr:`~SupportingSurface.solid` cell (the interior, and
+    what the camera did not see) or over the border where no look saw past the point
+    :data:`HIDDEN_PROBE` under the top (an edge the camera saw short of the table's: the raster's
+    cell of growth is kept there). Without views the raster counts, as above.
     """
     t, b = boxes.centre.shape[:2]
     z_lo = boxes.centre[..., 2] - boxes.half[..., 2]
@@ -290,27 +323,70 @@ def under_surface(boxes: SweptBoxes, surface: SupportingSurface, support: float,
     lo = surface.origin + (np.array([cols.min(), rows.min()]) - 1.0) * surface.cell
     hi = surface.origin + (np.array([cols.max(), rows.max()]) + 2.0) * surface.cell
     near = level & ((centre + spread >= lo) & (centre - spread <= hi)).all(axis=-1)
+    exact = rim is not None and bool(views)
     if beyond is not None:
         origin, direction, edge = (np.asarray(v, float) for v in beyond)
         origin = np.broadcast_to(origin.reshape(-1, 2)[..., :2], (t, 2))
         direction = direction.reshape(t, 2)
         threshold = edge.reshape(t) + 2.0 * surface.cell
+        rim_threshold = edge.reshape(t) + RIM_SLACK
         ahead = np.einsum("tbc,tc->tb", centre - origin[:, None, :], direction)
         reach = np.abs(np.einsum("tbc,tc->tb", a0, direction)) + np.abs(np.einsum("tbc,tc->tb", a1, direction))
-        near &= ahead + reach + surface.cell > threshold[:, None]
+        near &= ahead + reach + surface.cell > (rim_threshold if exact else threshold)[:, None]
     ti, bi = np.nonzero(near)
     if len(ti) == 0:
         return out
     xy = (centre[ti, bi][:, None, None, :] + u[:, None, None] * a0[ti, bi][:, None, None, :]
           + v[None, :, None] * a1[ti, bi][:, None, None, :])                  # (K, n0, n1, 2)
-    over = surface.contains(xy)
+    raster = surface.contains(xy)
+    over = raster
+    if exact:  # the border where some look saw past it is left to the rim's points
+        border = raster & ~surface.over_solid(xy)
+        over = raster & ~border
+        over[border] = ~_seen_past_top(xy[border], support, views)
     if views:
-        over |= _hidden(xy, over, surface, support, views)
+        over = over | _hidden(xy, raster, surface, support, views)
     if beyond is not None:
         along = np.einsum("kuvc,kc->kuv", xy - origin[ti][:, None, None, :], direction[ti])
         over &= along > threshold[ti][:, None, None]
-    out[ti[over.reshape(len(ti), -1).any(axis=-1)]] = True
+    hit = over.reshape(len(ti), -1).any(axis=-1)
+    if exact:
+        hit |= _rim_in_footprints(np.asarray(rim, float).reshape(-1, 2), centre[ti, bi], a0[ti, bi], a1[ti, bi],
+                                  None if beyond is None else (origin[ti], direction[ti], rim_threshold[ti]),
+                                  surface)
+    out[ti[hit]] = True
     return out
+
+
+def _rim_in_footprints(rim: np.ndarray, centre: np.ndarray, a0: np.ndarray, a1: np.ndarray,
+                       beyond: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
+                       surface: SupportingSurface) -> np.ndarray:
+    """Per footprint (K of them: ``centre`` (K, 2) plus ``u a0 + v a1`` for ``|u|, |v| <= 1``, the
+    half-axes (K, 2) at right angles, map), whether some of the ``rim`` points (M, 2, over the
+    ``surface``'s grid) lies in it (and, with ``beyond`` = (origin, direction, threshold) per
+    footprint, past the threshold along the direction, as :func:`under_surface` counts the
+    surface). Only the points in the grid cells under some footprint's bounding box are
+    measured. (K,) bool."""
+    spread = np.abs(a0) + np.abs(a1)
+    h, w = surface.mask.shape
+    first = np.clip(np.floor((centre - spread - surface.origin) / surface.cell).astype(np.int64), 0, [w - 1, h - 1])
+    last = np.clip(np.floor((centre + spread - surface.origin) / surface.cell).astype(np.int64), 0, [w - 1, h - 1])
+    under = np.zeros((h, w), dtype=bool)
+    for (c0, r0), (c1, r1) in zip(first.tolist(), last.tolist()):  # a few boxes' cells
+        under[r0:r1 + 1, c0:c1 + 1] = True
+    ij = np.clip(np.floor((rim - surface.origin) / surface.cell).astype(np.int64), 0, [w - 1, h - 1])
+    rim = np.compress(under[ij[:, 1], ij[:, 0]], rim, axis=0)
+    if len(rim) == 0:
+        return np.zeros(len(centre), dtype=bool)
+    rel = rim[None, :, :] - centre[:, None, :]                                  # (K, M, 2)
+    u = np.einsum("kmc,kc->km", rel, a0) / np.einsum("kc,kc->k", a0, a0)[:, None]
+    v = np.einsum("kmc,kc->km", rel, a1) / np.einsum("kc,kc->k", a1, a1)[:, None]
+    inside = (np.abs(u) <= 1.0) & (np.abs(v) <= 1.0)
+    if beyond is not None:
+        origin, direction, threshold = beyond
+        along = np.einsum("kmc,kc->km", rim[None, :, :] - origin[:, None, :], direction)
+        inside &= along > threshold[:, None]
+    return inside.any(axis=1)
 
 
 def _hidden(xy: np.ndarray, over: np.ndarray, surface: SupportingSurface, support: float,
@@ -320,6 +396,13 @@ def _hidden(xy: np.ndarray, over: np.ndarray, surface: SupportingSurface, suppor
     the ``support``."""
     hidden = ~over & surface.in_bay(xy)
     if hidden.any():
-        probe = np.concatenate([xy[hidden], np.full((int(hidden.sum()), 1), support - HIDDEN_PROBE)], axis=1)
-        hidden[hidden] = ~seen_past(probe, views)
+        hidden[hidden] = ~_seen_past_top(xy[hidden], support, views)
     return hidden
+
+
+def _seen_past_top(xy: np.ndarray, support: float, views: Sequence[DepthView]) -> np.ndarray:
+    """(N,) bool: where some look saw past the point :data:`HIDDEN_PROBE` under the ``support``
+    at each of ``xy`` (N, 2, map): no surface top there, as far as the looks know."""
+    if len(xy) == 0:
+        return np.zeros(0, dtype=bool)
+    return seen_past(np.concatenate([xy, np.full((len(xy), 1), support - HIDDEN_PROBE)], axis=1), views)

@@ -17,7 +17,15 @@ the navigation's radius, :func:`~base_placement.core.travel.distance_field`).
 Headings only matter through the turn limit and the base check (the grasp is planned from the
 turned pose), so each position's grasp check runs once, for the first heading whose base is
 clear, and only at headings within the turn limit of facing the object. Positions are searched
-nearest the middle of the reach first; the search stops at the first feasible, navigable pose.
+nearest the middle of the reach first.
+
+A navigable pose is also **robust** when it stays feasible under the trial's localisation error
+(``noise`` = std in m and rad, as the simulated navigation draws it on every goal): the robot
+parks where it believes the goal is, one std off in x or y (either way) or in heading, and the
+pose is feasible from each of those six (:data:`ROBUST_OFFSETS`). A pose feasible only within
+less than that is a coin toss for the robot, not a stand point the planner should have offered.
+The search stops at the first robust, navigable pose (with no noise: the first navigable one);
+without one it reports the first navigable pose, or else the first feasible one.
 Frames: map, metres, radians.
 """
 
@@ -37,13 +45,17 @@ from base_placement.sim.pickup import PickupParams, static_grasp
 
 #: Failure reasons after which the experiment asks the oracle.
 ASKED_AFTER = ("no_candidates", "unreachable")
+#: The parking errors a robust pose must survive, in units of the localisation noise's std:
+#: (x, y, yaw) offsets in the map frame.
+ROBUST_OFFSETS = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
 
 
 @dataclass(frozen=True)
 class OracleResult:
-    """What the search found: whether a feasible pose exists and whether one is also navigable,
-    the first such pose (map frame; None if none), how many positions and poses it checked, and
-    how many poses had a clear base."""
+    """What the search found: whether a feasible pose exists, whether one is also navigable and
+    whether a navigable one is also robust (feasible under the localisation error: see the
+    module), the best such pose (map frame; None if none), how many positions and poses it
+    checked, and how many poses had a clear base."""
 
     feasible: bool
     navigable: bool
@@ -51,11 +63,33 @@ class OracleResult:
     positions: int
     poses: int
     clear_bases: int
+    robust: bool = False
 
     def as_dict(self) -> dict:
-        return {"feasible": self.feasible, "navigable": self.navigable,
+        return {"feasible": self.feasible, "navigable": self.navigable, "robust": self.robust,
                 "pose": None if self.pose is None else {k: round(v, 4) for k, v in self.pose.as_dict().items()},
                 "positions": self.positions, "poses": self.poses, "clear_bases": self.clear_bases}
+
+
+def offset_poses(pose: Pose2D, noise: tuple[float, float]) -> list[Pose2D]:
+    """Where the robot may park when it drives to ``pose`` with localisation error ``noise``
+    (std, m and rad): one std off along each of :data:`ROBUST_OFFSETS` (none without noise)."""
+    metres, radians = (float(v) for v in noise)
+    out = []
+    for dx, dy, dyaw in ROBUST_OFFSETS:
+        if ((dx or dy) and metres <= 0.0) or (dyaw and radians <= 0.0):
+            continue
+        out.append(Pose2D(pose.x + dx * metres, pose.y + dy * metres, pose.yaw + dyaw * radians))
+    return out
+
+
+def found_better(found: tuple[Pose2D, bool, bool] | None, pose: Pose2D, navigable: bool,
+                 robust: bool) -> tuple[Pose2D, bool, bool]:
+    """The pose to report: the first feasible one, replaced by the first navigable one, replaced
+    by the first robust, navigable one."""
+    if found is None or (navigable, robust) > (found[1], found[2]):
+        return pose, navigable, robust
+    return found
 
 
 def search_positions(object_xy: np.ndarray, reach: tuple[float, float], step: float) -> np.ndarray:
@@ -74,12 +108,12 @@ def search_positions(object_xy: np.ndarray, reach: tuple[float, float], step: fl
 
 def find_stand_point(robot, object_position: np.ndarray, object_size, *,
                      reach: tuple[float, float] = (0.35, 0.85), step: float = 0.05,
-                     yaw_step: float = math.radians(10.0), params: PickupParams | None = None
-                     ) -> OracleResult:
+                     yaw_step: float = math.radians(10.0), params: PickupParams | None = None,
+                     noise: tuple[float, float] = (0.0, 0.0)) -> OracleResult:
     """Search base poses around ``object_position`` (3,) (map, its true centre) for ``robot``
     (a :class:`~base_placement.sim.robot.SimRobot` on a scratch world, standing where the trial's
-    robot started: its base is moved) and the object of ``object_size`` (w, d, h) m; see the
-    module."""
+    robot started: its base is moved) and the object of ``object_size`` (w, d, h) m, robust
+    against the localisation error ``noise`` (std, m and rad); see the module."""
     params = params or PickupParams()
     world = robot.world
     model, data = world.model, world.data
@@ -92,8 +126,16 @@ def find_stand_point(robot, object_position: np.ndarray, object_size, *,
     target = np.asarray(object_position, float)
     headings = np.arange(0.0, 2.0 * math.pi, yaw_step)
     routes = distance_field(robot.grid, np.array(world.base_pose().xy), robot.robot_radius)
+
+    def feasible_at(pose: Pose2D) -> bool:
+        """The base clear at ``pose`` and a clear grasp from it (the pickup's turn included)."""
+        if not checker.check(pose.yaw, arm, finger, objects, base_xy=np.array(pose.xy)).clear:
+            return False
+        hsr.set_base_pose(model, data, pose)
+        return static_grasp(world, target, object_size=object_size, params=params)[0] is not None
+
     positions = poses = clear = 0
-    found: tuple[Pose2D, bool] | None = None
+    found: tuple[Pose2D, bool, bool] | None = None
     for xy in search_positions(target[:2], reach, step):  # a loop over poses, each a MuJoCo check
         positions += 1
         facing = arm_plane_yaw(xy, target[:2], world.spec)
@@ -115,10 +157,10 @@ def find_stand_point(robot, object_position: np.ndarray, object_size, *,
             robot.grid, Pose2D(float(xy[0]), float(xy[1]), y), robot.robot_radius, False,
             robot.overhead, robot.overhead_footprint)]
         pose = Pose2D(float(xy[0]), float(xy[1]), (navigable or base_ok)[0])
-        if found is None:
-            found = (pose, bool(navigable))
-        if navigable:
-            found = (pose, True)
+        robust = bool(navigable) and all(feasible_at(p) for p in offset_poses(pose, noise))
+        found = found_better(found, pose, bool(navigable), robust)
+        if robust:
             break
     return OracleResult(found is not None, found is not None and found[1],
-                        None if found is None else found[0], positions, poses, clear)
+                        None if found is None else found[0], positions, poses, clear,
+                        found is not None and found[2])

@@ -50,9 +50,10 @@ class SimRobotModel:
         depth_noise: the head camera's depth model
             (:data:`~base_placement.depth_noise.DEPTH_NOISE_PROFILES`): the HSR's Xtion is
             structured light, Stretch's D435i active stereo.
-        oracle: ``(robot, object_position, object_size) -> result`` with ``as_dict()``: the dense
-            search for a feasible stand point (:func:`base_placement.sim.oracle.find_stand_point`
-            for the HSR-like robot); None where the robot has none.
+        oracle: ``(robot, object_position, object_size, noise=(m, rad)) -> result`` with
+            ``as_dict()``: the dense search for a feasible stand point, robust against the
+            localisation error ``noise`` (:func:`base_placement.sim.oracle.find_stand_point` for
+            the HSR-like robot); None where the robot has none.
     """
 
     name: str

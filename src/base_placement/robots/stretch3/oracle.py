@@ -11,8 +11,13 @@ on the world's geoms, top grasps first, then side) clears a grasp of the object 
 position and size. It is also **navigable** when the simulated drive would take it as a goal:
 the padded footprint free in the laser map with the mast clear of overhead obstacles, a
 straight-in approach from a place to turn (:func:`~base_placement.sim.diff_drive.approach_point`)
-and a route there from where the robot starts, for the disc the base sweeps as it turns. The
-search stops at the first feasible, navigable pose. Frames: map, metres, radians.
+and a route there from where the robot starts, for the disc the base sweeps as it turns. A
+navigable pose is also **robust** when it is feasible from each of the places the robot may park
+at under the trial's localisation error (:func:`~base_placement.sim.oracle.offset_poses`: one std
+off in x, y or heading; the base there clear, then a grasp from the heading the pickup turns to).
+The search stops at the first robust, navigable pose (with no noise: the first navigable one);
+without one it reports the first navigable pose, or else the first feasible one. Frames: map,
+metres, radians.
 """
 
 from __future__ import annotations
@@ -29,7 +34,7 @@ from base_placement.robots.stretch3 import reach_model as reach
 from base_placement.robots.stretch3 import sim_model as sim
 from base_placement.robots.stretch3.pickup import WorldCheckRobot, _context, plane_yaw, telescoping_arm
 from base_placement.sim.diff_drive import approach_point, footprint_free
-from base_placement.sim.oracle import OracleResult, search_positions
+from base_placement.sim.oracle import OracleResult, found_better, offset_poses, search_positions
 from base_placement.sim.pickup.contract import PickupAbort, PickupParams, validated_size
 
 #: Distances (m) from the object's centre searched: the arm's offset to beyond its longest reach.
@@ -37,10 +42,12 @@ REACH = (0.30, 0.95)
 
 
 def find_stand_point(robot, object_position: np.ndarray, object_size, *, reach_m: tuple[float, float] = REACH,
-                     step: float = 0.05, params: PickupParams | None = None) -> OracleResult:
+                     step: float = 0.05, params: PickupParams | None = None,
+                     noise: tuple[float, float] = (0.0, 0.0)) -> OracleResult:
     """Search base poses around ``object_position`` (3,) (map, its true centre) for ``robot`` (a
     :class:`~base_placement.sim.robot.SimRobot` on a scratch world with Stretch 3, standing where
-    the trial's robot started) and the object of ``object_size`` (w, d, h) m; see the module."""
+    the trial's robot started) and the object of ``object_size`` (w, d, h) m, robust against the
+    localisation error ``noise`` (std, m and rad); see the module."""
     params = params or PickupParams()
     world = robot.world
     ctx = _context(world, params, 0, None)
@@ -56,8 +63,22 @@ def find_stand_point(robot, object_position: np.ndarray, object_size, *, reach_m
               float(q[ctx.qadr(stretch.FINGERS[0])]))
     start = world.base_pose()
     routes = distance_field(robot.grid, np.array(start.xy), footprint.circumscribed_radius())
+
+    def parked_feasible(parked: Pose2D) -> bool:
+        """Parked at ``parked``: the stowed robot clear there, and clear again at the heading the
+        pickup turns to, with a grasp from it."""
+        try:
+            turned = Pose2D(parked.x, parked.y, plane_yaw(np.array(parked.xy), target, arm.offset_y))
+        except PickupAbort:
+            return False
+        for pose in (parked, turned):
+            _place(checker, ctx, pose)
+            if not checker.clear(stowed):
+                return False
+        return _grasps(checker, arm, target, support, height, turned)
+
     positions = poses = clear = 0
-    found: tuple[Pose2D, bool] | None = None
+    found: tuple[Pose2D, bool, bool] | None = None
     for xy in search_positions(target[:2], reach_m, step):  # a loop over poses, each a MuJoCo check
         positions += 1
         try:
@@ -70,16 +91,23 @@ def find_stand_point(robot, object_position: np.ndarray, object_size, *, reach_m
         if not checker.clear(stowed):
             continue
         clear += 1
-        dist = math.hypot(target[0] - pose.x, target[1] - pose.y)
-        if not any(reach.cell_grasp(checker, arm, support, height, dist, kind)[0] for kind in ("top", "side")):
+        if not _grasps(checker, arm, target, support, height, pose):
             continue
         navigable = _navigable(robot, pose, footprint, routes)
-        if found is None or navigable:
-            found = (pose, navigable)
-        if navigable:
+        robust = navigable and all(parked_feasible(p) for p in offset_poses(pose, noise))
+        found = found_better(found, pose, navigable, robust)
+        if robust:
             break
     return OracleResult(found is not None, found is not None and found[1],
-                        None if found is None else found[0], positions, poses, clear)
+                        None if found is None else found[0], positions, poses, clear,
+                        found is not None and found[2])
+
+
+def _grasps(checker: WorldCheckRobot, arm, target: np.ndarray, support: float, height: float,
+            pose: Pose2D) -> bool:
+    """A clear grasp of either kind (top first) from ``pose``, where the check's base stands."""
+    dist = math.hypot(target[0] - pose.x, target[1] - pose.y)
+    return any(reach.cell_grasp(checker, arm, support, height, dist, kind)[0] for kind in ("top", "side"))
 
 
 def _place(checker: WorldCheckRobot, ctx, pose: Pose2D) -> None:
