@@ -192,9 +192,25 @@ def api_blocks(package: str) -> str:
                        for name in modules(package))
 
 
+USAGE = """usage: python docs/hooks/generate.py [--run [NAME ...]]
+
+Rewrite every page's figures from docs/figures/ and docs/cli.md's command reference from the CLI.
+--run first reruns the commands that write the figure files (all, or the NAMEs), as `make figures` does.
+Figure files: {names}"""
+
+
 if __name__ == "__main__":  # python docs/hooks/generate.py [--run [NAME ...]]: figures, CLI reference
-    if sys.argv[1:2] == ["--run"]:
-        run_figures(sys.argv[2:] or None)
+    args = sys.argv[1:]
+    if any(a in ("-h", "--help") for a in args):
+        print(USAGE.format(names=", ".join(FIGURES)))
+        sys.exit(0)
+    unknown = [a for a in args[1:] if a not in FIGURES] if args[:1] == ["--run"] else args
+    if unknown:
+        print(f"unknown argument(s) or figure file(s): {' '.join(unknown)}\n\n{USAGE.format(names=', '.join(FIGURES))}",
+              file=sys.stderr)
+        sys.exit(2)
+    if args[:1] == ["--run"]:
+        run_figures(args[1:] or None)
     for changed in write_figures(pages()):
         print(f"updated {changed.relative_to(ROOT)}")
     text = CLI_PAGE.read_text()
