@@ -1,6 +1,6 @@
 """The ROS 2 node's ``plan_stand_points`` latency against a real DDS graph (Fast DDS, loopback).
 
-``python -m base_placement.benchmark.ros2_latency [--points 17000 300000] [--requests 60]
+``python -m base_placement.benchmark.ros2_latency [--points 17000 300000] [--requests 200]
 [--json]`` (``make bench-ros2``; needs the ROS 2 overlay: ``make setup``). It starts the planner
 node as ``base-placement ros2 node`` (default parameters: the HSR profile, the ``reach``
 strategy), a client process and a camera process, each with an rclpy node of its own, all with
@@ -196,6 +196,8 @@ def _camera(args) -> None:
 def _client(args) -> None:
     """Start the camera process, time the requests for each size and case, print one JSON row a
     line."""
+    import threading
+
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
@@ -217,11 +219,19 @@ def _client(args) -> None:
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     client = node.create_client(PlanStandPoints, "/base_placement/plan_stand_points")
+    # the executor spins in a thread of its own and each reply wakes the waiting caller (as the
+    # node's own action clients wait): rclpy's spin_until_future_complete, called once per
+    # request on one executor, costs the caller more with every request it has made (on an
+    # empty service here: 1.5 ms a request at first, 17 ms after 1,200), which would be timed
+    # as the node's
+    spinning = threading.Thread(target=executor.spin, name="latency-client", daemon=True)
+    spinning.start()
 
     def call(request, timeout=60.0):
+        replied = threading.Event()
         future = client.call_async(request)
-        executor.spin_until_future_complete(future, timeout_sec=timeout)
-        if not future.done():
+        future.add_done_callback(lambda _future: replied.set())
+        if not replied.wait(timeout):
             raise TimeoutError("no answer to plan_stand_points in 60 s")
         return future.result()
 
@@ -272,6 +282,8 @@ def _client(args) -> None:
             camera.wait(10)
         except subprocess.TimeoutExpired:
             camera.kill()
+        executor.shutdown(timeout_sec=1.0)
+        spinning.join(5.0)
         node.destroy_node()
         rclpy.try_shutdown()
 
@@ -350,7 +362,7 @@ def format_rows(rows: list[dict], load: float | None = None) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
     ap.add_argument("--points", type=int, nargs="+", default=[17_000, 300_000], help="cloud sizes (points)")
-    ap.add_argument("--requests", type=int, default=60, help="timed requests per size and case")
+    ap.add_argument("--requests", type=int, default=200, help="timed requests per size and case")
     ap.add_argument("--warmup", type=int, default=5, help="untimed requests before them")
     ap.add_argument("--rate", type=float, default=5.0, help="the streaming camera's rate (Hz)")
     ap.add_argument("--cases", nargs="+", choices=CASES, default=list(CASES), help="which cloud cases")
