@@ -36,7 +36,7 @@ def test_the_stages_split_the_plan_and_the_route_check_appears_with_a_start():
     names = [r["stage"] for r in rows]
     assert names == ["core/reach_planner.py:reach_distances", "core/reach_strategy.py:near_cloud",
                      "core/reach_planner.py:reach_checks",
-                     "core/map_checks.py:stand_points_free", "core/reach_strategy.py:count_body_discs", OWN_WORK]
+                     "core/map_checks.py:stand_points_free", "core/reach_strategy.py:body_counts", OWN_WORK]
     assert abs(sum(r["share"] for r in rows) - 1.0) < 1e-9 and min(r["ms"] for r in rows) > 0
     routed = stages(profile_plans({**kwargs, "start": Pose2D(-2.0, -2.0, 0.0)}, plans=2), 2)
     assert "core/map_checks.py:reachable" in [r["stage"] for r in routed]

@@ -111,3 +111,24 @@ def test_body_discs_find_the_points_on_the_nearest_discs_tangents_at_any_bearing
             inside = (np.abs(t) <= r) & (s - half <= dists[:, None]) & (dists[:, None] <= s + half)
             assert got[i].tolist() == inside.sum(axis=1).tolist()
         assert got[:, 0].min() >= 2  # each direction's own two tangent points
+
+
+def test_body_chords_kept_between_passes_count_as_fresh_ones():
+    """One plan's BodyChords, made for its widest distances and asked again for the same and
+    for other directions and distances (the refined and the window passes), counts exactly what
+    a body check made for each pass alone counts."""
+    rng = np.random.default_rng(11)
+    params = PlannerParams(strategy="reach")
+    pos = np.array([0.1, -0.2, 0.79])
+    ring = rng.uniform(0.0, 2.0 * math.pi, 4000)
+    rho = rng.uniform(0.1, 1.1, 4000)
+    cloud = np.column_stack([pos[0] + rho * np.cos(ring), pos[1] + rho * np.sin(ring), rng.uniform(0.0, 1.6, 4000)])
+    columns = relative_columns(cloud, pos)
+    coarse, fine = 0.46 + 0.02 * np.arange(14), np.round(np.arange(0.46, 0.7451, 0.01), 3)
+    chords = reach_strategy.BodyChords(columns, params, 0.46, float(fine[-1]))
+    for step, dists in ((2 * math.pi / 14, coarse), (math.radians(10), coarse), (math.radians(10), fine)):
+        angles = np.array(params.direction_angles(step))
+        cos_a = np.array([math.cos(a) for a in angles])
+        sin_a = np.array([math.sin(a) for a in angles])
+        fresh = reach_strategy.count_body_discs(cloud, pos, cos_a, sin_a, dists, params, columns)
+        assert np.array_equal(chords.body_counts(cos_a, sin_a, dists), fresh) and fresh.sum() > 0

@@ -34,7 +34,7 @@ STAGES = (
     ("core/map_checks.py", "routes_from"),         # the route check's regions (kept per map)
     ("core/map_checks.py", "stand_points_free"),   # the map check
     ("core/map_checks.py", "reachable"),           # the route check, per try
-    ("core/reach_strategy.py", "count_body_discs"),  # the body check, round base
+    ("core/reach_strategy.py", "body_counts"),    # the body check, round base
     ("core/footprint_checks.py", "footprint_points"),  # the body check, polygon base
     ("core/reach_strategy.py", "_parkable"),       # a differential base's straight-in approach
 )

@@ -41,25 +41,30 @@ def plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray,
     plan whose best candidate has the larger margin is kept), once more with directions
     ``reach_refine_step`` apart (if finer than ``angle_step``), and with none again, along those directions at every distance of
     the model's own axis over the band (:func:`~base_placement.core.reach_planner.window_distances`:
-    a feasible window narrower than ``reach_step`` is not stepped over). The first two passes
-    take the cloud's points near the object (:func:`near_cloud`), gathered once."""
-    dists = reach_distances(model, pos[2] - height / 2.0, height, params.reach_step)
-    near = near_cloud(points, pos, near_radius(model, dists, params), params.floor_clearance)
+    a feasible window narrower than ``reach_step`` is not stepped over). Every pass takes the
+    cloud's points near the object (:func:`near_cloud`) and the round base's chords
+    (:class:`BodyChords`), gathered once for all of them: a pass's checks count only the points
+    within its own tries' reach, so the extra points of a wider pass change no count."""
+    support = pos[2] - height / 2.0
+    dists = reach_distances(model, support, height, params.reach_step)
+    window = window_distances(model, support, height)
+    widest = window if len(window) > len(dists) else dists  # the last pass's, if it comes to it
+    lo, hi = min(float(dists[0]), float(widest[0])), max(float(dists[-1]), float(widest[-1]))
+    near = near_cloud(points, pos, near_radius(model, np.array([lo, hi]), params), params.floor_clearance)
+    chords = BodyChords(near[1], params, lo, hi) if params.footprint is None else None
     plan = plan_reach_along(params.direction_angles(), pos, width, height, points, dropped, own_r,
-                             grid, params, model, routes, near, dists, views, required)
+                            grid, params, model, routes, near, dists, views, required, chords)
     fine = params.reach_refine_step
     if (plan.candidates and _best_margin(plan) >= params.reach_sure_margin) or fine <= 0.0 or fine >= params.angle_step:
         return plan
     refined = plan_reach_along(params.direction_angles(fine), pos, width, height, points, dropped, own_r,
-                                grid, params, model, routes, near, dists, views, required)
+                               grid, params, model, routes, near, dists, views, required, chords)
     if not plan.candidates or _best_margin(refined) > _best_margin(plan) + 1e-6:
         plan = refined
-    window = window_distances(model, pos[2] - height / 2.0, height)
     if plan.candidates or len(window) <= len(dists):  # the model's own distances: no window stepped over
         return plan
-    near = near_cloud(points, pos, near_radius(model, window, params), params.floor_clearance)
     return plan_reach_along(params.direction_angles(fine), pos, width, height, points, dropped, own_r,
-                             grid, params, model, routes, near, window, views, required)
+                            grid, params, model, routes, near, window, views, required, chords)
 
 
 def _best_margin(plan: PlacementPlan) -> float:
@@ -108,13 +113,15 @@ def plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height: 
                       routes: Routes | None = None,
                       near: tuple[np.ndarray, tuple[np.ndarray, ...]] | None = None,
                       dists: np.ndarray | None = None, views: tuple[DepthView, ...] = (),
-                      required: tuple[str, ...] = REASONS) -> PlacementPlan:
+                      required: tuple[str, ...] = REASONS, chords: BodyChords | None = None) -> PlacementPlan:
     """The ``reach`` strategy along the directions ``angles`` (radians, map frame); a try with
     no route in ``routes`` (the navigation's, from the robot) fails ``map``. ``near``: the
     :func:`near_cloud` of ``points`` for these tries, if the caller has it (None: the whole
     cloud is checked, the same plan more slowly); ``dists``: the model's try distances (m), if
     the caller has them; ``views``: the looks the cloud came from; ``required``: the checks a
-    stand point must pass (:func:`~base_placement.core.planner.plan_placements`)."""
+    stand point must pass (:func:`~base_placement.core.planner.plan_placements`); ``chords``: the
+    round base's :class:`BodyChords` for ``near``'s points, if the caller keeps them between
+    passes (None: made here)."""
     angles = np.asarray(angles, dtype=np.float64)
     if dists is None:
         dists = reach_distances(model, pos[2] - height / 2.0, height, params.reach_step)
@@ -131,7 +138,8 @@ def plan_reach_along(angles: np.ndarray, pos: np.ndarray, width: float, height: 
         routed = routes.reachable(np.stack([xs.ravel(), ys.ravel()], axis=1))
         map_ok = map_ok & routed.reshape(xs.shape)
     if params.footprint is None:
-        body_counts = count_body_discs(near_points, pos, cos_a, sin_a, dists, params, columns)
+        chords = chords if chords is not None else BodyChords(columns, params, float(dists[0]), float(dists[-1]))
+        body_counts = chords.body_counts(cos_a, sin_a, dists)
     else:
         body_counts = footprint_points(points, xs, ys, yaw, params, pos[:2])
     body_ok = body_counts <= params.k_obs
@@ -179,38 +187,68 @@ def _parkable(xs: np.ndarray, ys: np.ndarray, yaw: np.ndarray, todo: np.ndarray,
 
 
 def count_body_discs(points: np.ndarray, pos: np.ndarray, cos_a: np.ndarray, sin_a: np.ndarray,
-                      dists: np.ndarray, params: PlannerParams,
-                      columns: tuple[np.ndarray, ...]) -> np.ndarray:
+                     dists: np.ndarray, params: PlannerParams,
+                     columns: tuple[np.ndarray, ...]) -> np.ndarray:
     """The ``reach`` strategy's body check: points (directions, tries) in the robot's round
     footprint, the disc of ``robot_radius`` at each try, between ``floor_clearance`` and
     ``robot_height`` (the paper's body box is the square around it, which at a table's corner or
     beside its edge holds the table where the round base does not reach; what sticks out of the
-    disc, the stowed hand, is in the swept volume). Per direction only the points in its lane
-    count: a point at lateral offset ``t`` lies in the disc of a try at ``d`` when ``|s - d|`` is
-    at most its half-chord ``sqrt(r^2 - t^2)``, so placing each chord's two ends among the
-    (few, ascending) try distances and counting the places up counts them (no sort of points)."""
-    r = params.robot_radius
-    z, dx, dy, rho2 = columns
-    d_far = dists[-1]
-    keep = (z > params.floor_clearance) & (z <= params.robot_height) & (rho2 <= (d_far + r) ** 2 + 1e-9)
-    if dists[0] > r:
-        keep &= rho2 >= (dists[0] - r) ** 2 - 1e-9
-    idx = np.flatnonzero(keep)
-    # a disc of radius r centred d >= dists[0] from the object lies within asin(r / d) of its
-    # direction's bearing, seen from the object: the window of the nearest disc holds them all
-    sectors = BearingSectors(dx[idx], dy[idx], r, dists[0])
-    body = np.zeros((len(cos_a), len(dists)), dtype=np.int64)
-    for i in range(len(cos_a)):  # a loop over directions; points and tries are vectorised
-        c, sn = cos_a[i], sin_a[i]
-        bx, by = sectors.around(float(np.arctan2(sn, c)))
-        t = by * c - bx * sn
-        lane = np.flatnonzero(np.abs(t) <= r)  # np.take, not boolean indexing: ~2x faster
-        s = np.take(bx, lane) * c + np.take(by, lane) * sn
-        t = np.take(t, lane)
-        half = np.sqrt(np.maximum(r * r - t * t, 0.0))
-        # in the disc: s - half <= d <= s + half (and s + half < d implies s - half < d)
-        body[i] = _at_most(s - half, dists) - _below(s + half, dists)
-    return body
+    disc, the stowed hand, is in the swept volume). ``columns``: :func:`relative_columns` of
+    ``points``; see :class:`BodyChords`."""
+    return BodyChords(columns, params, float(dists[0]), float(dists[-1])).body_counts(cos_a, sin_a, dists)
+
+
+class BodyChords:
+    """The round base's body check (:func:`count_body_discs`) for the passes of one plan, whose
+    tries lie between ``d_lo`` and ``d_hi`` (m) from the object, on the points of ``columns``
+    (:func:`relative_columns`).
+
+    Per direction only the points in its lane count: a point at lateral offset ``t`` lies in the
+    disc of a try at ``d`` when ``|s - d|`` is at most its half-chord ``sqrt(r^2 - t^2)``, so
+    placing each chord's two ends among the (few, ascending) try distances and counting the
+    places up counts them (no sort of points). A direction's chord ends are found once and kept
+    for the passes that come back to it (the window pass takes the refined pass's directions);
+    the points are those of the widest pass, which a narrower pass's discs count the same."""
+
+    def __init__(self, columns: tuple[np.ndarray, ...], params: PlannerParams, d_lo: float, d_hi: float) -> None:
+        self._columns, self._params, self._range = columns, params, (d_lo, d_hi)
+        self._r = params.robot_radius
+        self._sectors: BearingSectors | None = None  # made by the first count
+        self._ends: dict[tuple[float, float], tuple[np.ndarray, np.ndarray]] = {}
+
+    def body_counts(self, cos_a: np.ndarray, sin_a: np.ndarray, dists: np.ndarray) -> np.ndarray:
+        """Points in each disc (directions, tries): the directions' unit vectors ``cos_a``,
+        ``sin_a`` (map), the tries ``dists`` (m, ascending, within the chords' range)."""
+        if self._sectors is None:
+            r, params, (d_lo, d_hi) = self._r, self._params, self._range
+            z, dx, dy, rho2 = self._columns
+            keep = (z > params.floor_clearance) & (z <= params.robot_height) & (rho2 <= (d_hi + r) ** 2 + 1e-9)
+            if d_lo > r:
+                keep &= rho2 >= (d_lo - r) ** 2 - 1e-9
+            idx = np.flatnonzero(keep)
+            # a disc of radius r centred d >= d_lo from the object lies within asin(r / d) of its
+            # direction's bearing, seen from the object: the window of the nearest disc holds them all
+            self._sectors = BearingSectors(dx[idx], dy[idx], r, d_lo)
+        body = np.zeros((len(cos_a), len(dists)), dtype=np.int64)
+        for i, (c, sn) in enumerate(zip(cos_a.tolist(), sin_a.tolist())):  # points and tries vectorised
+            near_end, far_end = self._chord_ends(c, sn)
+            # in the disc: s - half <= d <= s + half (and s + half < d implies s - half < d)
+            body[i] = _at_most(near_end, dists) - _below(far_end, dists)
+        return body
+
+    def _chord_ends(self, c: float, sn: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(s - half, s + half)`` of the points in the lane of the direction ``(c, sn)``."""
+        ends = self._ends.get((c, sn))
+        if ends is None:
+            r = self._r
+            bx, by = self._sectors.around(math.atan2(sn, c))  # (made by body_counts)
+            t = by * c - bx * sn
+            lane = np.flatnonzero(np.abs(t) <= r)  # np.take, not boolean indexing: ~2x faster
+            s = np.take(bx, lane) * c + np.take(by, lane) * sn
+            t = np.take(t, lane)
+            half = np.sqrt(np.maximum(r * r - t * t, 0.0))
+            ends = self._ends[(c, sn)] = (s - half, s + half)
+        return ends
 
 
 def _at_most(values: np.ndarray, dists: np.ndarray) -> np.ndarray:
