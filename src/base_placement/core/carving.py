@@ -31,10 +31,8 @@ def seen_through(points: np.ndarray, depth: np.ndarray, intrinsics: CameraIntrin
     optical axis; 0 or NaN where unknown) at ``T_map_camera`` (4x4, camera to map) sees past by
     more than ``margin``."""
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
-    T = np.asarray(T_map_camera, dtype=float)
-    # the rigid pose inverted as R^T (p - t): no LAPACK call (whose BLAS threads, woken for a
-    # 4 x 4 inverse, can cost milliseconds on a busy machine)
-    cam = (pts - T[:3, 3]) @ T[:3, :3]
+    T = np.linalg.inv(np.asarray(T_map_camera, dtype=float))
+    cam = pts @ T[:3, :3].T + T[:3, 3]
     z = cam[:, 2]
     h, w = depth.shape
     ahead = z > 1e-6

@@ -213,12 +213,22 @@ class BodyChords:
     def __init__(self, columns: tuple[np.ndarray, ...], params: PlannerParams, d_lo: float, d_hi: float) -> None:
         self._columns, self._params, self._range = columns, params, (d_lo, d_hi)
         self._r = params.robot_radius
-        self._sectors: BearingSectors | None = None  # made by the first count
+        self._sectors: BearingSectors | None = None  # made when first asked for (_bearing_sectors)
         self._ends: dict[tuple[float, float], tuple[np.ndarray, np.ndarray]] = {}
 
     def body_counts(self, cos_a: np.ndarray, sin_a: np.ndarray, dists: np.ndarray) -> np.ndarray:
         """Points in each disc (directions, tries): the directions' unit vectors ``cos_a``,
         ``sin_a`` (map), the tries ``dists`` (m, ascending, within the chords' range)."""
+        body = np.zeros((len(cos_a), len(dists)), dtype=np.int64)
+        for i, (c, sn) in enumerate(zip(cos_a.tolist(), sin_a.tolist())):  # points and tries vectorised
+            near_end, far_end = self._chord_ends(c, sn)
+            # in the disc: s - half <= d <= s + half (and s + half < d implies s - half < d)
+            body[i] = _at_most(near_end, dists) - _below(far_end, dists)
+        return body
+
+    def _bearing_sectors(self) -> BearingSectors:
+        """The points that can lie in some disc (between the floor clearance and the body's
+        height, in the annulus of the chords' range) by bearing, made once."""
         if self._sectors is None:
             r, params, (d_lo, d_hi) = self._r, self._params, self._range
             z, dx, dy, rho2 = self._columns
@@ -229,19 +239,14 @@ class BodyChords:
             # a disc of radius r centred d >= d_lo from the object lies within asin(r / d) of its
             # direction's bearing, seen from the object: the window of the nearest disc holds them all
             self._sectors = BearingSectors(dx[idx], dy[idx], r, d_lo)
-        body = np.zeros((len(cos_a), len(dists)), dtype=np.int64)
-        for i, (c, sn) in enumerate(zip(cos_a.tolist(), sin_a.tolist())):  # points and tries vectorised
-            near_end, far_end = self._chord_ends(c, sn)
-            # in the disc: s - half <= d <= s + half (and s + half < d implies s - half < d)
-            body[i] = _at_most(near_end, dists) - _below(far_end, dists)
-        return body
+        return self._sectors
 
     def _chord_ends(self, c: float, sn: float) -> tuple[np.ndarray, np.ndarray]:
         """``(s - half, s + half)`` of the points in the lane of the direction ``(c, sn)``."""
         ends = self._ends.get((c, sn))
         if ends is None:
             r = self._r
-            bx, by = self._sectors.around(math.atan2(sn, c))  # (made by body_counts)
+            bx, by = self._bearing_sectors().around(math.atan2(sn, c))
             t = by * c - bx * sn
             lane = np.flatnonzero(np.abs(t) <= r)  # np.take, not boolean indexing: ~2x faster
             s = np.take(bx, lane) * c + np.take(by, lane) * sn
