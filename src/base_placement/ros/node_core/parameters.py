@@ -33,7 +33,7 @@ from base_placement.core.reachability import ReachabilityMap
 from base_placement.core.robot import RobotProfile
 from base_placement.core.viewpoints import ViewpointParams
 from base_placement.io.nav2params import nav2_footprint, planner_values
-from base_placement.robots import DEFAULT_ROBOT, load_reach_model, load_robot
+from base_placement.robots import DEFAULT_ROBOT, SHIPPED_ROBOTS, load_reach_model, load_robot
 from base_placement.second_look import SecondLookParams
 
 #: The longest time (s) a timeout may be: a day.
@@ -130,8 +130,8 @@ PROFILE_PLANNER_PARAMS = ("upper_body",)
 class NodeSettings:
     """The node's own parameters: topics, frames, action names, timeouts (s)."""
 
-    robot: str = setting("robot profile: a shipped robot (hsr, stretch3) or a profile YAML file; it "
-                         "gives the planner parameters' defaults and the reach model", DEFAULT_ROBOT)
+    robot: str = setting(f"robot profile: a shipped robot ({', '.join(SHIPPED_ROBOTS)}) or a profile YAML file; "
+                         "it gives the planner parameters' defaults and the reach model", DEFAULT_ROBOT)
     map_topic: str = setting("nav_msgs/OccupancyGrid topic (latched, as map_server publishes it)", "/map")
     cloud_topic: str = setting("sensor_msgs/PointCloud2 topic (any frame with a transform to the map)",
                                "/points")
