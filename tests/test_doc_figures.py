@@ -46,3 +46,10 @@ def test_a_figure_is_read_scaled_and_formatted():
         generate.figure_value("no-such-file", "x", "{}")
     value = generate.figure_value("bench", "planner_s*1e3", "{:.3f}_ms")
     assert value.endswith(" ms") and float(value.split()[0]) > 0
+
+
+def test_a_true_or_false_figure_reads_yes_or_no():
+    import json
+
+    met = json.loads((generate.FIGURE_DIR / "bench.json").read_text())["goals"]["met"]
+    assert generate.figure_value("bench", "goals.met", "{}") == ("yes" if met else "no")

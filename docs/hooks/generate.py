@@ -112,7 +112,8 @@ def on_page_markdown(markdown: str, page, config, files) -> str:  # noqa: ANN001
 
 def figure_value(file: str, key: str, fmt: str) -> str:
     """The value at dotted ``key`` of ``docs/figures/<file>.json`` (times ``F`` for a key ending
-    in ``*F``: ``planner_s*1e3`` in ms), formatted with ``fmt`` (``_`` stands for a space)."""
+    in ``*F``: ``planner_s*1e3`` in ms), formatted with ``fmt`` (``_`` stands for a space); a
+    true or false value reads ``yes`` or ``no``."""
     if file not in FIGURES:
         raise KeyError(f"figure file {file!r} is not in FIGURES (known: {', '.join(FIGURES)})")
     key, _, factor = key.partition("*")
@@ -121,6 +122,8 @@ def figure_value(file: str, key: str, fmt: str) -> str:
         value = value[int(part)] if isinstance(value, list) else value[part]
     if factor:
         value = value * float(factor)
+    if isinstance(value, bool):
+        value = "yes" if value else "no"
     return fmt.replace("_", " ").format(value)
 
 
