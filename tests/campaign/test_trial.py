@@ -39,9 +39,9 @@ def test_far_row_separates_the_approaches_and_workers_do_not_change_results(tmp_
     assert by["proposed"]["oracle"] is None and "oracle" in by["baseline"]["timings_s"]
     # (no localisation error in this spec: every navigable pose is robust)
     assert by["baseline"]["oracle"]["robust"]
-    assert one.summary["baseline"]["oracle"] == {
-        "asked": 1, "feasible": 1, "avoidable": 1, "robust": 1,
-        "by_reason": {"unreachable": {"asked": 1, "feasible": 1, "avoidable": 1, "robust": 1}}}
+    counts = {"asked": 1, "feasible": 1, "avoidable": 1, "robust": 1, "no_route": 0, "goal_refused": 0}
+    assert one.summary["baseline"]["oracle"] == {**counts, "by_reason": {"unreachable": counts}}
+    assert by["baseline"]["oracle"]["unnavigable"] is None
 
 
 def test_open_loop_reproduces_the_papers_pipeline():

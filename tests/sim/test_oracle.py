@@ -80,3 +80,21 @@ def test_offset_poses_are_one_std_off_in_x_y_and_heading():
     assert len(got) == 6 and {(round(p.x - 1.0, 6), round(p.y - 2.0, 6), round(p.yaw - 0.5, 6)) for p in got} == {
         (0.02, 0, 0), (-0.02, 0, 0), (0, 0.02, 0), (0, -0.02, 0), (0, 0, 0.05), (0, 0, -0.05)}
     assert offset_poses(pose, (0.0, 0.0)) == [] and len(offset_poses(pose, (0.0, 0.1))) == 2
+
+
+def test_a_pose_between_chairs_too_narrow_for_the_navigation_says_it_has_no_route():
+    # the clutter scenario's chairs at the table's long side, 0.48 m apart between their legs:
+    # the base (0.44 m) fits between them, the navigation's padded disc (0.50 m) does not pass
+    from base_placement.campaign.scenarios import build_scene
+
+    scene = build_scene("clutter", "2,3", 558721333)
+    assert {c.position for c in scene.chairs} >= {(0.62, 0.45), (0.62, -0.45)}
+    world, robot = _robot(scene)
+    found = find_stand_point(robot, world.object_position(scene.target.name), scene.target.size)
+    assert found.feasible and not found.navigable and found.pose is not None
+    assert found.unnavigable == "no_route" and found.as_dict()["unnavigable"] == "no_route"
+    assert 0.55 < found.pose.x < 0.8 and abs(found.pose.y) < 0.2  # between the two chairs
+    # a navigable result says nothing of the kind
+    paper = default_scene(cell=(1, 0))
+    world, robot = _robot(paper)
+    assert find_stand_point(robot, world.object_position(paper.target.name), paper.target.size).unnavigable is None

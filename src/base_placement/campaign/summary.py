@@ -9,6 +9,7 @@ from pathlib import Path
 
 from base_placement.campaign.paper import CELLS, PAPER_SUCCESSES, PAPER_TRIALS
 from base_placement.campaign.scenarios import unit_cell
+from base_placement.sim.oracle import UNNAVIGABLE
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
@@ -68,7 +69,9 @@ def oracle_summary(records: list[dict]) -> dict:
     ``no_candidates`` or ``unreachable``), and for how many a feasible stand point existed
     (``feasible``), one the robot's navigation also accepts (``avoidable``: failures the
     planner could have avoided) and one of those that stays feasible under the trial's
-    localisation error (``robust``: :mod:`base_placement.sim.oracle`), per failure reason."""
+    localisation error (``robust``: :mod:`base_placement.sim.oracle`); of the feasible ones the
+    navigation would not take, how many had no route there (``no_route``) and how many it
+    refused as a goal (``goal_refused``); per failure reason."""
     asked = [r for r in records if r.get("oracle")]
     out = {**_oracle_counts(asked), "by_reason": {}}
     for reason in sorted({r["failure_reason"] for r in asked}):
@@ -80,7 +83,8 @@ def _oracle_counts(asked: list[dict]) -> dict:
     """The oracle's counts over the records ``asked`` (see :func:`oracle_summary`)."""
     return {"asked": len(asked), "feasible": sum(r["oracle"]["feasible"] for r in asked),
             "avoidable": sum(r["oracle"]["navigable"] for r in asked),
-            "robust": sum(bool(r["oracle"].get("robust")) for r in asked)}
+            "robust": sum(bool(r["oracle"].get("robust")) for r in asked),
+            **{why: sum(r["oracle"].get("unnavigable") == why for r in asked) for why in UNNAVIGABLE}}
 
 
 def table_markdown(summary: dict, scenario: str, trials: int) -> str:

@@ -179,6 +179,9 @@ def _print_summary(result) -> None:
                       f"point existed for {oracle['feasible']}, one the navigation accepts for "
                       f"{oracle['avoidable']} (avoidable by the planner), one that also stays feasible "
                       f"under the localisation error for {oracle.get('robust', 0)}")
+            if oracle["feasible"] > oracle["avoidable"]:
+                out.print(f"  of the feasible ones the navigation would not take, {oracle.get('no_route', 0)} had "
+                          f"no route there, {oracle.get('goal_refused', 0)} were refused as goals")
     rate = f", {60 * result.ran / result.wall_s:.1f} trials/min" if result.ran and result.wall_s > 0 else ""
     out.print(f"{result.ran} trials run in {result.wall_s:.1f} s{rate}"
               + (f"; {result.resumed} kept from the earlier run" if result.resumed else ""))

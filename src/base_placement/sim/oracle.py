@@ -25,7 +25,11 @@ parks where it believes the goal is, one std off in x or y (either way) or in he
 pose is feasible from each of those six (:data:`ROBUST_OFFSETS`). A pose feasible only within
 less than that is a coin toss for the robot, not a stand point the planner should have offered.
 The search stops at the first robust, navigable pose (with no noise: the first navigable one);
-without one it reports the first navigable pose, or else the first feasible one.
+without one it reports the first navigable pose, or else the first feasible one, and then why
+the navigation would not take it (:data:`UNNAVIGABLE`): no route leads there for the
+navigation's disc (``no_route``: a gap between chairs narrower than the padded base), or the
+navigation refuses it as a goal (``goal_refused``: its disc not free in the laser map, or the
+torso under something).
 Frames: map, metres, radians.
 """
 
@@ -48,6 +52,8 @@ ASKED_AFTER = ("no_candidates", "unreachable")
 #: The parking errors a robust pose must survive, in units of the localisation noise's std:
 #: (x, y, yaw) offsets in the map frame.
 ROBUST_OFFSETS = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
+#: Why a feasible pose is not navigable (:attr:`OracleResult.unnavigable`).
+UNNAVIGABLE = ("no_route", "goal_refused")
 
 
 @dataclass(frozen=True)
@@ -55,7 +61,8 @@ class OracleResult:
     """What the search found: whether a feasible pose exists, whether one is also navigable and
     whether a navigable one is also robust (feasible under the localisation error: see the
     module), the best such pose (map frame; None if none), how many positions and poses it
-    checked, and how many poses had a clear base."""
+    checked, and how many poses had a clear base; for a feasible pose that is not navigable,
+    why not (``unnavigable``, one of :data:`UNNAVIGABLE`; None otherwise)."""
 
     feasible: bool
     navigable: bool
@@ -64,11 +71,33 @@ class OracleResult:
     poses: int
     clear_bases: int
     robust: bool = False
+    unnavigable: str | None = None
 
     def as_dict(self) -> dict:
         return {"feasible": self.feasible, "navigable": self.navigable, "robust": self.robust,
+                "unnavigable": self.unnavigable,
                 "pose": None if self.pose is None else {k: round(v, 4) for k, v in self.pose.as_dict().items()},
                 "positions": self.positions, "poses": self.poses, "clear_bases": self.clear_bases}
+
+    @classmethod
+    def of_search(cls, found: Found | None, positions: int, poses: int, clear_bases: int) -> OracleResult:
+        """The result of a search that ended with ``found`` (:func:`found_better`'s; None: no
+        feasible pose) after checking that many positions, poses and clear bases."""
+        if found is None:
+            return cls(False, False, None, positions, poses, clear_bases)
+        return cls(True, found.navigable, found.pose, positions, poses, clear_bases, found.robust,
+                   None if found.navigable else found.unnavigable)
+
+
+@dataclass(frozen=True)
+class Found:
+    """A feasible pose the search found: whether it is navigable and robust, and (if it is not
+    navigable) why not (:data:`UNNAVIGABLE`)."""
+
+    pose: Pose2D
+    navigable: bool
+    robust: bool
+    unnavigable: str | None = None
 
 
 def offset_poses(pose: Pose2D, noise: tuple[float, float]) -> list[Pose2D]:
@@ -83,12 +112,12 @@ def offset_poses(pose: Pose2D, noise: tuple[float, float]) -> list[Pose2D]:
     return out
 
 
-def found_better(found: tuple[Pose2D, bool, bool] | None, pose: Pose2D, navigable: bool,
-                 robust: bool) -> tuple[Pose2D, bool, bool]:
+def found_better(found: Found | None, pose: Pose2D, navigable: bool, robust: bool,
+                 unnavigable: str | None = None) -> Found:
     """The pose to report: the first feasible one, replaced by the first navigable one, replaced
-    by the first robust, navigable one."""
-    if found is None or (navigable, robust) > (found[1], found[2]):
-        return pose, navigable, robust
+    by the first robust, navigable one (``unnavigable``: why ``pose`` is not navigable)."""
+    if found is None or (navigable, robust) > (found.navigable, found.robust):
+        return Found(pose, navigable, robust, None if navigable else unnavigable)
     return found
 
 
@@ -135,7 +164,7 @@ def find_stand_point(robot, object_position: np.ndarray, object_size, *,
         return static_grasp(world, target, object_size=object_size, params=params)[0] is not None
 
     positions = poses = clear = 0
-    found: tuple[Pose2D, bool, bool] | None = None
+    found: Found | None = None
     for xy in search_positions(target[:2], reach, step):  # a loop over poses, each a MuJoCo check
         positions += 1
         facing = arm_plane_yaw(xy, target[:2], world.spec)
@@ -158,9 +187,8 @@ def find_stand_point(robot, object_position: np.ndarray, object_size, *,
             robot.overhead, robot.overhead_footprint)]
         pose = Pose2D(float(xy[0]), float(xy[1]), (navigable or base_ok)[0])
         robust = bool(navigable) and all(feasible_at(p) for p in offset_poses(pose, noise))
-        found = found_better(found, pose, bool(navigable), robust)
+        why = None if navigable else "goal_refused" if routed else "no_route"
+        found = found_better(found, pose, bool(navigable), robust, why)
         if robust:
             break
-    return OracleResult(found is not None, found is not None and found[1],
-                        None if found is None else found[0], positions, poses, clear,
-                        found is not None and found[2])
+    return OracleResult.of_search(found, positions, poses, clear)

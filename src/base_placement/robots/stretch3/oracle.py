@@ -16,7 +16,8 @@ navigable pose is also **robust** when it is feasible from each of the places th
 at under the trial's localisation error (:func:`~base_placement.sim.oracle.offset_poses`: one std
 off in x, y or heading; the base there clear, then a grasp from the heading the pickup turns to).
 The search stops at the first robust, navigable pose (with no noise: the first navigable one);
-without one it reports the first navigable pose, or else the first feasible one. Frames: map,
+without one it reports the first navigable pose, or else the first feasible one and why the drive
+would not take it (:data:`~base_placement.sim.oracle.UNNAVIGABLE`). Frames: map,
 metres, radians.
 """
 
@@ -34,7 +35,7 @@ from base_placement.robots.stretch3 import reach_model as reach
 from base_placement.robots.stretch3 import sim_model as sim
 from base_placement.robots.stretch3.pickup import WorldCheckRobot, _context, plane_yaw, telescoping_arm
 from base_placement.sim.diff_drive import approach_point, footprint_free
-from base_placement.sim.oracle import OracleResult, found_better, offset_poses, search_positions
+from base_placement.sim.oracle import Found, OracleResult, found_better, offset_poses, search_positions
 from base_placement.sim.pickup.contract import PickupAbort, PickupParams, validated_size
 
 #: Distances (m) from the object's centre searched: the arm's offset to beyond its longest reach.
@@ -78,7 +79,7 @@ def find_stand_point(robot, object_position: np.ndarray, object_size, *, reach_m
         return _grasps(checker, arm, target, support, height, turned)
 
     positions = poses = clear = 0
-    found: tuple[Pose2D, bool, bool] | None = None
+    found: Found | None = None
     for xy in search_positions(target[:2], reach_m, step):  # a loop over poses, each a MuJoCo check
         positions += 1
         try:
@@ -93,14 +94,12 @@ def find_stand_point(robot, object_position: np.ndarray, object_size, *, reach_m
         clear += 1
         if not _grasps(checker, arm, target, support, height, pose):
             continue
-        navigable = _navigable(robot, pose, footprint, routes)
-        robust = navigable and all(parked_feasible(p) for p in offset_poses(pose, noise))
-        found = found_better(found, pose, navigable, robust)
+        why = _unnavigable(robot, pose, footprint, routes)
+        robust = why is None and all(parked_feasible(p) for p in offset_poses(pose, noise))
+        found = found_better(found, pose, why is None, robust, why)
         if robust:
             break
-    return OracleResult(found is not None, found is not None and found[1],
-                        None if found is None else found[0], positions, poses, clear,
-                        found is not None and found[2])
+    return OracleResult.of_search(found, positions, poses, clear)
 
 
 def _grasps(checker: WorldCheckRobot, arm, target: np.ndarray, support: float, height: float,
@@ -117,11 +116,13 @@ def _place(checker: WorldCheckRobot, ctx, pose: Pose2D) -> None:
         checker.data.qpos[ctx.qadr(joint)] = value
 
 
-def _navigable(robot, pose: Pose2D, footprint, routes) -> bool:
-    """Would the simulated drive take ``pose`` as a goal and reach it from the start?"""
+def _unnavigable(robot, pose: Pose2D, footprint, routes) -> str | None:
+    """Why the simulated drive would not take ``pose`` as a goal and reach it from the start
+    (``goal_refused``: the footprint not free there, or no straight approach into it;
+    ``no_route``: no route to that approach), or None if it would."""
     if not footprint_free(robot.grid, pose, footprint, False, robot.overhead, robot.overhead_footprint):
-        return False
+        return "goal_refused"
     approach = approach_point(robot.grid, pose, footprint, False, robot.overhead, robot.overhead_footprint)
     if approach is None:
-        return False
-    return bool(np.isfinite(routes.path_length(approach[0].xy[None, :]))[0])
+        return "goal_refused"
+    return None if np.isfinite(routes.path_length(approach[0].xy[None, :]))[0] else "no_route"
