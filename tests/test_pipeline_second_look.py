@@ -113,9 +113,12 @@ def _specks():
 
 
 def test_no_stand_point_from_afar_looks_closer_and_plans_on_the_fused_looks():
+    # (the specks hide the object's foot from afar too: without the partly-seen look, which
+    # would go and look first, the closer look is the one that finds the plan)
     robot = DrivingRobot()
     camera = PoseCamera(robot, room() + [OBJECT], far_only=_specks())
-    result = run_pipeline(camera, robot, _grid(), select=nearest_to(OBJECT.centre, 0.1), closed_loop=False)
+    result = run_pipeline(camera, robot, _grid(), select=nearest_to(OBJECT.centre, 0.1), closed_loop=False,
+                          second_look=SecondLookParams(partly=0.0))
     (view,) = result.views
     assert view.why == "closer" and view.found and view.candidates and view.range_before > 1.3
     assert result.outcome.success and len(camera.frames) == 2
@@ -128,14 +131,15 @@ def test_no_stand_point_from_afar_looks_closer_and_plans_on_the_fused_looks():
     robot = DrivingRobot()
     result = run_pipeline(PoseCamera(robot, room() + [OBJECT], far_only=_specks()), robot, _grid(),
                           select=nearest_to(OBJECT.centre, 0.1), closed_loop=False,
-                          second_look=SecondLookParams(closer=False))
+                          second_look=SecondLookParams(closer=False, partly=0.0))
     assert result.outcome.failure_reason == "no_candidates" and result.views == ()
 
 
 def test_a_target_seen_from_near_enough_gets_no_closer_look():
     robot = DrivingRobot(Pose2D(0.1, -1.1, 1.57))
     result = run_pipeline(PoseCamera(robot, room() + [OBJECT], far_only=_specks(), far=0.5), robot, _grid(),
-                          select=nearest_to(OBJECT.centre, 0.1), closed_loop=False)
+                          select=nearest_to(OBJECT.centre, 0.1), closed_loop=False,
+                          second_look=SecondLookParams(partly=0.0))
     assert result.outcome.failure_reason == "no_candidates" and result.views == ()
 
 
@@ -197,7 +201,8 @@ def test_a_second_look_is_registered_onto_the_first_before_the_target_is_found_t
 def test_a_closer_looks_record_keeps_its_registration():
     robot = DrivingRobot()
     camera = PoseCamera(robot, room() + [OBJECT], far_only=_specks())
-    result = run_pipeline(camera, robot, _grid(), select=nearest_to(OBJECT.centre, 0.1), closed_loop=False)
+    result = run_pipeline(camera, robot, _grid(), select=nearest_to(OBJECT.centre, 0.1), closed_loop=False,
+                          second_look=SecondLookParams(partly=0.0))
     (view,) = result.views
     assert view.why == "closer" and view.candidates and view.registration is not None
     assert view.as_dict()["registration"] == view.registration and "accepted" in view.registration
@@ -228,3 +233,49 @@ def test_the_stand_points_look_is_registered_before_planning_again():
     assert np.hypot(*(measured.position[:2] - np.array(OBJECT.centre[:2]))) > 0.03  # off by the error
     frame, target = _in_the_map(believed, measured, reference, None)
     assert frame is not believed and np.hypot(*(target.position[:2] - np.array(OBJECT.centre[:2]))) < 0.015
+
+
+#: In front of the object as seen from the start, lower than it: it hides most of the object (its top is seen).
+LOW_BLOCKER = OBox((0.1, -0.4, TOP + 0.045), (0.22, 0.06, 0.09))
+
+
+def test_a_target_partly_hidden_from_the_start_is_measured_again_from_a_viewpoint():
+    from base_placement.core.occlusion import box_occlusion
+
+    robot = DrivingRobot()
+    shapes = room() + [OBJECT, LOW_BLOCKER]
+    first = PoseCamera(robot, shapes).capture()
+    hidden = box_occlusion(first.depth, first.intrinsics, first.T_map_camera, OBJECT.centre, OBJECT.size)
+    assert SecondLookParams().partly < hidden.hidden_share < 0.9  # the lower part hidden, the top seen
+    camera = PoseCamera(robot, shapes)
+    result = run_pipeline(camera, robot, _grid(), select=nearest_to(OBJECT.centre, 0.1), closed_loop=False)
+    views = [v for v in result.views if v.why == "partly_seen"]
+    assert len(views) == 1 and views[0].found and views[0].driven >= 1
+    before, after = views[0].hidden_share
+    assert before > SecondLookParams().partly and after < before
+    first_drive = robot.drives[0]  # the viewpoint came first, then the stand point
+    assert (first_drive.x, first_drive.y) == pytest.approx((views[0].pose["x"], views[0].pose["y"]), abs=1e-4)
+    # the target the plan went on with: its height whole, its centre within 2 cm of the truth
+    assert result.target.size[2] == pytest.approx(OBJECT.size[2], abs=0.02)
+    assert np.hypot(*(result.target.position[:2] - np.asarray(OBJECT.centre[:2]))) < 0.02
+    assert result.outcome.success
+
+
+def test_a_target_seen_whole_gets_no_partly_seen_look_and_the_look_can_be_turned_off():
+    robot = DrivingRobot()
+    camera = PoseCamera(robot, room() + [OBJECT])
+    result = run_pipeline(camera, robot, _grid(), select=nearest_to(OBJECT.centre, 0.1), closed_loop=False)
+    assert not [v for v in result.views if v.why == "partly_seen"] and result.outcome.success
+    robot = DrivingRobot()
+    camera = PoseCamera(robot, room() + [OBJECT, LOW_BLOCKER])
+    result = run_pipeline(camera, robot, _grid(), select=nearest_to(OBJECT.centre, 0.1), closed_loop=False,
+                          second_look=SecondLookParams(partly=0.0))
+    assert not [v for v in result.views if v.why == "partly_seen"]
+
+
+@pytest.mark.parametrize("field, value", [("partly", 1.5), ("partly", -0.1), ("partly_grow", -0.01)])
+def test_impossible_partly_seen_parameters_are_refused(field, value):
+    from base_placement.core.errors import InvalidParameterError
+
+    with pytest.raises(InvalidParameterError, match=field):
+        SecondLookParams(**{field: value})

@@ -46,8 +46,8 @@ from base_placement.observation import Frame, Target
 from base_placement.core.carving import CARVE_MARGIN, DepthView, fuse_looks
 from base_placement.registration import register_look, registered_frame
 from base_placement.reobserve import MOVE_ON, LookParams, LookRecord, StandPointLook, find_again
-from base_placement.second_look import (CLOSER, HIDDEN, SEARCHING, SecondLookParams, View, ViewRecord, camera_range,
-                                        go_and_look, record)
+from base_placement.second_look import (CLOSER, HIDDEN, PARTLY, SEARCHING, SecondLookParams, View, ViewRecord,
+                                        camera_range, go_and_look, hidden_share, record)
 
 PERCEPTION_MODES = ("detect", "truth")
 Perception = Literal["detect", "truth"]
@@ -228,8 +228,9 @@ def run_pipeline(
     checks and ``fallback=False`` stops after the first failed navigation (ablations).
     ``closed_loop`` looks at the target again from every stand point before the pickup (see the
     module; False: the paper's open loop). ``second_look`` (None: never) drives to a viewpoint
-    and looks again when the target is not found (and ``select`` knows its ``expected`` place) or
-    no stand point is found for a target seen from afar (:mod:`base_placement.second_look`; only
+    and looks again when the target is not found (and ``select`` knows its ``expected`` place),
+    when something in front of it hides more than ``second_look.partly`` of it, or when no stand
+    point is found for a target seen from afar (:mod:`base_placement.second_look`; that last only
     when the goals are the plan's candidates). Each step runs inside ``stage(name)`` (``capture``,
     ``perception``, ``searching`` for a second look, ``plan``, ``execute``, and ``reobserve`` for
     each look, within ``execute``) for timing. ``reach_map`` is the robot's reachability model for
@@ -282,6 +283,19 @@ def run_pipeline(
             on_planned(Planned(frame, detections, None, raw_cloud, None))
         return PipelineResult(perception, frame, detections, None, raw_cloud, int(dropped), 0, None,
                               PickOutcome(False, (), NOT_DETECTED), error, views=tuple(views))
+    partly = second_look is not None and perception == "detect" and second_look.partly > 0
+    share = hidden_share(frame, target, second_look.partly_grow) if partly else 0.0
+    if partly and share > second_look.partly:
+        with stage(SEARCHING):
+            seen, better, view = _look_past(camera, robot, grid, params, target, np.vstack(raws), frame, second_look,
+                                            detection, share)
+        views.append(view)
+        if on_view is not None:
+            on_view(seen.frame, view)
+        if better is not None:
+            frame, target = seen.frame, better
+            frames.append(frame)
+            raws.append(depth_to_points(frame.depth, frame.intrinsics, frame.T_map_camera)[0])
 
     def plan_on(frames: list[Frame], target: Target) -> tuple[np.ndarray, int, PlacementPlan]:
         margin = second_look.carve_margin if second_look is not None else CARVE_MARGIN
@@ -357,6 +371,27 @@ def _look_for_hidden(camera: RGBDCamera, robot: PickRobot, grid: OccupancyGrid, 
     found = found if found is not None and found[1] is not None else None
     return seen, found, replace(record(HIDDEN, place, seen, camera_range(first, place), found is not None),
                                 registration=registration)
+
+
+def _look_past(camera: RGBDCamera, robot: PickRobot, grid: OccupancyGrid, params: PlannerParams, target: Target,
+               cloud: np.ndarray, first: Frame, look: SecondLookParams, detection: DetectionParams | None,
+               share: float):
+    """The ``partly_seen`` second look: ``share`` of ``target`` was hidden in ``first``; drive
+    to a viewpoint with a line of sight to its centre past ``cloud`` (what the looks so far saw,
+    map frame), find it again there and measure how much of it that look hides. Returns the view,
+    the target found there if that look hides less of it (None otherwise) and the record."""
+    seen = go_and_look(camera, robot, grid, params, target.position, cloud, float(np.asarray(first.T_map_camera)[2, 3]),
+                       look.viewpoints, sight=target.position)
+    seen, registration = _registered(seen, cloud, target.position)
+    again, after = None, None
+    if seen.frame is not None:
+        found, _ = find_again(seen.frame, target.position, target.size, _CLOSER_RADIUS, detection)
+        if found is not None:
+            again = Target.from_detection(found)
+            after = hidden_share(seen.frame, again, look.partly_grow)
+    better = again if again is not None and after < share else None
+    return seen, better, replace(record(PARTLY, target.position, seen, camera_range(first, target.position),
+                                        again is not None), registration=registration, hidden_share=(share, after))
 
 
 def _look_closer(camera: RGBDCamera, robot: PickRobot, grid: OccupancyGrid, params: PlannerParams,

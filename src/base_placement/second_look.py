@@ -8,6 +8,13 @@ fault rather than the scene's:
   should be (its ``expected`` place: the cell's object, the pointed-at place), the robot drives
   to a viewpoint that sees that place past everything seen so far, aims its head there, looks,
   and selects again;
+* **the target is partly hidden** (``partly_seen``): perception found it, but something in
+  front of it hides more than ``partly`` of it in that look
+  (:func:`~base_placement.core.occlusion.box_occlusion`: its box, grown by ``partly_grow``, from
+  the supporting plane to its top), so its centre, height and footprint are those of the visible
+  part. The robot drives to a viewpoint that sees the target past everything seen so far, finds
+  it again there (:func:`~base_placement.reobserve.find_again`) and goes on with that
+  measurement if that look hides less of it, planning on the looks fused;
 * **no stand point was found** (``closer``): the target was seen from farther than
   ``closer_than`` metres, where depth noise puts specks in the volume the arm sweeps. The robot
   drives to a viewpoint nearer the target, finds it again there
@@ -30,15 +37,19 @@ from typing import Any
 
 import numpy as np
 
+from base_placement.core import validate
 from base_placement.core.carving import CARVE_MARGIN
+from base_placement.core.occlusion import box_occlusion
 from base_placement.core.grid import OccupancyGrid
 from base_placement.core.params import PlannerParams
 from base_placement.core.viewpoints import Viewpoint, ViewpointParams, plan_viewpoints
-from base_placement.observation import Frame
+from base_placement.observation import Frame, Target
 
 #: The pipeline's stage while the robot looks for a better view (its time in ``timings_s``).
 SEARCHING = "searching"
-HIDDEN, CLOSER = "hidden", "closer"
+HIDDEN, PARTLY, CLOSER = "hidden", "partly_seen", "closer"
+#: The kinds of second look, in the order the pipeline may take them.
+KINDS = (HIDDEN, PARTLY, CLOSER)
 
 
 @dataclass(frozen=True)
@@ -46,26 +57,37 @@ class SecondLookParams:
     """When and how the robot looks again (metres).
 
     ``hidden``: look for a target perception did not find (needs a selector that knows where it
-    should be); ``closer``: look nearer when no stand point was found and the target was seen
-    from farther than ``closer_than`` (horizontally from the camera); ``viewpoints`` where to
-    look from; ``carve_margin`` the fusion's margin (:mod:`base_placement.core.carving`).
+    should be); ``partly``: look again when more than this share of the target's box is hidden
+    behind something nearer (0: never), the box grown by ``partly_grow`` (m) about the measured
+    footprint (the hidden part lies beside the visible one); ``closer``: look nearer when no stand
+    point was found and the target was seen from farther than ``closer_than`` (horizontally
+    from the camera); ``viewpoints`` where to look from; ``carve_margin`` the fusion's margin
+    (:mod:`base_placement.core.carving`).
     """
 
     hidden: bool = True
     closer: bool = True
     closer_than: float = 1.3
+    partly: float = 0.5
+    partly_grow: float = 0.03
     viewpoints: ViewpointParams = field(default_factory=ViewpointParams)
     carve_margin: float = CARVE_MARGIN
+
+    def __post_init__(self) -> None:
+        validate.real(self.partly, "second look's partly (share hidden)", minimum=0.0, maximum=1.0)
+        validate.real(self.partly_grow, "second look's partly_grow (m)", minimum=0.0, maximum=1.0)
 
 
 @dataclass(frozen=True)
 class ViewRecord:
-    """One second look's account (plain data for reports): ``why`` (``hidden`` | ``closer``),
+    """One second look's account (plain data for reports): ``why`` (one of :data:`KINDS`),
     the ``place`` looked at (3,), how many viewpoints were planned and driven to, the pose looked
     from (None if none was reached), the camera's horizontal range to the place before and after
     (m), whether the target was found there, and (``closer``) how many stand points the plan on
     the fused looks has; ``registration``: the new look registered onto the earlier ones
-    (:meth:`~base_placement.registration.Registration.as_dict`; None when nothing was seen)."""
+    (:meth:`~base_placement.registration.Registration.as_dict`; None when nothing was seen);
+    ``hidden_share`` (``partly_seen``): the share of the target hidden in the first look and in
+    the new one (None if it was not found there)."""
 
     why: str
     place: tuple[float, float, float]
@@ -77,15 +99,32 @@ class ViewRecord:
     found: bool
     candidates: int | None = None
     registration: dict | None = None
+    hidden_share: tuple[float, float | None] | None = None
 
     def as_dict(self) -> dict:
         return {"why": self.why, "place": [round(v, 4) for v in self.place], "planned": self.planned,
                 "driven": self.driven, "pose": self.pose, "range_before_m": round(self.range_before, 4),
                 "range_after_m": None if self.range_after is None else round(self.range_after, 4),
-                "found": self.found, "candidates": self.candidates, "registration": self.registration}
+                "found": self.found, "candidates": self.candidates, "registration": self.registration,
+                "hidden_share": None if self.hidden_share is None else
+                [None if v is None else round(v, 3) for v in self.hidden_share]}
 
     def with_candidates(self, n: int) -> ViewRecord:
         return replace(self, candidates=n)
+
+
+def hidden_share(frame: Frame, target: Target, grow: float) -> float:
+    """The share of ``target`` that something nearer hides in ``frame``
+    (:func:`~base_placement.core.occlusion.box_occlusion`): its box from the supporting plane to
+    its top, the footprint's rectangle (or a square of its larger side, facing the map's axes)
+    ``grow`` metres wider on every side."""
+    if target.footprint is not None:
+        length, width, yaw = target.footprint
+    else:
+        length = width = max(float(target.size[0]), float(target.size[1]))
+        yaw = 0.0
+    size = (length + 2.0 * grow, width + 2.0 * grow, float(target.size[2]))
+    return box_occlusion(frame.depth, frame.intrinsics, frame.T_map_camera, target.position, size, yaw).hidden_share
 
 
 def camera_range(frame: Frame, place: np.ndarray) -> float:

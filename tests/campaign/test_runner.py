@@ -54,9 +54,11 @@ def test_second_looks_are_counted_per_kind():
     records = [{"success": True, "second_looks": [looked("hidden", True)]},
                {"success": False, "second_looks": [looked("closer", True)]},
                {"success": False, "second_looks": [looked("closer", False)]},
+               {"success": True, "second_looks": [looked("partly_seen", True), looked("closer", False)]},
                {"success": True, "second_looks": []}, {"success": False}]
     assert second_look_summary(records) == {"hidden": {"trials": 1, "found": 1, "picked": 1},
-                                            "closer": {"trials": 2, "found": 1, "picked": 0}}
+                                            "partly_seen": {"trials": 1, "found": 1, "picked": 1},
+                                            "closer": {"trials": 3, "found": 1, "picked": 1}}
 
 
 def test_wilson_interval():

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from base_placement.campaign.paper import CELLS, PAPER_SUCCESSES, PAPER_TRIALS
 from base_placement.campaign.scenarios import unit_cell
+from base_placement.second_look import KINDS as SECOND_LOOKS
 from base_placement.sim.oracle import UNNAVIGABLE
 
 
@@ -45,11 +46,11 @@ def summarize(records: list[dict], approaches: tuple[str, ...]) -> dict:
 
 
 def second_look_summary(records: list[dict]) -> dict:
-    """Per kind of second look (``hidden``, ``closer``: :mod:`base_placement.second_look`): in
-    how many trials the robot drove to look again (``trials``), found the target there
-    (``found``), and picked it in the end (``picked``)."""
+    """Per kind of second look (``hidden``, ``partly_seen``, ``closer``:
+    :mod:`base_placement.second_look`): in how many trials the robot drove to look again
+    (``trials``), found the target there (``found``), and picked it in the end (``picked``)."""
     out = {}
-    for why in ("hidden", "closer"):
+    for why in SECOND_LOOKS:
         mine = [r for r in records if any(v["why"] == why for v in r.get("second_looks") or ())]
         out[why] = {"trials": len(mine),
                     "found": sum(any(v["why"] == why and v["found"] for v in r["second_looks"]) for r in mine),

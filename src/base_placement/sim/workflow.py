@@ -86,7 +86,8 @@ class DemoConfig:
     (closed loop) the robot looks at it again from every stand point
     (:mod:`base_placement.reobserve`), for every approach. ``second_look=False`` gives up
     where the robot would drive to a viewpoint and look again (a target not found from the start,
-    or no stand point for a target seen from afar: :mod:`base_placement.second_look`).
+    one something in front of it hides in part, or no stand point for a target seen from afar:
+    :mod:`base_placement.second_look`).
     ``replans``: how many times the closed loop plans again around a re-measured target when
     every stand point was refused for it (:func:`~base_placement.pipeline.run_pipeline`; 0: never).
     ``gesture_model`` is a gesture classifier file (``gesture train`` / ``gesture adapt --out``)

@@ -93,8 +93,9 @@ class SecondLook:
 
 def second_look_params(settings: NodeSettings) -> SecondLookParams:
     """The pipeline's second-look parameters the node settings give (only ``closer`` applies:
-    the node is given its object, it does not detect one)."""
-    return SecondLookParams(hidden=False, closer=settings.second_look,
+    the node is given its object, it does not detect one, so it is neither hidden nor partly
+    seen to the node)."""
+    return SecondLookParams(hidden=False, closer=settings.second_look, partly=0.0,
                             closer_than=settings.second_look_closer_than,
                             viewpoints=ViewpointParams(max_views=settings.second_look_max_views))
 
