@@ -463,3 +463,31 @@ def test_reach_plans_check_reach_and_arm_only_where_map_and_body_pass_and_ablati
     assert full.with_checks(("map", "body")).candidates == plan_placements(**kw, checks=("map", "body")).candidates
     with pytest.raises(InvalidInputError, match="unknown check"):
         plan_placements(**kw, checks=("map", "elbow"))
+
+
+def test_a_pocket_narrower_than_the_refined_directions_is_found_between_them():
+    # a pocket at 5 degrees, 6 cm wider than the round base: the refined directions (0 and 10
+    # degrees) pass it 5 cm off its middle and meet the obstacles; the fine directions between
+    # them (2.5 degrees apart) stand the base in it
+    obj = np.array([0.0, 0.0, TABLE_Z + BOX[1] / 2])
+    cloud = _pocket_scene(5.0, PlannerParams().robot_radius + 0.03)
+    plan = lambda **kw: plan_placements(object_position=obj, object_size=BOX, cloud=cloud,  # noqa: E731
+                                        grid=_grid(), params=PlannerParams(**kw))
+    refined = plan(reach_fine_step=0.0)
+    assert refined.candidates == [] and len(refined.directions) == 36
+    fine = plan()
+    assert fine.candidates and len(fine.directions) == 36 + 108  # both passes' directions, in order
+    angles = [d.angle for d in fine.directions]
+    assert angles == sorted(angles)
+    pocket = 0.6 * np.array([math.cos(math.radians(5.0)), math.sin(math.radians(5.0))])
+    for pose in fine.candidates:
+        assert np.hypot(pose.x - pocket[0], pose.y - pocket[1]) < 0.035
+
+
+def test_the_fine_step_is_checked():
+    from base_placement.core.errors import InvalidParameterError
+
+    for bad in (-0.1, math.radians(0.5), 4.0):
+        with pytest.raises(InvalidParameterError, match="reach_fine_step"):
+            PlannerParams(reach_fine_step=bad)
+    assert PlannerParams(reach_fine_step=0).reach_fine_step == 0.0  # never

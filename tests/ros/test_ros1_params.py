@@ -27,7 +27,7 @@ def test_every_planner_field_is_a_private_parameter():
               "angle_step": 0.3, "floor_clearance": 0.04, "surface_clearance": 0.03,
               "unknown_is_free": True, "distance_step": 0.1, "own_margin": 0.02,
               "strategy": "reach", "reach_step": 0.03, "reach_keep": 2,
-              "reach_refine_step": 0.1, "reach_sure_margin": 0.01, "stow_margin": 0.03, "footprint": "[]",
+              "reach_refine_step": 0.1, "reach_fine_step": 0.05, "reach_sure_margin": 0.01, "stow_margin": 0.03, "footprint": "[]",
               "arm_direction": 0.0, "map_kind": "costmap",
               "drive": "differential"}
     # the test covers every field but the robot profile's own (the body's tiers)

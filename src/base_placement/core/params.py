@@ -101,6 +101,11 @@ class PlannerParams:
             no candidate, it plans once more with directions this far apart (radians; 0: never).
             A gap between a table's corner and a chair can be narrower than the paper's
             directions (about 25 degrees apart at ``d_min``), and most plans never pay for it.
+        reach_fine_step: when those refined directions too give no candidate, at every distance
+            of the model's own axis, it plans a last time with directions this far apart
+            (radians; 0: never), between the refined ones: a pocket between two chairs, or the
+            window a table's corner leaves the stowed hand, can be narrower than the refined
+            directions' spacing (10 degrees: 11 cm across at 0.65 m).
         reach_sure_margin: when every candidate of those directions has a reach margin below
             this (m: about the navigation's final-pose error), the refined directions are
             planned too and the plan whose best candidate has the larger margin is kept (0:
@@ -162,6 +167,7 @@ class PlannerParams:
     reach_step: float = 0.02
     reach_keep: int = 3
     reach_refine_step: float = math.radians(10.0)
+    reach_fine_step: float = math.radians(2.5)
     reach_sure_margin: float = 0.02
     stow_margin: float = 0.02
     footprint: tuple[tuple[float, float], ...] | None = None
@@ -201,10 +207,13 @@ class PlannerParams:
             self.reach_sure_margin, "reach_sure_margin (m)", minimum=0.0, maximum=1.0))
         object.__setattr__(self, "stow_margin", validate.real(self.stow_margin, "stow_margin (m)",
                                                               minimum=0.0, maximum=0.5))
-        if 0.0 < self.reach_refine_step < MIN_REFINE_STEP:
-            raise InvalidParameterError(
-                f"reach_refine_step must be 0 (never) or at least {MIN_REFINE_STEP:.4f} rad (1 degree), "
-                f"got {self.reach_refine_step!r}")
+        object.__setattr__(self, "reach_fine_step", validate.real(
+            self.reach_fine_step, "reach_fine_step", minimum=0.0, maximum=math.pi))
+        for name in ("reach_refine_step", "reach_fine_step"):
+            if 0.0 < getattr(self, name) < MIN_REFINE_STEP:
+                raise InvalidParameterError(
+                    f"{name} must be 0 (never) or at least {MIN_REFINE_STEP:.4f} rad (1 degree), "
+                    f"got {getattr(self, name)!r}")
         object.__setattr__(self, "unknown_is_free",
                            validate.boolean(self.unknown_is_free, "unknown_is_free"))
         for name in ("robot_radius", "robot_height", "d_min", "d_max"):

@@ -10,6 +10,7 @@ finds nothing sure. The points a try can count are gathered once per plan
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -41,7 +42,10 @@ def plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray,
     plan whose best candidate has the larger margin is kept), once more with directions
     ``reach_refine_step`` apart (if finer than ``angle_step``), and with none again, along those directions at every distance of
     the model's own axis over the band (:func:`~base_placement.core.reach_planner.window_distances`:
-    a feasible window narrower than ``reach_step`` is not stepped over). Every pass takes the
+    a feasible window narrower than ``reach_step`` is not stepped over), and with none still, at
+    those distances along the directions ``reach_fine_step`` apart between the refined ones (a
+    pocket between two chairs, a corner's window for the stowed hand, narrower than the refined
+    directions' spacing; the plan then holds both passes' directions). Every pass takes the
     cloud's points near the object (:func:`near_cloud`) and the round base's chords
     (:class:`BodyChords`), gathered once for all of them: a pass's checks count only the points
     within its own tries' reach, so the extra points of a wider pass change no count."""
@@ -61,10 +65,33 @@ def plan_reach(pos: np.ndarray, width: float, height: float, points: np.ndarray,
                                grid, params, model, routes, near, dists, views, required, chords)
     if not plan.candidates or _best_margin(refined) > _best_margin(plan) + 1e-6:
         plan = refined
-    if plan.candidates or len(window) <= len(dists):  # the model's own distances: no window stepped over
+    if plan.candidates:
         return plan
-    return plan_reach_along(params.direction_angles(fine), pos, width, height, points, dropped, own_r,
-                            grid, params, model, routes, near, window, views, required, chords)
+    if len(window) > len(dists):  # the model's own distances: no window stepped over
+        plan = plan_reach_along(params.direction_angles(fine), pos, width, height, points, dropped, own_r,
+                                grid, params, model, routes, near, window, views, required, chords)
+    finest = params.reach_fine_step
+    if plan.candidates or finest <= 0.0 or finest >= fine:
+        return plan
+    between = _between(params.direction_angles(finest), params.direction_angles(fine))
+    if len(between) * len(widest) > MAX_TRIES:
+        return plan
+    return _merged(plan, plan_reach_along(between, pos, width, height, points, dropped, own_r, grid, params, model,
+                                          routes, near, widest, views, required, chords))
+
+
+def _between(angles: np.ndarray, taken: np.ndarray) -> np.ndarray:
+    """The ``angles`` (rad) that are not (to a micro-radian) among ``taken``."""
+    taken = np.asarray(taken, dtype=np.float64)
+    gap = np.abs(np.angle(np.exp(1j * (np.asarray(angles)[:, None] - taken[None, :]))))
+    return np.asarray(angles)[(gap > 1e-6).all(axis=1)]
+
+
+def _merged(plan: PlacementPlan, more: PlacementPlan) -> PlacementPlan:
+    """``plan``'s directions and ``more``'s, in angle order (the fine pass's plan also keeps the
+    refined directions' tries: every direction the plan looked along is in it)."""
+    directions = sorted((*plan.directions, *more.directions), key=lambda d: d.angle)
+    return replace(more, directions=tuple(directions))
 
 
 def _best_margin(plan: PlacementPlan) -> float:

@@ -107,6 +107,8 @@ PLANNER_DOCS: dict[str, tuple[str, tuple]] = {
     "reach_keep": ("at most this many reach candidates per direction", (1, MAX_TRIES_PER_DIRECTION)),
     "reach_refine_step": ("with no reach candidate, plan again with directions this far apart "
                           "(rad); 0: never", (0.0, math.pi)),
+    "reach_fine_step": ("with no reach candidate still, plan once more with directions this far apart "
+                        "(rad) between the refined ones; 0: never", (0.0, math.pi)),
     "reach_sure_margin": ("when every reach candidate's margin is below this (m), plan the refined "
                           "directions too and keep the plan with the larger best margin; 0: never", (0.0, 1.0)),
     "stow_margin": ("how far (m) the base may park off its stand point: the reach strategy's stowed "
