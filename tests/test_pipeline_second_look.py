@@ -136,10 +136,14 @@ def test_no_stand_point_from_afar_looks_closer_and_plans_on_the_fused_looks():
 
 
 def test_a_target_seen_from_near_enough_gets_no_closer_look():
+    # (the fine directions, 2.5 degrees apart, find a way between the specks this look leaves:
+    # without them the plan has no stand point, the case this test is about)
+    from base_placement.core.params import PlannerParams
+
     robot = DrivingRobot(Pose2D(0.1, -1.1, 1.57))
     result = run_pipeline(PoseCamera(robot, room() + [OBJECT], far_only=_specks(), far=0.5), robot, _grid(),
                           select=nearest_to(OBJECT.centre, 0.1), closed_loop=False,
-                          second_look=SecondLookParams(partly=0.0))
+                          params=PlannerParams(reach_fine_step=0.0), second_look=SecondLookParams(partly=0.0))
     assert result.outcome.failure_reason == "no_candidates" and result.views == ()
 
 
